@@ -229,6 +229,7 @@ def full_case(shape, neighbours: int, repeats: int, baseline_repeats: int) -> di
     import tissue
     from bench.baseline import NumpyMassSpring
     from tissue import integrators, parallelism
+    from tissue.bands import spring_bands
     from tissue.forces import kernel_model, no_contacts
     from tissue.stability import stable_time_step
 
@@ -265,6 +266,25 @@ def full_case(shape, neighbours: int, repeats: int, baseline_repeats: int) -> di
 
         kernels[parallel] = median_time(raw, repeats, warmup=3)[0]
 
+    force, share = integrators._whole_body_arrays(model)
+
+    def springs_once():
+        integrators._whole_body_symplectic(
+            free,
+            pair[0].node_position,
+            pair[0].node_velocity,
+            pair[1].node_position,
+            pair[1].node_velocity,
+            M,
+            C,
+            share,
+            force,
+            dt,
+        )
+        pair.reverse()
+
+    springs_once_s = median_time(springs_once, repeats, warmup=3)[0]
+    banded = spring_bands(model).complete
     stepper = NumpyMassSpring(model)
     position, velocity = a.node_position.copy(), a.node_velocity.copy()
     baseline_s, _ = median_time(lambda: stepper.step(position, velocity, dt), baseline_repeats)
@@ -279,7 +299,11 @@ def full_case(shape, neighbours: int, repeats: int, baseline_repeats: int) -> di
         "springs": model.spring_count,
         "median_s": api_s,
         "first_call_s": api_first,
-        "parallel_used": bool(parallelism.use_parallel(free.size)),
+        "kernel_used": "banded"
+        if banded
+        else ("parallel" if parallelism.use_parallel(free.size) else "springs-once"),
+        "parallel_used": not banded and bool(parallelism.use_parallel(free.size)),
+        "kernel_springs_once_s": springs_once_s,
         "kernel_serial_s": kernels[False],
         "kernel_parallel_s": kernels[True],
         "baseline_median_s": baseline_s,

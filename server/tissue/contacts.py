@@ -216,6 +216,7 @@ class Contacts:
         target = np.zeros((count, 3))
         stiffness = np.zeros(count)
         damping = np.zeros(count)
+        node = np.full(count, -1, np.int32)
         self._slot = {}
         for slot, contact in enumerate(self._contacts.values()):
             self._slot[contact.id] = slot
@@ -225,8 +226,9 @@ class Contacts:
                 target[slot] = contact.target
             stiffness[slot] = contact.stiffness
             damping[slot] = contact.damping
+            node[slot] = contact.node
         self._kernel = KernelContacts(
-            self._node_contact, force, target, stiffness, damping, self.node_load
+            self._node_contact, force, target, stiffness, damping, self.node_load, node
         )
         self.topology_version += 1
         self.load_version += 1

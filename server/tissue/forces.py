@@ -69,6 +69,8 @@ class KernelContacts(NamedTuple):
     contact_damping: (C,) float64, N·s/m. Coupling damping c_c.
     node_load: (N, 3) float64, N. A body force on every node (e.g. a hollow organ's internal
         pressure, tissue.simulation.Simulation.set_body_force); zeros by default.
+    contact_node: (C,) int32, the node of each slot, −1 for an unused slot; a slot acts only
+        where ``node_contact`` names it (kernels that visit slots rather than nodes check it).
     """
 
     node_contact: np.ndarray
@@ -77,6 +79,7 @@ class KernelContacts(NamedTuple):
     contact_stiffness: np.ndarray
     contact_damping: np.ndarray
     node_load: np.ndarray
+    contact_node: np.ndarray
 
 
 _kernel_models: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -128,6 +131,7 @@ def _empty_contacts(node_count: int) -> KernelContacts:
         np.zeros(1),
         np.zeros(1),
         np.zeros((node_count, 3)),
+        np.full(1, -1, np.int32),
     )
 
 

@@ -21,12 +21,14 @@ Methods (h = dt, a = M⁻¹ f):
 
 from __future__ import annotations
 
+import threading
 import weakref
 
 import numba
 import numpy as np
 
 from . import parallelism
+from .bands import BLOCK_NODES, banded_symplectic_step, spring_bands
 from .forces import (
     _JIT,
     KernelContacts,
@@ -341,8 +343,39 @@ def _run_jacobi(
     C = contacts if contacts is not None else no_contacts(model.node_count)
     whole_body = nodes is None
     nodes = model.free_nodes if nodes is None else np.asarray(nodes, dtype=np.int32)
+    whole_body_symplectic = whole_body and method == "symplectic_euler" and model.is_elastic
+    if whole_body_symplectic and parallel is not True and spring_bands(model).complete:
+        # Serial even above PARALLEL_MIN_NODES: on 100x50x100 it took 18 ms where the
+        # parallel per-node kernel took 25 (tissue.bands).
+        bands = spring_bands(model)
+        energy = banded_symplectic_step(
+            state_in.node_position,
+            state_in.node_velocity,
+            state_out.node_position,
+            state_out.node_velocity,
+            M,
+            C,
+            bands.offset,
+            bands.lo,
+            bands.length,
+            bands.slot_start,
+            bands.uniform,
+            bands.band_stiffness,
+            bands.band_rest_length,
+            bands.presence,
+            bands.stiffness,
+            bands.rest_length,
+            bands.energy_weight,
+            bands.node_free,
+            bands.max_offset,
+            _scratch(model, "bands", bands.scratch_shape),
+            BLOCK_NODES,
+            dt,
+        )
+        state_out.time = state_in.time + dt
+        return float(energy)
     use_parallel = parallelism.use_parallel(nodes.size) if parallel is None else parallel
-    if whole_body and method == "symplectic_euler" and model.is_elastic and not use_parallel:
+    if whole_body_symplectic and not use_parallel:
         force, share = _whole_body_arrays(model)
         energy = _whole_body_symplectic(
             nodes,
@@ -376,30 +409,43 @@ def _run_jacobi(
     return float(energy)
 
 
-_whole_body_scratch: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# Scratch arrays per thread and model: two rooms' worker threads may step one model at once.
+_thread_scratch = threading.local()
+_energy_shares: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _scratch(model: Model, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    """A float64 scratch array of ``shape`` for this thread and model (contents undefined)."""
+    per_model = getattr(_thread_scratch, "arrays", None)
+    if per_model is None:
+        per_model = _thread_scratch.arrays = weakref.WeakKeyDictionary()
+    arrays = per_model.setdefault(model, {})
+    array = arrays.get(name)
+    if array is None or array.shape != shape:
+        array = arrays[name] = np.empty(shape)
+    return array
 
 
 def _whole_body_arrays(model: Model) -> tuple[np.ndarray, np.ndarray]:
-    """(force scratch (N, 3), energy share per spring (S,)), kept per model."""
-    cached = _whole_body_scratch.get(model)
-    if cached is None:
+    """(force scratch (N, 3), energy share per spring (S,)) for the springs-once kernel."""
+    share = _energy_shares.get(model)
+    if share is None:
         fixed = model.node_fixed[model.spring_node]
         # As the per-node kernels count energy over the free nodes: half a spring per free end.
-        share = 0.25 * (~fixed).sum(axis=1)
-        cached = (np.empty((model.node_count, 3)), np.ascontiguousarray(share, dtype=np.float64))
-        _whole_body_scratch[model] = cached
-    return cached
+        share = np.ascontiguousarray(0.25 * (~fixed).sum(axis=1), dtype=np.float64)
+        _energy_shares[model] = share
+    return _scratch(model, "force", (model.node_count, 3)), share
 
 
 @numba.njit(**_JIT)
 def _whole_body_symplectic(nodes, pos_in, vel_in, pos_out, vel_out, M, C, share, force, dt):
     """Symplectic Euler of every free node, each spring evaluated once and scattered to both
     ends: half the square roots and divisions of the per-node gather (which evaluates each
-    spring from both ends, and which the parallel and region kernels need). Serial only, since
-    the scatter would race; forces on fixed nodes are computed and ignored, because a branch
-    per spring end cost more than it saved. Measured on the 30×15×30 box with 18 neighbours
-    (bench/engine.py): see the README. Energy is counted as the per-node kernels count it over
-    the free nodes (``share``), so the guard is unchanged.
+    spring from both ends, and which the parallel and region kernels need). The whole-body step
+    of models whose springs are not all in bands (meshes; lattices use tissue.bands, 1.75×
+    faster). Serial only, since the scatter would race; forces on fixed nodes are computed and
+    ignored, because a branch per spring end cost more than it saved. Energy is counted as the
+    per-node kernels count it over the free nodes (``share``), so the guard is unchanged.
     """
     force[:, :] = 0.0
     energy = 0.0

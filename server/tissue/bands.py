@@ -1,0 +1,388 @@
+"""Springs grouped into bands of constant index offset, for the vectorised whole-body step.
+
+On a box lattice numbered row by row (tissue.lattice), every spring of one direction joins node
+``a`` to node ``a + o`` with the same offset ``o`` (1, NZ, NY·NZ, their sums...): 3 bands for 6
+neighbours, 9 for 18, 13 for 26. Within a band the positions of both ends are contiguous runs
+of the node arrays, so the spring loop needs no gathers and no scatter: it is a stencil, which
+LLVM vectorises (four springs per AVX2 instruction), where the per-spring gather/scatter loop of
+tissue.integrators._whole_body_symplectic stays scalar.
+
+How the kernel is shaped, each choice measured on the 30×15×30 box, 18 neighbours (2-core Xeon,
+numba 0.68, medians of 200 steps, the old kernel timed in the same process):
+
+* Positions and forces are copied to structure-of-arrays scratch: the same loop over the
+  State's (N, 3) rows did not vectorise (5.5 ns per spring against 1.5–2).
+* 1/|r| is a single-precision reciprocal-square-root estimate refined by two Newton steps in
+  double precision (relative error ~1e-16), so the loop needs no square root or division.
+* Indices are unsigned: numba's negative-index wraparound on signed indices kept LLVM from
+  seeing the accesses as contiguous, and the loop from vectorising at all.
+* No array slices passed to helpers (each sliced call paid ~300 ns of reference counting), and
+  one plain call per loop variant (``_make_band_loop``: a run-time branch inside the loop, or
+  a variable holding either function, stopped or slowed the vector loop).
+* Bands of offset ≥ ``DIRECT_MIN_OFFSET`` subtract each force from the upper end in the same
+  loop (in chunks no longer than the offset, so LLVM's run-time overlap check passes); smaller
+  offsets leave the forces in scratch for a second pass.
+* Nodes are processed in blocks of ``BLOCK_NODES`` lower ends. When a block's bands are done,
+  its nodes have every force (their springs to lower nodes were added by earlier blocks), so
+  the block is integrated at once while its positions and forces are still in cache. This
+  gained little on 13.5k nodes (everything fits in L2) and 7 % on 500k.
+* A uniform band (one stiffness and rest length: the lattice's per-axis materials) reads a
+  presence flag per slot instead of three per-slot arrays: the same speed on 13.5k nodes,
+  17 % faster on 500k, where the per-slot arrays (107 MB) streamed from memory.
+
+Measured: 0.58 → 0.33 ms per step on 30×15×30 with 18 neighbours, 27 → 18 ms on 100×50×100
+(the scalar springs-once kernel against this one, one process, same states). What did not
+help: 512-bit vectors (NUMBA_CPU_FEATURES without prefer-256-bit: the same), one Newton step
+instead of two (the same), per-node gathers of every neighbour (twice the square roots).
+
+Bands hold per-slot stiffness and rest length; a band spans lower ends ``lo .. lo + n − 1`` and
+a slot without a spring (the lattice's edge, where ``a + o`` wraps to the next row) has zero
+stiffness and adds nothing. ``a + o`` is a real node even there (``lo + n − 1 + o`` is the
+band's largest upper end), so every read is in range. The banded step is used only when bands
+hold every spring of the model (``SpringBands.complete``): a mesh not numbered as a lattice
+keeps the scalar kernel. Banding changes no physics, only the order of the sums (forces agree
+with the scalar kernel to ~1e-15 relative; tests/tissue/test_bands.py).
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass, replace
+
+import numba
+import numpy as np
+
+from .forces import _JIT
+from .model import Model
+
+#: Smallest number of springs a constant offset must have to become a band.
+MIN_BAND_SPRINGS = 16
+#: Smallest share of a band's slots that must hold a spring (otherwise the padding costs more
+#: than the vector loop saves).
+MIN_BAND_FILL = 0.5
+#: Relative spread of stiffness and rest length within which a band is uniform: a lattice's
+#: rest lengths differ by a few ulps (1e-17 m) from rounding, far below any physics.
+UNIFORM_TOLERANCE = 1e-12
+#: Nodes per cache block of the band loop (see the module docstring).
+BLOCK_NODES = 4096
+#: Smallest offset whose band subtracts each force from the upper end in the same loop, in
+#: chunks of at most ``offset`` springs so the two ends' ranges never overlap (LLVM checks
+#: that at run time and vectorises): 14 % faster per spring than a scratch pass; smaller
+#: offsets would make the chunks too short, and use the scratch pass.
+DIRECT_MIN_OFFSET = 64
+
+
+@dataclass(frozen=True)
+class SpringBands:
+    """The model's springs as bands (see the module docstring).
+
+    Attributes:
+        offset, lo, length: (B,) int64, each band's index offset o, first lower end and number
+            of slots (lower ends lo .. lo + length − 1).
+        slot_start: (B,) int64, where each band's slots begin in the per-slot arrays.
+        uniform: (B,) bool, whether all the band's springs share one stiffness and rest length.
+        band_stiffness, band_rest_length: (B,) float64, N/m and m, of a uniform band.
+        presence: (T,) float64, 1 where a slot holds a spring, else 0 (uniform bands).
+        stiffness: (T,) float64, N/m per slot, 0 where the slot holds no spring.
+        rest_length: (T,) float64, m per slot, 1 where the slot holds no spring (no 0/0).
+        energy_weight: (T,) float64, N/m, ¼k per free end of the slot's spring: the energy
+            share of the per-node kernels (half a spring per free end), 0 for empty slots.
+        node_free: (N,) float64, 1.0 for a free node, 0.0 for a fixed one.
+        max_offset: int, the largest offset (0 without bands).
+        complete: bool, whether the bands hold every spring of the model.
+
+    The per-slot arrays of a uniform band are kept (tests compare both paths) but not read.
+    """
+
+    offset: np.ndarray
+    lo: np.ndarray
+    length: np.ndarray
+    slot_start: np.ndarray
+    uniform: np.ndarray
+    band_stiffness: np.ndarray
+    band_rest_length: np.ndarray
+    presence: np.ndarray
+    stiffness: np.ndarray
+    rest_length: np.ndarray
+    energy_weight: np.ndarray
+    node_free: np.ndarray
+    max_offset: int
+    complete: bool
+
+    @property
+    def band_count(self) -> int:
+        return int(self.offset.size)
+
+    @property
+    def scratch_shape(self) -> tuple[int, int]:
+        """Shape of the float64 scratch banded_symplectic_step needs (structure of arrays)."""
+        return (9, max(self.node_free.size, BLOCK_NODES))
+
+    def without_uniform(self) -> SpringBands:
+        """The same bands read through their per-slot arrays (to test one path against the
+        other)."""
+        return replace(self, uniform=np.zeros_like(self.uniform))
+
+
+_bands_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def spring_bands(model: Model) -> SpringBands:
+    """The model's bands, built once per model (a Model is immutable)."""
+    cached = _bands_cache.get(model)
+    if cached is None:
+        cached = _build_bands(model)
+        _bands_cache[model] = cached
+    return cached
+
+
+def _build_bands(model: Model) -> SpringBands:
+    lower = model.spring_node[:, 0].astype(np.int64)
+    spring_offset = model.spring_node[:, 1].astype(np.int64) - lower  # > 0: Model keeps i < j
+    offsets, inverse, counts = np.unique(spring_offset, return_inverse=True, return_counts=True)
+    bands = []
+    for index, offset in enumerate(offsets):
+        if counts[index] < MIN_BAND_SPRINGS:
+            continue
+        members = np.flatnonzero(inverse == index)
+        lo = int(lower[members].min())
+        length = int(lower[members].max()) - lo + 1
+        if counts[index] >= MIN_BAND_FILL * length:
+            bands.append((int(offset), lo, length, members))
+    lengths = [length for _, _, length, _ in bands]
+    slot_start = np.concatenate([[0], np.cumsum(lengths, dtype=np.int64)])
+    total = int(slot_start[-1])
+    presence = np.zeros(total)
+    stiffness = np.zeros(total)
+    rest_length = np.ones(total)
+    energy_weight = np.zeros(total)
+    free_ends = (~model.node_fixed[model.spring_node]).sum(axis=1)
+    uniform, band_stiffness, band_rest_length = [], [], []
+    for (_, lo, _, members), start in zip(bands, slot_start, strict=False):
+        slot = start + lower[members] - lo
+        k = model.spring_stiffness[members]
+        rest = model.spring_rest_length[members]
+        presence[slot] = 1.0
+        stiffness[slot] = k
+        rest_length[slot] = rest
+        energy_weight[slot] = 0.25 * free_ends[members] * k
+        uniform.append(
+            bool(
+                np.all(np.abs(k - k[0]) <= UNIFORM_TOLERANCE * k[0])
+                and np.all(np.abs(rest - rest[0]) <= UNIFORM_TOLERANCE * rest[0])
+            )
+        )
+        band_stiffness.append(float(k[0]))
+        band_rest_length.append(float(rest[0]))
+    offset_of = [offset for offset, _, _, _ in bands]
+    return SpringBands(
+        offset=np.array(offset_of, np.int64),
+        lo=np.array([lo for _, lo, _, _ in bands], np.int64),
+        length=np.array(lengths, np.int64),
+        slot_start=slot_start[:-1].copy(),
+        uniform=np.array(uniform, bool),
+        band_stiffness=np.array(band_stiffness, np.float64),
+        band_rest_length=np.array(band_rest_length, np.float64),
+        presence=presence,
+        stiffness=stiffness,
+        rest_length=rest_length,
+        energy_weight=energy_weight,
+        node_free=(~model.node_fixed).astype(np.float64),
+        max_offset=max(offset_of, default=0),
+        complete=sum(members.size for _, _, _, members in bands) == model.spring_count,
+    )
+
+
+def _make_band_loop(uniform: bool, direct: bool):
+    """The spring loop over ``count`` slots of one band from lower end ``base``, with
+    ``uniform`` and ``direct`` frozen into the code: as run-time branches inside the loop they
+    stopped LLVM from vectorising it (2.3× slower). Adds each spring's force to the lower end;
+    ``direct`` subtracts it from the upper end in the loop (the ends' ranges must not overlap),
+    otherwise leaves it in ``t*`` for ``_subtract_upper``. Returns the energy, J.
+
+    1/|r| is a single-precision estimate refined by two Newton steps in double precision
+    (relative error ~1e-16): a square root and a division kept the loop waiting on the divider.
+    """
+
+    def loop(
+        px, py, pz, fx, fy, fz, tx, ty, tz, node_free, presence, stiffness, rest_length,
+        energy_weight, band_stiffness, band_rest_length, base, o, slot, count,
+    ):  # fmt: skip
+        energy = 0.0
+        for u in range(count):
+            a = base + u
+            b = a + o
+            dx = px[b] - px[a]
+            dy = py[b] - py[a]
+            dz = pz[b] - pz[a]
+            squared = dx * dx + dy * dy + dz * dz
+            inverse = np.float64(np.float32(1.0) / np.sqrt(np.float32(squared)))
+            inverse = inverse * (1.5 - 0.5 * squared * inverse * inverse)
+            inverse = inverse * (1.5 - 0.5 * squared * inverse * inverse)
+            if uniform:
+                k = presence[slot + u] * band_stiffness
+                extension = squared * inverse - band_rest_length
+                weight = 0.25 * (node_free[a] + node_free[b]) * k
+            else:
+                k = stiffness[slot + u]
+                extension = squared * inverse - rest_length[slot + u]
+                weight = energy_weight[slot + u]
+            energy += weight * extension * extension
+            scale = k * extension * inverse
+            fx[a] += scale * dx
+            fy[a] += scale * dy
+            fz[a] += scale * dz
+            if direct:
+                fx[b] -= scale * dx
+                fy[b] -= scale * dy
+                fz[b] -= scale * dz
+            else:
+                tx[u] = scale * dx
+                ty[u] = scale * dy
+                tz[u] = scale * dz
+        return energy
+
+    return numba.njit(**_JIT)(loop)
+
+
+_loop_per_slot = _make_band_loop(uniform=False, direct=False)
+_loop_per_slot_direct = _make_band_loop(uniform=False, direct=True)
+_loop_uniform = _make_band_loop(uniform=True, direct=False)
+_loop_uniform_direct = _make_band_loop(uniform=True, direct=True)
+
+
+@numba.njit(**_JIT)
+def _subtract_upper(fx, fy, fz, tx, ty, tz, base, o, count):
+    for u in range(count):
+        b = base + u + o
+        fx[b] -= tx[u]
+        fy[b] -= ty[u]
+        fz[b] -= tz[u]
+
+
+@numba.njit(**_JIT)
+def banded_symplectic_step(
+    pos_in, vel_in, pos_out, vel_out, M, C, offset, lo, length, slot_start, uniform,
+    band_stiffness, band_rest_length, presence, stiffness, rest_length, energy_weight,
+    node_free, max_offset, scratch, block, dt,
+):  # fmt: skip
+    """One symplectic Euler step of every node of an elastic model whose springs are all in
+    bands, forces from ``pos_in`` (m) and ``vel_in`` (m/s): the physics and the energy of
+    tissue.integrators._whole_body_symplectic. Fixed nodes keep their position and velocity.
+
+    ``scratch``: SpringBands.scratch_shape float64 (positions, forces, per-block spring forces,
+    structure of arrays). Returns the energy, J, counted as the other kernels count it (half a
+    spring per free end, kinetic energy and contacts of free nodes). Indices are unsigned
+    because numba's wraparound of negative signed indices hid the contiguous accesses from LLVM.
+    """
+    node_count = pos_in.shape[0]
+    px = scratch[0]
+    py = scratch[1]
+    pz = scratch[2]
+    fx = scratch[3]
+    fy = scratch[4]
+    fz = scratch[5]
+    tx = scratch[6]
+    ty = scratch[7]
+    tz = scratch[8]
+    # The (N, 3) arrays are read flat with unsigned indices: indexing them [i, c] with an
+    # unsigned i was 3x slower (27 against 9 µs to copy 13.5k positions).
+    position_in = pos_in.reshape(-1)
+    velocity_in = vel_in.reshape(-1)
+    position_out = pos_out.reshape(-1)
+    velocity_out = vel_out.reshape(-1)
+    load = C.node_load.reshape(-1)
+    one = np.uint64(1)
+    two = np.uint64(2)
+    three = np.uint64(3)
+    energy = 0.0
+    kinetic = 0.0
+    ready = 0  # nodes [0, ready) are copied into p* and have f* zeroed
+    for first in range(0, node_count, block):
+        last = min(first + block, node_count)
+        needed = min(node_count, last + max_offset)
+        for i in range(np.uint64(ready), np.uint64(needed)):
+            j = three * i
+            px[i] = position_in[j]
+            py[i] = position_in[j + one]
+            pz[i] = position_in[j + two]
+            fx[i] = 0.0
+            fy[i] = 0.0
+            fz[i] = 0.0
+        ready = needed
+        for band in range(offset.size):
+            a0 = max(first, lo[band])
+            a1 = min(last, lo[band] + length[band])
+            if a1 <= a0:
+                continue
+            o = np.uint64(offset[band])
+            direct = offset[band] >= DIRECT_MIN_OFFSET
+            chunk = min(offset[band], a1 - a0) if direct else a1 - a0
+            for c0 in range(a0, a1, chunk):
+                base = np.uint64(c0)
+                slot = np.uint64(slot_start[band] + c0 - lo[band])
+                count = np.uint64(min(c0 + chunk, a1) - c0)
+                k = band_stiffness[band]
+                rest = band_rest_length[band]
+                # One call per variant: a variable holding either function made numba call
+                # through a function pointer (18 % slower).
+                if uniform[band] and direct:
+                    energy += _loop_uniform_direct(
+                        px, py, pz, fx, fy, fz, tx, ty, tz, node_free, presence, stiffness,
+                        rest_length, energy_weight, k, rest, base, o, slot, count,
+                    )  # fmt: skip
+                elif uniform[band]:
+                    energy += _loop_uniform(
+                        px, py, pz, fx, fy, fz, tx, ty, tz, node_free, presence, stiffness,
+                        rest_length, energy_weight, k, rest, base, o, slot, count,
+                    )  # fmt: skip
+                elif direct:
+                    energy += _loop_per_slot_direct(
+                        px, py, pz, fx, fy, fz, tx, ty, tz, node_free, presence, stiffness,
+                        rest_length, energy_weight, k, rest, base, o, slot, count,
+                    )  # fmt: skip
+                else:
+                    energy += _loop_per_slot(
+                        px, py, pz, fx, fy, fz, tx, ty, tz, node_free, presence, stiffness,
+                        rest_length, energy_weight, k, rest, base, o, slot, count,
+                    )  # fmt: skip
+                if not direct:
+                    _subtract_upper(fx, fy, fz, tx, ty, tz, base, o, count)
+        # Nodes [first, last) now hold every spring force: springs to lower nodes were added
+        # by earlier blocks, springs to higher ones by this block.
+        for slot_index in range(C.contact_node.size):
+            i = C.contact_node[slot_index]
+            if i < first or i >= last or C.node_contact[i] != slot_index or node_free[i] == 0.0:
+                continue
+            kc = C.contact_stiffness[slot_index]
+            cc = C.contact_damping[slot_index]
+            gx = C.contact_target[slot_index, 0] - px[i]
+            gy = C.contact_target[slot_index, 1] - py[i]
+            gz = C.contact_target[slot_index, 2] - pz[i]
+            qx = C.contact_force[slot_index, 0]
+            qy = C.contact_force[slot_index, 1]
+            qz = C.contact_force[slot_index, 2]
+            fx[i] += qx + kc * gx - cc * vel_in[i, 0]
+            fy[i] += qy + kc * gy - cc * vel_in[i, 1]
+            fz[i] += qz + kc * gz - cc * vel_in[i, 2]
+            energy += 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
+                qx * (px[i] - M.node_rest_position[i, 0])
+                + qy * (py[i] - M.node_rest_position[i, 1])
+                + qz * (pz[i] - M.node_rest_position[i, 2])
+            )
+        for i in range(np.uint64(first), np.uint64(last)):
+            j = three * i
+            d = M.node_damping[i]
+            h_inv_m = dt * M.node_inverse_mass[i]
+            vx = velocity_in[j] + h_inv_m * (fx[i] + load[j] - d * velocity_in[j])
+            vy = velocity_in[j + one] + h_inv_m * (fy[i] + load[j + one] - d * velocity_in[j + one])
+            vz = velocity_in[j + two] + h_inv_m * (fz[i] + load[j + two] - d * velocity_in[j + two])
+            moving = dt * node_free[i]
+            velocity_out[j] = vx
+            velocity_out[j + one] = vy
+            velocity_out[j + two] = vz
+            position_out[j] = px[i] + moving * vx
+            position_out[j + one] = py[i] + moving * vy
+            position_out[j + two] = pz[i] + moving * vz
+            kinetic += node_free[i] * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
+    return energy + 0.5 * kinetic
