@@ -63,7 +63,7 @@ class BenchUser:
     async def run(self, stop: asyncio.Event, ready: asyncio.Event) -> None:
         async with websockets.connect(self.url, max_size=None, ping_interval=None) as ws:
             join = {"type": "join", "seq": 1, "room": self.room["room"], "role": "trainee",
-                    "protocol": 1, "client": self.name,
+                    "protocol": wire.PROTOCOL_VERSION, "client": self.name,
                     "credentials": self.room["credentials"]["trainee"]}  # fmt: skip
             await ws.send(json.dumps(join))
             welcome = wire.decode_binary(await ws.recv())

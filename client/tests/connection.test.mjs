@@ -1,7 +1,7 @@
 // Connection: join first, pings, acks, reconnect and resume, final closes (SPEC §1.5, §9.2).
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
-import { decodeControl, encodeControl, encodeSnapshot, encodeWelcome } from '../../protocol/js/wire/index.js';
+import { PROTOCOL_VERSION, decodeControl, encodeControl, encodeSnapshot, encodeWelcome } from '../../protocol/js/wire/index.js';
 import { Connection } from '../src/net/connection.js';
 import { grid, welcomeMessage } from './fixtures.mjs';
 
@@ -64,24 +64,26 @@ test('joins first, then pings, and acks frames', async () => {
   c.close();
 });
 
-test('reconnects by itself after a drop and joins again with the same name', async () => {
+test('reconnects by itself after a drop and joins again with its resume token', async () => {
   const c = open();
   await tick();
-  FakeSocket.all[0].serverSends(encodeWelcome(welcomeMessage(), rest, triangle));
+  assert.equal(FakeSocket.all[0].sent[0].resume_token, undefined); // a first join has none
+  FakeSocket.all[0].serverSends(encodeWelcome(welcomeMessage({ resume_token: 'T0ken-of-the-1st-join' }), rest, triangle));
   FakeSocket.all[0].serverCloses(1006);
   assert.equal(c.state, 'reconnecting');
   await new Promise((r) => setTimeout(r, 300));
   assert.equal(FakeSocket.all.length, 2);
   assert.equal(FakeSocket.all[1].sent[0].type, 'join');
   assert.equal(FakeSocket.all[1].sent[0].client, 'Bo');
+  assert.equal(FakeSocket.all[1].sent[0].resume_token, 'T0ken-of-the-1st-join');
   FakeSocket.all[1].serverSends(encodeWelcome(welcomeMessage(), rest, triangle));
   assert.equal(c.state, 'live');
   assert.equal(c.connects, 2);
   c.close();
 });
 
-test('does not reconnect after removed or unauthorised', async () => {
-  for (const code of [4003, 4004]) {
+test('does not reconnect after removed, unauthorised or replaced', async () => {
+  for (const code of [4003, 4004, 4011]) {
     const c = open();
     await tick();
     FakeSocket.all[0].serverCloses(code, 'no');
@@ -97,7 +99,7 @@ test('a state frame that does not decode closes with 4000 (and reconnects)', asy
   c.on('protocol_error', (e) => errors.push(e.code));
   await tick();
   FakeSocket.all[0].serverSends(encodeWelcome(welcomeMessage(), rest, triangle));
-  FakeSocket.all[0].serverSends(new Uint8Array([0x53, 0x52, 1, 2, 0, 0, 0, 0]));
+  FakeSocket.all[0].serverSends(new Uint8Array([0x53, 0x52, PROTOCOL_VERSION, 2, 0, 0, 0, 0]));
   assert.deepEqual(errors, ['truncated']);
   assert.equal(FakeSocket.all[0].closed.code, 4000);
   c.close();

@@ -1,3 +1,5 @@
+import { PROTOCOL_VERSION } from '../../protocol/js/wire/index.js';
+
 // Small test models: a flat grid of nx × nz nodes (y = 0) with two triangles per cell, CCW from +y.
 export function grid(nx, nz, h = 0.01) {
   const rest = new Float32Array(nx * nz * 3);
@@ -17,7 +19,8 @@ export const SETTINGS = {
 
 export function welcomeMessage(overrides = {}) {
   return {
-    type: 'welcome', seq: 1, client_id: 3, room: 'r1', role: 'trainee', protocol: 1, tick: 0,
-    settings: SETTINGS, users: [{ user: 1, name: 'Ana', role: 'trainee' }], ...overrides,
+    type: 'welcome', seq: 1, client_id: 3, room: 'r1', role: 'trainee', protocol: PROTOCOL_VERSION, tick: 0,
+    settings: SETTINGS, users: [{ user: 1, name: 'Ana', role: 'trainee' }], resume_token: 'q3V9-aZ_0kLm8xYt2WcR7e',
+    ...overrides,
   };
 }

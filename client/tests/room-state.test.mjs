@@ -35,14 +35,19 @@ test('grabs, locks and forces follow the events', () => {
 
 test('a refused grab says who holds the node', () => {
   const r = room();
+  r.handle({ type: 'grab_refused', user: 3, seq: 7, code: 'node_locked', holder: 1 });
+  assert.equal(r.lastRefusal.holder, 1);
+  assert.equal(r.refusalText(), 'grab refused: held by Ana');
+  assert.match(r.events.at(-1).text, /held by Ana/);
+  r.handle({ type: 'grab_refused', user: 3, seq: 8, code: 'frozen' });
+  assert.equal(r.refusalText(), 'grab refused: frozen');
+});
+
+test('without a holder, a refusal falls back to the lock it knows', () => {
+  const r = room();
   r.handle({ type: 'grab_granted', user: 1, seq: 4, node: 42, tick: 10 });
   r.handle({ type: 'grab_refused', user: 3, seq: 7, code: 'node_locked' });
   assert.equal(r.refusalText(42), 'grab refused: held by Ana');
-  r.handle({ type: 'error', seq: 7, code: 'node_locked', message: 'node 42 is held by user 1 (Ana)' });
-  assert.equal(r.lastRefusal.holder, 1);
-  assert.equal(r.refusalText(), 'grab refused: held by Ana');
-  r.handle({ type: 'grab_refused', user: 3, seq: 8, code: 'frozen' });
-  assert.equal(r.refusalText(), 'grab refused: frozen');
 });
 
 test('others refused are logged, not mine', () => {

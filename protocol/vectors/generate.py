@@ -35,10 +35,13 @@ SETTINGS = (
 CONTROL = [
     ("join", "SPEC §6.1, every field",
      '{"type":"join","seq":1,"room":"liver-1","role":"trainee","credentials":"token-abc",'
-     '"protocol":1,"client":"Ann"}', "client"),
+     '"protocol":2,"client":"Ann"}', "client"),
     ("join-unicode", "SPEC §4.1: UTF-8 as is, only quote and backslash and controls escaped",
      '{"type":"join","seq":2,"room":"a.b_C-9","role":"observer","credentials":"p\\"w\\\\d\\n",'
-     '"protocol":1,"client":"Zoë 外科"}', "client"),
+     '"protocol":2,"client":"Zoë 外科"}', "client"),
+    ("join-resume", "SPEC §6.1, §7.1: rejoin as the identity of a welcome's resume_token",
+     '{"type":"join","seq":3,"room":"liver-1","role":"trainee","credentials":"token-abc",'
+     '"protocol":2,"client":"Ann","resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}', "client"),
     ("grab-node", "SPEC §6.2, a node", '{"type":"grab","seq":3,"node":4321}', "client"),
     ("grab-surface", "SPEC §6.2, a surface hit",
      '{"type":"grab","seq":4,"triangle":17,"barycentric":[0.25,0.25,0.5]}', "client"),
@@ -66,7 +69,7 @@ CONTROL = [
      "server"),
     ("error-version", "SPEC §2: the answer to a join of another version",
      '{"type":"error","seq":1,"code":"unsupported_version","message":"",'
-     '"supported_versions":[1]}', "server"),
+     '"supported_versions":[2]}', "server"),
     ("error-no-seq", "SPEC §7.3: seq null when the request's seq was unreadable",
      '{"type":"error","seq":null,"code":"bad_json","message":"not JSON"}', "server"),
     ("user_joined", "SPEC §7.5", '{"type":"user_joined","user":2,"name":"Bo","role":"instructor"}',
@@ -76,6 +79,8 @@ CONTROL = [
      '{"type":"grab_granted","user":1,"seq":3,"node":4321,"tick":1200}', "server"),
     ("grab_refused", "SPEC §7.6", '{"type":"grab_refused","user":1,"seq":4,"code":"node_locked"}',
      "server"),
+    ("grab_refused-holder", "SPEC §7.6: node_locked names the user who holds the lock",
+     '{"type":"grab_refused","user":1,"seq":4,"code":"node_locked","holder":2}', "server"),
     ("grab_ended", "SPEC §7.6", '{"type":"grab_ended","user":1,"reason":"expired","tick":5000}',
      "server"),
     ("lock", "SPEC §7.7", '{"type":"lock","user":1,"held":true,"nodes":[4321,4322]}', "server"),
@@ -128,23 +133,29 @@ CONTROL_INVALID = [
     ("unknown-field", "SPEC §5.2 step 4", '{"type":"release","seq":2,"force":1}', None,
      "unknown_field", 2),
     ("join-bad-role", "SPEC §6.1",
-     '{"type":"join","seq":7,"room":"r","role":"surgeon","credentials":"","protocol":1,'
+     '{"type":"join","seq":7,"room":"r","role":"surgeon","credentials":"","protocol":2,'
      '"client":"A"}', "client", "bad_value", 7),
     ("join-bad-room", "SPEC §6.1: room pattern",
-     '{"type":"join","seq":7,"room":"a b","role":"trainee","credentials":"","protocol":1,'
+     '{"type":"join","seq":7,"room":"a b","role":"trainee","credentials":"","protocol":2,'
      '"client":"A"}', "client", "bad_value", 7),
     ("join-missing-client", "SPEC §6.1",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":1}',
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2}',
      "client", "missing_field", 7),
     ("join-name-control", "SPEC §6.1: no control characters in a name",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":1,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
      '"client":"A\\u0007"}', "client", "bad_value", 7),
     ("join-name-too-long", "SPEC §6.1: name ≤ 64 UTF-8 bytes (22 * 3 = 66)",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":1,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
      '"client":"' + "外" * 22 + '"}', "client", "bad_value", 7),
     ("join-lone-surrogate", "SPEC §5.1: strings must be well-formed Unicode",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":1,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
      '"client":"\\ud800"}', "client", "bad_value", 7),
+    ("join-resume-token-short", "SPEC §6.1: resume_token is 16..64 of [A-Za-z0-9_-]",
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
+     '"client":"A","resume_token":"abc"}', "client", "bad_value", 7),
+    ("join-resume-token-null", "SPEC §5.1: optional is not nullable",
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
+     '"client":"A","resume_token":null}', "client", "bad_type", 7),
     ("join-protocol-zero", "SPEC §2", '{"type":"join","seq":7,"room":"r","role":"trainee",'
      '"credentials":"","protocol":0,"client":"A"}', "client", "bad_value", 7),
     ("grab-both", "SPEC §6.2: exactly one target",
@@ -189,7 +200,9 @@ CONTROL_INVALID = [
 ]  # fmt: skip
 
 
-def pack_common(kind: int, flags: int = 0, version: int = 1, magic: bytes = b"SR") -> bytes:
+def pack_common(
+    kind: int, flags: int = 0, version: int = CODES["protocol_version"], magic: bytes = b"SR"
+) -> bytes:
     """SPEC §8.1."""
     return struct.pack("<2sBBHH", magic, version, kind, flags, 0)
 
@@ -255,8 +268,9 @@ def welcome_frame(message_text: str, rest, triangles) -> tuple[bytes, dict]:
 
 
 WELCOME_TEXT = (
-    '{"type":"welcome","seq":1,"client_id":7,"room":"liver-1","role":"trainee","protocol":1,'
-    f'"tick":1200,"settings":{SETTINGS},"users":[{{"user":2,"name":"Bo","role":"instructor"}}]}}'
+    '{"type":"welcome","seq":1,"client_id":7,"room":"liver-1","role":"trainee","protocol":2,'
+    f'"tick":1200,"settings":{SETTINGS},"users":[{{"user":2,"name":"Bo","role":"instructor"}}],'
+    '"resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}'
 )
 REST = [[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
 TRIS = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]
@@ -313,7 +327,9 @@ def binary_vectors() -> tuple[list[dict], list[dict]]:
         ("empty", "SPEC §8.5 step 2", b"", "truncated"),
         ("seven-bytes", "SPEC §8.5 step 2: shorter than the common header", delta[:7], "truncated"),
         ("bad-magic", "SPEC §8.1", b"XR" + delta[2:], "bad_magic"),
-        ("version-2", "SPEC §2: unknown version", patch(delta, 2, "<B", 2), "unsupported_version"),
+        ("version-1", "SPEC §2: a version no longer supported", patch(delta, 2, "<B", 1),
+         "unsupported_version"),
+        ("version-3", "SPEC §2: unknown version", patch(delta, 2, "<B", 3), "unsupported_version"),
         ("version-0", "SPEC §2", patch(delta, 2, "<B", 0), "unsupported_version"),
         ("kind-9", "SPEC §8.1", patch(delta, 3, "<B", 9), "bad_kind"),
         ("unknown-flag", "SPEC §8.1", patch(delta, 4, "<H", 0x0102), "bad_header"),

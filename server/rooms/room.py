@@ -23,11 +23,13 @@ before any frame of that tick.
 from __future__ import annotations
 
 import asyncio
+import hmac
 import logging
+import secrets
 import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -47,6 +49,9 @@ from .sources import RoomSource
 from .stats import RoomStats
 
 log = logging.getLogger("softroom.rooms")
+
+#: Random bytes in a resume token (SPEC §6.1): 32 URL-safe characters.
+RESUME_TOKEN_BYTES = 24
 
 #: Requests each role may send besides ping and ack (SPEC §6).
 TRAINEE_REQUESTS = frozenset({"grab", "drag", "push", "release"})
@@ -82,6 +87,8 @@ class RoomUser:
     client: Client | None
     grab: Grab | None = None
     dropped_at: float | None = None
+    #: The secret a reconnecting client shows to take this identity back (SPEC §6.1).
+    resume_token: str = field(default_factory=lambda: secrets.token_urlsafe(RESUME_TOKEN_BYTES))
 
 
 def adaptive_policy(depth: int) -> AdaptiveDepth:
@@ -210,6 +217,12 @@ class Room:
             raise JoinError("unauthorised", "wrong credentials for this room and role",
                               "unauthorised")  # fmt: skip
         user = self._resumable(join)
+        if user is not None and user.client is not None:
+            # The new connection takes the identity, and its grab if any; the old one's leave,
+            # queued when its socket closes, finds another client on the user and does nothing.
+            old = user.client
+            old.close("replaced", "this identity joined again on another connection")
+            self.stats.closes[old.closed.code] += 1
         if user is None:
             connected = len(self.users)
             if connected >= self.config.max_users:
@@ -229,13 +242,14 @@ class Room:
             protocol=join.protocol, tick=self.latest.tick, settings=self.settings(),
             users=[wire.User(user=u.user, name=u.name, role=u.role)
                    for u in self.users.values() if u.user != user.user],
+            resume_token=user.resume_token,
         )  # fmt: skip
         client.send_frame(wire.encode_welcome(welcome, self._rest32, self._triangles), state=False)
         client.send_frame(client.send_state.snapshot(self.latest))
         for lease in self.leases.leases.values():  # the locks in force (SPEC §7.7)
             self._send_lock(lease.user, True, lease.nodes, [client])
-        for other in self.users.values():  # and the grabs in force, so a late joiner sees them
-            if other.grab is not None and other.user != user.user:
+        for other in self.users.values():  # the grabs in force (a resumed user's own too)
+            if other.grab is not None:
                 client.send_message(
                     wire.GrabGranted(
                         user=other.user, seq=other.grab.seq, node=other.grab.node, tick=self.tick
@@ -244,10 +258,14 @@ class Room:
         return client
 
     def _resumable(self, join: wire.Join) -> RoomUser | None:
-        """A dropped user of the same name and role within the grace period (issue 5: resume)."""
+        """The user whose resume token the join shows, of the same role (SPEC §6.1): dropped
+        and within its grace period, or still connected (a reconnect before the server saw the
+        old socket die). A name alone never resumes: anyone may choose any name."""
+        if join.resume_token is None:
+            return None
+        shown = join.resume_token.encode()
         for user in self.users.values():
-            dropped = user.client is None and user.dropped_at is not None
-            if dropped and user.name == join.client and user.role == join.role:
+            if hmac.compare_digest(user.resume_token.encode(), shown) and user.role == join.role:
                 return user
         return None
 
@@ -328,7 +346,9 @@ class Room:
             return
         holder = self.leases.conflict(user.user, node)
         if holder is not None:
-            self._broadcast(wire.GrabRefused(user=user.user, seq=msg.seq, code="node_locked"))
+            self._broadcast(
+                wire.GrabRefused(user=user.user, seq=msg.seq, code="node_locked", holder=holder)
+            )
             other = self.users.get(holder)
             name = other.name if other else "?"
             self._error(user.client, msg.seq, "node_locked",
@@ -677,9 +697,7 @@ class Room:
         return {
             "room": self.id, "source": self.source.summary or {"name": self.source.name},
             "nodes": self.node_count, "triangles": self.triangle_count,
-            "settings": wire.to_dict(wire.Welcome(
-                seq=0, client_id=0, room=self.id, role="observer", protocol=1, tick=0,
-                settings=self.settings()))["settings"],
+            "settings": wire.object_to_dict(self.settings(), "settings"),
             "users": [{"user": u.user, "name": u.name, "role": u.role,
                        "connected": u.client is not None,
                        "grab_node": None if u.grab is None else u.grab.node}

@@ -102,7 +102,14 @@ def test_encode_refuses_the_welcome_as_text():
     with pytest.raises(wire.ProtocolError, match="unknown_type"):
         wire.encode_control(
             wire.Welcome(
-                seq=1, client_id=1, room="r", role="trainee", protocol=1, tick=0, settings=None
+                seq=1,
+                client_id=1,
+                room="r",
+                role="trainee",
+                protocol=2,
+                tick=0,
+                settings=None,
+                resume_token="q3V9-aZ_0kLm8xYt2WcR7e",
             )
         )
 

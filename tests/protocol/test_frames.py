@@ -30,10 +30,11 @@ WELCOME = wire.Welcome(
     client_id=3,
     room="r",
     role="trainee",
-    protocol=1,
+    protocol=wire.PROTOCOL_VERSION,
     tick=0,
     settings=SETTINGS,
     users=[wire.User(user=1, name="Bo", role="observer")],
+    resume_token="q3V9-aZ_0kLm8xYt2WcR7e",
 )
 
 

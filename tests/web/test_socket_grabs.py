@@ -47,6 +47,7 @@ async def test_a_locked_node_is_refused_naming_the_holder_and_freed_on_disconnec
     seq = await b.request("grab", node=node)
     refused = await a.wait_message("grab_refused", seq=seq)  # everyone sees it
     assert refused.code == "node_locked" and refused.user == b.welcome.client_id
+    assert refused.holder == a.welcome.client_id  # who holds it (SPEC §7.6)
     error = await b.wait_message("error", seq=seq)
     assert "alice" in error.message
     await a.close()

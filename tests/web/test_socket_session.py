@@ -3,7 +3,7 @@
 import numpy as np
 from wsclient import User, top_node
 
-CODES = {"unauthorised": 4003, "unsupported_version": 4001, "join_timeout": 4002}
+CODES = {"unauthorised": 4003, "unsupported_version": 4001, "join_timeout": 4002, "replaced": 4011}
 
 
 async def test_join_gets_welcome_then_snapshot_then_deltas(server):
@@ -32,10 +32,10 @@ async def test_wrong_credentials_are_refused_and_closed(server):
 
 async def test_unsupported_version_lists_the_supported_ones(server):
     room = await server.create_room()
-    user = await User(server, room).connect(protocol=2)
+    user = await User(server, room).connect(protocol=1)  # the version before resume tokens
     assert await user.wait_closed() == CODES["unsupported_version"]
     error = user.errors()[0]
-    assert error.code == "unsupported_version" and error.supported_versions == (1,)
+    assert error.code == "unsupported_version" and error.supported_versions == (2,)
 
 
 async def test_requests_before_join_are_not_joined_and_silence_times_out(server):
@@ -89,17 +89,68 @@ async def test_resume_keeps_the_identity_within_the_grace_period(server):
     room = await server.create_room()
     other = await User(server, room, name="other").connect()
     user = await User(server, room, name="alice").connect()
-    user_id = user.welcome.client_id
+    user_id, token = user.welcome.client_id, user.welcome.resume_token
+    assert token != other.welcome.resume_token
     user.ws.transport.abort()  # dropped, not closed
     await user.wait_closed()
     server_room = server.registry.get(room["room"])
     await other.wait(lambda: server_room.users[user_id].client is None)  # the server noticed
-    again = await User(server, room, name="alice").connect()
+    again = await User(server, room, name="alice").connect(resume_token=token)
     assert again.welcome.client_id == user_id
+    assert again.welcome.resume_token == token
     assert not [m for m in other.messages if m.type == "user_left"]
     await again.close()
     left = await other.wait_message("user_left", user=user_id)
     assert left.reason == "left"
+    await other.close()
+
+
+async def test_a_name_alone_does_not_take_a_dropped_identity(server):
+    room = await server.create_room()
+    other = await User(server, room, name="other").connect()
+    user = await User(server, room, name="alice").connect()
+    user_id = user.welcome.client_id
+    user.ws.transport.abort()
+    await user.wait_closed()
+    server_room = server.registry.get(room["room"])
+    await other.wait(lambda: server_room.users[user_id].client is None)
+    impostor = await User(server, room, name="alice").connect()
+    guess = await User(server, room, name="alice").connect(resume_token="A" * 32)
+    assert impostor.welcome.client_id != user_id and guess.welcome.client_id != user_id
+    assert server_room.users[user_id].client is None  # still waiting for its owner
+    for client in (impostor, guess, other):
+        await client.close()
+
+
+async def test_a_token_of_another_role_does_not_resume(server):
+    room = await server.create_room()
+    trainee = await User(server, room, name="ann").connect()
+    token = trainee.welcome.resume_token
+    observer = await User(server, room, name="ann", role="observer").connect(resume_token=token)
+    assert observer.welcome.client_id != trainee.welcome.client_id
+    await trainee.request("ping", time_s=1.0)
+    await trainee.wait_message("pong")  # the trainee's connection is untouched
+    await observer.close()
+    await trainee.close()
+
+
+async def test_resuming_a_live_identity_replaces_its_connection(server):
+    """A reconnect that arrives before the server saw the old socket die takes the identity,
+    and its grab: the old connection is closed with 4011 (so it does not reconnect)."""
+    room = await server.create_room()
+    other = await User(server, room, name="other").connect()
+    user = await User(server, room, name="alice").connect()
+    await user.request("grab", node=top_node())
+    await user.wait_message("grab_granted")
+    again = await User(server, room, name="alice").connect(resume_token=user.welcome.resume_token)
+    assert await user.wait_closed() == CODES["replaced"]
+    assert again.welcome.client_id == user.welcome.client_id
+    granted = await again.wait_message("grab_granted", user=again.welcome.client_id)
+    assert granted.node == top_node()
+    await again.request("drag", target_m=(again.rest[top_node()] + [0.0, 0.005, 0.0]).tolist())
+    await again.wait_message("force")  # the grab lives on under the new connection
+    assert not [m for m in other.messages if m.type == "user_left"]
+    await again.close()
     await other.close()
 
 

@@ -11,6 +11,8 @@ import pytest
 import websockets
 from wsclient import Server, User, top_node
 
+import wire
+
 
 @pytest.fixture
 async def server(settings):
@@ -31,8 +33,8 @@ async def _stalled_client(server, room) -> websockets.ClientConnection:
     ws = await websockets.connect(server.ws_url, sock=sock, max_queue=1, max_size=None,
                                   ping_interval=None)  # fmt: skip
     await ws.send(json.dumps({"type": "join", "seq": 1, "room": room["room"], "role": "trainee",
-                              "credentials": room["credentials"]["trainee"], "protocol": 1,
-                              "client": "stalled"}))  # fmt: skip
+                              "credentials": room["credentials"]["trainee"],
+                              "protocol": wire.PROTOCOL_VERSION, "client": "stalled"}))  # fmt: skip
     return ws, sock
 
 

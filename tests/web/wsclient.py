@@ -79,10 +79,11 @@ class User:
         if join:
             creds = self.room["credentials"][self.role] if credentials is None else credentials
             await self.send_json({"type": "join", "seq": 1, "room": self.room["room"],
-                                  "role": self.role, "credentials": creds, "protocol": 1,
-                                  "client": self.name, **fields})  # fmt: skip
+                                  "role": self.role, "credentials": creds,
+                                  "protocol": wire.PROTOCOL_VERSION, "client": self.name,
+                                  **fields})  # fmt: skip
         self.task = asyncio.create_task(self._read())
-        if join and credentials is None and not fields:
+        if join and credentials is None and set(fields) <= {"resume_token"}:  # a join that works
             await self.wait(lambda: self.position is not None)
         return self
 

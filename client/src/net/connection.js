@@ -2,13 +2,15 @@
 // by itself. It delivers decoded messages and frames to listeners and sends commands; it knows
 // nothing of the scene or the page.
 //
-// Resume: the server keeps a dropped user for `resume_grace_s` and takes it back when the same
-// name and role join again, so a reconnect is a plain join with the same name.
+// Resume (SPEC §6.1): the welcome carries a secret `resume_token`; a reconnect sends it in its
+// join, and the server gives the new connection the same identity (user id) while it keeps the
+// dropped user (`resume_grace_s`). The token lives only in this object: a new page is a new user.
 import { CLOSE_CODES, PROTOCOL_VERSION, decodeBinary, decodeControl, encodeControl } from '../../../protocol/js/wire/index.js';
 
 /** Close codes after which reconnecting cannot help (SPEC §9.2). */
 const FINAL = new Set([
   CLOSE_CODES.unsupported_version, CLOSE_CODES.unauthorised, CLOSE_CODES.removed, CLOSE_CODES.room_full,
+  CLOSE_CODES.replaced, // another connection resumed this identity: reconnecting would take it back
 ]);
 
 export const STATES = Object.freeze(['idle', 'connecting', 'joining', 'live', 'reconnecting', 'closed']);
@@ -30,6 +32,7 @@ export class Connection {
     this.attempt = 0;
     this.connects = 0; // welcomes received (1 + reconnects)
     this.closeInfo = null; // {code, reason} of the last close
+    this.resumeToken = null; // from the last welcome (SPEC §6.1)
     this.bytesIn = 0;
     this.framesIn = 0;
     this._pingTimer = null;
@@ -81,7 +84,10 @@ export class Connection {
     ws.onopen = () => {
       this._setState('joining');
       const { room, role, credentials, name } = this.options;
-      this._sendNow({ type: 'join', seq: this._nextSeq(), room, role, credentials, protocol: PROTOCOL_VERSION, client: name });
+      this._sendNow({
+        type: 'join', seq: this._nextSeq(), room, role, credentials, protocol: PROTOCOL_VERSION, client: name,
+        resume_token: this.resumeToken ?? undefined,
+      });
     };
     ws.onmessage = (event) => this._receive(event.data);
     ws.onclose = (event) => {
@@ -134,6 +140,7 @@ export class Connection {
       return;
     }
     if (frame.kind === 'welcome') {
+      this.resumeToken = frame.welcome.resume_token;
       this.attempt = 0;
       this.connects++;
       this._setState('live');

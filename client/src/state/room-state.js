@@ -87,10 +87,13 @@ export class RoomState {
         this.log(m.type, `${this.name(m.user)} grabbed node ${m.node}`);
         break;
       }
-      case 'grab_refused':
-        if (m.user === this.self) this.lastRefusal = { code: m.code, seq: m.seq, holder: null, message: m.code };
-        this.log(m.type, `${this.name(m.user)}'s grab refused: ${m.code}`);
+      case 'grab_refused': {
+        const holder = m.holder ?? null; // SPEC §7.6: node_locked names the lock's holder
+        if (m.user === this.self) this.lastRefusal = { code: m.code, seq: m.seq, holder, message: m.code };
+        const by = holder !== null ? ` (held by ${this.name(holder)})` : '';
+        this.log(m.type, `${this.name(m.user)}'s grab refused: ${m.code}${by}`);
         break;
+      }
       case 'grab_ended': {
         const u = this.users.get(m.user);
         if (u) {
@@ -125,8 +128,6 @@ export class RoomState {
       case 'error':
         if (m.code === 'node_locked' && this.lastRefusal && this.lastRefusal.seq === m.seq) {
           this.lastRefusal.message = m.message;
-          const held = /held by user (\d+)/.exec(m.message);
-          if (held) this.lastRefusal.holder = Number(held[1]);
         }
         this.log(m.type, `${m.code}: ${m.message}`);
         break;

@@ -8,7 +8,7 @@ Text frames (SPEC §4–7): :func:`encode_control` / :func:`decode_control` with
 """
 
 from .codes import CLOSE_CODES, ERRORS, LIMITS, PROTOCOL_VERSION, SUPPORTED_VERSIONS
-from .control import decode_control, encode_control, from_dict, to_dict
+from .control import decode_control, encode_control, from_dict, object_to_dict, to_dict
 from .errors import ProtocolError
 from .frames import (
     Box,
@@ -40,5 +40,6 @@ __all__ = [
     "encode_snapshot",
     "encode_welcome",
     "from_dict",
+    "object_to_dict",
     "to_dict",
 ]

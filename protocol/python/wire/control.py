@@ -102,6 +102,11 @@ def to_dict(message: Message) -> dict[str, Any]:
     return {"type": message.type, **_object_dict(message, message_fields(message.type))}
 
 
+def object_to_dict(obj: Any, object_name: str) -> dict[str, Any]:
+    """An object of the ``objects`` table (``settings``, ``material``...) as JSON-ready values."""
+    return _object_dict(obj, OBJECTS[object_name])
+
+
 def from_dict(type_name: str, values: dict[str, Any]) -> Message:
     """The dataclass of checked values (as :func:`check_message` returns them)."""
     body = _object_args(values, message_fields(type_name))

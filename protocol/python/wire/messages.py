@@ -82,6 +82,7 @@ class Join(Message):
     credentials: str
     protocol: int
     client: str
+    resume_token: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -217,6 +218,7 @@ class Welcome(Message):
     tick: int
     settings: Settings
     users: list[User] = field(default_factory=list)
+    resume_token: str
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -278,6 +280,7 @@ class GrabRefused(Message):
     user: int
     seq: int
     code: str
+    holder: int | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
