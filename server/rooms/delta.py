@@ -29,6 +29,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 import wire
@@ -47,6 +48,8 @@ class Shared:
         held: (N, 3) float32, what a client holds after applying ``value`` for a node.
         box: the quantisation box, or None for the full form.
         serial: this share's number, 1, 2, ... (see Quantiser.changed_since).
+        quantised: (N, 3) uint16, ``value`` on ``box``'s grid (SPEC §8.4), or None without a
+            box: quantised once per share, not once per client.
     """
 
     tick: int
@@ -56,6 +59,7 @@ class Shared:
     held: np.ndarray
     box: wire.Box | None
     serial: int = 0
+    quantised: np.ndarray | None = None
 
 
 class Quantiser:
@@ -93,6 +97,9 @@ class Quantiser:
                 value_hat = (self._min + q * self._step).astype(np.float32)
         if box is None:
             value_hat = value
+            quantised = None
+        else:
+            quantised = q.astype(np.uint16)
         held = self.rest32 + value_hat  # what StateFrame.apply_to computes, in float32
         self._serial += 1
         changed = None
@@ -100,7 +107,7 @@ class Quantiser:
             changed = np.flatnonzero(np.any(held != self._previous_held, axis=1))
         self._changes.append((self._serial, changed))
         self._previous_held = held
-        return Shared(tick, time_s, position, value, held, box, self._serial)
+        return Shared(tick, time_s, position, value, held, box, self._serial, quantised)
 
     def changed_since(self, serial: int) -> np.ndarray | None:
         """Nodes whose held value changed in the shares after ``serial``, or None if unknown
@@ -170,21 +177,24 @@ class SendState:
         if self._touched_dirty:
             self._recompute_touched()
         # Compared on what the client would hold: a node at rest is never resent for rounding.
+        # The frame carries the nodes that moved and those of the frames after its base, so
+        # the moved ones join the touched set and the frame carries that whole set.
         if changed is None:
-            moved = np.abs(shared.held - self.held).max(axis=1) > self.threshold
-        else:
-            moved = np.zeros(self.node_count, dtype=bool)
-            difference = np.abs(shared.held[changed] - self.held[changed]).max(axis=1, initial=0)
-            moved[changed[difference > self.threshold]] = True
+            changed = np.arange(self.node_count)
+        _touch_moved(changed, shared.held, self.held, self._touched, self.threshold)
         self.last_serial = shared.serial
-        index = np.flatnonzero(moved | self._touched).astype(np.uint32)
+        index = np.flatnonzero(self._touched).astype(np.uint32)
         base = self.base_seq
         self.frame_seq += 1
         self.held[index] = shared.held[index]
-        self._touched[index] = True
         self._sent.append((self.frame_seq, index, time.monotonic()))
         if len(self._sent) > self.max_history:  # a client that never acks: keep the union only
             self._dropped_upto = self._sent.popleft()[0]
+        if shared.quantised is not None:
+            return wire.encode_quantised_delta(
+                self.frame_seq, base, shared.tick, shared.time_s, index, shared.quantised[index],
+                node_total=self.node_count, box=shared.box, displacement=True,
+            )  # fmt: skip
         return wire.encode_delta(
             self.frame_seq, base, shared.tick, shared.time_s, index, shared.value[index],
             node_total=self.node_count, box=shared.box, displacement=True,
@@ -212,3 +222,17 @@ class SendState:
         for seq, index, _ in self._sent:
             if seq > self.base_seq and index is not None:
                 self._touched[index] = True
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _touch_moved(changed, shared_held, held, touched, threshold):
+    """Mark in ``touched`` each node of ``changed`` whose shared value (N, 3) float32 differs
+    from what the client holds by more than ``threshold`` (m) on some axis. One pass, where the
+    numpy form (gather, subtract, max, compare, scatter) took ~0.2 ms per client per send for
+    3,500 changed nodes, most of a delta's cost (10 users, 30×15×30 box)."""
+    for i in range(changed.size):
+        node = changed[i]
+        for axis in range(3):
+            if abs(shared_held[node, axis] - held[node, axis]) > threshold:
+                touched[node] = True
+                break

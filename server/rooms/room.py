@@ -563,6 +563,17 @@ class Room:
         return self.quantiser.shared(tick, self.sim.state.time, self.sim.state.node_position)
 
     async def _run(self) -> None:
+        """The room loop: at each cycle boundary, apply requests, start the cycle's physics in
+        the worker thread, and do the sends that are due while it runs.
+
+        Sends overlap the physics (the numba step runs without the GIL) instead of following
+        it: measured with 10 users on the 30×15×30 box (bench/server_bench.py), a cycle's
+        physics took 2.1 ms of its 4 and encoding 10 deltas another 1–3 ms, so in series the
+        cycles overran and the room kept 78 % of its physics rate. A send uses the positions
+        shared at the boundary (the state the cycle starts from, the freshest there is), and
+        the worker quantises (``share``) only in a cycle with no send in it, so the quantiser
+        has one writer at a time.
+        """
         loop = asyncio.get_running_loop()
         config = self.config
         cycle_s, send_s, stats_s = 1 / config.cycle_hz, 1 / config.send_hz, 1 / config.stats_hz
@@ -574,12 +585,25 @@ class Room:
                 now = time.monotonic()
                 self._apply_requests(now)
                 self._expire(now)
+                sending = now >= next_send
+                if sending and self.latest.tick != self.tick:
+                    # Frozen, or the last cycle did not quantise: the engine is idle here.
+                    self.latest = self._share()
+                advancing = None
                 if not self.frozen:
                     contacts = [(u.user, u.grab.contact) for u in self.users.values() if u.grab]
-                    share = time.monotonic() + cycle_s >= next_send
-                    report, shared, forces, compute_s = await loop.run_in_executor(
+                    share = not sending and now + cycle_s >= next_send
+                    advancing = loop.run_in_executor(
                         self._executor, self._advance, duration, contacts, share
                     )
+                if sending:
+                    self._send_states(now)
+                    next_send = max(next_send + send_s, now + send_s / 2)
+                if now >= next_stats:
+                    self._send_stats(now)
+                    next_stats = max(next_stats + stats_s, now)
+                if advancing is not None:
+                    report, shared, forces, compute_s = await advancing
                     self.tick += config.ticks_per_cycle
                     if shared is not None:
                         self.latest = shared
@@ -588,13 +612,6 @@ class Room:
                         if self.users.get(u) and self.users[u].grab
                     }  # fmt: skip
                     self.stats.record_cycle(time.monotonic(), compute_s, duration, report)
-                now = time.monotonic()
-                if now >= next_send:
-                    self._send_states(now)
-                    next_send = max(next_send + send_s, now + send_s / 2)
-                if now >= next_stats:
-                    self._send_stats(now)
-                    next_stats = max(next_stats + stats_s, now)
             except asyncio.CancelledError:
                 raise
             except Exception:
@@ -610,11 +627,9 @@ class Room:
             await asyncio.sleep(max(delay, 0.0))
 
     def _send_states(self, now: float) -> None:
+        """Send each client its delta from ``latest`` (the engine may be running: this reads
+        only the shared copy, and the quantiser, which the worker leaves alone this cycle)."""
         self.send_count += 1
-        if self.latest.tick != self.tick:
-            # Frozen, or the last cycle did not quantise: the engine is idle here (the loop is
-            # between cycles), so reading its state is safe.
-            self.latest = self._share()
         shared = self.last_sent = self.latest
         clients = self._clients()
         for client in clients:

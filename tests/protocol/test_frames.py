@@ -91,6 +91,21 @@ def test_quantised_error_is_within_the_stated_bound(delta):
     assert (error <= bound).all()
 
 
+@settings(max_examples=60, deadline=None)
+@given(deltas())
+def test_a_delta_quantised_beforehand_is_the_same_bytes(delta):
+    node_total, index, position = delta
+    box = wire.Box.around(np.vstack([position, np.zeros((1, 3))]), margin_m=0.01)
+    step = np.asarray(box.step, np.float32).astype(np.float64)
+    minimum = np.asarray(box.minimum, np.float32).astype(np.float64)
+    quantised = np.floor((position.astype(np.float64) - minimum) / step + 0.5).astype(np.uint16)
+    expected = wire.encode_delta(3, 1, 9, 0.5, index, position, node_total=node_total, box=box)
+    got = wire.encode_quantised_delta(
+        3, 1, 9, 0.5, index, quantised, node_total=node_total, box=box
+    )
+    assert got == expected
+
+
 def test_snapshot_round_trip_and_views():
     position = np.random.default_rng(1).normal(size=(13500, 3)).astype(np.float32)
     frame = wire.decode_binary(wire.encode_snapshot(1, 10, 0.01, position))
@@ -175,6 +190,38 @@ def test_welcome_round_trip():
         ),
         (lambda: wire.encode_snapshot(1, 2**32, 0.0, np.ones((2, 3))), "bad_value"),
         (lambda: wire.encode_welcome(WELCOME, np.zeros((2, 3)), [[0, 1, 2]]), "index_out_of_range"),
+        (
+            lambda: wire.encode_quantised_delta(
+                2, 1, 0, 0.0, [1], np.zeros((1, 3)), node_total=5, box=wire.Box((0,) * 3, (1,) * 3)
+            ),
+            "bad_count",  # float values: not quantised
+        ),
+        (
+            lambda: wire.encode_quantised_delta(
+                2,
+                1,
+                0,
+                0.0,
+                [1, 2],
+                np.zeros((1, 3), np.uint16),
+                node_total=5,
+                box=wire.Box((0,) * 3, (1,) * 3),
+            ),
+            "bad_count",
+        ),
+        (
+            lambda: wire.encode_quantised_delta(
+                2,
+                1,
+                0,
+                0.0,
+                [7],
+                np.zeros((1, 3), np.uint16),
+                node_total=5,
+                box=wire.Box((0,) * 3, (1,) * 3),
+            ),
+            "index_out_of_range",
+        ),
     ],
 )
 def test_encoders_check_their_input(call, code):

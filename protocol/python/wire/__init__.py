@@ -16,6 +16,7 @@ from .frames import (
     WelcomeFrame,
     decode_binary,
     encode_delta,
+    encode_quantised_delta,
     encode_snapshot,
     encode_welcome,
 )
@@ -37,6 +38,7 @@ __all__ = [
     "decode_control",
     "encode_control",
     "encode_delta",
+    "encode_quantised_delta",
     "encode_snapshot",
     "encode_welcome",
     "from_dict",

@@ -162,6 +162,39 @@ def encode_delta(
     )  # fmt: skip
 
 
+def encode_quantised_delta(
+    frame_seq: int,
+    base_seq: int,
+    tick: int,
+    time_s: float,
+    node_index: np.ndarray,
+    node_quantised: np.ndarray,
+    *,
+    node_total: int,
+    box: Box,
+    displacement: bool = False,
+) -> bytes:
+    """As :func:`encode_delta` with the positions already quantised on ``box`` (SPEC §8.4):
+    (k, 3) uint16. The same bytes, for a sender that quantises a state once for many clients.
+    """
+    index = np.asarray(node_index)
+    if index.ndim != 1 or (index.size and not np.issubdtype(index.dtype, np.integer)):
+        raise ProtocolError("bad_count", f"expected (k,) integer indices, got {index.shape}")
+    quantised = np.asarray(node_quantised)
+    if quantised.dtype != np.uint16 or quantised.ndim != 2 or quantised.shape[1:] != (3,):
+        raise ProtocolError(
+            "bad_count", f"expected (k, 3) uint16 values, got {quantised.dtype} {quantised.shape}"
+        )
+    if len(quantised) != len(index):
+        raise ProtocolError("bad_count", f"{len(index)} indices but {len(quantised)} values")
+    if box is None:
+        raise ProtocolError("bad_value", "quantised values need their box")
+    return _encode_state(
+        FRAME_KINDS["delta"], frame_seq, base_seq, tick, time_s, node_total, index, quantised,
+        box, displacement, quantised=True,
+    )  # fmt: skip
+
+
 def encode_welcome(welcome: Welcome, rest_position: np.ndarray, triangle: np.ndarray) -> bytes:
     """The welcome frame: the message as JSON, rest geometry (N,3) m, surface (T,3) (SPEC §8.2)."""
     text = _dump(check_message("welcome", _to_dict(welcome))).encode("utf-8")
@@ -308,7 +341,9 @@ def _check_indices(index: np.ndarray, node_total: int) -> None:
 # State frames (SPEC §8.3).
 
 
-def _encode_state(kind, frame_seq, base_seq, tick, time_s, node_total, index, position, box, disp):
+def _encode_state(
+    kind, frame_seq, base_seq, tick, time_s, node_total, index, position, box, disp, quantised=False
+):
     frame_seq = _check_uint("frame_seq", frame_seq)
     base_seq = _check_uint("base_seq", base_seq)
     tick = _check_uint("tick", tick)
@@ -334,6 +369,9 @@ def _encode_state(kind, frame_seq, base_seq, tick, time_s, node_total, index, po
         _check_indices(index, node_total)
         block = index.astype("<u2" if flags & INDEX_U16 else "<u4").tobytes()
         parts += [block, bytes(_pad(length + len(block)))]
+    if quantised:
+        parts.append(position.astype("<u2", copy=False).tobytes())
+        return _limit_size(b"".join(parts))
     _check_finite(position, "node position")
     if box is None:
         parts.append(position.astype("<f4").tobytes())
