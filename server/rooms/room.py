@@ -563,16 +563,18 @@ class Room:
         return self.quantiser.shared(tick, self.sim.state.time, self.sim.state.node_position)
 
     async def _run(self) -> None:
-        """The room loop: at each cycle boundary, apply requests, start the cycle's physics in
-        the worker thread, and do the sends that are due while it runs.
+        """The room loop: at each cycle boundary, apply requests, then advance the physics in
+        the worker thread; sends go out as soon as the state they carry exists.
 
-        Sends overlap the physics (the numba step runs without the GIL) instead of following
-        it: measured with 10 users on the 30×15×30 box (bench/server_bench.py), a cycle's
-        physics took 2.1 ms of its 4 and encoding 10 deltas another 1–3 ms, so in series the
-        cycles overran and the room kept 78 % of its physics rate. A send uses the positions
-        shared at the boundary (the state the cycle starts from, the freshest there is), and
-        the worker quantises (``share``) only in a cycle with no send in it, so the quantiser
-        has one writer at a time.
+        A cycle whose end a send is due at quantises its final state (``share``) and, when
+        the cycle finished before the next boundary, sends it at once (the engine is idle).
+        A cycle that ran late leaves the send to the next boundary, where it runs while the
+        next cycle's physics does (the numba step runs without the GIL). Measured with 10
+        users on the 30×15×30 box (bench/server_bench.py): sending after the physics in every
+        case let the cycles overrun and the room kept 78 % of its physics rate; sending at the
+        next boundary in every case kept the rate but added a cycle (4 ms) to the latency.
+        The worker quantises only in a cycle with no send in flight, so the quantiser has one
+        writer at a time.
         """
         loop = asyncio.get_running_loop()
         config = self.config
@@ -587,7 +589,7 @@ class Room:
                 self._expire(now)
                 sending = now >= next_send
                 if sending and self.latest.tick != self.tick:
-                    # Frozen, or the last cycle did not quantise: the engine is idle here.
+                    # Frozen, or no cycle quantised for this send: the engine is idle here.
                     self.latest = self._share()
                 advancing = None
                 if not self.frozen:
@@ -596,7 +598,7 @@ class Room:
                     advancing = loop.run_in_executor(
                         self._executor, self._advance, duration, contacts, share
                     )
-                if sending:
+                if sending:  # while the physics runs
                     self._send_states(now)
                     next_send = max(next_send + send_s, now + send_s / 2)
                 if now >= next_stats:
@@ -612,6 +614,12 @@ class Room:
                         if self.users.get(u) and self.users[u].grab
                     }  # fmt: skip
                     self.stats.record_cycle(time.monotonic(), compute_s, duration, report)
+                    now = time.monotonic()
+                    if shared is not None and now < next_cycle + cycle_s:
+                        # On time (before the next boundary, which the send was due by): send
+                        # now, while the engine is idle.
+                        self._send_states(now)
+                        next_send = max(next_send + send_s, now + send_s / 2)
             except asyncio.CancelledError:
                 raise
             except Exception:
