@@ -143,7 +143,7 @@ def _fig6_depth(model, search, node: int, target, depth: int, repeats: int) -> l
     label = f"{_shape_name(PAPER_SHAPE)} n{neighbours}"
 
     def init():
-        sim = Simulation(model, depth=depth)
+        sim = Simulation(model, depth=depth, whole_body_fraction=None)
         sim.add_drag(node, target)
         return sim
 
@@ -152,7 +152,7 @@ def _fig6_depth(model, search, node: int, target, depth: int, repeats: int) -> l
     queue_s, queue_first = median_time(lambda: search.search(contact, contact_depth), 5 * repeats)
     nodes = search.search(contact, contact_depth).node_count
 
-    sim = Simulation(model, depth=depth, guard=False)
+    sim = Simulation(model, depth=depth, guard=False, whole_body_fraction=None)
     sim.add_drag(node, target)
     sim._refresh_topology()
     dt = sim.max_dt
@@ -162,14 +162,14 @@ def _fig6_depth(model, search, node: int, target, depth: int, repeats: int) -> l
     region_first = time.perf_counter() - start
     batch_s, _ = median_time(lambda: sim._run_batch(steps, dt), repeats)
 
-    ordered = Simulation(model, depth=depth, guard=False, ordered=True)
+    ordered = Simulation(model, depth=depth, guard=False, ordered=True, whole_body_fraction=None)
     ordered.add_drag(node, target)
     ordered._refresh_topology()
     ordered_dt = ordered.max_dt
     ordered._run_batch(1, ordered_dt)
     ordered_s, _ = median_time(lambda: ordered._run_batch(steps, ordered_dt), repeats)
 
-    guarded = Simulation(model, depth=depth)
+    guarded = Simulation(model, depth=depth, whole_body_fraction=None)
     guarded.add_drag(node, target)
     call_s, call_first = median_time(lambda: guarded.step(dt), 10 * repeats, warmup=5)
 

@@ -6,8 +6,8 @@ warm-up; rooms are created per step and closed after it), each stopped at its fi
 
 * ``users_per_room``: one room, trainees 1, 2, 3, 5, 10, 15, 20, 30, 40, 64 (64 is the protocol's
   ``max_users``, SPEC §3.3);
-* ``class_demo``: one room, 10 trainees and 0, 5, 10, 20, 54 observers (10 + 54 = 64: the
-  issue's 10 + 100 is over ``max_users`` and cannot join one room today);
+* ``class_demo``: one room, 10 trainees and 0, 10, 20, 50, 100 observers (the issue's class:
+  110 users, under the server's default ``max_users`` of 128);
 * ``rooms``: 5 trainees per room, 1, 2, 3, 5, 10, 15, 20, 25, 30 rooms.
 
 Clients offer permessage-deflate as browsers do (the server decides); ``compression=None``
@@ -24,6 +24,8 @@ machine's load average are in each step's row, so a busy client or a busy machin
 ``--soak-users``; ``--soak-only`` skips the ladders), sampling the server process's resident
 memory (``/proc/PID/status`` VmRSS) and open file descriptors (``/proc/PID/fd``) every 10 s,
 reported with least-squares slopes.
+
+``ladders`` (``--ladder NAME``, repeatable) runs only the ladders named.
 
 Writes ``DIR/capacity.json`` and ``DIR/capacity.png``.
 """
@@ -53,7 +55,7 @@ LADDERS = {
     "users_per_room": [
         dict(rooms=1, users=u, observers=0) for u in (1, 2, 3, 5, 10, 15, 20, 30, 40, 64)
     ],
-    "class_demo": [dict(rooms=1, users=10, observers=o) for o in (0, 5, 10, 20, 54)],
+    "class_demo": [dict(rooms=1, users=10, observers=o) for o in (0, 10, 20, 50, 100)],
     "rooms": [dict(rooms=r, users=5, observers=0) for r in (1, 2, 3, 5, 10, 15, 20, 25, 30)],
 }
 QUICK_LADDERS = {
@@ -163,11 +165,15 @@ def _pct(value) -> str:
 def run_capacity(
     out: str | Path, *, quick: bool = False, step_s: float | None = None, soak_s: float = 0.0,
     soak_rooms: int | None = None, soak_users: int | None = None, room: dict | None = None,
-    soak_only: bool = False, compression: str | None = "deflate",
+    soak_only: bool = False, compression: str | None = "deflate", ladders: list[str] | None = None,
 ) -> dict:  # fmt: skip
     """Start a server, climb the ladders, optionally soak; write capacity.json/.png."""
     step_s = step_s or (3.0 if quick else 8.0)
-    ladders = QUICK_LADDERS if quick else LADDERS
+    every = QUICK_LADDERS if quick else LADDERS
+    unknown = set(ladders or ()) - set(every)
+    if unknown:
+        raise ValueError(f"--ladder: expected one of {', '.join(every)}, got {sorted(unknown)}")
+    ladders = {name: steps for name, steps in every.items() if not ladders or name in ladders}
     room = room or DEFAULT_ROOM
     server = ServerProcess()
     results: dict = {}
@@ -242,6 +248,7 @@ def _capacity(results: dict) -> dict:
 
     demo = [r for r in results.get("class_demo", []) if r["holds"]]
     twenty = [r for r in results.get("rooms", []) if r["rooms"] == 20]
+    hundred = [r for r in results.get("class_demo", []) if r["observers_per_room"] == 100]
     first = {name: rows[0] for name, rows in results.items() if rows}
     return {
         "class_demo_trainees": first.get("class_demo", {}).get("users_per_room"),
@@ -249,7 +256,7 @@ def _capacity(results: dict) -> dict:
         "users_per_room": largest("users_per_room", "users_per_room"),
         "observers_beside_trainees": max((r["observers_per_room"] for r in demo), default=None),
         "rooms": largest("rooms", "rooms"),
-        "class_demo_10_plus_100": "not possible: max_users is 64 per room (SPEC §3.3)",
+        "class_demo_10_plus_100_holds": hundred[0]["holds"] if hundred else None,
         "rooms_20x5_holds": twenty[0]["holds"] if twenty else None,
     }
 
@@ -261,7 +268,7 @@ def _verdict(report: dict) -> str:
              f"{c['observers_beside_trainees']}",
              f"rooms of {c['rooms_trainees_per_room']} trainees that hold: {c['rooms']}",
              f"20 rooms x 5: {c['rooms_20x5_holds']}",
-             f"10 trainees + 100 observers: {c['class_demo_10_plus_100']}"]  # fmt: skip
+             f"10 trainees + 100 observers: {c['class_demo_10_plus_100_holds']}"]  # fmt: skip
     soak = report["soak"]
     if soak:
         lines.append(

@@ -165,8 +165,9 @@ def time_per_step(
     step dt (s, the engine's stable step), the active node count and the cost per simulated ms.
     """
     sim = Simulation(
-        model, depth=depth, method=method, ordered=ordered, integrator=integrator, guard=False
-    )
+        model, depth=depth, method=method, ordered=ordered, integrator=integrator, guard=False,
+        whole_body_fraction=None,  # the region's own cost at every depth, as the paper's Fig. 6
+    )  # fmt: skip
     sim.add_push(node, force)
     sim._refresh_topology()
     dt = sim.max_dt

@@ -52,7 +52,7 @@ from dataclasses import dataclass, replace
 import numba
 import numpy as np
 
-from .forces import _JIT
+from .forces import _JIT, kernel_model
 from .model import Model
 
 #: Smallest number of springs a constant offset must have to become a band.
@@ -386,3 +386,58 @@ def banded_symplectic_step(
             position_out[j + two] = pz[i] + moving * vz
             kinetic += node_free[i] * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
     return energy + 0.5 * kinetic
+
+
+@numba.njit(**_JIT)
+def banded_steps(
+    position, velocity, M, C, offset, lo, length, slot_start, uniform, band_stiffness,
+    band_rest_length, presence, stiffness, rest_length, energy_weight, node_free, max_offset,
+    scratch, block, dt, steps, energy_limit, energy_out,
+):  # fmt: skip
+    """``steps`` banded symplectic Euler steps of dt (s), in place on ``position`` (m) and
+    ``velocity`` (m/s) (safe: a block's nodes are read into scratch before they are written).
+    The contract of tissue.integrators.sweep_in_place: ``energy_out[s]`` is step s's energy,
+    J; returns the steps done before one's energy exceeded ``energy_limit`` (or was NaN)."""
+    for step in range(steps):
+        energy = banded_symplectic_step(
+            position, velocity, position, velocity, M, C, offset, lo, length, slot_start,
+            uniform, band_stiffness, band_rest_length, presence, stiffness, rest_length,
+            energy_weight, node_free, max_offset, scratch, block, dt,
+        )  # fmt: skip
+        energy_out[step] = energy
+        if not energy <= energy_limit:
+            return step
+    return steps
+
+
+def run_banded_steps(model: Model, state, contacts, dt: float, steps: int, energy_limit: float,
+                     energy_out: np.ndarray, scratch: np.ndarray) -> int:  # fmt: skip
+    """:func:`banded_steps` on a State, for a model whose bands are complete."""
+    bands = spring_bands(model)
+    return int(
+        banded_steps(
+            state.node_position,
+            state.node_velocity,
+            kernel_model(model),
+            contacts,
+            bands.offset,
+            bands.lo,
+            bands.length,
+            bands.slot_start,
+            bands.uniform,
+            bands.band_stiffness,
+            bands.band_rest_length,
+            bands.presence,
+            bands.stiffness,
+            bands.rest_length,
+            bands.energy_weight,
+            bands.node_free,
+            bands.max_offset,
+            scratch,
+            BLOCK_NODES,
+            dt,
+            steps,
+            energy_limit,
+            energy_out,
+        )
+    )

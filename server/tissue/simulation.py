@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bands import run_banded_steps, spring_bands
 from .contacts import Contact, Contacts
 from .depth import DepthPolicy, FixedDepth
 from .errors import InvalidArgumentError, check_positive
@@ -63,6 +64,15 @@ MAX_SUBSTEP_FACTOR = 16
 BODY_FORCE_INTERVAL = 0.0
 #: Most steps one advance() call may take (a named limit: 1 s of simulated time at 10 kHz).
 MAX_STEPS_PER_CALL = 10_000
+#: Share of the free nodes above which the propagation regions give way to the whole body.
+#: On a lattice the banded whole-body step (tissue.bands) costs ~24 ns per node and the packed
+#: region update ~68 ns per active node (30×15×30, 18 neighbours, bench/engine.py), so a
+#: region of more than ~35 % of the body costs more than the whole body; with ten trainees at
+#: depth 10 the merged region covered ~75 %. 0.4 leaves a margin for the whole body's
+#: settle checks. The switch changes no physics the region would compute (every node the
+#: region holds is still simulated) and adds the nodes past the depth, at rest, as lingering
+#: nodes: the lifecycle lets them go when they have settled, like any other.
+WHOLE_BODY_FRACTION = 0.4
 
 
 @dataclass
@@ -110,6 +120,9 @@ class Simulation:
         settle_displacement: m. settle_velocity: m/s. Tolerances of the region lifecycle.
         guard: whether to check every batch (on by default; off only for benchmarks of the
             bare kernel).
+        whole_body_fraction: share of the free nodes above which the regions give way to the
+            whole body (WHOLE_BODY_FRACTION); None keeps the paper's regions at any size (the
+            Fig. 6 benchmark, studies of the region itself).
     """
 
     def __init__(
@@ -124,6 +137,7 @@ class Simulation:
         settle_displacement: float = SETTLE_DISPLACEMENT,
         settle_velocity: float = SETTLE_VELOCITY,
         guard: bool = True,
+        whole_body_fraction: float | None = WHOLE_BODY_FRACTION,
     ) -> None:
         if method not in METHODS:
             raise InvalidArgumentError("method", method, " or ".join(METHODS))
@@ -137,6 +151,10 @@ class Simulation:
         self.settle_displacement = check_positive("settle_displacement", settle_displacement)
         self.settle_velocity = check_positive("settle_velocity", settle_velocity)
         self.guard = bool(guard)
+        self.whole_body_fraction = (
+            None if whole_body_fraction is None
+            else check_positive("whole_body_fraction", whole_body_fraction)
+        )  # fmt: skip
         self._budget = EnergyBudget()
         self._stable_dt_key: tuple | None = None
         self._stable_dt = math.inf
@@ -149,6 +167,8 @@ class Simulation:
         self._queue: Propagation = self._search.search(np.zeros(0, np.int32), np.zeros(0))
         self._order = np.zeros(0, np.int32)
         self._packed: PackedRegion | None = None
+        self._banded = False  # the active set is the whole body, stepped by tissue.bands
+        self._band_scratch: np.ndarray | None = None
         self._springs = np.zeros(0, np.int32)
         self._topology_seen = -1
         self._load_seen = -1
@@ -418,6 +438,15 @@ class Simulation:
     def _run_batch(self, steps: int, dt: float) -> tuple[float, bool]:
         limit = self._budget.limit() if self.guard else math.inf
         ordered = self.ordered and self.method == "propagation"
+        if self._banded:
+            energies = np.empty(steps)
+            scratch = self._band_scratch
+            if scratch is None or scratch.shape != spring_bands(self.model).scratch_shape:
+                scratch = self._band_scratch = np.empty(spring_bands(self.model).scratch_shape)
+            done = run_banded_steps(
+                self.model, self.state, self.contacts.kernel(), dt, steps, limit, energies, scratch
+            )
+            return float(energies[max(done - 1, 0)]), done == steps
         if self.integrator == "symplectic_euler" and self._packed is not None and not ordered:
             energies = np.empty(steps)
             done = self._packed.run(
@@ -605,16 +634,33 @@ class Simulation:
         lingering = np.flatnonzero(self._active & ~in_queue).astype(np.int32)
         lingering = lingering[np.argsort(self._last_depth[lingering], kind="stable")]
         self._last_depth[self._queue.order] = self._queue.node_depth
-        self._set_order(np.concatenate([self._queue.order, lingering]))
+        order = np.concatenate([self._queue.order, lingering])
+        free = self.model.free_nodes
+        fraction = self.whole_body_fraction
+        if fraction is not None and self._can_band() and order.size >= fraction * free.size:
+            outside = np.ones(self.model.node_count, dtype=bool)
+            outside[order] = False
+            order = np.concatenate([order, free[outside[free]]])
+        self._set_order(order)
         self._load_seen = -1
+
+    def _can_band(self) -> bool:
+        """Whether the whole body can be stepped by the banded kernel (tissue.bands)."""
+        return (
+            self.model.is_elastic
+            and self.integrator == "symplectic_euler"
+            and not (self.ordered and self.method == "propagation")
+            and spring_bands(self.model).complete
+        )
 
     def _set_order(self, order: np.ndarray) -> None:
         self._active[:] = False
         self._active[order] = True
         self._order = np.ascontiguousarray(order, dtype=np.int32)
+        self._banded = self._order.size == self.model.free_nodes.size and self._can_band()
         self._packed = (
             PackedRegion(self.model, self._order, self.contacts.kernel())
-            if self.model.is_elastic and self.integrator == "symplectic_euler"
+            if self.model.is_elastic and self.integrator == "symplectic_euler" and not self._banded
             else None
         )
         self._springs = (

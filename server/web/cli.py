@@ -136,6 +136,10 @@ def build_parser() -> argparse.ArgumentParser:
     capacity.add_argument("--soak-users", type=int, help="soak trainees per room")
     capacity.add_argument("--soak-only", action="store_true", help="skip the ladders, soak only")
     capacity.add_argument("--no-compression", action="store_true", help="no permessage-deflate")
+    capacity.add_argument(
+        "--ladder", action="append", choices=("users_per_room", "class_demo", "rooms"),
+        help="run only this ladder (repeatable; default all)",
+    )  # fmt: skip
     _room_arguments(capacity)
     capacity.set_defaults(run=_bench_capacity)
 

@@ -28,10 +28,13 @@ def test_a_step_holds_only_within_every_target(change, expected):
     assert holds({**GOOD, **change}) is expected
 
 
-def test_ladders_stay_within_the_protocols_users_per_room():
+def test_ladders_stay_within_a_rooms_users_and_reach_the_targets():
+    from rooms.config import RoomConfig
+
     for steps in LADDERS.values():
-        assert all(s["users"] + s["observers"] <= 64 for s in steps)
+        assert all(s["users"] + s["observers"] <= RoomConfig().max_users for s in steps)
     assert any(s["rooms"] == 20 and s["users"] == 5 for s in LADDERS["rooms"])
+    assert any(s["users"] == 10 and s["observers"] == 100 for s in LADDERS["class_demo"])
 
 
 def test_process_sample_reads_this_process():

@@ -119,21 +119,22 @@ def test_parallel_and_serial_kernels_agree(undamped_box, perturb):
 
 
 #: sha256 of the positions (rounded to 1 nm) after the fixed scene below. Changing the physics
-#: changes it: update it deliberately, saying why in the commit.
-GOLDEN = "8f2cfac1fd15943eb1f3dbf0312d1a9d7ffdfa1407b24cb69861808d30536b07"
+#: changes it: update it deliberately, saying why in the commit. (The scene is a propagation
+#: region of 325 of 2,048 nodes, under Simulation's WHOLE_BODY_FRACTION.)
+GOLDEN = "f5b69fa4e5e9847f1a9160777d1fadebe4541904d9da81702730d171f9a4717b"
 
 
 def test_determinism_golden_hash():
-    shape = (10, 6, 10)
+    shape = (16, 8, 16)
     model = box_lattice(shape, neighbours=18)
-    sim = Simulation(model, depth=6)
+    sim = Simulation(model, depth=4)
     top = top_centre_node(shape)
     sim.add_drag(top, model.node_rest_position[top] + [0.002, 0.006, 0.0])
     for _ in range(10):
         sim.advance(1 / 30)
     rounded = np.round(sim.state.node_position / 1e-9).astype(np.int64)
     digest = hashlib.sha256(rounded.tobytes()).hexdigest()
-    again = Simulation(model, depth=6)
+    again = Simulation(model, depth=4)
     again.add_drag(top, model.node_rest_position[top] + [0.002, 0.006, 0.0])
     for _ in range(10):
         again.advance(1 / 30)

@@ -8,13 +8,14 @@ from tissue.simulation import Simulation
 
 
 def test_packed_region_steps_like_the_general_kernel():
-    shape = (10, 6, 10)
+    shape = (16, 8, 16)  # the regions stay under Simulation's WHOLE_BODY_FRACTION
     model = box_lattice(shape, neighbours=18)
     sim = Simulation(model, depth=4)
     top = top_centre_node(shape)
     sim.add_drag(top, model.node_rest_position[top] + [0.0, 0.003, 0.0])
-    sim.add_push(lattice_node(shape, 2, 5, 2), [0.0, -0.01, 0.0])
+    sim.add_push(lattice_node(shape, 3, 7, 3), [0.0, -0.01, 0.0])
     sim.advance(0.05)
+    assert sim._packed is not None
     reference = sim.state.copy()
     contacts = sim.contacts.kernel()
     order = sim.active_nodes

@@ -236,3 +236,46 @@ def test_reset_returns_to_rest_without_contacts(box):
     sim.reset()
     assert len(sim.contacts) == 0 and sim.is_settled
     assert np.all(sim.state.node_position == box.node_rest_position)
+
+
+def test_a_region_over_most_of_the_body_becomes_the_whole_body(box):
+    """Past WHOLE_BODY_FRACTION of the free nodes the banded whole-body step is cheaper than
+    the region's: the active set grows to the whole body, and the motion is the full method's."""
+    from tissue.simulation import WHOLE_BODY_FRACTION
+
+    top = top_centre_node(SHAPE)
+    wide = Simulation(box, depth=10)
+    wide.add_drag(top, lift(box, top))
+    full = Simulation(box, method="full")
+    full.add_drag(top, lift(box, top))
+    for _ in range(5):
+        wide.advance(1 / 30)
+        full.advance(1 / 30)
+    assert wide.propagation.order.size >= WHOLE_BODY_FRACTION * box.free_nodes.size
+    assert wide.active_node_count == box.free_nodes.size
+    np.testing.assert_array_equal(wide.state.node_position, full.state.node_position)
+
+
+def test_the_whole_body_settles_back_to_regions(box):
+    sim = Simulation(box, depth=10)
+    top = top_centre_node(SHAPE)
+    contact = sim.add_drag(top, lift(box, top))
+    for _ in range(10):
+        sim.advance(1 / 30)
+    assert sim.active_node_count == box.free_nodes.size
+    sim.remove_contact(contact)
+    assert settle(sim)  # the invariant holds at every tick on the way
+    assert sim.active_node_count == 0
+    small = sim.add_drag(top, lift(box, top), depth=2)
+    sim.advance(1 / 30)
+    assert sim.active_node_count == sim.propagation.order.size  # a region again
+    assert sim.contact_depth(small) == 2
+
+
+def test_guard_substeps_the_whole_body_too(box):
+    sim = Simulation(box, method="full")
+    top = top_centre_node(SHAPE)
+    sim.add_drag(top, lift(box, top))
+    report = sim._run(1, 3.0 * sim.max_dt / 0.9 / 0.2)
+    assert report.rejected >= 1 and report.substep_factor > 1
+    assert np.all(np.isfinite(sim.state.node_position))
