@@ -64,6 +64,10 @@ MAX_SUBSTEP_FACTOR = 16
 BODY_FORCE_INTERVAL = 0.0
 #: Most steps one advance() call may take (a named limit: 1 s of simulated time at 10 kHz).
 MAX_STEPS_PER_CALL = 10_000
+#: Simulated time between settle checks of the lingering nodes, s: they are let go this much
+#: later at most (still simulated meanwhile, so nothing is frozen away from rest); checking
+#: every cycle cost a fifth of the whole body's physics in a busy room.
+SETTLE_CHECK_INTERVAL = 0.01
 #: Share of the free nodes above which the propagation regions give way to the whole body.
 #: On a lattice the banded whole-body step (tissue.bands) costs ~24 ns per node and the packed
 #: region update ~68 ns per active node (30×15×30, 18 neighbours, bench/engine.py), so a
@@ -169,6 +173,9 @@ class Simulation:
         self._packed: PackedRegion | None = None
         self._banded = False  # the active set is the whole body, stepped by tissue.bands
         self._band_scratch: np.ndarray | None = None
+        self._energy_one = np.empty(1)
+        self._region_count_cache: int | None = None
+        self._next_settle_check = 0.0
         self._springs = np.zeros(0, np.int32)
         self._topology_seen = -1
         self._load_seen = -1
@@ -402,7 +409,12 @@ class Simulation:
             self._run_guarded(steps, dt, report)
         self.state.time += steps * dt
         self.total_steps += steps
-        if self._order.size and self._lingering_count():
+        if (
+            self._order.size
+            and self._lingering_count()
+            and self.state.time >= self._next_settle_check
+        ):
+            self._next_settle_check = self.state.time + SETTLE_CHECK_INTERVAL
             self._let_settled_go()
         report.steps = steps * self._substep_factor if not report.fell_back else steps
         report.active_nodes = int(self._order.size)
@@ -440,12 +452,10 @@ class Simulation:
         ordered = self.ordered and self.method == "propagation"
         if self._banded:
             energies = np.empty(steps)
-            scratch = self._band_scratch
-            if scratch is None or scratch.shape != spring_bands(self.model).scratch_shape:
-                scratch = self._band_scratch = np.empty(spring_bands(self.model).scratch_shape)
             done = run_banded_steps(
-                self.model, self.state, self.contacts.kernel(), dt, steps, limit, energies, scratch
-            )
+                self.model, self.state, self.contacts.kernel(), dt, steps, limit, energies,
+                self._band_scratch_for(),
+            )  # fmt: skip
             return float(energies[max(done - 1, 0)]), done == steps
         if self.integrator == "symplectic_euler" and self._packed is not None and not ordered:
             energies = np.empty(steps)
@@ -520,6 +530,13 @@ class Simulation:
 
     def _backup(self):
         nodes = self._order
+        if self._banded:  # the whole body: plain copies beat gathering every free node
+            return (
+                None,
+                self.state.node_position.copy(),
+                self.state.node_velocity.copy(),
+                self.state.spring_relaxation_force[self._springs].copy(),
+            )
         return (
             nodes,
             self.state.node_position[nodes].copy(),
@@ -529,6 +546,8 @@ class Simulation:
 
     def _restore(self, backup) -> None:
         nodes, position, velocity, relaxation = backup
+        if nodes is None:
+            nodes = slice(None)
         self.state.node_position[nodes] = position
         self.state.node_velocity[nodes] = velocity
         self.state.spring_relaxation_force[self._springs] = relaxation
@@ -539,19 +558,28 @@ class Simulation:
             return
         nodes = self._order
         contacts = self.contacts.kernel()
-        force = self._force_scratch
-        potential = compute_forces(
-            nodes,
-            self.state.node_position,
-            self.state.node_velocity,
-            self.state.spring_relaxation_force,
-            self._kernel,
-            contacts,
-            not self.model.is_elastic,
-            force,
-        )
         kinetic = kinetic_energy(nodes, self.state.node_velocity, self._kernel)
-        energy = float(potential + kinetic)
+        if self._banded:
+            # A banded step of dt = 0 leaves the state as it is and returns its energy, with
+            # the accounting of compute_forces, at half its cost (the loads change every cycle
+            # a tool moves, so this runs that often).
+            run_banded_steps(
+                self.model, self.state, contacts, 0.0, 1, math.inf, self._energy_one,
+                self._band_scratch_for(),
+            )  # fmt: skip
+            energy = float(self._energy_one[0])
+        else:
+            potential = compute_forces(
+                nodes,
+                self.state.node_position,
+                self.state.node_velocity,
+                self.state.spring_relaxation_force,
+                self._kernel,
+                contacts,
+                not self.model.is_elastic,
+                self._force_scratch,
+            )
+            energy = float(potential + kinetic)
         scale = abs(energy) + float(kinetic)
         for contact in self.contacts:
             node = contact.node
@@ -644,6 +672,12 @@ class Simulation:
         self._set_order(order)
         self._load_seen = -1
 
+    def _band_scratch_for(self) -> np.ndarray:
+        shape = spring_bands(self.model).scratch_shape
+        if self._band_scratch is None or self._band_scratch.shape != shape:
+            self._band_scratch = np.empty(shape)
+        return self._band_scratch
+
     def _can_band(self) -> bool:
         """Whether the whole body can be stepped by the banded kernel (tissue.bands)."""
         return (
@@ -654,6 +688,7 @@ class Simulation:
         )
 
     def _set_order(self, order: np.ndarray) -> None:
+        self._region_count_cache = None
         self._active[:] = False
         self._active[order] = True
         self._order = np.ascontiguousarray(order, dtype=np.int32)
@@ -713,6 +748,13 @@ class Simulation:
         self._load_seen = -1
 
     def _region_count(self) -> int:
+        """Connected regions of the active set (labelled once per active set: on the whole
+        body the labelling cost a tenth of the physics when it ran every cycle)."""
+        if self._region_count_cache is None:
+            self._region_count_cache = self._count_regions()
+        return self._region_count_cache
+
+    def _count_regions(self) -> int:
         if not self._order.size:
             return 0
         if self._order.size == self._queue.order.size:

@@ -180,3 +180,43 @@ def test_threads_stepping_one_model_do_not_share_scratch():
         thread.join()
     for got, want in zip(results, expected, strict=True):
         assert np.array_equal(got, want)
+
+
+def test_a_step_of_zero_leaves_the_state_and_gives_its_energy():
+    from tissue.bands import run_banded_steps
+    from tissue.forces import compute_forces, kernel_model, kinetic_energy
+
+    model = box_lattice((10, 5, 8))
+    state = perturbed_state(model, seed=5)
+    before = state.copy()
+    contacts = loaded_contacts(model)
+    energy = np.empty(1)
+    bands = spring_bands(model)
+    run_banded_steps(model, state, contacts, 0.0, 1, np.inf, energy, np.empty(bands.scratch_shape))
+    assert np.array_equal(state.node_position, before.node_position)
+    assert np.array_equal(state.node_velocity, before.node_velocity)
+    nodes, M = model.free_nodes, kernel_model(model)
+    potential = compute_forces(
+        nodes, state.node_position, state.node_velocity, state.spring_relaxation_force, M,
+        contacts, False, np.empty((model.node_count, 3)),
+    )  # fmt: skip
+    expected = potential + kinetic_energy(nodes, state.node_velocity, M)
+    assert energy[0] == pytest.approx(expected, rel=RELATIVE_TOLERANCE)
+
+
+def test_in_place_steps_are_the_same_as_out_of_place():
+    from tissue.bands import run_banded_steps
+
+    model = box_lattice((12, 6, 10))
+    state = perturbed_state(model, seed=6)
+    contacts = loaded_contacts(model)
+    out = state.copy()
+    symplectic_euler(model, state, out, contacts, 1e-5)
+    energy = np.empty(1)
+    run_banded_steps(
+        model, state, contacts, 1e-5, 1, np.inf, energy, np.empty(spring_bands(model).scratch_shape)
+    )
+    # Not bit for bit: in place, LLVM's overlap check sends the node update down its scalar
+    # loop, which contracts x + dt·v into a fused multiply-add differently (1e-20 m here).
+    np.testing.assert_allclose(state.node_position, out.node_position, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(state.node_velocity, out.node_velocity, rtol=1e-15, atol=0)
