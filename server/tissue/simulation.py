@@ -68,6 +68,9 @@ MAX_STEPS_PER_CALL = 10_000
 #: later at most (still simulated meanwhile, so nothing is frozen away from rest); checking
 #: every cycle cost a fifth of the whole body's physics in a busy room.
 SETTLE_CHECK_INTERVAL = 0.01
+#: The same while the whole body is active: letting nodes go then saves nothing until the
+#: active set falls back under WHOLE_BODY_FRACTION, and each check of ~12k nodes cost 0.7 ms.
+WHOLE_BODY_SETTLE_CHECK_INTERVAL = 0.05
 #: Share of the free nodes above which the propagation regions give way to the whole body.
 #: On a lattice the banded whole-body step (tissue.bands) costs ~24 ns per node and the packed
 #: region update ~68 ns per active node (30×15×30, 18 neighbours, bench/engine.py), so a
@@ -414,7 +417,8 @@ class Simulation:
             and self._lingering_count()
             and self.state.time >= self._next_settle_check
         ):
-            self._next_settle_check = self.state.time + SETTLE_CHECK_INTERVAL
+            interval = WHOLE_BODY_SETTLE_CHECK_INTERVAL if self._banded else SETTLE_CHECK_INTERVAL
+            self._next_settle_check = self.state.time + interval
             self._let_settled_go()
         report.steps = steps * self._substep_factor if not report.fell_back else steps
         report.active_nodes = int(self._order.size)
