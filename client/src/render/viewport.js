@@ -54,10 +54,14 @@ export class Viewport {
     const key = new THREE.DirectionalLight(0xffffff, 2.2);
     key.position.set(1, 2, 1.5);
     this.scene.add(key);
-    const rim = new THREE.DirectionalLight(0x99bbff, 0.8);
-    rim.position.set(-1.5, 0.5, -1);
-    this.scene.add(rim);
-    this.camera.add(new THREE.PointLight(0xffffff, 0.4, 0, 0));
+    // Software GL pays for every light on every pixel: there, the hemisphere and the key light
+    // only (the rim and the camera's fill light cost more frame time than they add shape).
+    if (!software) {
+      const rim = new THREE.DirectionalLight(0x99bbff, 0.8);
+      rim.position.set(-1.5, 0.5, -1);
+      this.scene.add(rim);
+      this.camera.add(new THREE.PointLight(0xffffff, 0.4, 0, 0));
+    }
     this.scene.add(this.camera);
     this.controls = new OrbitControls(this.camera, this.canvas);
     this.controls.enableDamping = false;
