@@ -572,7 +572,7 @@ class Room:
         next cycle's physics does (the numba step runs without the GIL). Measured with 10
         users on the 30×15×30 box (bench/server_bench.py): sending after the physics in every
         case let the cycles overrun and the room kept 78 % of its physics rate; sending at the
-        next boundary in every case kept the rate but added a cycle (4 ms) to the latency.
+        next boundary in every case kept the rate but added a cycle to the latency.
         The worker quantises only in a cycle with no send in flight, so the quantiser has one
         writer at a time.
         """
