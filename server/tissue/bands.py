@@ -67,9 +67,10 @@ UNIFORM_TOLERANCE = 1e-12
 BLOCK_NODES = 4096
 #: Smallest offset whose band subtracts each force from the upper end in the same loop, in
 #: chunks of at most ``offset`` springs so the two ends' ranges never overlap (LLVM checks
-#: that at run time and vectorises): 14 % faster per spring than a scratch pass; smaller
-#: offsets would make the chunks too short, and use the scratch pass.
-DIRECT_MIN_OFFSET = 64
+#: that at run time and vectorises): 14 % faster per spring than a scratch pass on 30×15×30
+#: (offsets 420–480); on 12×6×12 (offsets 60–84) the short chunks made a step 15 % slower
+#: (30.4 against 26.5 µs), so smaller offsets use the scratch pass.
+DIRECT_MIN_OFFSET = 256
 
 
 @dataclass(frozen=True)

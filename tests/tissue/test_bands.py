@@ -101,7 +101,7 @@ def test_uniform_and_per_slot_paths_agree():
     from tissue.bands import banded_symplectic_step
     from tissue.forces import kernel_model
 
-    model = box_lattice((4, 5, 30))  # offsets 1, 29..31 (scratch pass) and 119..181 (direct)
+    model = box_lattice((4, 10, 30))  # offsets 1, 29..31 (scratch pass) and 270..330 (direct)
     bands = spring_bands(model)
     assert bands.offset.min() < DIRECT_MIN_OFFSET <= bands.offset.max()
     state = perturbed_state(model, seed=2)
