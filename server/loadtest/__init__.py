@@ -19,7 +19,7 @@ this process's ``perf_counter`` clock, so no clock sync is needed). Frames are i
 (SPEC §1.4) and the pong is queued before any such frame, so the pong is always known first.
 Error bound: if the drag arrives while a physics cycle is running, the cycle that ends next was
 computed without it, and a frame of that cycle is counted as reflecting: the figure can be low
-by at most one cycle (1/cycle_hz, 2 ms by default), never high. A second figure, the *visible*
+by at most one cycle (1/cycle_hz, 4 ms by default), never high. A second figure, the *visible*
 latency, is the first such frame that also carries the dragged contact node (it moved by more
 than the delta threshold); drags whose grab ended before that are left out of it.
 

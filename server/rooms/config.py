@@ -51,13 +51,14 @@ class RoomConfig:
     """
 
     physics_hz: float = 1000.0
-    # 2 ms cycles: with 10 trainees on the 30×15×30 box (bench/server_bench.py) the drag →
-    # delta p99 was 47 ms at 250 Hz, 40–41 ms at 500 (requests wait less for a boundary, each
-    # cycle's physics is shorter) and the physics rate held; at 1 kHz the per-cycle overhead
-    # cost a third of the physics rate. Many small rooms pay that overhead per room: 250 Hz
-    # (SOFTROOM_CYCLE_HZ) gave 5 rooms of 5 trainees on a 12×6×12 box 70 % of their physics
-    # rate where 500 gave 40 % (3 rooms hold either way).
-    cycle_hz: float = 500.0
+    # 4 ms cycles. Measured with 10 trainees on the 30×15×30 box (bench/server_bench.py):
+    # 2 ms cycles cut the drag → delta p99 from 44–47 ms to 40–41 (requests wait less for a
+    # boundary), but they double the per-cycle overhead, and in the capacity ladders (drags
+    # along paths, re-grabs) a room of 5 trainees then kept 77–82 % of its physics rate instead
+    # of 94–100 %, 10 trainees 53–62 % instead of 67–89 %. A room that keeps real time matters
+    # more than 5 ms of latency; SOFTROOM_CYCLE_HZ=500 chooses the other side. (A loop that
+    # switched between the two by its lag measured no better than 4 ms throughout.)
+    cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0
     depth_policy: str = "fixed"

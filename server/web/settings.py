@@ -53,7 +53,7 @@ class Settings:
     log_level: str = "info"
     # Room defaults (rooms.RoomConfig):
     physics_hz: float = 1000.0
-    cycle_hz: float = 500.0  # rooms.RoomConfig says why
+    cycle_hz: float = 250.0  # rooms.RoomConfig says why
     send_hz: float = 30.0
     stats_hz: float = 1.0
     depth_policy: str = "fixed"
