@@ -114,6 +114,14 @@ class SpringBands:
     def band_count(self) -> int:
         return int(self.offset.size)
 
+    def kernel_arrays(self) -> tuple:
+        """The bands as banded_symplectic_step and banded_steps take them, in order."""
+        return (
+            self.offset, self.lo, self.length, self.slot_start, self.uniform,
+            self.band_stiffness, self.band_rest_length, self.presence, self.stiffness,
+            self.rest_length, self.energy_weight, self.node_free, self.max_offset,
+        )  # fmt: skip
+
     @property
     def scratch_shape(self) -> tuple[int, int]:
         """Shape of the float64 scratch banded_symplectic_step needs (structure of arrays)."""
@@ -421,19 +429,7 @@ def run_banded_steps(model: Model, state, contacts, dt: float, steps: int, energ
             state.node_velocity,
             kernel_model(model),
             contacts,
-            bands.offset,
-            bands.lo,
-            bands.length,
-            bands.slot_start,
-            bands.uniform,
-            bands.band_stiffness,
-            bands.band_rest_length,
-            bands.presence,
-            bands.stiffness,
-            bands.rest_length,
-            bands.energy_weight,
-            bands.node_free,
-            bands.max_offset,
+            *bands.kernel_arrays(),
             scratch,
             BLOCK_NODES,
             dt,

@@ -349,29 +349,10 @@ def _run_jacobi(
         # parallel per-node kernel took 25 (tissue.bands).
         bands = spring_bands(model)
         energy = banded_symplectic_step(
-            state_in.node_position,
-            state_in.node_velocity,
-            state_out.node_position,
-            state_out.node_velocity,
-            M,
-            C,
-            bands.offset,
-            bands.lo,
-            bands.length,
-            bands.slot_start,
-            bands.uniform,
-            bands.band_stiffness,
-            bands.band_rest_length,
-            bands.presence,
-            bands.stiffness,
-            bands.rest_length,
-            bands.energy_weight,
-            bands.node_free,
-            bands.max_offset,
-            _scratch(model, "bands", bands.scratch_shape),
-            BLOCK_NODES,
-            dt,
-        )
+            state_in.node_position, state_in.node_velocity,
+            state_out.node_position, state_out.node_velocity, M, C, *bands.kernel_arrays(),
+            _scratch(model, "bands", bands.scratch_shape), BLOCK_NODES, dt,
+        )  # fmt: skip
         state_out.time = state_in.time + dt
         return float(energy)
     use_parallel = parallelism.use_parallel(nodes.size) if parallel is None else parallel
