@@ -273,14 +273,16 @@ def _subtract_upper(fx, fy, fz, tx, ty, tz, base, o, count):
 def banded_symplectic_step(
     pos_in, vel_in, pos_out, vel_out, M, C, offset, lo, length, slot_start, uniform,
     band_stiffness, band_rest_length, presence, stiffness, rest_length, energy_weight,
-    node_free, max_offset, scratch, block, dt,
+    node_free, max_offset, scratch, block, dt, positions_in_scratch=False,
 ):  # fmt: skip
     """One symplectic Euler step of every node of an elastic model whose springs are all in
     bands, forces from ``pos_in`` (m) and ``vel_in`` (m/s): the physics and the energy of
     tissue.integrators._whole_body_symplectic. Fixed nodes keep their position and velocity.
 
     ``scratch``: SpringBands.scratch_shape float64 (positions, forces, per-block spring forces,
-    structure of arrays). Returns the energy, J, counted as the other kernels count it (half a
+    structure of arrays); the step leaves its new positions in its first three rows, so a
+    following step on the same arrays may pass ``positions_in_scratch`` and skip copying them
+    in (banded_steps). Returns the energy, J, counted as the other kernels count it (half a
     spring per free end, kinetic energy and contacts of free nodes). Indices are unsigned
     because numba's wraparound of negative signed indices hid the contiguous accesses from LLVM.
     """
@@ -310,14 +312,20 @@ def banded_symplectic_step(
     for first in range(0, node_count, block):
         last = min(first + block, node_count)
         needed = min(node_count, last + max_offset)
-        for i in range(np.uint64(ready), np.uint64(needed)):
-            j = three * i
-            px[i] = position_in[j]
-            py[i] = position_in[j + one]
-            pz[i] = position_in[j + two]
-            fx[i] = 0.0
-            fy[i] = 0.0
-            fz[i] = 0.0
+        if positions_in_scratch:
+            for i in range(np.uint64(ready), np.uint64(needed)):
+                fx[i] = 0.0
+                fy[i] = 0.0
+                fz[i] = 0.0
+        else:
+            for i in range(np.uint64(ready), np.uint64(needed)):
+                j = three * i
+                px[i] = position_in[j]
+                py[i] = position_in[j + one]
+                pz[i] = position_in[j + two]
+                fx[i] = 0.0
+                fy[i] = 0.0
+                fz[i] = 0.0
         ready = needed
         for band in range(offset.size):
             a0 = max(first, lo[band])
@@ -390,9 +398,17 @@ def banded_symplectic_step(
             velocity_out[j] = vx
             velocity_out[j + one] = vy
             velocity_out[j + two] = vz
-            position_out[j] = px[i] + moving * vx
-            position_out[j + one] = py[i] + moving * vy
-            position_out[j + two] = pz[i] + moving * vz
+            # Node i is never read again this step (later blocks read from ``last`` on), so
+            # its scratch row takes the new position for the next step.
+            x = px[i] + moving * vx
+            y = py[i] + moving * vy
+            z = pz[i] + moving * vz
+            position_out[j] = x
+            position_out[j + one] = y
+            position_out[j + two] = z
+            px[i] = x
+            py[i] = y
+            pz[i] = z
             kinetic += node_free[i] * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
     return energy + 0.5 * kinetic
 
@@ -411,7 +427,7 @@ def banded_steps(
         energy = banded_symplectic_step(
             position, velocity, position, velocity, M, C, offset, lo, length, slot_start,
             uniform, band_stiffness, band_rest_length, presence, stiffness, rest_length,
-            energy_weight, node_free, max_offset, scratch, block, dt,
+            energy_weight, node_free, max_offset, scratch, block, dt, step > 0,
         )  # fmt: skip
         energy_out[step] = energy
         if not energy <= energy_limit:

@@ -208,3 +208,22 @@ def test_in_place_steps_are_the_same_as_out_of_place():
     # loop, which contracts x + dt·v into a fused multiply-add differently (1e-20 m here).
     np.testing.assert_allclose(state.node_position, out.node_position, rtol=0, atol=1e-15)
     np.testing.assert_allclose(state.node_velocity, out.node_velocity, rtol=1e-15, atol=0)
+
+
+def test_steps_in_a_row_keep_their_positions_in_scratch_correctly():
+    """banded_steps skips copying positions in after its first step (the previous step left
+    them in scratch): five steps so must equal five separate steps."""
+    from tissue.bands import run_banded_steps
+
+    model = box_lattice((8, 8, 70))  # 4,480 nodes, more than a block: blocks meet mid-band
+    state = perturbed_state(model, seed=7)
+    contacts = loaded_contacts(model)
+    a, b = state.copy(), state.copy()
+    for _ in range(5):
+        symplectic_euler(model, a, b, contacts, 1e-5)
+        a, b = b, a
+    energy = np.empty(5)
+    scratch = np.empty(spring_bands(model).scratch_shape)
+    assert run_banded_steps(model, state, contacts, 1e-5, 5, np.inf, energy, scratch) == 5
+    np.testing.assert_allclose(state.node_position, a.node_position, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(state.node_velocity, a.node_velocity, rtol=1e-12, atol=1e-18)
