@@ -236,3 +236,10 @@ def _touch_moved(changed, shared_held, held, touched, threshold):
             if abs(shared_held[node, axis] - held[node, axis]) > threshold:
                 touched[node] = True
                 break
+
+
+def warm_up() -> None:
+    """Compile this module's kernel (see tissue.warmup) on a two-node state."""
+    held = np.zeros((2, 3), np.float32)
+    touched = np.zeros(2, dtype=bool)
+    _touch_moved(np.arange(2), held + 1.0, held, touched, 0.5)

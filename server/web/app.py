@@ -6,6 +6,7 @@ and closes every room with 4010 ``server_shutdown`` when the server stops.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import os
 from contextlib import asynccontextmanager
@@ -15,6 +16,8 @@ from fastapi import FastAPI, Response, WebSocket
 from fastapi.staticfiles import StaticFiles
 
 from rooms import RoomRegistry, phantom_source
+from rooms.delta import warm_up as warm_up_deltas
+from tissue.warmup import warm_up as warm_up_engine
 
 from .api import router
 from .metrics import CONTENT_TYPE, Metrics
@@ -45,6 +48,12 @@ def demo_links(settings: Settings, room_id: str, credentials: dict[str, str]) ->
     )
 
 
+def warm_up_kernels() -> None:
+    """Compile the engine's and the deltas' kernels (seconds on a fresh install, else ~0.1 s)."""
+    warm_up_engine()
+    warm_up_deltas()
+
+
 def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastAPI:
     """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``."""
     settings = settings or Settings.from_env()
@@ -53,6 +62,8 @@ def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastA
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        # Compile the kernels before the first room needs them (tissue.warmup says why).
+        await asyncio.to_thread(warm_up_kernels)
         if demo and settings.demo_room_id:
             room = await registry.create(
                 phantom_source(settings.demo_phantom), settings.room_config(),

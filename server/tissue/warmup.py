@@ -1,0 +1,36 @@
+"""Compile the kernels a simulation uses before it is needed, so that none stalls a live room.
+
+numba compiles a kernel at its first call (or loads it from its cache): seconds on a fresh
+install for the banded whole-body step and its variants (tissue.bands), the packed region update
+and the guard's energy kernels. A server that compiled on first use stalled the first room that
+grew past Simulation's WHOLE_BODY_FRACTION for those seconds (seen in CI as a load run that got
+no frame in its window). ``warm_up`` runs a tiny scene through every path a room takes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .lattice import box_lattice, lattice_node
+from .simulation import Simulation
+
+#: The scene: a small lattice (every band kind: offsets below and above DIRECT_MIN_OFFSET).
+WARM_UP_SHAPE = (4, 3, 90)
+
+
+def warm_up() -> None:
+    """Run a region, the whole body, a release and a push through a tiny lattice."""
+    model = box_lattice(WARM_UP_SHAPE)
+    nx, ny, nz = WARM_UP_SHAPE
+    top = lattice_node(WARM_UP_SHAPE, nx // 2, ny - 1, nz // 2)
+    lift = np.array([0.0, 0.002, 0.0])
+    region = Simulation(model, depth=1)
+    drag = region.add_drag(top, model.node_rest_position[top] + lift)
+    region.advance(0.004)  # a region: the packed update
+    region.remove_contact(drag)
+    region.advance(0.004)  # lingering nodes: the settle check
+    whole = Simulation(model, depth=50)
+    pull = whole.add_drag(top, model.node_rest_position[top] + lift)
+    whole.add_push(lattice_node(WARM_UP_SHAPE, 0, ny - 1, 0), [0.0, -0.01, 0.0])
+    whole.advance(0.004)  # the whole body: the banded steps and their budget energy
+    whole.reaction_force(pull)
