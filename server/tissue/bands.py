@@ -29,11 +29,14 @@ numba 0.68, medians of 200 steps, the old kernel timed in the same process):
 * A uniform band (one stiffness and rest length: the lattice's per-axis materials) reads a
   presence flag per slot instead of three per-slot arrays: the same speed on 13.5k nodes,
   17 % faster on 500k, where the per-slot arrays (107 MB) streamed from memory.
+* Steps in a row on the same arrays (banded_steps) keep the positions in scratch: each node
+  update writes them there as well, and the next step skips copying them in (5 steps on
+  30×15×30: 1.61 → 1.50 ms).
 
 Measured: 0.58 → 0.33 ms per step on 30×15×30 with 18 neighbours, 27 → 18 ms on 100×50×100
 (the scalar springs-once kernel against this one, one process, same states). What did not
 help: 512-bit vectors (NUMBA_CPU_FEATURES without prefer-256-bit: the same), one Newton step
-instead of two (the same), per-node gathers of every neighbour (twice the square roots).
+instead of two (the same).
 
 Bands hold per-slot stiffness and rest length; a band spans lower ends ``lo .. lo + n − 1`` and
 a slot without a spring (the lattice's edge, where ``a + o`` wraps to the next row) has zero
