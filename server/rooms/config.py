@@ -56,8 +56,9 @@ class RoomConfig:
     # boundary), but they double the per-cycle overhead, and in the capacity ladders (drags
     # along paths, re-grabs) a room of 5 trainees then kept 77–82 % of its physics rate instead
     # of 94–100 %, 10 trainees 53–62 % instead of 67–89 %. A room that keeps real time matters
-    # more than 5 ms of latency; SOFTROOM_CYCLE_HZ=500 chooses the other side. (A loop that
-    # switched between the two by its lag measured no better than 4 ms throughout.)
+    # more than 5 ms of latency; SOFTROOM_CYCLE_HZ=500 chooses the other side. (Loops that
+    # switched between the two, by their lag or by the physics' share of a cycle, measured no
+    # better than 4 ms throughout: 44–54 ms p99 at 10 trainees, 5 trainees at 74–97 %.)
     cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0
