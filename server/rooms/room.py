@@ -221,8 +221,9 @@ class Room:
             # The new connection takes the identity, and its grab if any; the old one's leave,
             # queued when its socket closes, finds another client on the user and does nothing.
             old = user.client
-            old.close("replaced", "this identity joined again on another connection")
-            self.stats.closes[old.closed.code] += 1
+            if not old.closed:
+                old.close("replaced", "this identity joined again on another connection")
+                self.stats.closes[old.closed.code] += 1
         if user is None:
             connected = len(self.users)
             if connected >= self.config.max_users:
