@@ -293,6 +293,10 @@ class Simulation:
         self._springs = np.zeros(0, np.int32)
         self._topology_seen = -1
         self._substep_factor = 1
+        self._banded = False
+        self._packed = None
+        self._region_count_cache = None
+        self._next_settle_check = self.state.time  # the clock went back with the state
 
     @property
     def max_dt(self) -> float:
