@@ -65,17 +65,18 @@ BODY_FORCE_INTERVAL = 0.0
 #: Most steps one advance() call may take (a named limit: 1 s of simulated time at 10 kHz).
 MAX_STEPS_PER_CALL = 10_000
 #: Simulated time between settle checks of the lingering nodes, s: they are let go this much
-#: later at most (still simulated meanwhile, so nothing is frozen away from rest); checking
-#: every cycle cost a fifth of the whole body's physics in a busy room.
+#: later at most (still simulated meanwhile, so nothing is frozen away from rest); on the
+#: whole 30×15×30 body a check took 0.63 ms, a quarter of a 4 ms cycle's physics (2.6 ms).
 SETTLE_CHECK_INTERVAL = 0.01
 #: The same while the whole body is active: letting nodes go then saves nothing until the
-#: active set falls back under WHOLE_BODY_FRACTION, and each check of ~12k nodes cost 0.7 ms.
+#: active set falls back under WHOLE_BODY_FRACTION, and each check of ~12k nodes costs 0.63 ms.
 WHOLE_BODY_SETTLE_CHECK_INTERVAL = 0.05
 #: Share of the free nodes above which the propagation regions give way to the whole body.
 #: On a lattice the banded whole-body step (tissue.bands) costs ~24 ns per node and the packed
 #: region update ~68 ns per active node (30×15×30, 18 neighbours, bench/engine.py), so a
-#: region of more than ~35 % of the body costs more than the whole body; with ten trainees at
-#: depth 10 the merged region covered ~75 %. 0.4 leaves a margin for the whole body's
+#: region of more than ~35 % of the body costs more than the whole body; ten drags at depth
+#: 10 merge into a region of 69 % of the free nodes, and 9 steps of it took 5.0 ms as a region,
+#: 2.6 ms as the whole body. 0.4 leaves a margin for the whole body's
 #: settle checks. The switch changes no physics the region would compute (every node the
 #: region holds is still simulated) and adds the nodes past the depth, at rest, as lingering
 #: nodes: the lifecycle lets them go when they have settled, like any other.
@@ -569,8 +570,8 @@ class Simulation:
         kinetic = kinetic_energy(nodes, self.state.node_velocity, self._kernel)
         if self._banded:
             # A banded step of dt = 0 leaves the state as it is and returns its energy, with
-            # the accounting of compute_forces, at half its cost (the loads change every cycle
-            # a tool moves, so this runs that often).
+            # the accounting of compute_forces, in 0.50 ms against its 0.84 on the whole
+            # 30×15×30 body (the loads change every cycle a tool moves, so this runs that often).
             run_banded_steps(
                 self.model, self.state, contacts, 0.0, 1, math.inf, self._energy_one,
                 self._band_scratch_for(),
@@ -718,7 +719,20 @@ class Simulation:
         return int(self._order.size - self._queue.order.size)
 
     def _let_settled_go(self) -> None:
-        """Drop every lingering component whose nodes have all settled (module docstring)."""
+        """Drop every lingering component whose nodes have all settled (module docstring).
+
+        Not while the queue alone is over the whole-body fraction: the body is active as a
+        whole then, and the nodes past the queue (at rest when they joined, and barely moving
+        in a room's 4 ms cycles) would be let go at once, dropping the body back to a region
+        until the next topology change.
+        """
+        fraction = self.whole_body_fraction
+        if (
+            self._banded
+            and fraction is not None
+            and self._queue.order.size >= fraction * self.model.free_nodes.size
+        ):
+            return
         lingering = self._order[self._queue.order.size :]
         state = self.state
         displacement = state.node_position[lingering] - self.model.node_rest_position[lingering]
@@ -756,8 +770,8 @@ class Simulation:
         self._load_seen = -1
 
     def _region_count(self) -> int:
-        """Connected regions of the active set (labelled once per active set: on the whole
-        body the labelling cost a tenth of the physics when it ran every cycle)."""
+        """Connected regions of the active set, labelled once per active set: on the whole
+        30×15×30 body labelling took 0.34 ms, an eighth of a 4 ms cycle's physics."""
         if self._region_count_cache is None:
             self._region_count_cache = self._count_regions()
         return self._region_count_cache

@@ -256,6 +256,22 @@ def test_a_region_over_most_of_the_body_becomes_the_whole_body(box):
     np.testing.assert_array_equal(wide.state.node_position, full.state.node_position)
 
 
+def test_the_whole_body_stays_whole_while_its_region_is_over_the_fraction(box):
+    """A depth-5 drag's queue holds 73 % of the free nodes, not all: the nodes past it join as
+    lingering nodes at rest, and settle checks must not let them go while the queue alone is
+    over the fraction (they did: the body fell back to a region at the first check)."""
+    sim = Simulation(box, depth=5)
+    top = top_centre_node(SHAPE)
+    sim.add_drag(top, lift(box, top))
+    assert sim.propagation is not None
+    for _ in range(30):  # 4 ms cycles, as a room runs: the nodes past the queue barely move
+        sim.advance(0.004)
+        assert sim.active_node_count == box.free_nodes.size
+        assert_frozen_nodes_at_rest(sim)
+    assert sim.propagation.order.size < box.free_nodes.size
+    assert sim._banded
+
+
 def test_the_whole_body_settles_back_to_regions(box):
     sim = Simulation(box, depth=10)
     top = top_centre_node(SHAPE)
