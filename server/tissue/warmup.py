@@ -1,10 +1,10 @@
 """Compile the kernels a simulation uses before it is needed, so that none stalls a live room.
 
-numba compiles a kernel at its first call (or loads it from its cache): seconds on a fresh
-install for the banded whole-body step and its variants (tissue.bands), the packed region update
-and the guard's energy kernels. A server that compiled on first use stalled the first room that
-grew past Simulation's WHOLE_BODY_FRACTION for those seconds (seen in CI as a load run that got
-no frame in its window). ``warm_up`` runs a tiny scene through every path a room takes.
+numba compiles a kernel at its first call (or loads it from its cache): with an empty cache,
+``warm_up`` (and rooms.delta's) took 8.0 s here, 0.16 s with a filled one. A server that compiled
+on first use would stall its first room that long; one CI run's load test received no frame in
+its measured window, which such a stall explains (it did not recur with the warm-up in three
+clean CI runs). ``warm_up`` runs a tiny scene through every path a room takes.
 """
 
 from __future__ import annotations

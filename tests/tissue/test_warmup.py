@@ -1,15 +1,26 @@
 """tissue.warmup: the warm-up scene takes every path a room's simulation takes."""
 
-from tissue import bands, region
+import subprocess
+import sys
+
 from tissue.bands import DIRECT_MIN_OFFSET, spring_bands
 from tissue.lattice import box_lattice
-from tissue.warmup import WARM_UP_SHAPE, warm_up
+from tissue.warmup import WARM_UP_SHAPE
+
+# In a fresh interpreter: in this one, other tests may have compiled the kernels already.
+PROBE = """
+from tissue import bands, region
+from tissue.warmup import warm_up
+kernels = (bands.banded_steps, region._packed_steps)  # their callees compile with them
+assert not any(k.signatures for k in kernels), "compiled before the warm-up"
+warm_up()
+assert all(k.signatures for k in kernels), [k.__name__ for k in kernels if not k.signatures]
+"""
 
 
 def test_warm_up_compiles_the_region_and_the_whole_body_kernels():
-    warm_up()
-    assert bands.banded_steps.signatures  # the whole body, stepped in place
-    assert region._packed_steps.signatures  # the propagation region
+    done = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
 
 
 def test_the_warm_up_scene_has_both_kinds_of_band():
