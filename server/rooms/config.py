@@ -58,7 +58,7 @@ class RoomConfig:
     # of 94–100 %, 10 trainees 53–62 % instead of 67–89 %. A room that keeps real time matters
     # more than 5 ms of latency; SOFTROOM_CYCLE_HZ=500 chooses the other side. (Loops that
     # switched between the two, by their lag or by the physics' share of a cycle, measured no
-    # better than 4 ms throughout: 44–54 ms p99 at 10 trainees, 5 trainees at 74–97 %.)
+    # better than 4 ms throughout: 45–49 ms p99 at 10 trainees, 5 trainees at 74–100 %.)
     cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0
