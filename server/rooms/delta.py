@@ -227,9 +227,10 @@ class SendState:
 @numba.njit(cache=True, nogil=True, boundscheck=False)
 def _touch_moved(changed, shared_held, held, touched, threshold):
     """Mark in ``touched`` each node of ``changed`` whose shared value (N, 3) float32 differs
-    from what the client holds by more than ``threshold`` (m) on some axis. One pass, where the
-    numpy form (gather, subtract, max, compare, scatter) took ~0.2 ms per client per send for
-    3,500 changed nodes, most of a delta's cost (10 users, 30×15×30 box)."""
+    from what the client holds by more than ``threshold`` (m) on some axis, in one pass. With
+    the numpy form (gather, subtract, max, compare, scatter) and quantising per client, a delta
+    of 3,500 changed nodes on the 30×15×30 box took 0.44 ms per client; with this pass and
+    Shared.quantised together, 0.15 (medians of 600, one process)."""
     for i in range(changed.size):
         node = changed[i]
         for axis in range(3):
