@@ -75,6 +75,8 @@ test('two users dragging the 30×15×30 box: frame rate and delta apply time', a
         renders_per_s: (b.renders - a.renders) / s,
         state_frames_per_s: (b.framesApplied - a.framesApplied) / s,
         main_thread_ms_per_s_in_frame_loop: (b.loopMs - a.loopMs) / s,
+        governed_render_scale_at_end: b.governedScale, base_render_scale: b.baseScale,
+        render_scale_changes: b.scaleChanges,
         delta_apply_ms: b.applyMs,
         delta_decode_and_apply_ms: b.deltaTotalMs,
         last_delta_nodes: b.deltaNodes,
@@ -87,7 +89,8 @@ test('two users dragging the 30×15×30 box: frame rate and delta apply time', a
   writeFileSync(path, `${JSON.stringify(report, null, 2)}\n`);
   for (const p of report.pages) {
     console.log(`${p.user}: ${p.frames_per_s.toFixed(1)} frames/s, ${p.renders_per_s.toFixed(1)} renders/s, ` +
-      `${p.state_frames_per_s.toFixed(1)} state frames/s; delta apply mean ${p.delta_apply_ms.mean?.toFixed(3)} ms ` +
+      `${p.state_frames_per_s.toFixed(1)} state frames/s, render scale while moving ` +
+      `${p.governed_render_scale_at_end.toFixed(2)} (base ${p.base_render_scale}, ${p.render_scale_changes} changes); delta apply mean ${p.delta_apply_ms.mean?.toFixed(3)} ms ` +
       `p95 ${p.delta_apply_ms.p95?.toFixed(3)} ms (with decode ${p.delta_decode_and_apply_ms.mean?.toFixed(3)} ms) ` +
       `over ${p.delta_apply_ms.n} deltas of up to ${p.last_delta_nodes} nodes`);
   }

@@ -77,6 +77,7 @@ async function main() {
     last = { t: now, frames: viewport.frames, renders: viewport.renders, states };
     hud.set('fps', rates.fps.toFixed(0));
     hud.set('rps', rates.renders.toFixed(0));
+    hud.set('scale', viewport.renderScale.toFixed(2));
     hud.set('sps', rates.states.toFixed(0));
     const rtt = session.connection.rttMs;
     hud.set('rtt', rtt === null ? '–' : rtt.toFixed(1));

@@ -137,6 +137,7 @@ function main() {
     if (!session) return;
     state.hud.set('fps', state.rates.fps.toFixed(0));
     state.hud.set('rps', state.rates.renders.toFixed(0));
+    state.hud.set('scale', state.viewport.renderScale.toFixed(2));
     state.hud.set('rtt', session.connection.rttMs === null ? '–' : session.connection.rttMs.toFixed(1));
     state.hud.set('tick', String(session.tissue?.tick ?? '–'));
     state.hud.set('room', `room ${session.room.room ?? ''}`);

@@ -4,6 +4,11 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { normaliseBarycentric } from '../input/commands.js';
+import { ResolutionGovernor } from './resolution.js';
+
+// After this long without a change (ms), a view rendering below its base scale renders one
+// frame at the base scale: sharp at rest.
+const REFINE_AFTER_MS = 300;
 
 const TISSUE_COLOUR = 0xd9776b;
 
@@ -40,9 +45,19 @@ export class Viewport {
     // with two users dragging the 30×15×30 box, a render every frame held 21.5 frames/s at full
     // resolution and 53.5 at half, so there the canvas renders at half resolution and is
     // scaled up (`?scale=1` overrides; on a GPU the device's pixel ratio, up to 2).
+    // While the scene changes, a ResolutionGovernor lowers the scale when the frame rate
+    // drops (resolution.js); `?scale=` fixes the scale and `?adaptive=0` keeps the base.
     const scale = Number(query.get('scale')) || (software ? 0.5 : 0);
-    this.renderScale = scale || (antialias ? Math.min(window.devicePixelRatio, 2) : 1);
+    this.baseScale = scale || (antialias ? Math.min(window.devicePixelRatio, 2) : 1);
+    const adaptive = !query.has('scale') && query.get('adaptive') !== '0';
+    // Under software GL the moving scale starts at 0.35, which held 57–58 frames/s where 0.5
+    // held 41–49 (resolution.js); the governor raises it where there is room.
+    const initial = software ? Math.min(0.35, this.baseScale) : this.baseScale;
+    this.governor = adaptive ? new ResolutionGovernor(this.baseScale, { initial }) : null;
+    this.renderScale = this.baseScale;
     this.renderer.setPixelRatio(this.renderScale);
+    this.lastChangeTime = 0; // animation-frame time (ms) of the last render of a change
+    this.sharp = true; // the last render was at the base scale
     this.renderer.outputColorSpace = THREE.SRGBColorSpace;
     this.canvas = this.renderer.domElement;
     this.canvas.className = 'viewport-canvas';
@@ -165,14 +180,28 @@ export class Viewport {
       }
     }
     for (const fn of this.updaters) if (fn(this)) this.dirty = true;
-    if (this.dirty) {
+    const changed = this.dirty;
+    if (changed) {
       this.dirty = false;
-      const start = performance.now();
-      this.renderer.render(this.scene, this.camera);
-      this.renderMs += performance.now() - start;
-      this.renders++;
+      this.lastChangeTime = time;
+      this._render(this.governor ? this.governor.scale : this.baseScale);
+    } else if (!this.sharp && time - this.lastChangeTime >= REFINE_AFTER_MS) {
+      this._render(this.baseScale); // still for a moment: one sharp frame
     }
+    this.governor?.frame(time, changed);
     this.loopMs += performance.now() - loopStart;
+  }
+
+  _render(scale) {
+    if (scale !== this.renderScale) {
+      this.renderScale = scale;
+      this.renderer.setPixelRatio(scale); // resizes the drawing buffer, keeps the CSS size
+    }
+    this.sharp = scale === this.baseScale;
+    const start = performance.now();
+    this.renderer.render(this.scene, this.camera);
+    this.renderMs += performance.now() - start;
+    this.renders++;
   }
 
   /** A ray from the camera through a client (CSS pixel) point. */

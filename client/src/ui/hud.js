@@ -7,7 +7,7 @@ export class Hud {
     element.innerHTML = `
       <div class="hud-row"><span class="dot" data-k="dot"></span><span data-k="state">idle</span>
         <span data-k="room"></span></div>
-      <div class="hud-row">RTT <b data-k="rtt">–</b> ms · <b data-k="fps">–</b> fps · render <b data-k="rps">–</b>/s · state <b data-k="sps">–</b>/s</div>
+      <div class="hud-row">RTT <b data-k="rtt">–</b> ms · <b data-k="fps">–</b> fps · render <b data-k="rps">–</b>/s at <b data-k="scale">–</b>× · state <b data-k="sps">–</b>/s</div>
       <div class="hud-row">delta apply <b data-k="apply">–</b> ms · tick <b data-k="tick">–</b></div>
       <div class="hud-row force">force <b data-k="force">–</b> N</div>
       <div class="hud-row notice" data-k="notice" role="status"></div>`;
