@@ -98,4 +98,11 @@ test('two users dragging the 30×15×30 box: frame rate and delta apply time', a
     `apply ${replay.applyMs.toFixed(3)} ms = ${replay.totalMs.toFixed(3)} ms per delta`);
   console.log(`performance report: ${path}`);
   for (const p of report.pages) assert.ok(p.delta_apply_ms.n > 0, 'deltas were applied while dragging');
+  // Released, the tissue settles and the view renders once more at its base scale: sharp at rest.
+  for (const page of pages) {
+    await until(page, () => {
+      const f = window.__softroom.figures();
+      return f.renderScale === f.baseScale;
+    }, undefined, 30_000);
+  }
 });
