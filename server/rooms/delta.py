@@ -181,22 +181,28 @@ class SendState:
         # the moved ones join the touched set and the frame carries that whole set.
         if changed is None:
             changed = np.arange(self.node_count)
-        _touch_moved(changed, shared.held, self.held, self._touched, self.threshold)
+        source = shared.quantised if shared.quantised is not None else shared.value
+        index_out = np.empty(self.node_count, np.uint32)
+        values_out = np.empty((self.node_count, 3), source.dtype)
+        count = _collect_delta(
+            changed, shared.held, self.held, self._touched, self.threshold, source, index_out,
+            values_out,
+        )  # fmt: skip
+        index = index_out[:count].copy()  # kept in the history: not a view of a full buffer
+        values = values_out[:count]
         self.last_serial = shared.serial
-        index = np.flatnonzero(self._touched).astype(np.uint32)
         base = self.base_seq
         self.frame_seq += 1
-        self.held[index] = shared.held[index]
         self._sent.append((self.frame_seq, index, time.monotonic()))
         if len(self._sent) > self.max_history:  # a client that never acks: keep the union only
             self._dropped_upto = self._sent.popleft()[0]
         if shared.quantised is not None:
             return wire.encode_quantised_delta(
-                self.frame_seq, base, shared.tick, shared.time_s, index, shared.quantised[index],
+                self.frame_seq, base, shared.tick, shared.time_s, index, values,
                 node_total=self.node_count, box=shared.box, displacement=True,
             )  # fmt: skip
         return wire.encode_delta(
-            self.frame_seq, base, shared.tick, shared.time_s, index, shared.value[index],
+            self.frame_seq, base, shared.tick, shared.time_s, index, values,
             node_total=self.node_count, box=shared.box, displacement=True,
         )  # fmt: skip
 
@@ -225,22 +231,44 @@ class SendState:
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
-def _touch_moved(changed, shared_held, held, touched, threshold):
-    """Mark in ``touched`` each node of ``changed`` whose shared value (N, 3) float32 differs
-    from what the client holds by more than ``threshold`` (m) on some axis, in one pass. With
-    the numpy form (gather, subtract, max, compare, scatter) and quantising per client, a delta
-    of 3,500 changed nodes on the 30×15×30 box took 0.44 ms per client; with this pass and
-    Shared.quantised together, 0.15 (medians of 600, one process)."""
+def _collect_delta(changed, shared_held, held, touched, threshold, source, index_out, values_out):
+    """One client's delta in one pass; returns its node count k.
+
+    Marks in ``touched`` each node of ``changed`` whose shared value (N, 3) float32 differs
+    from what the client holds (``held``) by more than ``threshold`` (m) on some axis; then, for
+    every touched node in increasing order, writes its index to ``index_out[:k]``, its wire
+    value (row of ``source``: (N, 3) uint16 quantised, or float32 displacements, m) to
+    ``values_out[:k]``, and updates ``held`` to the shared value.
+
+    With numpy (a gather, subtract, max, compare, scatter; then flatnonzero and three fancy
+    indexings) and quantising per client, a delta of 3,500 changed nodes on the 30×15×30 box took
+    0.44 ms per client; with the comparison in numba and Shared.quantised, 0.15 ms, of which the
+    fancy indexing took 0.12 (the held update alone 72 µs). With this pass: 168 → 50 µs per
+    client for the whole delta, encoding included, the same bytes (medians of 3,500 deltas of
+    10 clients, 3,500 changed nodes each, one process).
+    """
     for i in range(changed.size):
         node = changed[i]
         for axis in range(3):
             if abs(shared_held[node, axis] - held[node, axis]) > threshold:
                 touched[node] = True
                 break
+    count = 0
+    for node in range(touched.size):
+        if touched[node]:
+            index_out[count] = node
+            for axis in range(3):
+                values_out[count, axis] = source[node, axis]
+                held[node, axis] = shared_held[node, axis]
+            count += 1
+    return count
 
 
 def warm_up() -> None:
-    """Compile this module's kernel (see tissue.warmup) on a two-node state."""
+    """Compile this module's kernel (see tissue.warmup) for both wire forms, on two nodes."""
     held = np.zeros((2, 3), np.float32)
-    touched = np.zeros(2, dtype=bool)
-    _touch_moved(np.arange(2), held + 1.0, held, touched, 0.5)
+    for source in (np.zeros((2, 3), np.uint16), np.zeros((2, 3), np.float32)):
+        _collect_delta(
+            np.arange(2), held + 1.0, held.copy(), np.zeros(2, dtype=bool), 0.5, source,
+            np.empty(2, np.uint32), np.empty((2, 3), source.dtype),
+        )  # fmt: skip
