@@ -55,7 +55,7 @@ from dataclasses import dataclass, replace
 import numba
 import numpy as np
 
-from .forces import _JIT, kernel_model
+from .forces import _JIT, implicit_coupling, kernel_model
 from .model import Model
 
 #: Smallest number of springs a constant offset must have to become a band.
@@ -375,16 +375,26 @@ def banded_symplectic_step(
             if i < first or i >= last or C.node_contact[i] != slot_index or node_free[i] == 0.0:
                 continue
             kc = C.contact_stiffness[slot_index]
-            cc = C.contact_damping[slot_index]
             gx = C.contact_target[slot_index, 0] - px[i]
             gy = C.contact_target[slot_index, 1] - py[i]
             gz = C.contact_target[slot_index, 2] - pz[i]
             qx = C.contact_force[slot_index, 0]
             qy = C.contact_force[slot_index, 1]
             qz = C.contact_force[slot_index, 2]
-            fx[i] += qx + kc * gx - cc * vel_in[i, 0]
-            fy[i] += qy + kc * gy - cc * vel_in[i, 1]
-            fz[i] += qz + kc * gz - cc * vel_in[i, 2]
+            # The coupling taken implicitly (forces.implicit_coupling) on the node's whole
+            # force, which the update below forms as fx + load − d·v: so fx becomes the
+            # implicit force less those two.
+            d = M.node_damping[i]
+            rx = fx[i] + qx + kc * gx + C.node_load[i, 0] - d * vel_in[i, 0]
+            ry = fy[i] + qy + kc * gy + C.node_load[i, 1] - d * vel_in[i, 1]
+            rz = fz[i] + qz + kc * gz + C.node_load[i, 2] - d * vel_in[i, 2]
+            rx, ry, rz = implicit_coupling(
+                rx, ry, rz, vel_in[i, 0], vel_in[i, 1], vel_in[i, 2], slot_index,
+                dt * M.node_inverse_mass[i], dt, C,
+            )  # fmt: skip
+            fx[i] = rx - C.node_load[i, 0] + d * vel_in[i, 0]
+            fy[i] = ry - C.node_load[i, 1] + d * vel_in[i, 1]
+            fz[i] = rz - C.node_load[i, 2] + d * vel_in[i, 2]
             energy += 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
                 qx * (px[i] - M.node_rest_position[i, 0])
                 + qy * (py[i] - M.node_rest_position[i, 1])

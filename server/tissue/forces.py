@@ -230,6 +230,54 @@ def contact_force(i, slot, position, velocity, M, C):
     )
 
 
+@numba.njit(inline="always", **_JIT)
+def coupling_force(i, slot, position, M, C):
+    """As :func:`contact_force` without the coupling's damper: (fx, fy, fz, energy), N and J.
+
+    The symplectic kernels take the damper (and the spring's response within the step)
+    implicitly, through :func:`implicit_coupling`.
+    """
+    kc = C.contact_stiffness[slot]
+    gx = C.contact_target[slot, 0] - position[i, 0]
+    gy = C.contact_target[slot, 1] - position[i, 1]
+    gz = C.contact_target[slot, 2] - position[i, 2]
+    px = C.contact_force[slot, 0]
+    py = C.contact_force[slot, 1]
+    pz = C.contact_force[slot, 2]
+    energy = 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
+        px * (position[i, 0] - M.node_rest_position[i, 0])
+        + py * (position[i, 1] - M.node_rest_position[i, 1])
+        + pz * (position[i, 2] - M.node_rest_position[i, 2])
+    )
+    return px + kc * gx, py + kc * gy, pz + kc * gz, energy
+
+
+@numba.njit(inline="always", **_JIT)
+def implicit_coupling(fx, fy, fz, vx, vy, vz, slot, h_inv_m, dt, C):
+    """The force F′ (N) whose explicit kick v + (h/m)·F′ is the velocity of a drag's coupling
+    taken implicitly: F_c = k_c·(target − x′) − c_c·v′ at the step's end, x′ = x + h·v′, so
+
+        v′ = (v + (h/m)·F) / (1 + (h/m)·(c_c + h·k_c)),
+
+    with F (fx, fy, fz) the node's whole force at the step's start, its coupling's spring
+    k_c·(target − x) included and its damper not (:func:`coupling_force`); v is (vx, vy, vz),
+    h_inv_m = h/m (0 for a fixed node or a step of 0: F is returned as it is).
+
+    Why: the coupling is stiffer than the node's springs (contacts.DRAG_STIFFNESS_FACTOR) and
+    damped near critically, so taken explicitly it set the stable step (0.45 ms on the
+    30×15×30 box with a drag, three substeps per 1 ms tick); taken implicitly it is stable for
+    any k_c and c_c (for one node: the amplification's determinant is 1/(1 + (h/m)(c_c + h·k_c))
+    and Jury's trace condition reduces to h²ω_s² < 4 + 2hγ_c + h²ω_c², ω_s the springs' own),
+    and the stable step is the springs' (tissue.stability). The virtual coupling of haptics is
+    integrated this way for the same reason.
+    """
+    if h_inv_m == 0.0:
+        return fx, fy, fz
+    scale = 1.0 / (1.0 + h_inv_m * (C.contact_damping[slot] + dt * C.contact_stiffness[slot]))
+    back = (scale - 1.0) / h_inv_m
+    return scale * fx + back * vx, scale * fy + back * vy, scale * fz + back * vz
+
+
 def _make_compute_forces(general: bool):
     # ``general`` frozen into the code: as a run-time flag it made this loop 5× slower (see
     # node_force).

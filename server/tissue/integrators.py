@@ -12,6 +12,8 @@ stability guard compares against its budget (tissue.stability).
 Methods (h = dt, a = M⁻¹ f):
 * explicit Euler:   x' = x + h v,       v' = v + h a(x, v).          Unstable undamped.
 * symplectic Euler: v' = v + h a(x, v), x' = x + h v'.               Stable for h < 2/ω_max.
+  A drag's coupling (k_c, c_c) is taken implicitly at its node (forces.implicit_coupling), so
+  it never limits the step; explicit Euler and Verlet take it explicitly.
 * velocity Verlet:  v½ = v + ½h a(x, v), x' = x + h v½, v' = v½ + ½h a(x', v½).
 * implicit Euler:   one linearised backward-Euler step (Baraff–Witkin), tissue.implicit.
 * the propagation sweep (the paper's method): symplectic Euler applied node by node in queue
@@ -33,6 +35,8 @@ from .forces import (
     _JIT,
     KernelContacts,
     contact_force,
+    coupling_force,
+    implicit_coupling,
     kernel_model,
     no_contacts,
     node_force,
@@ -75,13 +79,20 @@ def _make_euler_kernel(scheme: int, general: bool, parallel: bool):
             fy += C.node_load[i, 1]
             fz += C.node_load[i, 2]
             slot = C.node_contact[i]
-            if slot >= 0:
+            h_inv_m = dt * M.node_inverse_mass[i]
+            if slot >= 0 and symplectic:  # the coupling taken implicitly (implicit_coupling)
+                cx, cy, cz, contact_energy = coupling_force(i, slot, pos_in, M, C)
+                fx, fy, fz = implicit_coupling(
+                    fx + cx, fy + cy, fz + cz, vel_in[i, 0], vel_in[i, 1], vel_in[i, 2], slot,
+                    h_inv_m, dt, C,
+                )  # fmt: skip
+                en += contact_energy
+            elif slot >= 0:
                 cx, cy, cz, contact_energy = contact_force(i, slot, pos_in, vel_in, M, C)
                 fx += cx
                 fy += cy
                 fz += cz
                 en += contact_energy
-            h_inv_m = dt * M.node_inverse_mass[i]
             vx = vel_in[i, 0] + h_inv_m * fx
             vy = vel_in[i, 1] + h_inv_m * fy
             vz = vel_in[i, 2] + h_inv_m * fz
@@ -190,15 +201,14 @@ def _make_sweep_kernel(general: bool, ordered: bool):
                     fy += C.node_load[i, 1]
                     fz += C.node_load[i, 2]
                     slot = C.node_contact[i]
-                    if slot >= 0:
-                        cx, cy, cz, contact_energy = contact_force(
-                            i, slot, position, velocity, M, C
-                        )
-                        fx += cx
-                        fy += cy
-                        fz += cz
-                        en += contact_energy
                     h_inv_m = dt * M.node_inverse_mass[i]
+                    if slot >= 0:
+                        cx, cy, cz, contact_energy = coupling_force(i, slot, position, M, C)
+                        fx, fy, fz = implicit_coupling(
+                            fx + cx, fy + cy, fz + cz, velocity[i, 0], velocity[i, 1],
+                            velocity[i, 2], slot, h_inv_m, dt, C,
+                        )  # fmt: skip
+                        en += contact_energy
                     vx = velocity[i, 0] + h_inv_m * fx
                     vy = velocity[i, 1] + h_inv_m * fy
                     vz = velocity[i, 2] + h_inv_m * fz
@@ -219,12 +229,11 @@ def _make_sweep_kernel(general: bool, ordered: bool):
                     fz += C.node_load[i, 2]
                     slot = C.node_contact[i]
                     if slot >= 0:
-                        cx, cy, cz, contact_energy = contact_force(
-                            i, slot, position, velocity, M, C
-                        )
-                        fx += cx
-                        fy += cy
-                        fz += cz
+                        cx, cy, cz, contact_energy = coupling_force(i, slot, position, M, C)
+                        fx, fy, fz = implicit_coupling(
+                            fx + cx, fy + cy, fz + cz, velocity[i, 0], velocity[i, 1],
+                            velocity[i, 2], slot, dt * M.node_inverse_mass[i], dt, C,
+                        )  # fmt: skip
                         en += contact_energy
                     force_scratch[idx, 0] = fx
                     force_scratch[idx, 1] = fy
@@ -454,13 +463,14 @@ def _whole_body_symplectic(nodes, pos_in, vel_in, pos_out, vel_out, M, C, share,
         fy = force[i, 1] + C.node_load[i, 1] - d * vel_in[i, 1]
         fz = force[i, 2] + C.node_load[i, 2] - d * vel_in[i, 2]
         slot = C.node_contact[i]
-        if slot >= 0:
-            cx, cy, cz, contact_energy = contact_force(i, slot, pos_in, vel_in, M, C)
-            fx += cx
-            fy += cy
-            fz += cz
-            energy += contact_energy
         h_inv_m = dt * M.node_inverse_mass[i]
+        if slot >= 0:
+            cx, cy, cz, contact_energy = coupling_force(i, slot, pos_in, M, C)
+            fx, fy, fz = implicit_coupling(
+                fx + cx, fy + cy, fz + cz, vel_in[i, 0], vel_in[i, 1], vel_in[i, 2], slot,
+                h_inv_m, dt, C,
+            )  # fmt: skip
+            energy += contact_energy
         vx = vel_in[i, 0] + h_inv_m * fx
         vy = vel_in[i, 1] + h_inv_m * fy
         vz = vel_in[i, 2] + h_inv_m * fz

@@ -175,6 +175,8 @@ def _packed_steps(
                 fz += scale * dz
             slot = contact_slot[a]
             if slot >= 0:
+                # The coupling taken implicitly, as forces.implicit_coupling does (the same
+                # arithmetic, inline: this kernel reads the packed arrays, not KernelContacts).
                 kc = contact_stiffness[slot]
                 cc = contact_damping[slot]
                 gx = contact_target[slot, 0] - xa
@@ -183,9 +185,16 @@ def _packed_steps(
                 px = contact_force[slot, 0]
                 py = contact_force[slot, 1]
                 pz = contact_force[slot, 2]
-                fx += px + kc * gx - cc * velocity[a, 0]
-                fy += py + kc * gy - cc * velocity[a, 1]
-                fz += pz + kc * gz - cc * velocity[a, 2]
+                fx += px + kc * gx
+                fy += py + kc * gy
+                fz += pz + kc * gz
+                h_inv_m = dt * inverse_mass[a]
+                if h_inv_m != 0.0:
+                    scale = 1.0 / (1.0 + h_inv_m * (cc + dt * kc))
+                    back = (scale - 1.0) / h_inv_m
+                    fx = scale * fx + back * velocity[a, 0]
+                    fy = scale * fy + back * velocity[a, 1]
+                    fz = scale * fz + back * velocity[a, 2]
                 energy += 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
                     px * (xa - rest_position[a, 0])
                     + py * (ya - rest_position[a, 1])

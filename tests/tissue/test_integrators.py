@@ -62,7 +62,9 @@ def test_every_integrator_has_one_signature_and_writes_only_its_nodes(undamped_b
 
 
 def test_undamped_symplectic_keeps_its_energy_over_ten_thousand_steps(undamped_box, perturb):
-    dt = 0.5 * stable_time_step(undamped_box)
+    # A fifth of the exact critical step (hω_max = 0.4): symplectic Euler's energy error
+    # oscillates with hω, so the step is set by the physics, not by how tight the bound is.
+    dt = 0.2 * exact_critical_step(undamped_box)
     state = perturb(undamped_box)
     _, start, _, end = run(undamped_box, "symplectic_euler", state, dt, 10_000)
     assert abs(end - start) < 0.05 * start
@@ -121,7 +123,7 @@ def test_parallel_and_serial_kernels_agree(undamped_box, perturb):
 #: sha256 of the positions (rounded to 1 nm) after the fixed scene below. Changing the physics
 #: changes it: update it deliberately, saying why in the commit. (The scene is a propagation
 #: region of 325 of 2,048 nodes, under Simulation's WHOLE_BODY_FRACTION.)
-GOLDEN = "f5b69fa4e5e9847f1a9160777d1fadebe4541904d9da81702730d171f9a4717b"
+GOLDEN = "186d3d074ad603d4adc7b191fd7eff92833fbe40df51e24cfd4461b8d8403843"
 
 
 def test_determinism_golden_hash():

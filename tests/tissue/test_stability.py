@@ -2,20 +2,58 @@
 
 import math
 
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+
 from tissue import VISCOELASTIC, Material, box_lattice, top_centre_node
 from tissue.contacts import Contacts
-from tissue.stability import EnergyBudget, stable_time_step
+from tissue.forces import no_contacts
+from tissue.stability import EnergyBudget, node_bounds, stable_time_step, stiffness_bounds
+from tissue.static import _tangent
 
 SHAPE = (6, 4, 6)
 
 
-def test_stiffer_springs_and_drag_couplings_shorten_the_step():
+def exact_omega2(model):
+    """The largest eigenvalue of M⁻¹K at rest over the free nodes, 1/s² (Lanczos)."""
+    nodes = model.free_nodes
+    local = np.full(model.node_count, -1, np.int64)
+    local[nodes] = np.arange(nodes.size)
+    springs = np.arange(model.spring_count, dtype=np.int32)
+    stiffness = _tangent(
+        model, None, no_contacts(model.node_count), model.node_rest_position, springs, nodes, local
+    )
+    mass = scipy.sparse.diags(np.repeat(model.node_mass[nodes], 3))
+    return scipy.sparse.linalg.eigsh(stiffness, k=1, M=mass, which="LA", return_eigenvectors=False)[
+        0
+    ]
+
+
+def test_stiffer_springs_and_explicit_drag_couplings_shorten_the_step():
     soft = box_lattice(SHAPE, neighbours=18)
     stiff = box_lattice(SHAPE, neighbours=18, material=Material(stiffness=(40, 40, 40)))
     assert stable_time_step(stiff) < 0.6 * stable_time_step(soft)
     contacts = Contacts(soft)
     contacts.add_drag(top_centre_node(SHAPE), [0, 0, 0], stiffness=1e4)
-    assert stable_time_step(soft, contacts.kernel()) < stable_time_step(soft)
+    coupled = contacts.kernel()
+    for method in ("velocity_verlet", "propagation"):  # they take the coupling explicitly
+        assert stable_time_step(soft, coupled, method) < stable_time_step(soft, None, method)
+    # Symplectic Euler takes it implicitly (forces.implicit_coupling): the springs' step.
+    assert stable_time_step(soft, coupled) == stable_time_step(soft)
+
+
+def test_scalar_rows_bound_the_exact_omega_and_beat_the_block_bound():
+    for neighbours in (6, 18, 26):
+        model = box_lattice(SHAPE, neighbours=neighbours)
+        rows = node_bounds(model)
+        by_axis, _, _ = stiffness_bounds(model, rows=rows, by="axis")
+        by_block, _, _ = stiffness_bounds(model, rows=rows, by="block")
+        exact = exact_omega2(model)
+        assert exact <= by_axis * (1 + 1e-9) and by_axis < by_block, neighbours
+    # 6 neighbours: the rows are exact to the lattice's finite size (a checkerboard mode).
+    model = box_lattice((10, 10, 10), neighbours=6)
+    assert exact_omega2(model) > 0.95 * stiffness_bounds(model, by="axis")[0]
 
 
 def test_maxwell_arm_counts_as_instantaneous_stiffness():
