@@ -297,3 +297,26 @@ def test_guard_substeps_the_whole_body_too(box):
     report = sim._run(5, 3.0 * sim.max_dt / 0.9 / 0.2)
     assert report.rejected >= 1 and report.substep_factor > 1
     assert np.all(np.isfinite(sim.state.node_position))
+
+
+def test_a_coupling_far_stiffer_than_the_springs_neither_shortens_the_step_nor_blows_up(box):
+    # Taken implicitly (forces.implicit_coupling): explicitly, a coupling 1,000× the default
+    # would need a step about 30× smaller than the springs' (its ω grows as √k_c).
+    sim = Simulation(box, depth=4)
+    before = sim.max_dt
+    top = top_centre_node(SHAPE)
+    default = sim.add_drag(top, lift(box, top))
+    stiff_k = 1000.0 * sim.contacts.get(default).stiffness
+    sim.remove_contact(default)
+    drag = sim.add_drag(top, lift(box, top), stiffness=stiff_k)
+    assert sim.max_dt == before
+    report = sim.advance(0.2)
+    assert report.rejected == 0 and report.substep_factor == 1 and not report.fell_back
+    assert np.all(np.isfinite(sim.state.node_position))
+    # So stiff, the node sits on the tool: the tissue's pull stretches the coupling by little.
+    gap = np.linalg.norm(sim.state.node_position[top] - lift(box, top))
+    assert gap < 1e-4
+    np.testing.assert_allclose(
+        sim.reaction_force(drag), stiff_k * (sim.state.node_position[top] - lift(box, top)),
+        rtol=1e-3, atol=1e-6,
+    )  # fmt: skip
