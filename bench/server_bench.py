@@ -133,8 +133,6 @@ class BenchUser:
             if not isinstance(data, bytes):
                 continue
             frame_seq, value = peek_node(data, self.node)
-            seq += 1
-            await ws.send(json.dumps({"type": "ack", "seq": seq, "frame": frame_seq}))
             if value is not None:  # displacement frames (the server's only kind)
                 self.y = rest[self.node, 1] + float(value[1])
             if self.pending is not None:
@@ -143,6 +141,9 @@ class BenchUser:
                     if self.measuring:
                         self.latencies.append(time.monotonic() - sent)
                     self.pending = None
+            # The ack after the reading: the latency ends when the client holds the frame.
+            seq += 1
+            await ws.send(json.dumps({"type": "ack", "seq": seq, "frame": frame_seq}))
 
 
 async def _measure(base: str, users: int, seconds: float, warmup_s: float, depth: int) -> dict:

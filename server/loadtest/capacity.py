@@ -352,7 +352,8 @@ def _chart(report: dict, path: Path) -> None:
     axes[1].axhline(TARGET_RATE * 100, color="grey", ls="--", lw=0.8)
     axes[1].set(xlabel="ladder step", ylabel="physics rate, % of nominal (worst room)",
                 title="physics rate per step")  # fmt: skip
-    axes[0].legend(fontsize=8)
+    if any(report["ladders"].values()):  # a soak alone has no ladder to label
+        axes[0].legend(fontsize=8)
     if soak:
         t = [s["t_s"] for s in soak["samples"]]
         ax = axes[2]
