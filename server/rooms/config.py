@@ -59,6 +59,13 @@ class RoomConfig:
     # more than 5 ms of latency; SOFTROOM_CYCLE_HZ=500 chooses the other side. (Loops that
     # switched between the two, by their lag or by the physics' share of a cycle, measured no
     # better than 4 ms throughout: 45–49 ms p99 at 10 trainees, 5 trainees at 74–100 %.)
+    # After the engine's ticks became one substep (tissue.forces.implicit_coupling), 2 ms and 4 ms
+    # cycles measured alike (10 trainees, three runs each: p99 39.9–41.6 against 40.5–41.3 ms).
+    # Also tried and not kept: cycles cut so that a send's state comes from a one-tick cycle
+    # ending on its due time. Sends were then 33 or 34 ms apart instead of 32 or 36, but the
+    # scripted clients' p99 stayed within the noise (37.7–43.6 ms, median 40.1, against 40.8)
+    # while the extra cycles cost busy rooms physics rate (15 trainees on the 30×15×30 box
+    # 97–98 % → 86–93 %, two rooms of 5 77–78 % → 65–75 %).
     cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0

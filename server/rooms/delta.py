@@ -87,27 +87,23 @@ class Quantiser:
 
     def shared(self, tick: int, time_s: float, position: np.ndarray) -> Shared:
         position = np.array(position, dtype=np.float64)
-        value = (position - self.rest).astype(np.float32)
-        box = self.box if self.quantised else None
-        if box is not None:
-            q = np.floor((value.astype(np.float64) - self._min) / self._step + 0.5)
-            if q.min(initial=0) < 0 or q.max(initial=0) > _QMAX:
-                box = None  # SPEC §8.4: outside the box, the full form
-            else:
-                value_hat = (self._min + q * self._step).astype(np.float32)
-        if box is None:
-            value_hat = value
-            quantised = None
-        else:
-            quantised = q.astype(np.uint16)
-        held = self.rest32 + value_hat  # what StateFrame.apply_to computes, in float32
+        n = len(position)
+        value = np.empty((n, 3), np.float32)
+        held = np.empty((n, 3), np.float32)
+        q = np.empty((n, 3), np.uint16)
+        previous = self._previous_held
+        changed_out = np.empty(n if previous is not None else 0, np.int64)
+        in_box, count = _quantise_share(
+            position, self.rest, self.rest32, self._min, self._step, self.quantised,
+            previous if previous is not None else held, previous is not None, value, held, q,
+            changed_out,
+        )  # fmt: skip
+        box = self.box if in_box else None  # SPEC §8.4: outside the box, the full form
         self._serial += 1
-        changed = None
-        if self._previous_held is not None:
-            changed = np.flatnonzero(np.any(held != self._previous_held, axis=1))
+        changed = changed_out[:count].copy() if previous is not None else None
         self._changes.append((self._serial, changed))
         self._previous_held = held
-        return Shared(tick, time_s, position, value, held, box, self._serial, quantised)
+        return Shared(tick, time_s, position, value, held, box, self._serial, q if in_box else None)
 
     def changed_since(self, serial: int) -> np.ndarray | None:
         """Nodes whose held value changed in the shares after ``serial``, or None if unknown
@@ -231,6 +227,52 @@ class SendState:
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
+def _quantise_share(
+    position, rest, rest32, minimum, step, quantise, previous_held, compare, value, held, q,
+    changed,
+):  # fmt: skip
+    """One share's wire values in one pass, with the decoder's arithmetic (SPEC §8.4); returns
+    (in_box, changed count).
+
+    ``value`` (N, 3) float32 gets the displacements (m) from ``rest`` (float64; ``rest32`` its
+    float32 copy); with ``quantise``, ``q`` (uint16) their grid indices on the box (``minimum``,
+    ``step``, (3,) float64 m) and ``held`` what a client holds after applying them, rest32 +
+    (minimum + q·step) in float32; outside the box (in_box False) or without ``quantise``, held
+    is rest32 + value. ``changed[:count]`` gets the nodes whose held differs from
+    ``previous_held`` (when ``compare``). The same bytes as the numpy form it replaced (the
+    module's tests compare them), which took 0.77 ms on the 30×15×30 box per send, in the
+    cycle right before it.
+    """
+    n = position.shape[0]
+    in_box = quantise
+    for i in range(n):
+        for a in range(3):
+            v = np.float32(position[i, a] - rest[i, a])
+            value[i, a] = v
+            if in_box:
+                g = np.floor((np.float64(v) - minimum[a]) / step[a] + 0.5)
+                if not 0.0 <= g <= _QMAX:  # NaN too
+                    in_box = False
+                else:
+                    q[i, a] = np.uint16(g)
+    count = 0
+    for i in range(n):
+        differs = False
+        for a in range(3):
+            if in_box:
+                h = rest32[i, a] + np.float32(minimum[a] + np.float64(q[i, a]) * step[a])
+            else:
+                h = rest32[i, a] + value[i, a]
+            held[i, a] = h
+            if compare and h != previous_held[i, a]:
+                differs = True
+        if differs:
+            changed[count] = i
+            count += 1
+    return in_box, count
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
 def _collect_delta(changed, shared_held, held, touched, threshold, source, index_out, values_out):
     """One client's delta in one pass; returns its node count k.
 
@@ -265,7 +307,10 @@ def _collect_delta(changed, shared_held, held, touched, threshold, source, index
 
 
 def warm_up() -> None:
-    """Compile this module's kernel (see tissue.warmup) for both wire forms, on two nodes."""
+    """Compile this module's kernels (see tissue.warmup) for both wire forms, on two nodes."""
+    quantiser = Quantiser(np.zeros((2, 3)), 0.05)
+    quantiser.shared(0, 0.0, np.zeros((2, 3)))
+    quantiser.shared(1, 0.001, np.full((2, 3), 1.0))  # outside the box, compared
     held = np.zeros((2, 3), np.float32)
     for source in (np.zeros((2, 3), np.uint16), np.zeros((2, 3), np.float32)):
         _collect_delta(

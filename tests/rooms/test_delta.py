@@ -86,3 +86,41 @@ def test_comparing_only_changed_nodes_sends_the_same_deltas_as_comparing_all():
         np.testing.assert_array_equal(a.node_position, b.node_position)
     assert quantiser.changed_since(0) is None  # the first share has no previous one to diff
     assert quantiser.changed_since(shared.serial).size == 0
+
+
+def _numpy_share(quantiser, position, previous_held):
+    """The numpy form Quantiser.shared replaced: (value, held, quantised or None, changed)."""
+    value = (position - quantiser.rest).astype(np.float32)
+    q = np.floor((value.astype(np.float64) - quantiser._min) / quantiser._step + 0.5)
+    if q.min(initial=0) < 0 or q.max(initial=0) > 65535:
+        value_hat, quantised = value, None
+    else:
+        value_hat = (quantiser._min + q * quantiser._step).astype(np.float32)
+        quantised = q.astype(np.uint16)
+    held = quantiser.rest32 + value_hat
+    changed = None
+    if previous_held is not None:
+        changed = np.flatnonzero(np.any(held != previous_held, axis=1))
+    return value, held, quantised, changed
+
+
+def test_shares_are_the_numpy_forms_bytes_inside_and_outside_the_box():
+    rng = np.random.default_rng(3)
+    rest = rng.random((500, 3)) * 0.03
+    quantiser = Quantiser(rest, 0.01)
+    previous = None
+    for scale in (1e-4, 1e-3, 0.02, 1e-4):  # the third leaves the ±1 cm box
+        position = rest + rng.normal(0.0, scale, rest.shape)
+        position[::7] = rest[::7]  # some nodes at rest: unchanged between shares
+        expected = _numpy_share(quantiser, position, previous)
+        shared = quantiser.shared(1, 0.001, position)
+        np.testing.assert_array_equal(shared.value, expected[0])
+        np.testing.assert_array_equal(shared.held, expected[1])
+        assert (shared.box is None) == (expected[2] is None) == (scale == 0.02)
+        if expected[2] is not None:
+            np.testing.assert_array_equal(shared.quantised, expected[2])
+        if previous is None:
+            assert quantiser._changes[-1][1] is None  # nothing to compare the first with
+        else:
+            np.testing.assert_array_equal(quantiser._changes[-1][1], expected[3])
+        previous = expected[1]
