@@ -63,9 +63,9 @@ class RoomConfig:
     # cycles measured alike (10 trainees, three runs each: p99 39.9–41.6 against 40.5–41.3 ms).
     # Also tried and not kept: cycles cut so that a send's state comes from a one-tick cycle
     # ending on its due time. Sends were then 33 or 34 ms apart instead of 32 or 36, but the
-    # scripted clients' p99 stayed within the noise (37.7–43.6 ms, median 40.1, against 40.8)
-    # while the extra cycles cost busy rooms physics rate (15 trainees on the 30×15×30 box
-    # 97–98 % → 86–93 %, two rooms of 5 77–78 % → 65–75 %).
+    # scripted clients' p99 stayed within the noise (37.7–43.6 ms, median 40.1, against 40.8),
+    # and its extra cycles can only add per-cycle overhead (busy rooms measured lower in that
+    # run, 15 trainees on the 30×15×30 box 86–93 %, but runs of the same code spread 87–98 %).
     cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0
