@@ -15,8 +15,9 @@ Baraff–Witkin, CG) and the paper's queue-order sweep (symplectic Euler node by
 depth from a top-centre node: ``ordered=True``). On each map the engine's stable step
 (tissue.stability.stable_time_step, with its safety factor) is drawn against k.
 
-The guard at the boundary: a tissue.simulation.Simulation with symplectic Euler, pushed, asked
-to take one step() of dt = multiples of its stable step. Without the guard the energy blows up
+The guard at the boundary: a tissue.simulation.Simulation with symplectic Euler, pushed, made
+to take 20 steps of dt = multiples of its stable step (its guarded batch, past step()'s own
+splitting into stable substeps). Without the guard the energy blows up
 past the critical step; with it the report says how many batches were rejected, the substep
 factor it chose, whether it fell back to implicit Euler, and the state stays finite.
 """
@@ -159,7 +160,9 @@ def guard_boundary(multiples=GUARD_MULTIPLES) -> list[dict]:
             sim = Simulation(model, depth=6, guard=guard)
             sim.add_push(top_centre_node((10, 6, 10)), (0.0, -0.05, 0.0))
             dt = multiple * sim.max_dt
-            reports = [sim.step(dt) for _ in range(20)]
+            # Simulation.step(dt) splits dt into stable substeps before the guard sees it, so
+            # the steps of dt go to the guarded batch itself: the guard alone at the boundary.
+            reports = [sim._run(1, dt) for _ in range(20)]
             finite = bool(np.all(np.isfinite(sim.state.node_position)))
             displacement = np.abs(sim.state.node_position - model.node_rest_position)
             key = "guard" if guard else "no_guard"
