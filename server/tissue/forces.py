@@ -202,37 +202,10 @@ def node_force(i, position, velocity, relaxation_force, M, general):
 
 
 @numba.njit(inline="always", **_JIT)
-def contact_force(i, slot, position, velocity, M, C):
-    """Force of contact ``slot`` on node i, N, and its energy, J: (fx, fy, fz, energy).
-
-    A push adds its constant force F (potential −F·(x − x_rest)); a drag adds the virtual
-    coupling k_c·(target − x) − c_c·v (potential ½k_c|target − x|²). The body force on the node
-    is added by the kernels themselves (it is not a contact).
-    """
-    kc = C.contact_stiffness[slot]
-    cc = C.contact_damping[slot]
-    gx = C.contact_target[slot, 0] - position[i, 0]
-    gy = C.contact_target[slot, 1] - position[i, 1]
-    gz = C.contact_target[slot, 2] - position[i, 2]
-    px = C.contact_force[slot, 0]
-    py = C.contact_force[slot, 1]
-    pz = C.contact_force[slot, 2]
-    energy = 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
-        px * (position[i, 0] - M.node_rest_position[i, 0])
-        + py * (position[i, 1] - M.node_rest_position[i, 1])
-        + pz * (position[i, 2] - M.node_rest_position[i, 2])
-    )
-    return (
-        px + kc * gx - cc * velocity[i, 0],
-        py + kc * gy - cc * velocity[i, 1],
-        pz + kc * gz - cc * velocity[i, 2],
-        energy,
-    )
-
-
-@numba.njit(inline="always", **_JIT)
 def coupling_force(i, slot, position, M, C):
-    """As :func:`contact_force` without the coupling's damper: (fx, fy, fz, energy), N and J.
+    """Force of contact ``slot`` on node i without the coupling's damper, N, and the contact's
+    energy, J: (fx, fy, fz, energy). A push's constant force F (potential −F·(x − x_rest)) and
+    a drag's spring k_c·(target − x) (potential ½k_c|target − x|²).
 
     The symplectic kernels take the damper (and the spring's response within the step)
     implicitly, through :func:`implicit_coupling`.
@@ -250,6 +223,20 @@ def coupling_force(i, slot, position, M, C):
         + pz * (position[i, 2] - M.node_rest_position[i, 2])
     )
     return px + kc * gx, py + kc * gy, pz + kc * gz, energy
+
+
+@numba.njit(inline="always", **_JIT)
+def contact_force(i, slot, position, velocity, M, C):
+    """Force of contact ``slot`` on node i, N, and its energy, J: (fx, fy, fz, energy).
+
+    A push adds its constant force F (potential −F·(x − x_rest)); a drag adds the virtual
+    coupling k_c·(target − x) − c_c·v (potential ½k_c|target − x|²). The body force on the node
+    is added by the kernels themselves (it is not a contact). Explicit Euler and Verlet use it;
+    the symplectic kernels take the coupling implicitly (:func:`implicit_coupling`).
+    """
+    fx, fy, fz, energy = coupling_force(i, slot, position, M, C)
+    cc = C.contact_damping[slot]
+    return fx - cc * velocity[i, 0], fy - cc * velocity[i, 1], fz - cc * velocity[i, 2], energy
 
 
 @numba.njit(inline="always", **_JIT)

@@ -4,14 +4,13 @@ import hashlib
 
 import numpy as np
 import pytest
-import scipy.sparse.linalg
+from spectra import exact_critical_step
 
 from tissue import box_lattice, top_centre_node
 from tissue.forces import mechanical_energy, no_contacts
 from tissue.integrators import INTEGRATORS
 from tissue.simulation import Simulation
 from tissue.stability import stable_time_step
-from tissue.static import _tangent
 
 
 def run(model, method, state, dt, steps):
@@ -29,22 +28,6 @@ def run(model, method, state, dt, steps):
             return a, start, np.inf, np.inf
         peak = max(peak, mechanical_energy(model, a, contacts, nodes)) if steps <= 2000 else peak
     return a, start, peak, mechanical_energy(model, a, contacts, nodes)
-
-
-def exact_critical_step(model):
-    """2/ω_max from the exact largest eigenvalue of M⁻¹K at rest, s."""
-    nodes = model.free_nodes
-    local = np.full(model.node_count, -1, np.int64)
-    local[nodes] = np.arange(nodes.size)
-    springs = np.arange(model.spring_count, dtype=np.int32)
-    stiffness = _tangent(
-        model, None, no_contacts(model.node_count), model.node_rest_position, springs, nodes, local
-    )
-    mass = scipy.sparse.diags(np.repeat(model.node_mass[nodes], 3))
-    omega2 = scipy.sparse.linalg.eigsh(
-        stiffness, k=1, M=mass, which="LA", return_eigenvectors=False
-    )[0]
-    return 2.0 / np.sqrt(omega2)
 
 
 def test_every_integrator_has_one_signature_and_writes_only_its_nodes(undamped_box, perturb):

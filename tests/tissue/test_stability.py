@@ -2,32 +2,13 @@
 
 import math
 
-import numpy as np
-import scipy.sparse
-import scipy.sparse.linalg
+from spectra import exact_omega2
 
 from tissue import VISCOELASTIC, Material, box_lattice, top_centre_node
 from tissue.contacts import Contacts
-from tissue.forces import no_contacts
 from tissue.stability import EnergyBudget, node_bounds, stable_time_step, stiffness_bounds
-from tissue.static import _tangent
 
 SHAPE = (6, 4, 6)
-
-
-def exact_omega2(model):
-    """The largest eigenvalue of M⁻¹K at rest over the free nodes, 1/s² (Lanczos)."""
-    nodes = model.free_nodes
-    local = np.full(model.node_count, -1, np.int64)
-    local[nodes] = np.arange(nodes.size)
-    springs = np.arange(model.spring_count, dtype=np.int32)
-    stiffness = _tangent(
-        model, None, no_contacts(model.node_count), model.node_rest_position, springs, nodes, local
-    )
-    mass = scipy.sparse.diags(np.repeat(model.node_mass[nodes], 3))
-    return scipy.sparse.linalg.eigsh(stiffness, k=1, M=mass, which="LA", return_eigenvectors=False)[
-        0
-    ]
 
 
 def test_stiffer_springs_and_explicit_drag_couplings_shorten_the_step():
