@@ -66,6 +66,11 @@ class RoomConfig:
     # scripted clients' p99 stayed within the noise (37.7–43.6 ms, median 40.1, against 40.8),
     # and its extra cycles can only add per-cycle overhead (busy rooms measured lower in that
     # run, 15 trainees on the 30×15×30 box 86–93 %, but runs of the same code spread 87–98 %).
+    # Nor a two-tick send cycle with the reaction forces queued after every client's frame:
+    # 39.6–40.7 ms in four runs. Matching the scripted clients' timestamps to the server's
+    # showed where the rest goes: a drag that reaches the socket just before a send's cycle
+    # starts is read by the event loop up to 2.6 ms later (p99), misses it, and waits a full
+    # interval; the frames, each client's write and its own read add about 1 ms each.
     cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0
