@@ -30,7 +30,8 @@ class RoomConfig:
         physics_hz: nominal physics rate, Hz: simulated time advances 1/physics_hz per tick
             (the wire's ``tick``); the engine substeps inside at its stable step.
         cycle_hz: how often the loop applies requests and advances, Hz (each cycle advances
-            physics_hz/cycle_hz ticks). Requests are applied at cycle boundaries.
+            physics_hz/cycle_hz ticks, fewer around a send: Room._run). Requests are applied
+            at cycle boundaries.
         send_hz: state frames to each client, Hz.
         stats_hz: ``stats`` messages to observers and instructors, Hz.
         depth_policy / depth: "fixed" n, or "adaptive" (the default table above, at most depth).
@@ -61,16 +62,14 @@ class RoomConfig:
     # better than 4 ms throughout: 45–49 ms p99 at 10 trainees, 5 trainees at 74–100 %.)
     # After the engine's ticks became one substep (tissue.forces.implicit_coupling), 2 ms and 4 ms
     # cycles measured alike (10 trainees, three runs each: p99 39.9–41.6 against 40.5–41.3 ms).
-    # Also tried and not kept: cycles cut so that a send's state comes from a one-tick cycle
-    # ending on its due time. Sends were then 33 or 34 ms apart instead of 32 or 36, but the
-    # scripted clients' p99 stayed within the noise (37.7–43.6 ms, median 40.1, against 40.8),
-    # and its extra cycles can only add per-cycle overhead (busy rooms measured lower in that
-    # run, 15 trainees on the 30×15×30 box 86–93 %, but runs of the same code spread 87–98 %).
-    # Nor a two-tick send cycle with the reaction forces queued after every client's frame:
-    # 39.6–40.7 ms in four runs. Matching the scripted clients' timestamps to the server's
-    # showed where the rest goes: a drag that reaches the socket just before a send's cycle
-    # starts is read by the event loop up to 2.6 ms later (p99), misses it, and waits a full
-    # interval; the frames, each client's write and its own read add about 1 ms each.
+    # What the tail was (the scripted clients' timestamps matched to the server's): sends fell
+    # on whole 4 ms cycles, 32 or 36 ms apart, and a send whose cycle ended past the next
+    # boundary waited for it, after that boundary's requests. So Room._run cuts the cycle before
+    # a send to leave a two-tick cycle ending on the send's due time, and sends right after its
+    # physics, late or not: p99 37.3–38.4 ms in five runs, and in the capacity ladder the
+    # 30×15×30 box held 15 trainees (physics 100 %; before: 10, 15 at 87–98 %) and two rooms of
+    # 5 kept 83–87 % (before 71–79 %). A one-tick send cycle, sending only when on time, had
+    # not helped (37.7–43.6 ms); nor the reaction forces queued after the frames (39.6–40.7).
     cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0

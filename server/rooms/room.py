@@ -5,12 +5,13 @@ Lifecycle (Colyseus): :meth:`Room.start` (create: the loop starts), :meth:`Room.
 :class:`rooms.clients.Client`'s outbox.
 
 Two clocks. The physics clock: each loop cycle advances the simulation by ``ticks_per_cycle``
-ticks of 1/physics_hz simulated seconds (the engine substeps inside at its stable step), in a
-worker thread, so the event loop keeps serving sockets while the numba kernels run without the
-GIL. Cycles are scheduled on absolute deadlines, so time is kept whatever the network does; a
-room that cannot keep up catches up to ``max_catch_up_s`` behind and then drops the debt, and its
-achieved physics rate says so. The send clock: at send_hz each client gets a delta against what
-it holds (:mod:`rooms.delta`), and each grabbing user its reaction force.
+ticks of 1/physics_hz simulated seconds (the two cycles before a send by fewer, Room._run; the
+engine substeps inside at its stable step), in a worker thread, so the event loop keeps serving
+sockets while the numba kernels run without the GIL. Cycles are scheduled on absolute
+deadlines, so time is kept whatever the network does; a room that cannot keep up catches up to
+``max_catch_up_s`` behind and then drops the debt, and its achieved physics rate says so. The
+send clock: at send_hz each client gets a delta against what it holds (:mod:`rooms.delta`), and
+each grabbing user its reaction force.
 
 Requests are applied at cycle boundaries, in arrival order, never while the engine runs; each is
 handled on its own, so a bad one is answered with its error and the loop goes on. All users'
@@ -47,6 +48,9 @@ from .errors import JoinError, RequestError
 from .locks import LeaseTable
 from .sources import RoomSource
 from .stats import RoomStats
+
+#: Ticks of the cycle whose state a send carries (see Room._run).
+SHARE_TICKS = 2
 
 log = logging.getLogger("softroom.rooms")
 
@@ -550,14 +554,14 @@ class Room:
     def _share(self) -> Shared:
         return self.quantiser.shared(self.tick, self.sim.state.time, self.sim.state.node_position)
 
-    def _advance(self, duration: float, contacts: list[tuple[int, int]], share: bool):
+    def _advance(self, ticks: int, contacts: list[tuple[int, int]], share: bool):
         """Worker thread: advance, then copy what the loop needs (forces; positions, quantised,
         when ``share``: only before a send, since quantising every node every cycle cost more
         than the cycle's physics on the 30×15×30 box)."""
         start = time.perf_counter()
-        report = self.sim.advance(duration)
+        report = self.sim.advance(ticks / self.config.physics_hz)
         forces = {user: self.sim.reaction_force(contact) for user, contact in contacts}
-        shared = self._share_at(self.tick + self.config.ticks_per_cycle) if share else None
+        shared = self._share_at(self.tick + ticks) if share else None
         return report, shared, forces, time.perf_counter() - start
 
     def _share_at(self, tick: int) -> Shared:
@@ -567,20 +571,25 @@ class Room:
         """The room loop: at each cycle boundary, apply requests, then advance the physics in
         the worker thread; sends go out as soon as the state they carry exists.
 
-        A cycle whose end a send is due at quantises its final state (``share``) and, when
-        the cycle finished before the next boundary, sends it at once (the engine is idle).
-        A cycle that ran late leaves the send to the next boundary, where it runs while the
-        next cycle's physics does (the numba step runs without the GIL). Measured with 10
-        users on the 30×15×30 box (bench/server_bench.py): sending after the physics in every
-        case let the cycles overrun and the room kept 78 % of its physics rate; sending at the
-        next boundary in every case kept the rate but added a cycle to the latency.
+        A send's state comes from a cycle of SHARE_TICKS ticks that ends on the send's due
+        time (the cycle before it is cut to fit), which quantises its final state (``share``);
+        the send goes out as soon as that cycle's physics is done. So sends are 33 or 34 ms
+        apart at 30 Hz (not 32 or 36, as whole 4 ms cycles made them), and a request that makes
+        the send's cycle is in the frame two ticks of physics later. A send whose cycle made no
+        share (a frozen room, or a loop that fell behind) goes out at the next boundary, while
+        that cycle's physics runs (the numba step runs without the GIL). Measured with 10
+        trainees on the 30×15×30 box (bench/server_bench.py): whole cycles with a send after the
+        physics only when on time gave a p99 of 39.7–41.3 ms; this, 37.3–38.4 ms, with the
+        capacity ladder's physics rates as high or higher (RoomConfig). (When a tick took three
+        substeps, sending after the physics in every case let the cycles overrun: 78 %.)
         The worker quantises only in a cycle with no send in flight, so the quantiser has one
         writer at a time.
         """
         loop = asyncio.get_running_loop()
         config = self.config
-        cycle_s, send_s, stats_s = 1 / config.cycle_hz, 1 / config.send_hz, 1 / config.stats_hz
-        duration = config.ticks_per_cycle / config.physics_hz
+        send_s, stats_s = 1 / config.send_hz, 1 / config.stats_hz
+        tick_s, cycle_ticks = 1 / config.physics_hz, config.ticks_per_cycle
+        share_ticks = min(SHARE_TICKS, cycle_ticks)
         now = time.monotonic()
         next_cycle, next_send, next_stats = now, now + send_s, now + stats_s
         while self._running:
@@ -593,11 +602,16 @@ class Room:
                     # Frozen, or no cycle quantised for this send: the engine is idle here.
                     self.latest = self._share()
                 advancing = None
+                ticks = cycle_ticks
                 if not self.frozen:
                     contacts = [(u.user, u.grab.contact) for u in self.users.values() if u.grab]
-                    share = not sending and now + cycle_s >= next_send
+                    to_send = round((next_send - next_cycle) / tick_s)  # ticks to the due send
+                    if not sending and 0 < to_send <= cycle_ticks + share_ticks:
+                        # Leave exactly share_ticks for the send's own cycle, or be it.
+                        ticks = to_send - share_ticks if to_send > share_ticks else to_send
+                    share = not sending and next_cycle + (ticks + 0.5) * tick_s >= next_send
                     advancing = loop.run_in_executor(
-                        self._executor, self._advance, duration, contacts, share
+                        self._executor, self._advance, ticks, contacts, share
                     )
                 if sending:  # while the physics runs
                     self._send_states(now)
@@ -607,18 +621,16 @@ class Room:
                     next_stats = max(next_stats + stats_s, now)
                 if advancing is not None:
                     report, shared, forces, compute_s = await advancing
-                    self.tick += config.ticks_per_cycle
+                    self.tick += ticks
                     if shared is not None:
                         self.latest = shared
                     self.forces = {
                         u: tuple(float(v) for v in f) for u, f in forces.items()
                         if self.users.get(u) and self.users[u].grab
                     }  # fmt: skip
-                    self.stats.record_cycle(time.monotonic(), compute_s, duration, report)
+                    self.stats.record_cycle(time.monotonic(), compute_s, ticks * tick_s, report)
                     now = time.monotonic()
-                    if shared is not None and now < next_cycle + cycle_s:
-                        # On time (before the next boundary, which the send was due by): send
-                        # now, while the engine is idle.
+                    if shared is not None:  # right after the share's physics, late or not
                         self._send_states(now)
                         next_send = max(next_send + send_s, now + send_s / 2)
             except asyncio.CancelledError:
@@ -628,7 +640,7 @@ class Room:
                 log.exception("room %s: cycle failed", self.id)
             self.cycle_event.set()
             self.cycle_event = asyncio.Event()
-            next_cycle += cycle_s
+            next_cycle += ticks * tick_s
             delay = next_cycle - time.monotonic()
             if delay < -config.max_catch_up_s:
                 next_cycle, delay = time.monotonic(), 0.0

@@ -172,3 +172,17 @@ async def test_consistency_at_random_moments(server):
     assert server_room.stats.active_nodes > 0
     for user in users:
         await user.close()
+
+
+async def test_frames_come_every_33_or_34_ticks(server):
+    # 30 Hz at 1 kHz: the cycle before each send is cut so that the send's own cycle ends on
+    # its due time (Room._run); whole 4 ms cycles made the gaps 32 or 36 ticks.
+    room = await server.create_room()
+    user = await User(server, room).connect()
+    await user.wait_frames(31)
+    ticks = np.array([f.tick for f in user.frames[1:31]])
+    gaps = np.diff(ticks)
+    on_time = np.isin(gaps, (33, 34)).mean()
+    assert on_time >= 0.8, f"tick gaps between frames: {gaps.tolist()}"
+    assert abs(gaps.mean() - 1000 / 30) < 1.0
+    await user.close()
