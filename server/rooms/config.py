@@ -65,11 +65,13 @@ class RoomConfig:
     # What the tail was (the scripted clients' timestamps matched to the server's): sends fell
     # on whole 4 ms cycles, 32 or 36 ms apart, and a send whose cycle ended past the next
     # boundary waited for it, after that boundary's requests. So Room._run cuts the cycle before
-    # a send to leave a two-tick cycle ending on the send's due time, and sends right after its
-    # physics, late or not: p99 37.3–38.4 ms in five runs, and in the capacity ladder the
-    # 30×15×30 box held 15 trainees (physics 100 %; before: 10, 15 at 87–98 %) and two rooms of
-    # 5 kept 83–87 % (before 71–79 %). A one-tick send cycle, sending only when on time, had
-    # not helped (37.7–43.6 ms); nor the reaction forces queued after the frames (39.6–40.7).
+    # a send to leave a one-tick cycle ending on the send's due time, and sends right after its
+    # physics, late or not: p99 35.3–40.1 ms in seven runs (median 36.9; two-tick send cycles
+    # 36.9–39.7, median 37.4); at 50 trainees 48–69 ms and physics 94–100 % (before 119–139 ms,
+    # 51–71 %). In the capacity ladder (two-tick) the 30×15×30 box held 15 trainees (physics
+    # 100 %; before: 10, 15 at 87–98 %), two rooms of 5 kept 83–87 % (before 71–79 %). A one-tick
+    # send cycle that sent only when on time had not helped (37.7–43.6 ms), nor the reaction
+    # forces queued after the frames (39.6–40.7).
     cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0

@@ -49,8 +49,9 @@ from .locks import LeaseTable
 from .sources import RoomSource
 from .stats import RoomStats
 
-#: Ticks of the cycle whose state a send carries (see Room._run).
-SHARE_TICKS = 2
+#: Ticks of the cycle whose state a send carries (see Room._run): one, so a request that makes
+#: it is in the frame after one tick of physics.
+SHARE_TICKS = 1
 
 log = logging.getLogger("softroom.rooms")
 
@@ -575,12 +576,13 @@ class Room:
         time (the cycle before it is cut to fit), which quantises its final state (``share``);
         the send goes out as soon as that cycle's physics is done. So sends are 33 or 34 ms
         apart at 30 Hz (not 32 or 36, as whole 4 ms cycles made them), and a request that makes
-        the send's cycle is in the frame two ticks of physics later. A send whose cycle made no
+        the send's cycle is in the frame one tick of physics later. A send whose cycle made no
         share (a frozen room, or a loop that fell behind) goes out at the next boundary, while
         that cycle's physics runs (the numba step runs without the GIL). Measured with 10
         trainees on the 30×15×30 box (bench/server_bench.py): whole cycles with a send after the
-        physics only when on time gave a p99 of 39.7–41.3 ms; this, 37.3–38.4 ms, with the
-        capacity ladder's physics rates as high or higher (RoomConfig). (When a tick took three
+        physics only when on time gave a p99 of 39.7–41.3 ms; this, 35.3–40.1 ms in seven runs
+        (median 36.9; with two-tick send cycles 36.9–39.7, median 37.4), with the capacity
+        ladder's physics rates as high or higher (RoomConfig). (When a tick took three
         substeps, sending after the physics in every case let the cycles overrun: 78 %.)
         The worker quantises only in a cycle with no send in flight, so the quantiser has one
         writer at a time.
