@@ -240,8 +240,8 @@ def _quantise_share(
     (minimum + q·step) in float32; outside the box (in_box False) or without ``quantise``, held
     is rest32 + value. ``changed[:count]`` gets the nodes whose held differs from
     ``previous_held`` (when ``compare``). The same bytes as the numpy form it replaced (the
-    module's tests compare them), which took 0.77 ms on the 30×15×30 box per send, in the
-    cycle right before it.
+    module's tests compare them): 0.77 → 0.15 ms per send on a 13,500-node state (medians of
+    200, one process), in the cycle right before the send.
     """
     n = position.shape[0]
     in_box = quantise
@@ -284,10 +284,10 @@ def _collect_delta(changed, shared_held, held, touched, threshold, source, index
 
     With numpy (a gather, subtract, max, compare, scatter; then flatnonzero and three fancy
     indexings) and quantising per client, a delta of 3,500 changed nodes on the 30×15×30 box took
-    0.44 ms per client; with the comparison in numba and Shared.quantised, 0.15 ms, of which the
-    fancy indexing took 0.12 (the held update alone 72 µs). With this pass: 168 → 50 µs per
-    client for the whole delta, encoding included, the same bytes (medians of 3,500 deltas of
-    10 clients, 3,500 changed nodes each, one process).
+    0.44 ms per client; with the comparison in numba and Shared.quantised, 0.15 ms (168 µs in
+    the benchmark below), of which the fancy indexing took 0.12 (the held update alone 72 µs).
+    With this pass: 168 → 50 µs per client for the whole delta, encoding included, the same
+    bytes (medians of 3,500 deltas of 10 clients, 3,500 changed nodes each, one process).
     """
     for i in range(changed.size):
         node = changed[i]

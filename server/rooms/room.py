@@ -553,7 +553,7 @@ class Room:
             client.send_text(text)
 
     def _share(self) -> Shared:
-        return self.quantiser.shared(self.tick, self.sim.state.time, self.sim.state.node_position)
+        return self._share_at(self.tick)
 
     def _advance(self, ticks: int, contacts: list[tuple[int, int]], share: bool):
         """Worker thread: advance, then copy what the loop needs (forces; positions, quantised,

@@ -265,6 +265,19 @@ def implicit_coupling(fx, fy, fz, vx, vy, vz, slot, h_inv_m, dt, C):
     return scale * fx + back * vx, scale * fy + back * vy, scale * fz + back * vz
 
 
+@numba.njit(inline="always", **_JIT)
+def implicitly_coupled_force(fx, fy, fz, i, slot, position, velocity, h_inv_m, dt, M, C):
+    """Node i's whole force (fx, fy, fz: springs, damping and body force, N) with contact
+    ``slot`` added and its coupling taken implicitly, as the symplectic kernels take it:
+    (fx′, fy′, fz′, contact energy J); :func:`coupling_force`, then :func:`implicit_coupling`."""
+    cx, cy, cz, energy = coupling_force(i, slot, position, M, C)
+    fx, fy, fz = implicit_coupling(
+        fx + cx, fy + cy, fz + cz, velocity[i, 0], velocity[i, 1], velocity[i, 2], slot,
+        h_inv_m, dt, C,
+    )  # fmt: skip
+    return fx, fy, fz, energy
+
+
 def _make_compute_forces(general: bool):
     # ``general`` frozen into the code: as a run-time flag it made this loop 5× slower (see
     # node_force).

@@ -35,8 +35,7 @@ from .forces import (
     _JIT,
     KernelContacts,
     contact_force,
-    coupling_force,
-    implicit_coupling,
+    implicitly_coupled_force,
     kernel_model,
     no_contacts,
     node_force,
@@ -81,11 +80,9 @@ def _make_euler_kernel(scheme: int, general: bool, parallel: bool):
             slot = C.node_contact[i]
             h_inv_m = dt * M.node_inverse_mass[i]
             if slot >= 0 and symplectic:  # the coupling taken implicitly (implicit_coupling)
-                cx, cy, cz, contact_energy = coupling_force(i, slot, pos_in, M, C)
-                fx, fy, fz = implicit_coupling(
-                    fx + cx, fy + cy, fz + cz, vel_in[i, 0], vel_in[i, 1], vel_in[i, 2], slot,
-                    h_inv_m, dt, C,
-                )  # fmt: skip
+                fx, fy, fz, contact_energy = implicitly_coupled_force(
+                    fx, fy, fz, i, slot, pos_in, vel_in, h_inv_m, dt, M, C
+                )
                 en += contact_energy
             elif slot >= 0:
                 cx, cy, cz, contact_energy = contact_force(i, slot, pos_in, vel_in, M, C)
@@ -203,11 +200,9 @@ def _make_sweep_kernel(general: bool, ordered: bool):
                     slot = C.node_contact[i]
                     h_inv_m = dt * M.node_inverse_mass[i]
                     if slot >= 0:
-                        cx, cy, cz, contact_energy = coupling_force(i, slot, position, M, C)
-                        fx, fy, fz = implicit_coupling(
-                            fx + cx, fy + cy, fz + cz, velocity[i, 0], velocity[i, 1],
-                            velocity[i, 2], slot, h_inv_m, dt, C,
-                        )  # fmt: skip
+                        fx, fy, fz, contact_energy = implicitly_coupled_force(
+                            fx, fy, fz, i, slot, position, velocity, h_inv_m, dt, M, C
+                        )
                         en += contact_energy
                     vx = velocity[i, 0] + h_inv_m * fx
                     vy = velocity[i, 1] + h_inv_m * fy
@@ -229,11 +224,19 @@ def _make_sweep_kernel(general: bool, ordered: bool):
                     fz += C.node_load[i, 2]
                     slot = C.node_contact[i]
                     if slot >= 0:
-                        cx, cy, cz, contact_energy = coupling_force(i, slot, position, M, C)
-                        fx, fy, fz = implicit_coupling(
-                            fx + cx, fy + cy, fz + cz, velocity[i, 0], velocity[i, 1],
-                            velocity[i, 2], slot, dt * M.node_inverse_mass[i], dt, C,
-                        )  # fmt: skip
+                        fx, fy, fz, contact_energy = implicitly_coupled_force(
+                            fx,
+                            fy,
+                            fz,
+                            i,
+                            slot,
+                            position,
+                            velocity,
+                            dt * M.node_inverse_mass[i],
+                            dt,
+                            M,
+                            C,
+                        )
                         en += contact_energy
                     force_scratch[idx, 0] = fx
                     force_scratch[idx, 1] = fy
@@ -465,11 +468,9 @@ def _whole_body_symplectic(nodes, pos_in, vel_in, pos_out, vel_out, M, C, share,
         slot = C.node_contact[i]
         h_inv_m = dt * M.node_inverse_mass[i]
         if slot >= 0:
-            cx, cy, cz, contact_energy = coupling_force(i, slot, pos_in, M, C)
-            fx, fy, fz = implicit_coupling(
-                fx + cx, fy + cy, fz + cz, vel_in[i, 0], vel_in[i, 1], vel_in[i, 2], slot,
-                h_inv_m, dt, C,
-            )  # fmt: skip
+            fx, fy, fz, contact_energy = implicitly_coupled_force(
+                fx, fy, fz, i, slot, pos_in, vel_in, h_inv_m, dt, M, C
+            )
             energy += contact_energy
         vx = vel_in[i, 0] + h_inv_m * fx
         vy = vel_in[i, 1] + h_inv_m * fy
