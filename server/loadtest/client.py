@@ -25,6 +25,8 @@ _STATE_HEAD = struct.Struct("<2sBBHHIIdI")  # SPEC §8.3: common header, frame_s
 _KIND_SNAPSHOT = wire.codes.FRAME_KINDS["snapshot"]
 _KIND_DELTA = wire.codes.FRAME_KINDS["delta"]
 _KIND_WELCOME = wire.codes.FRAME_KINDS["welcome"]
+#: How the server's encoder starts a ``force`` message (type first: wire.encode_control).
+_FORCE_PREFIX = '{"type":"force",'
 MAX_MESSAGE_BYTES = int(wire.LIMITS["max_binary_bytes"])
 ANSWER_TIMEOUT_S = 5.0  # a grab not answered in this long counts as an error
 OBSERVER_PING_S = 5.0  # observers ping this often (SPEC §1.5 wants one every 30 s)
@@ -147,6 +149,13 @@ class ScriptedClient:
                 self._count(data)
                 if isinstance(data, bytes):
                     await self.on_binary(data)
+                elif self.role == "observer" and data.startswith(_FORCE_PREFIX):
+                    # Every user's reaction force at the send rate (SPEC §7.9): 10 trainees send
+                    # 300 a second to each observer; decoding every text message took 26 % of the
+                    # load generator's samples with 10 trainees + 30 observers (py-spy), most of
+                    # them these. Observers only count them (the trainee each is about decodes
+                    # and checks its own).
+                    continue
                 else:
                     try:
                         message = wire.decode_control(data, sender="server")
