@@ -17,8 +17,10 @@ A step **holds** when the drag → reflecting-frame p99 is ≤ 50 ms, every room
 (simulated over wall time in the window, from the server's REST figures) is ≥ 95 %, and no
 client saw an error or a disconnect. A step that breaks is run once more (a busy machine can
 break one) and the ladder stops when the retry breaks too. The client runs in this process on
-the same machine (2 cores here): its event-loop lag, both processes' CPU use (cores) and the
-machine's load average are in each step's row, so a busy client or a busy machine shows.
+the same machine (2 cores here): its event-loop lag, both processes' CPU use (cores; the
+server's also split into its main thread, the event loop, and the others, mostly the rooms'
+physics workers) and the machine's load average are in each step's row, so a busy client, a
+saturated loop or a busy machine shows.
 
 ``--soak S``: then S seconds at the largest ``rooms`` step that held (or ``--soak-rooms`` /
 ``--soak-users``; ``--soak-only`` skips the ladders), sampling the server process's resident
@@ -126,6 +128,16 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def main_thread_cpu_seconds(pid: int) -> float:
+    """User + system CPU time of the main thread of process ``pid`` (the thread whose id is the
+    process id: the server's event loop), s (``/proc/PID/task/PID/stat``). The process's total
+    less this is every other thread's, those that ended included (room physics workers end
+    with their rooms)."""
+    with open(f"/proc/{pid}/task/{pid}/stat") as stat:
+        fields = stat.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def holds(report: dict) -> bool:
     p99, rate = report["latency_p99_s"], report["physics_rate_ratio_min"]
     return (p99 is not None and p99 <= TARGET_P99_S and rate is not None and rate >= TARGET_RATE
@@ -152,7 +164,9 @@ def _print_row(name: str, row: dict) -> None:
           f"{row['observers_per_room']:2d} obs: p50 {ms(row['latency_p50_s'])} "
           f"p99 {ms(row['latency_p99_s'])}, physics {_pct(row['physics_rate_ratio_min'])}, "
           f"errors {row['errors']}, disconnects {row['disconnects']}, client lag p99 "
-          f"{ms(row['client_loop_lag_p99_s'])}, cpu server {row['server_cpu_cores']:.2f} client "
+          f"{ms(row['client_loop_lag_p99_s'])}, cpu server {row['server_cpu_cores']:.2f} (loop "
+          f"{row['server_loop_cpu_cores']:.2f}, others {row['server_other_threads_cpu_cores']:.2f})"
+          f" client "
           f"{row['client_cpu_cores']:.2f}, load {row['load_average_1min']:.1f} -> "
           f"{'holds' if row['holds'] else 'BREAKS'}",
           flush=True)  # fmt: skip
@@ -189,11 +203,18 @@ def run_capacity(
             return asyncio.run(run_load(config))
 
         def measured(step: dict) -> dict:
-            server_cpu, client_cpu, wall = (cpu_seconds(server.process.pid), time.process_time(),
-                                            time.perf_counter())  # fmt: skip
+            pid = server.process.pid
+            server_cpu, loop_cpu, client_cpu, wall = (
+                cpu_seconds(pid), main_thread_cpu_seconds(pid), time.process_time(),
+                time.perf_counter(),
+            )  # fmt: skip
             row = _step_row(load(step, step_s))
             wall = time.perf_counter() - wall
-            row["server_cpu_cores"] = (cpu_seconds(server.process.pid) - server_cpu) / wall
+            row["server_cpu_cores"] = (cpu_seconds(pid) - server_cpu) / wall
+            row["server_loop_cpu_cores"] = (main_thread_cpu_seconds(pid) - loop_cpu) / wall
+            row["server_other_threads_cpu_cores"] = max(
+                row["server_cpu_cores"] - row["server_loop_cpu_cores"], 0.0
+            )
             row["client_cpu_cores"] = (time.process_time() - client_cpu) / wall
             row["load_average_1min"] = os.getloadavg()[0]
             return row

@@ -7,7 +7,13 @@ import os
 
 import pytest
 
-from loadtest.capacity import LADDERS, cpu_seconds, holds, process_sample
+from loadtest.capacity import (
+    LADDERS,
+    cpu_seconds,
+    holds,
+    main_thread_cpu_seconds,
+    process_sample,
+)
 from loadtest.figures import percentiles, slope_per_min
 
 GOOD = {"latency_p99_s": 0.040, "physics_rate_ratio_min": 0.97, "errors": 0, "disconnects": 0}
@@ -42,6 +48,26 @@ def test_process_sample_reads_this_process():
     assert sample["rss_bytes"] > 1 << 20
     assert sample["fds"] >= 3 and sample["threads"] >= 1
     assert cpu_seconds(os.getpid()) > 0
+
+
+def test_main_thread_cpu_leaves_out_the_other_threads_even_ended_ones():
+    import threading
+    import time
+
+    def burn(seconds: float) -> None:
+        end = time.thread_time() + seconds
+        while time.thread_time() < end:
+            pass
+
+    pid = os.getpid()
+    process, main = cpu_seconds(pid), main_thread_cpu_seconds(pid)
+    thread = threading.Thread(target=burn, args=(0.3,))
+    thread.start()
+    thread.join()  # ended: its time stays in the process's total
+    assert main_thread_cpu_seconds(pid) - main < 0.15
+    assert cpu_seconds(pid) - process >= 0.25
+    burn(0.3)
+    assert main_thread_cpu_seconds(pid) - main >= 0.25
 
 
 def test_slope_and_percentiles():
