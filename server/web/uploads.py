@@ -16,6 +16,19 @@ import re
 import tempfile
 
 _SUFFIX = re.compile(r"\.[A-Za-z0-9]{1,8}$")
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
+#: Longest stem kept of an uploaded file's name (the name is shown in rooms and messages).
+MAX_STEM_CHARS = 64
+
+
+def upload_name(filename: str, suffix: str) -> str:
+    """The name an upload is loaded under: the user's own file name (its last path part),
+    with characters outside ``A-Za-z0-9_.-`` replaced, the stem cut to MAX_STEM_CHARS and the
+    suffix lower-cased, so the loader's messages and the room's source name the file the user
+    knows (a random temporary name told them nothing)."""
+    base = re.split(r"[\\/]", filename)[-1]
+    stem = _UNSAFE.sub("_", base[: len(base) - len(suffix)]).strip("._") or "upload"
+    return stem[:MAX_STEM_CHARS] + suffix.lower()
 
 
 class UploadError(Exception):
@@ -86,11 +99,14 @@ async def load_upload(
     match = _SUFFIX.search(filename or "")
     if match is None:
         raise UploadError(422, f"file name {filename!r}: expected an extension (.msh, .obj, …)")
-    handle, path = tempfile.mkstemp(suffix=match.group(0).lower(), prefix="softroom-upload-")
+    folder = tempfile.mkdtemp(prefix="softroom-upload-")  # private (0700): one per upload
+    path = os.path.join(folder, upload_name(filename, match.group(0)))
     try:
-        with os.fdopen(handle, "wb") as out:
+        with open(path, "xb") as out:
             out.write(data)
         return await asyncio.to_thread(_run, path, units, build, timeout_s, memory_bytes)
     finally:
         with contextlib.suppress(OSError):
             os.unlink(path)
+        with contextlib.suppress(OSError):
+            os.rmdir(folder)

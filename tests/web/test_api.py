@@ -72,7 +72,7 @@ async def test_a_bad_upload_gets_the_loaders_message(server):
     files = {"file": ("broken.obj", b"v 0 0 0\nf 1 2 3\n", "application/octet-stream")}
     response = await server.http.post("/api/rooms/upload", files=files)
     assert response.status_code == 422
-    assert response.json()["detail"]["message"]
+    assert "broken.obj" in response.json()["detail"]["message"]  # the user's name, not a temp one
     files = {"file": ("noext", TRIANGLE_OBJ, "application/octet-stream")}
     assert (await server.http.post("/api/rooms/upload", files=files)).status_code == 422
     assert (await server.http.get("/api/health")).json()["ok"]
@@ -135,6 +135,7 @@ async def test_an_uploaded_mesh_becomes_a_room_users_can_pull(server):
     room = response.json()
     described = (await server.http.get(f"/api/rooms/{room['room']}")).json()
     assert described["source"]["nodes"] == 64 and described["source"]["kind"] == "solid"
+    assert described["source"]["name"] == "cube.msh"
     user = await User(server, room, name="surgeon").connect()
     assert user.rest is not None and user.rest.shape == (64, 3)
     assert abs(user.rest.max() - 0.03) < 1e-9  # 3 cm, converted from the file's centimetres
