@@ -33,6 +33,19 @@ test('grabs, locks and forces follow the events', () => {
   assert.equal(r.holderOf(42), null);
 });
 
+test('an observer takes every hand\'s force from one forces message', () => {
+  const r = room();
+  r.handle({ type: 'grab_granted', user: 1, seq: 4, node: 42, tick: 10 });
+  r.handle({ type: 'grab_granted', user: 3, seq: 5, node: 7, tick: 10 });
+  r.handle({ type: 'forces', tick: 11, forces: [{ user: 1, force_n: [0, -0.5, 0] }, { user: 3, force_n: [0.1, 0, 0] }, { user: 9, force_n: [1, 1, 1] }] });
+  assert.deepEqual(r.users.get(1).force, [0, -0.5, 0]);
+  assert.deepEqual(r.users.get(3).force, [0.1, 0, 0]);
+  assert.equal(r.users.has(9), false); // a user not in the room is ignored, not added
+  r.handle({ type: 'grab_ended', user: 3, reason: 'released', tick: 20 });
+  r.handle({ type: 'forces', tick: 21, forces: [{ user: 3, force_n: [5, 5, 5] }] });
+  assert.equal(r.users.get(3).force, null); // no force without a grab
+});
+
 test('a refused grab says who holds the node', () => {
   const r = room();
   r.handle({ type: 'grab_refused', user: 3, seq: 7, code: 'node_locked', holder: 1 });

@@ -35,13 +35,13 @@ SETTINGS = (
 CONTROL = [
     ("join", "SPEC §6.1, every field",
      '{"type":"join","seq":1,"room":"liver-1","role":"trainee","credentials":"token-abc",'
-     '"protocol":2,"client":"Ann"}', "client"),
+     '"protocol":3,"client":"Ann"}', "client"),
     ("join-unicode", "SPEC §4.1: UTF-8 as is, only quote and backslash and controls escaped",
      '{"type":"join","seq":2,"room":"a.b_C-9","role":"observer","credentials":"p\\"w\\\\d\\n",'
-     '"protocol":2,"client":"Zoë 外科"}', "client"),
+     '"protocol":3,"client":"Zoë 外科"}', "client"),
     ("join-resume", "SPEC §6.1, §7.1: rejoin as the identity of a welcome's resume_token",
      '{"type":"join","seq":3,"room":"liver-1","role":"trainee","credentials":"token-abc",'
-     '"protocol":2,"client":"Ann","resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}', "client"),
+     '"protocol":3,"client":"Ann","resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}', "client"),
     ("grab-node", "SPEC §6.2, a node", '{"type":"grab","seq":3,"node":4321}', "client"),
     ("grab-surface", "SPEC §6.2, a surface hit",
      '{"type":"grab","seq":4,"triangle":17,"barycentric":[0.25,0.25,0.5]}', "client"),
@@ -89,6 +89,11 @@ CONTROL = [
      f'"settings":{SETTINGS}}}', "server"),
     ("force", "SPEC §7.9", '{"type":"force","user":1,"tick":6001,"force_n":[0.125,-3,4e-7]}',
      "server"),
+    ("forces", "SPEC §7.9: every grabbing user's force, for observers and instructors",
+     '{"type":"forces","tick":6001,"forces":[{"user":1,"force_n":[0.125,-3,4e-7]},'
+     '{"user":4,"force_n":[0,0,0]}]}', "server"),
+    ("forces-none", "SPEC §7.9: an empty list is valid", '{"type":"forces","tick":6001,"forces":[]}',
+     "server"),
     ("stats", "SPEC §7.10",
      '{"type":"stats","tick":6002,"time_s":6.002,"tick_ms":0.83,"physics_hz":1000,'
      '"active_nodes":891,"bytes_out_per_s":215000,"clients":[{"user":1,"latency_ms":12.5,'
@@ -132,29 +137,31 @@ CONTROL_INVALID = [
      "bad_type", None),
     ("unknown-field", "SPEC §5.2 step 4", '{"type":"release","seq":2,"force":1}', None,
      "unknown_field", 2),
+    ("forces-entry-without-force", "SPEC §7.9: each entry has user and force_n",
+     '{"type":"forces","tick":6001,"forces":[{"user":1}]}', "server", "missing_field", None),
     ("join-bad-role", "SPEC §6.1",
-     '{"type":"join","seq":7,"room":"r","role":"surgeon","credentials":"","protocol":2,'
+     '{"type":"join","seq":7,"room":"r","role":"surgeon","credentials":"","protocol":3,'
      '"client":"A"}', "client", "bad_value", 7),
     ("join-bad-room", "SPEC §6.1: room pattern",
-     '{"type":"join","seq":7,"room":"a b","role":"trainee","credentials":"","protocol":2,'
+     '{"type":"join","seq":7,"room":"a b","role":"trainee","credentials":"","protocol":3,'
      '"client":"A"}', "client", "bad_value", 7),
     ("join-missing-client", "SPEC §6.1",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2}',
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3}',
      "client", "missing_field", 7),
     ("join-name-control", "SPEC §6.1: no control characters in a name",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
      '"client":"A\\u0007"}', "client", "bad_value", 7),
     ("join-name-too-long", "SPEC §6.1: name ≤ 64 UTF-8 bytes (22 * 3 = 66)",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
      '"client":"' + "外" * 22 + '"}', "client", "bad_value", 7),
     ("join-lone-surrogate", "SPEC §5.1: strings must be well-formed Unicode",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
      '"client":"\\ud800"}', "client", "bad_value", 7),
     ("join-resume-token-short", "SPEC §6.1: resume_token is 16..64 of [A-Za-z0-9_-]",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
      '"client":"A","resume_token":"abc"}', "client", "bad_value", 7),
     ("join-resume-token-null", "SPEC §5.1: optional is not nullable",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":2,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
      '"client":"A","resume_token":null}', "client", "bad_type", 7),
     ("join-protocol-zero", "SPEC §2", '{"type":"join","seq":7,"room":"r","role":"trainee",'
      '"credentials":"","protocol":0,"client":"A"}', "client", "bad_value", 7),
@@ -268,7 +275,7 @@ def welcome_frame(message_text: str, rest, triangles) -> tuple[bytes, dict]:
 
 
 WELCOME_TEXT = (
-    '{"type":"welcome","seq":1,"client_id":7,"room":"liver-1","role":"trainee","protocol":2,'
+    '{"type":"welcome","seq":1,"client_id":7,"room":"liver-1","role":"trainee","protocol":3,'
     f'"tick":1200,"settings":{SETTINGS},"users":[{{"user":2,"name":"Bo","role":"instructor"}}],'
     '"resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}'
 )
@@ -329,7 +336,9 @@ def binary_vectors() -> tuple[list[dict], list[dict]]:
         ("bad-magic", "SPEC §8.1", b"XR" + delta[2:], "bad_magic"),
         ("version-1", "SPEC §2: a version no longer supported", patch(delta, 2, "<B", 1),
          "unsupported_version"),
-        ("version-3", "SPEC §2: unknown version", patch(delta, 2, "<B", 3), "unsupported_version"),
+        ("version-2", "SPEC §2: a version no longer supported (3 added forces, §7.9)",
+         patch(delta, 2, "<B", 2), "unsupported_version"),
+        ("version-4", "SPEC §2: unknown version", patch(delta, 2, "<B", 4), "unsupported_version"),
         ("version-0", "SPEC §2", patch(delta, 2, "<B", 0), "unsupported_version"),
         ("kind-9", "SPEC §8.1", patch(delta, 3, "<B", 9), "bad_kind"),
         ("unknown-flag", "SPEC §8.1", patch(delta, 4, "<H", 0x0102), "bad_header"),

@@ -6,7 +6,7 @@ Clients are asyncio ``websockets`` connections speaking the wire protocol throug
 Trainees join, grab upward-facing surface nodes, drag them along a smooth loop at a set rate,
 release, pause, re-grab; a share of grabs aims at a node another user holds and is refused
 (``grab_refused`` ``node_locked``). Observers watch: they ack every frame and ping every 5 s,
-read only a state frame's header and skip ``force`` messages undecoded (the server's work is
+read only a state frame's header and skip ``forces`` messages undecoded (the server's work is
 the same).
 Every client acks every state frame it receives, as the browser client does.
 

@@ -25,8 +25,8 @@ _STATE_HEAD = struct.Struct("<2sBBHHIIdI")  # SPEC §8.3: common header, frame_s
 _KIND_SNAPSHOT = wire.codes.FRAME_KINDS["snapshot"]
 _KIND_DELTA = wire.codes.FRAME_KINDS["delta"]
 _KIND_WELCOME = wire.codes.FRAME_KINDS["welcome"]
-#: How the server's encoder starts a ``force`` message (type first: wire.encode_control).
-_FORCE_PREFIX = '{"type":"force",'
+#: How the server's encoder starts a ``forces`` message (type first: wire.encode_control).
+_FORCES_PREFIX = '{"type":"forces",'
 MAX_MESSAGE_BYTES = int(wire.LIMITS["max_binary_bytes"])
 ANSWER_TIMEOUT_S = 5.0  # a grab not answered in this long counts as an error
 OBSERVER_PING_S = 5.0  # observers ping this often (SPEC §1.5 wants one every 30 s)
@@ -149,12 +149,13 @@ class ScriptedClient:
                 self._count(data)
                 if isinstance(data, bytes):
                     await self.on_binary(data)
-                elif self.role == "observer" and data.startswith(_FORCE_PREFIX):
-                    # Every user's reaction force at the send rate (SPEC §7.9): 10 trainees send
-                    # 300 a second to each observer; decoding every text message took 26 % of the
-                    # load generator's samples with 10 trainees + 30 observers (py-spy), most of
-                    # them these. Observers only count them (the trainee each is about decodes
-                    # and checks its own).
+                elif self.role == "observer" and data.startswith(_FORCES_PREFIX):
+                    # Every user's reaction force at the send rate (SPEC §7.9). Observers only
+                    # count them; the trainee each entry is about decodes and checks its own
+                    # `force`. (When they came as one `force` per user, 300 a second per
+                    # observer with 10 trainees, decoding text took 26 % of the load generator's
+                    # samples at 10 trainees + 30 observers, py-spy; skipping them took its CPU
+                    # at 10 + 20 from 0.36–0.39 to 0.28–0.30 cores.)
                     continue
                 else:
                     try:

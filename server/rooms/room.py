@@ -666,14 +666,25 @@ class Room:
                 continue
             changed = self.quantiser.changed_since(client.send_state.last_serial)
             client.send_frame(client.send_state.delta(shared, changed))
-        watchers = [c for c in clients if c.role != "trainee"]
+        if not self.forces:
+            return
+        # SPEC §7.9: a trainee gets its own force; observers and instructors one `forces` with
+        # everyone's (one `force` per user per watcher was 15,000 messages a second with 10
+        # trainees and 50 observers, and the room's physics fell to 52–58 % of its rate).
         for user_id, force in self.forces.items():
-            text = wire.encode_control(wire.Force(user=user_id, tick=shared.tick, force_n=force))
             user = self.users.get(user_id)
-            targets = set(watchers)
-            if user is not None and user.client is not None and not user.client.closed:
-                targets.add(user.client)
-            for client in targets:
+            client = user.client if user is not None and user.role == "trainee" else None
+            if client is not None and not client.closed:
+                client.send_text(
+                    wire.encode_control(wire.Force(user=user_id, tick=shared.tick, force_n=force))
+                )
+        watchers = [c for c in clients if c.role != "trainee" and not c.closed]
+        if watchers:
+            text = wire.encode_control(wire.Forces(tick=shared.tick, forces=[
+                wire.UserForce(user=user_id, force_n=force)
+                for user_id, force in self.forces.items()
+            ]))  # fmt: skip
+            for client in watchers:
                 client.send_text(text)
 
     def client_figures(self, now: float) -> list[dict]:

@@ -106,7 +106,7 @@ def test_encode_refuses_the_welcome_as_text():
                 client_id=1,
                 room="r",
                 role="trainee",
-                protocol=2,
+                protocol=3,
                 tick=0,
                 settings=None,
                 resume_token="q3V9-aZ_0kLm8xYt2WcR7e",

@@ -81,13 +81,47 @@ async def test_grabbing_user_gets_its_reaction_force_and_release_ends_it(server)
         forces = [m for m in user.messages if m.type == "force"]
         return forces and forces[-1].force_n[1] < -1e-3  # the tissue pulls the tool back down
 
+    def watched_pulling():
+        forces = [m for m in watcher.messages if m.type == "forces"]
+        return forces and forces[-1].forces[0].force_n[1] < -1e-3
+
     await a.wait(lambda: pulling(a))
-    await watcher.wait(lambda: pulling(watcher))
+    await watcher.wait(watched_pulling)
     await a.request("release")
     ended = await watcher.wait_message("grab_ended", user=a.welcome.client_id)
     assert ended.reason == "released"
+    assert not [m for m in watcher.messages if m.type == "force"]  # watchers get `forces` only
     await a.close()
     await watcher.close()
+
+
+async def test_watchers_get_every_hand_in_one_message_and_trainees_their_own(server):
+    # SPEC §7.9 (protocol 3): one `forces` per send for observers and instructors.
+    room = await server.create_room()
+    a = await User(server, room, name="a").connect()
+    b = await User(server, room, name="b").connect()
+    observer = await User(server, room, role="observer", name="o").connect()
+    instructor = await User(server, room, role="instructor", name="i").connect()
+    hands = {}
+    for user, ix in ((a, 2), (b, 7)):
+        node = top_node(ix=ix)
+        await _grab(user, node)
+        await user.request("drag", target_m=(user.rest[node] + [0, 0.004, 0]).tolist())
+        hands[user.welcome.client_id] = user
+
+    def both_in_one(watcher):
+        return any({f.user for f in m.forces} == set(hands)
+                   for m in watcher.messages if m.type == "forces")  # fmt: skip
+
+    for watcher in (observer, instructor):
+        await watcher.wait(lambda w=watcher: both_in_one(w))
+        assert not [m for m in watcher.messages if m.type == "force"]
+    for me, user in hands.items():
+        await user.wait(lambda u=user: any(m.type == "force" for m in u.messages))
+        assert {m.user for m in user.messages if m.type == "force"} == {me}
+        assert not [m for m in user.messages if m.type == "forces"]
+    for user in (a, b, observer, instructor):
+        await user.close()
 
 
 async def test_push_and_surface_grab(server):

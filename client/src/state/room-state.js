@@ -114,6 +114,12 @@ export class RoomState {
         if (u && u.grab !== null) u.force = m.force_n;
         break;
       }
+      case 'forces': // everyone's, for observers and instructors (SPEC §7.9)
+        for (const { user, force_n } of m.forces) {
+          const u = this.users.get(user);
+          if (u && u.grab !== null) u.force = force_n;
+        }
+        break;
       case 'room_changed':
         this.settings = m.settings;
         this.log(m.type, `${this.name(m.user)}: ${m.change} (tick ${m.tick})`);

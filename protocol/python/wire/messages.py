@@ -52,6 +52,14 @@ class User:
 
 
 @dataclass(frozen=True, kw_only=True)
+class UserForce:
+    """One user's reaction force in ``forces`` (SPEC §7.9): ``force_n`` (N) on ``user``'s tool."""
+
+    user: int
+    force_n: Vec3
+
+
+@dataclass(frozen=True, kw_only=True)
 class ClientStats:
     """One client's figures in ``stats`` (SPEC §7.11): latency ms, bytes/s, frames behind."""
 
@@ -326,6 +334,16 @@ class Force(Message):
 
 
 @dataclass(frozen=True, kw_only=True)
+class Forces(Message):
+    """SPEC §7.9: every grabbing user's reaction force at ``tick``, for observers and
+    instructors, one message per send."""
+
+    type: ClassVar[str] = "forces"
+    tick: int
+    forces: list[UserForce] = field(default_factory=list)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Stats(Message):
     """SPEC §7.10: room figures for observers: tick time ms, physics Hz, active nodes, bytes/s."""
 
@@ -344,9 +362,10 @@ MESSAGE_CLASSES: dict[str, type[Message]] = {
     for cls in (
         Join, Grab, Drag, Push, Release, Ping, Ack, Freeze, Resume, Reset, SetMaterial, SetDepth,
         ReleaseUser, RemoveUser, Welcome, Pong, Error, UserJoined, UserLeft, GrabGranted,
-        GrabRefused, GrabEnded, Lock, RoomChanged, Force, Stats,
+        GrabRefused, GrabEnded, Lock, RoomChanged, Force, Forces, Stats,
     )
 }  # fmt: skip
 OBJECT_CLASSES: dict[str, type] = {
-    "material": Material, "settings": Settings, "user": User, "client_stats": ClientStats,
+    "material": Material, "settings": Settings, "user": User, "user_force": UserForce,
+    "client_stats": ClientStats,
 }  # fmt: skip
