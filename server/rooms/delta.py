@@ -21,10 +21,20 @@ unchanged since then was either sent then or within the threshold then, and stil
 quantiser keeps the set of changed nodes of its last shares and each client compares only those
 (:meth:`Quantiser.changed_since`): a full comparison of every node per client per send took a
 seventh of the server's CPU with 10 trainees on the 30×15×30 box, for a few hundred moving nodes.
+
+Watchers (observers and instructors) in step share one delta. With the default threshold (half
+a quantum, so any change of a node's quantised value is sent) a client that applied every frame
+holds exactly the ``held`` of the share its last frame came from. So every watcher whose last
+frame came from share S is sent the same nodes, those changed since S (Quantiser.changed_since),
+and the frame is encoded once per such group (:func:`watch_delta`) and only renumbered per
+client (:func:`renumbered`): its own frame number, based on its own previous frame (SPEC §1.6).
+With 10 trainees and 50 observers on the 30×15×30 box, encoding a delta per client was a quarter
+of the server's samples (py-spy) and the room's physics fell to 48–73 % of its rate.
 """
 
 from __future__ import annotations
 
+import struct
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -35,6 +45,9 @@ import numpy as np
 import wire
 
 _QMAX = 65535
+#: SPEC §8.3: frame_seq and base_seq, after the 8-byte common header.
+_NUMBERS = struct.Struct("<II")
+_NUMBERS_AT = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -202,6 +215,20 @@ class SendState:
             node_total=self.node_count, box=shared.box, displacement=True,
         )  # fmt: skip
 
+    def follow(self, shared: Shared) -> tuple[int, int]:
+        """Number this client's next frame of a watch group (module docstring): it brings the
+        client from its previous frame, its base, to ``shared`` exactly. Returns (frame_seq,
+        base_seq). ``held`` is dropped (the group keeps no per-client copy), so a per-client
+        delta after this starts from a snapshot."""
+        base = self.frame_seq
+        self.frame_seq += 1
+        self.last_serial = shared.serial
+        self.held = None
+        self._sent.append((self.frame_seq, None, time.monotonic()))
+        if len(self._sent) > self.max_history:
+            self._dropped_upto = self._sent.popleft()[0]
+        return self.frame_seq, base
+
     def ack(self, frame: int) -> float | None:
         """The client holds ``frame``; returns the round-trip time of that frame, s, if known."""
         if frame <= self.acked or frame > self.frame_seq:
@@ -224,6 +251,28 @@ class SendState:
         for seq, index, _ in self._sent:
             if seq > self.base_seq and index is not None:
                 self._touched[index] = True
+
+
+def watch_delta(shared: Shared, changed: np.ndarray, node_total: int) -> bytes:
+    """The delta of a watch group (module docstring): the nodes ``changed`` (sorted, unique)
+    at their ``shared`` values, numbered 2 on base 1 for :func:`renumbered` to fill in."""
+    index = changed.astype(np.uint32, copy=False)
+    if shared.quantised is not None:
+        return wire.encode_quantised_delta(
+            2, 1, shared.tick, shared.time_s, index, shared.quantised[index],
+            node_total=node_total, box=shared.box, displacement=True,
+        )  # fmt: skip
+    return wire.encode_delta(
+        2, 1, shared.tick, shared.time_s, index, shared.value[index], node_total=node_total,
+        box=shared.box, displacement=True,
+    )  # fmt: skip
+
+
+def renumbered(frame: bytes, frame_seq: int, base_seq: int) -> bytes:
+    """``frame`` (a state frame) with its frame and base numbers replaced (SPEC §8.3)."""
+    view = memoryview(frame)
+    return b"".join((view[:_NUMBERS_AT], _NUMBERS.pack(frame_seq, base_seq),
+                     view[_NUMBERS_AT + _NUMBERS.size :]))  # fmt: skip
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)

@@ -43,7 +43,7 @@ from tissue.simulation import Simulation
 from .clients import Client
 from .config import ADAPTIVE_DEPTH_FRACTIONS, ADAPTIVE_FORCES_N, RoomConfig
 from .credentials import Credentials
-from .delta import Quantiser, Shared
+from .delta import Quantiser, Shared, renumbered, watch_delta
 from .errors import JoinError, RequestError
 from .locks import LeaseTable
 from .sources import RoomSource
@@ -165,6 +165,8 @@ class Room:
         self.quantiser = Quantiser(rest, self.config.box_margin_m, self.config.quantised)
         threshold = self.config.delta_threshold_m
         self.threshold = self.quantiser.half_step_m if threshold is None else float(threshold)
+        # Watchers in step share one delta when any quantised change is sent (rooms.delta).
+        self.watch_groups = self.threshold <= self.quantiser.half_step_m
         self._rest32 = rest.astype(np.float32)
         self._triangles = np.asarray(source.triangles, dtype=np.uint32).reshape(-1, 3)
         self.inbox: deque[tuple[int, Client | None, Any]] = deque()
@@ -655,6 +657,7 @@ class Room:
         self.send_count += 1
         shared = self.last_sent = self.latest
         clients = self._clients()
+        groups: dict[int, list[Client]] = {}  # watchers by the share they hold
         for client in clients:
             if client.too_slow(now):
                 waited = self.config.too_slow_s
@@ -664,8 +667,20 @@ class Room:
             if client.state_pending:
                 client.frames_skipped += 1  # coalesced into the next delta
                 continue
+            if self.watch_groups and client.role != "trainee":
+                groups.setdefault(client.send_state.last_serial, []).append(client)
+                continue
             changed = self.quantiser.changed_since(client.send_state.last_serial)
             client.send_frame(client.send_state.delta(shared, changed))
+        for serial, members in groups.items():
+            changed = self.quantiser.changed_since(serial)
+            if changed is None:  # further back than the quantiser remembers
+                for client in members:
+                    client.send_frame(client.send_state.snapshot(shared))
+                continue
+            frame = watch_delta(shared, changed, self.node_count)
+            for client in members:
+                client.send_frame(renumbered(frame, *client.send_state.follow(shared)))
         if not self.forces:
             return
         # SPEC §7.9: a trainee gets its own force; observers and instructors one `forces` with

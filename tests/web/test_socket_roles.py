@@ -92,3 +92,34 @@ async def test_instructor_releases_and_removes_a_user(server):
     assert left.reason == "removed"
     await instructor.close()
     await other.close()
+
+
+async def test_observers_in_step_share_one_delta_based_on_their_previous_frame(server):
+    # rooms.delta: watchers holding the same share get one encoding, renumbered per client.
+    # They never ack, so a per-client delta would stay based on their snapshot.
+    room = await server.create_room()
+    trainee = await User(server, room, name="t").connect()
+    observers = [
+        await User(server, room, role="observer", name=f"o{k}", ack=False).connect()
+        for k in range(3)
+    ]
+    node = top_node()
+    await trainee.request("grab", node=node)
+    await trainee.wait_message("grab_granted")
+    await trainee.request("drag", target_m=(trainee.rest[node] + [0, 0.005, 0]).tolist())
+    for observer in observers:
+        await observer.wait(lambda o=observer: sum(len(f.node_index) > 0 for f in o.frames) >= 4)
+    by_tick = [{f.tick: f for f in o.frames if f.kind == "delta"} for o in observers]
+    common = sorted(set.intersection(*(set(t) for t in by_tick)))
+    moving = [t for t in common if len(by_tick[0][t].node_index)]
+    assert moving
+    for tick in moving:
+        first = by_tick[0][tick]
+        for frames in by_tick[1:]:
+            assert np.array_equal(frames[tick].node_index, first.node_index)
+            assert np.array_equal(frames[tick].node_position, first.node_position)
+    for observer in observers:
+        deltas = [f for f in observer.frames if f.kind == "delta"]
+        assert all(f.base_seq == f.frame_seq - 1 for f in deltas)
+    for user in (trainee, *observers):
+        await user.close()
