@@ -145,10 +145,14 @@ class SendState:
         self.snapshot_seq = 0
         self.acked = 0
         self.max_history = max_history
-        self._sent: deque[tuple[int, np.ndarray | None, float]] = deque()  # (seq, nodes, time)
-        self._touched = np.zeros(node_count, dtype=bool)
-        self._touched_dirty = False
-        self._dropped_upto = 0  # frames forgotten by a full history: their nodes stay touched
+        self._sent: deque[tuple[int, float]] = deque()  # (frame seq, time sent) for the RTT
+        # The nodes of the last frame sent. Each delta carries every node of the frames after
+        # its base, so the last one carries them all: while it is not acked, the next delta
+        # carries its nodes too (once it is, nothing earlier is owed). Recomputing that set from
+        # every unacked frame on each send cost O(frames in flight), a third of the server's
+        # samples once a loaded server's clients fell behind (py-spy, 10 rooms × 5 trainees),
+        # which made them fall further behind.
+        self._last_nodes: np.ndarray | None = None
         self.last_rtt_s: float | None = None
         self.last_serial = 0  # the share this client's last frame was made from
 
@@ -167,9 +171,7 @@ class SendState:
         self.snapshot_seq = self.frame_seq
         self.held = shared.held.copy()
         self._sent.clear()
-        self._sent.append((self.frame_seq, None, time.monotonic()))
-        self._touched[:] = False
-        self._touched_dirty = False
+        self._record(self.frame_seq, None)
         return wire.encode_snapshot(
             self.frame_seq, shared.tick, shared.time_s, shared.value, box=shared.box,
             displacement=True,
@@ -183,8 +185,9 @@ class SendState:
         """
         if self.held is None:
             return self.snapshot(shared)
-        if self._touched_dirty:
-            self._recompute_touched()
+        touched = np.zeros(self.node_count, dtype=bool)
+        if self._last_nodes is not None and self.frame_seq > self.base_seq:
+            touched[self._last_nodes] = True
         # Compared on what the client would hold: a node at rest is never resent for rounding.
         # The frame carries the nodes that moved and those of the frames after its base, so
         # the moved ones join the touched set and the frame carries that whole set.
@@ -194,7 +197,7 @@ class SendState:
         index_out = np.empty(self.node_count, np.uint32)
         values_out = np.empty((self.node_count, 3), source.dtype)
         count = _collect_delta(
-            changed, shared.held, self.held, self._touched, self.threshold, source, index_out,
+            changed, shared.held, self.held, touched, self.threshold, source, index_out,
             values_out,
         )  # fmt: skip
         index = index_out[:count].copy()  # kept in the history: not a view of a full buffer
@@ -202,9 +205,7 @@ class SendState:
         self.last_serial = shared.serial
         base = self.base_seq
         self.frame_seq += 1
-        self._sent.append((self.frame_seq, index, time.monotonic()))
-        if len(self._sent) > self.max_history:  # a client that never acks: keep the union only
-            self._dropped_upto = self._sent.popleft()[0]
+        self._record(self.frame_seq, index)
         if shared.quantised is not None:
             return wire.encode_quantised_delta(
                 self.frame_seq, base, shared.tick, shared.time_s, index, values,
@@ -224,10 +225,15 @@ class SendState:
         self.frame_seq += 1
         self.last_serial = shared.serial
         self.held = None
-        self._sent.append((self.frame_seq, None, time.monotonic()))
-        if len(self._sent) > self.max_history:
-            self._dropped_upto = self._sent.popleft()[0]
+        self._record(self.frame_seq, None)
         return self.frame_seq, base
+
+    def _record(self, seq: int, index: np.ndarray | None) -> None:
+        """A frame sent: remember when (for its ack's round trip) and the nodes it carries."""
+        self._sent.append((seq, time.monotonic()))
+        self._last_nodes = index
+        if len(self._sent) > self.max_history:  # a client that never acks
+            self._sent.popleft()
 
     def ack(self, frame: int) -> float | None:
         """The client holds ``frame``; returns the round-trip time of that frame, s, if known."""
@@ -236,21 +242,11 @@ class SendState:
         self.acked = frame
         rtt = None
         while self._sent and self._sent[0][0] <= frame:
-            seq, _, sent_at = self._sent.popleft()
+            seq, sent_at = self._sent.popleft()
             if seq == frame:
                 rtt = time.monotonic() - sent_at
-        self._touched_dirty = True
         self.last_rtt_s = rtt if rtt is not None else self.last_rtt_s
         return rtt
-
-    def _recompute_touched(self) -> None:
-        self._touched_dirty = False
-        if self.base_seq < self._dropped_upto:
-            return  # some frames after the base are forgotten: keep the union as it is
-        self._touched[:] = False
-        for seq, index, _ in self._sent:
-            if seq > self.base_seq and index is not None:
-                self._touched[index] = True
 
 
 def watch_delta(shared: Shared, changed: np.ndarray, node_total: int) -> bytes:

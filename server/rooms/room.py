@@ -9,7 +9,11 @@ ticks of 1/physics_hz simulated seconds (the two cycles before a send by fewer, 
 engine substeps inside at its stable step), in a worker thread, so the event loop keeps serving
 sockets while the numba kernels run without the GIL. Cycles are scheduled on absolute
 deadlines, so time is kept whatever the network does; a room that cannot keep up catches up to
-``max_catch_up_s`` behind and then drops the debt, and its achieved physics rate says so. The
+``max_catch_up_s`` behind and then drops the debt, and its achieved physics rate says so. A late
+loop advances up to CATCH_UP_CYCLES cycles in one call: each call's handoff to the worker and
+the engine's Python around its kernels cost as much as a small scene's physics (10 rooms of 5
+trainees on 12×6×12, alternating runs: 28–30 % of their rate with a call per cycle, 89–96 % so;
+10 trainees + 50 observers on 30×15×30: 74–86 % against 100 %). The
 send clock: at send_hz each client gets a delta against what it holds (:mod:`rooms.delta`), and
 each grabbing user its reaction force.
 
@@ -52,6 +56,9 @@ from .stats import RoomStats
 #: Ticks of the cycle whose state a send carries (see Room._run): one, so a request that makes
 #: it is in the frame after one tick of physics.
 SHARE_TICKS = 1
+
+#: Most cycles one physics call advances when the loop is late (Room._run).
+CATCH_UP_CYCLES = 4
 
 log = logging.getLogger("softroom.rooms")
 
@@ -606,11 +613,14 @@ class Room:
                     # Frozen, or no cycle quantised for this send: the engine is idle here.
                     self.latest = self._share()
                 advancing = None
-                ticks = cycle_ticks
+                # A loop that is whole cycles late catches up in one call of up to
+                # CATCH_UP_CYCLES cycles: each call's handoff and glue cost a cycle's worth.
+                late = int((now - next_cycle) / (cycle_ticks * tick_s))
+                ticks = cycle_ticks * min(1 + max(late, 0), CATCH_UP_CYCLES)
                 if not self.frozen:
                     contacts = [(u.user, u.grab.contact) for u in self.users.values() if u.grab]
                     to_send = round((next_send - next_cycle) / tick_s)  # ticks to the due send
-                    if not sending and 0 < to_send <= cycle_ticks + share_ticks:
+                    if not sending and 0 < to_send <= ticks + share_ticks:
                         # Leave exactly share_ticks for the send's own cycle, or be it.
                         ticks = to_send - share_ticks if to_send > share_ticks else to_send
                     share = not sending and next_cycle + (ticks + 0.5) * tick_s >= next_send

@@ -166,3 +166,31 @@ def test_renumbered_changes_only_the_two_numbers():
     assert (again.frame_seq, again.base_seq, again.tick) == (41, 40, 9)
     assert again.node_index.tolist() == first.node_index.tolist() == [1, 3]
     assert np.array_equal(again.node_position, first.node_position)
+
+
+def _nodes(frame: bytes) -> list[int]:
+    return wire.decode_binary(frame).node_index.tolist()
+
+
+def test_a_delta_carries_every_node_of_the_unacked_frames_until_their_acks():
+    quantiser = Quantiser(np.zeros((10, 3)), 0.05)
+    state = SendState(10, 0.0, max_history=3)
+    position = np.zeros((10, 3))
+    state.snapshot(quantiser.shared(0, 0.0, position))  # frame 1
+    position[2] = 0.001
+    assert _nodes(state.delta(quantiser.shared(1, 0.001, position))) == [2]  # frame 2
+    position[5] = 0.001
+    assert _nodes(state.delta(quantiser.shared(2, 0.002, position))) == [2, 5]  # frame 3
+    state.ack(2)
+    assert _nodes(state.delta(quantiser.shared(3, 0.003, position))) == [2, 5]  # 3 unacked
+    state.ack(4)
+    assert _nodes(state.delta(quantiser.shared(4, 0.004, position))) == []  # frame 5
+    # A client that stops acking: every delta carries what the frames since its ack carried.
+    for tick, node in ((5, 1), (6, 3), (7, 7), (8, 8)):
+        position[node] = 0.002
+        state.delta(quantiser.shared(tick, tick * 1e-3, position))  # frames 6..9
+    assert _nodes(state.delta(quantiser.shared(9, 0.009, position))) == [1, 3, 7, 8]
+    state.ack(8)  # frames 9 and 10 (past the history's 3) still owe all four
+    assert _nodes(state.delta(quantiser.shared(10, 0.010, position))) == [1, 3, 7, 8]
+    state.ack(state.frame_seq)
+    assert _nodes(state.delta(quantiser.shared(11, 0.011, position))) == []
