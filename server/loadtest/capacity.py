@@ -138,6 +138,15 @@ def main_thread_cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def _load_generator_cpu() -> float:
+    """CPU seconds of this process and of its children that have ended (the load generator's
+    observer processes end with each step; the server, a child too, is still running)."""
+    import resource
+
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
 def holds(report: dict) -> bool:
     p99, rate = report["latency_p99_s"], report["physics_rate_ratio_min"]
     return (p99 is not None and p99 <= TARGET_P99_S and rate is not None and rate >= TARGET_RATE
@@ -152,6 +161,7 @@ def _step_row(report: dict) -> dict:
             "refused_grabs", "errors", "errors_by_code", "disconnects", "disconnect_codes",
             "client_loop_lag_p99_s", "window_s")  # fmt: skip
     row = {k: report[k] for k in keep}
+    row["observer_loop_lag_p99_s"] = report.get("observer_loop_lag_p99_s")
     row["tick_ms_p99_max"] = max(
         (r["server"]["tick_ms_p99"] for r in report["rooms_detail"] if r["server"]), default=None
     )
@@ -205,7 +215,7 @@ def run_capacity(
         def measured(step: dict) -> dict:
             pid = server.process.pid
             server_cpu, loop_cpu, client_cpu, wall = (
-                cpu_seconds(pid), main_thread_cpu_seconds(pid), time.process_time(),
+                cpu_seconds(pid), main_thread_cpu_seconds(pid), _load_generator_cpu(),
                 time.perf_counter(),
             )  # fmt: skip
             row = _step_row(load(step, step_s))
@@ -215,7 +225,7 @@ def run_capacity(
             row["server_other_threads_cpu_cores"] = max(
                 row["server_cpu_cores"] - row["server_loop_cpu_cores"], 0.0
             )
-            row["client_cpu_cores"] = (time.process_time() - client_cpu) / wall
+            row["client_cpu_cores"] = (_load_generator_cpu() - client_cpu) / wall
             row["load_average_1min"] = os.getloadavg()[0]
             return row
 

@@ -55,6 +55,7 @@ def loadtest_command(args) -> int:
     script = Script(drag_hz=args.drag_hz, conflict=args.conflict)
     config = LoadConfig(
         target=target, rooms=args.rooms, users=args.users, observers=args.observers,
+        observer_processes=args.observer_processes,
         duration_s=args.duration, warmup_s=args.warmup, seed=args.seed, script=script,
         room_body=room_body(args), existing=_existing(args.rooms_json),
         progress=not args.no_progress, compression=None if args.no_compression else "deflate",

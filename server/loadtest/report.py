@@ -36,6 +36,9 @@ def summary_table(report: dict) -> str:
         ("client event-loop lag p99 / max",
          f"{ms(report['client_loop_lag_p99_s'])} / {ms(report['client_loop_lag_max_s'])}"),
     ]  # fmt: skip
+    if report.get("observer_processes"):
+        rows.append((f"observers' loop lag p99 ({report['observer_processes']} process)",
+                     ms(report["observer_loop_lag_p99_s"])))  # fmt: skip
     for room in report["rooms_detail"]:
         server = room["server"]
         if server is None:

@@ -28,6 +28,7 @@ import numpy as np
 
 from .client import Counters, ScriptedClient, Trainee
 from .figures import ms, percentiles
+from .observers import ObserverProcesses, ObserverSpec
 from .script import Script
 from .target import Target
 
@@ -55,6 +56,8 @@ class LoadConfig:
     progress: bool = True
     compression: str | None = "deflate"
     sample_s: float = 5.0  # how often ``sampler`` is called
+    #: Processes the observers run in (loadtest.observers); 0: in this one, beside the trainees.
+    observer_processes: int = 1
     sampler: Callable[[float], dict] | None = None  # extra figures over time (the soak)
 
     def __post_init__(self) -> None:
@@ -66,6 +69,10 @@ class LoadConfig:
             raise ValueError(f"--duration: expected (0, 86400] s, got {self.duration_s!r}")
         if not 0 <= self.warmup_s <= 600:
             raise ValueError(f"--warmup: expected [0, 600] s, got {self.warmup_s!r}")
+        if not 0 <= self.observer_processes <= 64:
+            raise ValueError(
+                f"--observer-processes: expected 0..64, got {self.observer_processes!r}"
+            )
         if self.existing is not None and len(self.existing) < self.rooms:
             raise ValueError(f"--rooms {self.rooms}, but only {len(self.existing)} rooms given")
 
@@ -178,9 +185,18 @@ async def _loop_lag(stop: asyncio.Event, lags: list[float]) -> None:
         lags.append(max(time.perf_counter() - start - period, 0.0))
 
 
+def _observer_specs(config: LoadConfig, rooms: list[dict]) -> list[ObserverSpec]:
+    return [ObserverSpec(room["room"], room["credentials"]["observer"], f"lt-r{r}-o{k}")
+            for r, room in enumerate(rooms[: config.rooms])
+            for k in range(config.observers)]  # fmt: skip
+
+
 def _make_clients(config: LoadConfig, rooms: list[dict], clock0: float) -> list[ScriptedClient]:
+    """This process's clients: the trainees, and the observers unless they get processes of
+    their own (loadtest.observers)."""
     clients: list[ScriptedClient] = []
     url = config.target.ws_url
+    observers = 0 if config.observer_processes else config.observers
     for r, room in enumerate(rooms[: config.rooms]):
         creds = room["credentials"]
         for k in range(config.users):
@@ -188,7 +204,7 @@ def _make_clients(config: LoadConfig, rooms: list[dict], clock0: float) -> list[
             clients.append(Trainee(url, room["room"], creds["trainee"], f"lt-r{r}-t{k}", clock0,
                                    compression=config.compression, script=config.script,
                                    rng=rng))  # fmt: skip
-        for k in range(config.observers):
+        for k in range(observers):
             clients.append(ScriptedClient(url, room["room"], creds["observer"], f"lt-r{r}-o{k}",
                                           clock0, compression=config.compression))  # fmt: skip
     return clients
@@ -218,6 +234,9 @@ async def _run_clients(config: LoadConfig, http: httpx.AsyncClient, rooms: list[
     clock0 = time.perf_counter()
     clients = _make_clients(config, rooms, clock0)
     trainees = [c for c in clients if isinstance(c, Trainee)]
+    specs = _observer_specs(config, rooms) if config.observer_processes else []
+    remote = (ObserverProcesses(specs, config.observer_processes, config.target.ws_url,
+                                config.compression, clock0) if specs else None)  # fmt: skip
     stop, go = asyncio.Event(), asyncio.Event()
     gate = asyncio.Semaphore(JOIN_CONCURRENCY)
     joined = [asyncio.Event() for _ in clients]
@@ -233,8 +252,11 @@ async def _run_clients(config: LoadConfig, http: httpx.AsyncClient, rooms: list[
     lag_task = asyncio.create_task(_loop_lag(stop, lags))
     progress = Progress(config.progress)
     samples_over_time: list[dict] = []
+    observers: list = []
     try:
         await asyncio.wait_for(asyncio.gather(*(e.wait() for e in joined)), JOIN_TIMEOUT_S)
+        if remote is not None:
+            await remote.joined()
         joined_s = time.perf_counter() - clock0
         t_start = time.perf_counter() - clock0
         t_window = t_start + config.warmup_s
@@ -242,6 +264,8 @@ async def _run_clients(config: LoadConfig, http: httpx.AsyncClient, rooms: list[
         for client in clients:
             client.deadline = t_end + GRACE_S
         progress.offset = t_start
+        if remote is not None:
+            remote.go(t_window, t_end, t_end + GRACE_S)
         go.set()
         first = None
         first_counts: list[Counters] = []
@@ -268,11 +292,24 @@ async def _run_clients(config: LoadConfig, http: httpx.AsyncClient, rooms: list[
         progress.done()
         await asyncio.gather(*tasks, return_exceptions=True)
         lag_task.cancel()
+        if remote is not None:
+            observers = await remote.finish()
+    if remote is not None:  # the stand-ins, in the same order in every list
+        clients = [*clients, *observers]
+        first_counts = [*first_counts, *remote.first] if first_counts else []
+        end_counts = [*end_counts, *remote.end]
+        end_connected = [*end_connected, *remote.end_connected]
     for trainee in trainees:
         trainee.finish()
     after = await _settled(http, rooms)
-    return _report(config, rooms, clients, first_counts, end_counts, end_connected, first, last,
-                   after, lags, joined_s, t_window, t_end, samples_over_time)  # fmt: skip
+    report = _report(config, rooms, clients, first_counts, end_counts, end_connected, first,
+                     last, after, lags, joined_s, t_window, t_end, samples_over_time)  # fmt: skip
+    report["observer_processes"] = len(remote.children) if remote is not None else 0
+    observer_lags = remote.lags if remote is not None else []
+    report["observer_loop_lag_p99_s"] = (
+        float(np.percentile(observer_lags, 99)) if observer_lags else None
+    )
+    return report
 
 
 async def _settled(http: httpx.AsyncClient, rooms: list[dict]) -> tuple[dict, list]:

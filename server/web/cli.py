@@ -155,6 +155,12 @@ def build_parser() -> argparse.ArgumentParser:
     load.add_argument("--rooms", type=int, default=1, help="rooms (created, then closed)")
     load.add_argument("--users", type=int, default=5, help="trainees per room")
     load.add_argument("--observers", type=int, default=0, help="observers per room")
+    load.add_argument(
+        "--observer-processes",
+        type=int,
+        default=1,
+        help="processes the observers run in (0: beside the trainees; default 1)",
+    )
     load.add_argument("--duration", type=float, default=10.0, help="measured seconds")
     load.add_argument("--warmup", type=float, default=2.0, help="unmeasured seconds first")
     load.add_argument("--seed", type=int, default=0, help="seed of the users' scripts")
