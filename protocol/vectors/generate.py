@@ -92,8 +92,8 @@ CONTROL = [
     ("forces", "SPEC §7.9: every grabbing user's force, for observers and instructors",
      '{"type":"forces","tick":6001,"forces":[{"user":1,"force_n":[0.125,-3,4e-7]},'
      '{"user":4,"force_n":[0,0,0]}]}', "server"),
-    ("forces-none", "SPEC §7.9: an empty list is valid", '{"type":"forces","tick":6001,"forces":[]}',
-     "server"),
+    ("forces-none", "SPEC §7.9: an empty list is valid",
+     '{"type":"forces","tick":6001,"forces":[]}', "server"),
     ("stats", "SPEC §7.10",
      '{"type":"stats","tick":6002,"time_s":6.002,"tick_ms":0.83,"physics_hz":1000,'
      '"active_nodes":891,"bytes_out_per_s":215000,"clients":[{"user":1,"latency_ms":12.5,'
