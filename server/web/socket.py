@@ -108,33 +108,36 @@ class Connection:
             sender.cancel()
 
     async def _receive_loop(self, room: Room, client: Client) -> str:
-        """Requests to the room until the connection ends; "left" for a clean close."""
-        while not client.closed:
-            try:
-                event = await asyncio.wait_for(
-                    self._receive_or_closed(client), timeout=self.settings.idle_timeout_s
-                )
-            except TimeoutError:
-                client.close("idle_timeout", f"nothing for {self.settings.idle_timeout_s:g} s")
-                return "dropped"
-            if event is None:
-                return "dropped"  # closed by the room (removed, too slow, …)
-            if event["type"] == "websocket.disconnect":
-                return "left" if event.get("code", 1000) in _NORMAL_CLOSES else "dropped"
-            message = await self._decode(event, client)
-            if message is not None:
-                room.submit(client, message)
-        return "dropped"
+        """Requests to the room until the connection ends; "left" for a clean close.
 
-    async def _receive_or_closed(self, client: Client):
-        receive = asyncio.ensure_future(self.ws.receive())
+        One waiter for the room closing the client lives as long as the loop, and each frame
+        costs one task (its receive) and one wait with the idle timeout: a waiter and a
+        wait_for per frame as well had been about twice the asyncio work per request, which at
+        10 trainees + 100 observers (3,300 acks a second) is most of what the loop receives.
+        """
+        idle_s = self.settings.idle_timeout_s
         closed = asyncio.ensure_future(_wait_closed(client))
-        done, _ = await asyncio.wait({receive, closed}, return_when=asyncio.FIRST_COMPLETED)
-        closed.cancel()
-        if receive in done:
-            return receive.result()
-        receive.cancel()
-        return None
+        try:
+            while not client.closed:
+                receive = asyncio.ensure_future(self.ws.receive())
+                done, _ = await asyncio.wait(
+                    (receive, closed), timeout=idle_s, return_when=asyncio.FIRST_COMPLETED
+                )
+                if receive not in done:
+                    receive.cancel()
+                    if closed in done:
+                        return "dropped"  # closed by the room (removed, too slow, …)
+                    client.close("idle_timeout", f"nothing for {idle_s:g} s")
+                    return "dropped"
+                event = receive.result()
+                if event["type"] == "websocket.disconnect":
+                    return "left" if event.get("code", 1000) in _NORMAL_CLOSES else "dropped"
+                message = await self._decode(event, client)
+                if message is not None:
+                    room.submit(client, message)
+            return "dropped"
+        finally:
+            closed.cancel()
 
     async def _send_loop(self, client: Client) -> None:
         try:
