@@ -126,7 +126,10 @@ def serve(settings: Settings, *, demo: bool = True) -> int:
     """``softroom serve``: run the server until interrupted."""
     import uvicorn
 
+    from .heap import keep_freed_heap
+
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    keep_freed_heap()
     app = create_app(settings, demo=demo)
     uvicorn.Server(uvicorn_config(app, settings)).run()
     return 0
