@@ -137,21 +137,12 @@ def observe(pipe, share: list[ObserverSpec], ws_url: str, compression: str | Non
 
 
 async def _observe(pipe, share, ws_url, compression, clock0) -> None:
-    from .run import JOIN_CONCURRENCY, _loop_lag
+    from .run import _loop_lag, start_clients
 
     clients = [ScriptedClient(ws_url, s.room, s.credential, s.name, clock0,
                               compression=compression) for s in share]  # fmt: skip
     stop, go = asyncio.Event(), asyncio.Event()
-    gate = asyncio.Semaphore(JOIN_CONCURRENCY)
-    joined = [asyncio.Event() for _ in clients]
-
-    async def start(client, event):
-        async with gate:
-            running = asyncio.create_task(client.run(stop, go, event))
-            await event.wait()
-        await running
-
-    tasks = [asyncio.create_task(start(c, e)) for c, e in zip(clients, joined, strict=True)]
+    tasks, joined = start_clients(clients, stop, go)
     lags: list[float] = []
     lag_task = asyncio.create_task(_loop_lag(stop, lags))
     first = end = None

@@ -191,6 +191,23 @@ def _observer_specs(config: LoadConfig, rooms: list[dict]) -> list[ObserverSpec]
             for k in range(config.observers)]  # fmt: skip
 
 
+def start_clients(clients: list[ScriptedClient], stop: asyncio.Event, go: asyncio.Event):
+    """A task per client running it until ``stop`` (acting once ``go`` is set), with at most
+    JOIN_CONCURRENCY joins at once (each a welcome of the model); returns the tasks and an
+    event per client, set once it has joined or failed to."""
+    gate = asyncio.Semaphore(JOIN_CONCURRENCY)
+    joined = [asyncio.Event() for _ in clients]
+
+    async def start(client, event):
+        async with gate:
+            running = asyncio.create_task(client.run(stop, go, event))
+            await event.wait()
+        await running
+
+    tasks = [asyncio.create_task(start(c, e)) for c, e in zip(clients, joined, strict=True)]
+    return tasks, joined
+
+
 def _make_clients(config: LoadConfig, rooms: list[dict], clock0: float) -> list[ScriptedClient]:
     """This process's clients: the trainees, and the observers unless they get processes of
     their own (loadtest.observers)."""
@@ -238,16 +255,7 @@ async def _run_clients(config: LoadConfig, http: httpx.AsyncClient, rooms: list[
     remote = (ObserverProcesses(specs, config.observer_processes, config.target.ws_url,
                                 config.compression, clock0) if specs else None)  # fmt: skip
     stop, go = asyncio.Event(), asyncio.Event()
-    gate = asyncio.Semaphore(JOIN_CONCURRENCY)
-    joined = [asyncio.Event() for _ in clients]
-
-    async def start(client, event):
-        async with gate:  # at most JOIN_CONCURRENCY joins (each a welcome of the model) at once
-            running = asyncio.create_task(client.run(stop, go, event))
-            await event.wait()
-        await running
-
-    tasks = [asyncio.create_task(start(c, e)) for c, e in zip(clients, joined, strict=True)]
+    tasks, joined = start_clients(clients, stop, go)
     lags: list[float] = []
     lag_task = asyncio.create_task(_loop_lag(stop, lags))
     progress = Progress(config.progress)
