@@ -15,6 +15,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import re
 import time
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
@@ -175,6 +176,10 @@ class Connection:
             await self._refuse(client, None, "too_large", f"{size} bytes, at most {limit}")
             await self._abuse(client, "message_too_big", f"text frame over {limit} bytes")
             return None
+        ack = _CANONICAL_ACK.fullmatch(text)
+        if ack is not None and int(ack[1]) <= _MAX_SEQ and 1 <= int(ack[2]) <= _MAX_SEQ:
+            self.bad_frames = 0
+            return wire.Ack(seq=int(ack[1]), frame=int(ack[2]))
         try:
             message = wire.decode_control(text, sender="client")
         except wire.ProtocolError as error:
@@ -210,6 +215,14 @@ class Connection:
     async def _close(self, code: int, reason: str) -> None:
         with contextlib.suppress(WebSocketDisconnect, RuntimeError, OSError):
             await self.ws.close(code=code, reason=reason)
+
+
+#: An ack as every client encodes it (SPEC §4.1's canonical form): one per frame per client,
+#: 3,300 a second at 10 trainees + 100 observers, decoded here in 1 µs instead of the full
+#: decoder's 9. Anything else, a valid ack in another form included, takes the full decoder,
+#: which this gives the same message for every text it accepts.
+_CANONICAL_ACK = re.compile(r'\{"type":"ack","seq":(0|[1-9][0-9]{0,9}),"frame":([1-9][0-9]{0,9})\}')
+_MAX_SEQ = int(wire.LIMITS["max_seq"])
 
 
 async def _wait_closed(client: Client) -> None:

@@ -97,3 +97,28 @@ async def test_requests_above_the_rate_limit_are_refused_then_closed(limited):
     for k in range(60):
         await user.request("ping", time_s=k)
     assert await user.wait_closed() == 4000
+
+
+def test_the_fast_ack_path_agrees_with_the_decoder():
+    # web.socket takes canonical acks without the full decoder; where it does, the decoder
+    # must give the same message, and everything else must be left to the decoder.
+    import wire
+    from web.socket import _CANONICAL_ACK, _MAX_SEQ
+
+    texts = [
+        '{"type":"ack","seq":0,"frame":1}', '{"type":"ack","seq":7,"frame":4294967295}',
+        '{"type":"ack","seq":4294967295,"frame":9}', '{"type":"ack","seq":4294967296,"frame":9}',
+        '{"type":"ack","seq":7,"frame":0}', '{"type":"ack","seq":07,"frame":1}',
+        '{"type":"ack","seq":7,"frame":1.0}', '{"type":"ack", "seq":7,"frame":1}',
+        '{"type":"ack","frame":1,"seq":7}', '{"type":"ack","seq":7,"frame":1,"x":1}',
+        '{"type":"ack","seq":7,"frame":12345678901}',
+    ]  # fmt: skip
+    fast = 0
+    for text in texts:
+        match = _CANONICAL_ACK.fullmatch(text)
+        if match and int(match[1]) <= _MAX_SEQ and 1 <= int(match[2]) <= _MAX_SEQ:
+            fast += 1
+            assert wire.decode_control(text, sender="client") == wire.Ack(
+                seq=int(match[1]), frame=int(match[2])
+            )
+    assert fast == 3
