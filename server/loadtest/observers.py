@@ -60,7 +60,7 @@ class ObserverProcesses:
                  compression: str | None, clock0: float) -> None:  # fmt: skip
         self.specs = specs
         context = multiprocessing.get_context("spawn")  # no copy of this loop's state
-        shares = [specs[k::processes] for k in range(processes) if specs[k::processes]]
+        shares = [share for k in range(processes) if (share := specs[k::processes])]
         self.shares = shares
         self.pipes = []
         self.children = []

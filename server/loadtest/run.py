@@ -213,17 +213,16 @@ def _make_clients(config: LoadConfig, rooms: list[dict], clock0: float) -> list[
     their own (loadtest.observers)."""
     clients: list[ScriptedClient] = []
     url = config.target.ws_url
-    observers = 0 if config.observer_processes else config.observers
     for r, room in enumerate(rooms[: config.rooms]):
-        creds = room["credentials"]
         for k in range(config.users):
             rng = np.random.default_rng([config.seed, r, k])
-            clients.append(Trainee(url, room["room"], creds["trainee"], f"lt-r{r}-t{k}", clock0,
-                                   compression=config.compression, script=config.script,
-                                   rng=rng))  # fmt: skip
-        for k in range(observers):
-            clients.append(ScriptedClient(url, room["room"], creds["observer"], f"lt-r{r}-o{k}",
-                                          clock0, compression=config.compression))  # fmt: skip
+            clients.append(Trainee(url, room["room"], room["credentials"]["trainee"],
+                                   f"lt-r{r}-t{k}", clock0, compression=config.compression,
+                                   script=config.script, rng=rng))  # fmt: skip
+    if not config.observer_processes:
+        clients += [ScriptedClient(url, s.room, s.credential, s.name, clock0,
+                                   compression=config.compression)
+                    for s in _observer_specs(config, rooms)]  # fmt: skip
     return clients
 
 

@@ -206,15 +206,7 @@ class SendState:
         base = self.base_seq
         self.frame_seq += 1
         self._record(self.frame_seq, index)
-        if shared.quantised is not None:
-            return wire.encode_quantised_delta(
-                self.frame_seq, base, shared.tick, shared.time_s, index, values,
-                node_total=self.node_count, box=shared.box, displacement=True,
-            )  # fmt: skip
-        return wire.encode_delta(
-            self.frame_seq, base, shared.tick, shared.time_s, index, values,
-            node_total=self.node_count, box=shared.box, displacement=True,
-        )  # fmt: skip
+        return _encode_delta(shared, self.frame_seq, base, index, values, self.node_count)
 
     def follow(self, shared: Shared) -> tuple[int, int]:
         """Number this client's next frame of a watch group (module docstring): it brings the
@@ -249,19 +241,21 @@ class SendState:
         return rtt
 
 
+def _encode_delta(shared: Shared, frame_seq: int, base_seq: int, index: np.ndarray,
+                  values: np.ndarray, node_total: int) -> bytes:  # fmt: skip
+    """A delta of ``index``'s ``values`` in the share's wire form: quantised, or the full form
+    outside the box (SPEC §8.4)."""
+    encode = wire.encode_quantised_delta if shared.quantised is not None else wire.encode_delta
+    return encode(frame_seq, base_seq, shared.tick, shared.time_s, index, values,
+                  node_total=node_total, box=shared.box, displacement=True)  # fmt: skip
+
+
 def watch_delta(shared: Shared, changed: np.ndarray, node_total: int) -> bytes:
     """The delta of a watch group (module docstring): the nodes ``changed`` (sorted, unique)
     at their ``shared`` values, numbered 2 on base 1 for :func:`renumbered` to fill in."""
     index = changed.astype(np.uint32, copy=False)
-    if shared.quantised is not None:
-        return wire.encode_quantised_delta(
-            2, 1, shared.tick, shared.time_s, index, shared.quantised[index],
-            node_total=node_total, box=shared.box, displacement=True,
-        )  # fmt: skip
-    return wire.encode_delta(
-        2, 1, shared.tick, shared.time_s, index, shared.value[index], node_total=node_total,
-        box=shared.box, displacement=True,
-    )  # fmt: skip
+    source = shared.quantised if shared.quantised is not None else shared.value
+    return _encode_delta(shared, 2, 1, index, source[index], node_total)
 
 
 def renumbered(frame: bytes, frame_seq: int, base_seq: int) -> bytes:

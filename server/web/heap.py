@@ -3,7 +3,7 @@
 Each send writes one frame per client, ~85–100 kB on the 30×15×30 box, allocated, copied and
 freed thirty times a second per client. With glibc's defaults the freed top of the heap went
 back to the system after every send and came back page by page at the next: 25,000–30,000
-minor page faults a second at 10 trainees + 100 observers, against 550 with these settings;
+minor page faults a second at 10 trainees + 100 observers, against 400–550 with these settings;
 in alternating runs the drag p99 went from 167–196 ms to 69–96 ms and the physics rate from
 87–95 % to 97.5–99.6 % (the machine was slow that hour; the same step measured 55 ms before).
 The cost: up to TRIM_THRESHOLD_BYTES of freed heap stays with the process.

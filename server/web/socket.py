@@ -112,9 +112,10 @@ class Connection:
         """Requests to the room until the connection ends; "left" for a clean close.
 
         One waiter for the room closing the client lives as long as the loop, and each frame
-        costs one task (its receive) and one wait with the idle timeout: a waiter and a
-        wait_for per frame as well had been about twice the asyncio work per request, which at
-        10 trainees + 100 observers (3,300 acks a second) is most of what the loop receives.
+        costs one task (its receive) and one wait with the idle timeout. A waiter and a wait_for
+        per frame as well (3,300 frames a second at 10 trainees + 100 observers, mostly acks)
+        cost the loop 13 % more CPU and took that step's p99 from 41–42 to 75–91 ms on 12×6×12
+        (alternating runs).
         """
         idle_s = self.settings.idle_timeout_s
         closed = asyncio.ensure_future(_wait_closed(client))
