@@ -42,8 +42,10 @@ class RoomConfig:
     Locks: lock_radius_m (nodes within this rest distance of a contact are leased with it),
         lease_timeout_s (a grab with no drag, push or grab for this long expires).
     Deltas: delta_threshold_m (a node is sent when it moved more than this per axis from what
-        the client holds; None: half a quantum), box_margin_m (quantisation box of displacements,
-        ± this), quantised (send the quantised form).
+        the client holds; None: half a quantum), observer_threshold_m (the same for observers,
+        at least delta_threshold_m: what they can see, rooms.watch; 0: every change),
+        box_margin_m (quantisation box of displacements, ± this), quantised (send the quantised
+        form).
     Clients: max_users, max_queue_messages (control messages waiting for a client's socket),
         too_slow_s (a client whose state frame has waited this long is closed with 4007),
         resume_grace_s (a dropped client may rejoin as itself this long), rate_limit_per_s and
@@ -82,6 +84,7 @@ class RoomConfig:
     lock_radius_m: float = 0.0
     lease_timeout_s: float = 30.0
     delta_threshold_m: float | None = None
+    observer_threshold_m: float = 50e-6
     box_margin_m: float = 0.05
     quantised: bool = True
     max_users: int = 128
@@ -106,6 +109,13 @@ class RoomConfig:
             )
         if not 1 <= int(self.depth) <= 64 or int(self.depth) != self.depth:
             raise ValueError(f"depth: expected an integer in 1..64, got {self.depth!r}")
+        for name in ("delta_threshold_m", "observer_threshold_m"):
+            value = getattr(self, name)
+            if value is not None and not 0 <= value <= self.box_margin_m:
+                raise ValueError(
+                    f"{name}: expected a distance in [0, box_margin_m = {self.box_margin_m}] m,"
+                    f" got {value!r}"
+                )
         limit = wire.LIMITS["max_users"]  # SPEC §4: the welcome lists every user
         if not 1 <= self.max_users <= limit:
             raise ValueError(f"max_users: expected 1..{limit}, got {self.max_users!r}")

@@ -22,19 +22,13 @@ quantiser keeps the set of changed nodes of its last shares and each client comp
 (:meth:`Quantiser.changed_since`): a full comparison of every node per client per send took a
 seventh of the server's CPU with 10 trainees on the 30×15×30 box, for a few hundred moving nodes.
 
-Watchers (observers and instructors) in step share one delta. With the default threshold (half
-a quantum, so any change of a node's quantised value is sent) a client that applied every frame
-holds exactly the ``held`` of the share its last frame came from. So every watcher whose last
-frame came from share S is sent the same nodes, those changed since S (Quantiser.changed_since),
-and the frame is encoded once per such group (:func:`watch_delta`) and only renumbered per
-client (:func:`renumbered`): its own frame number, based on its own previous frame (SPEC §1.6).
-With 10 trainees and 50 observers on the 30×15×30 box, encoding a delta per client was a quarter
-of the server's samples (py-spy) and the room's physics fell to 48–73 % of its rate.
+Watchers (observers and instructors) follow a view of their role instead (:mod:`rooms.watch`):
+their frames are encoded once per group of watchers in step, and :meth:`SendState.follow` and
+:meth:`SendState.restart` only number them.
 """
 
 from __future__ import annotations
 
-import struct
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -45,9 +39,6 @@ import numpy as np
 import wire
 
 _QMAX = 65535
-#: SPEC §8.3: frame_seq and base_seq, after the 8-byte common header.
-_NUMBERS = struct.Struct("<II")
-_NUMBERS_AT = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,14 +199,24 @@ class SendState:
         self._record(self.frame_seq, index)
         return _encode_delta(shared, self.frame_seq, base, index, values, self.node_count)
 
-    def follow(self, shared: Shared) -> tuple[int, int]:
-        """Number this client's next frame of a watch group (module docstring): it brings the
-        client from its previous frame, its base, to ``shared`` exactly. Returns (frame_seq,
-        base_seq). ``held`` is dropped (the group keeps no per-client copy), so a per-client
-        delta after this starts from a snapshot."""
+    def restart(self, serial: int) -> int:
+        """Number a snapshot the caller encodes (a watch view's, rooms.watch) made from state
+        ``serial``; returns its frame_seq. ``held`` is dropped: the view holds it."""
+        self.last_serial = serial
+        self.frame_seq += 1
+        self.snapshot_seq = self.frame_seq
+        self.held = None
+        self._sent.clear()
+        self._record(self.frame_seq, None)
+        return self.frame_seq
+
+    def follow(self, serial: int) -> tuple[int, int]:
+        """Number this client's next frame of a watch view (rooms.watch), which brings it from
+        its previous frame, its base, to the view's state ``serial``. Returns (frame_seq,
+        base_seq). ``held`` is dropped (the view keeps it)."""
         base = self.frame_seq
         self.frame_seq += 1
-        self.last_serial = shared.serial
+        self.last_serial = serial
         self.held = None
         self._record(self.frame_seq, None)
         return self.frame_seq, base
@@ -248,21 +249,6 @@ def _encode_delta(shared: Shared, frame_seq: int, base_seq: int, index: np.ndarr
     encode = wire.encode_quantised_delta if shared.quantised is not None else wire.encode_delta
     return encode(frame_seq, base_seq, shared.tick, shared.time_s, index, values,
                   node_total=node_total, box=shared.box, displacement=True)  # fmt: skip
-
-
-def watch_delta(shared: Shared, changed: np.ndarray, node_total: int) -> bytes:
-    """The delta of a watch group (module docstring): the nodes ``changed`` (sorted, unique)
-    at their ``shared`` values, numbered 2 on base 1 for :func:`renumbered` to fill in."""
-    index = changed.astype(np.uint32, copy=False)
-    source = shared.quantised if shared.quantised is not None else shared.value
-    return _encode_delta(shared, 2, 1, index, source[index], node_total)
-
-
-def renumbered(frame: bytes, frame_seq: int, base_seq: int) -> bytes:
-    """``frame`` (a state frame) with its frame and base numbers replaced (SPEC §8.3)."""
-    view = memoryview(frame)
-    return b"".join((view[:_NUMBERS_AT], _NUMBERS.pack(frame_seq, base_seq),
-                     view[_NUMBERS_AT + _NUMBERS.size :]))  # fmt: skip
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)

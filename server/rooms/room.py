@@ -47,11 +47,12 @@ from tissue.simulation import Simulation
 from .clients import Client
 from .config import ADAPTIVE_DEPTH_FRACTIONS, ADAPTIVE_FORCES_N, RoomConfig
 from .credentials import Credentials
-from .delta import Quantiser, Shared, renumbered, watch_delta
+from .delta import Quantiser, Shared
 from .errors import JoinError, RequestError
 from .locks import LeaseTable
 from .sources import RoomSource
 from .stats import RoomStats
+from .watch import WatchView
 
 #: Ticks of the cycle whose state a send carries (see Room._run): one, so a request that makes
 #: it is in the frame after one tick of physics.
@@ -172,13 +173,18 @@ class Room:
         self.quantiser = Quantiser(rest, self.config.box_margin_m, self.config.quantised)
         threshold = self.config.delta_threshold_m
         self.threshold = self.quantiser.half_step_m if threshold is None else float(threshold)
-        # Watchers in step share one delta when any quantised change is sent (rooms.delta).
-        self.watch_groups = self.threshold <= self.quantiser.half_step_m
         self._rest32 = rest.astype(np.float32)
         self._triangles = np.asarray(source.triangles, dtype=np.uint32).reshape(-1, 3)
         self.inbox: deque[tuple[int, Client | None, Any]] = deque()
         self.stats = RoomStats(self.config.physics_hz)
         self.latest: Shared = self.quantiser.shared(0, 0.0, self.sim.state.node_position)
+        # What each watching role holds (rooms.watch): instructors every change the trainees
+        # get, observers what they can see.
+        observer_threshold = max(self.threshold, self.config.observer_threshold_m)
+        self.views = {
+            "instructor": WatchView(self.quantiser, self.threshold, self.latest),
+            "observer": WatchView(self.quantiser, observer_threshold, self.latest),
+        }
         self._departed_bytes = 0
         self._bytes_mark: tuple[float, dict[int, int]] = (time.monotonic(), {})
         self.client_bytes_per_s: dict[int, float] = {}
@@ -260,7 +266,7 @@ class Room:
             resume_token=user.resume_token,
         )  # fmt: skip
         client.send_frame(wire.encode_welcome(welcome, self._rest32, self._triangles), state=False)
-        client.send_frame(client.send_state.snapshot(self.latest))
+        self._send_snapshot(client)
         for lease in self.leases.leases.values():  # the locks in force (SPEC §7.7)
             self._send_lock(lease.user, True, lease.nodes, [client])
         for other in self.users.values():  # the grabs in force (a resumed user's own too)
@@ -460,7 +466,7 @@ class Room:
         self._room_changed(user, msg, "reset")
         self.latest = self._share()
         for client in self._clients():  # SPEC §6.9: a snapshot to everyone
-            client.send_frame(client.send_state.snapshot(self.latest))
+            self._send_snapshot(client)
 
     def _on_set_material(self, user: RoomUser, msg: wire.SetMaterial, now: float) -> None:
         material = material_from_wire(msg.material)
@@ -563,6 +569,15 @@ class Room:
 
     def _share(self) -> Shared:
         return self._share_at(self.tick)
+
+    def _send_snapshot(self, client: Client) -> None:
+        """A snapshot of the latest state: a watcher's of its role's view, brought up to it."""
+        view = self.views.get(client.role)
+        if view is None:
+            client.send_frame(client.send_state.snapshot(self.latest))
+        else:
+            view.advance(self.latest)
+            client.send_frame(view.snapshot(client))
 
     def _advance(self, ticks: int, contacts: list[tuple[int, int]], share: bool):
         """Worker thread: advance, then copy what the loop needs (forces; positions, quantised,
@@ -667,7 +682,7 @@ class Room:
         self.send_count += 1
         shared = self.last_sent = self.latest
         clients = self._clients()
-        groups: dict[int, list[Client]] = {}  # watchers by the share they hold
+        by_view: dict[str, list[Client]] = {role: [] for role in self.views}
         for client in clients:
             if client.too_slow(now):
                 waited = self.config.too_slow_s
@@ -677,20 +692,15 @@ class Room:
             if client.state_pending:
                 client.frames_skipped += 1  # coalesced into the next delta
                 continue
-            if self.watch_groups and client.role != "trainee":
-                groups.setdefault(client.send_state.last_serial, []).append(client)
+            if client.role in by_view:
+                by_view[client.role].append(client)
                 continue
             changed = self.quantiser.changed_since(client.send_state.last_serial)
             client.send_frame(client.send_state.delta(shared, changed))
-        for serial, members in groups.items():
-            changed = self.quantiser.changed_since(serial)
-            if changed is None:  # further back than the quantiser remembers
-                for client in members:
-                    client.send_frame(client.send_state.snapshot(shared))
-                continue
-            frame = watch_delta(shared, changed, self.node_count)
-            for client in members:
-                client.send_frame(renumbered(frame, *client.send_state.follow(shared)))
+        for role, members in by_view.items():
+            if members:
+                self.views[role].advance(shared)
+                self.views[role].send(members)
         if not self.forces:
             return
         # SPEC §7.9: a trainee gets its own force; observers and instructors one `forces` with

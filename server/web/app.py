@@ -17,6 +17,7 @@ from fastapi.staticfiles import StaticFiles
 
 from rooms import RoomRegistry, phantom_source
 from rooms.delta import warm_up as warm_up_deltas
+from rooms.watch import warm_up as warm_up_views
 from tissue.warmup import warm_up as warm_up_engine
 
 from .api import router
@@ -53,6 +54,7 @@ def warm_up_kernels() -> None:
     with a filled one)."""
     warm_up_engine()
     warm_up_deltas()
+    warm_up_views()
 
 
 def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastAPI:

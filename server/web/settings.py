@@ -62,6 +62,7 @@ class Settings:
     lock_radius_m: float = 0.0
     lease_timeout_s: float = 30.0
     delta_threshold_m: float | None = None
+    observer_threshold_m: float = 50e-6  # rooms.watch says why
     box_margin_m: float = 0.05
     quantised: bool = True
     max_users: int = 128  # a class: 10 trainees, 100 observers, instructors

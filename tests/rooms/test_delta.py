@@ -3,7 +3,7 @@
 import numpy as np
 
 import wire
-from rooms.delta import Quantiser, SendState, renumbered, watch_delta
+from rooms.delta import Quantiser, SendState
 
 
 def _client_apply(frames, rest32):
@@ -124,48 +124,6 @@ def test_shares_are_the_numpy_forms_bytes_inside_and_outside_the_box():
         else:
             np.testing.assert_array_equal(quantiser._changes[-1][1], expected[3])
         previous = expected[1]
-
-
-def test_a_watch_group_frame_brings_every_member_to_the_share_exactly():
-    # Two watchers and a trainee-style client follow the same shares; the watchers' frames
-    # are one encoding renumbered per member, based on each member's previous frame.
-    rng = np.random.default_rng(7)
-    rest = rng.uniform(0, 0.1, (60, 3))
-    quantiser = Quantiser(rest, 0.05)
-    position = rest.copy()
-    shared = quantiser.shared(0, 0.0, position)
-    members = [SendState(60, quantiser.half_step_m) for _ in range(2)]
-    frames = [[m.snapshot(shared)] for m in members]
-    members[1].frame_seq += 3  # joined on another connection history: numbers differ
-    reference = SendState(60, quantiser.half_step_m)
-    reference_frames = [reference.snapshot(shared)]
-    for tick in range(1, 15):
-        moved = rng.choice(60, 9, replace=False)
-        position[moved] += rng.normal(0, 1e-3, (9, 3))
-        shared = quantiser.shared(tick, tick * 1e-3, position)
-        changed = quantiser.changed_since(reference.last_serial)
-        reference_frames.append(reference.delta(shared, changed))
-        group = watch_delta(shared, quantiser.changed_since(members[0].last_serial), 60)
-        for member, out in zip(members, frames, strict=True):
-            before = member.frame_seq
-            out.append(renumbered(group, *member.follow(shared)))
-            decoded = wire.decode_binary(out[-1])
-            assert (decoded.frame_seq, decoded.base_seq) == (before + 1, before)
-    for out in frames:
-        assert np.array_equal(_client_apply(out, quantiser.rest32), shared.held)
-    assert np.array_equal(_client_apply(reference_frames, quantiser.rest32), shared.held)
-    assert members[0].held is None  # dropped: a per-client delta would start from a snapshot
-
-
-def test_renumbered_changes_only_the_two_numbers():
-    quantiser = Quantiser(np.zeros((5, 3)), 0.05)
-    shared = quantiser.shared(9, 0.009, np.full((5, 3), 1e-3))
-    frame = watch_delta(shared, np.array([1, 3]), 5)
-    again = wire.decode_binary(renumbered(frame, 41, 40))
-    first = wire.decode_binary(frame)
-    assert (again.frame_seq, again.base_seq, again.tick) == (41, 40, 9)
-    assert again.node_index.tolist() == first.node_index.tolist() == [1, 3]
-    assert np.array_equal(again.node_position, first.node_position)
 
 
 def _nodes(frame: bytes) -> list[int]:

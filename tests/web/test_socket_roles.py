@@ -1,5 +1,7 @@
 """Roles on the server: observers never change the tissue; instructor commands at one tick."""
 
+import asyncio
+
 import numpy as np
 from wsclient import User, top_node
 
@@ -123,3 +125,39 @@ async def test_observers_in_step_share_one_delta_based_on_their_previous_frame(s
         assert all(f.base_seq == f.frame_seq - 1 for f in deltas)
     for user in (trainee, *observers):
         await user.close()
+
+
+async def test_observers_get_what_they_can_see_and_the_room_exactly_once_it_rests(server):
+    # rooms.watch: observers' frames leave out moves below observer_threshold_m while the
+    # tissue moves, then carry what is left once it stops.
+    room = await server.create_room()
+    server_room = server.registry.get(room["room"])
+    trainee = await User(server, room, name="t").connect()
+    observer = await User(server, room, role="observer", name="o").connect()
+    node = top_node()
+    await trainee.request("grab", node=node)
+    await trainee.wait_message("grab_granted")
+    await trainee.request("drag", target_m=(trainee.rest[node] + [0, 0.005, 0]).tolist())
+    await trainee.wait_frames(10)
+    await trainee.request("release")
+
+    async def rests():
+        while server_room.stats.active_nodes:
+            await asyncio.sleep(0.02)
+
+    await asyncio.wait_for(rests(), timeout=30)
+    for user in (trainee, observer):
+        await user.wait_frames(3)
+    await _same_tick(trainee, observer)
+    assert np.array_equal(observer.position, trainee.position)
+    sent = [
+        sum(len(f.node_index) for f in u.frames if f.kind == "delta") for u in (trainee, observer)
+    ]
+    assert sent[1] < sent[0] / 2  # 16,900 against 5,322 here; with exact observers, equal
+    for user in (trainee, observer):
+        await user.close()
+
+
+async def _same_tick(*users):
+    while len({u.frames[-1].tick for u in users}) > 1:
+        await asyncio.sleep(0.005)

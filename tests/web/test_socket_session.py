@@ -78,9 +78,12 @@ async def _check_consistent(server, room_json, users):
             await user.wait(lambda u=user, s=sent: u.frames and u.frames[-1].tick >= s.tick)
         if all(u.frames[-1].tick == sent.tick for u in users) and room.last_sent is sent:
             break  # every client holds the same send
-    # Per axis: the threshold, plus half a quantum and float32 rounding (SPEC §8.4).
-    bound = room.threshold + room.quantiser.half_step_m + 1e-7
+    # Per axis: the threshold (a watcher's: its role's view's, rooms.watch), plus half a
+    # quantum and float32 rounding (SPEC §8.4).
     for user in users:
+        view = room.views.get(user.role)
+        threshold = room.threshold if view is None else view.threshold_m
+        bound = threshold + room.quantiser.half_step_m + 1e-7
         error = np.abs(user.position - sent.position).max()
         assert error <= bound, (user.name, error, bound)
 
@@ -158,6 +161,9 @@ async def test_consistency_at_random_moments(server):
     room = await server.create_room()
     rng = np.random.default_rng(5)
     users = [await User(server, room, name=f"u{i}").connect() for i in range(2)]
+    watchers = [
+        await User(server, room, role=r, name=r).connect() for r in ("observer", "instructor")
+    ]
     nodes = [top_node(ix=2, iz=2), top_node(ix=7, iz=7)]
     for user, node in zip(users, nodes, strict=True):
         await user.request("grab", node=node)
@@ -168,9 +174,9 @@ async def test_consistency_at_random_moments(server):
             offset = rng.uniform(-0.004, 0.004, 3)
             await user.request("drag", target_m=(user.rest[node] + offset).tolist())
         await users[0].wait_frames(int(rng.integers(1, 5)))
-        await _check_consistent(server, room, users)
+        await _check_consistent(server, room, users + watchers)
     assert server_room.stats.active_nodes > 0
-    for user in users:
+    for user in users + watchers:
         await user.close()
 
 

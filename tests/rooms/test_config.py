@@ -1,0 +1,30 @@
+"""rooms.config: a bad setting is refused by name, with its value."""
+
+import pytest
+
+from rooms.config import RoomConfig
+
+
+@pytest.mark.parametrize(
+    ("changes", "name"),
+    [
+        ({"physics_hz": 0}, "physics_hz"),
+        ({"send_hz": float("nan")}, "send_hz"),
+        ({"depth": 0}, "depth"),
+        ({"depth_policy": "deep"}, "depth_policy"),
+        ({"max_users": 0}, "max_users"),
+        ({"delta_threshold_m": -1e-6}, "delta_threshold_m"),
+        ({"observer_threshold_m": float("nan")}, "observer_threshold_m"),
+        ({"observer_threshold_m": 1.0}, "observer_threshold_m"),  # past the quantisation box
+    ],
+)
+def test_a_bad_setting_is_refused_by_name(changes, name):
+    with pytest.raises(ValueError, match=name):
+        RoomConfig(**changes)
+
+
+def test_the_defaults_hold_and_a_cycle_is_never_longer_than_a_tick():
+    config = RoomConfig()
+    assert config.observer_threshold_m == 50e-6
+    assert RoomConfig(physics_hz=100, cycle_hz=250).cycle_hz == 100
+    assert config.ticks_per_cycle == 4
