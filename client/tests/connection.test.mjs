@@ -2,7 +2,7 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { PROTOCOL_VERSION, decodeControl, encodeControl, encodeSnapshot, encodeWelcome } from '../../protocol/js/wire/index.js';
-import { Connection } from '../src/net/connection.js';
+import { Connection, WATCHER_ACK_INTERVAL_MS } from '../src/net/connection.js';
 import { grid, welcomeMessage } from './fixtures.mjs';
 
 class FakeSocket {
@@ -32,10 +32,10 @@ class FakeSocket {
 const tick = () => new Promise((r) => setTimeout(r, 0));
 const { rest, triangle } = grid(3, 3);
 
-function open() {
+function open(options = {}) {
   FakeSocket.all = [];
   const c = new Connection({ url: 'ws://x/ws', room: 'r1', role: 'trainee', credentials: 'tok', name: 'Bo',
-    WebSocketImpl: FakeSocket, pingIntervalMs: 10_000 });
+    WebSocketImpl: FakeSocket, pingIntervalMs: 10_000, ...options });
   return c.open();
 }
 
@@ -62,6 +62,27 @@ test('joins first, then pings, and acks frames', async () => {
   ws.serverSends(encodeControl({ type: 'pong', seq: ping.seq, time_s: ping.time_s, server_time_s: 0 }));
   assert.ok(c.rttMs >= 0);
   c.close();
+});
+
+test('a trainee acks every frame; a watcher at most every WATCHER_ACK_INTERVAL_MS unless urgent', async () => {
+  for (const role of ['trainee', 'observer', 'instructor']) {
+    let now = 1000;
+    const c = open({ role, now: () => now });
+    await tick();
+    const ws = FakeSocket.all[0];
+    ws.serverSends(encodeWelcome(welcomeMessage(), rest, triangle));
+    const acks = () => ws.sent.filter((m) => m.type === 'ack').map((m) => m.frame);
+    for (let frame = 1; frame <= 9; frame++) {
+      c.ack(frame);
+      now += 33;
+    }
+    c.ack(10, { urgent: true });
+    now += WATCHER_ACK_INTERVAL_MS;
+    c.ack(11);
+    const expected = role === 'trainee' ? [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11] : [1, 9, 10, 11];
+    assert.deepEqual(acks(), expected, role);
+    c.close();
+  }
 });
 
 test('reconnects by itself after a drop and joins again with its resume token', async () => {

@@ -31,6 +31,9 @@ MAX_MESSAGE_BYTES = int(wire.LIMITS["max_binary_bytes"])
 ANSWER_TIMEOUT_S = 5.0  # a grab not answered in this long counts as an error
 OBSERVER_PING_S = 5.0  # observers ping this often (SPEC §1.5 wants one every 30 s)
 _OUR_CLOSES = (1000, 1001)  # the server's answer to our own close
+#: Most often an observer acks, s: as the browser client does (WATCHER_ACK_INTERVAL_MS in
+#: client/src/net/connection.js; its deltas are based on its previous frame, SPEC §1.6).
+WATCHER_ACK_INTERVAL_S = 0.25
 GO_TIMEOUT_S = 120.0  # the longest a joined client waits for the others before it gives up
 
 
@@ -88,6 +91,7 @@ class ScriptedClient:
         self.rest: np.ndarray | None = None
         self.triangle: np.ndarray | None = None
         self.deadline = 0.0  # run clock, s: act stops here
+        self.last_ack_s = -float("inf")
 
     def now(self) -> float:
         return time.perf_counter() - self.clock0
@@ -183,7 +187,10 @@ class ScriptedClient:
         if kind == _KIND_WELCOME:
             return
         self._state_frame(kind == _KIND_SNAPSHOT, struct.unpack_from("<I", data, 32)[0])
-        await self.send(wire.Ack(seq=self.next_seq(), frame=frame_seq))
+        now = self.now()
+        if now - self.last_ack_s >= WATCHER_ACK_INTERVAL_S:
+            self.last_ack_s = now
+            await self.send(wire.Ack(seq=self.next_seq(), frame=frame_seq))
 
     def _state_frame(self, snapshot: bool, nodes: int) -> None:
         if snapshot:

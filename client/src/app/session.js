@@ -97,7 +97,7 @@ export class Session {
     const result = this.tissue.apply(frame);
     const took = performance.now() - start;
     if (result === null) {
-      this.connection.ack(this.tissue.frameSeq);
+      this.connection.ack(this.tissue.frameSeq, { urgent: true });
       return;
     }
     this.framesApplied++;

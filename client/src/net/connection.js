@@ -13,6 +13,13 @@ const FINAL = new Set([
   CLOSE_CODES.replaced, // another connection resumed this identity: reconnecting would take it back
 ]);
 
+/**
+ * Most often an observer or instructor acks, ms. A watcher's deltas are based on its previous
+ * frame (SPEC §1.6), so its acks only time the round trip: acking each of 30 frames a second
+ * made a hundred observers 3,000 messages a second for the server to read (SPEC §6.7).
+ */
+export const WATCHER_ACK_INTERVAL_MS = 250;
+
 export const STATES = Object.freeze(['idle', 'connecting', 'joining', 'live', 'reconnecting', 'closed']);
 
 export class Connection {
@@ -38,6 +45,7 @@ export class Connection {
     this._pingTimer = null;
     this._retryTimer = null;
     this._stopped = false;
+    this._lastAckMs = -Infinity;
   }
 
   on(type, fn) {
@@ -153,9 +161,18 @@ export class Connection {
     this.emit('frame', frame);
   }
 
-  /** Cumulative ack of the latest state frame applied (SPEC §6.7). */
-  ack(frameSeq) {
-    if (frameSeq >= 1 && this.state === 'live') this.send({ type: 'ack', frame: frameSeq });
+  /**
+   * Cumulative ack of the latest state frame applied (SPEC §6.7): every frame for a trainee,
+   * whose deltas the server bases on its acks; at most every WATCHER_ACK_INTERVAL_MS for a
+   * watcher, unless ``urgent`` (a frame it could not apply: the server learns what it holds).
+   */
+  ack(frameSeq, { urgent = false } = {}) {
+    if (frameSeq < 1 || this.state !== 'live') return;
+    const now = this.now();
+    const watcher = this.options.role !== 'trainee';
+    if (watcher && !urgent && now - this._lastAckMs < WATCHER_ACK_INTERVAL_MS) return;
+    this._lastAckMs = now;
+    this.send({ type: 'ack', frame: frameSeq });
   }
 
   /** Send a request (a plain object without seq); returns its seq, or null when not live. */
