@@ -23,9 +23,9 @@ physics workers) and the machine's load average are in each step's row, so a bus
 saturated loop or a busy machine shows.
 
 ``--soak S``: then S seconds at the largest ``rooms`` step that held (or ``--soak-rooms`` /
-``--soak-users``; ``--soak-only`` skips the ladders), sampling the server process's resident
-memory (``/proc/PID/status`` VmRSS) and open file descriptors (``/proc/PID/fd``) every 10 s,
-reported with least-squares slopes.
+``--soak-users``, with ``--soak-observers`` per room; ``--soak-only`` skips the ladders),
+sampling the server process's resident memory (``/proc/PID/status`` VmRSS) and open file
+descriptors (``/proc/PID/fd``) every 10 s, reported with least-squares slopes.
 
 ``ladders`` (``--ladder NAME``, repeatable) runs only the ladders named.
 
@@ -188,7 +188,8 @@ def _pct(value) -> str:
 
 def run_capacity(
     out: str | Path, *, quick: bool = False, step_s: float | None = None, soak_s: float = 0.0,
-    soak_rooms: int | None = None, soak_users: int | None = None, room: dict | None = None,
+    soak_rooms: int | None = None, soak_users: int | None = None, soak_observers: int = 0,
+    room: dict | None = None,
     soak_only: bool = False, compression: str | None = "deflate", ladders: list[str] | None = None,
 ) -> dict:  # fmt: skip
     """Start a server, climb the ladders, optionally soak; write capacity.json/.png."""
@@ -245,7 +246,7 @@ def run_capacity(
             held = [r for r in results.get("rooms", []) if r["holds"]]
             rooms = soak_rooms or (held[-1]["rooms"] if held else 1)
             users = soak_users or (held[-1]["users_per_room"] if held else 5)
-            soak = _soak(load, server, rooms, users, soak_s)
+            soak = _soak(load, server, rooms, users, soak_observers, soak_s)
     finally:
         server.close()
     report = {
@@ -303,7 +304,8 @@ def _verdict(report: dict) -> str:
     soak = report["soak"]
     if soak:
         lines.append(
-            f"soak {soak['seconds']:.0f} s at {soak['rooms']} x {soak['users_per_room']}: RSS "
+            f"soak {soak['seconds']:.0f} s at {soak['rooms']} x {soak['users_per_room']}"
+            f" + {soak.get('observers_per_room', 0)} observers: RSS "
             f"{soak['rss_start_mb']:.0f} -> {soak['rss_end_mb']:.0f} MB "
             f"({soak['rss_slope_mb_per_min']:+.2f} MB/min), fds {soak['fds_start']} -> "
             f"{soak['fds_end']} ({soak['fds_slope_per_min']:+.2f}/min), p99 "
@@ -312,13 +314,14 @@ def _verdict(report: dict) -> str:
     return "\n".join(lines)
 
 
-def _soak(load, server: ServerProcess, rooms: int, users: int, seconds: float) -> dict:
+def _soak(load, server: ServerProcess, rooms: int, users: int, observers: int,
+          seconds: float) -> dict:  # fmt: skip
     pid = server.process.pid
 
     def sampler(t_s: float) -> dict:
         return process_sample(pid)
 
-    report = load(dict(rooms=rooms, users=users, observers=0), seconds, sampler=sampler,
+    report = load(dict(rooms=rooms, users=users, observers=observers), seconds, sampler=sampler,
                   sample_s=SOAK_SAMPLE_S)  # fmt: skip
     samples = report.get("samples", [])
     after = process_sample(pid)  # the rooms are closed: what is left
@@ -331,6 +334,7 @@ def _soak(load, server: ServerProcess, rooms: int, users: int, seconds: float) -
         "seconds": report["window_s"],
         "rooms": rooms,
         "users_per_room": users,
+        "observers_per_room": observers,
         "samples": samples,
         "rss_start_mb": rss[0] if rss else None,
         "rss_end_mb": rss[-1] if rss else None,

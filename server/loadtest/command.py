@@ -79,6 +79,7 @@ def capacity_command(args) -> int:
 
     run_capacity(args.out, quick=args.quick, step_s=args.step_seconds, soak_s=args.soak,
                  soak_rooms=args.soak_rooms, soak_users=args.soak_users,
+                 soak_observers=args.soak_observers,
                  room=room_body(args), soak_only=args.soak_only,
                  compression=None if args.no_compression else "deflate",
                  ladders=args.ladder)  # fmt: skip

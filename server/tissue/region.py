@@ -15,6 +15,17 @@ the simpler per-node gather stays: the loop is bound by one scalar sqrt and divi
 entry, and numba does not vectorise it (it cannot prove the output arrays do not alias the
 positions it gathers from).
 
+What else was tried against this kernel at depth 10 (891 nodes, 6 neighbours, 19 µs; 3,971
+nodes, 18 neighbours, 230–235 µs; same process, same states, results equal to 1e-16 m), none
+faster: slot-major ELL in structure of arrays, so the innermost loop runs over nodes (19.3 µs:
+LLVM vectorises no loop that gathers on this CPU, so it stayed scalar); the lattice's spring
+bands (tissue.bands) over the region's runs of consecutive nodes (28–39 µs and 293–348 µs: runs
+of 8–18 nodes pay a vector loop's set-up each); 1/|r| from a single-precision estimate and two
+Newton steps, as the bands do (34 and 310 µs: scalar, the chain is longer than the divider's
+wait); squared lengths gathered first so the square roots and divisions run as one vector
+loop, then the forces (30 and 430 µs: the second gather costs more than the divider saved);
+each node's spring energy summed apart before the step's total (the same).
+
 Used for elastic models (Model.is_elastic), the product's default; viscoelastic models keep
 the general kernels over the model's arrays (tissue.integrators).
 """

@@ -134,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     capacity.add_argument("--soak-rooms", type=int, help="soak rooms (default: capacity found)")
     capacity.add_argument("--soak-users", type=int, help="soak trainees per room")
+    capacity.add_argument(
+        "--soak-observers", type=int, default=0, help="soak observers per room (default 0)"
+    )
     capacity.add_argument("--soak-only", action="store_true", help="skip the ladders, soak only")
     capacity.add_argument("--no-compression", action="store_true", help="no permessage-deflate")
     capacity.add_argument(

@@ -77,3 +77,24 @@ def test_slope_and_percentiles():
     assert figures["latency_samples"] == 4 and figures["latency_max_s"] == 0.04
     assert figures["latency_p50_s"] == pytest.approx(0.025)
     assert percentiles([], "x")["x_p99_s"] is None
+
+
+def test_a_soak_runs_the_step_it_is_given_observers_included():
+    from types import SimpleNamespace
+
+    from loadtest.capacity import _soak
+
+    asked = []
+
+    def load(step, seconds, *, sampler, sample_s):
+        asked.append((step, seconds))
+        samples = [{"t_s": t, **sampler(t)} for t in (0.0, 20.0, 40.0)]
+        return {"samples": samples, "window_s": seconds, "latency_p50_s": 0.02,
+                "latency_p99_s": 0.04, "latency_max_s": 0.05, "physics_rate_ratio_min": 1.0,
+                "errors": 0, "disconnects": 0, "drags_sent": 10, "deltas_received": 20}  # fmt: skip
+
+    server = SimpleNamespace(process=SimpleNamespace(pid=os.getpid()))
+    soak = _soak(load, server, 1, 10, 100, 60.0)
+    assert asked == [({"rooms": 1, "users": 10, "observers": 100}, 60.0)]
+    assert (soak["rooms"], soak["users_per_room"], soak["observers_per_room"]) == (1, 10, 100)
+    assert soak["fds_start"] >= 3 and soak["rss_start_mb"] > 1
