@@ -144,3 +144,38 @@ test('the instructor freezes, resumes, sets depth and material, releases a grab,
   await until(ana, () => window.__softroom.figures().maxDisplacementM < 1e-4);
   await screenshot(dash, 'dashboard-after-commands');
 });
+
+test('an observer on the dashboard follows the pull, has no commands, and holds the organ exactly at rest', async () => {
+  const obs = await browser.page({ width: 1200, height: 900 });
+  await obs.goto(`${server.url}/dashboard#room=${room.room}&credentials=${room.credentials.observer}&name=Student&role=observer`);
+  await until(obs, () => window.__softroom.viewport?.renders > 0 && window.__softroom.figures?.().framesApplied > 0, undefined, 20_000);
+  assert.equal(await obs.isHidden('#commands'), true);
+  const rest = await obs.evaluate((i) => window.__softroom.vertex(i), node);
+  await ana.mouse.up(); // the reset above ended Ana's grab under a pressed button
+  const at = await press(ana, node);
+  await until(ana, () => window.__softroom.users().find((u) => u.user === window.__softroom.self)?.grab != null);
+  for (let s = 1; s <= 15; s++) {
+    await ana.mouse.move(at.x + s * 2, at.y - s * 5);
+    await ana.waitForTimeout(16);
+  }
+  // Observers are sent what they can see (50 µm, rooms/watch.py): a 3 mm pull shows.
+  await until(obs, ([i, r]) => {
+    const v = window.__softroom.vertex(i);
+    return Math.hypot(v[0] - r[0], v[1] - r[1], v[2] - r[2]) > 0.003;
+  }, [node, rest]);
+  await ana.mouse.up();
+  // Released, the organ settles; once it rests the observer holds exactly what the trainee does.
+  const same = async () => {
+    const [a, o] = await Promise.all([ana, obs].map((p) => p.evaluate(() => ({
+      rest: window.__softroom.figures().maxDisplacementM, tick: window.__softroom.session.tissue.tick,
+      positions: Array.from(window.__softroom.session.tissue.position),
+    }))));
+    return a.rest < 1e-4 && a.tick === o.tick && a.positions.every((x, k) => x === o.positions[k]);
+  };
+  const deadline = Date.now() + 30_000;
+  while (!(await same())) {
+    assert.ok(Date.now() < deadline, 'the observer holds the trainee’s state once the organ rests');
+    await obs.waitForTimeout(100);
+  }
+  await screenshot(obs, 'dashboard-observer');
+});
