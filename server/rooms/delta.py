@@ -157,12 +157,8 @@ class SendState:
         return self.frame_seq - self.acked
 
     def snapshot(self, shared: Shared) -> bytes:
-        self.last_serial = shared.serial
-        self.frame_seq += 1
-        self.snapshot_seq = self.frame_seq
+        self.restart(shared.serial)
         self.held = shared.held.copy()
-        self._sent.clear()
-        self._record(self.frame_seq, None)
         return wire.encode_snapshot(
             self.frame_seq, shared.tick, shared.time_s, shared.value, box=shared.box,
             displacement=True,
@@ -200,8 +196,8 @@ class SendState:
         return _encode_delta(shared, self.frame_seq, base, index, values, self.node_count)
 
     def restart(self, serial: int) -> int:
-        """Number a snapshot the caller encodes (a watch view's, rooms.watch) made from state
-        ``serial``; returns its frame_seq. ``held`` is dropped: the view holds it."""
+        """Number a snapshot made from state ``serial``; returns its frame_seq. ``held`` is
+        dropped: :meth:`snapshot` sets it, a watch view (rooms.watch) holds it instead."""
         self.last_serial = serial
         self.frame_seq += 1
         self.snapshot_seq = self.frame_seq

@@ -44,6 +44,20 @@ async function press(page, i) {
   return at;
 }
 
+/** Drag the pressed button up and right from ``at``, in 15 moves a frame apart. */
+async function pull(page, at) {
+  for (let s = 1; s <= 15; s++) {
+    await page.mouse.move(at.x + s * 2, at.y - s * 5);
+    await page.waitForTimeout(16);
+  }
+}
+
+/** Until ``page`` shows node ``i`` more than 3 mm from ``rest``. */
+const movedOff = (page, i, rest) => until(page, ([n, r]) => {
+  const v = window.__softroom.vertex(n);
+  return Math.hypot(v[0] - r[0], v[1] - r[1], v[2] - r[2]) > 0.003;
+}, [i, rest]);
+
 test('each sees the other’s grab, tool and name', async () => {
   node = await topNode(ana);
   await press(ana, node);
@@ -70,15 +84,8 @@ test('a grab on the held node is refused and says who holds it', async () => {
 
 test('Ana pulls and Bo sees the surface move; Bo grabs elsewhere and Ana sees it', async () => {
   const rest = await bo.evaluate((i) => window.__softroom.vertex(i), node);
-  const at = await ana.evaluate((i) => window.__softroom.screenOf(i), node);
-  for (let s = 1; s <= 15; s++) {
-    await ana.mouse.move(at.x + s * 2, at.y - s * 5);
-    await ana.waitForTimeout(16);
-  }
-  await until(bo, ([i, r]) => {
-    const v = window.__softroom.vertex(i);
-    return Math.hypot(v[0] - r[0], v[1] - r[1], v[2] - r[2]) > 0.003;
-  }, [node, rest]);
+  await pull(ana, await ana.evaluate((i) => window.__softroom.screenOf(i), node));
+  await movedOff(bo, node, rest);
   const other = await topNode(bo, 0.3, 0.3);
   await press(bo, other);
   const boGrab = await until(ana, () => window.__softroom.users().find((u) => u.name === 'Bo')?.grab ?? false);
@@ -154,15 +161,9 @@ test('an observer on the dashboard follows the pull, has no commands, and holds 
   await ana.mouse.up(); // the reset above ended Ana's grab under a pressed button
   const at = await press(ana, node);
   await until(ana, () => window.__softroom.users().find((u) => u.user === window.__softroom.self)?.grab != null);
-  for (let s = 1; s <= 15; s++) {
-    await ana.mouse.move(at.x + s * 2, at.y - s * 5);
-    await ana.waitForTimeout(16);
-  }
+  await pull(ana, at);
   // Observers are sent what they can see (50 µm, rooms/watch.py): a 3 mm pull shows.
-  await until(obs, ([i, r]) => {
-    const v = window.__softroom.vertex(i);
-    return Math.hypot(v[0] - r[0], v[1] - r[1], v[2] - r[2]) > 0.003;
-  }, [node, rest]);
+  await movedOff(obs, node, rest);
   await ana.mouse.up();
   // Released, the organ settles; once it rests the observer holds exactly what the trainee does.
   const same = async () => {

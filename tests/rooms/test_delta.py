@@ -1,19 +1,10 @@
 """rooms.delta: the held state equals what the decoder gives; skipped frames stay exact."""
 
 import numpy as np
+from held import apply_frames
 
 import wire
 from rooms.delta import Quantiser, SendState
-
-
-def _client_apply(frames, rest32):
-    held = None
-    for data in frames:
-        frame = wire.decode_binary(data)
-        if frame.kind == "snapshot":
-            held = rest32.copy()
-        frame.apply_to(held, rest32)
-    return held
 
 
 def test_held_is_exactly_what_the_decoder_gives():
@@ -28,7 +19,7 @@ def test_held_is_exactly_what_the_decoder_gives():
         position[moved] += rng.normal(0, 1e-3, (7, 3))
         frames.append(state.delta(quantiser.shared(tick, tick * 1e-3, position)))
         state.ack(state.frame_seq - 1)  # acks lag one frame behind
-    assert np.array_equal(_client_apply(frames, quantiser.rest32), state.held)
+    assert np.array_equal(apply_frames(frames, quantiser.rest32), state.held)
     bound = state.threshold + quantiser.half_step_m + 1e-8
     assert np.abs(state.held - position).max() <= bound
 
@@ -44,7 +35,7 @@ def test_a_client_that_holds_only_the_base_is_exact_too():
     position[3] = 0.0
     last = state.delta(quantiser.shared(2, 0.002, position))  # and back: still carried
     assert 3 in wire.decode_binary(last).node_index
-    assert np.array_equal(_client_apply([frames[0], last], quantiser.rest32), state.held)
+    assert np.array_equal(apply_frames([frames[0], last], quantiser.rest32), state.held)
 
 
 def test_outside_the_box_goes_out_in_full_form():

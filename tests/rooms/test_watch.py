@@ -3,6 +3,7 @@ within its threshold while nodes move and is exact once they stop."""
 
 import numpy as np
 import pytest
+from held import apply_frames
 
 import wire
 from rooms.clients import Client
@@ -26,15 +27,6 @@ def _written(client: Client) -> list[bytes]:
     return frames
 
 
-def _apply(frames, held, rest32):
-    for data in frames:
-        frame = wire.decode_binary(data)
-        if frame.kind == "snapshot":
-            held = rest32.copy()
-        frame.apply_to(held, rest32)
-    return held
-
-
 def _scene(seed=7):
     rng = np.random.default_rng(seed)
     rest = rng.uniform(0, 0.1, (N, 3))
@@ -47,7 +39,7 @@ def test_an_exact_view_brings_every_member_to_the_share_in_one_encoding():
     view = WatchView(quantiser, quantiser.half_step_m, quantiser.shared(0, 0.0, position))
     members = [_watcher() for _ in range(2)]
     members[1].send_state.frame_seq = 3  # another connection history: its numbers differ
-    held = [_apply([view.snapshot(m)], None, quantiser.rest32) for m in members]
+    held = [apply_frames([view.snapshot(m)], quantiser.rest32) for m in members]
     for tick in range(1, 15):
         moved = rng.choice(N, 9, replace=False)
         position[moved] += rng.normal(0, 1e-3, (9, 3))
@@ -61,7 +53,7 @@ def test_an_exact_view_brings_every_member_to_the_share_in_one_encoding():
             assert (frame.frame_seq, frame.base_seq) == (seq + 1, seq)
         assert np.array_equal(decoded[0].node_index, decoded[1].node_index)
         for k, member_frames in enumerate(frames):
-            held[k] = _apply(member_frames, held[k], quantiser.rest32)
+            held[k] = apply_frames(member_frames, quantiser.rest32, held[k])
             assert np.array_equal(held[k], shared.held)
     assert np.array_equal(view.held, shared.held)
     assert all(m.send_state.held is None for m in members)  # the view holds it
@@ -73,7 +65,7 @@ def test_a_coarse_view_is_within_its_threshold_while_moving_and_exact_once_still
     position = rest.copy()
     view = WatchView(quantiser, threshold, quantiser.shared(0, 0.0, position))
     coarse = _watcher()
-    held = _apply([view.snapshot(coarse)], None, quantiser.rest32)
+    held = apply_frames([view.snapshot(coarse)], quantiser.rest32)
     sent_coarse, sent_exact = 0, 0
     previous = quantiser.shared(0, 0.0, position)
     for tick in range(1, 40):
@@ -85,7 +77,7 @@ def test_a_coarse_view_is_within_its_threshold_while_moving_and_exact_once_still
         sent_coarse += len(wire.decode_binary(frame[0]).node_index)
         sent_exact += int(np.any(shared.held != previous.held, axis=1).sum())
         previous = shared
-        held = _apply(frame, held, quantiser.rest32)
+        held = apply_frames(frame, quantiser.rest32, held)
         assert np.array_equal(held, view.held)
         bound = threshold + quantiser.half_step_m + 1e-7
         assert np.abs(held - shared.held).max() <= bound
@@ -95,7 +87,7 @@ def test_a_coarse_view_is_within_its_threshold_while_moving_and_exact_once_still
     for tick in (40, 41):
         view.advance(quantiser.shared(tick, tick * 1e-3, position))
         view.send([coarse])
-        held = _apply(_written(coarse), held, quantiser.rest32)
+        held = apply_frames(_written(coarse), quantiser.rest32, held)
     assert np.array_equal(held, quantiser.shared(42, 0.042, position).held)
 
 
@@ -104,7 +96,7 @@ def test_a_watcher_that_missed_sends_gets_every_node_since_or_a_snapshot():
     position = rest.copy()
     view = WatchView(quantiser, 20e-6, quantiser.shared(0, 0.0, position))
     steady, late = _watcher(), _watcher()
-    held = {c: _apply([view.snapshot(c)], None, quantiser.rest32) for c in (steady, late)}
+    held = {c: apply_frames([view.snapshot(c)], quantiser.rest32) for c in (steady, late)}
     for tick in range(1, 13 + view.HISTORY):
         position[rng.choice(N, 5, replace=False)] += rng.normal(0, 1e-4, (5, 3))
         view.advance(quantiser.shared(tick, tick * 1e-3, position))
@@ -117,7 +109,7 @@ def test_a_watcher_that_missed_sends_gets_every_node_since_or_a_snapshot():
             # than the history: a snapshot; in step again after it.
             first_back = client is late and tick == 10 + view.HISTORY
             assert kinds == (["snapshot"] if first_back else ["delta"])
-            held[client] = _apply(frames, held[client], quantiser.rest32)
+            held[client] = apply_frames(frames, quantiser.rest32, held[client])
             assert np.array_equal(held[client], view.held)
 
 
@@ -126,7 +118,7 @@ def test_a_view_outside_the_box_sends_the_full_form_that_holds_the_same():
     position = rest.copy()
     view = WatchView(quantiser, quantiser.half_step_m, quantiser.shared(0, 0.0, position))
     watcher = _watcher()
-    held = _apply([view.snapshot(watcher)], None, quantiser.rest32)
+    held = apply_frames([view.snapshot(watcher)], quantiser.rest32)
     position[4] += 0.2  # outside the ±5 cm box: this share has no quantised form
     for tick, move in ((1, None), (2, 7), (3, None)):
         if move is not None:
@@ -135,10 +127,10 @@ def test_a_view_outside_the_box_sends_the_full_form_that_holds_the_same():
         view.advance(quantiser.shared(tick, tick * 1e-3, position))
         view.send([watcher])
         frames = _written(watcher)
-        held = _apply(frames, held, quantiser.rest32)
+        held = apply_frames(frames, quantiser.rest32, held)
         assert np.array_equal(held, view.held)
     late = _watcher()
-    assert np.array_equal(_apply([view.snapshot(late)], None, quantiser.rest32), view.held)
+    assert np.array_equal(apply_frames([view.snapshot(late)], quantiser.rest32), view.held)
 
 
 def test_advancing_to_the_same_share_twice_changes_nothing():
