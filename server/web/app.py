@@ -43,7 +43,9 @@ def demo_links(settings: Settings, room_id: str, credentials: dict[str, str]) ->
             f"  trainee view:  {base}/#room={room_id}&credentials={credentials['trainee']}",
             f"  dashboard:     {base}/dashboard/#room={room_id}"
             f"&credentials={credentials['instructor']}",
-            f"  observer view: {base}/#room={room_id}&role=observer"
+            # The trainee page always joins as a trainee; observers watch on the dashboard,
+            # read-only (client/README.md).
+            f"  observer view: {base}/dashboard/#room={room_id}&role=observer"
             f"&credentials={credentials['observer']}",
         ]
     )
