@@ -55,25 +55,22 @@ class WatchView:
         if not threshold_m >= 0:  # NaN too
             raise ValueError(f"threshold_m: expected a distance >= 0 m, got {threshold_m!r}")
         self.threshold_m = float(threshold_m)
-        self._rest32 = quantiser.rest32
         self._box = quantiser.box
         self._minimum = np.asarray(quantiser.box.minimum, dtype=np.float64)
         self._step = np.asarray(quantiser.box.step, dtype=np.float64)
-        n = len(self._rest32)
+        n = len(quantiser.rest32)
         self.node_count = n
-        self.held = start.held.copy()
+        self.held = np.empty_like(start.held)
         # The held state in both wire forms: its grid indices (where ``on_grid``) and the
         # displacement the full form must carry for a decoder to hold ``held``.
         self._grid = np.zeros((n, 3), np.uint16)
         self._displacement = np.empty((n, 3), np.float32)
         self._on_grid = np.zeros(n, dtype=bool)
-        self._last_share_held = start.held
         _take_all(start.held, start.value, start.quantised is not None,
                   start.quantised if start.quantised is not None else self._grid,
                   self._minimum, self._step, self.held, self._grid, self._displacement,
                   self._on_grid)  # fmt: skip
-        self._share = start
-        self.tick, self.time_s = start.tick, start.time_s
+        self._share = start  # the last share taken: the view's tick and time are its
         self.serial = 1
         self._changes: deque[tuple[int, np.ndarray]] = deque(maxlen=self.HISTORY)
 
@@ -81,18 +78,24 @@ class WatchView:
         """Take the share of a send: the nodes to send join the view (nothing if it has it)."""
         if shared is self._share:
             return
-        self._share = shared
         index_out = np.empty(self.node_count, np.int64)
         grid = shared.quantised if shared.quantised is not None else self._grid
         count = _advance_view(
-            shared.held, shared.value, shared.quantised is not None, grid, self._last_share_held,
+            shared.held, shared.value, shared.quantised is not None, grid, self._share.held,
             self.threshold_m, self._minimum, self._step, self.held, self._grid,
             self._displacement, self._on_grid, index_out,
         )  # fmt: skip
-        self._last_share_held = shared.held
+        self._share = shared
         self.serial += 1
-        self.tick, self.time_s = shared.tick, shared.time_s
         self._changes.append((self.serial, index_out[:count].copy()))
+
+    @property
+    def tick(self) -> int:
+        return self._share.tick
+
+    @property
+    def time_s(self) -> float:
+        return self._share.time_s
 
     def changed_since(self, serial: int) -> np.ndarray | None:
         """Nodes the view's states after ``serial`` changed (sorted), or None when ``serial`` is
@@ -170,9 +173,10 @@ def _take_all(share_held, share_value, quantised, share_grid, minimum, step, hel
               displacement, on_grid)  # fmt: skip
 
 
-# nogil, though it runs on the event loop's thread: holding the interpreter lock through the
-# rooms' delta kernels instead kept the physics threads waiting (10 trainees + 100 observers on
-# the 30×15×30 box, alternating runs: physics 77–98 % against 100 %).
+# nogil, though it runs on the event loop's thread: with the per-client delta kernel
+# (rooms.delta._collect_delta) holding the interpreter lock instead, the physics thread waited
+# (10 trainees + 100 observers on the 30×15×30 box, alternating runs: physics 77–98 % against
+# 100 %).
 @numba.njit(cache=True, nogil=True, boundscheck=False)
 def _advance_view(share_held, share_value, quantised, share_grid, last_share_held, threshold,
                   minimum, step, held, grid, displacement, on_grid, index_out):  # fmt: skip
