@@ -154,9 +154,13 @@ test('the instructor freezes, resumes, sets depth and material, releases a grab,
 
 test('an observer on the dashboard follows the pull, has no commands, and holds the organ exactly at rest', async () => {
   const obs = await browser.page({ width: 1200, height: 900 });
-  await obs.goto(`${server.url}/dashboard#room=${room.room}&credentials=${room.credentials.observer}&name=Student&role=observer`);
+  await obs.goto(`${server.url}/dashboard#room=${room.room}&credentials=${room.credentials.observer}&role=observer`);
   await until(obs, () => window.__softroom.viewport?.renders > 0 && window.__softroom.figures?.().framesApplied > 0, undefined, 20_000);
   assert.equal(await obs.isHidden('#commands'), true);
+  // Joined without a name, the observer is named after its role (it was 'instructor-…').
+  const names = (await roomInfo(server, room.room)).users.filter((u) => u.role === 'observer').map((u) => u.name);
+  assert.equal(names.length, 1);
+  assert.match(names[0], /^observer-[0-9a-z]+$/);
   const rest = await obs.evaluate((i) => window.__softroom.vertex(i), node);
   await ana.mouse.up(); // the reset above ended Ana's grab under a pressed button
   const at = await press(ana, node);

@@ -114,10 +114,13 @@ function main() {
   if (params.room) form.room.value = params.room;
   if (params.role) form.role.value = params.role;
   if (params.credentials) form.credentials.value = params.credentials;
-  const name = params.name ?? `instructor-${Math.random().toString(36).slice(2, 6)}`;
+  // Without a name in the link, the role chosen names the user: an observer is not an instructor.
+  const suffix = Math.random().toString(36).slice(2, 6);
   form.addEventListener('submit', (event) => {
     event.preventDefault();
-    watch({ room: form.room.value, role: form.role.value, credentials: form.credentials.value, name }, state);
+    const role = form.role.value;
+    const name = params.name ?? `${role}-${suffix}`;
+    watch({ room: form.room.value, role, credentials: form.credentials.value, name }, state);
   });
   $('rooms').addEventListener('click', (event) => {
     const room = event.target.closest('[data-room]')?.dataset.room;
