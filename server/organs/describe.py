@@ -49,7 +49,8 @@ def organ_report(organ: Organ) -> str:
         f"{s['source']}: {s['kind']} organ",
         f"  nodes              {s['nodes']} ({s['fixed_nodes']} fixed)",
         f"  springs            {s['springs']}"
-        + (f" ({s['bending_springs']} bending)" if s["bending_springs"] is not None else ""),
+        + (f" ({s['bending_springs']} bending)" if s["bending_springs"] is not None else "")
+        + (f" ({s['face_springs']} across faces)" if s["face_springs"] else ""),
         f"  surface triangles  {s['surface_triangles']} over {s['render_vertices']} vertices",
     ]
     if s["tetrahedra"] is not None:
@@ -72,11 +73,13 @@ def organ_report(organ: Organ) -> str:
     return "\n".join(lines)
 
 
-def check_mesh_file(path: str | Path, units: str | None = None, build: str = "auto"):
+def check_mesh_file(
+    path: str | Path, units: str | None = None, build: str = "auto", fixed: str = "bottom"
+):
     """Load ``path`` as a room would. Returns (exit code, text): 0 and the report, or 2 and
     one line naming the problem."""
     try:
-        organ = load_organ(path, units=units, build=build)
+        organ = load_organ(path, units=units, build=build, fixed=fixed)
     except (ValueError, OSError) as error:  # every organs/tissue error is a ValueError
         name = Path(path).name
         return 2, str(error) if str(error).startswith(name) else f"{name}: {error}"

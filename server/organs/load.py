@@ -7,6 +7,14 @@ How a file becomes an organ (``build``):
 * "fill": the surface (given, or the tetrahedra's boundary) filled anew with TetGen → solid.
 When a file holds both tetrahedra and triangles (Gmsh often stores boundary triangles too),
 the tetrahedra are the body and their own boundary is drawn.
+
+Where it is attached (``fixed``): "bottom" (default) fixes the nodes within BOTTOM_BAND of the
+organ's height from its lowest point, y being up (as in three.js, the client, and SOFA's
+scenes); "none" fixes nothing; or a mask or node indices over the file's nodes. Why a default
+attachment: a body with no fixed node is held only by the nodes past the penetration depth, and
+once a pull's region covers it all (a small mesh, or the whole-body switch) a drag carries the
+whole organ away, and released it stays there (SOFA's liver.msh: 16 of 20 pulls of 2 cm left it
+moved by up to 3.5 cm). The box lattice is attached by its bottom face the same way.
 """
 
 from __future__ import annotations
@@ -30,6 +38,10 @@ from .solid import solid_organ
 from .surface import boundary_faces
 
 BUILDS = ("auto", "solid", "hollow", "fill")
+#: The named attachments ``fixed`` takes besides a mask or indices (module docstring).
+ATTACHMENTS = ("bottom", "none")
+#: "bottom" fixes the nodes this fraction of the organ's height (dimensionless) above its lowest.
+BOTTOM_BAND = 0.1
 
 
 def load_organ(
@@ -38,7 +50,7 @@ def load_organ(
     units: str | None = None,
     build: str = "auto",
     material: ElasticMaterial | None = None,
-    fixed: np.ndarray | None = None,
+    fixed: np.ndarray | str | None = "bottom",
     node_limit: int | None = None,
     name: str | None = None,
 ) -> Organ:
@@ -46,7 +58,8 @@ def load_organ(
 
     Args:
         units: the file's unit ("m", "cm", "mm"); None reads the header, else metres.
-        fixed: node indices or an (N,) mask of the attachment (over the file's nodes).
+        fixed: "bottom", "none" (or None), or node indices or an (N,) mask of the attachment
+            over the file's nodes (module docstring).
         node_limit: the most nodes allowed; default :func:`organs.settings.node_limit`.
 
     Raises:
@@ -55,6 +68,8 @@ def load_organ(
     """
     if build not in BUILDS:
         raise MeshFileError(f"build: expected one of {BUILDS}, got {build!r}")
+    if isinstance(fixed, str) and fixed not in ATTACHMENTS:
+        raise MeshFileError(f"fixed: expected one of {ATTACHMENTS} or node indices, got {fixed!r}")
     limit = node_limit or default_node_limit()
     mesh = read_mesh(path, units)
     try:
@@ -71,20 +86,42 @@ def load_organ(
 def _build(mesh, build, material, fixed, limit, name) -> Organ:
     position, tetra, triangles = mesh.node_position, mesh.tetra, mesh.triangles
     check_node_limit(len(position), limit, mesh.source)
+    check_points(position)
+    named = fixed if isinstance(fixed, str) else None  # resolved over the nodes built on
+    given = None if named is not None else fixed
     common = {"material": material, "name": name, "units": mesh.units, "source": mesh.source}
     if tetra is not None and build in ("auto", "solid"):
+        fixed = _attachment(named, position, given)
         return solid_organ(position, tetra, fixed=fixed, node_limit=limit, **common)
     if tetra is not None:  # "hollow" or "fill" from a volume mesh: take its boundary
-        check_points(position)
         tetra = check_tetrahedra(position, check_elements(tetra, len(position), "tetrahedron"))
         surface = boundary_faces(tetra, len(position))
-        position, triangles, fixed = _compact(position, surface, fixed)
+        position, triangles, given = _compact(position, surface, given)
     if build in ("auto", "hollow"):
+        fixed = _attachment(named, position, given)
         return hollow_organ(position, triangles, fixed=fixed, node_limit=limit, **common)
     filled, filled_tetra = fill_surface(position, triangles)
     check_node_limit(len(filled), limit, f"{mesh.source} (filled)")
-    fixed = None if fixed is None else _mask(fixed, len(position), len(filled))
+    given = None if given is None else _mask(given, len(position), len(filled))
+    fixed = _attachment(named, filled, given)
     return solid_organ(filled, filled_tetra, fixed=fixed, node_limit=limit, **common)
+
+
+def _attachment(named: str | None, position: np.ndarray, given):
+    """The fixed nodes: ``given`` (a mask or indices) when no attachment is named, else the
+    named one over ``position`` (m), the nodes the organ is built on."""
+    if named is None:
+        return given
+    if named == "none":
+        return None
+    height = position[:, 1] - position[:, 1].min()
+    bottom = height <= BOTTOM_BAND * height.max()
+    if bottom.all():
+        raise InvalidMeshError(
+            "fixed='bottom' would fix every node: the mesh is flat in y (its height is "
+            f"{height.max():.3g} m); pass fixed='none' or the nodes to fix"
+        )
+    return bottom
 
 
 def _compact(position, triangles, fixed):

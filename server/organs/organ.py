@@ -49,6 +49,8 @@ class Organ:
         element_tetra: (E, 4) int32 positively oriented tetrahedra of a solid, else None.
         shell: the hollow organ's :class:`Shell`, else None.
         units_source: how ``units`` was decided: "argument", "file header" or "default".
+        face_spring_count: a solid's springs across interior faces (the last springs), else
+            None (:mod:`organs.solid`).
     """
 
     name: str
@@ -61,6 +63,7 @@ class Organ:
     element_tetra: np.ndarray | None = None
     shell: Shell | None = None
     units_source: str = "argument"
+    face_spring_count: int | None = None
 
     @property
     def surface_triangles(self) -> np.ndarray:
@@ -94,6 +97,7 @@ class Organ:
             "render_vertices": self.surface.vertex_count,
             "tetrahedra": None if self.element_tetra is None else len(self.element_tetra),
             "bending_springs": None if self.shell is None else self.shell.bending_spring_count,
+            "face_springs": self.face_spring_count,
             "closed": None if self.shell is None else self.shell.closed,
             "bounds_m": [low.tolist(), high.tolist()],
             "size_m": (high - low).tolist(),

@@ -1,7 +1,27 @@
 """Solid organs from tetrahedral meshes: springs on the tetrahedra's edges (DESIGN §1, §4).
 
-Each unique tetrahedron edge is one spring with Van Gelder's stiffness (:mod:`organs.elastic`);
-masses are lumped from element volumes; the render surface is the boundary faces (faces of one
+Springs:
+* Edge springs: each unique tetrahedron edge, Van Gelder's stiffness k = E·Σ V_e / l²
+  (:mod:`organs.elastic`).
+* Face springs: across every interior face, joining the two vertices opposite it (the apexes
+  of the two tetrahedra that share the face), with the same rule over those two tetrahedra
+  times FACE_SPRING_WEIGHT, k = w·E·(V1 + V2) / l² (w = 1 is about a quarter of the median
+  edge spring on the meshes below). Why: a network of edge springs holds every spring's
+  length, not the tetrahedra's orientation, so a tetrahedron turned inside out (one vertex
+  pushed through the opposite face) is a second state at rest, and a pull left the organ
+  there, dented, its region simulated for ever. Inverting a tetrahedron shortens the face
+  spring through it by about its two heights, so that state is no longer at rest. The solid
+  analogue of the hollow organ's flexion springs (:mod:`organs.hollow`).
+  Measured: 20 drags of 2 cm on random free surface nodes (0.04 s × 25 steps, depth 5), released
+  and run 40–60 s; dented afterwards (edge springs only → w = 1 → w = 2): SOFA's liver.msh
+  (181 nodes, 6 fixed at the bottom) 13 → 9 → 1, SOFA's liver2.msh (507 nodes) 17 → 3 → 4, the
+  liver phantom 2 → 0 → 0. The price is stiffness: under a 1 mN push on 10 surface nodes of
+  the liver phantom the displacement is 0.65× (w = 1) and 0.50× (w = 2) the edge springs'
+  (medians), as with any added spring; Van Gelder's rule approximates the continuum either
+  way, and a room's material (an instructor's stiffness) scales every spring alike. A volume
+  term per tetrahedron would resist inversion by itself; it is not in the engine's kernels.
+  The stable time step moves by under 10 % (liver phantom 0.684 → 0.621 ms at w = 2).
+Masses are lumped from element volumes; the render surface is the boundary faces (faces of one
 tetrahedron only), oriented outward.
 """
 
@@ -24,7 +44,10 @@ from .checks import (
 from .elastic import ElasticMaterial, edge_measure, lumped_mass, tetra_volumes, van_gelder_stiffness
 from .organ import Organ
 from .settings import node_limit as default_node_limit
-from .surface import RenderSurface, boundary_faces
+from .surface import TETRA_FACES, RenderSurface, boundary_faces
+
+#: Face spring stiffness over Van Gelder's rule for its two tetrahedra (module docstring).
+FACE_SPRING_WEIGHT = 2.0
 
 
 def solid_organ(
@@ -37,11 +60,13 @@ def solid_organ(
     units: str = "m",
     source: str = "arrays",
     node_limit: int | None = None,
+    face_springs: bool = True,
 ) -> Organ:
     """Build a solid organ from (N, 3) node positions (m) and (E, 4) tetrahedra.
 
     Args:
         fixed: (N,) bool mask or node indices of the attachment; default none fixed.
+        face_springs: add the face springs (module docstring); False gives edge springs only.
         node_limit: the most nodes allowed; default :func:`organs.settings.node_limit`.
 
     Raises:
@@ -62,14 +87,27 @@ def solid_organ(
     stiffness = van_gelder_stiffness(
         edge_measure(element_edge, volume, len(edges)), rest_length, material.young_modulus
     )
+    springs = edges
+    if face_springs:
+        apexes, measure = face_spring_pairs(tetra, volume, edges, node_count)
+        length = np.linalg.norm(position[apexes[:, 1]] - position[apexes[:, 0]], axis=1)
+        face_k = FACE_SPRING_WEIGHT * van_gelder_stiffness(measure, length, material.young_modulus)
+        springs = np.concatenate([edges, apexes])
+        stiffness = np.concatenate([stiffness, face_k])
     mass = lumped_mass(tetra, material.density * volume, node_count)
+    arguments = spring_material(stiffness, material)
+    if material.spring_stiffness is not None and len(springs) > len(edges):
+        # A raw stiffness is every edge's; the face springs keep the rule's ratio to the edges.
+        weight = np.ones(len(springs))
+        weight[len(edges) :] = stiffness[len(edges) :] / np.median(stiffness[: len(edges)])
+        arguments["spring_weight"] = weight
     model = build_model(
         position,
-        edges,
+        springs,
         node_mass=mass,
         node_damping=material.damping_rate * mass,
         node_fixed=fixed,
-        **spring_material(stiffness, material),
+        **arguments,
         name=name,
         metadata={"organ_kind": "solid", "source": source},
     )
@@ -82,7 +120,34 @@ def solid_organ(
         units=units,
         source=source,
         element_tetra=tetra.astype(np.int32),
+        face_spring_count=len(springs) - len(edges),
     )
+
+
+def face_spring_pairs(
+    tetra: np.ndarray, volume: np.ndarray, edges: np.ndarray, node_count: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The face springs (module docstring): (F, 2) int64 apex pairs, i < j, across the faces two
+    tetrahedra share, and each one's Σ of those tetrahedra's volumes, (F,) float64 m³.
+
+    A pair already joined by an edge adds no spring (it is one); a pair across more than one
+    face (possible only in a degenerate mesh) is one spring over all of them.
+    """
+    faces = np.sort(tetra[:, TETRA_FACES].reshape(-1, 3), axis=1)
+    apex = tetra.reshape(-1)  # face f of a tetrahedron omits its vertex f (TETRA_FACES)
+    owner = np.repeat(np.arange(len(tetra)), 4)
+    key = (faces[:, 0] * node_count + faces[:, 1]) * node_count + faces[:, 2]
+    order = np.argsort(key, kind="stable")
+    shared = np.flatnonzero(key[order][1:] == key[order][:-1])  # a face of two tetrahedra
+    first, second = order[shared], order[shared + 1]
+    pairs = np.sort(np.stack([apex[first], apex[second]], axis=1), axis=1)
+    measure = np.abs(volume[owner[first]]) + np.abs(volume[owner[second]])
+    pair_key = pairs[:, 0] * node_count + pairs[:, 1]
+    keep = ~np.isin(pair_key, edges[:, 0] * node_count + edges[:, 1])
+    unique_key, inverse = np.unique(pair_key[keep], return_inverse=True)
+    summed = np.bincount(inverse, weights=measure[keep], minlength=len(unique_key))
+    unique_pairs = np.stack([unique_key // node_count, unique_key % node_count], axis=1)
+    return unique_pairs.astype(np.int64), summed
 
 
 def spring_material(stiffness: np.ndarray, material: ElasticMaterial) -> dict:

@@ -3,7 +3,8 @@
 * ``GET /api/phantoms`` — the built-in organs.
 * ``POST /api/rooms`` — a room on a phantom or a lattice (JSON :class:`RoomRequest`).
 * ``POST /api/rooms/upload`` — a room on an uploaded mesh file (multipart ``file``, ``units``,
-  ``build``, ``options``: a RoomRequest as JSON without phantom/lattice).
+  ``build``, ``fixed``: "bottom" or "none" (organs.load), ``options``: a RoomRequest as JSON
+  without phantom/lattice).
 * ``GET /api/rooms`` — every room with its users and figures; ``GET /api/rooms/{room}`` one;
   ``GET /api/rooms/{room}/stats`` its figures (tick time p50/p99, achieved physics rate, active
   nodes and regions, per client bytes/s, queue depth, round-trip time).
@@ -165,6 +166,10 @@ async def post_room_upload(
     file: Annotated[UploadFile, File(description="a mesh: .msh .vtk .vtu .mesh .obj .stl …")],
     units: Annotated[Literal["m", "cm", "mm"] | None, Form()] = None,
     build: Annotated[Literal["auto", "solid", "hollow", "fill"], Form()] = "auto",
+    fixed: Annotated[
+        Literal["bottom", "none"],
+        Form(description="attachment: the bottom tenth of the organ's height (y up), or none"),
+    ] = "bottom",
     options: Annotated[str, Form(description="RoomOptions as JSON")] = "{}",
 ) -> RoomCreated:
     settings = _settings(request)
@@ -178,7 +183,7 @@ async def post_room_upload(
         raise _fail(413, "too_large", f"the file is over {limit} bytes")
     try:
         organ = await load_upload(
-            data, file.filename or "", units=units, build=build,
+            data, file.filename or "", units=units, build=build, fixed=fixed,
             timeout_s=settings.upload_timeout_s, memory_bytes=settings.upload_memory_bytes,
         )  # fmt: skip
     except UploadError as error:

@@ -80,7 +80,7 @@ def _models(args: argparse.Namespace) -> int:
 def _mesh_check(args: argparse.Namespace) -> int:
     from organs.describe import check_mesh_file
 
-    code, text = check_mesh_file(args.file, units=args.units, build=args.build)
+    code, text = check_mesh_file(args.file, units=args.units, build=args.build, fixed=args.fixed)
     print(text if code == 0 else f"softroom mesh check: {text}", file=sys.stderr if code else None)
     return code
 
@@ -207,6 +207,12 @@ def build_parser() -> argparse.ArgumentParser:
             const=build,
             help=f"build it {build} (see organs.load)",
         )
+    check.add_argument(
+        "--fixed",
+        choices=("bottom", "none"),
+        default="bottom",
+        help="attachment: the bottom tenth of its height, y up (default), or none (organs.load)",
+    )
     check.set_defaults(run=_mesh_check, build="auto")
 
     study = commands.add_parser("study", help="accuracy, FEM, stability, calibration, paper")

@@ -40,7 +40,7 @@ class UploadError(Exception):
         self.message = message
 
 
-def _child(path: str, units: str | None, build: str, memory_bytes: int, conn) -> None:
+def _child(path: str, units: str | None, build: str, fixed: str, memory_bytes: int, conn) -> None:
     try:
         import resource
 
@@ -50,7 +50,7 @@ def _child(path: str, units: str | None, build: str, memory_bytes: int, conn) ->
     try:
         from organs import load_organ
 
-        organ = load_organ(path, units=units, build=build)
+        organ = load_organ(path, units=units, build=build, fixed=fixed)
         conn.send(("ok", organ))
     except MemoryError:
         conn.send(("memory", "the mesh needs more memory than the server allows"))
@@ -60,11 +60,11 @@ def _child(path: str, units: str | None, build: str, memory_bytes: int, conn) ->
         conn.close()
 
 
-def _run(path: str, units, build: str, timeout_s: float, memory_bytes: int):
+def _run(path: str, units, build: str, fixed: str, timeout_s: float, memory_bytes: int):
     context = multiprocessing.get_context("spawn")
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(
-        target=_child, args=(path, units, build, memory_bytes, sender), daemon=True
+        target=_child, args=(path, units, build, fixed, memory_bytes, sender), daemon=True
     )
     process.start()
     sender.close()
@@ -92,6 +92,7 @@ async def load_upload(
     *,
     units: str | None,
     build: str,
+    fixed: str = "bottom",
     timeout_s: float,
     memory_bytes: int,
 ):
@@ -104,7 +105,7 @@ async def load_upload(
     try:
         with open(path, "xb") as out:
             out.write(data)
-        return await asyncio.to_thread(_run, path, units, build, timeout_s, memory_bytes)
+        return await asyncio.to_thread(_run, path, units, build, fixed, timeout_s, memory_bytes)
     finally:
         with contextlib.suppress(OSError):
             os.unlink(path)

@@ -72,9 +72,12 @@ test('a mouse drag pulls the server’s tissue and moves the page’s vertices',
   });
   assert.ok(force > 0);
   assert.match(await page.textContent('#hud'), /force \d+\.\d+ N/);
+  assert.match(await page.textContent('#hud'), new RegExp(`holding node ${node}`));
   await screenshot(page, 'trainee-dragging');
   await page.mouse.up();
   await until(page, () => window.__softroom.users().every((u) => u.grab === null));
+  // The HUD's last notice no longer says the node is held.
+  await until(page, () => !/holding node/.test(document.querySelector('#hud').textContent));
   const released = await roomInfo(server, room.room);
   assert.equal(released.users.find((u) => u.name === 'Ana').grab_node, null);
   // Let go, the tissue springs back towards rest (displacements shrink).

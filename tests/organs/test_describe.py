@@ -17,7 +17,11 @@ def test_mesh_check_reports_what_it_built(tmp_path, capsys):
     meshio.write(path, meshio.Mesh(position, [("tetra", tetra)]))
     assert main(["mesh", "check", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "solid organ" in out and "nodes              27" in out and "units              m" in out
+    assert "solid organ" in out and "units              m" in out
+    # Attached by its bottom face, as a room would build it; face springs on its inner faces.
+    assert "nodes              27 (9 fixed)" in out and "across faces)" in out
+    assert main(["mesh", "check", str(path), "--fixed", "none"]) == 0
+    assert "nodes              27 (0 fixed)" in capsys.readouterr().out
 
 
 def test_mesh_check_bad_file_is_one_line_and_nonzero(tmp_path, capsys):

@@ -50,6 +50,31 @@ def test_fixed_nodes_carry_through_fill(sphere_file):
     assert np.flatnonzero(solid.model.node_fixed).tolist() == [0, 3]
 
 
+def test_attached_by_the_bottom_tenth_of_its_height_by_default(cube_file, sphere_file):
+    for build in ("auto", "hollow", "fill"):
+        organ = load_organ(cube_file, units="cm", build=build)
+        y = organ.model.node_rest_position[:, 1]
+        np.testing.assert_array_equal(organ.model.node_fixed, y <= 0.1 * y.max(), err_msg=build)
+        assert organ.model.node_fixed.sum() >= 9  # the cube's bottom face
+    ball = load_organ(sphere_file)
+    y = ball.model.node_rest_position[:, 1]
+    assert (
+        ball.model.node_fixed.any() and (y[ball.model.node_fixed] < y.min() + 0.1 * np.ptp(y)).all()
+    )
+    assert not load_organ(cube_file, fixed="none").model.node_fixed.any()
+    assert not load_organ(cube_file, fixed=None).model.node_fixed.any()
+
+
+def test_a_flat_mesh_cannot_be_attached_by_its_bottom(tmp_path):
+    flat = tmp_path / "sheet.obj"
+    flat.write_text("v 0 0 0\nv 1 0 0\nv 0 0 1\nv 1 0 1\nf 1 2 3\nf 2 4 3\n")
+    with pytest.raises(InvalidMeshError, match=r"sheet\.obj: fixed='bottom' would fix every node"):
+        load_organ(flat)
+    assert not load_organ(flat, fixed="none").model.node_fixed.any()
+    with pytest.raises(MeshFileError, match="fixed: expected one of"):
+        load_organ(flat, fixed="top")
+
+
 def test_errors_name_the_file(cube_file, tmp_path):
     with pytest.raises(NodeLimitError, match=r"cube\.msh: 27 nodes"):
         load_organ(cube_file, node_limit=20)

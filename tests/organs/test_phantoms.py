@@ -50,7 +50,10 @@ def test_a_pulled_phantom_dents_locally_and_returns_to_rest(name, stepper):
     target = rest[node] + np.array([0.0, -pull, 0.0])
     extra = (lambda x: volume_preserving_forces(organ, x)) if organ.shell else None
     position, velocity = rest.copy(), np.zeros_like(rest)
-    stepper(model, position, velocity, duration=0.1, pinned={node: target}, extra=extra)
+    # Held 0.07 s: a stiffer organ carries the pull further in the same time (the liver's face
+    # springs, organs.solid, made it about twice as stiff: at 0.1 s the far field had moved a
+    # third of the near one's mean; at 0.07 s a quarter).
+    stepper(model, position, velocity, duration=0.07, pinned={node: target}, extra=extra)
     moved = np.linalg.norm(position - rest, axis=1)
     distance = np.linalg.norm(rest - rest[node], axis=1)
     assert moved[node] == pytest.approx(pull)

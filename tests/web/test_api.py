@@ -136,6 +136,11 @@ async def test_an_uploaded_mesh_becomes_a_room_users_can_pull(server):
     described = (await server.http.get(f"/api/rooms/{room['room']}")).json()
     assert described["source"]["nodes"] == 64 and described["source"]["kind"] == "solid"
     assert described["source"]["name"] == "cube.msh"
+    assert described["source"]["fixed_nodes"] == 16  # attached by its bottom (organs.load)
+    unattached = await server.http.post(
+        "/api/rooms/upload", files=files, data={"units": "cm", "fixed": "none"}
+    )
+    assert unattached.json()["info"]["source"]["fixed_nodes"] == 0
     user = await User(server, room, name="surgeon").connect()
     assert user.rest is not None and user.rest.shape == (64, 3)
     assert abs(user.rest.max() - 0.03) < 1e-9  # 3 cm, converted from the file's centimetres

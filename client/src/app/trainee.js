@@ -60,7 +60,11 @@ async function main() {
       if (m.type === 'grab_refused' && mine) hud.notice(session.room.refusalText(pendingGrab?.node ?? null), 'warn');
       if (m.type === 'error' && m.code === 'node_locked') hud.notice(session.room.refusalText(pendingGrab?.node ?? null), 'warn');
       if (m.type === 'grab_granted' && mine) hud.notice(`holding node ${m.node}`, 'info');
-      if (m.type === 'grab_ended' && mine && m.reason !== 'released') hud.notice(`grab ended: ${m.reason}`, 'warn');
+      // The last notice stays up: once the grab ends it must not still say "holding".
+      if (m.type === 'grab_ended' && mine) {
+        if (m.reason === 'released') hud.notice('released', 'info');
+        else hud.notice(`grab ended: ${m.reason}`, 'warn');
+      }
       if (m.type === 'room_changed') hud.notice(`instructor: ${m.change}`, 'info');
     }
   });
