@@ -33,10 +33,12 @@ def organ_source(organ) -> RoomSource:
     body_force = None
     shell = getattr(organ, "shell", None)
     if organ.kind == "hollow" and shell is not None and shell.closed:
-        from organs import volume_preserving_forces
+        # The engine's numba kernel (tissue.pressure), evaluated every step. The numpy form
+        # (organs.volume_preserving_forces, the same forces) held the stomach phantom at 0.39×
+        # real time with one drag (this one: 3.4×), and SOFA's Bunny.stl at 0.57× (5.2×).
+        from organs.volume import pressure_body_force
 
-        def body_force(position: np.ndarray, organ=organ) -> np.ndarray:
-            return volume_preserving_forces(organ, position)
+        body_force = pressure_body_force(organ)
 
     return RoomSource(
         name=organ.name,
