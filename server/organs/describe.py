@@ -61,7 +61,13 @@ def organ_report(organ: Organ) -> str:
     lines += [
         f"  units              {s['units']}" + (f" ({s['units_source']})") + ", model in m",
         f"  bounds (m)         [{lx:.4g}, {ly:.4g}, {lz:.4g}] .. [{hx:.4g}, {hy:.4g}, {hz:.4g}]",
-        f"  mass               {s['mass_kg']:.4g} kg",
+        f"  mass               {s['mass_kg']:.4g} kg"
+        + (
+            f" (+{100 * s['added_mass_kg'] / (s['mass_kg'] - s['added_mass_kg']):.2g} % on "
+            f"{s['mass_scaled_nodes']} nodes of degenerate elements, for the stable step)"
+            if s["mass_scaled_nodes"]
+            else ""
+        ),
     ]
     extent = max(s["size_m"])
     low, high = PLAUSIBLE_SIZE

@@ -20,7 +20,15 @@ stiffness D = E·t³ / (12·(1 − ν²)) (bending springs, :mod:`organs.hollow`
 modulus K = E / (3·(1 − 2ν)) of a hollow organ's contents (:mod:`organs.volume`).
 
 Mass: lumped, each element's mass split equally over its nodes: ρ·V_e/4 per tetrahedron node,
-ρ·A_e·t/3 per triangle node.
+ρ·A_e·t/3 per triangle node. Then selective mass scaling (:func:`scaled_mass`, as explicit
+finite-element codes do): a node whose own frequency √(Σ_j k_ij / m_i) is more than
+MAX_NODE_FREQUENCY_RATIO times the median free node's gets the mass that brings it down to that.
+Why: a few degenerate elements (slivers, near-duplicate vertices) set the explicit stable step
+for the whole body, and a room pays for it in substeps every tick. Measured on SOFA's meshes:
+liver-smooth.obj's stable step 7 µs → 71 µs (+4.1 % mass on 39 of 2,194 nodes), liver.vtk's
+8 → 191 µs (+0.07 % on 85 of 5,008); SOFA's liver.msh, Bunny.stl and our phantoms are unchanged
+or within 0.1 %. Equilibria do not depend on mass, so a pulled organ's shape at rest is the same;
+only those nodes' fastest motion is slowed.
 """
 
 from __future__ import annotations
@@ -31,6 +39,10 @@ import numpy as np
 
 from tissue.builder import DEFAULT_DAMPING_RATE, DEFAULT_DENSITY
 from tissue.errors import InvalidArgumentError, check_non_negative, check_positive
+
+#: Selective mass scaling's limit (module docstring): the most a free node's frequency may
+#: exceed the median free node's, dimensionless.
+MAX_NODE_FREQUENCY_RATIO = 4.0
 
 
 @dataclass(frozen=True)
@@ -113,3 +125,31 @@ def lumped_mass(element_node: np.ndarray, element_mass: np.ndarray, node_count: 
     """(N,) float64, kg: each element's mass (kg) split equally over its nodes."""
     share = np.repeat(element_mass / element_node.shape[1], element_node.shape[1])
     return np.bincount(element_node.ravel(), weights=share, minlength=node_count)
+
+
+def scaled_mass(
+    mass: np.ndarray,
+    springs: np.ndarray,
+    stiffness: np.ndarray,
+    fixed: np.ndarray | None = None,
+    ratio: float = MAX_NODE_FREQUENCY_RATIO,
+) -> np.ndarray:
+    """(N,) float64, kg: ``mass`` (kg) with selective mass scaling (module docstring).
+
+    Args:
+        springs: (S, 2) int node pairs; stiffness: (S,) N/m.
+        fixed: (N,) bool mask of fixed nodes (never scaled: they do not move), or None.
+        ratio: the most a free node's √(Σ_j k_ij / m_i) may exceed the median free node's.
+    """
+    check_positive("ratio", ratio)
+    mass = np.asarray(mass, dtype=np.float64)
+    node_stiffness = np.bincount(
+        np.asarray(springs).ravel(), np.repeat(stiffness, 2), minlength=len(mass)
+    )
+    free = np.ones(len(mass), bool) if fixed is None else ~np.asarray(fixed, bool)
+    sprung = free & (node_stiffness > 0)
+    if not sprung.any():
+        return mass.copy()
+    median = float(np.median(node_stiffness[sprung] / mass[sprung]))
+    floor = node_stiffness / (ratio * ratio * median)
+    return np.where(sprung, np.maximum(mass, floor), mass)

@@ -36,12 +36,13 @@ from .elastic import (
     ElasticMaterial,
     edge_measure,
     lumped_mass,
+    scaled_mass,
     triangle_areas,
     van_gelder_stiffness,
 )
 from .organ import Organ, Shell
 from .settings import node_limit as default_node_limit
-from .solid import spring_material
+from .solid import fixed_mask, spring_material
 from .surface import RenderSurface
 from .volume import enclosed_volume
 
@@ -112,7 +113,8 @@ def hollow_organ(
     all_k = np.concatenate(stiffness)
     if material.spring_stiffness is not None:
         all_k[: len(edges)] = material.spring_stiffness
-    mass = lumped_mass(triangles, material.density * area * thickness, node_count)
+    lumped = lumped_mass(triangles, material.density * area * thickness, node_count)
+    mass = scaled_mass(lumped, all_springs, all_k, fixed_mask(fixed, node_count))
     arguments = spring_material(all_k, material)
     if material.spring_stiffness is not None:
         arguments["spring_weight"] = all_k / material.spring_stiffness
@@ -142,6 +144,8 @@ def hollow_organ(
         units=units,
         source=source,
         shell=shell,
+        mass_scaled_nodes=int(np.sum(mass > lumped)),
+        added_mass=float(mass.sum() - lumped.sum()),
     )
 
 

@@ -51,6 +51,8 @@ class Organ:
         units_source: how ``units`` was decided: "argument", "file header" or "default".
         face_spring_count: a solid's springs across interior faces (the last springs), else
             None (:mod:`organs.solid`).
+        mass_scaled_nodes: nodes given mass for the stable step; added_mass: kg, in all
+            (selective mass scaling, :mod:`organs.elastic`).
     """
 
     name: str
@@ -64,6 +66,8 @@ class Organ:
     shell: Shell | None = None
     units_source: str = "argument"
     face_spring_count: int | None = None
+    mass_scaled_nodes: int = 0
+    added_mass: float = 0.0
 
     @property
     def surface_triangles(self) -> np.ndarray:
@@ -102,4 +106,6 @@ class Organ:
             "bounds_m": [low.tolist(), high.tolist()],
             "size_m": (high - low).tolist(),
             "mass_kg": float(self.model.node_mass.sum()),
+            "mass_scaled_nodes": self.mass_scaled_nodes,
+            "added_mass_kg": self.added_mass,
         }

@@ -41,7 +41,14 @@ from .checks import (
     check_tetrahedra,
     unique_edges,
 )
-from .elastic import ElasticMaterial, edge_measure, lumped_mass, tetra_volumes, van_gelder_stiffness
+from .elastic import (
+    ElasticMaterial,
+    edge_measure,
+    lumped_mass,
+    scaled_mass,
+    tetra_volumes,
+    van_gelder_stiffness,
+)
 from .organ import Organ
 from .settings import node_limit as default_node_limit
 from .surface import TETRA_FACES, RenderSurface, boundary_faces
@@ -94,7 +101,8 @@ def solid_organ(
         face_k = FACE_SPRING_WEIGHT * van_gelder_stiffness(measure, length, material.young_modulus)
         springs = np.concatenate([edges, apexes])
         stiffness = np.concatenate([stiffness, face_k])
-    mass = lumped_mass(tetra, material.density * volume, node_count)
+    lumped = lumped_mass(tetra, material.density * volume, node_count)
+    mass = scaled_mass(lumped, springs, stiffness, fixed_mask(fixed, node_count))
     arguments = spring_material(stiffness, material)
     if material.spring_stiffness is not None and len(springs) > len(edges):
         # A raw stiffness is every edge's; the face springs keep the rule's ratio to the edges.
@@ -121,7 +129,22 @@ def solid_organ(
         source=source,
         element_tetra=tetra.astype(np.int32),
         face_spring_count=len(springs) - len(edges),
+        mass_scaled_nodes=int(np.sum(mass > lumped)),
+        added_mass=float(mass.sum() - lumped.sum()),
     )
+
+
+def fixed_mask(fixed, node_count: int) -> np.ndarray | None:
+    """An (N,) bool mask from a mask or node indices (None stays None; build_model checks them)."""
+    if fixed is None:
+        return None
+    given = np.asarray(fixed)
+    if given.dtype == bool:
+        return given if given.shape == (node_count,) else None
+    mask = np.zeros(node_count, bool)
+    index = given.astype(np.int64).ravel()
+    mask[index[(index >= 0) & (index < node_count)]] = True
+    return mask
 
 
 def face_spring_pairs(

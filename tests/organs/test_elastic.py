@@ -5,6 +5,7 @@ from organs.elastic import (
     ElasticMaterial,
     edge_measure,
     lumped_mass,
+    scaled_mass,
     tetra_volumes,
     triangle_areas,
     van_gelder_stiffness,
@@ -63,3 +64,38 @@ def test_material_constants():
 def test_bad_material_is_refused(kwargs):
     with pytest.raises(InvalidArgumentError):
         ElasticMaterial(**kwargs)
+
+
+def test_mass_scaling_leaves_an_even_mesh_alone():
+    springs = np.array([[0, 1], [1, 2], [2, 3]])
+    mass = np.array([1.0, 2.0, 2.0, 1.0])
+    stiffness = np.array([5.0, 5.0, 5.0])
+    np.testing.assert_array_equal(scaled_mass(mass, springs, stiffness), mass)
+
+
+def test_mass_scaling_slows_a_node_far_faster_than_the_rest_to_the_limit():
+    # A chain whose node 2 is 10⁶ times lighter than the others (a degenerate element's node).
+    springs = np.array([[0, 1], [1, 2], [2, 3], [3, 4]])
+    stiffness = np.full(4, 10.0)
+    mass = np.array([1.0, 1.0, 1e-6, 1.0, 1.0])
+    fixed = np.array([True, False, False, False, False])
+    scaled = scaled_mass(mass, springs, stiffness, fixed, ratio=4.0)
+    node_stiffness = np.array([10.0, 20.0, 20.0, 20.0, 10.0])
+    median = np.median((node_stiffness / mass)[~fixed])
+    assert scaled[2] == pytest.approx(20.0 / (16.0 * median))  # ω₂ = 4 × the median ω, no more
+    np.testing.assert_array_equal(np.delete(scaled, 2), np.delete(mass, 2))
+    assert np.sqrt(node_stiffness[2] / scaled[2]) == pytest.approx(4.0 * np.sqrt(median))
+    # A fixed node is never scaled, however light: it does not move.
+    light_fixed = scaled_mass(np.array([1e-9, 1, 1, 1, 1.0]), springs, stiffness, fixed)
+    assert light_fixed[0] == 1e-9
+    with pytest.raises(ValueError, match="ratio"):
+        scaled_mass(mass, springs, stiffness, ratio=0.0)
+
+
+def test_the_phantoms_need_no_mass_scaling():
+    from organs.phantoms import phantom
+
+    for name in ("liver", "stomach"):
+        organ = phantom(name)
+        assert organ.mass_scaled_nodes == 0 and organ.added_mass == 0.0
+        assert organ.summary()["mass_scaled_nodes"] == 0
