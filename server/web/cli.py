@@ -20,6 +20,18 @@ def _bench_engine(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_recovery(args: argparse.Namespace) -> int:
+    from bench.recovery import run_recovery_benchmark
+
+    meshes = [(path, args.units) for path in args.mesh]
+    run_recovery_benchmark(
+        args.out, meshes, phantoms=tuple(args.phantom or ("liver", "stomach")),
+        pulls=args.pulls, distance=args.distance, settle_s=args.settle,
+    )  # fmt: skip
+    print(f"softroom bench recovery: wrote {args.out}/recovery.json")
+    return 0
+
+
 def _bench_protocol(args: argparse.Namespace) -> int:
     from bench.protocol import run_protocol_benchmark
 
@@ -111,6 +123,23 @@ def build_parser() -> argparse.ArgumentParser:
     protocol.add_argument("--out", default="bench-out", help="directory for protocol.json")
     protocol.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run)")
     protocol.set_defaults(run=_bench_protocol)
+
+    recovery = benches.add_parser(
+        "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
+    )
+    recovery.add_argument("--out", default="bench-out", help="directory for recovery.json")
+    recovery.add_argument(
+        "--mesh", action="append", default=[], help="a mesh file to pull too (repeatable)"
+    )
+    recovery.add_argument("--units", choices=("m", "cm", "mm"), help="the mesh files' unit")
+    recovery.add_argument(
+        "--phantom", action="append", choices=("liver", "stomach"),
+        help="phantoms to pull (repeatable; default liver and stomach)",
+    )  # fmt: skip
+    recovery.add_argument("--pulls", type=int, default=20, help="pulls per organ (20)")
+    recovery.add_argument("--distance", type=float, default=0.02, help="pull length, m (0.02)")
+    recovery.add_argument("--settle", type=float, default=60.0, help="settling limit, s (60)")
+    recovery.set_defaults(run=_bench_recovery)
 
     server = benches.add_parser("server", help="room server: drag latency, bytes, physics rate")
     server.add_argument("--out", default="bench-out", help="directory for server.json")

@@ -1,0 +1,31 @@
+import json
+
+import meshio
+
+from bench.organs_bench import _cube_mesh
+from web.cli import main
+
+
+def test_recovery_counts_dents_with_and_without_face_springs(tmp_path, capsys):
+    position, tetra = _cube_mesh(4, h=0.01)  # 4³ nodes, Kuhn-split, 3 cm
+    path = tmp_path / "cube.vtu"
+    meshio.write(path, meshio.Mesh(position, [("tetra", tetra)]))
+    out = tmp_path / "out"
+    code = main([
+        "bench", "recovery", "--out", str(out), "--mesh", str(path), "--phantom", "stomach",
+        "--pulls", "3", "--settle", "5",
+    ])  # fmt: skip
+    assert code == 0
+    document = json.loads((out / "recovery.json").read_text())
+    cube = document["organs"]["cube.vtu"]
+    assert set(cube) == {"as built", "edge springs only"}
+    assert set(document["organs"]["stomach"]) == {"as built"}  # hollow: no tetrahedra
+    for figures in cube.values():
+        assert figures["pulls"] == len(figures["outcomes"]) == 3
+        residuals = [o["residual_m"] for o in figures["outcomes"]]
+        assert figures["dented"] == sum(r > document["dent_m"] for r in residuals)
+        assert len(figures["inverted_per_dent"]) == figures["dented"]
+        assert figures["max_residual_m"] == max(residuals)
+        assert figures["fixed_nodes"] == 16  # the cube's bottom face (organs.load)
+    assert cube["as built"]["springs"] > cube["edge springs only"]["springs"]
+    assert "dented" in capsys.readouterr().out
