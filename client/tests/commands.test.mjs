@@ -4,7 +4,7 @@ import { test } from 'node:test';
 import { encodeControl } from '../../protocol/js/wire/index.js';
 import { materialCommand } from '../src/dashboard/commands.js';
 import { dragCommand, grabCommand, normaliseBarycentric, releaseCommand } from '../src/input/commands.js';
-import { joinLink, joinParams } from '../src/ui/join.js';
+import { joinLink, joinParams, uploadRoom } from '../src/ui/join.js';
 
 test('barycentric coordinates are clamped and sum to one', () => {
   const b = normaliseBarycentric([1.2, -0.1, 0.0]);
@@ -28,4 +28,34 @@ test('join links carry the parameters in the fragment', () => {
   assert.equal(link, 'http://h:1/#room=demo&credentials=a+b');
   const url = new URL(link);
   assert.deepEqual(joinParams(url), { room: 'demo', role: null, credentials: 'a b', name: null, phantom: null });
+});
+
+test('a mesh upload posts the file, its units and its attachment as a form', async () => {
+  const calls = [];
+  const fetchImpl = async (url, init) => {
+    calls.push({ url, init });
+    return { ok: true, json: async () => ({ room: 'r1', credentials: { trainee: 't' } }) };
+  };
+  const file = new File(['v 0 0 0\n'], 'liver.obj');
+  const created = await uploadRoom(file, { units: 'cm', fixed: 'none' }, fetchImpl);
+  assert.equal(created.room, 'r1');
+  assert.equal(calls[0].url, '/api/rooms/upload');
+  assert.equal(calls[0].init.method, 'POST');
+  const body = calls[0].init.body;
+  assert.equal(body.get('file').name, 'liver.obj');
+  assert.equal(await body.get('file').text(), 'v 0 0 0\n');
+  assert.equal(body.get('units'), 'cm');
+  assert.equal(body.get('fixed'), 'none');
+  // No units: the server reads the file's header (the field is left out, not sent empty).
+  await uploadRoom(file, {}, fetchImpl);
+  assert.equal(calls[1].init.body.get('units'), null);
+  assert.equal(calls[1].init.body.get('fixed'), 'bottom');
+});
+
+test('a refused upload raises the loader’s message', async () => {
+  const fetchImpl = async () => ({
+    ok: false, status: 422,
+    json: async () => ({ detail: { code: 'bad_value', message: 'MeshFileError: x.vtk: corrupt' } }),
+  });
+  await assert.rejects(uploadRoom(new File(['x'], 'x.vtk'), {}, fetchImpl), /x\.vtk: corrupt/);
 });

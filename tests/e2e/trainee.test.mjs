@@ -121,3 +121,33 @@ test('without a link, the form creates a room, shows the links to hand out, and 
   assert.equal(figures.nodeTotal, 13500);
   await form.close();
 });
+
+test('the form makes a room on a mesh file the user brings, attached by its bottom', async () => {
+  const form = await browser.page();
+  await form.goto(`${server.url}/`);
+  await form.waitForSelector('.join-form');
+  // A closed cube surface, 2 units a side, in centimetres: a hollow organ of 8 nodes.
+  const cube = ['v 0 0 0', 'v 2 0 0', 'v 2 2 0', 'v 0 2 0', 'v 0 0 2', 'v 2 0 2', 'v 2 2 2', 'v 0 2 2',
+    'f 1 3 2', 'f 1 4 3', 'f 5 6 7', 'f 5 7 8', 'f 1 2 6', 'f 1 6 5', 'f 2 3 7', 'f 2 7 6',
+    'f 3 4 8', 'f 3 8 7', 'f 4 1 5', 'f 4 5 8'].join('\n');
+  await form.click('[data-action=upload]');
+  await until(form, () => /choose a mesh file/.test(document.querySelector('.join-form .error').textContent));
+  await form.setInputFiles('.join-form input[name=mesh]', { name: 'my cube.obj', mimeType: 'text/plain', buffer: Buffer.from(cube) });
+  await form.selectOption('.join-form select[name=units]', 'cm');
+  await form.click('[data-action=upload]');
+  const links = await until(form, () => document.querySelectorAll('.join-form .links a').length === 2
+    && [...document.querySelectorAll('.join-form .links a')].map((a) => a.href));
+  const roomId = new URLSearchParams(new URL(links[0]).hash.slice(1)).get('room');
+  const info = await roomInfo(server, roomId);
+  assert.equal(info.source.name, 'my_cube.obj');
+  assert.equal(info.source.units, 'cm');
+  assert.equal(info.source.fixed_nodes, 4); // its bottom face
+  await form.click('.join-form button[type=submit]');
+  const figures = await until(form, () => {
+    const f = window.__softroom?.figures();
+    return f && f.state === 'live' && f.renders > 0 && f;
+  });
+  assert.equal(figures.nodeTotal, 8);
+  await screenshot(form, 'trainee-uploaded-mesh');
+  await form.close();
+});

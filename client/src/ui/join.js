@@ -30,6 +30,23 @@ export async function createRoom(body, fetchImpl = globalThis.fetch) {
   return data;
 }
 
+/**
+ * POST /api/rooms/upload: a room on a mesh file the user brings (multipart: the file, its
+ * units, how it is attached). Answers like createRoom; the loader's message on a bad file.
+ * @param {Blob & {name?: string}} file
+ * @param {{units?: string, fixed?: string}} options units "" reads the file's header.
+ */
+export async function uploadRoom(file, { units = '', fixed = 'bottom' } = {}, fetchImpl = globalThis.fetch) {
+  const body = new FormData();
+  body.append('file', file, file.name ?? 'mesh');
+  if (units) body.append('units', units);
+  body.append('fixed', fixed);
+  const response = await fetchImpl('/api/rooms/upload', { method: 'POST', body });
+  const data = await response.json();
+  if (!response.ok) throw new Error(data?.detail?.message ?? `HTTP ${response.status}`);
+  return data;
+}
+
 export function randomName(prefix = 'trainee') {
   return `${prefix}-${Math.random().toString(36).slice(2, 6)}`;
 }
@@ -55,6 +72,17 @@ export function joinForm(element, defaults) {
         <select name="phantom"><option>paper-box</option><option>liver</option><option>stomach</option></select>
         <button type="button" data-action="create">New room</button>
       </div>
+      <p>Or on a mesh of your own (.msh .vtk .vtu .mesh .inp .obj .stl .ply .off):</p>
+      <input type="file" name="mesh" accept=".msh,.vtk,.vtu,.mesh,.inp,.obj,.stl,.ply,.off">
+      <div class="row">
+        <select name="units" title="the file's unit">
+          <option value="">units from the file</option><option>m</option><option>cm</option><option>mm</option>
+        </select>
+        <select name="fixed" title="where the organ is attached">
+          <option value="bottom">attached at its bottom</option><option value="none">attached nowhere</option>
+        </select>
+        <button type="button" data-action="upload">New room on file</button>
+      </div>
       <p class="links"></p>
       <p class="error" role="alert"></p>
     </form>`;
@@ -69,10 +97,11 @@ export function joinForm(element, defaults) {
       element.hidden = true;
       resolve({ room: form.room.value, credentials: form.credentials.value, name: form.name.value });
     });
-    form.querySelector('[data-action=create]').addEventListener('click', async () => {
+    const create = async (make) => {
       error.textContent = '';
+      links.textContent = '';
       try {
-        const created = await createRoom({ phantom: form.phantom.value });
+        const created = await make();
         form.room.value = created.room;
         form.credentials.value = created.credentials.trainee;
         const origin = globalThis.location.origin;
@@ -83,6 +112,15 @@ export function joinForm(element, defaults) {
       } catch (e) {
         error.textContent = `could not create a room: ${e.message}`;
       }
+    };
+    form.querySelector('[data-action=create]').addEventListener('click', () => create(() => createRoom({ phantom: form.phantom.value })));
+    form.querySelector('[data-action=upload]').addEventListener('click', () => {
+      const file = form.mesh.files[0];
+      if (!file) {
+        error.textContent = 'choose a mesh file first';
+        return;
+      }
+      create(() => uploadRoom(file, { units: form.units.value, fixed: form.fixed.value }));
     });
   });
 }
