@@ -7,7 +7,10 @@ what is wrong with a mesh before they bring it to a room.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+
+from tissue.stability import stable_time_step
 
 from .load import load_organ
 from .organ import Organ
@@ -69,6 +72,11 @@ def organ_report(organ: Organ) -> str:
             else ""
         ),
     ]
+    step = stable_time_step(organ.model)
+    lines.append(
+        f"  stable step        {step * 1e3:.3g} ms"
+        + (f" ({math.ceil(1e-3 / step)} substeps per 1 ms tick)" if step < 1e-3 else "")
+    )
     extent = max(s["size_m"])
     low, high = PLAUSIBLE_SIZE
     if not low <= extent <= high:

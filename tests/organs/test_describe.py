@@ -20,6 +20,7 @@ def test_mesh_check_reports_what_it_built(tmp_path, capsys):
     assert "solid organ" in out and "units              m" in out
     # Attached by its bottom face, as a room would build it; face springs on its inner faces.
     assert "nodes              27 (9 fixed)" in out and "across faces)" in out
+    assert "stable step" in out and "ms" in out.split("stable step")[1].splitlines()[0]
     assert main(["mesh", "check", str(path), "--fixed", "none"]) == 0
     assert "nodes              27 (0 fixed)" in capsys.readouterr().out
 
