@@ -28,6 +28,14 @@ each node's spring energy summed apart before the step's total (the same).
 
 Used for elastic models (Model.is_elastic), the product's default; viscoelastic models keep
 the general kernels over the model's arrays (tissue.integrators).
+
+A closed hollow organ's pressure (tissue.pressure.EnclosedVolume) can be evaluated inside the
+batch, every step (:meth:`PackedRegion.pressure_plan`): the triangles with a corner in the region
+are renumbered into the packed arrays (their other corners are neighbours, so in the halo), the
+rest of the surface is frozen for the batch and its share of the volume computed once. Why: the
+pressure must follow every step (held constant it lags into instability), and as a body force
+evaluated between steps each step was its own batch, a Python round each: the stomach phantom
+pulled ran at 3.4× real time, SOFA's liver-smooth.obj (4,384 triangles, 71 µs steps) at 0.57×.
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ import numpy as np
 
 from .forces import _JIT, KernelContacts
 from .model import Model
+from .pressure import EnclosedVolume, _volume
 
 
 class PackedRegion:
@@ -68,6 +77,8 @@ class PackedRegion:
         other = model.adjacency_node[entry]
         halo = np.unique(other[packed[other] < 0])
         packed[halo] = order.size + np.arange(halo.size)
+        self._packed_index = packed
+        self._pressure_plans: dict[int, PressurePlan] = {}
         self.nodes = np.concatenate([order, halo.astype(np.int32)])
         self.offset = np.zeros(order.size + 1, np.int64)
         np.cumsum(counts, out=self.offset[1:])
@@ -84,6 +95,29 @@ class PackedRegion:
         self.load = np.zeros((order.size, 3))
         self.force = np.empty((order.size, 3))
 
+    def pressure_plan(self, enclosed: EnclosedVolume) -> PressurePlan | None:
+        """The batch form of ``enclosed`` on this region (module docstring), or None when a
+        triangle touching the region has a corner outside the region and its halo (a surface
+        whose triangle edges are not springs): then the caller evaluates it between steps."""
+        plan = self._pressure_plans.get(id(enclosed))
+        if plan is not None and plan.enclosed is enclosed:
+            return plan
+        triangles = enclosed.triangles
+        local = self._packed_index[triangles]
+        touching = (local[:, 0] < self.order.size) & (local[:, 0] >= 0)
+        for corner in (1, 2):
+            touching |= (local[:, corner] < self.order.size) & (local[:, corner] >= 0)
+        if np.any(local[touching] < 0):
+            return None
+        plan = PressurePlan(
+            enclosed=enclosed,
+            triangles=np.ascontiguousarray(local[touching], dtype=np.int32),
+            frozen_triangles=np.ascontiguousarray(triangles[~touching], dtype=np.int32),
+            force=np.zeros((self.order.size, 3)),
+        )
+        self._pressure_plans = {id(enclosed): plan}
+        return plan
+
     def run(
         self,
         position: np.ndarray,
@@ -93,15 +127,25 @@ class PackedRegion:
         steps: int,
         energy_limit: float,
         energy_out: np.ndarray,
+        pressure: PressurePlan | None = None,
     ) -> int:
         """``steps`` symplectic Euler steps of dt (s) on the model's ``position``/``velocity``.
 
         Same contract as tissue.integrators.sweep_in_place (unordered): returns the steps
         completed before the guard's early-out; the arrays passed in are updated in place.
+        With ``pressure`` (:meth:`pressure_plan`) the enclosed volume's pressure is evaluated
+        every step in place of the body force in ``contacts.node_load``.
         """
         self.position[...] = position[self.nodes]
         self.velocity[: self.order.size] = velocity[self.order]
-        self.load[...] = contacts.node_load[self.order]
+        if pressure is None:
+            self.load[...] = contacts.node_load[self.order]
+            plan = _NO_PRESSURE
+            frozen_volume = 0.0
+        else:
+            self.load[...] = 0.0
+            plan = pressure
+            frozen_volume = float(_volume(pressure.frozen_triangles, position))
         done = _packed_steps(
             self.offset,
             self.neighbour,
@@ -124,6 +168,11 @@ class PackedRegion:
             steps,
             energy_limit,
             energy_out,
+            plan.triangles,
+            frozen_volume,
+            plan.rest_volume,
+            plan.bulk_modulus,
+            plan.force,
         )
         count = self.order.size
         position[self.order] = self.position[:count]
@@ -154,15 +203,28 @@ def _packed_steps(
     steps,
     energy_limit,
     energy_out,
+    pressure_triangles,
+    frozen_volume,
+    rest_volume,
+    bulk_modulus,
+    pressure_force,
 ):
     """Symplectic Euler on the packed region: forces from the step's start, then the update.
 
     The physics of tissue.forces.node_force's elastic path plus contact_force, written out on
-    the packed arrays with the same energy bookkeeping, so the guard behaves the same.
+    the packed arrays with the same energy bookkeeping, so the guard behaves the same. With
+    ``pressure_triangles`` (A, 3) packed indices, the pressure of tissue.pressure on a volume of
+    ``frozen_volume`` (m³) plus theirs, rest ``rest_volume`` (m³), modulus ``bulk_modulus`` (Pa),
+    is added each step as a body force is (no energy term, as for ``load``).
     """
     count = offset.size - 1
     for step in range(steps):
         energy = 0.0
+        if pressure_triangles.shape[0]:
+            _packed_pressure(
+                pressure_triangles, position, frozen_volume, rest_volume, bulk_modulus, count,
+                pressure_force,
+            )  # fmt: skip
         for a in range(count):
             xa = position[a, 0]
             ya = position[a, 1]
@@ -171,6 +233,10 @@ def _packed_steps(
             fx = load[a, 0] - d * velocity[a, 0]
             fy = load[a, 1] - d * velocity[a, 1]
             fz = load[a, 2] - d * velocity[a, 2]
+            if pressure_triangles.shape[0]:
+                fx += pressure_force[a, 0]
+                fy += pressure_force[a, 1]
+                fz += pressure_force[a, 2]
             for e in range(offset[a], offset[a + 1]):
                 b = neighbour[e]
                 dx = position[b, 0] - xa
@@ -230,3 +296,60 @@ def _packed_steps(
         if not energy <= energy_limit:
             return step
     return steps
+
+
+@numba.njit(**_JIT)
+def _packed_pressure(triangles, position, frozen_volume, rest_volume, bulk_modulus, count, out):
+    """tissue.pressure's force on the packed region's nodes (N): p · ∂V/∂x_i over ``triangles``
+    (packed indices), V their volume plus ``frozen_volume`` (m³)."""
+    volume = 0.0
+    for t in range(triangles.shape[0]):
+        a = triangles[t, 0]
+        b = triangles[t, 1]
+        c = triangles[t, 2]
+        cx = position[b, 1] * position[c, 2] - position[b, 2] * position[c, 1]
+        cy = position[b, 2] * position[c, 0] - position[b, 0] * position[c, 2]
+        cz = position[b, 0] * position[c, 1] - position[b, 1] * position[c, 0]
+        volume += position[a, 0] * cx + position[a, 1] * cy + position[a, 2] * cz
+    volume = frozen_volume + volume / 6.0
+    scale = -bulk_modulus * (volume - rest_volume) / rest_volume / 6.0
+    out[:count, :] = 0.0
+    for t in range(triangles.shape[0]):
+        for corner in range(3):
+            i = triangles[t, corner]
+            if i >= count:
+                continue  # a halo node: frozen
+            b = triangles[t, (corner + 1) % 3]
+            c = triangles[t, (corner + 2) % 3]
+            out[i, 0] += scale * (position[b, 1] * position[c, 2] - position[b, 2] * position[c, 1])
+            out[i, 1] += scale * (position[b, 2] * position[c, 0] - position[b, 0] * position[c, 2])
+            out[i, 2] += scale * (position[b, 0] * position[c, 1] - position[b, 1] * position[c, 0])
+
+
+class PressurePlan:
+    """An EnclosedVolume on one PackedRegion (PackedRegion.pressure_plan).
+
+    Attributes:
+        triangles: (A, 3) int32, the triangles touching the region, in packed indices.
+        frozen_triangles: (F, 3) int32, the others, in model indices (frozen for a batch).
+        rest_volume: V0, m³; bulk_modulus: K, Pa (the EnclosedVolume's).
+        force: (K, 3) float64 scratch, N.
+    """
+
+    def __init__(self, enclosed, triangles, frozen_triangles, force) -> None:
+        self.enclosed = enclosed
+        self.triangles = triangles
+        self.frozen_triangles = frozen_triangles
+        self.rest_volume = float(enclosed.rest_volume)
+        self.bulk_modulus = float(enclosed.bulk_modulus)
+        self.force = force
+
+
+class _NoPressure:
+    triangles = np.zeros((0, 3), np.int32)
+    rest_volume = 1.0
+    bulk_modulus = 0.0
+    force = np.zeros((0, 3))
+
+
+_NO_PRESSURE = _NoPressure()

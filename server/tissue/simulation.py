@@ -46,6 +46,7 @@ from .implicit import implicit_euler_step
 from .integrators import INTEGRATORS, incident_springs, sweep_in_place
 from .materials import Material
 from .model import Model, State
+from .pressure import EnclosedVolume
 from .propagation import Propagation, PropagationSearch, _label_regions
 from .region import PackedRegion
 from .stability import SAFETY, EnergyBudget, node_bounds, stable_time_step
@@ -389,7 +390,9 @@ class Simulation:
             return self._run_chunk(steps, dt)
         # A body force is held constant over a chunk: re-evaluate it every BODY_FORCE_INTERVAL
         # of simulated time, or a stiff one (a hollow organ's pressure) lags into instability.
-        per_chunk = max(1, int(BODY_FORCE_INTERVAL / dt))
+        # A hollow organ's pressure on the packed kernel is evaluated inside it, every step
+        # (tissue.region): then the whole call is one chunk.
+        per_chunk = steps if self._pressure_in_batch() else max(1, int(BODY_FORCE_INTERVAL / dt))
         total = StepReport(dt=dt)
         done = 0
         while done < steps:
@@ -468,15 +471,22 @@ class Simulation:
             return float(energies[max(done - 1, 0)]), done == steps
         if self.integrator == "symplectic_euler" and self._packed is not None and not ordered:
             energies = np.empty(steps)
-            done = self._packed.run(
-                self.state.node_position,
-                self.state.node_velocity,
-                self.contacts.kernel(),
-                dt,
-                steps,
-                limit,
-                energies,
+            plan = (
+                self._packed.pressure_plan(self._body_force) if self._pressure_in_batch() else None
             )
+            if plan is None and self._pressure_in_batch():
+                done = self._packed_steps_between_pressures(steps, dt, limit, energies)
+            else:
+                done = self._packed.run(
+                    self.state.node_position,
+                    self.state.node_velocity,
+                    self.contacts.kernel(),
+                    dt,
+                    steps,
+                    limit,
+                    energies,
+                    pressure=plan,
+                )
             return float(energies[max(done - 1, 0)]), done == steps
         if self.integrator == "symplectic_euler":
             energies = np.empty(steps)
@@ -514,6 +524,28 @@ class Simulation:
                 return energy, False
         self._adopt(current)
         return energy, True
+
+    def _pressure_in_batch(self) -> bool:
+        """Whether the body force is an enclosed volume's pressure the packed kernel evaluates."""
+        return (
+            isinstance(self._body_force, EnclosedVolume)
+            and self.model.is_elastic
+            and self.integrator == "symplectic_euler"
+            and not (self.ordered and self.method == "propagation")
+        )
+
+    def _packed_steps_between_pressures(self, steps, dt, limit, energies) -> int:
+        """The packed steps one at a time, the pressure evaluated between them (a surface the
+        region's plan cannot hold: tissue.region.PackedRegion.pressure_plan)."""
+        for step in range(steps):
+            self._apply_body_force()
+            done = self._packed.run(
+                self.state.node_position, self.state.node_velocity, self.contacts.kernel(),
+                dt, 1, limit, energies[step : step + 1],
+            )  # fmt: skip
+            if done < 1:
+                return step
+        return steps
 
     def _adopt(self, latest: State) -> None:
         if latest is not self.state:
