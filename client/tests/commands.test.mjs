@@ -37,7 +37,7 @@ test('a mesh upload posts the file, its units and its attachment as a form', asy
     return { ok: true, json: async () => ({ room: 'r1', credentials: { trainee: 't' } }) };
   };
   const file = new File(['v 0 0 0\n'], 'liver.obj');
-  const created = await uploadRoom(file, { units: 'cm', fixed: 'none' }, fetchImpl);
+  const created = await uploadRoom(file, { units: 'cm', fixed: 'none', build: 'solid' }, fetchImpl);
   assert.equal(created.room, 'r1');
   assert.equal(calls[0].url, '/api/rooms/upload');
   assert.equal(calls[0].init.method, 'POST');
@@ -46,10 +46,12 @@ test('a mesh upload posts the file, its units and its attachment as a form', asy
   assert.equal(await body.get('file').text(), 'v 0 0 0\n');
   assert.equal(body.get('units'), 'cm');
   assert.equal(body.get('fixed'), 'none');
+  assert.equal(body.get('build'), 'solid');
   // No units: the server reads the file's header (the field is left out, not sent empty).
   await uploadRoom(file, {}, fetchImpl);
   assert.equal(calls[1].init.body.get('units'), null);
   assert.equal(calls[1].init.body.get('fixed'), 'bottom');
+  assert.equal(calls[1].init.body.get('build'), 'auto');
 });
 
 test('a refused upload raises the loader’s message', async () => {

@@ -61,6 +61,12 @@ def organ_report(organ: Organ) -> str:
     if s["closed"] is not None:
         closed = "closed" if s["closed"] else "open (no volume term)"
         lines.append(f"  shell              {closed}")
+        if s["closed"]:
+            lines.append(
+                "  hint: built as a hollow wall around contents; if this is the surface of a "
+                "solid organ (a liver, a kidney), pass --solid to fill it (bench/recovery.py: "
+                "SOFA's liver.obj stayed dented after 18 of 20 pulls hollow, 4 of 20 solid)"
+            )
     lines += [
         f"  units              {s['units']}" + (f" ({s['units_source']})") + ", model in m",
         f"  bounds (m)         [{lx:.4g}, {ly:.4g}, {lz:.4g}] .. [{hx:.4g}, {hy:.4g}, {hz:.4g}]",

@@ -134,6 +134,7 @@ test('the form makes a room on a mesh file the user brings, attached by its bott
   await until(form, () => /choose a mesh file/.test(document.querySelector('.join-form .error').textContent));
   await form.setInputFiles('.join-form input[name=mesh]', { name: 'my cube.obj', mimeType: 'text/plain', buffer: Buffer.from(cube) });
   await form.selectOption('.join-form select[name=units]', 'cm');
+  await form.selectOption('.join-form select[name=build]', 'hollow');
   await form.click('[data-action=upload]');
   const links = await until(form, () => document.querySelectorAll('.join-form .links a').length === 2
     && [...document.querySelectorAll('.join-form .links a')].map((a) => a.href));
@@ -142,6 +143,7 @@ test('the form makes a room on a mesh file the user brings, attached by its bott
   assert.equal(info.source.name, 'my_cube.obj');
   assert.equal(info.source.units, 'cm');
   assert.equal(info.source.fixed_nodes, 4); // its bottom face
+  assert.equal(info.source.kind, 'hollow');
   await form.click('.join-form button[type=submit]');
   const figures = await until(form, () => {
     const f = window.__softroom?.figures();

@@ -34,13 +34,15 @@ export async function createRoom(body, fetchImpl = globalThis.fetch) {
  * POST /api/rooms/upload: a room on a mesh file the user brings (multipart: the file, its
  * units, how it is attached). Answers like createRoom; the loader's message on a bad file.
  * @param {Blob & {name?: string}} file
- * @param {{units?: string, fixed?: string}} options units "" reads the file's header.
+ * @param {{units?: string, fixed?: string, build?: string}} options units "" reads the file's
+ *   header; build "auto" (tetrahedra: solid, a surface: hollow), "solid" or "hollow".
  */
-export async function uploadRoom(file, { units = '', fixed = 'bottom' } = {}, fetchImpl = globalThis.fetch) {
+export async function uploadRoom(file, { units = '', fixed = 'bottom', build = 'auto' } = {}, fetchImpl = globalThis.fetch) {
   const body = new FormData();
   body.append('file', file, file.name ?? 'mesh');
   if (units) body.append('units', units);
   body.append('fixed', fixed);
+  body.append('build', build);
   const response = await fetchImpl('/api/rooms/upload', { method: 'POST', body });
   const data = await response.json();
   if (!response.ok) throw new Error(data?.detail?.message ?? `HTTP ${response.status}`);
@@ -78,11 +80,14 @@ export function joinForm(element, defaults) {
         <select name="units" title="the file's unit">
           <option value="">units from the file</option><option>m</option><option>cm</option><option>mm</option>
         </select>
+        <select name="build" title="what the mesh is: tetrahedra are solid; a surface is a hollow wall unless filled">
+          <option value="auto">solid if tetrahedra, else hollow</option><option value="solid">solid (fill a surface)</option><option value="hollow">hollow wall</option>
+        </select>
         <select name="fixed" title="where the organ is attached">
           <option value="bottom">attached at its bottom</option><option value="none">attached nowhere</option>
         </select>
-        <button type="button" data-action="upload">New room on file</button>
       </div>
+      <div class="row"><button type="button" data-action="upload">New room on file</button></div>
       <p class="links"></p>
       <p class="error" role="alert"></p>
     </form>`;
@@ -120,7 +125,7 @@ export function joinForm(element, defaults) {
         error.textContent = 'choose a mesh file first';
         return;
       }
-      create(() => uploadRoom(file, { units: form.units.value, fixed: form.fixed.value }));
+      create(() => uploadRoom(file, { units: form.units.value, fixed: form.fixed.value, build: form.build.value }));
     });
   });
 }
