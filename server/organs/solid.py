@@ -12,14 +12,16 @@ Springs:
   there, dented, its region simulated for ever. Inverting a tetrahedron shortens the face
   spring through it by about its two heights, so that state is no longer at rest. The solid
   analogue of the hollow organ's flexion springs (:mod:`organs.hollow`).
-  Measured: 20 drags of 2 cm on random free surface nodes (0.04 s × 25 steps, depth 5), released
-  and run 40–60 s; dented afterwards (edge springs only → w = 1 → w = 2): SOFA's liver.msh
-  (181 nodes, 6 fixed at the bottom) 13 → 9 → 1, SOFA's liver2.msh (507 nodes) 17 → 3 → 4, the
-  liver phantom 2 → 0 → 0. The price is stiffness: under a 1 mN push on 10 surface nodes of
-  the liver phantom the displacement is 0.65× (w = 1) and 0.50× (w = 2) the edge springs'
-  (medians), as with any added spring; Van Gelder's rule approximates the continuum either
-  way, and a room's material (an instructor's stiffness) scales every spring alike. A volume
-  term per tetrahedron would resist inversion by itself; it is not in the engine's kernels.
+  Measured (``softroom bench recovery``, docs/bench/recovery.json): 20 drags of 2 cm on random
+  free surface nodes, released and run 40 s; dented afterwards, edge springs only → face
+  springs: SOFA's liver.msh (181 nodes, 6 fixed at the bottom) 13 → 1, SOFA's liver2.msh (507
+  nodes) 16 → 6, the liver phantom 2 → 0. The weight: at w = 1 the same pulls (run 60 s) left
+  liver.msh dented 9 times and liver2.msh 3 (w = 2: 1 and 4), the phantom never. The price
+  is stiffness: under a 1 mN push on 10 surface nodes of the liver phantom the displacement is
+  0.65× (w = 1) and 0.50× (w = 2) the edge springs' (medians), as with any added spring; Van
+  Gelder's rule approximates the continuum either way, and a room's material (an instructor's
+  stiffness) scales every spring alike. A volume term per tetrahedron would resist inversion
+  by itself; it is not in the engine's kernels.
   The stable time step moves by under 10 % (liver phantom 0.684 → 0.621 ms at w = 2).
 Masses are lumped from element volumes; the render surface is the boundary faces (faces of one
 tetrahedron only), oriented outward.
