@@ -45,7 +45,7 @@ import numpy as np
 
 from .forces import _JIT, KernelContacts
 from .model import Model
-from .pressure import EnclosedVolume, _volume
+from .pressure import EnclosedVolume, _pressure_force, _volume
 
 
 class PackedRegion:
@@ -113,7 +113,8 @@ class PackedRegion:
             enclosed=enclosed,
             triangles=np.ascontiguousarray(local[touching], dtype=np.int32),
             frozen_triangles=np.ascontiguousarray(triangles[~touching], dtype=np.int32),
-            force=np.zeros((self.order.size, 3)),
+            skip=np.arange(self.nodes.size) >= self.order.size,
+            force=np.zeros((self.nodes.size, 3)),
         )
         self._pressure_plans = {id(enclosed): plan}
         return plan
@@ -172,6 +173,7 @@ class PackedRegion:
             frozen_volume,
             plan.rest_volume,
             plan.bulk_modulus,
+            plan.skip,
             plan.force,
         )
         count = self.order.size
@@ -207,6 +209,7 @@ def _packed_steps(
     frozen_volume,
     rest_volume,
     bulk_modulus,
+    pressure_skip,
     pressure_force,
 ):
     """Symplectic Euler on the packed region: forces from the step's start, then the update.
@@ -222,8 +225,8 @@ def _packed_steps(
         energy = 0.0
         if pressure_triangles.shape[0]:
             _packed_pressure(
-                pressure_triangles, position, frozen_volume, rest_volume, bulk_modulus, count,
-                pressure_force,
+                pressure_triangles, position, frozen_volume, rest_volume, bulk_modulus,
+                pressure_skip, pressure_force,
             )  # fmt: skip
         for a in range(count):
             xa = position[a, 0]
@@ -299,31 +302,12 @@ def _packed_steps(
 
 
 @numba.njit(**_JIT)
-def _packed_pressure(triangles, position, frozen_volume, rest_volume, bulk_modulus, count, out):
-    """tissue.pressure's force on the packed region's nodes (N): p · ∂V/∂x_i over ``triangles``
-    (packed indices), V their volume plus ``frozen_volume`` (m³)."""
-    volume = 0.0
-    for t in range(triangles.shape[0]):
-        a = triangles[t, 0]
-        b = triangles[t, 1]
-        c = triangles[t, 2]
-        cx = position[b, 1] * position[c, 2] - position[b, 2] * position[c, 1]
-        cy = position[b, 2] * position[c, 0] - position[b, 0] * position[c, 2]
-        cz = position[b, 0] * position[c, 1] - position[b, 1] * position[c, 0]
-        volume += position[a, 0] * cx + position[a, 1] * cy + position[a, 2] * cz
-    volume = frozen_volume + volume / 6.0
-    scale = -bulk_modulus * (volume - rest_volume) / rest_volume / 6.0
-    out[:count, :] = 0.0
-    for t in range(triangles.shape[0]):
-        for corner in range(3):
-            i = triangles[t, corner]
-            if i >= count:
-                continue  # a halo node: frozen
-            b = triangles[t, (corner + 1) % 3]
-            c = triangles[t, (corner + 2) % 3]
-            out[i, 0] += scale * (position[b, 1] * position[c, 2] - position[b, 2] * position[c, 1])
-            out[i, 1] += scale * (position[b, 2] * position[c, 0] - position[b, 0] * position[c, 2])
-            out[i, 2] += scale * (position[b, 0] * position[c, 1] - position[b, 1] * position[c, 0])
+def _packed_pressure(triangles, position, frozen_volume, rest_volume, bulk_modulus, skip, out):
+    """tissue.pressure's force (N) over ``triangles`` (packed indices) on the nodes ``skip``
+    leaves out (the halo: frozen), the volume being theirs plus ``frozen_volume`` (m³)."""
+    volume = frozen_volume + _volume(triangles, position)
+    pressure = -bulk_modulus * (volume - rest_volume) / rest_volume
+    _pressure_force(triangles, position, pressure, skip, out)
 
 
 class PressurePlan:
@@ -333,13 +317,15 @@ class PressurePlan:
         triangles: (A, 3) int32, the triangles touching the region, in packed indices.
         frozen_triangles: (F, 3) int32, the others, in model indices (frozen for a batch).
         rest_volume: V0, m³; bulk_modulus: K, Pa (the EnclosedVolume's).
-        force: (K, 3) float64 scratch, N.
+        skip: (K + H,) bool, the halo (frozen: no force).
+        force: (K + H, 3) float64 scratch, N.
     """
 
-    def __init__(self, enclosed, triangles, frozen_triangles, force) -> None:
+    def __init__(self, enclosed, triangles, frozen_triangles, skip, force) -> None:
         self.enclosed = enclosed
         self.triangles = triangles
         self.frozen_triangles = frozen_triangles
+        self.skip = skip
         self.rest_volume = float(enclosed.rest_volume)
         self.bulk_modulus = float(enclosed.bulk_modulus)
         self.force = force
@@ -349,6 +335,7 @@ class _NoPressure:
     triangles = np.zeros((0, 3), np.int32)
     rest_volume = 1.0
     bulk_modulus = 0.0
+    skip = np.zeros(0, bool)
     force = np.zeros((0, 3))
 
 
