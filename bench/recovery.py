@@ -26,8 +26,9 @@ DENT_M = 1e-4
 SETTLE_CALL_S = 0.1
 
 
-def pull_and_release(source, node: int, direction, distance: float, settle_s: float) -> dict:
-    """One pull on ``source`` (rooms.sources.RoomSource); its outcome (module docstring)."""
+def pull_and_release(source, node: int, direction, distance: float, settle_s: float):
+    """One pull on ``source`` (rooms.sources.RoomSource): its outcome (module docstring) and
+    the positions it ended in, (N, 3) m."""
     from tissue.simulation import Simulation
 
     model = source.model
@@ -45,13 +46,13 @@ def pull_and_release(source, node: int, direction, distance: float, settle_s: fl
         sim.advance(SETTLE_CALL_S)
         settled += SETTLE_CALL_S
     residual = float(np.linalg.norm(sim.state.node_position - rest, axis=1).max())
-    return {
+    outcome = {
         "node": node,
         "residual_m": residual,
         "settle_s": round(settled, 3),
         "active_nodes_after": int(sim.active_node_count),
-        "position": sim.state.node_position,
     }
+    return outcome, sim.state.node_position
 
 
 def _inverted(organ, position) -> int:
@@ -88,8 +89,8 @@ def organ_recovery(
             node = int(rng.choice(free_surface))
             direction = rng.normal(size=3)
             direction /= np.linalg.norm(direction)
-            outcome = pull_and_release(source, node, direction, distance, settle_s)
-            outcome["inverted_tetrahedra"] = _inverted(built, outcome.pop("position"))
+            outcome, position = pull_and_release(source, node, direction, distance, settle_s)
+            outcome["inverted_tetrahedra"] = _inverted(built, position)
             outcomes.append(outcome)
         dented = [o for o in outcomes if o["residual_m"] > DENT_M]
         results[build] = {

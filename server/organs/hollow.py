@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tissue.builder import build_model
+from tissue.builder import build_model, fixed_mask
 
 from .checks import (
     check_elements,
@@ -42,7 +42,7 @@ from .elastic import (
 )
 from .organ import Organ, Shell
 from .settings import node_limit as default_node_limit
-from .solid import fixed_mask, spring_material
+from .solid import spring_material
 from .surface import RenderSurface
 from .volume import enclosed_volume
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tissue.builder import build_model
+from tissue.builder import build_model, fixed_mask
 from tissue.materials import Material
 
 from .checks import (
@@ -134,19 +134,6 @@ def solid_organ(
         mass_scaled_nodes=int(np.sum(mass > lumped)),
         added_mass=float(mass.sum() - lumped.sum()),
     )
-
-
-def fixed_mask(fixed, node_count: int) -> np.ndarray | None:
-    """An (N,) bool mask from a mask or node indices (None stays None; build_model checks them)."""
-    if fixed is None:
-        return None
-    given = np.asarray(fixed)
-    if given.dtype == bool:
-        return given if given.shape == (node_count,) else None
-    mask = np.zeros(node_count, bool)
-    index = given.astype(np.int64).ravel()
-    mask[index[(index >= 0) & (index < node_count)]] = True
-    return mask
 
 
 def face_spring_pairs(

@@ -33,9 +33,9 @@ def organ_source(organ) -> RoomSource:
     body_force = None
     shell = getattr(organ, "shell", None)
     if organ.kind == "hollow" and shell is not None and shell.closed:
-        # The engine's numba kernel (tissue.pressure), evaluated every step. The numpy form
-        # (organs.volume_preserving_forces, the same forces) held the stomach phantom at 0.39×
-        # real time with one drag (this one: 3.4×), and SOFA's Bunny.stl at 0.57× (5.2×).
+        # The engine's kernel (tissue.pressure), which the packed region evaluates inside its
+        # batch (tissue.region). The numpy form (organs.volume_preserving_forces, the same
+        # forces) held the stomach phantom at 0.39× real time with one drag (this one: 10×).
         from organs.volume import pressure_body_force
 
         body_force = pressure_body_force(organ)

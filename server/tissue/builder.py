@@ -72,7 +72,7 @@ def build_model(
         damping = DEFAULT_DAMPING_RATE * mass
     else:
         damping = _per_node("node_damping", node_damping, node_count, positive=False)
-    fixed = _as_fixed(node_fixed, node_count)
+    fixed = fixed_mask(node_fixed, node_count)
 
     weight = _per_spring("spring_weight", spring_weight, springs.shape[0])
     material = material or Material()
@@ -220,7 +220,9 @@ def _broadcast(argument, value, count, *, positive: bool, entity: str) -> np.nda
     return np.ascontiguousarray(array)
 
 
-def _as_fixed(node_fixed, node_count: int) -> np.ndarray:
+def fixed_mask(node_fixed, node_count: int) -> np.ndarray:
+    """(N,) bool: ``node_fixed`` (build_model's argument: a mask, node indices or None) as a
+    mask; InvalidArgumentError names a wrong shape, type or index."""
     if node_fixed is None:
         return np.zeros(node_count, dtype=bool)
     array = np.asarray(node_fixed)

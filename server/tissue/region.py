@@ -78,7 +78,7 @@ class PackedRegion:
         halo = np.unique(other[packed[other] < 0])
         packed[halo] = order.size + np.arange(halo.size)
         self._packed_index = packed
-        self._pressure_plans: dict[int, PressurePlan] = {}
+        self._pressure_plan: PressurePlan | None = None
         self.nodes = np.concatenate([order, halo.astype(np.int32)])
         self.offset = np.zeros(order.size + 1, np.int64)
         np.cumsum(counts, out=self.offset[1:])
@@ -99,25 +99,21 @@ class PackedRegion:
         """The batch form of ``enclosed`` on this region (module docstring), or None when a
         triangle touching the region has a corner outside the region and its halo (a surface
         whose triangle edges are not springs): then the caller evaluates it between steps."""
-        plan = self._pressure_plans.get(id(enclosed))
-        if plan is not None and plan.enclosed is enclosed:
-            return plan
+        if self._pressure_plan is not None and self._pressure_plan.enclosed is enclosed:
+            return self._pressure_plan
         triangles = enclosed.triangles
         local = self._packed_index[triangles]
-        touching = (local[:, 0] < self.order.size) & (local[:, 0] >= 0)
-        for corner in (1, 2):
-            touching |= (local[:, corner] < self.order.size) & (local[:, corner] >= 0)
+        touching = ((local >= 0) & (local < self.order.size)).any(axis=1)
         if np.any(local[touching] < 0):
             return None
-        plan = PressurePlan(
+        self._pressure_plan = PressurePlan(
             enclosed=enclosed,
             triangles=np.ascontiguousarray(local[touching], dtype=np.int32),
             frozen_triangles=np.ascontiguousarray(triangles[~touching], dtype=np.int32),
             skip=np.arange(self.nodes.size) >= self.order.size,
             force=np.zeros((self.nodes.size, 3)),
         )
-        self._pressure_plans = {id(enclosed): plan}
-        return plan
+        return self._pressure_plan
 
     def run(
         self,

@@ -471,10 +471,9 @@ class Simulation:
             return float(energies[max(done - 1, 0)]), done == steps
         if self.integrator == "symplectic_euler" and self._packed is not None and not ordered:
             energies = np.empty(steps)
-            plan = (
-                self._packed.pressure_plan(self._body_force) if self._pressure_in_batch() else None
-            )
-            if plan is None and self._pressure_in_batch():
+            in_batch = self._pressure_in_batch()
+            plan = self._packed.pressure_plan(self._body_force) if in_batch else None
+            if in_batch and plan is None:
                 done = self._packed_steps_between_pressures(steps, dt, limit, energies)
             else:
                 done = self._packed.run(
