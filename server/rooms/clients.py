@@ -2,7 +2,9 @@
 
 The room writes into a client's outbox and never waits for a socket (websockets' ``broadcast``
 trade-off, with the alternative its docs show: one bounded queue per client). The transport
-adapter (:mod:`web.socket`) awaits :meth:`Client.next_item` and writes. Backpressure:
+adapter (:mod:`web.socket`) sets :attr:`Client.on_ready` to wake its writer, takes items from
+the outbox and reports each one :meth:`Client.written`. No I/O and no clock of its own here: the
+room's clock is injected. Backpressure:
 * state frames: at most one waits in the outbox; while it waits, the room skips this client's
   sends, so the next delta coalesces everything since (it is relative to what the client holds);
 * control messages: at most ``max_queue_messages`` wait;
@@ -12,9 +14,8 @@ adapter (:mod:`web.socket`) awaits :meth:`Client.next_item` and writes. Backpres
 
 from __future__ import annotations
 
-import asyncio
-import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import wire
@@ -32,15 +33,21 @@ class Close:
     reason: str
 
 
+Clock = Callable[[], float]
+
+
+def _nothing() -> None:
+    pass
+
+
 class TokenBucket:
-    """``rate`` requests per second, bursts up to ``burst``."""
+    """``rate`` requests per second, bursts up to ``burst``; ``now`` s on the room's clock."""
 
-    def __init__(self, rate: float, burst: float) -> None:
+    def __init__(self, rate: float, burst: float, now: float) -> None:
         self.rate, self.burst = float(rate), float(burst)
-        self.tokens, self.updated = float(burst), time.monotonic()
+        self.tokens, self.updated = float(burst), now
 
-    def take(self, now: float | None = None) -> bool:
-        now = time.monotonic() if now is None else now
+    def take(self, now: float) -> bool:
         self.tokens = min(self.burst, self.tokens + (now - self.updated) * self.rate)
         self.updated = now
         if self.tokens >= 1.0:
@@ -50,26 +57,37 @@ class TokenBucket:
 
 
 class Client:
-    """One connection of user ``user`` (``name``, ``role``) to a room."""
+    """One connection of user ``user`` (``name``, ``role``) to a room; ``clock`` the room's."""
 
     def __init__(
-        self, user: int, name: str, role: str, config: RoomConfig, node_count: int, threshold: float
+        self,
+        user: int,
+        name: str,
+        role: str,
+        config: RoomConfig,
+        node_count: int,
+        threshold: float,
+        *,
+        clock: Clock,
     ) -> None:
         self.user, self.name, self.role = user, name, role
         self.config = config
-        self.send_state = SendState(node_count, threshold)
+        self.clock = clock
+        self.send_state = SendState(node_count, threshold, clock=clock)
         self.outbox: deque[str | bytes | Close] = deque()
         self.state_waiting_since: float | None = None
-        self.bucket = TokenBucket(config.rate_limit_per_s, config.rate_burst)
+        self.bucket = TokenBucket(config.rate_limit_per_s, config.rate_burst, clock())
         self.rate_strikes = 0
         self.bad_frames = 0
         self.bytes_sent = 0
         self.frames_sent = 0
         self.frames_skipped = 0
         self.closed: Close | None = None
-        self._wakeup = asyncio.Event()
-        self.closed_event = asyncio.Event()
-        self.joined_at = time.monotonic()
+        #: Called when an item joins the outbox, and when the client is closed (the transport's
+        #: writer and its receive loop wait on these).
+        self.on_ready: Callable[[], None] = _nothing
+        self.on_close: Callable[[], None] = _nothing
+        self.joined_at = clock()
 
     # --- the room's side ------------------------------------------------------------------------
 
@@ -91,15 +109,15 @@ class Client:
             self.close("too_slow", f"too slow: {len(self.outbox)} messages waiting")
             return
         self.outbox.append(text)
-        self._wakeup.set()
+        self.on_ready()
 
     def send_frame(self, frame: bytes, state: bool = True) -> None:
         if self.closed:
             return
         if state:
-            self.state_waiting_since = time.monotonic()
+            self.state_waiting_since = self.clock()
         self.outbox.append(frame)
-        self._wakeup.set()
+        self.on_ready()
 
     def too_slow(self, now: float) -> bool:
         """Whether a state frame has waited past ``too_slow_s``."""
@@ -117,16 +135,14 @@ class Client:
             self.outbox.clear()
             self.state_waiting_since = None
         self.outbox.append(self.closed)
-        self._wakeup.set()
-        self.closed_event.set()
+        self.on_ready()
+        self.on_close()
 
     # --- the transport's side -------------------------------------------------------------------
 
-    async def next_item(self) -> str | bytes | Close:
-        while not self.outbox:
-            self._wakeup.clear()
-            await self._wakeup.wait()
-        return self.outbox[0]
+    def next_item(self) -> str | bytes | Close | None:
+        """The head of the outbox (it stays there until :meth:`written`), or None."""
+        return self.outbox[0] if self.outbox else None
 
     def written(self, item: str | bytes | Close) -> None:
         """The transport wrote ``item`` (the head of the outbox)."""

@@ -9,7 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 import wire
+from tissue.depth import AdaptiveDepth
 from tissue.materials import Material
 
 DEPTH_POLICIES = ("fixed", "adaptive")
@@ -127,3 +130,13 @@ class RoomConfig:
 
     def with_changes(self, **changes) -> RoomConfig:
         return replace(self, **changes)
+
+
+def adaptive_policy(depth: int) -> AdaptiveDepth:
+    """The default adaptive table (above) scaled to at most ``depth``."""
+    depths = [max(1, round(depth * f)) for f in ADAPTIVE_DEPTH_FRACTIONS]
+    return AdaptiveDepth(forces=ADAPTIVE_FORCES_N, depths=tuple(np.maximum.accumulate(depths)))
+
+
+def depth_policy(policy: str, depth: int) -> int | AdaptiveDepth:
+    return adaptive_policy(int(depth)) if policy == "adaptive" else int(depth)

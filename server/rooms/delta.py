@@ -29,8 +29,9 @@ their frames are encoded once per group of watchers in step, and :meth:`SendStat
 
 from __future__ import annotations
 
-import time
+import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numba
@@ -126,10 +127,21 @@ class Quantiser:
 
 
 class SendState:
-    """One connection's frame numbering and what its client holds (module docstring)."""
+    """One connection's frame numbering and what its client holds (module docstring).
 
-    def __init__(self, node_count: int, threshold_m: float, max_history: int = 4096) -> None:
+    ``clock``: the room's, s; it times each frame's round trip to its ack (None: not timed).
+    """
+
+    def __init__(
+        self,
+        node_count: int,
+        threshold_m: float,
+        max_history: int = 4096,
+        *,
+        clock: Callable[[], float] | None = None,
+    ) -> None:
         self.node_count = node_count
+        self._clock = clock
         self.threshold = float(threshold_m)
         self.held: np.ndarray | None = None
         self.frame_seq = 0
@@ -219,7 +231,7 @@ class SendState:
 
     def _record(self, seq: int, index: np.ndarray | None) -> None:
         """A frame sent: remember when (for its ack's round trip) and the nodes it carries."""
-        self._sent.append((seq, time.monotonic()))
+        self._sent.append((seq, self._clock() if self._clock is not None else math.nan))
         self._last_nodes = index
         if len(self._sent) > self.max_history:  # a client that never acks
             self._sent.popleft()
@@ -232,8 +244,8 @@ class SendState:
         rtt = None
         while self._sent and self._sent[0][0] <= frame:
             seq, sent_at = self._sent.popleft()
-            if seq == frame:
-                rtt = time.monotonic() - sent_at
+            if seq == frame and self._clock is not None:
+                rtt = self._clock() - sent_at
         self.last_rtt_s = rtt if rtt is not None else self.last_rtt_s
         return rtt
 

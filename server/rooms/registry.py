@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import re
 import secrets
+from collections.abc import Callable
+from typing import Protocol
 
 import tissue
 
@@ -16,10 +18,20 @@ from .sources import RoomSource
 ROOM_ID = re.compile(r"[A-Za-z0-9_.-]{1,64}")  # SPEC §6.1 join.room
 
 
-class RoomRegistry:
-    """Rooms by id; at most ``max_rooms``."""
+class RoomRunner(Protocol):
+    """What runs a room's cycles (web.room_loop: an asyncio task and a worker thread)."""
 
-    def __init__(self, max_rooms: int = 16) -> None:
+    async def start(self, room: Room) -> None: ...
+
+    async def stop(self, room: Room) -> None: ...
+
+
+class RoomRegistry:
+    """Rooms by id, at most ``max_rooms``, each run by ``runner`` on ``clock`` (s, monotonic)."""
+
+    def __init__(self, runner: RoomRunner, clock: Callable[[], float], max_rooms: int = 16) -> None:
+        self.runner = runner
+        self.clock = clock
         self.max_rooms = max_rooms
         self.rooms: dict[str, Room] = {}
 
@@ -43,9 +55,9 @@ class RoomRegistry:
             raise RequestError("bad_value", f"room id: expected {ROOM_ID.pattern}, got {room_id!r}")
         if room_id in self.rooms:
             raise RequestError("bad_value", f"room {room_id!r} exists")
-        room = Room(room_id, source, config, material=material)
+        room = Room(room_id, source, config, material=material, clock=self.clock)
         self.rooms[room_id] = room
-        await room.start()
+        await self.runner.start(room)
         return room
 
     def get(self, room_id: str) -> Room | None:
@@ -55,7 +67,8 @@ class RoomRegistry:
         room = self.rooms.pop(room_id, None)
         if room is None:
             return False
-        await room.dispose(close)
+        room.dispose(close)
+        await self.runner.stop(room)
         return True
 
     async def close_all(self, close: str = "server_shutdown") -> None:

@@ -5,7 +5,6 @@ Plain numbers, no Prometheus here: :mod:`web.metrics` reads them when scraped.
 
 from __future__ import annotations
 
-import time
 from collections import Counter, deque
 
 import numpy as np
@@ -15,13 +14,14 @@ WINDOW = 2000
 
 
 class RoomStats:
-    """Figures of one room's loop, kept over the last :data:`WINDOW` cycles."""
+    """Figures of one room's loop, kept over the last :data:`WINDOW` cycles; ``now`` s on the
+    room's clock."""
 
-    def __init__(self, physics_hz: float) -> None:
+    def __init__(self, physics_hz: float, now: float) -> None:
         self.physics_hz = float(physics_hz)
         self.tick_s: deque[float] = deque(maxlen=WINDOW)
         self._rate: deque[tuple[float, float]] = deque(maxlen=WINDOW)  # (wall s, sim s)
-        self.started = time.monotonic()
+        self.started = now
         self.running_wall_s = 0.0  # unfrozen wall time, s
         self.simulated_s = 0.0
         self.cycles = 0

@@ -9,6 +9,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import os
+import time
 from contextlib import asynccontextmanager
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from tissue.warmup import warm_up as warm_up_engine
 
 from .api import router
 from .metrics import CONTENT_TYPE, Metrics
+from .room_loop import RoomLoops
 from .settings import Settings
 from .socket import Connection
 
@@ -62,7 +64,7 @@ def warm_up_kernels() -> None:
 def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastAPI:
     """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``."""
     settings = settings or Settings.from_env()
-    registry = RoomRegistry(settings.max_rooms)
+    registry = RoomRegistry(RoomLoops(), time.monotonic, settings.max_rooms)
     metrics = Metrics(registry)
 
     @asynccontextmanager

@@ -96,6 +96,11 @@ class Connection:
 
     async def _serve(self, room: Room, client: Client) -> None:
         self.client = client
+        ready, closed = asyncio.Event(), asyncio.Event()
+        client.on_ready, client.on_close = ready.set, closed.set
+        if client.closed:
+            closed.set()
+        self._ready, self._closed = ready, closed
         sender = asyncio.create_task(self._send_loop(client))
         reason = "dropped"
         try:
@@ -118,7 +123,7 @@ class Connection:
         (alternating runs).
         """
         idle_s = self.settings.idle_timeout_s
-        closed = asyncio.ensure_future(_wait_closed(client))
+        closed = asyncio.ensure_future(self._closed.wait())
         try:
             while not client.closed:
                 receive = asyncio.ensure_future(self.ws.receive())
@@ -144,7 +149,11 @@ class Connection:
     async def _send_loop(self, client: Client) -> None:
         try:
             while True:
-                item = await client.next_item()
+                item = client.next_item()
+                while item is None:
+                    self._ready.clear()
+                    await self._ready.wait()
+                    item = client.next_item()
                 if isinstance(item, Close):
                     self.metrics.closes.labels(code=str(item.code)).inc()
                     await self._close(item.code, item.reason)
@@ -224,10 +233,6 @@ class Connection:
 #: which this gives the same message for every text it accepts.
 _CANONICAL_ACK = re.compile(r'\{"type":"ack","seq":(0|[1-9][0-9]{0,9}),"frame":([1-9][0-9]{0,9})\}')
 _MAX_SEQ = int(wire.LIMITS["max_seq"])
-
-
-async def _wait_closed(client: Client) -> None:
-    await client.closed_event.wait()
 
 
 def _clip(text: str, limit: int = int(wire.LIMITS["max_error_message_bytes"])) -> str:

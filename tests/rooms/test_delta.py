@@ -50,10 +50,19 @@ def test_outside_the_box_goes_out_in_full_form():
 
 def test_ack_gives_a_round_trip_and_ignores_unknown_frames():
     quantiser = Quantiser(np.zeros((3, 3)), 0.05)
+    now = [10.0]
+    state = SendState(3, 0.0, clock=lambda: now[0])
+    state.snapshot(quantiser.shared(0, 0.0, np.zeros((3, 3))))
+    now[0] = 10.25
+    assert state.ack(5) is None and state.acked == 0
+    assert state.ack(1) == 0.25 and state.frame_lag == 0 and state.last_rtt_s == 0.25
+
+
+def test_without_a_clock_acks_are_not_timed():
+    quantiser = Quantiser(np.zeros((3, 3)), 0.05)
     state = SendState(3, 0.0)
     state.snapshot(quantiser.shared(0, 0.0, np.zeros((3, 3))))
-    assert state.ack(5) is None and state.acked == 0
-    assert state.ack(1) >= 0 and state.frame_lag == 0
+    assert state.ack(1) is None and state.acked == 1 and state.last_rtt_s is None
 
 
 def test_comparing_only_changed_nodes_sends_the_same_deltas_as_comparing_all():

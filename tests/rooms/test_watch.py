@@ -15,7 +15,7 @@ N = 60
 
 
 def _watcher(node_count: int = N) -> Client:
-    return Client(1, "o", "observer", RoomConfig(), node_count, 0.0)
+    return Client(1, "o", "observer", RoomConfig(), node_count, 0.0, clock=lambda: 0.0)
 
 
 def _written(client: Client) -> list[bytes]:

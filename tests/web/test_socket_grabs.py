@@ -129,10 +129,10 @@ async def test_push_and_surface_grab(server):
     a = await User(server, room, name="a").connect()
     served = server.registry.get(room["room"])
     fixed = served.source.model.node_fixed
-    triangle = next(t for t, c in enumerate(served._triangles) if not fixed[c].any())
+    triangle = next(t for t, c in enumerate(served.core.triangles) if not fixed[c].any())
     seq = await a.request("grab", triangle=triangle, barycentric=[0.1, 0.8, 0.1])
     granted = await a.wait_message("grab_granted", seq=seq)
-    assert granted.node == int(served._triangles[triangle][1])  # the nearest corner
+    assert granted.node == int(served.core.triangles[triangle][1])  # the nearest corner
     node = top_node()
     await _grab(a, node)  # a second grab replaces the first
     await a.request("push", force_n=[0.0, -0.05, 0.0])

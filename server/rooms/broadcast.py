@@ -1,0 +1,145 @@
+"""What a room sends on its send clock: state frames, reaction forces and figures.
+
+At send_hz each trainee gets a delta against what it holds (:mod:`rooms.delta`), each role of
+watchers the frames of its view (:mod:`rooms.watch`), each grabbing trainee its reaction force
+and the watchers everyone's in one ``forces`` (SPEC §7.9). A client whose last state frame is
+still waiting for its socket is skipped (the next delta coalesces), and one that waited past
+``too_slow_s`` is closed (SPEC §9.2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+import wire
+
+from .clients import Client
+from .config import RoomConfig
+from .delta import Quantiser, Shared
+from .stats import RoomStats
+from .watch import WatchView
+
+Force = tuple[float, float, float]
+
+
+class Broadcast:
+    """The shared state of the last send and each watching role's view."""
+
+    def __init__(self, config: RoomConfig, rest: np.ndarray, position: np.ndarray) -> None:
+        self.config = config
+        self.quantiser = Quantiser(rest, config.box_margin_m, config.quantised)
+        threshold = config.delta_threshold_m
+        self.threshold = self.quantiser.half_step_m if threshold is None else float(threshold)
+        self.latest: Shared = self.quantiser.shared(0, 0.0, position)
+        # What each watching role holds (rooms.watch): instructors every change the trainees
+        # get, observers what they can see.
+        observer_threshold = max(self.threshold, config.observer_threshold_m)
+        self.views = {
+            "instructor": WatchView(self.quantiser, self.threshold, self.latest),
+            "observer": WatchView(self.quantiser, observer_threshold, self.latest),
+        }
+        self.last_sent: Shared = self.latest  # the state of the last send (tests compare it)
+        self.send_count = 0
+        self.forces: dict[int, Force] = {}
+
+    def share(self, tick: int, time_s: float, position: np.ndarray) -> Shared:
+        """Quantise ``position`` for the sends (only before a send: quantising every node every
+        cycle cost more than a cycle's physics on large bodies, docs/performance/server.md)."""
+        return self.quantiser.shared(tick, time_s, position)
+
+    def snapshot(self, client: Client) -> None:
+        """A snapshot of the latest state: a watcher's of its role's view, brought up to it."""
+        view = self.views.get(client.role)
+        if view is None:
+            client.send_frame(client.send_state.snapshot(self.latest))
+        else:
+            view.advance(self.latest)
+            client.send_frame(view.snapshot(client))
+
+    def send_states(self, clients: list[Client], now: float, stats: RoomStats) -> None:
+        """Each client its frame of ``latest`` (the engine may be running: this reads only the
+        shared copy and the quantiser, which the physics leaves alone this cycle)."""
+        self.send_count += 1
+        shared = self.last_sent = self.latest
+        by_view: dict[str, list[Client]] = {role: [] for role in self.views}
+        for client in clients:
+            if client.too_slow(now):
+                waited = self.config.too_slow_s
+                client.close("too_slow", f"too slow: no frame written for {waited:g} s")
+                stats.closes[client.closed.code] += 1
+                continue
+            if client.state_pending:
+                client.frames_skipped += 1  # coalesced into the next delta
+                continue
+            if client.role in by_view:
+                by_view[client.role].append(client)
+                continue
+            changed = self.quantiser.changed_since(client.send_state.last_serial)
+            client.send_frame(client.send_state.delta(shared, changed))
+        for role, members in by_view.items():
+            if members:
+                self.views[role].advance(shared)
+                self.views[role].send(members)
+        self._send_forces(clients, shared.tick)
+
+    def _send_forces(self, clients: list[Client], tick: int) -> None:
+        if not self.forces:
+            return
+        for client in clients:  # SPEC §7.9: a trainee gets its own force
+            force = self.forces.get(client.user)
+            if force is not None and client.role == "trainee" and not client.closed:
+                client.send_text(
+                    wire.encode_control(wire.Force(user=client.user, tick=tick, force_n=force))
+                )
+        watchers = [c for c in clients if c.role != "trainee" and not c.closed]
+        if watchers:
+            text = wire.encode_control(wire.Forces(tick=tick, forces=[
+                wire.UserForce(user=user, force_n=force) for user, force in self.forces.items()
+            ]))  # fmt: skip
+            for client in watchers:
+                client.send_text(text)
+
+
+class ClientFigures:
+    """Per client: bytes/s since the last stats, queue depth, frame lag, round-trip time."""
+
+    def __init__(self, now: float) -> None:
+        self._mark: tuple[float, dict[int, int]] = (now, {})
+        self.bytes_per_s: dict[int, float] = {}
+
+    def figures(self, clients: Iterable[Client], grab_node: Callable[[int], int | None],
+                now: float) -> list[dict]:  # fmt: skip
+        mark_time, mark = self._mark
+        span = max(now - mark_time, 1e-9)
+        figures = []
+        for client in clients:
+            rate = (client.bytes_sent - mark.get(client.user, 0)) / span
+            self.bytes_per_s[client.user] = rate
+            rtt = client.send_state.last_rtt_s
+            figures.append({
+                "user": client.user, "name": client.name, "role": client.role,
+                "bytes_per_s": rate, "queue_depth": client.queue_depth,
+                "frame_lag": client.send_state.frame_lag,
+                "latency_ms": 0.0 if rtt is None else rtt * 1e3,
+                "frames_sent": client.frames_sent, "frames_skipped": client.frames_skipped,
+                "grab_node": grab_node(client.user),
+            })  # fmt: skip
+        return figures
+
+    def stats_message(self, clients: list[Client], grab_node, stats: RoomStats, tick: int,
+                      time_s: float, now: float) -> wire.Stats:  # fmt: skip
+        """The ``stats`` event (SPEC §7.10), which starts a new bytes/s interval."""
+        figures = self.figures(clients, grab_node, now)
+        self._mark = (now, {c.user: c.bytes_sent for c in clients})
+        total = sum(f["bytes_per_s"] for f in figures)
+        lim = float(wire.LIMITS["max_time_s"])
+        return wire.Stats(
+            tick=tick, time_s=time_s, tick_ms=min(stats.last_tick_s * 1e3, lim),
+            physics_hz=min(stats.physics_hz_achieved, float(wire.LIMITS["max_rate_hz"])),
+            active_nodes=stats.active_nodes, bytes_out_per_s=min(total, lim),
+            clients=[wire.ClientStats(user=f["user"], latency_ms=min(f["latency_ms"], lim),
+                                      bytes_per_s=min(f["bytes_per_s"], lim),
+                                      frame_lag=f["frame_lag"]) for f in figures[:64]],
+        )  # fmt: skip

@@ -1,0 +1,233 @@
+"""A room's tissue and users as a pure state machine over its input log (issue 17).
+
+:class:`RoomCore` holds what decides the room's future: the simulation, the users and their
+grabs, the leases, the room-wide settings and the tick. It changes only through
+:meth:`RoomCore.apply` (an entry of :mod:`rooms.inputs`, applied at its tick) and
+:meth:`RoomCore.advance` (whole ticks of physics), and says what it did as :data:`Output`
+items for the shell to deliver. No clock, no thread, no socket: the same starting state and the
+same log give the same :meth:`RoomCore.state_hash` at every tick, however the ticks were
+grouped into calls (docs/decisions/room-core.md).
+
+The room's shell (:mod:`rooms.room`) owns everything that hangs on wall time or connections:
+which connection is a user's, resume tokens, rates, frames and their numbering.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+
+import numpy as np
+
+import tissue
+import wire
+from tissue.simulation import Simulation
+
+from .config import RoomConfig, depth_policy
+from .errors import RequestError
+from .handlers import HANDLERS, ROLE_REQUESTS
+from .inputs import Input, Joined, LeaseExpired, Left, Requested
+from .locks import LeaseTable
+from .materials import material_to_wire
+from .outputs import Output, Send, clip, lock_messages
+from .sources import RoomSource
+from .users import User
+
+log = logging.getLogger("softroom.rooms")
+
+
+class RoomCore:
+    """One room's deterministic state; see the module docstring."""
+
+    def __init__(
+        self,
+        source: RoomSource,
+        config: RoomConfig | None = None,
+        material: tissue.Material | None = None,
+    ) -> None:
+        self.source = source
+        self.config = config or RoomConfig()
+        model = source.model
+        self.node_count = model.node_count
+        self.triangles = np.asarray(source.triangles, dtype=np.uint32).reshape(-1, 3)
+        self.sim = Simulation(
+            model, depth=depth_policy(self.config.depth_policy, self.config.depth)
+        )
+        self.depth_policy, self.depth = self.config.depth_policy, int(self.config.depth)
+        if material is not None:
+            self.sim.set_material(material)
+        meta = self.sim.model.metadata.get("material")
+        self.material = meta if isinstance(meta, tissue.Material) else material or tissue.Material()
+        if source.body_force is not None:
+            self.sim.set_body_force(source.body_force)
+        self.tick_s = 1.0 / self.config.physics_hz
+        self.tick = 0
+        self.frozen = False
+        self.users: dict[int, User] = {}
+        self.next_user = 1
+        rest = model.node_rest_position
+        self.leases = LeaseTable(rest, self.config.lock_radius_m, self.config.lease_timeout_s)
+        self.log: list[Input] = []
+        self.outputs: list[Output] = []
+
+    # --- inputs ---------------------------------------------------------------------------------
+
+    def apply(self, entry: Input) -> None:
+        """Apply one input at the current tick; a refused request is answered, never raised.
+
+        Raises ValueError for an entry stamped with another tick (a log applied out of order).
+        """
+        if entry.tick != self.tick:
+            raise ValueError(f"input for tick {entry.tick} applied at tick {self.tick}")
+        self.log.append(entry)
+        if isinstance(entry, Joined):
+            self._join(entry)
+        elif isinstance(entry, Left):
+            self._leave(entry)
+        elif isinstance(entry, LeaseExpired):
+            user = self.users.get(entry.user)
+            if user is not None:
+                self.end_grab(user, "expired")
+            else:
+                self.leases.release(entry.user)
+        else:
+            self._request(entry)
+
+    def _join(self, entry: Joined) -> None:
+        if entry.user < self.next_user or entry.role not in ROLE_REQUESTS:
+            raise ValueError(f"join of user {entry.user} ({entry.role}): not a new user")
+        self.next_user = entry.user + 1
+        self.users[entry.user] = User(entry.user, entry.name, entry.role)
+        joined = wire.UserJoined(user=entry.user, name=entry.name, role=entry.role)
+        self.outputs.append(Send(joined, exclude=entry.user))
+
+    def _leave(self, entry: Left) -> None:
+        user = self.users.get(entry.user)
+        if user is None:
+            return
+        self.end_grab(user, "released")
+        if entry.reason != "dropped":
+            del self.users[entry.user]
+            self.outputs.append(Send(wire.UserLeft(user=entry.user, reason=entry.reason)))
+
+    def _request(self, entry: Requested) -> None:
+        message = entry.message
+        seq = getattr(message, "seq", None)
+        user = self.users.get(entry.user)
+        try:
+            if user is None:
+                raise RequestError("no_such_user", f"no user {entry.user} in this room")
+            if message.type not in ROLE_REQUESTS[user.role]:
+                raise RequestError("forbidden", f"a {user.role} may not send {message.type}")
+            HANDLERS[message.type](self, user, message)
+        except RequestError as error:
+            self.error(entry.user, seq, error.code, error.message)
+        except (tissue.TissueError, ValueError) as error:
+            self.error(entry.user, seq, "bad_value", str(error))
+        except Exception as error:  # never let one request stop the room
+            log.exception("request %r of user %d failed", message, entry.user)
+            self.error(entry.user, seq, "internal", type(error).__name__)
+
+    def error(self, user: int, seq: int | None, code: str, message: str) -> None:
+        self.outputs.append(Send(wire.Error(seq=seq, code=code, message=clip(message)), to=user))
+
+    def take_outputs(self) -> list[Output]:
+        outputs, self.outputs = self.outputs, []
+        return outputs
+
+    # --- what inputs change ---------------------------------------------------------------------
+
+    def end_grab(self, user: User, reason: str | None) -> None:
+        """End ``user``'s grab and lease; tell everyone (``reason`` None: replaced, no event)."""
+        grab, user.grab = user.grab, None
+        if grab is None:
+            return
+        self.sim.remove_contact(grab.contact)
+        lease = self.leases.release(user.user)
+        if reason is not None:
+            ended = wire.GrabEnded(user=user.user, reason=reason, tick=self.tick)
+            self.outputs.append(Send(ended))
+        if lease is not None:
+            self.outputs.extend(Send(m) for m in lock_messages(user.user, False, lease.nodes))
+
+    def room_changed(self, user: User, seq: int, change: str) -> None:
+        """A room-wide change, at this tick, which every client is told before any frame of it."""
+        self.outputs.append(Send(wire.RoomChanged(
+            user=user.user, seq=seq, change=change, tick=self.tick, settings=self.settings()
+        )))  # fmt: skip
+
+    def expired_leases(self) -> list[int]:
+        """Users whose lease saw no activity for ``lease_timeout_s`` of room time (the shell
+        applies a :class:`rooms.inputs.LeaseExpired` for each)."""
+        return self.leases.expired(self.time_s)
+
+    # --- physics --------------------------------------------------------------------------------
+
+    def step_physics(self, ticks: int) -> tissue.simulation.StepReport:
+        """Advance the tissue ``ticks`` ticks; :meth:`commit_ticks` then moves the clock. Apart
+        so that a worker thread may run this while the shell reads the tick; nothing else of the
+        core is touched here."""
+        return _advance_ticks(self.sim, ticks, self.tick_s)
+
+    def commit_ticks(self, ticks: int) -> None:
+        self.tick += ticks
+
+    def advance(self, ticks: int) -> tissue.simulation.StepReport:
+        """Whole ticks of physics (none while frozen)."""
+        if self.frozen:
+            return tissue.simulation.StepReport()
+        report = self.step_physics(ticks)
+        self.commit_ticks(ticks)
+        return report
+
+    @property
+    def time_s(self) -> float:
+        """The room's clock: simulated time, s."""
+        return self.tick * self.tick_s
+
+    def contacts(self) -> list[tuple[int, int]]:
+        """(user, engine contact) of every grab in force."""
+        return [(u.user, u.grab.contact) for u in self.users.values() if u.grab is not None]
+
+    # --- what it is -----------------------------------------------------------------------------
+
+    def settings(self) -> wire.Settings:
+        return wire.Settings(
+            physics_hz=float(self.config.physics_hz), send_hz=float(self.config.send_hz),
+            frozen=self.frozen, depth_policy=self.depth_policy, depth=self.depth,
+            material=material_to_wire(self.material),
+        )  # fmt: skip
+
+    def state_hash(self) -> str:
+        """A digest of everything that decides the room's future (module docstring)."""
+        digest = hashlib.blake2b(digest_size=16)
+        digest.update(_simulation_hash(self.sim).encode())
+        digest.update(repr((self.tick, self.frozen, self.next_user, self.depth_policy)).encode())
+        digest.update(repr((self.depth, wire.object_to_dict(self.settings(), "settings"))).encode())
+        for user in self.users.values():
+            grab = user.grab
+            held = None if grab is None else (grab.seq, grab.node, grab.contact, grab.mode)
+            digest.update(repr((user.user, user.name, user.role, held)).encode())
+        for lease in self.leases.leases.values():
+            digest.update(repr((lease.user, lease.contact, lease.touched_s)).encode())
+            digest.update(np.ascontiguousarray(lease.nodes, dtype=np.int64).tobytes())
+        return digest.hexdigest()
+
+
+def _advance_ticks(sim: Simulation, ticks: int, tick_s: float):
+    report = tissue.simulation.StepReport()
+    for _ in range(ticks):
+        report = sim.advance(tick_s)
+    return report
+
+
+def _simulation_hash(sim: Simulation) -> str:
+    digest = hashlib.blake2b(digest_size=16)
+    state = sim.state
+    for array in (state.node_position, state.node_velocity, state.spring_relaxation_force):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    digest.update(np.ascontiguousarray(sim.active_nodes).tobytes())
+    for contact in sim.contacts:
+        target = None if contact.target is None else contact.target.tolist()
+        digest.update(repr((contact.id, contact.node, contact.force.tolist(), target)).encode())
+    return digest.hexdigest()

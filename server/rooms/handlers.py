@@ -1,0 +1,175 @@
+"""What each request does to a room's core (SPEC §6.2–6.13), one handler per request type.
+
+A handler raises :class:`rooms.errors.RequestError` before it changes anything; what it changes
+it says as outputs of the core (:mod:`rooms.outputs`). Room-wide changes happen at the tick the
+core is at, which the ``room_changed`` event names (SPEC §7.5).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+import wire
+
+from .config import depth_policy
+from .errors import RequestError
+from .materials import material_from_wire
+from .outputs import Removed, Send, SnapshotAll, lock_messages
+from .users import Grab, User
+
+if TYPE_CHECKING:
+    from .core import RoomCore
+
+#: Requests each role may send besides ping and ack (SPEC §6).
+TRAINEE_REQUESTS = frozenset({"grab", "drag", "push", "release"})
+INSTRUCTOR_REQUESTS = TRAINEE_REQUESTS | {
+    "freeze", "resume", "reset", "set_material", "set_depth", "release_user", "remove_user",
+}  # fmt: skip
+ROLE_REQUESTS = {
+    "trainee": TRAINEE_REQUESTS,
+    "instructor": INSTRUCTOR_REQUESTS,
+    "observer": frozenset(),
+}
+
+
+# --- grabs -------------------------------------------------------------------------------------
+
+
+def grab(core: RoomCore, user: User, msg: wire.Grab) -> None:
+    node = _contact_node(core, msg)
+    if core.source.model.node_fixed[node]:
+        raise RequestError("bad_value", f"node {node} is fixed (the organ's attachment)")
+    if core.frozen:
+        core.outputs.append(Send(wire.GrabRefused(user=user.user, seq=msg.seq, code="frozen")))
+        return
+    holder = core.leases.conflict(user.user, node)
+    if holder is not None:
+        refused = wire.GrabRefused(user=user.user, seq=msg.seq, code="node_locked", holder=holder)
+        core.outputs.append(Send(refused))
+        other = core.users.get(holder)
+        name = other.name if other else "?"
+        core.error(
+            user.user, msg.seq, "node_locked", f"node {node} is held by user {holder} ({name})"
+        )
+        return
+    if user.grab is not None:
+        core.end_grab(user, None)  # one grab per client: the new one replaces it
+    target = core.sim.state.node_position[node].copy()
+    contact = core.sim.add_drag(node, target)
+    user.grab = Grab(msg.seq, node, contact)
+    lease = core.leases.acquire(user.user, node, core.time_s)
+    granted = wire.GrabGranted(user=user.user, seq=msg.seq, node=node, tick=core.tick)
+    core.outputs.append(Send(granted))
+    core.outputs.extend(Send(m) for m in lock_messages(user.user, True, lease.nodes))
+
+
+def _contact_node(core: RoomCore, msg: wire.Grab) -> int:
+    if msg.node is not None:
+        if msg.node >= core.node_count:
+            raise RequestError("bad_value", f"node: expected < {core.node_count}, got {msg.node}")
+        return int(msg.node)
+    count = len(core.triangles)
+    if msg.triangle >= count:
+        raise RequestError("bad_value", f"triangle: expected < {count}, got {msg.triangle}")
+    corners = core.triangles[msg.triangle]
+    return int(corners[int(np.argmax(msg.barycentric))])  # the nearest corner
+
+
+def drag(core: RoomCore, user: User, msg: wire.Drag) -> None:
+    held = _grab_of(user)
+    target = np.asarray(msg.target_m, dtype=np.float64)
+    if held.mode != "drag":
+        core.sim.remove_contact(held.contact)
+        held.contact, held.mode = core.sim.add_drag(held.node, target), "drag"
+    else:
+        core.sim.move_drag(held.contact, target)
+    core.leases.touch(user.user, core.time_s)
+
+
+def push(core: RoomCore, user: User, msg: wire.Push) -> None:
+    held = _grab_of(user)
+    force = np.asarray(msg.force_n, dtype=np.float64)
+    if held.mode != "push":
+        core.sim.remove_contact(held.contact)
+        held.contact, held.mode = core.sim.add_push(held.node, force), "push"
+    else:
+        core.sim.set_force(held.contact, force)
+    core.leases.touch(user.user, core.time_s)
+
+
+def release(core: RoomCore, user: User, msg: wire.Release) -> None:
+    _grab_of(user)
+    core.end_grab(user, "released")
+
+
+def _grab_of(user: User) -> Grab:
+    if user.grab is None:
+        raise RequestError("no_grab", "this client holds no grab")
+    return user.grab
+
+
+# --- instructor commands (SPEC §6.8–6.13) ------------------------------------------------------
+
+
+def freeze(core: RoomCore, user: User, msg: wire.Freeze) -> None:
+    core.frozen = True
+    core.room_changed(user, msg.seq, "freeze")
+
+
+def resume(core: RoomCore, user: User, msg: wire.Resume) -> None:
+    core.frozen = False
+    core.room_changed(user, msg.seq, "resume")
+
+
+def reset(core: RoomCore, user: User, msg: wire.Reset) -> None:
+    for other in core.users.values():
+        core.end_grab(other, "reset")
+    core.sim.reset()
+    core.leases.clear()
+    core.room_changed(user, msg.seq, "reset")
+    core.outputs.append(SnapshotAll())
+
+
+def set_material(core: RoomCore, user: User, msg: wire.SetMaterial) -> None:
+    material = material_from_wire(msg.material)
+    core.sim.set_material(material)
+    core.material = material
+    core.room_changed(user, msg.seq, "material")
+
+
+def set_depth(core: RoomCore, user: User, msg: wire.SetDepth) -> None:
+    core.sim.set_depth_policy(depth_policy(msg.policy, msg.depth))
+    core.depth_policy, core.depth = msg.policy, int(msg.depth)
+    core.room_changed(user, msg.seq, "depth")
+
+
+def release_user(core: RoomCore, user: User, msg: wire.ReleaseUser) -> None:
+    target = _user(core, msg.user)
+    if target.grab is None:
+        raise RequestError("no_grab", f"user {msg.user} holds no grab")
+    core.end_grab(target, "overridden")
+
+
+def remove_user(core: RoomCore, user: User, msg: wire.RemoveUser) -> None:
+    target = _user(core, msg.user)
+    core.end_grab(target, "removed")
+    del core.users[target.user]
+    core.outputs.append(Removed(target.user, msg.reason or "removed by the instructor"))
+    core.outputs.append(Send(wire.UserLeft(user=target.user, reason="removed")))
+
+
+def _user(core: RoomCore, user_id: int) -> User:
+    found = core.users.get(user_id)
+    if found is None:
+        raise RequestError("no_such_user", f"no user {user_id} in this room")
+    return found
+
+
+HANDLERS: dict[str, Callable] = {
+    "grab": grab, "drag": drag, "push": push, "release": release,
+    "freeze": freeze, "resume": resume, "reset": reset, "set_material": set_material,
+    "set_depth": set_depth, "release_user": release_user, "remove_user": remove_user,
+}  # fmt: skip

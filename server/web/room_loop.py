@@ -1,0 +1,61 @@
+"""Runs each room's cycles: an asyncio task on the event loop, its physics in a worker thread.
+
+The room (:mod:`rooms.room`) says what a cycle does; this only waits. The physics runs in the
+room's own thread so the event loop keeps serving sockets while the numba kernels run without
+the GIL, and the sends due at a cycle's start go out while it runs (docs/performance/server.md).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from concurrent.futures import ThreadPoolExecutor
+
+from rooms import Room
+from rooms.room import Physics
+
+log = logging.getLogger("softroom.rooms")
+
+#: How long a room's loop may take to stop when the room closes, s.
+STOP_TIMEOUT_S = 5.0
+
+
+class RoomLoops:
+    """The loops of a registry's rooms (rooms.registry.RoomRunner)."""
+
+    def __init__(self) -> None:
+        self._loops: dict[int, tuple[asyncio.Task, ThreadPoolExecutor]] = {}
+
+    async def start(self, room: Room) -> None:
+        executor = ThreadPoolExecutor(1, thread_name_prefix=f"room-{room.id}")
+        task = asyncio.create_task(_run(room, executor), name=f"room-{room.id}")
+        self._loops[id(room)] = (task, executor)
+
+    async def stop(self, room: Room) -> None:
+        task, executor = self._loops.pop(id(room), (None, None))
+        if task is None:
+            return
+        try:
+            await asyncio.wait_for(task, timeout=STOP_TIMEOUT_S)
+        except (TimeoutError, asyncio.CancelledError):
+            task.cancel()
+        executor.shutdown(wait=False, cancel_futures=True)
+
+
+async def _run(room: Room, executor: ThreadPoolExecutor) -> None:
+    loop = asyncio.get_running_loop()
+    while not room.closed:
+        plan = None
+        try:
+            plan = room.plan_cycle(room.clock())
+            running = loop.run_in_executor(executor, room.physics, plan) if plan.ticks else None
+            room.send_due(plan, room.clock())
+            physics = await running if running is not None else Physics(None, None, {}, 0.0)
+            delay = room.finish_cycle(plan, physics, room.clock())
+        except asyncio.CancelledError:
+            raise
+        except Exception:  # a bug in one cycle must not stop the room
+            room.stats.engine_failures += 1
+            log.exception("room %s: cycle failed", room.id)
+            delay = room.schedule.finish(plan, room.clock())[0] if plan is not None else 0.0
+        await asyncio.sleep(delay)
