@@ -226,7 +226,7 @@ def _simulation_hash(sim: Simulation) -> str:
     state = sim.state
     for array in (state.node_position, state.node_velocity, state.spring_relaxation_force):
         digest.update(np.ascontiguousarray(array).tobytes())
-    digest.update(np.ascontiguousarray(sim.active_nodes).tobytes())
+    digest.update(np.ascontiguousarray(sim._order).tobytes())  # without refreshing it
     for contact in sim.contacts:
         target = None if contact.target is None else contact.target.tolist()
         digest.update(repr((contact.id, contact.node, contact.force.tolist(), target)).encode())

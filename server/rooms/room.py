@@ -224,8 +224,8 @@ class Room:
         seq = getattr(message, "seq", None)
         if not client.bucket.take(self.clock()):
             client.rate_strikes += 1
-            self.stats.errors["rate_limited"] += 1
             if client.rate_strikes > self.config.rate_strikes:
+                self.stats.errors["rate_limited"] += 1
                 client.close("protocol_error", "rate limit exceeded")
             else:
                 limit = self.config.rate_limit_per_s

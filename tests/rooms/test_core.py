@@ -1,0 +1,110 @@
+"""The room's core is a pure state machine: its input log gives the same state hash at every
+tick, whatever the grouping of ticks into calls, in this process and in a fresh one."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from driver import SHAPE, FakeClock, join, make_room, request, run, top_node
+from session import CONFIG, run_session
+
+from rooms import RoomConfig, lattice_source
+from rooms.core import RoomCore
+from rooms.inputs import Joined, Requested, dumps, loads
+from rooms.replay import replay
+
+
+@pytest.fixture(scope="module")
+def session():
+    return run_session()
+
+
+def _replayed(log, end_tick, ticks_per_call):
+    hashes = {}
+    core = RoomCore(lattice_source(SHAPE), RoomConfig(**CONFIG))
+    replay(core, log, end_tick, ticks_per_call=ticks_per_call,
+           on_tick=lambda c: hashes.__setitem__(c.tick, c.state_hash()))  # fmt: skip
+    return core, hashes
+
+
+def test_the_session_exercises_what_it_claims(session):
+    room, hashes = session
+    kinds = [e.message.type for e in room.core.log if isinstance(e, Requested)]
+    for kind in ("grab", "drag", "set_material", "freeze", "resume", "reset", "release_user"):
+        assert kind in kinds
+    assert room.stats.errors["node_locked"] == 1 and room.stats.errors["bad_value"] == 2
+    assert room.stats.errors["forbidden"] == 1
+    assert 9400 <= room.core.tick <= 9600 and len(hashes) > 2000  # 0.5 s frozen
+    assert len(set(hashes.values())) > 1000  # the tissue moved
+
+
+@pytest.mark.parametrize("ticks_per_call", [1, 4, 7])
+def test_replaying_the_log_gives_the_same_hash_at_every_tick(session, ticks_per_call):
+    room, live = session
+    core, replayed = _replayed(room.core.log, room.core.tick, ticks_per_call)
+    assert core.state_hash() == room.core.state_hash()
+    visited = [t for t in live if t in replayed]
+    assert len(visited) >= len(live) // ticks_per_call - 2
+    mismatched = [t for t in visited if replayed[t] != live[t]]
+    assert not mismatched, f"first mismatch at tick {mismatched[:1]}"
+
+
+def test_the_log_written_and_read_back_replays_the_same_in_a_fresh_process(session, tmp_path):
+    room, live = session
+    (tmp_path / "log.jsonl").write_text(dumps(room.core.log))
+    assert loads(dumps(room.core.log)) == room.core.log
+    code = (
+        "import json, sys\n"
+        "from rooms import RoomConfig, lattice_source\n"
+        "from rooms.core import RoomCore\n"
+        "from rooms.inputs import loads\n"
+        "from rooms.replay import replay\n"
+        "log = loads(open(sys.argv[1]).read())\n"
+        f"core = RoomCore(lattice_source({SHAPE!r}), RoomConfig(**{CONFIG!r}))\n"
+        "hashes = {}\n"
+        "replay(core, log, int(sys.argv[2]), ticks_per_call=3,\n"
+        "       on_tick=lambda c: hashes.__setitem__(c.tick, c.state_hash()))\n"
+        "print(json.dumps(hashes))\n"
+    )
+    env = dict(os.environ, PYTHONHASHSEED="12345")  # another dict order for str keys
+    result = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path / "log.jsonl"), str(room.core.tick)],
+        capture_output=True, text=True, check=True, env=env, cwd=Path(__file__).parent,
+    )  # fmt: skip
+    fresh = {int(t): h for t, h in json.loads(result.stdout).items()}
+    common = [t for t in live if t in fresh]
+    assert len(common) > 500
+    assert all(fresh[t] == live[t] for t in common)
+
+
+def test_refused_requests_change_nothing():
+    def hashes(with_bad: bool):
+        clock = FakeClock()
+        room = make_room(clock)
+        ana = join(room, "ana")
+        request(room, ana, "grab", node=top_node())
+        seen = []
+        for step in range(20):
+            if with_bad:
+                request(room, ana, "grab", node=0)  # a fixed node
+                request(room, ana, "grab", node=100_000)  # no such node
+                request(room, ana, "set_depth", policy="fixed", depth=3)  # forbidden
+            request(room, ana, "drag", target_m=[0.02, 0.021 + step * 1e-4, 0.02])
+            run(room, clock, 0.02)
+            seen.append(room.core.state_hash())
+        return seen, room
+
+    clean, _ = hashes(False)
+    dirty, room = hashes(True)
+    assert room.stats.errors["bad_value"] == 40 and room.stats.errors["forbidden"] == 20
+    assert dirty == clean
+
+
+def test_an_entry_for_another_tick_is_refused():
+    core = RoomCore(lattice_source(SHAPE))
+    core.advance(4)
+    with pytest.raises(ValueError, match="tick 0 applied at tick 4"):
+        core.apply(Joined(0, 1, "ana", "trainee"))

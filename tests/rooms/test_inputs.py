@@ -1,0 +1,31 @@
+"""The input log's written form (rooms.inputs)."""
+
+import pytest
+
+import wire
+from rooms.inputs import Joined, LeaseExpired, Left, Requested, dumps, loads
+
+
+def test_every_kind_of_entry_reads_back_as_written():
+    grab = wire.decode_control('{"type":"grab","seq":3,"node":12}', "client")
+    log = [Joined(0, 1, "ana", "trainee"), Requested(4, 1, grab), LeaseExpired(8, 1),
+           Left(12, 1, "dropped")]  # fmt: skip
+    text = dumps(log)
+    assert len(text.splitlines()) == 4
+    assert loads(text) == log
+
+
+@pytest.mark.parametrize(
+    ("line", "says"),
+    [
+        ('{"tick": -1, "lease_expired": 1}', "tick"),
+        ('{"tick": 0, "left": 1, "reason": "vanished"}', "reason"),
+        ('{"tick": 0, "user": 1, "request": {"type": "teleport", "seq": 1}}', "teleport"),
+        ('{"tick": 0}', "request"),
+        ("not json", "line 2"),
+    ],
+)
+def test_a_bad_line_is_refused_naming_it(line, says):
+    text = '{"tick": 0, "joined": 1, "name": "a", "role": "trainee"}\n' + line + "\n"
+    with pytest.raises(ValueError, match=says):
+        loads(text)

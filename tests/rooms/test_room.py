@@ -1,0 +1,180 @@
+"""The room without a server: its shell driven with a fake clock, its clients' outboxes read
+as a transport would (leases, refusals, room-wide changes, resume, slow clients, catch-up)."""
+
+import numpy as np
+from driver import FakeClock, drain, join, make_room, messages, request, run, top_node
+
+from rooms.clients import Close
+from rooms.inputs import LeaseExpired, Left
+from wire import CLOSE_CODES
+from wire.frames import StateFrame, WelcomeFrame
+
+
+def test_a_join_is_welcomed_with_a_snapshot_and_the_others_are_told():
+    clock = FakeClock()
+    room = make_room(clock)
+    first = join(room, "ana")
+    items = drain(first)
+    assert isinstance(items[0], WelcomeFrame) and items[1].kind == "snapshot"
+    second = join(room, "bo", role="observer")
+    [joined] = messages(drain(first), "user_joined")
+    assert (joined.name, joined.role, joined.user) == ("bo", "observer", second.user)
+    assert drain(second)[0].welcome.role == "observer"
+
+
+def test_a_grab_on_a_leased_node_is_refused_naming_the_holder():
+    clock = FakeClock()
+    room = make_room(clock, lock_radius_m=0.006)
+    ana, bo = join(room, "ana"), join(room, "bo")
+    request(room, ana, "grab", node=top_node())
+    run(room, clock, 0.01)
+    request(room, bo, "grab", seq=9, node=top_node() + 1)  # within ana's lease
+    run(room, clock, 0.01)
+    bo_items = drain(bo)
+    [refused] = messages(bo_items, "grab_refused")
+    assert refused.code == "node_locked" and refused.holder == ana.user
+    [error] = messages(bo_items, "error")
+    assert error.seq == 9 and "ana" in error.message
+    assert room.core.users[ana.user].grab.node == top_node()
+
+
+def test_a_room_wide_change_is_told_before_any_frame_of_its_tick():
+    clock = FakeClock()
+    room = make_room(clock)
+    teacher, ana = join(room, "t", role="instructor"), join(room, "ana")
+    request(room, ana, "grab", node=top_node())
+    run(room, clock, 0.2)
+    drain(ana)
+    request(room, teacher, "freeze", seq=3)
+    run(room, clock, 0.2)
+    items = drain(ana)
+    [changed] = messages(items, "room_changed")
+    assert changed.change == "freeze" and changed.settings.frozen
+    before = items[: items.index(changed)]
+    after = items[items.index(changed) + 1 :]
+    assert all(f.tick <= changed.tick for f in before if isinstance(f, StateFrame))
+    assert all(f.tick == changed.tick for f in after if isinstance(f, StateFrame))
+    assert room.core.tick == changed.tick  # frozen: the clock stopped there
+    request(room, ana, "grab", seq=4, node=top_node(2, 2))
+    run(room, clock, 0.01)
+    [refused] = messages(drain(ana), "grab_refused")
+    assert refused.code == "frozen"
+
+
+def test_a_dropped_user_resumes_with_its_token_and_a_stranger_cannot():
+    clock = FakeClock()
+    room = make_room(clock, resume_grace_s=5.0)
+    ana, bo = join(room, "ana"), join(room, "bo")
+    token = drain(ana)[0].welcome.resume_token
+    room.leave(ana, "dropped")
+    run(room, clock, 1.0)
+    assert room.users[ana.user].client is None and not messages(drain(bo), "user_left")
+    stranger = join(room, "ana", resume_token="x" * 32)
+    assert stranger.user != ana.user
+    again = join(room, "ana", resume_token=token)
+    assert again.user == ana.user and drain(again)[0].welcome.client_id == ana.user
+
+
+def test_a_dropped_user_past_its_grace_leaves_and_the_log_says_so():
+    clock = FakeClock()
+    room = make_room(clock, resume_grace_s=0.5)
+    ana, bo = join(room, "ana"), join(room, "bo")
+    room.leave(ana, "dropped")
+    run(room, clock, 1.0)
+    [left] = messages(drain(bo), "user_left")
+    assert left.user == ana.user and left.reason == "timeout"
+    reasons = [e.reason for e in room.core.log if isinstance(e, Left)]
+    assert reasons == ["dropped", "timeout"] and ana.user not in room.core.users
+
+
+def test_a_client_that_reads_nothing_is_closed_as_too_slow_and_the_others_go_on():
+    clock = FakeClock()
+    room = make_room(clock, too_slow_s=1.0)
+    slow, fine = join(room, "slow"), join(room, "fine")
+    drain(fine)
+
+    def read_fine(room):
+        drain(fine)
+
+    run(room, clock, 1.5, each_cycle=read_fine)
+    assert slow.closed == Close(CLOSE_CODES["too_slow"], slow.closed.reason)
+    assert isinstance(slow.outbox[-1], Close)
+    frames_before = fine.frames_sent
+    run(room, clock, 0.2, each_cycle=read_fine)
+    assert fine.frames_sent > frames_before and not fine.closed
+
+
+def test_a_stalled_loop_catches_up_four_cycles_a_call_then_drops_the_debt():
+    clock = FakeClock()
+    room = make_room(clock)
+    run(room, clock, 0.1)
+    tick = room.core.tick
+    clock.now += 0.02  # a 20 ms stall: five cycles late
+    plan = room.plan_cycle(clock.now)
+    assert plan.ticks == 16  # CATCH_UP_CYCLES cycles of 4 ticks, in one physics call
+    room.finish_cycle(plan, room.physics(plan), clock.now)
+    assert room.core.tick == tick + 16
+    clock.now += 1.0  # past max_catch_up_s: the debt is dropped, not run
+    room.run_cycle()
+    assert room.stats.dropped_debt == 1
+    assert room.core.tick <= tick + 16 + 16
+
+
+def test_an_idle_lease_expires_on_the_room_clock_and_enters_the_log():
+    clock = FakeClock()
+    room = make_room(clock, lease_timeout_s=0.05)
+    ana = join(room, "ana")
+    request(room, ana, "grab", node=top_node())
+    run(room, clock, 0.2)
+    [ended] = messages(drain(ana), "grab_ended")
+    assert ended.reason == "expired" and room.core.users[ana.user].grab is None
+    assert [e.user for e in room.core.log if isinstance(e, LeaseExpired)] == [ana.user]
+
+
+def test_requests_past_the_rate_limit_are_refused_until_the_bucket_refills():
+    clock = FakeClock()
+    room = make_room(clock, rate_limit_per_s=10, rate_burst=3)
+    ana = join(room, "ana")
+    for seq in range(1, 5):
+        request(room, ana, "ping", seq=seq, time_s=0.0)
+    codes = [m.code for m in messages(drain(ana), "error")]
+    assert codes == ["rate_limited"] and room.stats.errors["rate_limited"] == 1
+    clock.now += 0.15  # a token back
+    request(room, ana, "ping", seq=5, time_s=0.0)
+    assert messages(drain(ana), "pong")[0].seq == 5
+
+
+def test_a_removed_user_is_closed_and_the_others_are_told():
+    clock = FakeClock()
+    room = make_room(clock)
+    teacher, ana = join(room, "t", role="instructor"), join(room, "ana")
+    request(room, ana, "grab", node=top_node())
+    run(room, clock, 0.01)
+    request(room, teacher, "remove_user", user=ana.user, reason="be gentle")
+    run(room, clock, 0.01)
+    assert ana.closed.code == CLOSE_CODES["removed"] and ana.closed.reason == "be gentle"
+    teacher_items = drain(teacher)
+    assert [m.user for m in messages(teacher_items, "user_left")] == [ana.user]
+    assert [m.reason for m in messages(teacher_items, "grab_ended")] == ["removed"]
+    assert ana.user not in room.users and ana.user not in room.core.users
+    assert len(room.sim.contacts) == 0
+
+
+def test_a_reset_sends_everyone_a_snapshot_at_rest():
+    clock = FakeClock()
+    room = make_room(clock)
+    teacher, ana = join(room, "t", role="instructor"), join(room, "ana")
+    request(room, ana, "grab", node=top_node())
+    run(room, clock, 0.05)
+    request(room, ana, "drag", target_m=(room.source.model.node_rest_position[top_node()]
+                                         + [0.0, 0.01, 0.0]).tolist())  # fmt: skip
+    run(room, clock, 0.2)
+    drain(ana)
+    request(room, teacher, "reset")
+    run(room, clock, 0.01)
+    items = drain(ana)
+    snapshot = next(i for i in items if isinstance(i, StateFrame) and i.kind == "snapshot")
+    quantum = max(snapshot.box.step)
+    assert snapshot.displacement and np.abs(snapshot.node_position).max() <= quantum  # at rest
+    assert messages(items, "grab_ended")[0].reason == "reset"
+    assert np.array_equal(room.sim.state.node_position, room.source.model.node_rest_position)

@@ -1,0 +1,52 @@
+"""The room's schedule: a pure planner over an injected clock (rooms.schedule)."""
+
+import numpy as np
+from driver import FakeClock, drain, join, make_room, run
+
+from rooms.config import RoomConfig
+from rooms.schedule import CATCH_UP_CYCLES, Schedule
+from wire.frames import StateFrame
+
+
+def test_sends_carry_ticks_33_or_34_apart_at_30_hz_on_a_1_khz_clock():
+    # The cycle before each send is cut so that the send's own cycle ends on its due time.
+    clock = FakeClock()
+    room = make_room(clock)
+    client = join(room, "ana")
+    frames = []
+    run(room, clock, 2.0, each_cycle=lambda _: frames.extend(
+        f for f in drain(client) if isinstance(f, StateFrame)))  # fmt: skip
+    gaps = np.diff([f.tick for f in frames[1:]])
+    assert set(gaps.tolist()) <= {33, 34}, gaps.tolist()
+    assert abs(gaps.mean() - 1000 / 30) < 0.1
+
+
+def test_a_cycle_on_time_advances_its_ticks_and_waits_for_the_next_deadline():
+    schedule = Schedule(RoomConfig(), now=0.0)
+    plan = schedule.plan(0.0, frozen=False)
+    assert (plan.span, plan.ticks, plan.send_now) == (4, 4, False)
+    delay, dropped = schedule.finish(plan, now=0.001)
+    assert delay == 0.003 and not dropped
+
+
+def test_a_frozen_room_keeps_its_deadlines_but_simulates_nothing():
+    schedule = Schedule(RoomConfig(), now=0.0)
+    plan = schedule.plan(0.0, frozen=True)
+    assert (plan.span, plan.ticks, plan.share) == (4, 0, False)
+
+
+def test_a_late_loop_catches_up_at_most_catch_up_cycles_per_call():
+    config = RoomConfig(send_hz=1.0)  # no send in the way
+    schedule = Schedule(config, now=0.0)
+    plan = schedule.plan(0.1, frozen=False)  # 25 cycles late
+    assert plan.ticks == CATCH_UP_CYCLES * config.ticks_per_cycle
+    delay, dropped = schedule.finish(plan, now=0.1)
+    assert delay == 0.0 and not dropped
+    delay, dropped = schedule.finish(schedule.plan(0.5, frozen=False), now=0.5)
+    assert dropped and delay == 0.0 and schedule.next_cycle == 0.5
+
+
+def test_the_send_after_a_late_one_is_not_bunched():
+    schedule = Schedule(RoomConfig(), now=0.0)
+    schedule.sent(now=0.060)  # due at 1/30 s, went out at 60 ms
+    assert schedule.next_send == 0.060 + 0.5 / 30
