@@ -1,9 +1,9 @@
 """Observers in processes of their own, so that watching does not slow the trainees' clock.
 
-Every scripted client of a run shares one event loop unless told otherwise, and at 10 trainees
-+ 100 observers on this 2-core machine that loop woke 50–90 ms late (it reads 3,000 frames a
-second for the observers), which the trainees' latency figures then include: the load generator,
-not the server, set the p99. :class:`ObserverProcesses` runs the observers of a run in
+Every scripted client of a run shares one event loop unless told otherwise, and with a hundred
+observers that loop wakes late (it reads every observer's frames), which the trainees' latency
+figures then include: the load generator, not the server, would set the p99
+(docs/decisions/observer-processes.md). :class:`ObserverProcesses` runs the observers of a run in
 ``processes`` spawned children instead, each with its own loop, and gives back stand-ins that
 the report reads like the clients of this process.
 

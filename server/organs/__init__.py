@@ -1,4 +1,4 @@
-"""Organs: meshes and built-in phantoms for the tissue engine (issue 3, DESIGN §1 "any mesh").
+"""Organs: meshes and built-in phantoms for the tissue engine (docs/design.md §1, "any mesh").
 
 Loads solid (tetrahedral) and hollow (triangle) meshes with meshio and trimesh, checks them,
 fills surfaces into solids with TetGen, and builds :class:`tissue.Model` s through

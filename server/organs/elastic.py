@@ -24,11 +24,9 @@ Mass: lumped, each element's mass split equally over its nodes: ρ·V_e/4 per te
 finite-element codes do): a node whose own frequency √(Σ_j k_ij / m_i) is more than
 MAX_NODE_FREQUENCY_RATIO times the median free node's gets the mass that brings it down to that.
 Why: a few degenerate elements (slivers, near-duplicate vertices) set the explicit stable step
-for the whole body, and a room pays for it in substeps every tick. Measured on SOFA's meshes:
-liver-smooth.obj's stable step 7 µs → 71 µs (+4.1 % mass on 39 of 2,194 nodes), liver.vtk's
-8 → 191 µs (+0.07 % on 85 of 5,008); SOFA's liver.msh, Bunny.stl and our phantoms are unchanged
-or within 0.1 %. Equilibria do not depend on mass, so a pulled organ's shape at rest is the same;
-only those nodes' fastest motion is slowed.
+for the whole body, and a room pays for it in substeps every tick; equilibria do not depend on
+mass, so a pulled organ's shape at rest is the same (docs/decisions/mass-scaling.md; the
+figures on SOFA's meshes are in docs/meshes.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Hollow organs from triangle surfaces: a thin shell of springs (DESIGN §1, issue 3).
+"""Hollow organs from triangle surfaces: a thin shell of springs (docs/design.md §1, issue 3).
 
 Springs:
 * Edge springs on every triangle edge, Van Gelder's membrane stiffness

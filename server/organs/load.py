@@ -13,8 +13,8 @@ organ's height from its lowest point, y being up (as in three.js, the client, an
 scenes); "none" fixes nothing; or a mask or node indices over the file's nodes. Why a default
 attachment: a body with no fixed node is held only by the nodes past the penetration depth, and
 once a pull's region covers it all (a small mesh, or the whole-body switch) a drag carries the
-whole organ away, and released it stays there (SOFA's liver.msh: 16 of 20 pulls of 2 cm left it
-moved by up to 3.5 cm). The box lattice is attached by its bottom face the same way.
+whole organ away, and released it stays there (docs/decisions/mesh-attachment.md). The box
+lattice is attached by its bottom face the same way.
 """
 
 from __future__ import annotations

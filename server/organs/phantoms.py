@@ -3,7 +3,7 @@
 A room asks for one by name (:func:`phantom`). Each has a size in metres, the nodes where it is
 attached fixed, and a default material:
 
-* "paper-box": the paper's 30×15×30 lattice (DESIGN §1), 4 mm spacing (12 × 6 × 12 cm),
+* "paper-box": the paper's 30×15×30 lattice (docs/design.md §1), 4 mm spacing (12 × 6 × 12 cm),
   18 neighbours (the engine's well-posed default), k = 10 N/m, bottom face fixed.
 * "liver": a liver-like solid: a wedge-shaped ellipsoid 20 × 7 × 12 cm (x right–left, y up,
   z front–back), thick right lobe, thin left lobe, flattened underside; filled with TetGen;

@@ -1,28 +1,18 @@
-"""Solid organs from tetrahedral meshes: springs on the tetrahedra's edges (DESIGN §1, §4).
+"""Solid organs from tetrahedral meshes: springs on the tetrahedra's edges (docs/design.md §1, §4).
 
 Springs:
 * Edge springs: each unique tetrahedron edge, Van Gelder's stiffness k = E·Σ V_e / l²
   (:mod:`organs.elastic`).
 * Face springs: across every interior face, joining the two vertices opposite it (the apexes
   of the two tetrahedra that share the face), with the same rule over those two tetrahedra
-  times FACE_SPRING_WEIGHT, k = w·E·(V1 + V2) / l² (w = 1 is about a quarter of the median
-  edge spring on the meshes below). Why: a network of edge springs holds every spring's
-  length, not the tetrahedra's orientation, so a tetrahedron turned inside out (one vertex
-  pushed through the opposite face) is a second state at rest, and a pull left the organ
-  there, dented, its region simulated for ever. Inverting a tetrahedron shortens the face
-  spring through it by about its two heights, so that state is no longer at rest. The solid
-  analogue of the hollow organ's flexion springs (:mod:`organs.hollow`).
-  Measured (``softroom bench recovery``, docs/bench/recovery.json): 20 drags of 2 cm on random
-  free surface nodes, released and run 40 s; dented afterwards, edge springs only → face
-  springs: SOFA's liver.msh (181 nodes, 6 fixed at the bottom) 13 → 1, SOFA's liver2.msh (507
-  nodes) 16 → 6, the liver phantom 2 → 0. The weight: at w = 1 the same pulls (run 60 s) left
-  liver.msh dented 9 times and liver2.msh 3 (w = 2: 1 and 4), the phantom never. The price
-  is stiffness: under a 1 mN push on 10 surface nodes of the liver phantom the displacement is
-  0.65× (w = 1) and 0.50× (w = 2) the edge springs' (medians), as with any added spring; Van
-  Gelder's rule approximates the continuum either way, and a room's material (an instructor's
-  stiffness) scales every spring alike. A volume term per tetrahedron would resist inversion
-  by itself; it is not in the engine's kernels.
-  The stable time step moves by under 10 % (liver phantom 0.684 → 0.621 ms at w = 2).
+  times FACE_SPRING_WEIGHT, k = w·E·(V1 + V2) / l². Why: a network of edge springs holds
+  every spring's length, not the tetrahedra's orientation, so a tetrahedron turned inside out
+  (one vertex pushed through the opposite face) is a second state at rest, and a pull left the
+  organ there, dented, its region simulated for ever. Inverting a tetrahedron shortens the
+  face spring through it by about its two heights, so that state is no longer at rest. The
+  solid analogue of the hollow organ's flexion springs (:mod:`organs.hollow`). What they
+  changed, the weight and its price in stiffness: docs/decisions/face-springs.md and
+  docs/meshes.md.
 Masses are lumped from element volumes; the render surface is the boundary faces (faces of one
 tetrahedron only), oriented outward.
 """
@@ -55,7 +45,8 @@ from .organ import Organ
 from .settings import node_limit as default_node_limit
 from .surface import TETRA_FACES, RenderSurface, boundary_faces
 
-#: Face spring stiffness over Van Gelder's rule for its two tetrahedra (module docstring).
+#: Face spring stiffness over Van Gelder's rule for its two tetrahedra (module docstring; the
+#: weights tried: docs/meshes.md).
 FACE_SPRING_WEIGHT = 2.0
 
 

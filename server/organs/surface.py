@@ -1,4 +1,4 @@
-"""What the client draws: a model's render surface and its smooth normals (issue 3, DESIGN §2).
+"""What the client draws: a model's render surface and its smooth normals (docs/design.md §2).
 
 The render surface is a triangle list over *render vertices*, with a map from each render
 vertex to the model node it shows (``render_vertex_node``) and back (``node_render_vertex``,

@@ -1,12 +1,9 @@
 """The C heap's settings for a server that writes large frames all the time (glibc only).
 
-Each send writes one frame per client, ~85–100 kB on the 30×15×30 box, allocated, copied and
-freed thirty times a second per client. With glibc's defaults the freed top of the heap went
-back to the system after every send and came back page by page at the next: 25,000–30,000
-minor page faults a second at 10 trainees + 100 observers, against 400–550 with these settings;
-in alternating runs the drag p99 went from 167–196 ms to 69–96 ms and the physics rate from
-87–95 % to 97.5–99.6 % (the machine was slow that hour; the same step measured 55 ms before).
-The cost: up to TRIM_THRESHOLD_BYTES of freed heap stays with the process.
+Every send allocates and frees a large frame per client; glibc's defaults hand the freed top of
+the heap back to the system after each send and fault it back in page by page at the next, so
+the server keeps it, at the cost of up to TRIM_THRESHOLD_BYTES of freed heap held by the process
+(docs/decisions/heap-retention.md; the figures: docs/performance/server.md, "The C heap").
 """
 
 from __future__ import annotations
