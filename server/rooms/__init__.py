@@ -1,9 +1,11 @@
 """Rooms: one tissue and the users who act on it together (issue 5, DESIGN §2).
 
-No sockets here (Colyseus: the room never touches a transport). A :class:`Room` owns a
-:class:`tissue.simulation.Simulation`, its users, their grab leases (:mod:`rooms.locks`), what
-each client last received (:mod:`rooms.delta`), the tick loop (two clocks: physics and send)
-and its statistics. :mod:`web` adapts WebSocket connections to :class:`rooms.clients.Client`.
+No sockets, threads or clocks here (Colyseus: the room never touches a transport). A
+:class:`Room` is the shell around a :class:`rooms.core.RoomCore`, the deterministic state
+machine over the room's input log (:mod:`rooms.inputs`, :mod:`rooms.handlers`): the shell keeps
+the connections (:mod:`rooms.clients`), the schedule of its two clocks (:mod:`rooms.schedule`),
+what is sent (:mod:`rooms.broadcast`, :mod:`rooms.delta`, :mod:`rooms.watch`) and its figures.
+:mod:`web` runs each room's cycle and adapts WebSocket connections to clients.
 """
 
 from .clients import Client

@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterable
 import numpy as np
 
 import wire
+from wire import CLOSE_CODES
 
 from .clients import Client
 from .config import RoomConfig
@@ -46,7 +47,7 @@ class Broadcast:
 
     def share(self, tick: int, time_s: float, position: np.ndarray) -> Shared:
         """Quantise ``position`` for the sends (only before a send: quantising every node every
-        cycle cost more than a cycle's physics on large bodies, docs/performance/server.md)."""
+        cycle cost more than a cycle's physics on large bodies, docs/decisions/room-core.md)."""
         return self.quantiser.shared(tick, time_s, position)
 
     def snapshot(self, client: Client) -> None:
@@ -68,7 +69,7 @@ class Broadcast:
             if client.too_slow(now):
                 waited = self.config.too_slow_s
                 client.close("too_slow", f"too slow: no frame written for {waited:g} s")
-                stats.closes[client.closed.code] += 1
+                stats.closes[CLOSE_CODES["too_slow"]] += 1
                 continue
             if client.state_pending:
                 client.frames_skipped += 1  # coalesced into the next delta

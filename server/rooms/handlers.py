@@ -72,6 +72,8 @@ def _contact_node(core: RoomCore, msg: wire.Grab) -> int:
             raise RequestError("bad_value", f"node: expected < {core.node_count}, got {msg.node}")
         return int(msg.node)
     count = len(core.triangles)
+    if msg.triangle is None or msg.barycentric is None:  # the decoder requires one of them
+        raise RequestError("bad_value", "grab: expected a node or a triangle")
     if msg.triangle >= count:
         raise RequestError("bad_value", f"triangle: expected < {count}, got {msg.triangle}")
     corners = core.triangles[msg.triangle]

@@ -27,6 +27,8 @@ import numpy as np
 
 import tissue
 import wire
+from tissue.simulation import Simulation, StepReport
+from wire import CLOSE_CODES
 
 from .broadcast import Broadcast, ClientFigures
 from .clients import Client
@@ -67,9 +69,9 @@ class Member:
 class Physics:
     """What one cycle's physics produced (:meth:`Room.physics`)."""
 
-    report: tissue.simulation.StepReport | None
+    report: StepReport | None
     shared: Shared | None
-    forces: dict[int, tuple[float, float, float]]
+    forces: dict[int, np.ndarray]
     compute_s: float
     failed: bool = False
 
@@ -99,7 +101,7 @@ class Room:
         self._rest32 = rest.astype(np.float32)
         self.broadcast = Broadcast(self.config, rest, self.sim.state.node_position)
         self.users: dict[int, Member] = {}
-        self.inbox: deque[tuple[int, Client | None, Any]] = deque()
+        self.inbox: deque[tuple[int, Client, Any]] = deque()
         now = clock()
         self.stats = RoomStats(self.config.physics_hz, now)
         self.schedule = Schedule(self.config, now)
@@ -108,7 +110,7 @@ class Room:
         self.closed = False
 
     @property
-    def sim(self) -> tissue.Simulation:
+    def sim(self) -> Simulation:
         return self.core.sim
 
     @property
@@ -158,7 +160,7 @@ class Room:
             # The new connection takes the identity, and its grab if any; the old one's leave,
             # queued when its socket closes, finds another client on the user and does nothing.
             member.client.close("replaced", "this identity joined again on another connection")
-            self.stats.closes[member.client.closed.code] += 1
+            self.stats.closes[CLOSE_CODES["replaced"]] += 1
         if member is None:
             if len(self.users) >= self.config.max_users:
                 raise JoinError("room_full", f"the room has {len(self.users)} users", "room_full")
@@ -232,11 +234,11 @@ class Room:
                 self._error(client, seq, "rate_limited", f"more than {limit:g} requests per second")
             return
         client.rate_strikes = 0
-        if kind == "ping":
+        if isinstance(message, wire.Ping):
             client.send_message(
-                wire.Pong(seq=seq, time_s=message.time_s, server_time_s=self.latest.time_s)
+                wire.Pong(seq=message.seq, time_s=message.time_s, server_time_s=self.latest.time_s)
             )
-        elif kind == "ack":
+        elif isinstance(message, wire.Ack):
             client.send_state.ack(message.frame)
         elif kind == "join":
             self._error(client, seq, "already_joined", "this connection has joined")
@@ -379,7 +381,7 @@ class Room:
             if physics.shared is not None:
                 self.broadcast.latest = physics.shared
             self.broadcast.forces = {
-                u: tuple(float(v) for v in f) for u, f in physics.forces.items()
+                u: (float(f[0]), float(f[1]), float(f[2])) for u, f in physics.forces.items()
                 if self._holds_grab(u)
             }  # fmt: skip
             simulated = plan.ticks / self.config.physics_hz

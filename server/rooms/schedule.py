@@ -4,7 +4,7 @@ Two clocks (Colyseus): the physics clock advances ``ticks_per_cycle`` ticks a cy
 deadlines, so time is kept whatever the network does; the send clock is due every 1/send_hz. A
 send's state comes from a cycle of SHARE_TICKS ticks that ends on the send's due time (the cycle
 before it is cut to fit), so sends keep their rate and a request that makes the send's cycle is
-in the frame one tick of physics later (docs/decisions/room-cycle.md). A late loop advances up
+in the frame one tick of physics later (docs/decisions/room-core.md). A late loop advances up
 to CATCH_UP_CYCLES cycles in one physics call, and one more than ``max_catch_up_s`` behind drops
 the debt (the achieved physics rate says so).
 """
@@ -20,7 +20,8 @@ from .config import RoomConfig
 SHARE_TICKS = 1
 
 #: Most cycles one physics call advances when the loop is late: each call's handoff to the
-#: worker and the engine's glue cost as much as a small scene's physics (docs/performance).
+#: worker and the engine's glue cost as much as a small scene's physics
+#: (docs/decisions/catch-up-cycles.md).
 CATCH_UP_CYCLES = 4
 
 

@@ -12,6 +12,7 @@ import os
 import time
 from contextlib import asynccontextmanager
 from pathlib import Path
+from typing import Any
 
 from fastapi import FastAPI, Response, WebSocket
 from fastapi.staticfiles import StaticFiles
@@ -119,7 +120,7 @@ def uvicorn_config(app: FastAPI, settings: Settings, **overrides):
     """uvicorn's configuration for ``app``: frames over ``max_frame_bytes`` closed with 1009."""
     import uvicorn
 
-    values = {
+    values: dict[str, Any] = {
         "host": settings.host, "port": settings.port, "ws_max_size": settings.max_frame_bytes,
         "log_level": settings.log_level, "lifespan": "on", "ws_ping_interval": None,
         "timeout_graceful_shutdown": 5, "ws_per_message_deflate": settings.ws_compression,

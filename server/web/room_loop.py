@@ -32,9 +32,9 @@ class RoomLoops:
         self._loops[id(room)] = (task, executor)
 
     async def stop(self, room: Room) -> None:
-        task, executor = self._loops.pop(id(room), (None, None))
-        if task is None:
+        if id(room) not in self._loops:
             return
+        task, executor = self._loops.pop(id(room))
         try:
             await asyncio.wait_for(task, timeout=STOP_TIMEOUT_S)
         except (TimeoutError, asyncio.CancelledError):

@@ -17,6 +17,7 @@ import contextlib
 import logging
 import re
 import time
+from collections.abc import Mapping
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
@@ -67,12 +68,13 @@ class Connection:
                 if self._gone:
                     return None
                 continue
-            if message.type == "ping":
+            if isinstance(message, wire.Ping):
                 await self._send_direct(wire.Pong(seq=message.seq, time_s=message.time_s,
                                                   server_time_s=0.0))  # fmt: skip
                 continue
-            if message.type != "join":
-                await self._error_direct(message.seq, "not_joined", "send join first")
+            if not isinstance(message, wire.Join):
+                await self._error_direct(getattr(message, "seq", None), "not_joined",
+                                         "send join first")  # fmt: skip
                 continue
             room = self.registry.get(message.room)
             try:
@@ -170,7 +172,7 @@ class Connection:
 
     _gone = False
 
-    async def _decode(self, event: dict, client: Client | None) -> wire.Message | None:
+    async def _decode(self, event: Mapping, client: Client | None) -> wire.Message | None:
         """The request in a frame, or None after answering (or closing for) a bad one."""
         if event["type"] == "websocket.disconnect":
             self._gone = True
