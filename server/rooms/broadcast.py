@@ -43,6 +43,9 @@ class Broadcast:
         }
         self.last_sent: Shared = self.latest  # the state of the last send (tests compare it)
         self.send_count = 0
+        #: Sends in a row that changed nothing and reached every client (see :attr:`quiet`).
+        self.quiet_sends = 0
+        self._previous_serial = 0
         self.forces: dict[int, Force] = {}
 
     def share(self, tick: int, time_s: float, position: np.ndarray) -> Shared:
@@ -65,6 +68,7 @@ class Broadcast:
         self.send_count += 1
         shared = self.last_sent = self.latest
         by_view: dict[str, list[Client]] = {role: [] for role in self.views}
+        reached_all = True
         for client in clients:
             if client.too_slow(now):
                 waited = self.config.too_slow_s
@@ -73,6 +77,7 @@ class Broadcast:
                 continue
             if client.state_pending:
                 client.frames_skipped += 1  # coalesced into the next delta
+                reached_all = False
                 continue
             if client.role in by_view:
                 by_view[client.role].append(client)
@@ -84,6 +89,17 @@ class Broadcast:
                 self.views[role].advance(shared)
                 self.views[role].send(members)
         self._send_forces(clients, shared.tick)
+        changed = self.quantiser.changed_since(shared.serial - 1)
+        still = shared.serial == self._previous_serial or (changed is not None and not changed.size)
+        self._previous_serial = shared.serial
+        self.quiet_sends = self.quiet_sends + 1 if still and reached_all and not self.forces else 0
+
+    @property
+    def quiet(self) -> bool:
+        """Whether every client holds the state as it is: two sends in a row changed nothing
+        and reached everyone (a watcher's view takes the last small differences of a node once
+        it has stopped, rooms.watch, so one quiet send is not enough)."""
+        return self.quiet_sends >= 2
 
     def _send_forces(self, clients: list[Client], tick: int) -> None:
         if not self.forces:

@@ -54,6 +54,8 @@ class RoomConfig:
         resume_grace_s (a dropped client may rejoin as itself this long), rate_limit_per_s and
         rate_burst (token bucket of requests), rate_strikes (requests refused for rate in a row
         before close 4000), bad_frame_strikes (undecodable frames before close 4000).
+    Idle: idle_poll_s (an idle room, rooms.room.Room.idle, wakes on its next input, and at
+        least this often for its wall-time deadlines: a dropped user's grace, the stats).
     """
 
     physics_hz: float = 1000.0
@@ -98,6 +100,7 @@ class RoomConfig:
     rate_burst: float = 400.0
     rate_strikes: int = 200
     bad_frame_strikes: int = 20
+    idle_poll_s: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("physics_hz", "cycle_hz", "send_hz", "stats_hz"):

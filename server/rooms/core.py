@@ -62,6 +62,7 @@ class RoomCore:
             self.sim.set_body_force(source.body_force)
         self.tick_s = 1.0 / self.config.physics_hz
         self.tick = 0
+        self.active_nodes = 0  # simulated after the last physics
         self.frozen = False
         self.users: dict[int, User] = {}
         self.next_user = 1
@@ -163,21 +164,30 @@ class RoomCore:
 
     # --- physics --------------------------------------------------------------------------------
 
-    def step_physics(self, ticks: int) -> tissue.simulation.StepReport:
-        """Advance the tissue ``ticks`` ticks; :meth:`commit_ticks` then moves the clock. Apart
-        so that a worker thread may run this while the shell reads the tick; nothing else of the
-        core is touched here."""
+    @property
+    def at_rest(self) -> bool:
+        """No grab in force and nothing simulated after the last physics: a tick then changes
+        nothing of the tissue, so it is not stepped (an idle room costs nothing, issue 18)."""
+        return self.active_nodes == 0 and all(u.grab is None for u in self.users.values())
+
+    def step_physics(self, ticks: int, *, at_rest: bool) -> tissue.simulation.StepReport:
+        """Advance the tissue ``ticks`` ticks (``at_rest``: :attr:`at_rest` when the cycle was
+        planned); :meth:`commit_ticks` then moves the clock. Apart so that a worker thread may
+        run this while the shell reads the core; only the simulation is touched here."""
+        if at_rest:
+            return tissue.simulation.StepReport()
         return _advance_ticks(self.sim, ticks, self.tick_s)
 
-    def commit_ticks(self, ticks: int) -> None:
+    def commit_ticks(self, ticks: int, report: tissue.simulation.StepReport) -> None:
         self.tick += ticks
+        self.active_nodes = report.active_nodes
 
     def advance(self, ticks: int) -> tissue.simulation.StepReport:
         """Whole ticks of physics (none while frozen)."""
         if self.frozen:
             return tissue.simulation.StepReport()
-        report = self.step_physics(ticks)
-        self.commit_ticks(ticks)
+        report = self.step_physics(ticks, at_rest=self.at_rest)
+        self.commit_ticks(ticks, report)
         return report
 
     @property
@@ -202,7 +212,8 @@ class RoomCore:
         """A digest of everything that decides the room's future (module docstring)."""
         digest = hashlib.blake2b(digest_size=16)
         digest.update(_simulation_hash(self.sim).encode())
-        digest.update(repr((self.tick, self.frozen, self.next_user, self.depth_policy)).encode())
+        digest.update(repr((self.tick, self.frozen, self.next_user, self.active_nodes)).encode())
+        digest.update(self.depth_policy.encode())
         digest.update(repr((self.depth, wire.object_to_dict(self.settings(), "settings"))).encode())
         for user in self.users.values():
             grab = user.grab

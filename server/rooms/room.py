@@ -52,6 +52,10 @@ RESUME_TOKEN_BYTES = 24
 Clock = Callable[[], float]
 
 
+def _nothing() -> None:
+    pass
+
+
 @dataclass
 class Member:
     """A user's connection to the room; ``client`` is None while dropped (resumable)."""
@@ -69,7 +73,7 @@ class Member:
 class Physics:
     """What one cycle's physics produced (:meth:`Room.physics`)."""
 
-    report: StepReport | None
+    report: StepReport
     shared: Shared | None
     forces: dict[int, np.ndarray]
     compute_s: float
@@ -108,6 +112,8 @@ class Room:
         self.client_figures = ClientFigures(now)
         self._departed_bytes = 0
         self.closed = False
+        #: Called when a join, a request or a leave comes (the runner wakes an idle room).
+        self.on_input: Callable[[], None] = _nothing
 
     @property
     def sim(self) -> Simulation:
@@ -139,6 +145,7 @@ class Room:
         for member in self.users.values():
             if member.client is not None:
                 member.client.close(close, reason)
+        self.on_input()
 
     def join(self, join: wire.Join) -> Client:
         """on_join: a checked join message; the new client, with its welcome and snapshot queued.
@@ -173,6 +180,7 @@ class Room:
                         self.broadcast.threshold, clock=self.clock)  # fmt: skip
         member.client = client
         self._welcome(client, join, member)
+        self.on_input()
         return client
 
     def _welcome(self, client: Client, join: wire.Join, member: Member) -> None:
@@ -215,6 +223,7 @@ class Room:
 
         Applied at the next cycle boundary (the engine may be running)."""
         self.inbox.append((client.user, client, ("leave", reason)))
+        self.on_input()
 
     # --- requests -------------------------------------------------------------------------------
 
@@ -246,6 +255,7 @@ class Room:
             self._error(client, seq, "forbidden", f"a {client.role} may not send {kind}")
         else:
             self.inbox.append((client.user, client, message))
+            self.on_input()
 
     def _error(self, client: Client, seq: int | None, code: str, message: str) -> None:
         self.stats.errors[code] += 1
@@ -273,6 +283,13 @@ class Room:
         self._apply(
             Left(self.core.tick, member.user, "left" if reason == "left" else "disconnected")
         )
+
+    def tend(self, now: float) -> None:
+        """An idle room's wall-time deadlines at ``now`` (:attr:`idle`), without a cycle: the
+        dropped users' grace, and the watchers' stats."""
+        self._expire(now)
+        if self.schedule.stats_due(now):
+            self._send_stats(now)
 
     def _expire(self, now: float) -> None:
         for user_id in self.core.expired_leases():
@@ -329,9 +346,8 @@ class Room:
         ]
 
     def _share(self) -> Shared:
-        return self.broadcast.share(
-            self.core.tick, self.sim.state.time, self.sim.state.node_position
-        )
+        core = self.core
+        return self.broadcast.share(core.tick, core.time_s, self.sim.state.node_position)
 
     # --- the cycle ------------------------------------------------------------------------------
 
@@ -344,6 +360,7 @@ class Room:
             # Frozen, or no cycle quantised for this send: the engine is idle here.
             self.broadcast.latest = self._share()
         self._contacts = self.core.contacts()
+        self._at_rest = self.core.at_rest
         return plan
 
     def physics(self, plan: Plan) -> Physics:
@@ -351,17 +368,18 @@ class Room:
         needs, the forces and, when ``plan.share``, the state quantised for the send."""
         start = self.clock()
         if not plan.ticks:
-            return Physics(None, None, {}, 0.0)
+            return Physics(StepReport(), None, {}, 0.0)
         try:
-            report = self.core.step_physics(plan.ticks)
+            report = self.core.step_physics(plan.ticks, at_rest=self._at_rest)
             forces = {user: self.sim.reaction_force(c) for user, c in self._contacts}
             shared = None
             if plan.share:
-                time_s, position = self.sim.state.time, self.sim.state.node_position
-                shared = self.broadcast.share(self.core.tick + plan.ticks, time_s, position)
+                tick = self.core.tick + plan.ticks
+                position = self.sim.state.node_position
+                shared = self.broadcast.share(tick, tick * self.core.tick_s, position)
         except Exception:  # a failing engine must not take the loop with it
             log.exception("room %s: physics failed", self.id)
-            return Physics(None, None, {}, self.clock() - start, failed=True)
+            return Physics(StepReport(), None, {}, self.clock() - start, failed=True)
         return Physics(report, shared, forces, self.clock() - start)
 
     def send_due(self, plan: Plan, now: float) -> None:
@@ -377,7 +395,7 @@ class Room:
         if physics.failed:
             self.stats.engine_failures += 1
         elif plan.ticks:
-            self.core.commit_ticks(plan.ticks)
+            self.core.commit_ticks(plan.ticks, physics.report)
             if physics.shared is not None:
                 self.broadcast.latest = physics.shared
             self.broadcast.forces = {
@@ -391,6 +409,14 @@ class Room:
         delay, dropped = self.schedule.finish(plan, self.clock())
         self.stats.dropped_debt += dropped
         return delay
+
+    @property
+    def idle(self) -> bool:
+        """Nothing to step, send or apply: the tissue at rest (or the room frozen), no request
+        waiting, and every client holding the state as it is. The runner then waits for the next
+        input (:attr:`on_input`) or ``idle_poll_s``, for the deadlines on wall time."""
+        core = self.core
+        return (core.at_rest or core.frozen) and not self.inbox and self.broadcast.quiet
 
     def run_cycle(self) -> float:
         """One whole cycle in line (tests, tools): plan, physics, sends; the wait after it."""

@@ -53,6 +53,12 @@ class Schedule:
             now + self.stats_s,
         )
 
+    def restart(self, now: float) -> None:
+        """The loop waited for input (an idle room): its deadlines start again from ``now``,
+        owing nothing (the room's clock paused meanwhile)."""
+        self.next_cycle, self.next_send = now, now + self.send_s
+        self.next_stats = max(self.next_stats, now)
+
     def plan(self, now: float, frozen: bool) -> Plan:
         """The cycle that starts at ``now``."""
         sending = now >= self.next_send
@@ -65,10 +71,14 @@ class Schedule:
                 # Leave exactly share_ticks for the send's own cycle, or be it.
                 span = to_send - self.share_ticks if to_send > self.share_ticks else to_send
             share = not sending and self.next_cycle + (span + 0.5) * self.tick_s >= self.next_send
-        stats = now >= self.next_stats
-        if stats:
-            self.next_stats = max(self.next_stats + self.stats_s, now)
-        return Plan(span, 0 if frozen else span, share, sending, stats)
+        return Plan(span, 0 if frozen else span, share, sending, self.stats_due(now))
+
+    def stats_due(self, now: float) -> bool:
+        """Whether the stats are due at ``now`` (then the next are due a period later)."""
+        if now < self.next_stats:
+            return False
+        self.next_stats = max(self.next_stats + self.stats_s, now)
+        return True
 
     def sent(self, now: float) -> None:
         """A send went out at ``now``: the next is due a period after the last due time, but

@@ -13,6 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 from rooms import Room
 from rooms.room import Physics
+from tissue.simulation import StepReport
 
 log = logging.getLogger("softroom.rooms")
 
@@ -44,13 +45,15 @@ class RoomLoops:
 
 async def _run(room: Room, executor: ThreadPoolExecutor) -> None:
     loop = asyncio.get_running_loop()
+    woken = asyncio.Event()
+    room.on_input = woken.set
     while not room.closed:
         plan = None
         try:
             plan = room.plan_cycle(room.clock())
             running = loop.run_in_executor(executor, room.physics, plan) if plan.ticks else None
             room.send_due(plan, room.clock())
-            physics = await running if running is not None else Physics(None, None, {}, 0.0)
+            physics = await running if running is not None else Physics(StepReport(), None, {}, 0.0)
             delay = room.finish_cycle(plan, physics, room.clock())
         except asyncio.CancelledError:
             raise
@@ -58,4 +61,17 @@ async def _run(room: Room, executor: ThreadPoolExecutor) -> None:
             room.stats.engine_failures += 1
             log.exception("room %s: cycle failed", room.id)
             delay = room.schedule.finish(plan, room.clock())[0] if plan is not None else 0.0
-        await asyncio.sleep(delay)
+        if room.idle:  # it costs nothing until something comes (issue 18)
+            await _wait_for_input(room, woken)
+        else:
+            await asyncio.sleep(delay)
+
+
+async def _wait_for_input(room: Room, woken: asyncio.Event) -> None:
+    woken.clear()
+    while not woken.is_set() and not room.closed:
+        try:
+            await asyncio.wait_for(woken.wait(), timeout=room.config.idle_poll_s)
+        except TimeoutError:
+            room.tend(room.clock())
+    room.schedule.restart(room.clock())

@@ -178,3 +178,41 @@ def test_a_reset_sends_everyone_a_snapshot_at_rest():
     assert snapshot.displacement and np.abs(snapshot.node_position).max() <= quantum  # at rest
     assert messages(items, "grab_ended")[0].reason == "reset"
     assert np.array_equal(room.sim.state.node_position, room.source.model.node_rest_position)
+
+
+def test_a_room_at_rest_goes_idle_steps_nothing_and_wakes_on_input():
+    clock = FakeClock()
+    room = make_room(clock)
+    woken = []
+    room.on_input = lambda: woken.append(clock.now)
+    ana = join(room, "ana")
+    run(room, clock, 0.2, each_cycle=lambda _: drain(ana))
+    assert room.idle and room.core.at_rest
+    steps = room.sim.total_steps
+    run(room, clock, 0.2, each_cycle=lambda _: drain(ana))
+    assert room.sim.total_steps == steps  # a tick at rest changes nothing: not stepped
+    woken.clear()
+    request(room, ana, "grab", node=top_node())
+    assert woken and not room.idle
+    run(room, clock, 0.1, each_cycle=lambda _: drain(ana))
+    request(room, ana, "drag", target_m=[0.02, 0.025, 0.02])
+    run(room, clock, 0.3, each_cycle=lambda _: drain(ana))
+    assert not room.idle and room.sim.total_steps > steps
+    request(room, ana, "release")
+    for _ in range(100):  # the released tissue settles, its last state goes out, then it idles
+        run(room, clock, 0.1, each_cycle=lambda _: drain(ana))
+        if room.idle:
+            break
+    assert room.idle and room.sim.active_node_count == 0
+
+
+def test_an_idle_room_still_lets_a_dropped_user_go_when_its_grace_ends():
+    clock = FakeClock()
+    room = make_room(clock, resume_grace_s=2.0)
+    ana, bo = join(room, "ana"), join(room, "bo")
+    room.leave(ana, "dropped")
+    run(room, clock, 0.3, each_cycle=lambda _: drain(bo))
+    assert room.idle and ana.user in room.users
+    clock.now += 5.0
+    room.tend(clock.now)  # what the runner calls while the room idles
+    assert ana.user not in room.users and messages(drain(bo), "user_left")[0].reason == "timeout"

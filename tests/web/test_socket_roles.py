@@ -141,14 +141,14 @@ async def test_observers_get_what_they_can_see_and_the_room_exactly_once_it_rest
     await trainee.wait_frames(10)
     await trainee.request("release")
 
-    async def rests():
-        while server_room.stats.active_nodes:
+    async def rests():  # and every client holds it: the room then idles (rooms.room.Room.idle)
+        while not server_room.idle:
             await asyncio.sleep(0.02)
 
     await asyncio.wait_for(rests(), timeout=30)
+    last = server_room.broadcast.last_sent.tick
     for user in (trainee, observer):
-        await user.wait_frames(3)
-    await _same_tick(trainee, observer)
+        await user.wait(lambda u=user: u.frames[-1].tick == last)
     assert np.array_equal(observer.position, trainee.position)
     sent = [
         sum(len(f.node_index) for f in u.frames if f.kind == "delta") for u in (trainee, observer)
@@ -156,8 +156,3 @@ async def test_observers_get_what_they_can_see_and_the_room_exactly_once_it_rest
     assert sent[1] < sent[0] / 2  # 16,900 against 5,322 here; with exact observers, equal
     for user in (trainee, observer):
         await user.close()
-
-
-async def _same_tick(*users):
-    while len({u.frames[-1].tick for u in users}) > 1:
-        await asyncio.sleep(0.005)

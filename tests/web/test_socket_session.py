@@ -12,6 +12,9 @@ async def test_join_gets_welcome_then_snapshot_then_deltas(server):
     assert user.welcome.room == room["room"] and user.welcome.role == "trainee"
     assert user.welcome.settings.physics_hz == 1000 and user.welcome.settings.send_hz == 30
     assert len(user.rest) == 600
+    await user.wait_frames(1)
+    await user.request("grab", node=top_node())  # a room at rest sends nothing (SPEC §1.6)
+    await user.request("drag", target_m=(user.rest[top_node()] + [0, 0.002, 0]).tolist())
     await user.wait_frames(3)
     assert user.frames[0].kind == "snapshot"
     assert all(f.kind == "delta" for f in user.frames[1:])
