@@ -180,6 +180,7 @@ class Room:
                         self.broadcast.threshold, clock=self.clock)  # fmt: skip
         member.client = client
         self._welcome(client, join, member)
+        self.broadcast.quiet_sends = 0  # a newcomer gets a few deltas after its snapshot
         self.on_input()
         return client
 
