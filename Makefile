@@ -9,10 +9,10 @@ CLIENT_DEPS := client/node_modules/.installed-stamp
 
 .PHONY: run test lint test-py test-js test-e2e client bench clean
 
-$(INSTALLED): pyproject.toml
+$(INSTALLED): pyproject.toml tools/pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	$(BIN)/python -m pip install -q -e '.[test]' -e tools
 	touch $@
 
 $(CLIENT_DEPS): client/package-lock.json

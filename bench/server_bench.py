@@ -205,7 +205,7 @@ def run_server_benchmark(
     port = _free_port()
     env = {**os.environ, "SOFTROOM_RATE_LIMIT_PER_S": "1000"}
     server = subprocess.Popen(
-        [sys.executable, "-m", "web.cli", "serve", "--no-demo", "--port", str(port)],
+        [sys.executable, "-m", "cli", "serve", "--no-demo", "--port", str(port)],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     base = f"http://127.0.0.1:{port}"

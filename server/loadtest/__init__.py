@@ -40,9 +40,32 @@ joined from the JSON the server answered when they were created (``--rooms-json`
 Targets: only the URL given, and only loopback unless explicitly allowed (:mod:`loadtest.target`).
 """
 
-from .run import LoadConfig, LoadTestError, run_load
-from .script import Script
-from .target import RemoteTargetError, Target, is_loopback
+from importlib import import_module
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .run import LoadConfig, LoadTestError, run_load
+    from .script import Script
+    from .target import RemoteTargetError, Target, is_loopback
+
+#: Loaded on first use (PEP 562), so that ``softroom --help`` does not load httpx and websockets
+#: to register ``softroom loadtest`` (:mod:`loadtest.command`).
+_EXPORTS = {
+    "LoadConfig": ".run",
+    "LoadTestError": ".run",
+    "run_load": ".run",
+    "Script": ".script",
+    "RemoteTargetError": ".target",
+    "Target": ".target",
+    "is_loopback": ".target",
+}
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'loadtest' has no attribute {name!r}")
+    return getattr(import_module(_EXPORTS[name], __name__), name)
+
 
 __all__ = [
     "LoadConfig",

@@ -82,7 +82,7 @@ class ServerProcess:
         env = {**os.environ, "SOFTROOM_MAX_ROOMS": str(max_rooms), "SOFTROOM_LOG_LEVEL": "warning",
                "SOFTROOM_HOST": "127.0.0.1"}  # fmt: skip
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "web.cli", "serve", "--no-demo", "--host", "127.0.0.1",
+            [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",
              "--port", str(self.port)],
             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         )  # fmt: skip

@@ -1,22 +1,25 @@
-"""``softroom loadtest`` and ``softroom bench capacity``: arguments to a run, a run to a report.
+"""``softroom loadtest`` and ``softroom bench capacity``: their parsers, a run, a report.
 
-The parsers live in :mod:`web.cli`; these functions take its namespace.
+:func:`register` is this tool's entry in the ``softroom`` command line (see :mod:`cli`).
 """
 
 from __future__ import annotations
 
+import argparse
 import asyncio
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .run import DEFAULT_ROOM, LoadConfig, LoadTestError, run_load
-from .script import Script
-from .target import Target
+if TYPE_CHECKING:
+    from cli import Commands
 
 
 def room_body(args) -> dict:
     """The ``POST /api/rooms`` body the options ask for."""
+    from .run import DEFAULT_ROOM
+
     if args.phantom:
         body: dict = {"phantom": args.phantom}
     elif args.lattice:
@@ -50,6 +53,9 @@ def _existing(path: str | None) -> list[dict] | None:
 def loadtest_command(args) -> int:
     """``softroom loadtest``: run, print the table (and the JSON with --json), write --out."""
     from .report import summary_table, write_report
+    from .run import LoadConfig, LoadTestError, run_load
+    from .script import Script
+    from .target import Target
 
     target = Target.parse(args.url, allow_remote=args.allow_remote)
     script = Script(drag_hz=args.drag_hz, conflict=args.conflict)
@@ -84,3 +90,77 @@ def capacity_command(args) -> int:
                  compression=None if args.no_compression else "deflate",
                  ladders=args.ladder)  # fmt: skip
     return 0
+
+
+def _room_arguments(parser: argparse.ArgumentParser) -> None:
+    """The room a load test creates (POST /api/rooms): a lattice or a phantom, rates, depth."""
+    model = parser.add_mutually_exclusive_group()
+    model.add_argument("--lattice", help="NX,NY,NZ box lattice (default 30,15,30, the paper's)")
+    model.add_argument("--phantom", help="a built-in organ (softroom models)")
+    parser.add_argument("--depth", type=int, help="penetration depth n (default the server's)")
+    parser.add_argument("--physics-hz", type=float, help="physics rate (default the server's)")
+    parser.add_argument("--send-hz", type=float, help="send rate (default the server's)")
+
+
+def _add_capacity(benches: Commands) -> None:
+    capacity = benches.add_parser(
+        "capacity", help="start a server on loopback, step load up until p99 or physics breaks"
+    )
+    capacity.add_argument("--out", default="bench-out", help="directory for capacity.json/.png")
+    capacity.add_argument("--quick", action="store_true", help="small ladders (a smoke run)")
+    capacity.add_argument("--step-seconds", type=float, help="measured seconds per step (8)")
+    capacity.add_argument(
+        "--soak", type=float, default=0.0, metavar="SECONDS",
+        help="then run this long at the capacity found: RSS and fds",
+    )  # fmt: skip
+    capacity.add_argument("--soak-rooms", type=int, help="soak rooms (default: capacity found)")
+    capacity.add_argument("--soak-users", type=int, help="soak trainees per room")
+    capacity.add_argument(
+        "--soak-observers", type=int, default=0, help="soak observers per room (default 0)"
+    )
+    capacity.add_argument("--soak-only", action="store_true", help="skip the ladders, soak only")
+    capacity.add_argument("--no-compression", action="store_true", help="no permessage-deflate")
+    capacity.add_argument(
+        "--ladder", action="append", choices=("users_per_room", "class_demo", "rooms"),
+        help="run only this ladder (repeatable; default all)",
+    )  # fmt: skip
+    _room_arguments(capacity)
+    capacity.set_defaults(run=capacity_command)
+
+
+def _add_loadtest(commands: Commands) -> None:
+    load = commands.add_parser(
+        "loadtest", help="scripted users against a server: latency percentiles, bytes, errors"
+    )
+    load.add_argument("--url", required=True, help="ws://HOST:PORT[/ws] (loopback only)")
+    load.add_argument(
+        "--allow-remote", action="store_true",
+        help="allow a host that is not 127.0.0.1, ::1 or localhost",
+    )  # fmt: skip
+    load.add_argument("--rooms", type=int, default=1, help="rooms (created, then closed)")
+    load.add_argument("--users", type=int, default=5, help="trainees per room")
+    load.add_argument("--observers", type=int, default=0, help="observers per room")
+    load.add_argument(
+        "--observer-processes", type=int, default=1,
+        help="processes the observers run in (0: beside the trainees; default 1)",
+    )  # fmt: skip
+    load.add_argument("--duration", type=float, default=10.0, help="measured seconds")
+    load.add_argument("--warmup", type=float, default=2.0, help="unmeasured seconds first")
+    load.add_argument("--seed", type=int, default=0, help="seed of the users' scripts")
+    load.add_argument("--drag-hz", type=float, default=30.0, help="drags per second per user")
+    load.add_argument(
+        "--conflict", type=float, default=0.2,
+        help="share of grabs aimed at a node another user holds",
+    )  # fmt: skip
+    load.add_argument("--rooms-json", help="join existing rooms: POST /api/rooms answers (JSON)")
+    load.add_argument("--out", default="loadtest-out", help="directory for loadtest.json/.png")
+    load.add_argument("--json", action="store_true", help="also print the JSON report")
+    load.add_argument("--no-progress", action="store_true", help="no live progress line")
+    load.add_argument("--no-compression", action="store_true", help="no permessage-deflate")
+    _room_arguments(load)
+    load.set_defaults(run=loadtest_command)
+
+
+def register(commands: Commands) -> None:
+    _add_capacity(commands.group("bench", help="benchmarks that write JSON and PNG charts"))
+    _add_loadtest(commands)

@@ -3,7 +3,7 @@ import json
 import meshio
 
 from bench.organs_bench import _cube_mesh
-from web.cli import main
+from cli import main
 
 
 def test_recovery_counts_dents_with_and_without_face_springs(tmp_path, capsys):

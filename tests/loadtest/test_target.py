@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from cli import main
 from loadtest import RemoteTargetError, Target, is_loopback
-from web.cli import main
 
 
 @pytest.mark.parametrize("host", ["127.0.0.1", "127.9.8.7", "localhost", "LOCALHOST", "::1",

@@ -1,7 +1,7 @@
 import meshio
 from organ_meshes import cube_tetra
 
-from web.cli import main
+from cli import main
 
 
 def test_models_lists_every_phantom(capsys):

@@ -7,7 +7,7 @@ import shutil
 
 import pytest
 
-from web.cli import main
+from cli import main
 
 
 @pytest.mark.skipif(shutil.which("node") is None, reason="the JavaScript half needs node")

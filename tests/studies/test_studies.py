@@ -4,8 +4,8 @@ import json
 
 import pytest
 
+from cli import main
 from studies import run_study, study_names
-from web.cli import main
 
 
 def test_every_issue_study_is_registered():

@@ -1,0 +1,96 @@
+"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server``: the benches."""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from cli import Commands
+
+BENCH_HELP = "benchmarks that write JSON and PNG charts"
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    return run_demo(seconds=args.seconds)
+
+
+def _engine(args: argparse.Namespace) -> int:
+    from .engine import run_engine_benchmark
+
+    run_engine_benchmark(args.out, quick=args.quick)
+    return 0
+
+
+def _protocol(args: argparse.Namespace) -> int:
+    from .protocol import run_protocol_benchmark
+
+    run_protocol_benchmark(args.out, quick=args.quick)
+    return 0
+
+
+def _recovery(args: argparse.Namespace) -> int:
+    from .recovery import run_recovery_benchmark
+
+    meshes = [(path, args.units) for path in args.mesh]
+    run_recovery_benchmark(
+        args.out, meshes, phantoms=tuple(args.phantom or ("liver", "stomach")),
+        pulls=args.pulls, distance=args.distance, settle_s=args.settle,
+    )  # fmt: skip
+    print(f"softroom bench recovery: wrote {args.out}/recovery.json")
+    return 0
+
+
+def _server(args: argparse.Namespace) -> int:
+    from .server_bench import run_server_benchmark
+
+    users = tuple(int(u) for u in args.users.split(",")) if args.users else None
+    run_server_benchmark(args.out, quick=args.quick, users=users, seconds=args.seconds)
+    return 0
+
+
+def _add_recovery(benches: Commands) -> None:
+    recovery = benches.add_parser(
+        "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
+    )
+    recovery.add_argument("--out", default="bench-out", help="directory for recovery.json")
+    recovery.add_argument(
+        "--mesh", action="append", default=[], help="a mesh file to pull too (repeatable)"
+    )
+    recovery.add_argument("--units", choices=("m", "cm", "mm"), help="the mesh files' unit")
+    recovery.add_argument(
+        "--phantom", action="append", choices=("liver", "stomach"),
+        help="phantoms to pull (repeatable; default liver and stomach)",
+    )  # fmt: skip
+    recovery.add_argument("--pulls", type=int, default=20, help="pulls per organ (20)")
+    recovery.add_argument("--distance", type=float, default=0.02, help="pull length, m (0.02)")
+    recovery.add_argument("--settle", type=float, default=60.0, help="settling limit, s (60)")
+    recovery.set_defaults(run=_recovery)
+
+
+def register(commands: Commands) -> None:
+    demo = commands.add_parser("demo", help="pull the paper's box in the terminal (engine demo)")
+    demo.add_argument("--seconds", type=float, default=2.0, help="simulated time, s")
+    demo.set_defaults(run=_demo)
+
+    benches = commands.group("bench", help=BENCH_HELP)
+    engine = benches.add_parser("engine", help="engine timings: the paper's Fig. 6 and more")
+    engine.add_argument("--out", default="bench-out", help="directory for engine.json/.png")
+    engine.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run)")
+    engine.set_defaults(run=_engine)
+
+    protocol = benches.add_parser("protocol", help="wire format sizes and codec timings")
+    protocol.add_argument("--out", default="bench-out", help="directory for protocol.json")
+    protocol.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run)")
+    protocol.set_defaults(run=_protocol)
+
+    _add_recovery(benches)
+
+    server = benches.add_parser("server", help="room server: drag latency, bytes, physics rate")
+    server.add_argument("--out", default="bench-out", help="directory for server.json")
+    server.add_argument("--quick", action="store_true", help="short runs (a smoke run)")
+    server.add_argument("--users", help="comma-separated user counts (default 1,10,50)")
+    server.add_argument("--seconds", type=float, help="measured seconds per user count")
+    server.set_defaults(run=_server)

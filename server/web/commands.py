@@ -1,0 +1,24 @@
+"""``softroom serve``: the web package's subcommand (registered through cli's entry points)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from cli import Commands
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from .app import serve
+    from .settings import Settings
+
+    return serve(Settings.from_env(host=args.host, port=args.port), demo=not args.no_demo)
+
+
+def register(commands: Commands) -> None:
+    serve = commands.add_parser("serve", help="run the room server (with a demo room)")
+    serve.add_argument("--host", help="address to listen on (default 127.0.0.1)")
+    serve.add_argument("--port", type=int, help="port (default 8000)")
+    serve.add_argument("--no-demo", action="store_true", help="start without the demo room")
+    serve.set_defaults(run=_serve)

@@ -1,0 +1,54 @@
+"""cli: the parser built from the tools' entry points; a server-only install; one-line errors."""
+
+import subprocess
+import sys
+
+import pytest
+
+from cli import build_parser, discover, main
+from organs.commands import register as register_mesh
+from web.commands import register as register_serve
+
+SERVER_ONLY = {"mesh": register_mesh, "serve": register_serve}
+
+
+def test_the_dev_install_registers_every_tool():
+    assert set(discover()) == {"bench", "loadtest", "mesh", "serve", "study"}
+    help_text = build_parser().format_help()
+    for command in ("serve", "bench", "loadtest", "study", "mesh", "models", "demo"):
+        assert command in help_text
+    assert "not installed" not in help_text
+
+
+def test_a_server_only_install_lacks_the_tools_and_says_how_to_add_them(capsys):
+    help_text = build_parser(SERVER_ONLY).format_help()
+    assert "{models,mesh,serve}" in help_text
+    assert "not installed: bench, loadtest, study; pip install -e tools" in help_text
+    assert main(["bench", "engine"], tools=SERVER_ONLY) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("softroom bench: not installed;") and len(err.splitlines()) == 1
+
+
+def test_bench_capacity_from_loadtest_joins_the_bench_group():
+    parser = build_parser()
+    args = parser.parse_args(["bench", "capacity", "--quick", "--out", "x"])
+    assert args.quick and args.out == "x" and args.run.__module__ == "loadtest.command"
+    assert parser.parse_args(["bench", "engine"]).run.__module__ == "bench.commands"
+
+
+def test_an_unknown_command_is_a_usage_error_not_a_traceback(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["nope"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'nope'" in err and "Traceback" not in err
+
+
+def test_python_dash_m_cli_is_the_softroom_script():
+    result = subprocess.run(
+        [sys.executable, "-m", "cli", "serve", "--port", "not-a-port"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert result.returncode == 2
+    assert "invalid int value: 'not-a-port'" in result.stderr
+    assert "Traceback" not in result.stderr
