@@ -6,14 +6,36 @@ INSTALLED := $(VENV)/.installed-stamp
 JS_TESTS := $(wildcard protocol/js/tests/*.test.mjs) $(wildcard client/tests/*.test.mjs)
 E2E_TESTS := $(wildcard tests/e2e/*.test.mjs)
 CLIENT_DEPS := client/node_modules/.installed-stamp
+# Every transitive dependency pinned with its hashes (docs/decisions/packaging.md).
+DEV_LOCK := requirements/dev.lock
+SERVER_LOCK := requirements/server.lock
+LOCK_FLAGS := --quiet --universal --python-version 3.11 --generate-hashes \
+	--custom-compile-command "make lock"
+# The tool that writes the locks; `make lock LOCK_ARGS=--upgrade` takes the newest allowed pins.
+UV := uv==0.13.8
+LOCK_ARGS ?=
 
-.PHONY: run test lint test-py test-js test-e2e client bench clean
+.PHONY: run test lint format test-py test-js test-e2e client bench lock clean
 
-$(INSTALLED): pyproject.toml tools/pyproject.toml
+# The server, the tools and the test tools from the lock; the project itself without resolving
+# anything (its build backend, setuptools, is in the lock too). pip check: a lock that lacks a
+# pin a pyproject asks for (run make lock).
+$(INSTALLED): $(DEV_LOCK) pyproject.toml tools/pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test]' -e tools
+	$(BIN)/python -m pip install -q --require-hashes -r $(DEV_LOCK)
+	$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e . -e tools
+	$(BIN)/python -m pip check
 	touch $@
+
+# Regenerates both locks from the pyprojects; the pins already locked are kept unless a
+# pyproject moves them. Needs only a venv with uv, not an install (the old lock may not fit).
+lock:
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q $(UV)
+	$(BIN)/uv pip compile $(LOCK_FLAGS) $(LOCK_ARGS) pyproject.toml requirements/build.in \
+		-o $(SERVER_LOCK)
+	$(BIN)/uv pip compile $(LOCK_FLAGS) $(LOCK_ARGS) --extra test pyproject.toml \
+		tools/pyproject.toml requirements/build.in -o $(DEV_LOCK)
 
 $(CLIENT_DEPS): client/package-lock.json
 	cd client && npm ci --no-audit --no-fund
@@ -28,9 +50,17 @@ run: $(INSTALLED) client
 
 test: lint test-py test-js test-e2e
 
-lint: $(INSTALLED)
+# Python style, the import boundaries (pyproject.toml [tool.importlinter]), and the JS linter and
+# formatter (biome.json: client/ and protocol/js/; installed in client/node_modules).
+lint: $(INSTALLED) $(CLIENT_DEPS)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports --no-cache
+	client/node_modules/.bin/biome ci .
+
+format: $(INSTALLED) $(CLIENT_DEPS)
+	$(BIN)/ruff format .
+	client/node_modules/.bin/biome format --write .
 
 test-py: $(INSTALLED)
 	$(BIN)/pytest
