@@ -17,9 +17,20 @@ test('barycentric coordinates are clamped and sum to one', () => {
 test('commands encode with the codec', () => {
   const grab = encodeControl({ ...grabCommand(12, [0.1, 0.2, 0.7000001]), seq: 1 });
   assert.match(grab, /^\{"type":"grab","seq":1,"triangle":12,"barycentric":\[/);
-  assert.equal(encodeControl({ ...dragCommand([0.1, 99, -99]), seq: 2 }), '{"type":"drag","seq":2,"target_m":[0.1,10,-10]}');
+  assert.equal(
+    encodeControl({ ...dragCommand([0.1, 99, -99]), seq: 2 }),
+    '{"type":"drag","seq":2,"target_m":[0.1,10,-10]}',
+  );
   assert.equal(encodeControl({ ...releaseCommand(), seq: 3 }), '{"type":"release","seq":3}');
-  const material = materialCommand({ kx: '10', ky: '1', kz: '10', retardation: '0', ratio: '0', relaxation: '0.1', stiffening: '0' });
+  const material = materialCommand({
+    kx: '10',
+    ky: '1',
+    kz: '10',
+    retardation: '0',
+    ratio: '0',
+    relaxation: '0.1',
+    stiffening: '0',
+  });
   assert.match(encodeControl({ ...material, seq: 4 }), /"stiffness_n_per_m":\[10,1,10\]/);
 });
 
@@ -56,7 +67,8 @@ test('a mesh upload posts the file, its units and its attachment as a form', asy
 
 test('a refused upload raises the loader’s message', async () => {
   const fetchImpl = async () => ({
-    ok: false, status: 422,
+    ok: false,
+    status: 422,
     json: async () => ({ detail: { code: 'bad_value', message: 'MeshFileError: x.vtk: corrupt' } }),
   });
   await assert.rejects(uploadRoom(new File(['x'], 'x.vtk'), {}, fetchImpl), /x\.vtk: corrupt/);

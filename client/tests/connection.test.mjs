@@ -1,7 +1,13 @@
 // Connection: join first, pings, acks, reconnect and resume, final closes (SPEC §1.5, §9.2).
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
-import { PROTOCOL_VERSION, decodeControl, encodeControl, encodeSnapshot, encodeWelcome } from '../../protocol/js/wire/index.js';
+import {
+  PROTOCOL_VERSION,
+  decodeControl,
+  encodeControl,
+  encodeSnapshot,
+  encodeWelcome,
+} from '../../protocol/js/wire/index.js';
 import { Connection, WATCHER_ACK_INTERVAL_MS } from '../src/net/connection.js';
 import { grid, welcomeMessage } from './fixtures.mjs';
 
@@ -22,7 +28,9 @@ class FakeSocket {
     queueMicrotask(() => this.onclose?.({ code, reason }));
   }
   serverSends(data) {
-    this.onmessage?.({ data: typeof data === 'string' ? data : data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength) });
+    this.onmessage?.({
+      data: typeof data === 'string' ? data : data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength),
+    });
   }
   serverCloses(code, reason = '') {
     this.onclose?.({ code, reason });
@@ -34,8 +42,16 @@ const { rest, triangle } = grid(3, 3);
 
 function open(options = {}) {
   FakeSocket.all = [];
-  const c = new Connection({ url: 'ws://x/ws', room: 'r1', role: 'trainee', credentials: 'tok', name: 'Bo',
-    WebSocketImpl: FakeSocket, pingIntervalMs: 10_000, ...options });
+  const c = new Connection({
+    url: 'ws://x/ws',
+    room: 'r1',
+    role: 'trainee',
+    credentials: 'tok',
+    name: 'Bo',
+    WebSocketImpl: FakeSocket,
+    pingIntervalMs: 10_000,
+    ...options,
+  });
   return c.open();
 }
 
@@ -47,7 +63,10 @@ test('joins first, then pings, and acks frames', async () => {
   await tick();
   const ws = FakeSocket.all[0];
   assert.equal(ws.sent[0].type, 'join');
-  assert.deepEqual({ room: ws.sent[0].room, credentials: ws.sent[0].credentials, client: ws.sent[0].client }, { room: 'r1', credentials: 'tok', client: 'Bo' });
+  assert.deepEqual(
+    { room: ws.sent[0].room, credentials: ws.sent[0].credentials, client: ws.sent[0].client },
+    { room: 'r1', credentials: 'tok', client: 'Bo' },
+  );
   assert.equal(c.state, 'joining');
   assert.equal(c.send({ type: 'release' }), null); // not live yet
   ws.serverSends(encodeWelcome(welcomeMessage(), rest, triangle));
@@ -89,7 +108,9 @@ test('reconnects by itself after a drop and joins again with its resume token', 
   const c = open();
   await tick();
   assert.equal(FakeSocket.all[0].sent[0].resume_token, undefined); // a first join has none
-  FakeSocket.all[0].serverSends(encodeWelcome(welcomeMessage({ resume_token: 'T0ken-of-the-1st-join' }), rest, triangle));
+  FakeSocket.all[0].serverSends(
+    encodeWelcome(welcomeMessage({ resume_token: 'T0ken-of-the-1st-join' }), rest, triangle),
+  );
   FakeSocket.all[0].serverCloses(1006);
   assert.equal(c.state, 'reconnecting');
   await new Promise((r) => setTimeout(r, 300));

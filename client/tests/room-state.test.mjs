@@ -33,11 +33,19 @@ test('grabs, locks and forces follow the events', () => {
   assert.equal(r.holderOf(42), null);
 });
 
-test('an observer takes every hand\'s force from one forces message', () => {
+test("an observer takes every hand's force from one forces message", () => {
   const r = room();
   r.handle({ type: 'grab_granted', user: 1, seq: 4, node: 42, tick: 10 });
   r.handle({ type: 'grab_granted', user: 3, seq: 5, node: 7, tick: 10 });
-  r.handle({ type: 'forces', tick: 11, forces: [{ user: 1, force_n: [0, -0.5, 0] }, { user: 3, force_n: [0.1, 0, 0] }, { user: 9, force_n: [1, 1, 1] }] });
+  r.handle({
+    type: 'forces',
+    tick: 11,
+    forces: [
+      { user: 1, force_n: [0, -0.5, 0] },
+      { user: 3, force_n: [0.1, 0, 0] },
+      { user: 9, force_n: [1, 1, 1] },
+    ],
+  });
   assert.deepEqual(r.users.get(1).force, [0, -0.5, 0]);
   assert.deepEqual(r.users.get(3).force, [0.1, 0, 0]);
   assert.equal(r.users.has(9), false); // a user not in the room is ignored, not added
@@ -73,8 +81,16 @@ test('others refused are logged, not mine', () => {
 test('users come and go; stats fill the table', () => {
   const r = room();
   r.handle({ type: 'user_joined', user: 5, name: 'Cy', role: 'observer' });
-  r.handle({ type: 'stats', tick: 1, time_s: 0.1, tick_ms: 0.2, physics_hz: 1000, active_nodes: 19, bytes_out_per_s: 100,
-    clients: [{ user: 5, latency_ms: 2.5, bytes_per_s: 50, frame_lag: 1 }] });
+  r.handle({
+    type: 'stats',
+    tick: 1,
+    time_s: 0.1,
+    tick_ms: 0.2,
+    physics_hz: 1000,
+    active_nodes: 19,
+    bytes_out_per_s: 100,
+    clients: [{ user: 5, latency_ms: 2.5, bytes_per_s: 50, frame_lag: 1 }],
+  });
   assert.equal(r.users.get(5).latency_ms, 2.5);
   assert.equal(r.stats.active_nodes, 19);
   r.handle({ type: 'grab_granted', user: 5, seq: 1, node: 9, tick: 2 });
@@ -85,7 +101,14 @@ test('users come and go; stats fill the table', () => {
 
 test('room_changed replaces the settings', () => {
   const r = room();
-  r.handle({ type: 'room_changed', user: 1, seq: 3, change: 'freeze', tick: 9, settings: { ...SETTINGS, frozen: true } });
+  r.handle({
+    type: 'room_changed',
+    user: 1,
+    seq: 3,
+    change: 'freeze',
+    tick: 9,
+    settings: { ...SETTINGS, frozen: true },
+  });
   assert.equal(r.settings.frozen, true);
 });
 
@@ -101,7 +124,11 @@ test('a late joiner takes the grabs in force from REST, unless an event told it 
   const r = room();
   r.handle({ type: 'user_joined', user: 5, name: 'Cy', role: 'trainee' });
   r.handle({ type: 'grab_ended', user: 5, reason: 'released', tick: 3 });
-  r.seedGrabs([{ user: 1, grab_node: 77 }, { user: 5, grab_node: 12 }, { user: 99, grab_node: 1 }]);
+  r.seedGrabs([
+    { user: 1, grab_node: 77 },
+    { user: 5, grab_node: 12 },
+    { user: 99, grab_node: 1 },
+  ]);
   assert.equal(r.users.get(1).grab, 77);
   assert.equal(r.holderOf(77), 1);
   assert.equal(r.users.get(5).grab, null); // the event is newer than any REST answer

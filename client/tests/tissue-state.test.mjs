@@ -20,7 +20,9 @@ test('the position array starts at rest and the normals face up', () => {
 
 test('a delta before any snapshot is ignored', () => {
   const { tissue } = state();
-  const delta = decodeBinary(encodeDelta(2, 1, 10, 0.01, [3], [0, 0.1, 0], { nodeTotal: tissue.nodeTotal, displacement: true }));
+  const delta = decodeBinary(
+    encodeDelta(2, 1, 10, 0.01, [3], [0, 0.1, 0], { nodeTotal: tissue.nodeTotal, displacement: true }),
+  );
   assert.equal(tissue.apply(delta), null);
   assert.equal(tissue.frameSeq, 0);
 });
@@ -31,9 +33,14 @@ test('a displacement delta writes the moved nodes in place, the same array, and 
   const zeros = new Float32Array(rest.length);
   tissue.apply(decodeBinary(encodeSnapshot(1, 5, 0.005, zeros, { displacement: true })));
   assert.deepEqual(tissue.takeMovedRange(), [0, tissue.nodeTotal - 1]);
-  const result = tissue.apply(decodeBinary(encodeDelta(2, 1, 10, 0.01, [7, 8], [0, 0.01, 0, 0.001, 0.02, 0], {
-    nodeTotal: tissue.nodeTotal, displacement: true,
-  })));
+  const result = tissue.apply(
+    decodeBinary(
+      encodeDelta(2, 1, 10, 0.01, [7, 8], [0, 0.01, 0, 0.001, 0.02, 0], {
+        nodeTotal: tissue.nodeTotal,
+        displacement: true,
+      }),
+    ),
+  );
   assert.equal(result.nodes, 2);
   assert.ok(result.normals >= 2);
   assert.equal(tissue.position, array); // no new buffer: the three.js attribute stays the same
@@ -62,8 +69,10 @@ test('local normals after a delta equal a whole-surface recomputation', () => {
   const zeros = new Float32Array(tissue.position.length);
   tissue.apply(decodeBinary(encodeSnapshot(1, 0, 0, zeros, { displacement: true })));
   const nodes = [10, 11, 19, 27];
-  const values = nodes.flatMap((n, j) => [0.002 * j, 0.01 + 0.003 * j, -0.001]);
-  tissue.apply(decodeBinary(encodeDelta(2, 1, 1, 0.001, nodes, values, { nodeTotal: tissue.nodeTotal, displacement: true })));
+  const values = nodes.flatMap((_n, j) => [0.002 * j, 0.01 + 0.003 * j, -0.001]);
+  tissue.apply(
+    decodeBinary(encodeDelta(2, 1, 1, 0.001, nodes, values, { nodeTotal: tissue.nodeTotal, displacement: true })),
+  );
   const expected = new Float32Array(tissue.position.length);
   computeNormals(triangle, tissue.position, expected);
   for (let i = 0; i < expected.length; i++) assert.ok(Math.abs(expected[i] - tissue.normal[i]) < 1e-5, `normal ${i}`);
@@ -75,7 +84,9 @@ test('an empty delta (heartbeat) advances the clock and marks nothing', () => {
   tissue.apply(decodeBinary(encodeSnapshot(1, 0, 0, new Float32Array(tissue.position.length), { displacement: true })));
   tissue.takeMovedRange();
   const version = tissue.version;
-  const result = tissue.apply(decodeBinary(encodeDelta(2, 1, 40, 0.04, [], [], { nodeTotal: tissue.nodeTotal, displacement: true })));
+  const result = tissue.apply(
+    decodeBinary(encodeDelta(2, 1, 40, 0.04, [], [], { nodeTotal: tissue.nodeTotal, displacement: true })),
+  );
   assert.deepEqual(result, { nodes: 0, normals: 0 });
   assert.equal(tissue.tick, 40);
   assert.equal(tissue.takeMovedRange(), null);
@@ -86,7 +97,9 @@ test('resetSequence waits for the next connection’s snapshot', () => {
   const { tissue } = state();
   tissue.apply(decodeBinary(encodeSnapshot(5, 0, 0, new Float32Array(tissue.position.length), { displacement: true })));
   tissue.resetSequence();
-  const delta = decodeBinary(encodeDelta(2, 1, 1, 0, [0], [0, 1e-3, 0], { nodeTotal: tissue.nodeTotal, displacement: true }));
+  const delta = decodeBinary(
+    encodeDelta(2, 1, 1, 0, [0], [0, 1e-3, 0], { nodeTotal: tissue.nodeTotal, displacement: true }),
+  );
   assert.equal(tissue.apply(delta), null);
 });
 

@@ -33,7 +33,7 @@ function time(fn) {
   return median(samples);
 }
 
-function measure(frame, k, encode, decode) {
+function measure(_frame, k, encode, decode) {
   const encoded = encode();
   return {
     bytes: encoded.length,
@@ -48,20 +48,31 @@ function forms(frame) {
   const position = Float32Array.from(frame.nodePosition);
   const box = boxAround(position, 0.01);
   const isSnapshot = frame.kind === 'snapshot';
-  const encodeFrame = (options) => () => (isSnapshot
-    ? encodeSnapshot(frame.frameSeq, frame.tick, frame.timeS, position, options)
-    : encodeDelta(frame.frameSeq, frame.baseSeq, frame.tick, frame.timeS, frame.nodeIndex, position,
-      { ...options, nodeTotal: frame.nodeTotal }));
+  const encodeFrame = (options) => () =>
+    isSnapshot
+      ? encodeSnapshot(frame.frameSeq, frame.tick, frame.timeS, position, options)
+      : encodeDelta(frame.frameSeq, frame.baseSeq, frame.tick, frame.timeS, frame.nodeIndex, position, {
+          ...options,
+          nodeTotal: frame.nodeTotal,
+        });
   const encoder = new TextEncoder();
   const decoder = new TextDecoder();
   return {
     full: measure(frame, k, encodeFrame({}), decodeBinary),
     quantised: measure(frame, k, encodeFrame({ box }), decodeBinary),
-    json: measure(frame, k,
+    json: measure(
+      frame,
+      k,
       () => {
         // The frame's content as JSON; a snapshot, like the binary one, lists no indices.
-        const obj = { kind: frame.kind, frame_seq: frame.frameSeq, base_seq: frame.baseSeq, tick: frame.tick,
-          time_s: frame.timeS, node_total: frame.nodeTotal };
+        const obj = {
+          kind: frame.kind,
+          frame_seq: frame.frameSeq,
+          base_seq: frame.baseSeq,
+          tick: frame.tick,
+          time_s: frame.timeS,
+          node_total: frame.nodeTotal,
+        };
         if (!isSnapshot) obj.node_index = Array.from(frame.nodeIndex);
         obj.node_position = Array.from(position);
         return encoder.encode(JSON.stringify(obj));
@@ -69,11 +80,17 @@ function forms(frame) {
       (data) => {
         const obj = JSON.parse(decoder.decode(data));
         return [Uint32Array.from(obj.node_index ?? []), Float32Array.from(obj.node_position)];
-      }),
+      },
+    ),
   };
 }
 
-process.stdout.write(JSON.stringify({
-  node: process.version, repeats, statistic: 'median',
-  snapshot: forms(snapshot), delta: forms(delta),
-}));
+process.stdout.write(
+  JSON.stringify({
+    node: process.version,
+    repeats,
+    statistic: 'median',
+    snapshot: forms(snapshot),
+    delta: forms(delta),
+  }),
+);

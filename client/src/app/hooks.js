@@ -4,7 +4,10 @@ import { decodeBinary } from '../../../protocol/js/wire/index.js';
 
 export function installHooks({ session, viewport, controls = null, hud = null, rates = null }) {
   const hooks = {
-    session, viewport, controls, hud,
+    session,
+    viewport,
+    controls,
+    hud,
     get state() {
       return session.connection.state;
     },
@@ -13,17 +16,28 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
     },
     figures() {
       return {
-        state: session.connection.state, connects: session.connection.connects,
-        rttMs: session.connection.rttMs, frames: viewport.frames, renders: viewport.renders,
-        renderMs: viewport.renderMs, loopMs: viewport.loopMs,
-        renderScale: viewport.renderScale, baseScale: viewport.baseScale,
+        state: session.connection.state,
+        connects: session.connection.connects,
+        rttMs: session.connection.rttMs,
+        frames: viewport.frames,
+        renders: viewport.renders,
+        renderMs: viewport.renderMs,
+        loopMs: viewport.loopMs,
+        renderScale: viewport.renderScale,
+        baseScale: viewport.baseScale,
         governedScale: viewport.governor?.scale ?? viewport.baseScale,
         scaleChanges: viewport.governor?.changes ?? 0,
-        fps: rates?.fps ?? null, rendersPerS: rates?.renders ?? null, statesPerS: rates?.states ?? null,
-        framesApplied: session.framesApplied, frameSeq: session.tissue?.frameSeq ?? 0,
-        tick: session.tissue?.tick ?? 0, applyMs: session.applyMs.summary(),
-        deltaTotalMs: session.deltaTotalMs.summary(), deltaNodes: session.deltaNodes,
-        nodeTotal: session.tissue?.nodeTotal ?? 0, triangles: (session.tissue?.triangle.length ?? 0) / 3,
+        fps: rates?.fps ?? null,
+        rendersPerS: rates?.renders ?? null,
+        statesPerS: rates?.states ?? null,
+        framesApplied: session.framesApplied,
+        frameSeq: session.tissue?.frameSeq ?? 0,
+        tick: session.tissue?.tick ?? 0,
+        applyMs: session.applyMs.summary(),
+        deltaTotalMs: session.deltaTotalMs.summary(),
+        deltaNodes: session.deltaNodes,
+        nodeTotal: session.tissue?.nodeTotal ?? 0,
+        triangles: (session.tissue?.triangle.length ?? 0) / 3,
         maxDisplacementM: session.tissue?.maxDisplacement() ?? 0,
       };
     },
@@ -77,7 +91,12 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
       const t1 = performance.now();
       for (let r = 0; r < repeat; r++) tissue.apply(frame);
       const t2 = performance.now();
-      return { nodes: frame.nodeIndex.length, decodeMs: (t1 - t0) / repeat, applyMs: (t2 - t1) / repeat, totalMs: (t2 - t0) / repeat };
+      return {
+        nodes: frame.nodeIndex.length,
+        decodeMs: (t1 - t0) / repeat,
+        applyMs: (t2 - t1) / repeat,
+        totalMs: (t2 - t0) / repeat,
+      };
     },
     /** Drop the socket as a network failure would; it reconnects and resumes by itself. */
     drop() {

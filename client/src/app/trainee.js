@@ -58,7 +58,8 @@ async function main() {
       const m = value;
       const mine = m.user === session.room.self;
       if (m.type === 'grab_refused' && mine) hud.notice(session.room.refusalText(pendingGrab?.node ?? null), 'warn');
-      if (m.type === 'error' && m.code === 'node_locked') hud.notice(session.room.refusalText(pendingGrab?.node ?? null), 'warn');
+      if (m.type === 'error' && m.code === 'node_locked')
+        hud.notice(session.room.refusalText(pendingGrab?.node ?? null), 'warn');
       if (m.type === 'grab_granted' && mine) hud.notice(`holding node ${m.node}`, 'info');
       // The last notice stays up: once the grab ends it must not still say "holding".
       if (m.type === 'grab_ended' && mine) {

@@ -15,7 +15,11 @@ const WINDOW = 300;
 /** 1234567 → "1.2M": short axis labels. */
 export function si(value) {
   const abs = Math.abs(value);
-  for (const [scale, suffix] of [[1e9, 'G'], [1e6, 'M'], [1e3, 'k']]) {
+  for (const [scale, suffix] of [
+    [1e9, 'G'],
+    [1e6, 'M'],
+    [1e3, 'k'],
+  ]) {
     if (abs >= scale) return `${+(value / scale).toPrecision(3)}${suffix}`;
   }
   return `${+value.toPrecision(3)}`;
@@ -31,13 +35,22 @@ export class Charts {
       box.className = 'chart';
       box.dataset.figure = f.key;
       element.appendChild(box);
-      return new uPlot({
-        width: 360, height: 160, title: `${f.label}${f.unit ? ` (${f.unit})` : ''}`,
-        scales: { x: { time: true } },
-        axes: [{ stroke: '#aab', grid: { stroke: '#333a48' } }, { stroke: '#aab', grid: { stroke: '#333a48' }, size: 56, values: (u, ticks) => ticks.map(si) }],
-        series: [{}, { label: f.label, stroke: f.colour, width: 1.5, fill: `${f.colour}22` }],
-        legend: { show: false },
-      }, [[], []], box);
+      return new uPlot(
+        {
+          width: 360,
+          height: 160,
+          title: `${f.label}${f.unit ? ` (${f.unit})` : ''}`,
+          scales: { x: { time: true } },
+          axes: [
+            { stroke: '#aab', grid: { stroke: '#333a48' } },
+            { stroke: '#aab', grid: { stroke: '#333a48' }, size: 56, values: (_u, ticks) => ticks.map(si) },
+          ],
+          series: [{}, { label: f.label, stroke: f.colour, width: 1.5, fill: `${f.colour}22` }],
+          legend: { show: false },
+        },
+        [[], []],
+        box,
+      );
     });
     this.points = 0;
   }
@@ -60,6 +73,8 @@ export class Charts {
   }
 
   _redraw() {
-    FIGURES.forEach((f, i) => this.plots[i].setData([this.time.slice(), this.series[f.key].slice()]));
+    FIGURES.forEach((f, i) => {
+      this.plots[i].setData([this.time.slice(), this.series[f.key].slice()]);
+    });
   }
 }

@@ -8,8 +8,10 @@ export function materialCommand(values) {
     type: 'set_material',
     material: {
       stiffness_n_per_m: [Number(values.kx), Number(values.ky), Number(values.kz)],
-      retardation_time_s: Number(values.retardation), relaxation_ratio: Number(values.ratio),
-      relaxation_time_s: Number(values.relaxation), stiffening: Number(values.stiffening),
+      retardation_time_s: Number(values.retardation),
+      relaxation_ratio: Number(values.ratio),
+      relaxation_time_s: Number(values.relaxation),
+      stiffening: Number(values.stiffening),
     },
   };
 }
@@ -53,10 +55,14 @@ export class Commands {
     this.edited = { material: false, depth: false };
     this.shown = { material: null, depth: null };
     for (const [name, form] of Object.entries(this.forms)) {
-      const mark = () => { this.edited[name] = true; };
+      const mark = () => {
+        this.edited[name] = true;
+      };
       form.addEventListener('input', mark);
       form.addEventListener('change', mark);
-      form.addEventListener('submit', () => { this.edited[name] = false; });
+      form.addEventListener('submit', () => {
+        this.edited[name] = false;
+      });
     }
   }
 

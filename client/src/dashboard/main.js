@@ -23,7 +23,10 @@ async function pollRooms(state) {
     state.rooms = state.rooms ?? [];
   }
   const items = state.rooms.map((r) => {
-    const users = r.users.map((u) => `<span style="color:${userColour(u.user).css}">${escapeHtml(u.name)}</span> (${u.role}${u.grab_node === null ? '' : `, node ${u.grab_node}`})`);
+    const users = r.users.map(
+      (u) =>
+        `<span style="color:${userColour(u.user).css}">${escapeHtml(u.name)}</span> (${u.role}${u.grab_node === null ? '' : `, node ${u.grab_node}`})`,
+    );
     const selected = r.room === state.selected ? ' class="selected"' : '';
     return `<li data-room="${escapeHtml(r.room)}"${selected}>${escapeHtml(r.room)} · ${r.source?.name ?? ''} · ${r.nodes} nodes
       <small>${r.users.length} users: ${users.join(', ') || '–'}</small></li>`;
@@ -38,7 +41,10 @@ function renderTable(session, emit) {
     const force = u.force ? Math.hypot(...u.force).toFixed(3) : '–';
     const fmt = (v, d = 1) => (v === null || v === undefined ? '–' : Number(v).toFixed(d));
     const me = u.user === room.self;
-    const actions = me || room.role !== 'instructor' ? '' : `${u.grab === null ? '' : `<button data-act="release_user" data-user="${u.user}">release</button>`}<button data-act="remove_user" data-user="${u.user}">remove</button>`;
+    const actions =
+      me || room.role !== 'instructor'
+        ? ''
+        : `${u.grab === null ? '' : `<button data-act="release_user" data-user="${u.user}">release</button>`}<button data-act="remove_user" data-user="${u.user}">remove</button>`;
     return `<tr data-user="${u.user}"><td style="color:${userColour(u.user).css}">${escapeHtml(u.name)}${me ? ' (you)' : ''}</td><td>${u.role}</td>
       <td>${u.grab ?? '–'}</td><td>${force}</td><td>${fmt(u.latency_ms)}</td><td>${fmt(u.bytes_per_s, 0)}</td><td>${u.frame_lag ?? '–'}</td><td>${actions}</td></tr>`;
   });
@@ -60,7 +66,11 @@ function renderLog(session) {
   if (log.dataset.count === String(events.length) && log.dataset.last === String(events.at(-1)?.time)) return;
   log.dataset.count = String(events.length);
   log.dataset.last = String(events.at(-1)?.time);
-  log.innerHTML = events.slice().reverse().map((e) => `<div data-kind="${e.kind}">${new Date(e.time).toLocaleTimeString()} ${escapeHtml(e.text)}</div>`).join('');
+  log.innerHTML = events
+    .slice()
+    .reverse()
+    .map((e) => `<div data-kind="${e.kind}">${new Date(e.time).toLocaleTimeString()} ${escapeHtml(e.text)}</div>`)
+    .join('');
 }
 
 function renderFigures(session) {
@@ -90,12 +100,16 @@ function watch(join, state) {
     if (type === 'state') state.hud.state(value);
     if (type === 'message' && value.type === 'stats') state.charts.push(value);
     if (type === 'message' && (value.type === 'room_changed' || value.type === 'error')) {
-      state.hud.notice(value.type === 'error' ? `${value.code}: ${value.message}` : `${value.change}`, value.type === 'error' ? 'warn' : 'info');
+      state.hud.notice(
+        value.type === 'error' ? `${value.code}: ${value.message}` : `${value.change}`,
+        value.type === 'error' ? 'warn' : 'info',
+      );
     }
     if (type === 'close' && value.final) state.hud.notice(`disconnected (${value.code})`, 'error');
   });
   if (state.marks) state.marks.sources.room = session.room;
-  else state.marks = new Marks(state.viewport, $('labels'), { room: session.room, target: () => null, allForces: true });
+  else
+    state.marks = new Marks(state.viewport, $('labels'), { room: session.room, target: () => null, allForces: true });
   installHooks({ session, viewport: state.viewport, hud: state.hud, rates: state.rates });
   window.__softroom.charts = state.charts;
   window.__softroom.dashboard = state;
@@ -104,8 +118,15 @@ function watch(join, state) {
 
 function main() {
   const state = {
-    rooms: [], selected: null, session: null, commands: null, emit: () => {},
-    viewport: new Viewport($('view3d')), hud: null, charts: new Charts($('charts')), rates: { fps: 0, renders: 0, states: 0 },
+    rooms: [],
+    selected: null,
+    session: null,
+    commands: null,
+    emit: () => {},
+    viewport: new Viewport($('view3d')),
+    hud: null,
+    charts: new Charts($('charts')),
+    rates: { fps: 0, renders: 0, states: 0 },
   };
   state.hud = new Hud($('hud'));
   state.viewport.canvas.style.position = 'absolute';

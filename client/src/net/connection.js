@@ -5,11 +5,20 @@
 // Resume (SPEC §6.1): the welcome carries a secret `resume_token`; a reconnect sends it in its
 // join, and the server gives the new connection the same identity (user id) while it keeps the
 // dropped user (`resume_grace_s`). The token lives only in this object: a new page is a new user.
-import { CLOSE_CODES, PROTOCOL_VERSION, decodeBinary, decodeControl, encodeControl } from '../../../protocol/js/wire/index.js';
+import {
+  CLOSE_CODES,
+  PROTOCOL_VERSION,
+  decodeBinary,
+  decodeControl,
+  encodeControl,
+} from '../../../protocol/js/wire/index.js';
 
 /** Close codes after which reconnecting cannot help (SPEC §9.2). */
 const FINAL = new Set([
-  CLOSE_CODES.unsupported_version, CLOSE_CODES.unauthorised, CLOSE_CODES.removed, CLOSE_CODES.room_full,
+  CLOSE_CODES.unsupported_version,
+  CLOSE_CODES.unauthorised,
+  CLOSE_CODES.removed,
+  CLOSE_CODES.room_full,
   CLOSE_CODES.replaced, // another connection resumed this identity: reconnecting would take it back
 ]);
 
@@ -93,7 +102,13 @@ export class Connection {
       this._setState('joining');
       const { room, role, credentials, name } = this.options;
       this._sendNow({
-        type: 'join', seq: this._nextSeq(), room, role, credentials, protocol: PROTOCOL_VERSION, client: name,
+        type: 'join',
+        seq: this._nextSeq(),
+        room,
+        role,
+        credentials,
+        protocol: PROTOCOL_VERSION,
+        client: name,
         resume_token: this.resumeToken ?? undefined,
       });
     };

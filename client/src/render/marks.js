@@ -19,7 +19,10 @@ export class Marks {
     this.sources = sources;
     this.tools = new Map(); // user → {sphere, label}
     this.arrows = new Map(); // user → THREE.ArrowHelper
-    const ring = new THREE.Mesh(new THREE.SphereGeometry(1, 12, 8), new THREE.MeshBasicMaterial({ color: 0xffffff, wireframe: true }));
+    const ring = new THREE.Mesh(
+      new THREE.SphereGeometry(1, 12, 8),
+      new THREE.MeshBasicMaterial({ color: 0xffffff, wireframe: true }),
+    );
     this.targetMark = ring;
     ring.visible = false;
     viewport.marks.add(ring);
@@ -45,7 +48,10 @@ export class Marks {
       let tool = this.tools.get(user.user);
       if (!tool) {
         const colour = userColour(user.user);
-        const sphere = new THREE.Mesh(new THREE.SphereGeometry(1, 20, 14), new THREE.MeshStandardMaterial({ color: colour.hex, emissive: colour.hex, emissiveIntensity: 0.35 }));
+        const sphere = new THREE.Mesh(
+          new THREE.SphereGeometry(1, 20, 14),
+          new THREE.MeshStandardMaterial({ color: colour.hex, emissive: colour.hex, emissiveIntensity: 0.35 }),
+        );
         this.viewport.marks.add(sphere);
         const label = document.createElement('div');
         label.className = 'tool-label';
@@ -75,13 +81,19 @@ export class Marks {
     const shown = new Set();
     for (const user of room.users.values()) {
       const mine = user.user === room.self;
-      if (!(mine || this.sources.allForces) || user.grab === null || !user.force || user.grab >= tissue.nodeTotal) continue;
+      if (!(mine || this.sources.allForces) || user.grab === null || !user.force || user.grab >= tissue.nodeTotal)
+        continue;
       const f = new THREE.Vector3(...user.force);
       const newtons = f.length();
       if (!(newtons > 1e-9)) continue;
       let arrow = this.arrows.get(user.user);
       if (!arrow) {
-        arrow = new THREE.ArrowHelper(new THREE.Vector3(0, 1, 0), new THREE.Vector3(), 0.01, mine ? 0xffe14d : userColour(user.user).hex);
+        arrow = new THREE.ArrowHelper(
+          new THREE.Vector3(0, 1, 0),
+          new THREE.Vector3(),
+          0.01,
+          mine ? 0xffe14d : userColour(user.user).hex,
+        );
         for (const part of [arrow.line, arrow.cone]) {
           part.material.depthTest = false; // the reaction force points into the organ: draw it on top
           part.renderOrder = 10;

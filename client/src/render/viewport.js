@@ -122,9 +122,10 @@ export class Viewport {
     // Front faces only: the render surface is counter-clockwise seen from outside (SPEC §8.2);
     // hollow organs get both sides (their inside shows through openings).
     const side = tissue.closed ? THREE.FrontSide : THREE.DoubleSide;
-    const material = this.shading === 'lambert'
-      ? new THREE.MeshLambertMaterial({ color: TISSUE_COLOUR, side })
-      : new THREE.MeshStandardMaterial({ color: TISSUE_COLOUR, roughness: 0.55, metalness: 0.0, side });
+    const material =
+      this.shading === 'lambert'
+        ? new THREE.MeshLambertMaterial({ color: TISSUE_COLOUR, side })
+        : new THREE.MeshStandardMaterial({ color: TISSUE_COLOUR, roughness: 0.55, metalness: 0.0, side });
     this.mesh = new THREE.Mesh(geometry, material);
     this.scene.add(this.mesh);
     if (first) this.frame(geometry.boundingBox);
@@ -207,7 +208,10 @@ export class Viewport {
   /** A ray from the camera through a client (CSS pixel) point. */
   rayAt(clientX, clientY) {
     const rect = this.canvas.getBoundingClientRect();
-    const ndc = new THREE.Vector2(((clientX - rect.left) / rect.width) * 2 - 1, -((clientY - rect.top) / rect.height) * 2 + 1);
+    const ndc = new THREE.Vector2(
+      ((clientX - rect.left) / rect.width) * 2 - 1,
+      -((clientY - rect.top) / rect.height) * 2 + 1,
+    );
     this.raycaster.setFromCamera(ndc, this.camera);
     return this.raycaster.ray;
   }

@@ -53,8 +53,17 @@ export class RoomState {
   _addUser({ user, name, role }) {
     const old = this.users.get(user);
     this.users.set(user, {
-      user, name, role, grab: null, grabKnown: false, force: null, latency_ms: null, bytes_per_s: null, frame_lag: null,
-      ...(old ?? {}), ...{ name, role },
+      user,
+      name,
+      role,
+      grab: null,
+      grabKnown: false,
+      force: null,
+      latency_ms: null,
+      bytes_per_s: null,
+      frame_lag: null,
+      ...(old ?? {}),
+      ...{ name, role },
     });
   }
 

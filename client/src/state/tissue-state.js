@@ -56,7 +56,13 @@ export class TissueState {
       normals = this.nodeTotal;
     } else if (k > 0) {
       normals = updateNormals(
-        this.adjacency, this.triangle, this.position, this.normal, frame.nodeIndex, this._touched, this._scratch,
+        this.adjacency,
+        this.triangle,
+        this.position,
+        this.normal,
+        frame.nodeIndex,
+        this._touched,
+        this._scratch,
       );
       // Indices are strictly increasing (SPEC §8.3); corners of the touched triangles may lie
       // outside [first, last], so widen by the normals' nodes too.

@@ -9,8 +9,11 @@ export function joinParams(location = globalThis.location) {
   const query = new URLSearchParams(location.search);
   const get = (key) => params.get(key) ?? query.get(key);
   return {
-    room: get('room'), role: get('role'), credentials: get('credentials') ?? get('token'),
-    name: get('name'), phantom: get('phantom'),
+    room: get('room'),
+    role: get('role'),
+    credentials: get('credentials') ?? get('token'),
+    name: get('name'),
+    phantom: get('phantom'),
   };
 }
 
@@ -23,7 +26,9 @@ export function joinLink(origin, path, params) {
 /** POST /api/rooms: {room, credentials: {trainee, instructor, observer}, websocket, info}. */
 export async function createRoom(body, fetchImpl = globalThis.fetch) {
   const response = await fetchImpl('/api/rooms', {
-    method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body),
+    method: 'POST',
+    headers: { 'content-type': 'application/json' },
+    body: JSON.stringify(body),
   });
   const data = await response.json();
   if (!response.ok) throw new Error(data?.detail?.message ?? `HTTP ${response.status}`);
@@ -37,7 +42,11 @@ export async function createRoom(body, fetchImpl = globalThis.fetch) {
  * @param {{units?: string, fixed?: string, build?: string}} options units "" reads the file's
  *   header; build "auto" (tetrahedra: solid, a surface: hollow), "solid" or "hollow".
  */
-export async function uploadRoom(file, { units = '', fixed = 'bottom', build = 'auto' } = {}, fetchImpl = globalThis.fetch) {
+export async function uploadRoom(
+  file,
+  { units = '', fixed = 'bottom', build = 'auto' } = {},
+  fetchImpl = globalThis.fetch,
+) {
   const body = new FormData();
   body.append('file', file, file.name ?? 'mesh');
   if (units) body.append('units', units);
@@ -111,14 +120,19 @@ export function joinForm(element, defaults) {
         form.credentials.value = created.credentials.trainee;
         const origin = globalThis.location.origin;
         const trainee = joinLink(origin, '/', { room: created.room, credentials: created.credentials.trainee });
-        const dash = joinLink(origin, '/dashboard/', { room: created.room, credentials: created.credentials.instructor });
+        const dash = joinLink(origin, '/dashboard/', {
+          room: created.room,
+          credentials: created.credentials.instructor,
+        });
         links.innerHTML = `Room <b>${created.room}</b> created. Trainees: <a href="${trainee}">${trainee}</a><br>
           Instructor: <a href="${dash}">${dash}</a>`;
       } catch (e) {
         error.textContent = `could not create a room: ${e.message}`;
       }
     };
-    form.querySelector('[data-action=create]').addEventListener('click', () => create(() => createRoom({ phantom: form.phantom.value })));
+    form
+      .querySelector('[data-action=create]')
+      .addEventListener('click', () => create(() => createRoom({ phantom: form.phantom.value })));
     form.querySelector('[data-action=upload]').addEventListener('click', () => {
       const file = form.mesh.files[0];
       if (!file) {

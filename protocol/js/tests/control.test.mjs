@@ -21,33 +21,64 @@ test('round trip keeps the canonical order whatever the input order', () => {
 });
 
 test('undefined optional fields are absent', () => {
-  assert.equal(encodeControl({ type: 'remove_user', seq: 1, user: 2, reason: undefined }),
-    '{"type":"remove_user","seq":1,"user":2}');
+  assert.equal(
+    encodeControl({ type: 'remove_user', seq: 1, user: 2, reason: undefined }),
+    '{"type":"remove_user","seq":1,"user":2}',
+  );
 });
 
 test('errors carry the seq of the request', () => {
-  assert.throws(() => decodeControl('{"type":"drag","seq":41,"target_m":[0,0,"x"]}'),
-    (e) => e instanceof ProtocolError && e.code === 'bad_type' && e.seq === 41);
+  assert.throws(
+    () => decodeControl('{"type":"drag","seq":41,"target_m":[0,0,"x"]}'),
+    (e) => e instanceof ProtocolError && e.code === 'bad_type' && e.seq === 41,
+  );
 });
 
 test('encode checks like decode', () => {
-  assert.equal(codeOf(() => encodeControl({ type: 'drag', seq: 1, target_m: [0, NaN, 0] })), 'not_finite');
-  assert.equal(codeOf(() => encodeControl({ type: 'push', seq: 1, force_n: [1000, 1, 0] })), 'bad_value');
-  assert.equal(codeOf(() => encodeControl({ type: 'grab', seq: 1 })), 'bad_value');
-  assert.equal(codeOf(() => encodeControl({ type: 'welcome', seq: 1 })), 'unknown_type');
-  assert.equal(codeOf(() => encodeControl({ type: 'constructor', seq: 1 })), 'unknown_type');
+  assert.equal(
+    codeOf(() => encodeControl({ type: 'drag', seq: 1, target_m: [0, NaN, 0] })),
+    'not_finite',
+  );
+  assert.equal(
+    codeOf(() => encodeControl({ type: 'push', seq: 1, force_n: [1000, 1, 0] })),
+    'bad_value',
+  );
+  assert.equal(
+    codeOf(() => encodeControl({ type: 'grab', seq: 1 })),
+    'bad_value',
+  );
+  assert.equal(
+    codeOf(() => encodeControl({ type: 'welcome', seq: 1 })),
+    'unknown_type',
+  );
+  assert.equal(
+    codeOf(() => encodeControl({ type: 'constructor', seq: 1 })),
+    'unknown_type',
+  );
 });
 
 test('prototype keys are not message types or fields', () => {
-  assert.equal(codeOf(() => decodeControl('{"type":"__proto__","seq":1}')), 'unknown_type');
-  assert.equal(codeOf(() => decodeControl('{"type":"toString","seq":1}')), 'unknown_type');
-  assert.equal(codeOf(() => decodeControl('{"type":"release","seq":1,"__proto__":{}}')), 'unknown_field');
+  assert.equal(
+    codeOf(() => decodeControl('{"type":"__proto__","seq":1}')),
+    'unknown_type',
+  );
+  assert.equal(
+    codeOf(() => decodeControl('{"type":"toString","seq":1}')),
+    'unknown_type',
+  );
+  assert.equal(
+    codeOf(() => decodeControl('{"type":"release","seq":1,"__proto__":{}}')),
+    'unknown_field',
+  );
 });
 
 // A small deterministic generator (no dependencies): random text and mutated messages.
 function rng(seed) {
   let s = seed >>> 0;
-  return () => ((s = (s * 1664525 + 1013904223) >>> 0) / 2 ** 32);
+  return () => {
+    s = (s * 1664525 + 1013904223) >>> 0;
+    return s / 2 ** 32;
+  };
 }
 
 test('random text raises only ProtocolError', () => {
@@ -65,7 +96,7 @@ test('random text raises only ProtocolError', () => {
 test('mutated messages raise only ProtocolError', () => {
   const r = rng(2);
   const base = { type: 'join', seq: 1, room: 'r', role: 'trainee', credentials: '', protocol: 1, client: 'A' };
-  const junk = [null, true, -1, 1.5, 1e400, 'x', [], [1, 2, 3], {}, { a: 1 }, 2 ** 40];
+  const junk = [null, true, -1, 1.5, Infinity, 'x', [], [1, 2, 3], {}, { a: 1 }, 2 ** 40];
   for (let i = 0; i < 2000; i++) {
     const keys = Object.keys(base);
     const mutated = { ...base, [keys[Math.floor(r() * keys.length)]]: junk[Math.floor(r() * junk.length)] };

@@ -3,11 +3,22 @@ import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import { test } from 'node:test';
 
-import { ERRORS, ProtocolError, applyFrame, boxAround, decodeBinary, encodeDelta, encodeSnapshot } from '../wire/index.js';
+import {
+  ERRORS,
+  ProtocolError,
+  applyFrame,
+  boxAround,
+  decodeBinary,
+  encodeDelta,
+  encodeSnapshot,
+} from '../wire/index.js';
 
 function rng(seed) {
   let s = seed >>> 0;
-  return () => ((s = (s * 1664525 + 1013904223) >>> 0) / 2 ** 32);
+  return () => {
+    s = (s * 1664525 + 1013904223) >>> 0;
+    return s / 2 ** 32;
+  };
 }
 
 test('delta round trip: views of the bytes, u16 indices when N ≤ 65536', () => {
@@ -59,16 +70,39 @@ test('applyFrame writes snapshots, deltas and displacements into a flat buffer',
 });
 
 test('encoders check their input', () => {
-  const code = (fn) => { try { fn(); } catch (e) { return e.code; } return null; };
-  assert.equal(code(() => encodeDelta(2, 1, 0, 0, [3, 1], new Float32Array(6), { nodeTotal: 5 })), 'bad_order');
-  assert.equal(code(() => encodeDelta(2, 1, 0, 0, [5], new Float32Array(3), { nodeTotal: 5 })), 'index_out_of_range');
-  assert.equal(code(() => encodeDelta(2, 2, 0, 0, [1], new Float32Array(3), { nodeTotal: 5 })), 'bad_sequence');
-  assert.equal(code(() => encodeSnapshot(1, 0, 0, [NaN, 0, 0])), 'not_finite');
-  assert.equal(code(() => encodeSnapshot(1, 0, 0, [1, 1, 1], { box: { minimum: [0, 0, 0], step: [1e-6, 1, 1] } })), 'bad_value');
+  const code = (fn) => {
+    try {
+      fn();
+    } catch (e) {
+      return e.code;
+    }
+    return null;
+  };
+  assert.equal(
+    code(() => encodeDelta(2, 1, 0, 0, [3, 1], new Float32Array(6), { nodeTotal: 5 })),
+    'bad_order',
+  );
+  assert.equal(
+    code(() => encodeDelta(2, 1, 0, 0, [5], new Float32Array(3), { nodeTotal: 5 })),
+    'index_out_of_range',
+  );
+  assert.equal(
+    code(() => encodeDelta(2, 2, 0, 0, [1], new Float32Array(3), { nodeTotal: 5 })),
+    'bad_sequence',
+  );
+  assert.equal(
+    code(() => encodeSnapshot(1, 0, 0, [NaN, 0, 0])),
+    'not_finite',
+  );
+  assert.equal(
+    code(() => encodeSnapshot(1, 0, 0, [1, 1, 1], { box: { minimum: [0, 0, 0], step: [1e-6, 1, 1] } })),
+    'bad_value',
+  );
 });
 
-const VALID = JSON.parse(readFileSync(new URL('../../vectors/binary.json', import.meta.url), 'utf8'))
-  .valid.map((v) => new Uint8Array(Buffer.from(v.hex, 'hex')));
+const VALID = JSON.parse(readFileSync(new URL('../../vectors/binary.json', import.meta.url), 'utf8')).valid.map(
+  (v) => new Uint8Array(Buffer.from(v.hex, 'hex')),
+);
 
 test('random and corrupted bytes raise only ProtocolError', () => {
   const r = rng(4);

@@ -41,9 +41,12 @@ function encode(value) {
   }
   const options = { box: value.box, displacement: value.displacement };
   const position = Float32Array.from(value.node_position.flat());
-  if (value.kind === 'snapshot') return wire.encodeSnapshot(value.frame_seq, value.tick, value.time_s, position, options);
-  return wire.encodeDelta(value.frame_seq, value.base_seq, value.tick, value.time_s, value.node_index, position,
-    { ...options, nodeTotal: value.node_total });
+  if (value.kind === 'snapshot')
+    return wire.encodeSnapshot(value.frame_seq, value.tick, value.time_s, position, options);
+  return wire.encodeDelta(value.frame_seq, value.base_seq, value.tick, value.time_s, value.node_index, position, {
+    ...options,
+    nodeTotal: value.node_total,
+  });
 }
 
 for (const v of BINARY.valid) {
@@ -57,8 +60,16 @@ for (const v of BINARY.valid) {
       assert.deepEqual(Array.from(frame.triangle), value.triangle.flat());
       return;
     }
-    const got = { kind: frame.kind, frame_seq: frame.frameSeq, base_seq: frame.baseSeq, tick: frame.tick,
-      time_s: frame.timeS, node_total: frame.nodeTotal, box: frame.box, displacement: frame.displacement };
+    const got = {
+      kind: frame.kind,
+      frame_seq: frame.frameSeq,
+      base_seq: frame.baseSeq,
+      tick: frame.tick,
+      time_s: frame.timeS,
+      node_total: frame.nodeTotal,
+      box: frame.box,
+      displacement: frame.displacement,
+    };
     assert.deepEqual(got, Object.fromEntries(Object.keys(got).map((k) => [k, value[k]])));
     assert.deepEqual(Array.from(frame.nodeIndex), value.node_index);
     assert.ok(frame.nodePosition instanceof Float32Array);

@@ -59,16 +59,46 @@ function nextUp(x) {
 /** A snapshot: every node's position, flat xyz (3N) m (SPEC §8.3). */
 export function encodeSnapshot(frameSeq, tick, timeS, nodePosition, { box = null, displacement = false } = {}) {
   const position = positions(nodePosition);
-  return encodeState(FRAME_KINDS.snapshot, frameSeq, 0, tick, timeS, position.length / 3, null, position, box, displacement);
+  return encodeState(
+    FRAME_KINDS.snapshot,
+    frameSeq,
+    0,
+    tick,
+    timeS,
+    position.length / 3,
+    null,
+    position,
+    box,
+    displacement,
+  );
 }
 
 /** A delta: the k nodes `nodeIndex` (increasing, < nodeTotal) at `nodePosition` (3k) m. */
-export function encodeDelta(frameSeq, baseSeq, tick, timeS, nodeIndex, nodePosition, { nodeTotal, box = null, displacement = false }) {
+export function encodeDelta(
+  frameSeq,
+  baseSeq,
+  tick,
+  timeS,
+  nodeIndex,
+  nodePosition,
+  { nodeTotal, box = null, displacement = false },
+) {
   const position = positions(nodePosition);
   if (nodeIndex.length * 3 !== position.length) {
     throw new ProtocolError('bad_count', `${nodeIndex.length} indices but ${position.length / 3} positions`);
   }
-  return encodeState(FRAME_KINDS.delta, frameSeq, baseSeq, tick, timeS, nodeTotal, nodeIndex, position, box, displacement);
+  return encodeState(
+    FRAME_KINDS.delta,
+    frameSeq,
+    baseSeq,
+    tick,
+    timeS,
+    nodeTotal,
+    nodeIndex,
+    position,
+    box,
+    displacement,
+  );
 }
 
 /** The welcome frame: message as JSON, rest geometry (3N) m, surface triangles (3T) (SPEC §8.2). */
@@ -188,7 +218,8 @@ function checkSequence(kind, frameSeq, baseSeq) {
 }
 
 function checkCounts(kind, nodeTotal, nodeCount) {
-  if (nodeTotal > MAX_NODES || nodeCount > MAX_NODES) throw new ProtocolError('too_large', `more than ${MAX_NODES} nodes`);
+  if (nodeTotal > MAX_NODES || nodeCount > MAX_NODES)
+    throw new ProtocolError('too_large', `more than ${MAX_NODES} nodes`);
   if (nodeTotal === 0) throw new ProtocolError('bad_count', 'node_total must be at least 1');
   if (kind === FRAME_KINDS.snapshot && nodeCount !== nodeTotal) {
     throw new ProtocolError('bad_count', `a snapshot carries all ${nodeTotal} nodes, not ${nodeCount}`);
@@ -267,10 +298,11 @@ function encodeState(kind, frameSeq, baseSeq, tick, timeS, nodeTotal, index, pos
   view.setUint32(24, tick, true);
   view.setUint32(28, nodeTotal, true);
   view.setUint32(32, count, true);
-  if (box) for (let a = 0; a < 3; a++) {
-    view.setFloat32(40 + 4 * a, minimum[a], true);
-    view.setFloat32(52 + 4 * a, step[a], true);
-  }
+  if (box)
+    for (let a = 0; a < 3; a++) {
+      view.setFloat32(40 + 4 * a, minimum[a], true);
+      view.setFloat32(52 + 4 * a, step[a], true);
+    }
   if (index !== null) {
     const Array_ = flags & INDEX_U16 ? Uint16Array : Uint32Array;
     new Array_(bytes.buffer, header, count).set(index);
@@ -356,8 +388,17 @@ function decodeState(bytes, view, kind, flags) {
     checkFinite(nodePosition, 'node position');
   }
   return {
-    kind: isSnapshot ? 'snapshot' : 'delta', frameSeq, baseSeq, tick, timeS, nodeTotal,
-    nodeIndex, nodePosition, nodePositionQ, box, displacement: Boolean(flags & DISPLACEMENT),
+    kind: isSnapshot ? 'snapshot' : 'delta',
+    frameSeq,
+    baseSeq,
+    tick,
+    timeS,
+    nodeTotal,
+    nodeIndex,
+    nodePosition,
+    nodePositionQ,
+    box,
+    displacement: Boolean(flags & DISPLACEMENT),
   };
 }
 
@@ -398,7 +439,8 @@ function decodeWelcome(bytes, view, flags) {
   checkFinite(restPosition, 'rest position');
   const triangle = new Uint32Array(bytes.buffer, base + triangleAt, triangleCount * 3);
   for (let i = 0; i < triangle.length; i++) {
-    if (triangle[i] >= nodeTotal) throw new ProtocolError('index_out_of_range', `triangle corners must be < ${nodeTotal}`);
+    if (triangle[i] >= nodeTotal)
+      throw new ProtocolError('index_out_of_range', `triangle corners must be < ${nodeTotal}`);
   }
   return { kind: 'welcome', welcome, restPosition, triangle };
 }

@@ -95,6 +95,7 @@ function string(value, spec, seq, where) {
       throw new ProtocolError('bad_value', `'${where}' must match ${spec.pattern}`, seq);
     }
   }
+  // biome-ignore lint/suspicious/noControlCharactersInRegex: no_control rejects exactly these (SPEC §5)
   if (spec.no_control && /[\u0000-\u001f\u007f]/u.test(value)) {
     throw new ProtocolError('bad_value', `'${where}' holds a control character`, seq);
   }
@@ -112,14 +113,15 @@ function vec3(value, spec, seq, where) {
   for (const item of [x, y, z]) range(item, spec, seq, where);
   if ('max_norm' in spec) {
     const high = limit(spec.max_norm);
-    if (x * x + y * y + z * z > high * high) { // SPEC §5.1: squared, no sqrt, same in Python
+    if (x * x + y * y + z * z > high * high) {
+      // SPEC §5.1: squared, no sqrt, same in Python
       throw new ProtocolError('bad_value', `|${where}| above its maximum ${high}`, seq);
     }
   }
   return [x, y, z];
 }
 
-function barycentric(value, spec, seq, where) {
+function barycentric(value, _spec, seq, where) {
   const tolerance = LIMITS.barycentric_tolerance;
   const [a, b, c] = vec3(value, { min: -tolerance, max: 1 + tolerance }, seq, where);
   if (Math.abs(a + b + c - 1) > LIMITS.barycentric_sum_tolerance) {
