@@ -26,7 +26,7 @@ OPTIONAL_TOOLS = {
     "loadtest": "softroom-tools",
     "study": "softroom-tools",
 }
-INSTALL_HINT = "pip install -e tools (docs/decisions/packaging.md)"
+INSTALL_HINT = "they come with softroom-tools: pip install -e tools in the repository"
 
 
 class Commands:

@@ -23,7 +23,7 @@ def test_the_dev_install_registers_every_tool():
 def test_a_server_only_install_lacks_the_tools_and_says_how_to_add_them(capsys):
     help_text = build_parser(SERVER_ONLY).format_help()
     assert "{models,mesh,serve}" in help_text
-    assert "not installed: bench, loadtest, study; pip install -e tools" in help_text
+    assert "not installed: bench, loadtest, study; they come with softroom-tools" in help_text
     assert main(["bench", "engine"], tools=SERVER_ONLY) == 2
     err = capsys.readouterr().err
     assert err.startswith("softroom bench: not installed;") and len(err.splitlines()) == 1
