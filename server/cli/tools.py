@@ -54,15 +54,20 @@ def discover() -> dict[str, Register]:
     """The installed tools' ``register`` functions by entry-point name, in name order.
 
     A tool whose module is gone though its metadata is left (an uninstall half done) counts as
-    not installed.
+    not installed; a module it imports that is missing is an error, not an absent tool.
     """
     found: dict[str, Register] = {}
     for point in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda p: p.name):
         try:
             found[point.name] = point.load()
-        except ModuleNotFoundError:
-            continue
+        except ModuleNotFoundError as error:
+            if not _is_package_of(error.name or "", point.module):
+                raise
     return found
+
+
+def _is_package_of(name: str, module: str) -> bool:
+    return module == name or module.startswith(name + ".")
 
 
 def missing(installed: Iterable[str]) -> list[str]:

@@ -52,3 +52,19 @@ def test_python_dash_m_cli_is_the_softroom_script():
     assert result.returncode == 2
     assert "invalid int value: 'not-a-port'" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_a_tool_whose_module_is_gone_is_absent_but_a_broken_one_raises(monkeypatch, tmp_path):
+    from importlib.metadata import EntryPoint
+
+    import cli.tools
+
+    gone = EntryPoint("bench", "no_such_tool.commands:register", cli.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(cli.tools, "entry_points", lambda group: [gone])
+    assert discover() == {}
+    (tmp_path / "broken_tool.py").write_text("import no_such_dependency\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    broken = EntryPoint("bench", "broken_tool:register", cli.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(cli.tools, "entry_points", lambda group: [broken])
+    with pytest.raises(ModuleNotFoundError):
+        discover()
