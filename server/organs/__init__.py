@@ -5,18 +5,55 @@ fills surfaces into solids with TetGen, and builds :class:`tissue.Model` s throu
 :func:`tissue.builder.build_model`. The engine package imports nothing from here.
 """
 
-from .elastic import ElasticMaterial
-from .errors import ElementError, MeshFileError, NodeLimitError, NonManifoldError
-from .files import MeshData, read_mesh
-from .fill import fill_surface
-from .hollow import hollow_organ
-from .load import load_organ
-from .organ import Organ, Shell
-from .phantoms import PHANTOMS, phantom, phantom_names
-from .settings import DEFAULT_NODE_LIMIT, node_limit
-from .solid import solid_organ
-from .surface import RenderSurface
-from .volume import enclosed_volume, volume_preserving_forces
+from importlib import import_module
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .elastic import ElasticMaterial
+    from .errors import ElementError, MeshFileError, NodeLimitError, NonManifoldError
+    from .files import MeshData, read_mesh
+    from .fill import fill_surface
+    from .hollow import hollow_organ
+    from .load import load_organ
+    from .organ import Organ, Shell
+    from .phantoms import PHANTOMS, phantom, phantom_names
+    from .settings import DEFAULT_NODE_LIMIT, node_limit
+    from .solid import solid_organ
+    from .surface import RenderSurface
+    from .volume import enclosed_volume, volume_preserving_forces
+
+#: Loaded on first use (PEP 562): ``softroom --help`` registers ``softroom mesh``
+#: (:mod:`organs.commands`) without loading TetGen, trimesh and the engine.
+_EXPORTS = {
+    "ElasticMaterial": ".elastic",
+    "ElementError": ".errors",
+    "MeshFileError": ".errors",
+    "NodeLimitError": ".errors",
+    "NonManifoldError": ".errors",
+    "MeshData": ".files",
+    "read_mesh": ".files",
+    "fill_surface": ".fill",
+    "hollow_organ": ".hollow",
+    "load_organ": ".load",
+    "Organ": ".organ",
+    "Shell": ".organ",
+    "PHANTOMS": ".phantoms",
+    "phantom": ".phantoms",
+    "phantom_names": ".phantoms",
+    "DEFAULT_NODE_LIMIT": ".settings",
+    "node_limit": ".settings",
+    "solid_organ": ".solid",
+    "RenderSurface": ".surface",
+    "enclosed_volume": ".volume",
+    "volume_preserving_forces": ".volume",
+}
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'organs' has no attribute {name!r}")
+    return getattr(import_module(_EXPORTS[name], __name__), name)
+
 
 __all__ = [
     "DEFAULT_NODE_LIMIT",
