@@ -22,6 +22,9 @@ LOCK_ARGS ?=
 # pin a pyproject asks for (run make lock).
 $(INSTALLED): $(DEV_LOCK) pyproject.toml tools/pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	# An older install's metadata left in the tree shadows the installed entry points for
+	# anything run from the repository root (python -m cli).
+	rm -rf softroom.egg-info tools/softroom_tools.egg-info
 	$(BIN)/python -m pip install -q --require-hashes -r $(DEV_LOCK)
 	$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e . -e tools
 	$(BIN)/python -m pip check
@@ -80,4 +83,4 @@ bench: $(INSTALLED)
 	$(BIN)/softroom bench engine --out bench-out
 
 clean:
-	rm -rf $(VENV) bench-out .pytest_cache .ruff_cache client/node_modules client/dist test-artifacts
+	rm -rf $(VENV) softroom.egg-info bench-out .pytest_cache .ruff_cache client/node_modules client/dist test-artifacts

@@ -35,8 +35,8 @@ class LoopbackServer:
 
 @pytest.fixture
 async def server():
-    # A busy machine must not close a client as too slow here: these tests count, and closing
-    # slow clients is tested without a socket (tests/rooms/test_room.py).
-    settings = Settings(demo_room_id="", join_timeout_s=5.0, idle_timeout_s=10.0, too_slow_s=60.0)
+    # A busy machine must not close a client for being slow to join or to read here: these
+    # tests count, and those closes are tested without a socket (tests/rooms/test_room.py).
+    settings = Settings(demo_room_id="", join_timeout_s=30.0, idle_timeout_s=30.0, too_slow_s=60.0)
     async with LoopbackServer(settings) as running:
         yield running

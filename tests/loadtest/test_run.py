@@ -20,7 +20,7 @@ async def test_short_run_counts_agree_with_the_server(server, tmp_path):
     report = await run_load(config)
 
     assert report["errors"] == 0, report["errors_by_code"]
-    assert report["disconnects"] == 0
+    assert report["disconnects"] == 0, report["disconnect_codes"]
     assert report["clients"] == report["connected_at_end"] == 8
     assert report["users"] == 6 and report["observers"] == 2
     assert report["drags_sent"] > 0 and report["deltas_received"] > 0
