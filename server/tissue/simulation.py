@@ -59,10 +59,9 @@ SETTLE_DISPLACEMENT = 1e-5
 SETTLE_VELOCITY = 1e-4
 #: Most substeps per step the guard tries before falling back to implicit Euler.
 MAX_SUBSTEP_FACTOR = 16
-#: How often a body force (set_body_force) is re-evaluated, s of simulated time; 0 means every
-#: step (the default: a stiff body force such as tissue.pressure's lags into instability if
-#: held, see there).
-BODY_FORCE_INTERVAL = 0.0
+#: Ticks between adaptive-depth updates in advance_ticks, counted from the tick clock's start
+#: so that the schedule does not depend on how the ticks are grouped into calls.
+DEPTH_UPDATE_TICKS = 4
 #: Most steps one advance() call may take (a named limit: 1 s of simulated time at 10 kHz).
 MAX_STEPS_PER_CALL = 10_000
 #: Simulated time between settle checks of the lingering nodes, s: they are let go this much
@@ -181,6 +180,9 @@ class Simulation:
         self._energy_one = np.empty(1)
         self._region_count_cache: int | None = None
         self._next_settle_check = 0.0
+        self._tick_s: float | None = None  # None: the time accumulates (advance, step)
+        self._tick_origin = 0.0
+        self._ticks = 0
         self._springs = np.zeros(0, np.int32)
         self._topology_seen = -1
         self._load_seen = -1
@@ -242,7 +244,7 @@ class Simulation:
     def set_body_force(self, body_force: Callable[[np.ndarray], np.ndarray] | None) -> None:
         """Add ``body_force(node_position (N, 3) m) -> (N, 3) N`` to every node's force.
 
-        Evaluated before every step (BODY_FORCE_INTERVAL), so it should be fast, e.g. a
+        Evaluated before every step, so it should be fast, e.g. a
         hollow organ's tissue.pressure.EnclosedVolume. None removes it.
         """
         self._body_force = body_force
@@ -299,6 +301,8 @@ class Simulation:
         self._packed = None
         self._region_count_cache = None
         self._next_settle_check = self.state.time  # the clock went back with the state
+        self._tick_origin = self.state.time
+        self._ticks = 0
 
     @property
     def max_dt(self) -> float:
@@ -355,6 +359,36 @@ class Simulation:
 
     # --- time -----------------------------------------------------------------------------------
 
+    def advance_ticks(self, ticks: int, tick_s: float) -> StepReport:
+        """Advance by ``ticks`` ticks of ``tick_s`` s each: the room's way to advance.
+
+        Each tick is ``ceil(tick_s / max_dt)`` equal substeps. The result is bit for bit that of
+        ``ticks`` calls of ``advance_ticks(1, tick_s)``, however the ticks are grouped: the time
+        is the tick count times ``tick_s``, and everything done between batches (settle checks,
+        adaptive depths, the guard's budget and retries) falls on tick boundaries. Consecutive
+        ticks with nothing due between them run as one batch of steps.
+        """
+        if isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1:
+            raise InvalidArgumentError("ticks", ticks, "a positive integer")
+        ticks = int(ticks)
+        tick_s = check_positive("tick_s", tick_s)
+        self._use_tick_clock(tick_s)
+        total = StepReport()
+        left = ticks
+        while left:
+            if self._ticks % DEPTH_UPDATE_TICKS == 0:
+                self._update_adaptive_depths()
+            self._prepare_batch()
+            steps = self._substeps("tick_s", tick_s)
+            if steps * ticks > MAX_STEPS_PER_CALL:
+                raise InvalidArgumentError(
+                    "ticks", ticks, f"at most {MAX_STEPS_PER_CALL} steps of {self.max_dt:.3g} s"
+                )
+            span = self._ticks_without_checks(left)
+            _add_report(total, self._run_ticks(span, steps, tick_s / steps))
+            left -= span
+        return total
+
     def step(self, dt: float) -> StepReport:
         """Advance by dt (s): one step, or equal substeps no longer than :attr:`max_dt`.
 
@@ -364,62 +398,93 @@ class Simulation:
         under the bound, not a replacement for it.
         """
         dt = check_positive("dt", dt)
-        self._refresh_topology()
-        steps = max(1, math.ceil(dt / self.max_dt - 1e-9))
-        if steps > MAX_STEPS_PER_CALL:
-            raise InvalidArgumentError(
-                "dt", dt, f"at most {MAX_STEPS_PER_CALL} substeps of {self.max_dt:.3g} s"
-            )
+        steps = self._substeps("dt", dt)
         return self._run(steps, dt / steps)
 
     def advance(self, duration: float) -> StepReport:
-        """Advance by ``duration`` (s) in equal steps no longer than :attr:`max_dt`."""
+        """Advance by ``duration`` (s) in equal steps no longer than :attr:`max_dt`.
+
+        The time accumulates in floating point: a room advances by :meth:`advance_ticks`.
+        """
         duration = check_positive("duration", duration)
+        steps = self._substeps("duration", duration)
+        return self._run(steps, duration / steps)
+
+    def run_steps(self, steps: int, dt: float) -> StepReport:
+        """Exactly ``steps`` steps of ``dt`` s, not split by :attr:`max_dt` (the guard still
+        substeps a batch it rejects): for benchmarks of the kernels and studies of the step."""
+        if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
+            raise InvalidArgumentError("steps", steps, "a positive integer")
+        if steps > MAX_STEPS_PER_CALL:
+            raise InvalidArgumentError("steps", steps, f"at most {MAX_STEPS_PER_CALL}")
+        return self._run(int(steps), check_positive("dt", dt))
+
+    def _substeps(self, argument: str, duration: float) -> int:
         self._refresh_topology()
         steps = max(1, math.ceil(duration / self.max_dt - 1e-9))
         if steps > MAX_STEPS_PER_CALL:
             raise InvalidArgumentError(
-                "duration",
+                argument,
                 duration,
                 f"at most {MAX_STEPS_PER_CALL} steps of {self.max_dt:.3g} s per call",
             )
-        return self._run(steps, duration / steps)
+        return steps
 
     def _run(self, steps: int, dt: float) -> StepReport:
-        if self._body_force is None:
-            return self._run_chunk(steps, dt)
-        # A body force is held constant over a chunk: re-evaluate it every BODY_FORCE_INTERVAL
-        # of simulated time, or a stiff one (a hollow organ's pressure) lags into instability.
-        # A hollow organ's pressure on the packed kernel is evaluated inside it, every step
-        # (tissue.region): then the whole call is one chunk.
-        per_chunk = steps if self._pressure_in_batch() else max(1, int(BODY_FORCE_INTERVAL / dt))
-        total = StepReport(dt=dt)
-        done = 0
-        while done < steps:
-            chunk = min(per_chunk, steps - done)
-            report = self._run_chunk(chunk, dt)
-            done += chunk
-            total.steps += report.steps
-            total.rejected += report.rejected
-            total.fell_back |= report.fell_back
-            total.held |= report.held
-            total.energy = report.energy
-            total.active_nodes, total.regions = report.active_nodes, report.regions
-            total.substep_factor = report.substep_factor
-        return total
-
-    def _run_chunk(self, steps: int, dt: float) -> StepReport:
-        self._apply_body_force()
+        """One call of advance/step/run_steps: ``steps`` steps of dt (s) as one tick, the time
+        accumulated in floating point."""
+        self._tick_s = None
         self._update_adaptive_depths()
+        self._prepare_batch()
+        return self._run_ticks(1, steps, dt)
+
+    def _use_tick_clock(self, tick_s: float) -> None:
+        if self._tick_s != tick_s:
+            self._tick_s = tick_s
+            self._tick_origin = self.state.time
+            self._ticks = 0
+
+    def _tick_time(self, ticks: int) -> float:
+        return self._tick_origin + ticks * self._tick_s
+
+    def _ticks_without_checks(self, most: int) -> int:
+        """How many of the next ``most`` ticks can run as one batch: up to the first tick
+        that ends with a settle check or starts with an adaptive-depth update."""
+        span = most
+        if not isinstance(self.depth_policy, FixedDepth):
+            span = min(span, DEPTH_UPDATE_TICKS - self._ticks % DEPTH_UPDATE_TICKS)
+        if self._order.size and self._lingering_count():
+            for tick in range(1, span):
+                if self._tick_time(self._ticks + tick) >= self._next_settle_check:
+                    return tick
+        return span
+
+    def _prepare_batch(self) -> None:
+        """What a batch needs first: the current topology and, if the loads changed, a new
+        energy budget (a body force is evaluated for it)."""
         self._refresh_topology()
+        if self._body_force is not None and not self._body_force_seen:
+            self._apply_body_force()
         if self.contacts.load_version != self._load_seen:
+            if self._body_force is not None:
+                self._apply_body_force()
             self._load_seen = self.contacts.load_version
             self._reset_budget()
+
+    def _run_ticks(self, ticks: int, steps: int, dt: float) -> StepReport:
         report = StepReport(dt=dt)
-        if self._order.size:
-            self._run_guarded(steps, dt, report)
-        self.state.time += steps * dt
-        self.total_steps += steps
+        if self._order.size and self._body_force is not None and self._pressure_plan() is None:
+            # A body force evaluated between the steps: the guard judges each step on its own
+            # (its budget does not follow the force's work over a tick).
+            self._run_guarded(ticks * steps, 1, dt, report)
+        elif self._order.size:
+            self._run_guarded(ticks, steps, dt, report)
+        if self._tick_s is None:
+            self.state.time += steps * dt
+        else:
+            self._ticks += ticks
+            self.state.time = self._tick_time(self._ticks)
+        self.total_steps += ticks * steps
         if (
             self._order.size
             and self._lingering_count()
@@ -428,23 +493,40 @@ class Simulation:
             interval = WHOLE_BODY_SETTLE_CHECK_INTERVAL if self._banded else SETTLE_CHECK_INTERVAL
             self._next_settle_check = self.state.time + interval
             self._let_settled_go()
-        report.steps = steps * self._substep_factor if not report.fell_back else steps
+        report.steps = ticks * steps * (1 if report.fell_back else self._substep_factor)
         report.active_nodes = int(self._order.size)
         report.regions = self._region_count()
         report.substep_factor = self._substep_factor
         return report
 
-    def _run_guarded(self, steps: int, dt: float, report: StepReport) -> None:
+    def _run_guarded(self, ticks: int, steps: int, dt: float, report: StepReport) -> None:
+        """``ticks`` ticks of ``steps`` steps of dt, as that many guarded ticks one by one
+        would run them: a rejected batch is redone up to the tick that failed, which is then
+        substepped on its own: the grouping of the ticks changes nothing."""
         time_before = self.state.time
-        backup = self._backup()
-        while True:
+        while ticks:
             factor = self._substep_factor
-            energy, ok = self._run_batch(steps * factor, dt / factor)
-            if ok:
+            per_tick = steps * factor
+            backup = self._backup()
+            energy, done = self._run_batch(ticks * per_tick, dt / factor)
+            if done == ticks * per_tick:
                 report.energy = energy
                 break
-            report.rejected += 1
             self._restore(backup)
+            good = done // per_tick
+            if good:  # the same steps from the same state: accepted again
+                report.energy, _ = self._run_batch(good * per_tick, dt / factor)
+            self._substep_rejected_tick(steps, dt, report)
+            ticks -= good + 1
+        self.state.time = time_before
+
+    def _substep_rejected_tick(self, steps: int, dt: float, report: StepReport) -> None:
+        """One tick whose batch at the current substep factor was rejected: double the factor
+        until it is accepted, past MAX_SUBSTEP_FACTOR fall back to implicit Euler."""
+        backup = self._backup()
+        while True:
+            report.rejected += 1
+            factor = self._substep_factor
             if factor >= MAX_SUBSTEP_FACTOR:
                 report.fell_back = True
                 report.energy = self._run_implicit(steps, dt)
@@ -455,41 +537,56 @@ class Simulation:
                     self._restore(backup)
                     self.state.node_velocity[self._order] = 0.0
                     report.held = True
-                break
-            self._substep_factor = factor * 2
-        self.state.time = time_before
+                return
+            factor *= 2
+            self._substep_factor = factor
+            energy, done = self._run_batch(steps * factor, dt / factor)
+            if done == steps * factor:
+                report.energy = energy
+                return
+            self._restore(backup)
 
-    def _run_batch(self, steps: int, dt: float) -> tuple[float, bool]:
+    def _run_batch(self, steps: int, dt: float) -> tuple[float, int]:
+        """``steps`` steps of dt on the active set; returns the last step's energy and the
+        steps done before the guard's limit stopped it."""
         limit = self._budget.limit() if self.guard else math.inf
+        energies = np.empty(steps)
+        plan = self._pressure_plan()
+        if self._body_force is not None and plan is None:
+            done = self._steps_between_body_forces(steps, dt, limit, energies)
+        else:
+            done = self._run_kernel(steps, dt, limit, energies, plan)
+        return float(energies[max(done - 1, 0)]) if done else math.nan, done
+
+    def _steps_between_body_forces(self, steps, dt, limit, energies) -> int:
+        """The steps one at a time, the body force evaluated before each (held constant over
+        more, a stiff one such as tissue.pressure's lags into instability)."""
+        for step in range(steps):
+            self._apply_body_force()
+            if self._run_kernel(1, dt, limit, energies[step : step + 1], None) < 1:
+                return step
+        return steps
+
+    def _run_kernel(self, steps, dt, limit, energies, plan) -> int:
         ordered = self.ordered and self.method == "propagation"
         if self._banded:
-            energies = np.empty(steps)
-            done = run_banded_steps(
+            return run_banded_steps(
                 self.model, self.state, self.contacts.kernel(), dt, steps, limit, energies,
                 self._band_scratch_for(),
             )  # fmt: skip
-            return float(energies[max(done - 1, 0)]), done == steps
         if self.integrator == "symplectic_euler" and self._packed is not None and not ordered:
-            energies = np.empty(steps)
-            in_batch = self._pressure_in_batch()
-            plan = self._packed.pressure_plan(self._body_force) if in_batch else None
-            if in_batch and plan is None:
-                done = self._packed_steps_between_pressures(steps, dt, limit, energies)
-            else:
-                done = self._packed.run(
-                    self.state.node_position,
-                    self.state.node_velocity,
-                    self.contacts.kernel(),
-                    dt,
-                    steps,
-                    limit,
-                    energies,
-                    pressure=plan,
-                )
-            return float(energies[max(done - 1, 0)]), done == steps
+            return self._packed.run(
+                self.state.node_position,
+                self.state.node_velocity,
+                self.contacts.kernel(),
+                dt,
+                steps,
+                limit,
+                energies,
+                pressure=plan,
+            )
         if self.integrator == "symplectic_euler":
-            energies = np.empty(steps)
-            done = sweep_in_place(
+            return sweep_in_place(
                 self._order,
                 self.state.node_position,
                 self.state.node_velocity,
@@ -506,23 +603,28 @@ class Simulation:
                 ordered=ordered,
                 force_scratch=self._force_scratch,
             )
-            return float(energies[max(done - 1, 0)]), done == steps
         integrate = INTEGRATORS[self.integrator]
         nodes = self._order
         self._scratch.node_position[nodes] = self.state.node_position[nodes]
         self._scratch.node_velocity[nodes] = self.state.node_velocity[nodes]
         current, other = self.state, self._scratch
-        energy = 0.0
-        for _ in range(steps):
-            energy = integrate(
+        for step in range(steps):
+            energies[step] = integrate(
                 self.model, current, other, self.contacts.kernel(), dt, nodes, springs=self._springs
             )
             current, other = other, current
-            if self.guard and not (math.isfinite(energy) and energy <= limit):
+            if self.guard and not (math.isfinite(energies[step]) and energies[step] <= limit):
                 self._adopt(current)
-                return energy, False
+                return step
         self._adopt(current)
-        return energy, True
+        return steps
+
+    def _pressure_plan(self):
+        """The packed region's plan of an enclosed volume's pressure, or None (no such body
+        force, or one the region cannot hold: then it is evaluated between the steps)."""
+        if self._packed is None or not self._pressure_in_batch():
+            return None
+        return self._packed.pressure_plan(self._body_force)
 
     def _pressure_in_batch(self) -> bool:
         """Whether the body force is an enclosed volume's pressure the packed kernel evaluates."""
@@ -532,19 +634,6 @@ class Simulation:
             and self.integrator == "symplectic_euler"
             and not (self.ordered and self.method == "propagation")
         )
-
-    def _packed_steps_between_pressures(self, steps, dt, limit, energies) -> int:
-        """The packed steps one at a time, the pressure evaluated between them (a surface the
-        region's plan cannot hold: tissue.region.PackedRegion.pressure_plan)."""
-        for step in range(steps):
-            self._apply_body_force()
-            done = self._packed.run(
-                self.state.node_position, self.state.node_velocity, self.contacts.kernel(),
-                dt, 1, limit, energies[step : step + 1],
-            )  # fmt: skip
-            if done < 1:
-                return step
-        return steps
 
     def _adopt(self, latest: State) -> None:
         if latest is not self.state:
@@ -829,3 +918,14 @@ def _as_policy(depth: int | DepthPolicy) -> DepthPolicy:
     if isinstance(depth, DepthPolicy):
         return depth
     return FixedDepth(depth)
+
+
+def _add_report(total: StepReport, part: StepReport) -> None:
+    total.steps += part.steps
+    total.dt = part.dt
+    total.rejected += part.rejected
+    total.fell_back |= part.fell_back
+    total.held |= part.held
+    total.energy = part.energy
+    total.active_nodes, total.regions = part.active_nodes, part.regions
+    total.substep_factor = part.substep_factor

@@ -138,7 +138,7 @@ def test_guard_substeps_an_unstable_step_and_reports_it(box):
     dt = 3.0 * sim.max_dt / 0.9 / 0.2  # well past the critical step
     # Past step()'s own splitting: the guard alone. A few steps: the first only carries the
     # node to its target (the implicit coupling), the springs' instability grows after.
-    report = sim._run(5, dt)
+    report = sim.run_steps(5, dt)
     assert report.rejected >= 1 and report.substep_factor > 1
     assert np.all(np.isfinite(sim.state.node_position))
 
@@ -147,7 +147,7 @@ def test_guard_falls_back_to_implicit_euler_when_substeps_are_not_enough(box):
     sim = Simulation(box, depth=4)
     top = top_centre_node(SHAPE)
     sim.add_drag(top, lift(box, top))
-    report = sim._run(5, 200.0 * sim.max_dt)  # past step()'s own splitting: the guard alone
+    report = sim.run_steps(5, 200.0 * sim.max_dt)  # past step()'s own splitting: the guard alone
     assert report.fell_back
     assert np.all(np.isfinite(sim.state.node_position))
     displacement = np.abs(sim.state.displacement(box)).max()
@@ -294,7 +294,7 @@ def test_guard_substeps_the_whole_body_too(box):
     sim = Simulation(box, method="full")
     top = top_centre_node(SHAPE)
     sim.add_drag(top, lift(box, top))
-    report = sim._run(5, 3.0 * sim.max_dt / 0.9 / 0.2)
+    report = sim.run_steps(5, 3.0 * sim.max_dt / 0.9 / 0.2)
     assert report.rejected >= 1 and report.substep_factor > 1
     assert np.all(np.isfinite(sim.state.node_position))
 
