@@ -50,6 +50,7 @@ from .pressure import EnclosedVolume
 from .propagation import Propagation, PropagationSearch, _label_regions
 from .region import PackedRegion
 from .stability import SAFETY, EnergyBudget, node_bounds, stable_time_step
+from .statehash import state_hash
 
 METHODS = ("propagation", "full")
 #: Default penetration depth n, in springs (the paper's Fig. 6 depth-10 case: 891 nodes).
@@ -356,6 +357,11 @@ class Simulation:
         self._refresh_topology()
         self.contacts.get(contact_id)
         return self._depths[contact_id]
+
+    def state_hash(self) -> str:
+        """A blake2b digest (16 bytes, hex) of everything that influences the simulation's
+        future (tissue.statehash): equal digests, equal steps from here on."""
+        return state_hash(self)
 
     # --- time -----------------------------------------------------------------------------------
 

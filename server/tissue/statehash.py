@@ -1,0 +1,109 @@
+"""A digest of everything in a Simulation that influences its future (Simulation.state_hash).
+
+Two simulations of the same model with equal digests take the same steps from here on, bit for
+bit: the digest covers the state (positions, velocities, the materials' internal forces), the
+material, the contacts, the active set in its order, the propagation queue and the depths it
+was built with, the guard (its substep factor, its budget, whether a reset is pending), the
+clock (time, tick count) and the settle schedule. What is derived from these (packed regions,
+bands, scratch buffers, the body force's current loads) is left out. Arrays are hashed by their
+bytes in a fixed dtype, so the digest is the same in every process (docs/performance/engine.md
+says when results, and so digests, depend on the CPU and the numba version).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import weakref
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .model import Model
+
+if TYPE_CHECKING:
+    from .simulation import Simulation
+
+#: Bytes of the blake2b digest.
+DIGEST_SIZE = 16
+
+_model_digests: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def state_hash(sim: Simulation) -> str:
+    """The hex digest of ``sim`` (module docstring)."""
+    digest = hashlib.blake2b(digest_size=DIGEST_SIZE)
+    digest.update(model_digest(sim.model))
+    state = sim.state
+    _arrays(
+        digest,
+        state.node_position,
+        state.node_velocity,
+        state.spring_relaxation_force,
+        sim._order,
+        sim._queue.order,
+        sim._queue.node_depth,
+        sim._last_depth,
+    )
+    for contact in sim.contacts:
+        target = contact.target if contact.target is not None else np.full(3, math.nan)
+        depth = -1 if contact.depth is None else contact.depth
+        _arrays(
+            digest, np.array([contact.id, contact.node, depth, sim._depths.get(contact.id, -1)])
+        )
+        _arrays(digest, contact.force, target, np.array([contact.stiffness, contact.damping]))
+    pending = (
+        sim.contacts.topology_version != sim._topology_seen,
+        sim.contacts.load_version != sim._load_seen,
+        sim._body_force is not None,
+        sim._body_force_seen,
+    )
+    _arrays(
+        digest,
+        np.array([sim.contacts._next_id, len(sim.contacts), sim._substep_factor, sim._ticks]),
+        np.array(pending),
+        np.array(
+            [
+                state.time,
+                math.nan if sim._tick_s is None else sim._tick_s,
+                sim._tick_origin,
+                sim._next_settle_check,
+                sim._budget.limit(),
+            ]
+        ),
+    )
+    return digest.hexdigest()
+
+
+def model_digest(model: Model) -> bytes:
+    """The digest of the model's geometry and material (cached: a Model is not changed in
+    place; Simulation.set_material makes a new one)."""
+    cached = _model_digests.get(model)
+    if cached is None:
+        digest = hashlib.blake2b(digest_size=DIGEST_SIZE)
+        _arrays(
+            digest,
+            model.node_rest_position,
+            model.node_mass,
+            model.node_damping,
+            model.node_fixed,
+            model.spring_node,
+            model.spring_rest_length,
+            model.spring_stiffness,
+            model.spring_damping,
+            model.spring_relaxation_stiffness,
+            model.spring_relaxation_time,
+            model.spring_stiffening,
+        )
+        cached = digest.digest()
+        _model_digests[model] = cached
+    return cached
+
+
+def _arrays(digest, *arrays: np.ndarray) -> None:
+    for array in arrays:
+        array = np.asarray(array)
+        kind = {"f": np.float64, "b": np.bool_}.get(array.dtype.kind, np.int64)
+        fixed = np.ascontiguousarray(array, dtype=kind)
+        digest.update(f"{fixed.dtype.str}{fixed.shape}".encode())
+        digest.update(fixed.tobytes())
