@@ -1,0 +1,159 @@
+"""The guard: every batch of steps is checked against an energy budget (tissue.stability).
+
+A batch that produces NaN, infinity or an energy blow-up is discarded (the active nodes are
+restored from a copy) and redone up to the tick that failed; that tick is redone with twice as
+many substeps, up to MAX_SUBSTEP_FACTOR, and past that with implicit Euler. The substep factor
+stays raised until the model, material or contacts change. Redoing exactly the ticks before
+the failing one keeps the result independent of how the ticks were grouped into calls
+(Simulation.advance_ticks).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .bands import run_banded_steps
+from .forces import compute_forces, kinetic_energy
+from .report import StepReport
+from .stability import EnergyBudget
+from .steppers import ImplicitStepper
+
+#: Most substeps per step the guard tries before falling back to implicit Euler.
+MAX_SUBSTEP_FACTOR = 16
+
+
+class GuardedRun:
+    """The guard's part of Simulation (a mixin: it reads the simulation's state, active set
+    and stepper)."""
+
+    _budget: EnergyBudget
+
+    def _run_guarded(self, ticks: int, steps: int, dt: float, report: StepReport) -> None:
+        """``ticks`` ticks of ``steps`` steps of dt, as that many guarded ticks one by one
+        would run them: a rejected batch is redone up to the tick that failed, which is then
+        substepped on its own: the grouping of the ticks changes nothing."""
+        time_before = self.state.time
+        while ticks:
+            factor = self._substep_factor
+            per_tick = steps * factor
+            backup = self._backup()
+            energy, done = self._run_batch(ticks * per_tick, dt / factor)
+            if done == ticks * per_tick:
+                report.energy = energy
+                break
+            self._restore(backup)
+            good = done // per_tick
+            if good:  # the same steps from the same state: accepted again
+                report.energy, _ = self._run_batch(good * per_tick, dt / factor)
+            self._substep_rejected_tick(steps, dt, report)
+            ticks -= good + 1
+        self.state.time = time_before
+
+    def _substep_rejected_tick(self, steps: int, dt: float, report: StepReport) -> None:
+        """One tick whose batch at the current substep factor was rejected: double the factor
+        until it is accepted, past MAX_SUBSTEP_FACTOR fall back to implicit Euler."""
+        backup = self._backup()
+        while True:
+            report.rejected += 1
+            factor = self._substep_factor
+            if factor >= MAX_SUBSTEP_FACTOR:
+                report.fell_back = True
+                report.energy = self._run_implicit(steps, dt)
+                if not self._budget.accepts(report.energy):
+                    # Even implicit Euler could not bring it back (a state already excited by
+                    # earlier accepted steps): hold the region where it was, at rest, rather
+                    # than let the blow-up out.
+                    self._restore(backup)
+                    self.state.node_velocity[self._order] = 0.0
+                    report.held = True
+                return
+            factor *= 2
+            self._substep_factor = factor
+            energy, done = self._run_batch(steps * factor, dt / factor)
+            if done == steps * factor:
+                report.energy = energy
+                return
+            self._restore(backup)
+
+    def _run_batch(self, steps: int, dt: float) -> tuple[float, int]:
+        """``steps`` steps of dt on the active set by the chosen stepper; returns the last
+        step's energy and the steps done before the guard's limit stopped it."""
+        limit = self._budget.limit() if self.guard else math.inf
+        energies = np.empty(steps)
+        done = self._stepper.run(self.state, self.contacts.kernel(), dt, steps, limit, energies)
+        return (float(energies[done - 1]) if done else math.nan), done
+
+    def _run_implicit(self, steps: int, dt: float) -> float:
+        energies = np.empty(steps)
+        stepper = ImplicitStepper(self.model, self._order, self._springs)
+        stepper.run(self.state, self.contacts.kernel(), dt, steps, math.inf, energies)
+        return float(energies[-1])
+
+    def _backup(self):
+        nodes = self._order
+        if self._banded:  # the whole body: plain copies beat gathering every free node
+            return (
+                None,
+                self.state.node_position.copy(),
+                self.state.node_velocity.copy(),
+                self.state.spring_relaxation_force[self._springs].copy(),
+            )
+        return (
+            nodes,
+            self.state.node_position[nodes].copy(),
+            self.state.node_velocity[nodes].copy(),
+            self.state.spring_relaxation_force[self._springs].copy(),
+        )
+
+    def _restore(self, backup) -> None:
+        nodes, position, velocity, relaxation = backup
+        if nodes is None:
+            nodes = slice(None)
+        self.state.node_position[nodes] = position
+        self.state.node_velocity[nodes] = velocity
+        self.state.spring_relaxation_force[self._springs] = relaxation
+
+    def _reset_budget(self) -> None:
+        if not self._order.size:
+            self._budget.reset(None)
+            return
+        nodes = self._order
+        contacts = self.contacts.kernel()
+        kinetic = kinetic_energy(nodes, self.state.node_velocity, self._kernel)
+        if self._banded:
+            # A banded step of dt = 0 leaves the state as it is and returns its energy, with
+            # the accounting of compute_forces, in 0.50 ms against its 0.84 on the whole
+            # 30×15×30 body (the loads change every cycle a tool moves, so this runs that often).
+            run_banded_steps(
+                self.model, self.state, contacts, 0.0, 1, math.inf, self._energy_one,
+                self._band_scratch_for(),
+            )  # fmt: skip
+            energy = float(self._energy_one[0])
+        else:
+            potential = compute_forces(
+                nodes,
+                self.state.node_position,
+                self.state.node_velocity,
+                self.state.spring_relaxation_force,
+                self._kernel,
+                contacts,
+                not self.model.is_elastic,
+                self._force_scratch,
+            )
+            energy = float(potential + kinetic)
+        scale = abs(energy) + float(kinetic)
+        for contact in self.contacts:
+            node = contact.node
+            local_stiffness = max(self._rows[0][node] / 2.0, 1e-12)
+            if contact.target is None:
+                scale += 10.0 * float(contact.force @ contact.force) / local_stiffness
+            else:
+                gap = contact.target - self.state.node_position[node]
+                scale += contact.stiffness * float(gap @ gap)
+        load = self.contacts.node_load[nodes]
+        if self._body_force is not None:
+            local_stiffness = np.maximum(self._rows[0][nodes] / 2.0, 1e-12)
+            scale += 10.0 * float(np.sum(np.sum(load * load, axis=1) / local_stiffness))
+        self._budget.reset(energy, scale)
