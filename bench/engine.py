@@ -9,7 +9,7 @@ What it measures, all in one run on this machine (medians; compare figures as ra
   neighbours (the paper's lattice) and 18 (the product default):
   - ``init``: creating the Simulation and adding the drag (the queue is not built yet);
   - ``queue``: one ``PropagationSearch.search`` at that depth;
-  - ``region``: one position update of the region, timed as ``sim._run_batch`` of many steps
+  - ``region``: one position update of the region, timed as ``sim.run_steps`` of many steps
     in one numba call divided by the steps: ``median_s`` for the engine's default update (all
     region nodes from the step's start positions), ``ordered_median_s`` for the paper's sweep
     in queue order (``Simulation(ordered=True)``, which needs a smaller stable step: both steps
@@ -154,20 +154,18 @@ def _fig6_depth(model, search, node: int, target, depth: int, repeats: int) -> l
 
     sim = Simulation(model, depth=depth, guard=False, whole_body_fraction=None)
     sim.add_drag(node, target)
-    sim._refresh_topology()
     dt = sim.max_dt
     steps = max(20, 200_000 // max(nodes, 1))
     start = time.perf_counter()
-    sim._run_batch(1, dt)
+    sim.run_steps(1, dt)
     region_first = time.perf_counter() - start
-    batch_s, _ = median_time(lambda: sim._run_batch(steps, dt), repeats)
+    batch_s, _ = median_time(lambda: sim.run_steps(steps, dt), repeats)
 
     ordered = Simulation(model, depth=depth, guard=False, ordered=True, whole_body_fraction=None)
     ordered.add_drag(node, target)
-    ordered._refresh_topology()
     ordered_dt = ordered.max_dt
-    ordered._run_batch(1, ordered_dt)
-    ordered_s, _ = median_time(lambda: ordered._run_batch(steps, ordered_dt), repeats)
+    ordered.run_steps(1, ordered_dt)
+    ordered_s, _ = median_time(lambda: ordered.run_steps(steps, ordered_dt), repeats)
 
     guarded = Simulation(model, depth=depth, whole_body_fraction=None)
     guarded.add_drag(node, target)

@@ -5,7 +5,7 @@ scipy's sparse LU (SuperLU, COLAMD ordering); on the paper's 30×15×30 box (37,
 one solve took 214 s here, against 0.7 s for conjugate gradients with a Jacobi preconditioner
 on the same matrix. The studies need hundreds of such solves, so this module runs the same
 Newton iteration (the engine's residual, tissue.forces.compute_forces, and its tangent,
-tissue.static._tangent, with the same line search and the same treatment of viscoelastic
+tissue.static.tangent_stiffness, with the same line search and the same treatment of viscoelastic
 arms) and only swaps the linear solver. The tangent is positive definite on a body with
 shear-stiff springs and fixed nodes, which CG needs; a 6-neighbour lattice's singular tangent
 gets the engine's Tikhonov term.
@@ -36,7 +36,7 @@ from tissue.integrators import incident_springs
 from tissue.model import Model
 from tissue.propagation import PropagationSearch
 from tissue.simulation import Simulation
-from tissue.static import FORCE_TOLERANCE, StaticResult, _tangent, solve_static
+from tissue.static import FORCE_TOLERANCE, StaticResult, solve_static, tangent_stiffness
 
 #: Relative residual at which one conjugate-gradient solve stops.
 CG_RTOL = 1e-9
@@ -94,7 +94,7 @@ def equilibrium(
 def tangent(model, C, position, springs, nodes, local, *, exact: bool = True):
     """The tangent stiffness −∂f/∂x of ``nodes`` (3n × 3n CSR, N/m) at ``position``: the
     engine's (tissue.static), exact in compression by default."""
-    return _tangent(model, None, C, position, springs, nodes, local, exact=exact)
+    return tangent_stiffness(model, C, position, springs, nodes, local, exact=exact)
 
 
 def push_displacement(
@@ -160,7 +160,7 @@ def time_per_step(
 ) -> dict:
     """Median wall time of one step, s, of a simulation pushed on ``node`` with ``force`` (N).
 
-    Timed as ``sim._run_batch(steps, dt)`` (one numba call for the symplectic kernels) divided
+    Timed as ``sim.run_steps(steps, dt)`` (one numba call for the symplectic kernels) divided
     by ``steps``, guard off, the first (compiling) call left out. Returns seconds per step, the
     step dt (s, the engine's stable step), the active node count and the cost per simulated ms.
     """
@@ -169,14 +169,13 @@ def time_per_step(
         whole_body_fraction=None,  # the region's own cost at every depth, as the paper's Fig. 6
     )  # fmt: skip
     sim.add_push(node, force)
-    sim._refresh_topology()
     dt = sim.max_dt
     dt = dt if math.isfinite(dt) else 1e-3
-    sim._run_batch(max(1, steps // 10), dt)
+    sim.run_steps(max(1, steps // 10), dt)
     samples = []
     for _ in range(repeats):
         start = time.perf_counter()
-        sim._run_batch(steps, dt)
+        sim.run_steps(steps, dt)
         samples.append((time.perf_counter() - start) / steps)
     seconds = float(np.median(samples))
     return {

@@ -162,7 +162,7 @@ def guard_boundary(multiples=GUARD_MULTIPLES) -> list[dict]:
             dt = multiple * sim.max_dt
             # Simulation.step(dt) splits dt into stable substeps before the guard sees it, so
             # the steps of dt go to the guarded batch itself: the guard alone at the boundary.
-            reports = [sim._run(1, dt) for _ in range(20)]
+            reports = [sim.run_steps(1, dt) for _ in range(20)]
             finite = bool(np.all(np.isfinite(sim.state.node_position)))
             displacement = np.abs(sim.state.node_position - model.node_rest_position)
             key = "guard" if guard else "no_guard"

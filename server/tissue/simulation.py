@@ -63,6 +63,8 @@ SETTLE_VELOCITY = 1e-4
 DEPTH_UPDATE_TICKS = 4
 #: Most steps one advance() call may take (a named limit: 1 s of simulated time at 10 kHz).
 MAX_STEPS_PER_CALL = 10_000
+#: Most steps one run_steps() call may take (benchmarks time long batches of small regions).
+MAX_RUN_STEPS = 1_000_000
 
 
 class Simulation(RegionLifecycle, GuardedRun):
@@ -375,8 +377,8 @@ class Simulation(RegionLifecycle, GuardedRun):
         substeps a batch it rejects): for benchmarks of the kernels and studies of the step."""
         if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
             raise InvalidArgumentError("steps", steps, "a positive integer")
-        if steps > MAX_STEPS_PER_CALL:
-            raise InvalidArgumentError("steps", steps, f"at most {MAX_STEPS_PER_CALL}")
+        if steps > MAX_RUN_STEPS:
+            raise InvalidArgumentError("steps", steps, f"at most {MAX_RUN_STEPS}")
         return self._run(int(steps), check_positive("dt", dt))
 
     def _substeps(self, argument: str, duration: float) -> int:

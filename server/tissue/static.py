@@ -62,9 +62,14 @@ def solve_static(
     initial: State | None = None,
     tolerance: float = FORCE_TOLERANCE,
     max_iterations: int = MAX_ITERATIONS,
+    solver=None,
 ) -> StaticResult:
-    """Equilibrium positions of ``nodes`` under ``contacts``; see the module docstring."""
-    M = kernel_model(model)
+    """Equilibrium positions of ``nodes`` under ``contacts``; see the module docstring.
+
+    ``solver(matrix, rhs, direct=False) -> x or None`` solves each Newton step (default
+    :func:`solve_spd`; None from it means indefinite, and the clamped tangent is solved with
+    ``direct=True``)."""
+    solve = solve_spd if solver is None else solver
     C = contacts if contacts is not None else no_contacts(model.node_count)
     nodes = model.free_nodes if nodes is None else np.asarray(nodes, dtype=np.int32)
     springs = incident_springs(model, nodes)
@@ -98,11 +103,11 @@ def solve_static(
     norm = float(np.max(np.abs(residual))) if residual.size else 0.0
     iterations = 0
     while norm > tolerance and iterations < max_iterations:
-        exact = _tangent(model, M, C, state.node_position, springs, nodes, local, exact=True)
-        step = solve_spd(exact, residual.ravel())
+        exact = tangent_stiffness(model, C, state.node_position, springs, nodes, local, exact=True)
+        step = solve(exact, residual.ravel())
         if step is None:  # indefinite: the clamped, semi-definite tangent
-            clamped = _tangent(model, M, C, state.node_position, springs, nodes, local)
-            step = solve_spd(clamped, residual.ravel(), direct=True)
+            clamped = tangent_stiffness(model, C, state.node_position, springs, nodes, local)
+            step = solve(clamped, residual.ravel(), direct=True)
         step = step.reshape(-1, 3)
         scale = 1.0
         base = state.node_position[nodes].copy()
@@ -144,11 +149,13 @@ def solve_spd(matrix, rhs: np.ndarray, *, direct: bool = False) -> np.ndarray | 
     return scipy.sparse.linalg.spsolve(regular.tocsc(), rhs)
 
 
-def _tangent(
-    model, M, C, position, springs, nodes, local, *, exact: bool = False
+def tangent_stiffness(
+    model, C, position, springs, nodes, local, *, exact: bool = False
 ) -> scipy.sparse.csr_matrix:
-    """The sparse tangent stiffness K (3n × 3n) of the solved nodes, N/m; with ``exact`` the
-    geometric term keeps its sign in compression (the true Jacobian), else it is clamped."""
+    """The sparse tangent stiffness K (3n × 3n) of ``nodes`` at ``position``, N/m, over the
+    ``springs`` touching them; ``local`` maps a model node to its index among ``nodes`` (−1
+    outside). With ``exact`` the geometric term keeps its sign in compression (the true
+    Jacobian), else it is clamped."""
     pair = model.spring_node[springs]
     delta = position[pair[:, 1]] - position[pair[:, 0]]
     length = np.linalg.norm(delta, axis=1)
