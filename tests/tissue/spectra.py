@@ -5,7 +5,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from tissue.forces import no_contacts
-from tissue.static import _tangent
+from tissue.static import tangent_stiffness
 
 
 def exact_omega2(model) -> float:
@@ -14,8 +14,8 @@ def exact_omega2(model) -> float:
     local = np.full(model.node_count, -1, np.int64)
     local[nodes] = np.arange(nodes.size)
     springs = np.arange(model.spring_count, dtype=np.int32)
-    stiffness = _tangent(
-        model, None, no_contacts(model.node_count), model.node_rest_position, springs, nodes, local
+    stiffness = tangent_stiffness(
+        model, no_contacts(model.node_count), model.node_rest_position, springs, nodes, local
     )
     mass = scipy.sparse.diags(np.repeat(model.node_mass[nodes], 3))
     return float(
