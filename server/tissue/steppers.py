@@ -27,10 +27,11 @@ import numpy as np
 from .bands import run_banded_steps
 from .forces import KernelContacts, kernel_model
 from .implicit import implicit_euler_step
-from .integrators import INTEGRATORS, sweep_in_place
+from .integrators import INTEGRATORS
 from .model import Model, State
 from .pressure import EnclosedVolume
 from .region import PackedRegion, PressurePlan
+from .sweep import sweep_in_place
 
 
 class Stepper(Protocol):
