@@ -7,36 +7,18 @@ of the node arrays, so the spring loop needs no gathers and no scatter: it is a 
 LLVM vectorises (four springs per AVX2 instruction), where the per-spring gather/scatter loop of
 tissue.integrators._whole_body_symplectic stays scalar.
 
-How the kernel is shaped, each choice measured on the 30×15×30 box, 18 neighbours (2-core Xeon,
-numba 0.68, medians of 200 steps, the old kernel timed in the same process):
+How the kernel is shaped (each choice, and what did not help, measured in
+docs/performance/engine.md; 0.58 → 0.33 ms per step on 30×15×30, 18 neighbours):
 
-* Positions and forces are copied to structure-of-arrays scratch: the same loop over the
-  State's (N, 3) rows did not vectorise (5.5 ns per spring against 1.5–2).
-* 1/|r| is a single-precision reciprocal-square-root estimate refined by two Newton steps in
-  double precision (relative error ~1e-16), so the loop needs no square root or division.
-* Indices are unsigned: numba's negative-index wraparound on signed indices kept LLVM from
-  seeing the accesses as contiguous, and the loop from vectorising at all.
-* No array slices passed to helpers (each sliced call paid ~300 ns of reference counting), and
-  one plain call per loop variant (``_make_band_loop``: a run-time branch inside the loop, or
-  a variable holding either function, stopped or slowed the vector loop).
-* Bands of offset ≥ ``DIRECT_MIN_OFFSET`` subtract each force from the upper end in the same
-  loop (in chunks no longer than the offset, so LLVM's run-time overlap check passes); smaller
-  offsets leave the forces in scratch for a second pass.
-* Nodes are processed in blocks of ``BLOCK_NODES`` lower ends. When a block's bands are done,
-  its nodes have every force (their springs to lower nodes were added by earlier blocks), so
-  the block is integrated at once while its positions and forces are still in cache. This
-  gained little on 13.5k nodes (everything fits in L2) and 7 % on 500k.
-* A uniform band (one stiffness and rest length: the lattice's per-axis materials) reads a
-  presence flag per slot instead of three per-slot arrays: the same speed on 13.5k nodes,
-  17 % faster on 500k, where the per-slot arrays (107 MB) streamed from memory.
-* Steps in a row on the same arrays (banded_steps) keep the positions in scratch: each node
-  update writes them there as well, and the next step skips copying them in (5 steps on
-  30×15×30: 1.61 → 1.50 ms).
-
-Measured: 0.58 → 0.33 ms per step on 30×15×30 with 18 neighbours, 27 → 18 ms on 100×50×100
-(the scalar springs-once kernel against this one, one process, same states). What did not
-help: 512-bit vectors (NUMBA_CPU_FEATURES without prefer-256-bit: the same), one Newton step
-instead of two (the same).
+* positions and forces copied to structure-of-arrays scratch (the (N, 3) rows do not vectorise);
+* 1/|r| from a single-precision estimate refined by two Newton steps (no sqrt or division);
+* unsigned indices (numba's wraparound of signed ones hid the contiguous accesses from LLVM);
+* no array slices passed to helpers, and one plain call per loop variant (``_make_band_loop``);
+* bands of offset >= ``DIRECT_MIN_OFFSET`` subtract each force from the upper end in the same
+  loop, in chunks no longer than the offset; smaller offsets use a second pass;
+* nodes in blocks of ``BLOCK_NODES`` lower ends, each block integrated while in cache;
+* a uniform band reads a presence flag per slot instead of three per-slot arrays;
+* steps in a row keep the positions in scratch (banded_steps).
 
 Bands hold per-slot stiffness and rest length; a band spans lower ends ``lo .. lo + n − 1`` and
 a slot without a spring (the lattice's edge, where ``a + o`` wraps to the next row) has zero
@@ -70,9 +52,7 @@ UNIFORM_TOLERANCE = 1e-12
 BLOCK_NODES = 4096
 #: Smallest offset whose band subtracts each force from the upper end in the same loop, in
 #: chunks of at most ``offset`` springs so the two ends' ranges never overlap (LLVM checks
-#: that at run time and vectorises): 14 % faster per spring than a scratch pass on 30×15×30
-#: (offsets 420–480); on 12×6×12 (offsets 60–84) the short chunks made a step 15 % slower
-#: (30.4 against 26.5 µs), so smaller offsets use the scratch pass.
+#: that at run time and vectorises); shorter chunks were slower (docs/performance/engine.md).
 DIRECT_MIN_OFFSET = 256
 
 
@@ -288,6 +268,8 @@ def banded_symplectic_step(
     in (banded_steps). Returns the energy, J, counted as the other kernels count it (half a
     spring per free end, kinetic energy and contacts of free nodes). Indices are unsigned
     because numba's wraparound of negative signed indices hid the contiguous accesses from LLVM.
+    One long function on purpose: a helper per block stage with slices cost ~300 ns a call and
+    stopped the vector loops (docs/performance/engine.md).
     """
     node_count = pos_in.shape[0]
     px = scratch[0]
@@ -299,8 +281,7 @@ def banded_symplectic_step(
     tx = scratch[6]
     ty = scratch[7]
     tz = scratch[8]
-    # The (N, 3) arrays are read flat with unsigned indices: indexing them [i, c] with an
-    # unsigned i was 3x slower (27 against 9 µs to copy 13.5k positions).
+    # The (N, 3) arrays are read flat with unsigned indices ([i, c] was 3× slower).
     position_in = pos_in.reshape(-1)
     velocity_in = vel_in.reshape(-1)
     position_out = pos_out.reshape(-1)

@@ -140,10 +140,9 @@ def node_force(i, position, velocity, relaxation_force, M, general):
     """Spring and damping force on node i, N, and its share of the energy, J: (fx, fy, fz, e).
 
     ``general`` False takes the elastic fast path (no dashpots, Maxwell arms or stiffening);
-    callers pass it as a compile-time constant (see tissue.integrators). Why one flat function:
-    measured on the 30×15×30 n18 lattice, splitting this into nested inlined helpers that pass
-    the KernelModel tuple made the full-body step 5–8× slower (0.75 ms → 3.6–6.5 ms), and so did
-    the contact term inside this function: kernels add :func:`contact_force` themselves.
+    callers pass it as a compile-time constant (see tissue.integrators). One flat function, and
+    the contact term left to the kernels (:func:`contact_force`): nested helpers made the
+    full-body step 5–8× slower (docs/performance/engine.md, kernel structure).
     """
     xi = position[i, 0]
     yi = position[i, 1]

@@ -123,9 +123,8 @@ class GuardedRun:
         contacts = self.contacts.kernel()
         kinetic = kinetic_energy(nodes, self.state.node_velocity, self._kernel)
         if self._banded:
-            # A banded step of dt = 0 leaves the state as it is and returns its energy, with
-            # the accounting of compute_forces, in 0.50 ms against its 0.84 on the whole
-            # 30×15×30 body (the loads change every cycle a tool moves, so this runs that often).
+            # A banded step of dt = 0 leaves the state as it is and returns its energy, faster
+            # than compute_forces on the whole body (docs/performance/engine.md).
             run_banded_steps(
                 self.model, self.state, contacts, 0.0, 1, math.inf, self._energy_one,
                 self._band_scratch_for(),

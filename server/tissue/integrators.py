@@ -58,11 +58,9 @@ def incident_springs(model: Model, nodes: np.ndarray) -> np.ndarray:
 
 # --- kernels -------------------------------------------------------------------------------------
 # Each kernel is made by a factory with ``general`` (viscoelastic or elastic springs) and
-# ``parallel`` frozen into the compiled code, and calls node_force directly: a run-time flag or
-# one more level of inlined helper made these loops 5–8× slower (see forces.node_force).
-# That is also why each kernel writes out the body-force and contact block itself: folded into
-# one inlined helper (external_force, with the contact branch inside it), the full-body step went
-# from 0.83 to 3.9 ms and the ordered sweep from 26 to 244 µs (measured on 30×15×30).
+# ``parallel`` frozen into the compiled code, calls node_force directly and writes out the
+# body-force and contact block itself: a run-time flag or one more level of inlined helper made
+# these loops several times slower (docs/performance/engine.md, kernel structure).
 
 SYMPLECTIC, EXPLICIT = 0, 1
 #: Nodes per partial energy sum of the kernels from PARALLEL_MIN_NODES nodes on, serial or
@@ -229,8 +227,8 @@ def _run_jacobi(
     nodes = model.free_nodes if nodes is None else np.asarray(nodes, dtype=np.int32)
     whole_body_symplectic = whole_body and method == "symplectic_euler" and model.is_elastic
     if whole_body_symplectic and parallel is not True and spring_bands(model).complete:
-        # Serial even above PARALLEL_MIN_NODES: on 100x50x100 it took 18 ms where the
-        # parallel per-node kernel took 25 (tissue.bands).
+        # Serial even above PARALLEL_MIN_NODES: faster than the parallel per-node kernel
+        # (docs/performance/engine.md).
         bands = spring_bands(model)
         energy = banded_symplectic_step(
             state_in.node_position, state_in.node_velocity,

@@ -205,8 +205,8 @@ class RegionLifecycle:
         self._load_seen = -1
 
     def _region_count(self) -> int:
-        """Connected regions of the active set, labelled once per active set: on the whole
-        30×15×30 body labelling took 0.34 ms, an eighth of a 4 ms cycle's physics."""
+        """Connected regions of the active set, labelled once per active set (labelling the
+        whole body costs a noticeable share of a cycle: docs/performance/engine.md)."""
         if self._region_count_cache is None:
             self._region_count_cache = self._count_regions()
         return self._region_count_cache

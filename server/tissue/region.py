@@ -8,23 +8,8 @@ just past the depth, which springs still reach), makes every access of the updat
 or within a few kilobytes. Each batch gathers positions and velocities in, runs its steps on
 the packed arrays, and scatters the region's nodes back.
 
-Measured on the 30×15×30 box at depth 10 with 6 neighbours (891 nodes; bench/engine.py):
-32 µs per step over the model's arrays, 19–21 µs packed. Evaluating each spring once and
-scattering to both ends (half the square roots and divisions) measured the same, 21 µs, so
-the simpler per-node gather stays: the loop is bound by one scalar sqrt and division per
-entry, and numba does not vectorise it (it cannot prove the output arrays do not alias the
-positions it gathers from).
-
-What else was tried against this kernel at depth 10 (891 nodes, 6 neighbours, 19 µs; 3,971
-nodes, 18 neighbours, 230–235 µs; same process, same states, results equal to 1e-16 m), none
-faster: slot-major ELL in structure of arrays, so the innermost loop runs over nodes (19.3 µs:
-LLVM vectorises no loop that gathers on this CPU, so it stayed scalar); the lattice's spring
-bands (tissue.bands) over the region's runs of consecutive nodes (28–39 µs and 293–348 µs: runs
-of 8–18 nodes pay a vector loop's set-up each); 1/|r| from a single-precision estimate and two
-Newton steps, as the bands do (34 and 310 µs: scalar, the chain is longer than the divider's
-wait); squared lengths gathered first so the square roots and divisions run as one vector
-loop, then the forces (30 and 430 µs: the second gather costs more than the divider saved);
-each node's spring energy summed apart before the step's total (the same).
+A per-node gather stays: packed, it beat the model's arrays (32 → 19–21 µs per step on 891
+nodes) and no variant tried was faster (the list and figures: docs/performance/engine.md).
 
 Used for elastic models (Model.is_elastic), the product's default; viscoelastic models keep
 the general kernels over the model's arrays (tissue.integrators).
@@ -32,10 +17,9 @@ the general kernels over the model's arrays (tissue.integrators).
 A closed hollow organ's pressure (tissue.pressure.EnclosedVolume) can be evaluated inside the
 batch, every step (:meth:`PackedRegion.pressure_plan`): the triangles with a corner in the region
 are renumbered into the packed arrays (their other corners are neighbours, so in the halo), the
-rest of the surface is frozen for the batch and its share of the volume computed once. Why: the
-pressure must follow every step (held constant it lags into instability), and as a body force
-evaluated between steps each step was its own batch, a Python round each: the stomach phantom
-pulled ran at 3.4× real time, SOFA's liver-smooth.obj (4,384 triangles, 71 µs steps) at 0.57×.
+rest of the surface is frozen for the batch and its share of the volume computed once: the
+pressure must follow every step, and evaluated between steps each step was a Python round
+(docs/performance/engine.md).
 """
 
 from __future__ import annotations
@@ -209,6 +193,9 @@ def _packed_steps(
     pressure_force,
 ):
     """Symplectic Euler on the packed region: forces from the step's start, then the update.
+
+    One long function on purpose: inlined helpers made such loops 5–8× slower
+    (docs/performance/engine.md, kernel structure).
 
     The physics of tissue.forces.node_force's elastic path plus contact_force, written out on
     the packed arrays with the same energy bookkeeping, so the guard behaves the same. With
