@@ -18,7 +18,8 @@ from .forces import (
 def _make_sweep_kernel(general: bool, ordered: bool):
     """The region update, in place, ``steps`` times (see sweep_in_place)."""
 
-    # One long kernel on purpose: an inlined helper made the ordered sweep 9× slower (docs/performance/engine.md).
+    # One long kernel on purpose: an inlined helper made the ordered sweep 9× slower
+    # (docs/performance/engine.md, kernel structure).
     def kernel(
         order,
         position,
