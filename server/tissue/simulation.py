@@ -246,6 +246,8 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         rest = State.at_rest(self.model)
         self.state.assign(rest)
         self._active[:] = False
+        self._last_depth[:] = 0
+        self._depths = {}
         self._queue = self._search.search(np.zeros(0, np.int32), np.zeros(0))
         self._order = np.zeros(0, np.int32)
         self._springs = np.zeros(0, np.int32)

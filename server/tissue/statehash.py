@@ -68,7 +68,7 @@ def state_hash(sim: Simulation) -> str:
                 math.nan if sim._tick_s is None else sim._tick_s,
                 sim._tick_origin,
                 sim._next_settle_check,
-                sim._budget.limit(),
+                math.nan if pending[1] else sim._budget.limit(),  # stale when a reset is due
             ]
         ),
     )
