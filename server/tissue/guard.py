@@ -18,7 +18,7 @@ from .bands import run_banded_steps
 from .forces import compute_forces, kinetic_energy
 from .report import StepReport
 from .stability import EnergyBudget
-from .steppers import ImplicitStepper
+from .steppers import BodyForceStepper, ImplicitStepper
 
 #: Most substeps per step the guard tries before falling back to implicit Euler.
 MAX_SUBSTEP_FACTOR = 16
@@ -88,6 +88,8 @@ class GuardedRun:
     def _run_implicit(self, steps: int, dt: float) -> float:
         energies = np.empty(steps)
         stepper = ImplicitStepper(self.model, self._order, self._springs)
+        if self._body_force is not None:  # the loads may date from the last budget
+            stepper = BodyForceStepper(stepper, self._apply_body_force)
         stepper.run(self.state, self.contacts.kernel(), dt, steps, math.inf, energies)
         return float(energies[-1])
 

@@ -1,8 +1,8 @@
 """A running tissue: the force propagation model with its region lifecycle and its guard.
 
 :class:`Simulation` owns one model, one state and the live contacts, and advances time. It is
-what a room drives: add, move and remove contacts; ``advance(duration)``; read positions and
-reaction forces.
+what a room drives: add, move and remove contacts; ``advance_ticks(ticks, tick_s)``; read
+positions, reaction forces and ``state_hash()``.
 
 Methods (``method=``):
 * ``"propagation"`` (default, the paper's): only the nodes within the penetration depth of some
@@ -333,6 +333,10 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
             raise InvalidArgumentError("ticks", ticks, "a positive integer")
         ticks = int(ticks)
         tick_s = check_positive("tick_s", tick_s)
+        if self._substeps("tick_s", tick_s) * ticks > MAX_STEPS_PER_CALL:
+            raise InvalidArgumentError(
+                "ticks", ticks, f"at most {MAX_STEPS_PER_CALL} steps of {self.max_dt:.3g} s"
+            )
         self._use_tick_clock(tick_s)
         total = StepReport()
         left = ticks
@@ -341,10 +345,6 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
                 self._update_adaptive_depths()
             self._prepare_batch()
             steps = self._substeps("tick_s", tick_s)
-            if steps * ticks > MAX_STEPS_PER_CALL:
-                raise InvalidArgumentError(
-                    "ticks", ticks, f"at most {MAX_STEPS_PER_CALL} steps of {self.max_dt:.3g} s"
-                )
             span = self._ticks_without_checks(left)
             add_report(total, self._run_ticks(span, steps, tick_s / steps))
             left -= span

@@ -27,7 +27,7 @@ import numpy as np
 from .bands import run_banded_steps
 from .forces import KernelContacts, kernel_model
 from .implicit import implicit_euler_step
-from .integrators import INTEGRATORS
+from .integrators import INTEGRATORS, incident_springs
 from .model import Model, State
 from .pressure import EnclosedVolume
 from .region import PackedRegion, PressurePlan
@@ -130,7 +130,9 @@ class ImplicitStepper:
     def __init__(self, model: Model, order, springs) -> None:
         self.model = model
         self.order = order
-        self.springs = springs
+        # Every spring touching the nodes: the system matrix is built from these, so with none
+        # (an elastic body keeps no spring list) the step would not be implicit at all.
+        self.springs = springs if springs.size else incident_springs(model, order)
         self.scratch = State.at_rest(model)
 
     def run(self, state, contacts, dt, steps, limit, energies) -> int:

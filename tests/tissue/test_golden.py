@@ -10,13 +10,15 @@ docs/performance/engine.md).
 import pytest
 from scripted import scripted_run
 
-#: Tick at which the hash is taken: drags moved and one released, every region still moving.
-GOLDEN_TICK = 21
+#: Tick at which the hash is taken: drags moved and one released, every region still moving;
+#: the guard's scene later, after its first rejected, substepped and implicit ticks.
+GOLDEN_TICK = {"guard": 43}
+DEFAULT_TICK = 21
 GOLDEN = {
     "adaptive_depth": "d33ca12fc8e9033b3b0d63d60861eff6",
     "banded": "5f7b4b85b3f385c72936a788867b4e04",
     "explicit_euler": "adb891c8b2d5139dccea895db0eb490d",
-    "guard": "f0e515c7127e277daac2d1adb1112a8b",
+    "guard": "269d228f77944b486f682bf0ab203285",
     "pressure": "fbbd8195cfd2e19de08f7e807f430aad",
     "region": "4958762dd12cda76e16a8f40255342cb",
     "sweep": "6fbce77dac6f1d54827bd0169fdf4543",
@@ -27,7 +29,11 @@ GOLDEN = {
 
 @pytest.mark.parametrize("path", sorted(GOLDEN))
 def test_each_stepping_path_reaches_its_recorded_state(path):
-    digest = scripted_run(path, ticks=GOLDEN_TICK).hashes[GOLDEN_TICK]
+    tick = GOLDEN_TICK.get(path, DEFAULT_TICK)
+    run = scripted_run(path, ticks=tick)
+    if path == "guard":
+        assert run.rejected and run.fell_back
+    digest = run.hashes[tick]
     assert digest == GOLDEN[path], (
         f"{path}: the state after the script changed (hash {digest}). If the change to the "
         f'kernels is intended, set GOLDEN["{path}"] = "{digest}" in tests/tissue/test_golden.py '
