@@ -52,11 +52,10 @@ class TickSchedule:
         """What a batch needs first: the current topology and, if the loads changed, a new
         energy budget (a body force is evaluated for it)."""
         self._refresh_topology()
-        if self._body_force is not None and not self._body_force_seen:
-            self._apply_body_force()
+        load_changed = self.contacts.load_version != self._load_seen
+        if self._body_force is not None and (load_changed or not self._body_force_seen):
+            self._apply_body_force()  # its first evaluation is a load change too
         if self.contacts.load_version != self._load_seen:
-            if self._body_force is not None:
-                self._apply_body_force()
             self._load_seen = self.contacts.load_version
             self._reset_budget()
 
