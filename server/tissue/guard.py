@@ -40,6 +40,7 @@ class GuardedRun:
             per_tick = steps * factor
             backup = self._backup()
             energy, done = self._run_batch(ticks * per_tick, dt / factor)
+            report.batches += 1
             if done == ticks * per_tick:
                 report.energy = energy
                 break
@@ -47,6 +48,7 @@ class GuardedRun:
             good = done // per_tick
             if good:  # the same steps from the same state: accepted again
                 report.energy, _ = self._run_batch(good * per_tick, dt / factor)
+                report.batches += 1
             self._substep_rejected_tick(steps, dt, report)
             ticks -= good + 1
         self.state.time = time_before
@@ -72,6 +74,7 @@ class GuardedRun:
             factor *= 2
             self._substep_factor = factor
             energy, done = self._run_batch(steps * factor, dt / factor)
+            report.batches += 1
             if done == steps * factor:
                 report.energy = energy
                 return

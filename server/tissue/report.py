@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 @dataclass
 class StepReport:
-    """What one :meth:`Simulation.advance` or :meth:`Simulation.step` call did.
+    """What one call that advanced a Simulation (advance_ticks, advance, step, run_steps) did.
 
     Attributes:
         steps: time steps taken (after any guard substepping).
@@ -19,6 +19,8 @@ class StepReport:
         fell_back: whether the guard had to use implicit Euler.
         held: whether even that failed and the region was held still at its last good state.
         energy: the last step's energy estimate, J.
+        batches: runs of the stepping kernel (advance_ticks runs the ticks between two checks
+            as one; the guard's retries add theirs).
     """
 
     steps: int = 0
@@ -30,12 +32,14 @@ class StepReport:
     fell_back: bool = False
     held: bool = False
     energy: float = 0.0
+    batches: int = 0
 
 
 def add_report(total: StepReport, part: StepReport) -> None:
     total.steps += part.steps
     total.dt = part.dt
     total.rejected += part.rejected
+    total.batches += part.batches
     total.fell_back |= part.fell_back
     total.held |= part.held
     total.energy = part.energy

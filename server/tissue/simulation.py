@@ -257,6 +257,7 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self._stepper = None
         self._region_count_cache = None
         self._next_settle_check = self.state.time  # the clock went back with the state
+        self._tick_s = None  # the next advance_ticks starts its clock at the rest state's time
         self._tick_origin = self.state.time
         self._ticks = 0
 

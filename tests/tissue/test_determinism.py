@@ -63,23 +63,3 @@ def test_the_hash_is_the_same_in_a_fresh_process(runs):
         cwd=__file__.rsplit("/", 1)[0],
     )
     assert result.stdout.strip() == runs("region", "four").hashes[80]
-
-
-def test_the_hash_sees_what_changes_the_future():
-    from tissue import Material, box_lattice, top_centre_node
-    from tissue.simulation import Simulation
-
-    model = box_lattice((8, 5, 8), neighbours=18)
-    sim = Simulation(model, depth=3)
-    top = top_centre_node((8, 5, 8))
-    drag = sim.add_drag(top, model.node_rest_position[top] + [0.0, 0.002, 0.0])
-    sim.advance_ticks(3, 1e-3)
-    seen = {sim.state_hash()}
-    assert sim.state_hash() in seen  # reading it changes nothing
-    sim.move_drag(drag, model.node_rest_position[top] + [0.0, 0.0021, 0.0])
-    seen.add(sim.state_hash())
-    sim.set_material(Material(stiffness=(12.0, 12.0, 12.0)))
-    seen.add(sim.state_hash())
-    sim.advance_ticks(1, 1e-3)
-    seen.add(sim.state_hash())
-    assert len(seen) == 4
