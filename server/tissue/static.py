@@ -17,6 +17,7 @@ the equilibria.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,7 +63,7 @@ def solve_static(
     initial: State | None = None,
     tolerance: float = FORCE_TOLERANCE,
     max_iterations: int = MAX_ITERATIONS,
-    solver=None,
+    solver: Callable[..., np.ndarray | None] | None = None,
 ) -> StaticResult:
     """Equilibrium positions of ``nodes`` under ``contacts``; see the module docstring.
 

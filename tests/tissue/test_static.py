@@ -57,3 +57,24 @@ def test_region_static_solve_holds_nodes_outside_fixed():
     outside = np.setdiff1d(np.arange(model.node_count), region)
     assert np.all(result.state.node_position[outside] == model.node_rest_position[outside])
     assert result.converged
+
+
+def test_a_solver_argument_solves_each_newton_step():
+    import scipy.sparse.linalg
+
+    model = box_lattice(SHAPE, neighbours=18)
+    contacts = Contacts(model)
+    top = top_centre_node(SHAPE)
+    contacts.add_drag(top, model.node_rest_position[top] + [0.001, 0.004, 0.0])
+    calls = []
+
+    def direct(matrix, rhs, direct=False):
+        calls.append(direct)
+        return scipy.sparse.linalg.spsolve(matrix.tocsc(), rhs)
+
+    ours = solve_static(model, contacts.kernel(), solver=direct)
+    reference = solve_static(model, contacts.kernel())
+    assert ours.converged and len(calls) == ours.iterations
+    np.testing.assert_allclose(
+        ours.state.node_position, reference.state.node_position, rtol=0, atol=1e-9
+    )
