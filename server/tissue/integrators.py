@@ -43,6 +43,9 @@ from .forces import (
     update_relaxation,
 )
 from .model import Model, State
+from .sweep import sweep_in_place
+
+__all__ = ["INTEGRATORS", "incident_springs", "sweep_in_place"]
 
 
 def incident_springs(model: Model, nodes: np.ndarray) -> np.ndarray:
@@ -55,56 +58,66 @@ def incident_springs(model: Model, nodes: np.ndarray) -> np.ndarray:
 
 # --- kernels -------------------------------------------------------------------------------------
 # Each kernel is made by a factory with ``general`` (viscoelastic or elastic springs) and
-# ``parallel`` frozen into the compiled code, and calls node_force directly: a run-time flag or
-# one more level of inlined helper made these loops 5–8× slower (see forces.node_force).
-# That is also why each kernel writes out the body-force and contact block itself: folded into
-# one inlined helper (external_force, with the contact branch inside it), the full-body step went
-# from 0.83 to 3.9 ms and the ordered sweep from 26 to 244 µs (measured on 30×15×30).
+# ``parallel`` frozen into the compiled code, calls node_force directly and writes out the
+# body-force and contact block itself: a run-time flag or one more level of inlined helper made
+# these loops several times slower (docs/performance/engine.md, kernel structure).
 
 SYMPLECTIC, EXPLICIT = 0, 1
+#: Nodes per partial energy sum of the kernels from PARALLEL_MIN_NODES nodes on, serial or
+#: parallel: the sums are added in block order, so the energy (and the guard's decision) is the
+#: same on any number of threads.
+ENERGY_BLOCK_NODES = 4096
 
 
 def _make_euler_kernel(scheme: int, general: bool, parallel: bool):
     """Explicit or symplectic Euler over ``nodes``, reading state_in, writing state_out."""
     loop = numba.prange if parallel else range
+    blocked_from = parallelism.PARALLEL_MIN_NODES  # where the parallel kernel may be used
     symplectic = scheme == SYMPLECTIC
 
     def kernel(nodes, pos_in, vel_in, relax, pos_out, vel_out, M, C, dt):
+        block = ENERGY_BLOCK_NODES if nodes.size >= blocked_from else max(nodes.size, 1)
+        partial = np.zeros((nodes.size + block - 1) // block)
+        for b in loop(partial.size):
+            part = 0.0
+            for idx in range(b * block, min(nodes.size, (b + 1) * block)):
+                i = nodes[idx]
+                fx, fy, fz, en = node_force(i, pos_in, vel_in, relax, M, general)
+                fx += C.node_load[i, 0]
+                fy += C.node_load[i, 1]
+                fz += C.node_load[i, 2]
+                slot = C.node_contact[i]
+                h_inv_m = dt * M.node_inverse_mass[i]
+                if slot >= 0 and symplectic:  # the coupling taken implicitly (implicit_coupling)
+                    fx, fy, fz, contact_energy = implicitly_coupled_force(
+                        fx, fy, fz, i, slot, pos_in, vel_in, h_inv_m, dt, M, C
+                    )
+                    en += contact_energy
+                elif slot >= 0:
+                    cx, cy, cz, contact_energy = contact_force(i, slot, pos_in, vel_in, M, C)
+                    fx += cx
+                    fy += cy
+                    fz += cz
+                    en += contact_energy
+                vx = vel_in[i, 0] + h_inv_m * fx
+                vy = vel_in[i, 1] + h_inv_m * fy
+                vz = vel_in[i, 2] + h_inv_m * fz
+                if symplectic:
+                    pos_out[i, 0] = pos_in[i, 0] + dt * vx
+                    pos_out[i, 1] = pos_in[i, 1] + dt * vy
+                    pos_out[i, 2] = pos_in[i, 2] + dt * vz
+                else:
+                    pos_out[i, 0] = pos_in[i, 0] + dt * vel_in[i, 0]
+                    pos_out[i, 1] = pos_in[i, 1] + dt * vel_in[i, 1]
+                    pos_out[i, 2] = pos_in[i, 2] + dt * vel_in[i, 2]
+                vel_out[i, 0] = vx
+                vel_out[i, 1] = vy
+                vel_out[i, 2] = vz
+                part += en + 0.5 * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
+            partial[b] = part
         energy = 0.0
-        for idx in loop(nodes.size):
-            i = nodes[idx]
-            fx, fy, fz, en = node_force(i, pos_in, vel_in, relax, M, general)
-            fx += C.node_load[i, 0]
-            fy += C.node_load[i, 1]
-            fz += C.node_load[i, 2]
-            slot = C.node_contact[i]
-            h_inv_m = dt * M.node_inverse_mass[i]
-            if slot >= 0 and symplectic:  # the coupling taken implicitly (implicit_coupling)
-                fx, fy, fz, contact_energy = implicitly_coupled_force(
-                    fx, fy, fz, i, slot, pos_in, vel_in, h_inv_m, dt, M, C
-                )
-                en += contact_energy
-            elif slot >= 0:
-                cx, cy, cz, contact_energy = contact_force(i, slot, pos_in, vel_in, M, C)
-                fx += cx
-                fy += cy
-                fz += cz
-                en += contact_energy
-            vx = vel_in[i, 0] + h_inv_m * fx
-            vy = vel_in[i, 1] + h_inv_m * fy
-            vz = vel_in[i, 2] + h_inv_m * fz
-            if symplectic:
-                pos_out[i, 0] = pos_in[i, 0] + dt * vx
-                pos_out[i, 1] = pos_in[i, 1] + dt * vy
-                pos_out[i, 2] = pos_in[i, 2] + dt * vz
-            else:
-                pos_out[i, 0] = pos_in[i, 0] + dt * vel_in[i, 0]
-                pos_out[i, 1] = pos_in[i, 1] + dt * vel_in[i, 1]
-                pos_out[i, 2] = pos_in[i, 2] + dt * vel_in[i, 2]
-            vel_out[i, 0] = vx
-            vel_out[i, 1] = vy
-            vel_out[i, 2] = vz
-            energy += en + 0.5 * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
+        for b in range(partial.size):  # in a fixed order: the same sum on any thread count
+            energy += partial[b]
         return energy
 
     return numba.njit(parallel=parallel, **_JIT)(kernel)
@@ -113,214 +126,71 @@ def _make_euler_kernel(scheme: int, general: bool, parallel: bool):
 def _make_verlet_kernel(general: bool, parallel: bool):
     """Velocity Verlet: drift every node (half kick + drift), then kick every node."""
     loop = numba.prange if parallel else range
+    blocked_from = parallelism.PARALLEL_MIN_NODES  # where the parallel kernel may be used
 
     def kernel(nodes, pos_in, vel_in, relax, pos_out, vel_out, M, C, dt):
+        block = ENERGY_BLOCK_NODES if nodes.size >= blocked_from else max(nodes.size, 1)
+        partial = np.zeros((nodes.size + block - 1) // block)
+        for b in loop(partial.size):
+            part = 0.0
+            for idx in range(b * block, min(nodes.size, (b + 1) * block)):
+                i = nodes[idx]
+                fx, fy, fz, en = node_force(i, pos_in, vel_in, relax, M, general)
+                fx += C.node_load[i, 0]
+                fy += C.node_load[i, 1]
+                fz += C.node_load[i, 2]
+                slot = C.node_contact[i]
+                if slot >= 0:
+                    cx, cy, cz, contact_energy = contact_force(i, slot, pos_in, vel_in, M, C)
+                    fx += cx
+                    fy += cy
+                    fz += cz
+                    en += contact_energy
+                half_h_inv_m = 0.5 * dt * M.node_inverse_mass[i]
+                vx = vel_in[i, 0] + half_h_inv_m * fx
+                vy = vel_in[i, 1] + half_h_inv_m * fy
+                vz = vel_in[i, 2] + half_h_inv_m * fz
+                vel_out[i, 0] = vx
+                vel_out[i, 1] = vy
+                vel_out[i, 2] = vz
+                pos_out[i, 0] = pos_in[i, 0] + dt * vx
+                pos_out[i, 1] = pos_in[i, 1] + dt * vy
+                pos_out[i, 2] = pos_in[i, 2] + dt * vz
+                part += en
+            partial[b] = part
         energy = 0.0
-        for idx in loop(nodes.size):
-            i = nodes[idx]
-            fx, fy, fz, en = node_force(i, pos_in, vel_in, relax, M, general)
-            fx += C.node_load[i, 0]
-            fy += C.node_load[i, 1]
-            fz += C.node_load[i, 2]
-            slot = C.node_contact[i]
-            if slot >= 0:
-                cx, cy, cz, contact_energy = contact_force(i, slot, pos_in, vel_in, M, C)
-                fx += cx
-                fy += cy
-                fz += cz
-                en += contact_energy
-            half_h_inv_m = 0.5 * dt * M.node_inverse_mass[i]
-            vx = vel_in[i, 0] + half_h_inv_m * fx
-            vy = vel_in[i, 1] + half_h_inv_m * fy
-            vz = vel_in[i, 2] + half_h_inv_m * fz
-            vel_out[i, 0] = vx
-            vel_out[i, 1] = vy
-            vel_out[i, 2] = vz
-            pos_out[i, 0] = pos_in[i, 0] + dt * vx
-            pos_out[i, 1] = pos_in[i, 1] + dt * vy
-            pos_out[i, 2] = pos_in[i, 2] + dt * vz
-            energy += en
+        for b in range(partial.size):  # in a fixed order: the same sum on any thread count
+            energy += partial[b]
+        partial[:] = 0.0
+        for b in loop(partial.size):
+            part = 0.0
+            for idx in range(b * block, min(nodes.size, (b + 1) * block)):
+                i = nodes[idx]
+                fx, fy, fz, _ = node_force(i, pos_out, vel_out, relax, M, general)
+                fx += C.node_load[i, 0]
+                fy += C.node_load[i, 1]
+                fz += C.node_load[i, 2]
+                slot = C.node_contact[i]
+                if slot >= 0:
+                    cx, cy, cz, contact_energy = contact_force(i, slot, pos_out, vel_out, M, C)
+                    fx += cx
+                    fy += cy
+                    fz += cz
+                half_h_inv_m = 0.5 * dt * M.node_inverse_mass[i]
+                vx = vel_out[i, 0] + half_h_inv_m * fx
+                vy = vel_out[i, 1] + half_h_inv_m * fy
+                vz = vel_out[i, 2] + half_h_inv_m * fz
+                vel_out[i, 0] = vx
+                vel_out[i, 1] = vy
+                vel_out[i, 2] = vz
+                part += 0.5 * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
+            partial[b] = part
         kinetic = 0.0
-        for idx in loop(nodes.size):
-            i = nodes[idx]
-            fx, fy, fz, _ = node_force(i, pos_out, vel_out, relax, M, general)
-            fx += C.node_load[i, 0]
-            fy += C.node_load[i, 1]
-            fz += C.node_load[i, 2]
-            slot = C.node_contact[i]
-            if slot >= 0:
-                cx, cy, cz, contact_energy = contact_force(i, slot, pos_out, vel_out, M, C)
-                fx += cx
-                fy += cy
-                fz += cz
-            half_h_inv_m = 0.5 * dt * M.node_inverse_mass[i]
-            vx = vel_out[i, 0] + half_h_inv_m * fx
-            vy = vel_out[i, 1] + half_h_inv_m * fy
-            vz = vel_out[i, 2] + half_h_inv_m * fz
-            vel_out[i, 0] = vx
-            vel_out[i, 1] = vy
-            vel_out[i, 2] = vz
-            kinetic += 0.5 * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
+        for b in range(partial.size):  # in a fixed order: the same sum on any thread count
+            kinetic += partial[b]
         return energy + kinetic
 
     return numba.njit(parallel=parallel, **_JIT)(kernel)
-
-
-def _make_sweep_kernel(general: bool, ordered: bool):
-    """The region update, in place, ``steps`` times (see sweep_in_place)."""
-
-    def kernel(
-        order,
-        position,
-        velocity,
-        relax,
-        M,
-        C,
-        dt,
-        steps,
-        springs,
-        length_scratch,
-        energy_limit,
-        energy_out,
-        force_scratch,
-    ):
-        relaxing = general and springs.size > 0
-        for step in range(steps):
-            if relaxing:
-                spring_lengths(springs, position, M, length_scratch)
-            energy = 0.0
-            if ordered:
-                # The paper's sweep: each node moves at once, seen by the deeper nodes after it.
-                for idx in range(order.size):
-                    i = order[idx]
-                    fx, fy, fz, en = node_force(i, position, velocity, relax, M, general)
-                    fx += C.node_load[i, 0]
-                    fy += C.node_load[i, 1]
-                    fz += C.node_load[i, 2]
-                    slot = C.node_contact[i]
-                    h_inv_m = dt * M.node_inverse_mass[i]
-                    if slot >= 0:
-                        fx, fy, fz, contact_energy = implicitly_coupled_force(
-                            fx, fy, fz, i, slot, position, velocity, h_inv_m, dt, M, C
-                        )
-                        en += contact_energy
-                    vx = velocity[i, 0] + h_inv_m * fx
-                    vy = velocity[i, 1] + h_inv_m * fy
-                    vz = velocity[i, 2] + h_inv_m * fz
-                    velocity[i, 0] = vx
-                    velocity[i, 1] = vy
-                    velocity[i, 2] = vz
-                    position[i, 0] += dt * vx
-                    position[i, 1] += dt * vy
-                    position[i, 2] += dt * vz
-                    energy += en + 0.5 * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
-            else:
-                # Symplectic Euler over the region: every force from the step's start positions.
-                for idx in range(order.size):
-                    i = order[idx]
-                    fx, fy, fz, en = node_force(i, position, velocity, relax, M, general)
-                    fx += C.node_load[i, 0]
-                    fy += C.node_load[i, 1]
-                    fz += C.node_load[i, 2]
-                    slot = C.node_contact[i]
-                    if slot >= 0:
-                        fx, fy, fz, contact_energy = implicitly_coupled_force(
-                            fx,
-                            fy,
-                            fz,
-                            i,
-                            slot,
-                            position,
-                            velocity,
-                            dt * M.node_inverse_mass[i],
-                            dt,
-                            M,
-                            C,
-                        )
-                        en += contact_energy
-                    force_scratch[idx, 0] = fx
-                    force_scratch[idx, 1] = fy
-                    force_scratch[idx, 2] = fz
-                    energy += en
-                for idx in range(order.size):
-                    i = order[idx]
-                    h_inv_m = dt * M.node_inverse_mass[i]
-                    vx = velocity[i, 0] + h_inv_m * force_scratch[idx, 0]
-                    vy = velocity[i, 1] + h_inv_m * force_scratch[idx, 1]
-                    vz = velocity[i, 2] + h_inv_m * force_scratch[idx, 2]
-                    velocity[i, 0] = vx
-                    velocity[i, 1] = vy
-                    velocity[i, 2] = vz
-                    position[i, 0] += dt * vx
-                    position[i, 1] += dt * vy
-                    position[i, 2] += dt * vz
-                    energy += 0.5 * M.node_mass[i] * (vx * vx + vy * vy + vz * vz)
-            if relaxing:
-                update_relaxation(springs, length_scratch, position, relax, M, dt)
-            energy_out[step] = energy
-            if not energy <= energy_limit:
-                return step
-        return steps
-
-    return numba.njit(**_JIT)(kernel)
-
-
-_SWEEP_KERNELS = {
-    (general, ordered): _make_sweep_kernel(general, ordered)
-    for general in (False, True)
-    for ordered in (False, True)
-}
-
-
-def sweep_in_place(
-    order,
-    position,
-    velocity,
-    relax,
-    M,
-    C,
-    general,
-    dt,
-    steps,
-    springs,
-    length_scratch,
-    energy_limit,
-    energy_out,
-    *,
-    ordered=False,
-    force_scratch=None,
-):
-    """Run ``steps`` symplectic Euler steps of dt (s) over the nodes of ``order``, in place.
-
-    ``ordered`` True is the paper's sweep (DESIGN §1): nodes move one at a time in queue order
-    (contact nodes, then layer 1, layer 2, ...), so deeper nodes see the shallower ones' new
-    positions within the same step. ``ordered`` False computes every force from the step's
-    start positions first (plain symplectic Euler over the region). The sweep is the paper's,
-    but measured here it needs a step about 10× smaller (tissue.stability.SWEEP_FACTOR) and
-    damps more slowly (its node-by-node kicks are not symplectic), so the product default is
-    the unordered update; the ordered one is kept, tested and benchmarked as the paper's.
-
-    Stops early, returning the number of steps completed, as soon as a step's energy estimate
-    is not <= energy_limit (J): the guard's early-out, which also catches NaN and infinity.
-    energy_out[k] receives step k's energy estimate. ``general`` picks the viscoelastic kernel.
-    """
-    if force_scratch is None or force_scratch.shape[0] < order.size:
-        force_scratch = np.empty((order.size, 3))
-    return _SWEEP_KERNELS[bool(general), bool(ordered)](
-        order,
-        position,
-        velocity,
-        relax,
-        M,
-        C,
-        dt,
-        steps,
-        springs,
-        length_scratch,
-        energy_limit,
-        energy_out,
-        force_scratch,
-    )
 
 
 _JACOBI_KERNELS = {
@@ -357,8 +227,8 @@ def _run_jacobi(
     nodes = model.free_nodes if nodes is None else np.asarray(nodes, dtype=np.int32)
     whole_body_symplectic = whole_body and method == "symplectic_euler" and model.is_elastic
     if whole_body_symplectic and parallel is not True and spring_bands(model).complete:
-        # Serial even above PARALLEL_MIN_NODES: on 100x50x100 it took 18 ms where the
-        # parallel per-node kernel took 25 (tissue.bands).
+        # Serial even above PARALLEL_MIN_NODES: faster than the parallel per-node kernel
+        # (docs/performance/engine.md).
         bands = spring_bands(model)
         energy = banded_symplectic_step(
             state_in.node_position, state_in.node_velocity,
