@@ -62,7 +62,7 @@ class RoomCore:
             self.sim.set_body_force(source.body_force)
         self.tick_s = 1.0 / self.config.physics_hz
         self.tick = 0
-        self.active_nodes = 0  # simulated after the last physics
+        self.active_nodes = 0  # simulated after the last physics (the simulation's own figure)
         self.frozen = False
         self.users: dict[int, User] = {}
         self.next_user = 1
@@ -167,16 +167,16 @@ class RoomCore:
     @property
     def at_rest(self) -> bool:
         """No grab in force and nothing simulated after the last physics: a tick then changes
-        nothing of the tissue, so it is not stepped (an idle room costs nothing, issue 18)."""
+        nothing of the tissue, and the shell may stop running cycles (an idle room, issue 18).
+        The core still steps every tick it is given: which ticks a call skipped would depend on
+        how the ticks were grouped."""
         return self.active_nodes == 0 and all(u.grab is None for u in self.users.values())
 
-    def step_physics(self, ticks: int, *, at_rest: bool) -> tissue.simulation.StepReport:
-        """Advance the tissue ``ticks`` ticks (``at_rest``: :attr:`at_rest` when the cycle was
-        planned); :meth:`commit_ticks` then moves the clock. Apart so that a worker thread may
-        run this while the shell reads the core; only the simulation is touched here."""
-        if at_rest:
-            return tissue.simulation.StepReport()
-        return _advance_ticks(self.sim, ticks, self.tick_s)
+    def step_physics(self, ticks: int) -> tissue.simulation.StepReport:
+        """Advance the tissue ``ticks`` ticks; :meth:`commit_ticks` then moves the clock. Apart
+        so that a worker thread may run this while the shell reads the core; only the
+        simulation is touched here."""
+        return self.sim.advance_ticks(ticks, self.tick_s)
 
     def commit_ticks(self, ticks: int, report: tissue.simulation.StepReport) -> None:
         self.tick += ticks
@@ -186,7 +186,7 @@ class RoomCore:
         """Whole ticks of physics (none while frozen)."""
         if self.frozen:
             return tissue.simulation.StepReport()
-        report = self.step_physics(ticks, at_rest=self.at_rest)
+        report = self.step_physics(ticks)
         self.commit_ticks(ticks, report)
         return report
 
@@ -211,8 +211,8 @@ class RoomCore:
     def state_hash(self) -> str:
         """A digest of everything that decides the room's future (module docstring)."""
         digest = hashlib.blake2b(digest_size=16)
-        digest.update(_simulation_hash(self.sim).encode())
-        digest.update(repr((self.tick, self.frozen, self.next_user, self.active_nodes)).encode())
+        digest.update(self.sim.state_hash().encode())
+        digest.update(repr((self.tick, self.frozen, self.next_user)).encode())
         digest.update(self.depth_policy.encode())
         digest.update(repr((self.depth, wire.object_to_dict(self.settings(), "settings"))).encode())
         for user in self.users.values():
@@ -223,22 +223,3 @@ class RoomCore:
             digest.update(repr((lease.user, lease.contact, lease.touched_s)).encode())
             digest.update(np.ascontiguousarray(lease.nodes, dtype=np.int64).tobytes())
         return digest.hexdigest()
-
-
-def _advance_ticks(sim: Simulation, ticks: int, tick_s: float):
-    report = tissue.simulation.StepReport()
-    for _ in range(ticks):
-        report = sim.advance(tick_s)
-    return report
-
-
-def _simulation_hash(sim: Simulation) -> str:
-    digest = hashlib.blake2b(digest_size=16)
-    state = sim.state
-    for array in (state.node_position, state.node_velocity, state.spring_relaxation_force):
-        digest.update(np.ascontiguousarray(array).tobytes())
-    digest.update(np.ascontiguousarray(sim._order).tobytes())  # without refreshing it
-    for contact in sim.contacts:
-        target = None if contact.target is None else contact.target.tolist()
-        digest.update(repr((contact.id, contact.node, contact.force.tolist(), target)).encode())
-    return digest.hexdigest()

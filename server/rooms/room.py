@@ -361,7 +361,6 @@ class Room:
             # Frozen, or no cycle quantised for this send: the engine is idle here.
             self.broadcast.latest = self._share()
         self._contacts = self.core.contacts()
-        self._at_rest = self.core.at_rest
         return plan
 
     def physics(self, plan: Plan) -> Physics:
@@ -371,7 +370,7 @@ class Room:
         if not plan.ticks:
             return Physics(StepReport(), None, {}, 0.0)
         try:
-            report = self.core.step_physics(plan.ticks, at_rest=self._at_rest)
+            report = self.core.step_physics(plan.ticks)
             forces = {user: self.sim.reaction_force(c) for user, c in self._contacts}
             shared = None
             if plan.share:
