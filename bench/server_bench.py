@@ -17,7 +17,6 @@ import json
 import os
 import platform
 import socket
-import struct
 import subprocess
 import sys
 import time
@@ -34,47 +33,6 @@ MOVE_M = 3e-6  # a contact node moved by more than two quanta: the drag shows
 DRAG_M = 0.004
 TARGET_P99_S = 1 / 30 + 0.005
 TARGET_RATE = 0.95
-
-
-_COMMON = struct.Struct("<2sBBHH")  # SPEC §8.1
-_STATE = struct.Struct("<IIdIIII")  # SPEC §8.3
-_BOX = struct.Struct("<6f")  # SPEC §8.4
-_QUANTISED, _INDEX_U16 = 1, 2
-_SNAPSHOT = wire.frames.FRAME_KINDS["snapshot"]
-
-
-def peek_node(data: bytes, node: int) -> tuple[int, np.ndarray | None]:
-    """(frame_seq, the (3,) float32 value the state frame carries for ``node``, or None).
-
-    Reads only the header, the index block and one node's values (SPEC §8.3–8.4), so that one
-    load-generator process can follow many users' streams without decoding every node of every
-    frame, work the latency figures would charge to the server (with 10 users the median went
-    24.6 → 23.0 ms, the p99 stayed 45–46 ms). tests/bench/test_server_bench.py checks it
-    against wire.decode_binary.
-    """
-    _, _, kind, flags, _ = _COMMON.unpack_from(data)
-    frame_seq, _, _, _, _, count, _ = _STATE.unpack_from(data, _COMMON.size)
-    offset = _COMMON.size + _STATE.size
-    box = None
-    if flags & _QUANTISED:
-        box = _BOX.unpack_from(data, offset)
-        offset += _BOX.size
-    if kind == _SNAPSHOT:
-        where = node if node < count else None
-    else:
-        width = 2 if flags & _INDEX_U16 else 4
-        index = np.frombuffer(data, "<u2" if width == 2 else "<u4", count, offset)
-        offset += count * width
-        offset += -offset % 4
-        where = int(np.searchsorted(index, node))
-        if where >= count or index[where] != node:
-            where = None
-    if where is None:
-        return frame_seq, None
-    if box is None:
-        return frame_seq, np.frombuffer(data, "<f4", 3, offset + 12 * where).copy()
-    q = np.frombuffer(data, "<u2", 3, offset + 6 * where)
-    return frame_seq, (np.asarray(box[:3]) + q * np.asarray(box[3:])).astype(np.float32)
 
 
 def _free_port() -> int:
@@ -132,7 +90,12 @@ class BenchUser:
                 self.bytes += len(data)
             if not isinstance(data, bytes):
                 continue
-            frame_seq, value = peek_node(data, self.node)
+            header = wire.read_frame_header(data)
+            if not isinstance(header, wire.StateHeader):
+                continue
+            # Only this user's node: decoding every node of every user's stream in one process
+            # would charge the latency figures with that work (docs/performance/wire.md).
+            value = wire.read_node(data, self.node)
             if value is not None:  # displacement frames (the server's only kind)
                 self.y = rest[self.node, 1] + float(value[1])
             if self.pending is not None:
@@ -143,7 +106,7 @@ class BenchUser:
                     self.pending = None
             # The ack after the reading: the latency ends when the client holds the frame.
             seq += 1
-            await ws.send(json.dumps({"type": "ack", "seq": seq, "frame": frame_seq}))
+            await ws.send(json.dumps({"type": "ack", "seq": seq, "frame": header.frame_seq}))
 
 
 async def _measure(base: str, users: int, seconds: float, warmup_s: float, depth: int) -> dict:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import struct
 import time
 from collections import Counter, deque
 from dataclasses import dataclass, field
@@ -21,10 +20,6 @@ import wire
 
 from .script import Script, choose_node, drag_offset, grabbable_nodes
 
-_STATE_HEAD = struct.Struct("<2sBBHHIIdI")  # SPEC §8.3: common header, frame_seq, base, time, tick
-_KIND_SNAPSHOT = wire.codes.FRAME_KINDS["snapshot"]
-_KIND_DELTA = wire.codes.FRAME_KINDS["delta"]
-_KIND_WELCOME = wire.codes.FRAME_KINDS["welcome"]
 #: How the server's encoder starts a ``forces`` message (type first: wire.encode_control).
 _FORCES_PREFIX = '{"type":"forces",'
 MAX_MESSAGE_BYTES = int(wire.LIMITS["max_binary_bytes"])
@@ -178,19 +173,19 @@ class ScriptedClient:
             self.on_closed()
 
     async def on_binary(self, data: bytes) -> None:
-        """Observers read only the 40-byte state header (enough to ack), not the positions."""
+        """Observers read only the state header (enough to ack), not the positions."""
         try:
-            _, _, kind, _, _, frame_seq, _, _, _ = _STATE_HEAD.unpack_from(data)
-        except struct.error:
-            self.counters.errors["decode:truncated"] += 1
+            header = wire.read_frame_header(data)
+        except wire.ProtocolError as error:
+            self.counters.errors[f"decode:{error.code}"] += 1
             return
-        if kind == _KIND_WELCOME:
+        if not isinstance(header, wire.StateHeader):
             return
-        self._state_frame(kind == _KIND_SNAPSHOT, struct.unpack_from("<I", data, 32)[0])
+        self._state_frame(header.kind == "snapshot", header.node_count)
         now = self.now()
         if now - self.last_ack_s >= WATCHER_ACK_INTERVAL_S:
             self.last_ack_s = now
-            await self.send(wire.Ack(seq=self.next_seq(), frame=frame_seq))
+            await self.send(wire.Ack(seq=self.next_seq(), frame=header.frame_seq))
 
     def _state_frame(self, snapshot: bool, nodes: int) -> None:
         if snapshot:

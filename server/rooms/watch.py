@@ -5,9 +5,9 @@ them. Each role's watchers follow a :class:`WatchView`: the state every watcher 
 holds, advanced once per send, and the frames that bring a watcher from any of its recent states
 to the current one. Watchers whose last frame came from the same view state (its ``serial``) are
 sent the same nodes, so each such group's frame is encoded once and renumbered per client
-(:func:`renumbered`): its own frame number, based on its own previous frame (SPEC §1.6). With 10
-trainees and 50 observers on the 30×15×30 box, encoding a delta per client was a quarter of the
-server's samples (py-spy) and the room's physics fell to 48–73 % of its rate.
+(:func:`wire.renumber_frame`): its own frame number, based on its own previous frame (SPEC
+§1.6). With 10 trainees and 50 observers on the 30×15×30 box, encoding a delta per client was
+a quarter of the server's samples (py-spy) and the room's physics fell to 48–73 % of its rate.
 
 A view sends a node when its quantised position differs from what the view holds by more than
 the view's threshold on some axis, and, once a node has stopped (its quantised value equal in two
@@ -21,7 +21,6 @@ of 4,116 nodes to 611 (p90 4,732 → 1,072; 6 s of the load test's script on the
 
 from __future__ import annotations
 
-import struct
 from collections import deque
 from collections.abc import Iterable
 
@@ -32,10 +31,6 @@ import wire
 
 from .clients import Client
 from .delta import Quantiser, Shared
-
-#: SPEC §8.3: frame_seq and base_seq, after the 8-byte common header.
-_NUMBERS = struct.Struct("<II")
-_NUMBERS_AT = 8
 
 
 class WatchView:
@@ -128,11 +123,12 @@ class WatchView:
                 continue
             frame = self.delta(changed)
             for client in members:
-                client.send_frame(renumbered(frame, *client.send_state.follow(self.serial)))
+                numbers = client.send_state.follow(self.serial)
+                client.send_frame(wire.renumber_frame(frame, *numbers))
 
     def delta(self, changed: np.ndarray) -> bytes:
         """The nodes ``changed`` (sorted, unique) at the view's values, numbered 2 on base 1 for
-        :func:`renumbered` to fill in: quantised when each of them is on the grid."""
+        :func:`wire.renumber_frame` to fill in: quantised when each of them is on the grid."""
         index = changed.astype(np.uint32, copy=False)
         if self._on_grid[index].all():
             return wire.encode_quantised_delta(
@@ -141,13 +137,6 @@ class WatchView:
             )  # fmt: skip
         return wire.encode_delta(2, 1, self.tick, self.time_s, index, self._displacement[index],
                                  node_total=self.node_count, displacement=True)  # fmt: skip
-
-
-def renumbered(frame: bytes, frame_seq: int, base_seq: int) -> bytes:
-    """``frame`` (a state frame) with its frame and base numbers replaced (SPEC §8.3)."""
-    view = memoryview(frame)
-    return b"".join((view[:_NUMBERS_AT], _NUMBERS.pack(frame_seq, base_seq),
-                     view[_NUMBERS_AT + _NUMBERS.size :]))  # fmt: skip
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)

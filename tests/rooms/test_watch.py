@@ -9,7 +9,7 @@ import wire
 from rooms.clients import Client
 from rooms.config import RoomConfig
 from rooms.delta import Quantiser
-from rooms.watch import WatchView, renumbered
+from rooms.watch import WatchView
 
 N = 60
 
@@ -151,12 +151,12 @@ def test_a_bad_threshold_is_refused_by_name(threshold):
         WatchView(quantiser, threshold, quantiser.shared(0, 0.0, rest))
 
 
-def test_renumbered_changes_only_the_two_numbers():
+def test_a_views_delta_renumbered_keeps_its_nodes_and_tick():
     quantiser = Quantiser(np.zeros((5, 3)), 0.05)
     view = WatchView(quantiser, 0.0, quantiser.shared(0, 0.0, np.zeros((5, 3))))
     view.advance(quantiser.shared(9, 0.009, np.full((5, 3), 1e-3)))
     frame = view.delta(np.array([1, 3]))
-    again = wire.decode_binary(renumbered(frame, 41, 40))
+    again = wire.decode_binary(wire.renumber_frame(frame, 41, 40))
     first = wire.decode_binary(frame)
     assert (again.frame_seq, again.base_seq, again.tick) == (41, 40, 9)
     assert again.node_index.tolist() == first.node_index.tolist() == [1, 3]

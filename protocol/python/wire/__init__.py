@@ -3,7 +3,8 @@ messages out. It imports nothing from the server (DESIGN §3).
 
 Text frames (SPEC §4–7): :func:`encode_control` / :func:`decode_control` with the dataclasses of
 :mod:`wire.messages`. Binary frames (SPEC §8): :func:`encode_welcome`, :func:`encode_snapshot`,
-:func:`encode_delta` and :func:`decode_binary`. Every rejected input raises
+:func:`encode_delta` and :func:`decode_binary`; without a full decode, :func:`read_frame_header`,
+:func:`read_node` and :func:`renumber_frame` (:mod:`wire.layout`). Every rejected input raises
 :class:`ProtocolError`, whose ``code`` names an error of ``codes.json`` (SPEC §9).
 """
 
@@ -20,6 +21,7 @@ from .frames import (
     encode_snapshot,
     encode_welcome,
 )
+from .layout import StateHeader, WelcomeHeader, read_frame_header, read_node, renumber_frame
 from .messages import *  # noqa: F403  (the message classes)
 from .messages import MESSAGE_CLASSES
 
@@ -33,7 +35,9 @@ __all__ = [
     "Box",
     "ProtocolError",
     "StateFrame",
+    "StateHeader",
     "WelcomeFrame",
+    "WelcomeHeader",
     "decode_binary",
     "decode_control",
     "encode_control",
@@ -43,5 +47,8 @@ __all__ = [
     "encode_welcome",
     "from_dict",
     "object_to_dict",
+    "read_frame_header",
+    "read_node",
+    "renumber_frame",
     "to_dict",
 ]

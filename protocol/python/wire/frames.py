@@ -9,27 +9,28 @@ code the decoder would give.
 from __future__ import annotations
 
 import math
-import struct
 from dataclasses import dataclass
 
 import numpy as np
 
-from .codes import FRAME, FRAME_FLAGS, FRAME_KINDS, LIMITS, SUPPORTED_VERSIONS
+from .codes import FRAME_KINDS, LIMITS
 from .control import _dump, check_message, from_dict, parse_json
 from .control import to_dict as _to_dict
 from .errors import ProtocolError
+from .layout import (
+    BOX,
+    COMMON,
+    DISPLACEMENT,
+    INDEX_U16,
+    MAGIC,
+    QUANTISED,
+    STATE,
+    VERSION,
+    WELCOME_COUNTS,
+    check_common,
+)
 from .messages import Welcome
 
-MAGIC = FRAME["magic"].encode("ascii")
-VERSION = SUPPORTED_VERSIONS[-1]
-QUANTISED, INDEX_U16, DISPLACEMENT = (
-    FRAME_FLAGS[k] for k in ("quantised", "index_u16", "displacement")
-)
-_ALL_FLAGS = QUANTISED | INDEX_U16 | DISPLACEMENT
-_COMMON = struct.Struct("<2sBBHH")  # SPEC §8.1: magic, version, kind, flags, reserved
-_STATE = struct.Struct("<IIdIIII")  # SPEC §8.3: frame_seq, base_seq, time_s, tick, N, k, reserved
-_BOX = struct.Struct("<6f")  # SPEC §8.4: box minimum xyz, step xyz
-_WELCOME = struct.Struct("<IIII")  # SPEC §8.2: json_bytes, node_total, triangle_count, reserved
 _MAX_BINARY = int(LIMITS["max_binary_bytes"])
 _MAX_NODES = int(LIMITS["max_nodes"])
 _MAX_TRIANGLES = int(LIMITS["max_triangles"])
@@ -212,8 +213,8 @@ def encode_welcome(welcome: Welcome, rest_position: np.ndarray, triangle: np.nda
     if tri.size and (tri.min() < 0 or tri.max() >= len(rest)):
         raise ProtocolError("index_out_of_range", f"triangle corners must be < {len(rest)}")
     _check_finite(rest, "rest position")
-    head = _COMMON.pack(MAGIC, VERSION, FRAME_KINDS["welcome"], 0, 0)
-    head += _WELCOME.pack(len(text), len(rest), len(tri), 0)
+    head = COMMON.pack(MAGIC, VERSION, FRAME_KINDS["welcome"], 0, 0)
+    head += WELCOME_COUNTS.pack(len(text), len(rest), len(tri), 0)
     parts = [head, text, bytes(_pad(len(head) + len(text)))]
     parts += [rest.astype("<f4").tobytes(), tri.astype("<u4").tobytes()]
     return _limit_size(b"".join(parts))
@@ -226,19 +227,7 @@ def decode_binary(data: bytes | bytearray | memoryview) -> StateFrame | WelcomeF
     data = bytes(data)
     if len(data) > _MAX_BINARY:
         raise ProtocolError("too_large", f"expected at most {_MAX_BINARY} bytes, got {len(data)}")
-    if len(data) < _COMMON.size:
-        raise ProtocolError("truncated", f"expected at least {_COMMON.size} bytes, got {len(data)}")
-    magic, version, kind, flags, reserved = _COMMON.unpack_from(data)
-    if magic != MAGIC:
-        raise ProtocolError("bad_magic", f"expected {MAGIC!r}, got {magic!r}")
-    if version not in SUPPORTED_VERSIONS:
-        raise ProtocolError("unsupported_version", f"expected {SUPPORTED_VERSIONS}, got {version}")
-    if kind not in FRAME_KINDS.values():
-        raise ProtocolError(
-            "bad_kind", f"expected one of {sorted(FRAME_KINDS.values())}, got {kind}"
-        )
-    if flags & ~_ALL_FLAGS or reserved:
-        raise ProtocolError("bad_header", f"unknown flags {flags:#x} or reserved {reserved:#x}")
+    kind, flags = check_common(data)
     if kind == FRAME_KINDS["welcome"]:
         return _decode_welcome(data, flags)
     return _decode_state(data, kind, flags)
@@ -360,11 +349,11 @@ def _encode_state(
         step = np.asarray(box.step, dtype=np.float32)
         _check_box(tuple(minimum.tolist()), tuple(step.tolist()))
         flags |= QUANTISED
-        head_box = _BOX.pack(*minimum.tolist(), *step.tolist())
-    parts = [_COMMON.pack(MAGIC, VERSION, kind, flags, 0)]
-    parts.append(_STATE.pack(frame_seq, base_seq, time_s, tick, node_total, len(position), 0))
+        head_box = BOX.pack(*minimum.tolist(), *step.tolist())
+    parts = [COMMON.pack(MAGIC, VERSION, kind, flags, 0)]
+    parts.append(STATE.pack(frame_seq, base_seq, time_s, tick, node_total, len(position), 0))
     parts.append(head_box)
-    length = _COMMON.size + _STATE.size + len(head_box)
+    length = COMMON.size + STATE.size + len(head_box)
     if index is not None:
         _check_indices(index, node_total)
         block = index.astype("<u2" if flags & INDEX_U16 else "<u4").tobytes()
@@ -390,11 +379,11 @@ def _quantise(position: np.ndarray, minimum: np.ndarray, step: np.ndarray) -> np
 
 def _decode_state(data: bytes, kind: int, flags: int) -> StateFrame:
     quantised = bool(flags & QUANTISED)
-    header = _COMMON.size + _STATE.size + (_BOX.size if quantised else 0)
+    header = COMMON.size + STATE.size + (BOX.size if quantised else 0)
     if len(data) < header:
         raise ProtocolError("truncated", f"expected a {header}-byte header, got {len(data)} bytes")
-    frame_seq, base_seq, time_s, tick, node_total, node_count, reserved = _STATE.unpack_from(
-        data, _COMMON.size
+    frame_seq, base_seq, time_s, tick, node_total, node_count, reserved = STATE.unpack_from(
+        data, COMMON.size
     )
     if reserved:
         raise ProtocolError("bad_header", f"reserved word must be 0, got {reserved:#x}")
@@ -406,7 +395,7 @@ def _decode_state(data: bytes, kind: int, flags: int) -> StateFrame:
     time_s = _check_time(time_s)
     box = None
     if quantised:
-        values = _BOX.unpack_from(data, _COMMON.size + _STATE.size)
+        values = BOX.unpack_from(data, COMMON.size + STATE.size)
         _check_box(values[:3], values[3:])
         box = Box(values[:3], values[3:])
     offset = header
@@ -450,10 +439,10 @@ def _check_welcome_counts(json_bytes: int, node_total: int, triangle_count: int)
 def _decode_welcome(data: bytes, flags: int) -> WelcomeFrame:
     if flags:
         raise ProtocolError("bad_header", f"a welcome has no flags, got {flags:#x}")
-    header = _COMMON.size + _WELCOME.size
+    header = COMMON.size + WELCOME_COUNTS.size
     if len(data) < header:
         raise ProtocolError("truncated", f"expected a {header}-byte header, got {len(data)} bytes")
-    json_bytes, node_total, triangle_count, reserved = _WELCOME.unpack_from(data, _COMMON.size)
+    json_bytes, node_total, triangle_count, reserved = WELCOME_COUNTS.unpack_from(data, COMMON.size)
     if reserved:
         raise ProtocolError("bad_header", f"reserved word must be 0, got {reserved:#x}")
     _check_welcome_counts(json_bytes, node_total, triangle_count)
