@@ -1,24 +1,34 @@
 """The server's settings: every limit one named field with a default, overridable from the
 environment as ``SOFTROOM_<FIELD>`` (``SOFTROOM_SEND_HZ=60``).
 
-The per-room fields (rates, depth, locks, client limits) are :class:`rooms.RoomConfig`'s; a room
-created over REST may set its rates, depth and material, the rest come from here.
+The room fields (rates, depth, locks, client limits) are :class:`rooms.RoomConfig`'s own, read
+from the environment by its field names, types and defaults (``settings.room``); a room created
+over REST may change its rates, depth and material (:meth:`Settings.room_config`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
-from dataclasses import dataclass, fields
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Any
 
 from rooms import RoomConfig
 
 PREFIX = "SOFTROOM_"
+#: RoomConfig fields not read from the environment: a room's material is its organ's own
+#: unless a request sets one (POST /api/rooms, SPEC §6.10).
+NOT_FROM_ENVIRONMENT = frozenset({"material"})
+_TRUE, _FALSE = ("1", "true", "yes"), ("0", "false", "no")
 
 
 @dataclass(frozen=True)
 class Settings:
-    """Server settings. Units are in the names; see :class:`rooms.RoomConfig` for the room ones.
+    """Server settings. Units are in the names; ``room`` holds the room defaults.
 
     host, port: where ``softroom serve`` listens.
     demo_room: start with a room called ``demo_room_id`` on ``demo_phantom`` ("" for none).
@@ -34,6 +44,7 @@ class Settings:
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
     max_lattice_nodes: the largest lattice a room may ask for.
+    room: the defaults of every room (:class:`rooms.RoomConfig`).
     """
 
     host: str = "127.0.0.1"
@@ -51,67 +62,92 @@ class Settings:
     upload_memory_bytes: int = 4 << 30
     max_lattice_nodes: int = 262_144
     log_level: str = "info"
-    # Room defaults (rooms.RoomConfig):
-    physics_hz: float = 1000.0
-    cycle_hz: float = 250.0  # rooms.RoomConfig says why
-    send_hz: float = 30.0
-    stats_hz: float = 1.0
-    depth_policy: str = "fixed"
-    depth: int = 5
-    max_catch_up_s: float = 0.25
-    lock_radius_m: float = 0.0
-    lease_timeout_s: float = 30.0
-    delta_threshold_m: float | None = None
-    observer_threshold_m: float = 50e-6  # rooms.watch says why
-    box_margin_m: float = 0.05
-    quantised: bool = True
-    max_users: int = 128  # a class: 10 trainees, 100 observers, instructors
-    max_queue_messages: int = 512
-    too_slow_s: float = 3.0
-    resume_grace_s: float = 10.0
-    rate_limit_per_s: float = 200.0
-    rate_burst: float = 400.0
-    rate_strikes: int = 200
-    bad_frame_strikes: int = 20
+    room: RoomConfig = field(default_factory=RoomConfig)
 
     @classmethod
-    def from_env(cls, environ: dict[str, str] | None = None, **overrides) -> Settings:
-        """Defaults, then ``SOFTROOM_*`` variables, then ``overrides``. ValueError names a bad
-        variable."""
+    def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: Any) -> Settings:
+        """Defaults, then ``SOFTROOM_*`` variables, then ``overrides`` (server or room field
+        names; None leaves a field as it is). ValueError names a bad variable."""
         environ = os.environ if environ is None else environ
-        values = {}
-        for f in fields(cls):
-            raw = environ.get(PREFIX + f.name.upper())
-            if raw is not None:
-                values[f.name] = _parse(f, raw)
-        values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**values)
+        server = _read(environ, server_fields())
+        room = _read(environ, room_fields())
+        for name, value in overrides.items():
+            if name not in server_fields() and name not in room_fields():
+                raise TypeError(f"no setting {name!r}")
+            if value is not None:
+                (server if name in server_fields() else room)[name] = value
+        try:
+            config = RoomConfig(**room)
+        except ValueError as error:  # RoomConfig's messages start with the field's name
+            name = str(error).partition(":")[0]
+            where = _variable(name) if name in room else "room settings"
+            raise ValueError(f"{where}: {error}") from None
+        return cls(**server, room=config)
 
-    def room_config(self, **changes) -> RoomConfig:
-        """A room's configuration: these defaults with ``changes``."""
-        names = {f.name for f in fields(RoomConfig)} - {"material"}
-        values = {name: getattr(self, name) for name in names if hasattr(self, name)}
-        values.update({k: v for k, v in changes.items() if v is not None})
-        return RoomConfig(**values)
+    def room_config(self, **changes: Any) -> RoomConfig:
+        """A room's configuration: ``room`` with ``changes`` (None leaves a field as it is)."""
+        return self.room.with_changes(**{k: v for k, v in changes.items() if v is not None})
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
+    if not TYPE_CHECKING:  # hidden from the type checker, so that new code reads settings.room
 
-def _parse(f: dataclasses.Field, raw: str):
-    kind = str(f.type)
-    name = PREFIX + f.name.upper()
-    try:
-        if "bool" in kind:
-            if raw.lower() not in ("1", "0", "true", "false", "yes", "no"):
-                raise ValueError(raw)
-            return raw.lower() in ("1", "true", "yes")
-        if "None" in kind and raw.lower() in ("", "none"):
+        def __getattr__(self, name: str) -> Any:
+            """The room fields read flat too (``settings.bad_frame_strikes``), as before."""
+            if name in room_fields():
+                return getattr(object.__getattribute__(self, "room"), name)
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+
+@functools.cache
+def server_fields() -> dict[str, type]:
+    """The server's own fields and their types (not ``room``)."""
+    return {name: kind for name, kind in _types(Settings).items() if name != "room"}
+
+
+@functools.cache
+def room_fields() -> dict[str, type]:
+    """The RoomConfig fields read from the environment, and their types."""
+    kinds = _types(RoomConfig)
+    return {name: kinds[name] for name in kinds if name not in NOT_FROM_ENVIRONMENT}
+
+
+def _types(cls: type) -> dict[str, type]:
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in fields(cls)}
+
+
+def _variable(name: str) -> str:
+    return PREFIX + name.upper()
+
+
+def _read(environ: Mapping[str, str], kinds: dict[str, type]) -> dict[str, Any]:
+    values = {}
+    for name, kind in kinds.items():
+        raw = environ.get(_variable(name))
+        if raw is not None:
+            values[name] = _parse(_variable(name), kind, raw)
+    return values
+
+
+def _parse(variable: str, kind: Any, raw: str) -> Any:
+    """``raw`` as a ``kind`` (bool, int, float, str, or one of them | None)."""
+    optional = isinstance(kind, types.UnionType) and type(None) in typing.get_args(kind)
+    if optional:
+        if raw.strip().lower() in ("", "none"):
             return None
-        if "int" in kind:
-            return int(raw)
-        if "float" in kind:
-            return float(raw)
+        (kind,) = (k for k in typing.get_args(kind) if k is not type(None))
+    try:
+        if kind is bool:
+            if raw.strip().lower() not in _TRUE + _FALSE:
+                raise ValueError(raw)
+            return raw.strip().lower() in _TRUE
+        if kind in (int, float):
+            return kind(raw)
+        if kind is str:
+            return raw
     except ValueError:
-        raise ValueError(f"{name}: expected {kind}, got {raw!r}") from None
-    return raw
+        expected = f"{kind.__name__}{' or none' if optional else ''}"
+        raise ValueError(f"{variable}: expected {expected}, got {raw!r}") from None
+    raise TypeError(f"{variable}: no reader for a setting of type {kind}")  # a new field's type

@@ -1,12 +1,14 @@
 import pytest
 from wsclient import Server
 
+from rooms import RoomConfig
 from web.settings import Settings
 
 
 @pytest.fixture
 def settings() -> Settings:
-    return Settings(demo_room_id="", join_timeout_s=2.0, idle_timeout_s=5.0, resume_grace_s=5.0)
+    room = RoomConfig(resume_grace_s=5.0)
+    return Settings(demo_room_id="", join_timeout_s=2.0, idle_timeout_s=5.0, room=room)
 
 
 @pytest.fixture

@@ -76,14 +76,15 @@ async def test_a_binary_frame_closes_with_protocol_error(server):
 async def test_repeated_bad_frames_close_with_protocol_error(server):
     room = await server.create_room()
     user = await User(server, room).connect()
-    for _ in range(server.settings.bad_frame_strikes + 1):
+    for _ in range(server.settings.room.bad_frame_strikes + 1):
         await user.ws.send("{")
     assert await user.wait_closed() == 4000
 
 
 @pytest.fixture
 async def limited(settings):
-    settings = dataclasses.replace(settings, rate_limit_per_s=20, rate_burst=5, rate_strikes=30)
+    room = settings.room_config(rate_limit_per_s=20, rate_burst=5, rate_strikes=30)
+    settings = dataclasses.replace(settings, room=room)
     async with Server(settings) as running:
         yield running
 

@@ -16,9 +16,8 @@ import wire
 
 @pytest.fixture
 async def server(settings):
-    settings = dataclasses.replace(
-        settings, too_slow_s=1.0, idle_timeout_s=30.0, resume_grace_s=0.2
-    )
+    room = settings.room_config(too_slow_s=1.0, resume_grace_s=0.2)
+    settings = dataclasses.replace(settings, idle_timeout_s=30.0, room=room)
     async with Server(settings) as running:
         yield running
 

@@ -1,0 +1,119 @@
+"""web.settings: every server and room setting comes from its SOFTROOM_ variable; a bad value
+is refused naming the variable."""
+
+import dataclasses
+
+import pytest
+
+from rooms import RoomConfig
+from web.settings import NOT_FROM_ENVIRONMENT, Settings, room_fields, server_fields
+
+#: The variables the README, the Dockerfile and docker-compose.yml may use: renaming a field
+#: renames its variable, so the list is spelled out.
+VARIABLES = {
+    "SOFTROOM_HOST", "SOFTROOM_PORT", "SOFTROOM_DEMO_ROOM_ID", "SOFTROOM_DEMO_PHANTOM",
+    "SOFTROOM_MAX_ROOMS", "SOFTROOM_JOIN_TIMEOUT_S", "SOFTROOM_IDLE_TIMEOUT_S",
+    "SOFTROOM_MAX_TEXT_BYTES", "SOFTROOM_MAX_FRAME_BYTES", "SOFTROOM_WS_COMPRESSION",
+    "SOFTROOM_MAX_UPLOAD_BYTES", "SOFTROOM_UPLOAD_TIMEOUT_S", "SOFTROOM_UPLOAD_MEMORY_BYTES",
+    "SOFTROOM_MAX_LATTICE_NODES", "SOFTROOM_LOG_LEVEL",
+    "SOFTROOM_PHYSICS_HZ", "SOFTROOM_CYCLE_HZ", "SOFTROOM_SEND_HZ", "SOFTROOM_STATS_HZ",
+    "SOFTROOM_DEPTH_POLICY", "SOFTROOM_DEPTH", "SOFTROOM_MAX_CATCH_UP_S",
+    "SOFTROOM_LOCK_RADIUS_M", "SOFTROOM_LEASE_TIMEOUT_S", "SOFTROOM_DELTA_THRESHOLD_M",
+    "SOFTROOM_OBSERVER_THRESHOLD_M", "SOFTROOM_BOX_MARGIN_M", "SOFTROOM_QUANTISED",
+    "SOFTROOM_MAX_USERS", "SOFTROOM_MAX_QUEUE_MESSAGES", "SOFTROOM_TOO_SLOW_S",
+    "SOFTROOM_RESUME_GRACE_S", "SOFTROOM_RATE_LIMIT_PER_S", "SOFTROOM_RATE_BURST",
+    "SOFTROOM_RATE_STRIKES", "SOFTROOM_BAD_FRAME_STRIKES",
+}  # fmt: skip
+#: A value other than the default for the text fields (numbers and flags are derived).
+TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
+               "log_level": "debug", "depth_policy": "adaptive"}  # fmt: skip
+
+
+def _other_value(name, default):
+    """A valid value other than ``default``, as text for the environment."""
+    if isinstance(default, bool):
+        return str(not default).lower()
+    if isinstance(default, int):
+        return str(default + 1)
+    if isinstance(default, float):
+        return repr(default * 2 if default else 0.001)
+    if default is None:  # delta_threshold_m: a distance
+        return "0.001"
+    return TEXT_VALUES[name]
+
+
+def test_the_variables_are_the_field_names():
+    names = set(server_fields()) | set(room_fields())
+    assert {"SOFTROOM_" + name.upper() for name in names} == VARIABLES
+
+
+def test_every_room_field_but_the_material_comes_from_the_environment():
+    every = {f.name for f in dataclasses.fields(RoomConfig)}
+    assert set(room_fields()) == every - {"material"}
+    assert set(NOT_FROM_ENVIRONMENT) == {"material"}
+
+
+@pytest.mark.parametrize("name", sorted(room_fields()))
+def test_each_room_field_is_set_from_its_variable(name):
+    default = getattr(RoomConfig(), name)
+    raw = _other_value(name, default)
+    settings = Settings.from_env({"SOFTROOM_" + name.upper(): raw})
+    value = getattr(settings.room, name)
+    assert value != default and str(value).lower() == raw
+    assert settings.room_config() == settings.room
+
+
+@pytest.mark.parametrize("name", sorted(server_fields()))
+def test_each_server_field_is_set_from_its_variable(name):
+    default = getattr(Settings(), name)
+    raw = _other_value(name, default)
+    value = getattr(Settings.from_env({"SOFTROOM_" + name.upper(): raw}), name)
+    assert value != default and str(value).lower() == raw
+
+
+def test_none_and_flags_read_as_people_write_them():
+    env = {"SOFTROOM_DELTA_THRESHOLD_M": "none", "SOFTROOM_QUANTISED": "No",
+           "SOFTROOM_WS_COMPRESSION": "1"}  # fmt: skip
+    settings = Settings.from_env(env)
+    assert settings.room.delta_threshold_m is None and settings.room.quantised is False
+    assert settings.ws_compression is True
+
+
+@pytest.mark.parametrize(
+    ("variable", "raw", "says"),
+    [
+        ("SOFTROOM_SEND_HZ", "fast", "expected float"),
+        ("SOFTROOM_DEPTH", "5.5", "expected int"),
+        ("SOFTROOM_QUANTISED", "maybe", "expected bool"),
+        ("SOFTROOM_PORT", "http", "expected int"),
+        ("SOFTROOM_DELTA_THRESHOLD_M", "half", "expected float or none"),
+        ("SOFTROOM_DEPTH", "0", "depth: expected an integer in 1..64"),  # RoomConfig's check
+        ("SOFTROOM_DEPTH_POLICY", "deep", "depth_policy: expected one of"),
+        ("SOFTROOM_PHYSICS_HZ", "-1", "physics_hz: expected a rate"),
+    ],
+)
+def test_a_bad_value_is_refused_naming_its_variable(variable, raw, says):
+    with pytest.raises(ValueError, match=f"^{variable}: .*{says}"):
+        Settings.from_env({variable: raw})
+
+
+def test_overrides_win_over_the_environment_and_none_leaves_a_field():
+    env = {"SOFTROOM_PORT": "9000", "SOFTROOM_SEND_HZ": "60"}
+    settings = Settings.from_env(env, port=8123, send_hz=None, depth=7)
+    assert (settings.port, settings.room.send_hz, settings.room.depth) == (8123, 60.0, 7)
+    with pytest.raises(TypeError, match="no setting 'sendhz'"):
+        Settings.from_env({}, sendhz=60)
+
+
+def test_a_room_config_is_the_room_defaults_with_its_changes():
+    settings = Settings(room=RoomConfig(send_hz=20.0))
+    config = settings.room_config(depth=3, physics_hz=None)
+    assert (config.depth, config.send_hz, config.physics_hz) == (3, 20.0, 1000.0)
+
+
+def test_the_room_fields_read_flat_too():
+    settings = Settings(room=RoomConfig(bad_frame_strikes=3))
+    assert settings.bad_frame_strikes == 3
+    with pytest.raises(AttributeError, match="no_such_setting"):
+        settings.no_such_setting  # noqa: B018
+    assert dataclasses.replace(settings, port=1).room is settings.room
