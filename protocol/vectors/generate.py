@@ -190,6 +190,18 @@ CONTROL_INVALID = [
      '{"type":"set_material","seq":12,"material":{"stiffness_n_per_m":[10,0,10],'
      '"retardation_time_s":0,"relaxation_ratio":0,"relaxation_time_s":0.1,"stiffening":0}}',
      None, "bad_value", 12),
+    ("material-stiffness-above-max", "SPEC §6.10: k ≤ max_stiffness_n_per_m (1e7 N/m)",
+     '{"type":"set_material","seq":12,"material":{"stiffness_n_per_m":[10,1000000000,10],'
+     '"retardation_time_s":0,"relaxation_ratio":0,"relaxation_time_s":0.1,"stiffening":0}}',
+     None, "bad_value", 12),
+    ("material-zero-relaxation-time", "SPEC §6.10: relaxation_time_s > 0",
+     '{"type":"set_material","seq":12,"material":{"stiffness_n_per_m":[10,10,10],'
+     '"retardation_time_s":0,"relaxation_ratio":0.5,"relaxation_time_s":0,"stiffening":0}}',
+     None, "bad_value", 12),
+    ("material-ratio-above-max", "SPEC §6.10: relaxation_ratio ≤ max_ratio (1e6)",
+     '{"type":"set_material","seq":12,"material":{"stiffness_n_per_m":[10,10,10],'
+     '"retardation_time_s":0,"relaxation_ratio":2000000,"relaxation_time_s":0.1,'
+     '"stiffening":0}}', None, "bad_value", 12),
     ("material-missing", "SPEC §6.10: every material field is required",
      '{"type":"set_material","seq":12,"material":{"stiffness_n_per_m":[10,10,10]}}', None,
      "missing_field", 12),

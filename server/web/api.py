@@ -23,7 +23,9 @@ from fastapi import APIRouter, File, Form, Header, HTTPException, Request, Respo
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 import tissue
+import wire
 from rooms import RequestError, Room, RoomRegistry, lattice_source, phantom_source
+from rooms.materials import MATERIAL_BOUNDS, material_from_wire, material_to_wire
 from rooms.sources import organ_source
 
 from .settings import Settings
@@ -33,26 +35,42 @@ router = APIRouter(prefix="/api")
 RoomId = Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
 
 
+def _bounded(name: str) -> dict[str, float]:
+    """Pydantic's constraints for a material field: the wire's bounds (rooms.materials)."""
+    bounds = MATERIAL_BOUNDS[name]
+    low = "gt" if bounds.exclusive_minimum else "ge"
+    high = "lt" if bounds.exclusive_maximum else "le"
+    return {
+        key: value
+        for key, value in ((low, bounds.minimum), (high, bounds.maximum))
+        if value is not None
+    }
+
+
+_DEFAULT_MATERIAL = material_to_wire(tissue.Material())
+_Stiffness = Annotated[float, Field(**_bounded("stiffness_n_per_m"))]
+
+
 class MaterialModel(BaseModel):
     """Spring material (SPEC §6.10): per-axis stiffness and viscoelasticity."""
 
     model_config = ConfigDict(extra="forbid")
-    stiffness_n_per_m: tuple[
-        Annotated[float, Field(gt=0, le=1e7)],
-        Annotated[float, Field(gt=0, le=1e7)],
-        Annotated[float, Field(gt=0, le=1e7)],
-    ] = (10.0, 10.0, 10.0)
-    retardation_time_s: float = Field(0.0, ge=0, le=1e6)
-    relaxation_ratio: float = Field(0.0, ge=0, le=1e6)
-    relaxation_time_s: float = Field(0.1, gt=0, le=1e6)
-    stiffening: float = Field(0.0, ge=0, le=1e6)
+    stiffness_n_per_m: tuple[_Stiffness, _Stiffness, _Stiffness] = (
+        _DEFAULT_MATERIAL.stiffness_n_per_m
+    )
+    retardation_time_s: float = Field(
+        _DEFAULT_MATERIAL.retardation_time_s, **_bounded("retardation_time_s")
+    )
+    relaxation_ratio: float = Field(
+        _DEFAULT_MATERIAL.relaxation_ratio, **_bounded("relaxation_ratio")
+    )
+    relaxation_time_s: float = Field(
+        _DEFAULT_MATERIAL.relaxation_time_s, **_bounded("relaxation_time_s")
+    )
+    stiffening: float = Field(_DEFAULT_MATERIAL.stiffening, **_bounded("stiffening"))
 
     def to_tissue(self) -> tissue.Material:
-        return tissue.Material(
-            stiffness=self.stiffness_n_per_m, retardation_time=self.retardation_time_s,
-            relaxation_ratio=self.relaxation_ratio, relaxation_time=self.relaxation_time_s,
-            stiffening=self.stiffening,
-        )  # fmt: skip
+        return material_from_wire(wire.Material(**self.model_dump()))
 
 
 class LatticeModel(BaseModel):

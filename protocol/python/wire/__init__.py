@@ -9,7 +9,14 @@ Text frames (SPEC §4–7): :func:`encode_control` / :func:`decode_control` with
 """
 
 from .codes import CLOSE_CODES, ERRORS, LIMITS, PROTOCOL_VERSION, SUPPORTED_VERSIONS
-from .control import decode_control, encode_control, from_dict, object_to_dict, to_dict
+from .control import (
+    decode_control,
+    encode_control,
+    from_dict,
+    object_from_dict,
+    object_to_dict,
+    to_dict,
+)
 from .errors import ProtocolError
 from .frames import (
     Box,
@@ -24,6 +31,7 @@ from .frames import (
 from .layout import StateHeader, WelcomeHeader, read_frame_header, read_node, renumber_frame
 from .messages import *  # noqa: F403  (the message classes)
 from .messages import MESSAGE_CLASSES
+from .schema import Bounds, field_bounds
 
 __all__ = [
     "CLOSE_CODES",
@@ -32,6 +40,7 @@ __all__ = [
     "MESSAGE_CLASSES",
     "PROTOCOL_VERSION",
     "SUPPORTED_VERSIONS",
+    "Bounds",
     "Box",
     "ProtocolError",
     "StateFrame",
@@ -45,7 +54,9 @@ __all__ = [
     "encode_quantised_delta",
     "encode_snapshot",
     "encode_welcome",
+    "field_bounds",
     "from_dict",
+    "object_from_dict",
     "object_to_dict",
     "read_frame_header",
     "read_node",

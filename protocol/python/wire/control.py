@@ -107,6 +107,14 @@ def object_to_dict(obj: Any, object_name: str) -> dict[str, Any]:
     return _object_dict(obj, OBJECTS[object_name])
 
 
+def object_from_dict(object_name: str, values: dict[str, Any]) -> Any:
+    """The dataclass of an object of the ``objects`` table from JSON-ready values, checked as a
+    decoder checks it (SPEC §5): ProtocolError naming the field otherwise."""
+    fields = OBJECTS[object_name]
+    checked = check_object(values, fields, None, f"{object_name}.")
+    return OBJECT_CLASSES[object_name](**_object_args(checked, fields))
+
+
 def from_dict(type_name: str, values: dict[str, Any]) -> Message:
     """The dataclass of checked values (as :func:`check_message` returns them)."""
     body = _object_args(values, message_fields(type_name))

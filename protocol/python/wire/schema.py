@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any
+from typing import Any, NamedTuple
 
 from .codes import ENUMS, LIMITS, OBJECTS, limit
 from .errors import ProtocolError
@@ -38,6 +38,30 @@ def check_object(obj: dict[str, Any], fields: list[dict[str, Any]], seq: int | N
         if name not in out and not any(spec["name"] == name for spec in fields):
             raise ProtocolError("unknown_field", f"field {path}{name!r} is not defined", seq)
     return out
+
+
+class Bounds(NamedTuple):
+    """A number field's range in ``codes.json`` (SPEC §5.1): None where it has no bound."""
+
+    minimum: float | None
+    exclusive_minimum: bool
+    maximum: float | None
+    exclusive_maximum: bool
+
+
+def field_bounds(object_name: str) -> dict[str, Bounds]:
+    """The ranges of an object's number and vec3 fields (per coordinate for a vec3)."""
+    return {
+        spec["name"]: _bounds(spec)
+        for spec in OBJECTS[object_name]
+        if spec["type"] in ("number", "vec3", "uint")
+    }
+
+
+def _bounds(spec: dict[str, Any]) -> Bounds:
+    low = limit(spec["min"]) if "min" in spec else None
+    high = limit(spec["max"]) if "max" in spec else None
+    return Bounds(low, bool(spec.get("exclusive_min")), high, bool(spec.get("exclusive_max")))
 
 
 def read_seq(obj: dict[str, Any]) -> int | None:
