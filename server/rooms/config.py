@@ -54,26 +54,7 @@ class RoomConfig:
     """
 
     physics_hz: float = 1000.0
-    # 4 ms cycles. Measured with 10 trainees on the 30×15×30 box (bench/server_bench.py):
-    # 2 ms cycles cut the drag → delta p99 from 44–47 ms to 40–41 (requests wait less for a
-    # boundary), but they double the per-cycle overhead, and in the capacity ladders (drags
-    # along paths, re-grabs) a room of 5 trainees then kept 77–82 % of its physics rate instead
-    # of 94–100 %, 10 trainees 53–62 % instead of 67–89 %. A room that keeps real time matters
-    # more than 5 ms of latency; SOFTROOM_CYCLE_HZ=500 chooses the other side. (Loops that
-    # switched between the two, by their lag or by the physics' share of a cycle, measured no
-    # better than 4 ms throughout: 45–49 ms p99 at 10 trainees, 5 trainees at 74–100 %.)
-    # After the engine's ticks became one substep (tissue.forces.implicit_coupling), 2 ms and 4 ms
-    # cycles measured alike (10 trainees, three runs each: p99 39.9–41.6 against 40.5–41.3 ms).
-    # What the tail was (the scripted clients' timestamps matched to the server's): sends fell
-    # on whole 4 ms cycles, 32 or 36 ms apart, and a send whose cycle ended past the next
-    # boundary waited for it, after that boundary's requests. So Room._run cuts the cycle before
-    # a send to leave a one-tick cycle ending on the send's due time, and sends right after its
-    # physics, late or not: p99 35.3–40.1 ms in seven runs (median 36.9; two-tick send cycles
-    # 36.9–39.7, median 37.4); at 50 trainees 48–69 ms and physics 94–100 % (before 119–139 ms,
-    # 51–71 %). In the capacity ladder (two-tick) the 30×15×30 box held 15 trainees (physics
-    # 100 %; before: 10, 15 at 87–98 %), two rooms of 5 kept 83–87 % (before 71–79 %). A one-tick
-    # send cycle that sent only when on time had not helped (37.7–43.6 ms), nor the reaction
-    # forces queued after the frames (39.6–40.7).
+    # 4 ms cycles: real time matters more than 5 ms of latency (docs/decisions/room-cycle.md)
     cycle_hz: float = 250.0
     send_hz: float = 30.0
     stats_hz: float = 1.0
