@@ -7,7 +7,7 @@ JS_TESTS := $(wildcard protocol/js/tests/*.test.mjs) $(wildcard client/tests/*.t
 E2E_TESTS := $(wildcard tests/e2e/*.test.mjs)
 CLIENT_DEPS := client/node_modules/.installed-stamp
 
-.PHONY: run test lint test-py test-js test-e2e client bench clean
+.PHONY: run test lint typecheck test-py test-js test-e2e client bench clean
 
 $(INSTALLED): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -31,6 +31,10 @@ test: lint test-py test-js test-e2e
 lint: $(INSTALLED)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+
+# The type checker on wire (pyproject's [tool.mypy]); rooms and web join once their errors are fixed.
+typecheck: $(INSTALLED)
+	$(BIN)/mypy protocol/python/wire
 
 test-py: $(INSTALLED)
 	$(BIN)/pytest

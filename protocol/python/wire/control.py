@@ -25,7 +25,8 @@ _MAX_TEXT = int(LIMITS["max_text_bytes"])
 def message_fields(type_name: str) -> list[dict[str, Any]]:
     """The field table of a message type; requests get ``seq`` first (SPEC §6)."""
     entry = MESSAGES[type_name]
-    return ([_SEQ_FIELD] if entry["from"] == "client" else []) + entry["fields"]
+    fields: list[dict[str, Any]] = entry["fields"]
+    return ([_SEQ_FIELD] if entry["from"] == "client" else []) + fields
 
 
 def encode_control(message: Message) -> str:
@@ -48,7 +49,12 @@ def decode_control(text: str | bytes, sender: str | None = None) -> Message:
     seq = read_seq(obj)
     type_name = obj.get("type")
     entry = MESSAGES.get(type_name) if isinstance(type_name, str) else None
-    if entry is None or entry.get("binary") or (sender and entry["from"] != sender):
+    if (
+        not isinstance(type_name, str)
+        or entry is None
+        or entry.get("binary")
+        or (sender and entry["from"] != sender)
+    ):
         raise ProtocolError(
             "unknown_type", f"expected a {sender or 'known'} type: {type_name!r}", seq
         )

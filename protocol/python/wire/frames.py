@@ -9,7 +9,9 @@ code the decoder would give.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -52,8 +54,8 @@ class Box:
     step: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "minimum", tuple(float(v) for v in self.minimum))
-        object.__setattr__(self, "step", tuple(float(v) for v in self.step))
+        object.__setattr__(self, "minimum", _xyz(self.minimum))
+        object.__setattr__(self, "step", _xyz(self.step))
 
     @classmethod
     def around(cls, points: np.ndarray, margin_m: float = 0.0) -> Box:
@@ -61,17 +63,22 @@ class Box:
         points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         low = points.min(axis=0) - margin_m
         high = points.max(axis=0) + margin_m
-        minimum = np.float32(low)
+        minimum = low.astype(np.float32)
         minimum = np.where(minimum > low, np.nextafter(minimum, np.float32(-np.inf)), minimum)
         wanted = np.maximum((high - minimum.astype(np.float64)) / _QMAX, 1e-12)
         step = wanted.astype(np.float32)
         step = np.where(step < wanted, np.nextafter(step, np.float32(np.inf)), step)
-        return cls(tuple(float(v) for v in minimum), tuple(float(v) for v in step))
+        return cls(_xyz(minimum), _xyz(step))
 
     @property
     def error_bound_m(self) -> tuple[float, float, float]:
         """Half a quantum per axis, m: the bound of SPEC §8.4 less float32 rounding."""
-        return tuple(s / 2 for s in self.step)
+        return _xyz(s / 2 for s in self.step)
+
+
+def _xyz(values: Iterable[float]) -> tuple[float, float, float]:
+    x, y, z = (float(v) for v in values)
+    return (x, y, z)
 
 
 @dataclass(frozen=True, eq=False)
@@ -331,8 +338,10 @@ def _check_indices(index: np.ndarray, node_total: int) -> None:
 
 
 def _encode_state(
-    kind, frame_seq, base_seq, tick, time_s, node_total, index, position, box, disp, quantised=False
-):
+    kind: int, frame_seq: int, base_seq: int, tick: int, time_s: float, node_total: int,
+    index: np.ndarray | None, position: np.ndarray, box: Box | None, disp: bool,
+    quantised: bool = False,
+) -> bytes:  # fmt: skip
     frame_seq = _check_uint("frame_seq", frame_seq)
     base_seq = _check_uint("base_seq", base_seq)
     tick = _check_uint("tick", tick)
@@ -374,7 +383,8 @@ def _quantise(position: np.ndarray, minimum: np.ndarray, step: np.ndarray) -> np
     q = np.floor((position.astype(np.float64) - minimum.astype(np.float64)) / step + 0.5)
     if q.size and (q.min() < 0 or q.max() > _QMAX):
         raise ProtocolError("bad_value", "a position lies outside the quantisation box")
-    return q.astype("<u2")
+    grid: np.ndarray = q.astype("<u2")
+    return grid
 
 
 def _decode_state(data: bytes, kind: int, flags: int) -> StateFrame:
@@ -412,7 +422,7 @@ def _decode_state(data: bytes, kind: int, flags: int) -> StateFrame:
         raw = np.frombuffer(data, "<u2" if u16 else "<u4", node_count, offset)
         _check_indices(raw, node_total)
         index = raw.astype(np.uint32)
-    if quantised:
+    if box is not None:
         q = np.frombuffer(data, "<u2", node_count * 3, position_at).reshape(node_count, 3)
         position = (np.asarray(box.minimum) + q * np.asarray(box.step)).astype(np.float32)
     else:
@@ -456,7 +466,7 @@ def _decode_welcome(data: bytes, flags: int) -> WelcomeFrame:
     obj = parse_json(data[header : header + json_bytes])
     if obj.get("type") != "welcome":
         raise ProtocolError("unknown_type", f"expected a welcome, got {obj.get('type')!r}")
-    welcome = from_dict("welcome", check_message("welcome", obj))
+    welcome = cast(Welcome, from_dict("welcome", check_message("welcome", obj)))
     rest = np.frombuffer(data, "<f4", node_total * 3, rest_at).reshape(node_total, 3)
     _check_finite(rest, "rest position")
     triangle = np.frombuffer(data, "<u4", triangle_count * 3, triangle_at).reshape(-1, 3)

@@ -173,7 +173,8 @@ def read_node(frame: Buffer, node: int) -> np.ndarray | None:
     if box is None:
         return _array(frame, "<f4", 3, offset + 12 * where).astype(np.float32)
     q = _array(frame, "<u2", 3, offset + 6 * where)
-    return (np.asarray(box[:3]) + q * np.asarray(box[3:])).astype(np.float32)
+    value: np.ndarray = (np.asarray(box[:3]) + q * np.asarray(box[3:])).astype(np.float32)
+    return value
 
 
 def _array(frame: Buffer, dtype: str, count: int, offset: int) -> np.ndarray:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, TypeGuard
 
 from .codes import ENUMS, LIMITS, OBJECTS, limit
 from .errors import ProtocolError
@@ -19,7 +19,9 @@ _MAX_SEQ = int(LIMITS["max_seq"])
 _PATTERNS: dict[str, re.Pattern[str]] = {}
 
 
-def check_object(obj: dict[str, Any], fields: list[dict[str, Any]], seq: int | None, path: str):
+def check_object(
+    obj: dict[str, Any], fields: list[dict[str, Any]], seq: int | None, path: str
+) -> dict[str, Any]:
     """Check ``obj`` against ``fields``; return its values normalised, in table order."""
     out: dict[str, Any] = {}
     for spec in fields:
@@ -72,7 +74,7 @@ def read_seq(obj: dict[str, Any]) -> int | None:
     return None
 
 
-def _is_number(value: Any) -> bool:
+def _is_number(value: Any) -> TypeGuard[int | float]:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
@@ -141,7 +143,9 @@ def _vec3(value: Any, spec: dict[str, Any], seq: int | None, where: str) -> tupl
     return (x, y, z)
 
 
-def _barycentric(value: Any, spec: dict[str, Any], seq: int | None, where: str):
+def _barycentric(
+    value: Any, spec: dict[str, Any], seq: int | None, where: str
+) -> tuple[float, float, float]:
     tolerance = LIMITS["barycentric_tolerance"]
     a, b, c = _vec3(value, {"min": -tolerance, "max": 1 + tolerance}, seq, where)
     if abs(a + b + c - 1) > LIMITS["barycentric_sum_tolerance"]:
