@@ -242,9 +242,12 @@ def _encode_delta(shared: Shared, frame_seq: int, base_seq: int, index: np.ndarr
                   values: np.ndarray, node_total: int) -> bytes:  # fmt: skip
     """A delta of ``index``'s ``values`` in the share's wire form: quantised, or the full form
     outside the box (SPEC §8.4)."""
-    encode = wire.encode_quantised_delta if shared.quantised is not None else wire.encode_delta
-    return encode(frame_seq, base_seq, shared.tick, shared.time_s, index, values,
-                  node_total=node_total, box=shared.box, displacement=True)  # fmt: skip
+    if shared.quantised is not None and shared.box is not None:
+        return wire.encode_quantised_delta(frame_seq, base_seq, shared.tick, shared.time_s, index,
+                                           values, node_total=node_total, box=shared.box,
+                                           displacement=True)  # fmt: skip
+    return wire.encode_delta(frame_seq, base_seq, shared.tick, shared.time_s, index, values,
+                             node_total=node_total, box=shared.box, displacement=True)  # fmt: skip
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)

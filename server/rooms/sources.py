@@ -68,15 +68,16 @@ def lattice_source(
     """An NX × NY × NZ box lattice (``tissue.box_lattice``) with its six faces as surface."""
     from organs.phantoms import box_surface
 
-    shape = tuple(int(n) for n in shape)
-    if len(shape) != 3 or any(n < 2 for n in shape):
-        raise tissue.InvalidArgumentError("shape", shape, "three integers >= 2")
-    if int(np.prod(shape)) > max_nodes:
-        raise tissue.InvalidArgumentError("shape", shape, f"at most {max_nodes} nodes")
-    model = tissue.box_lattice(shape, neighbours=neighbours, spacing=spacing_m, fixed=fixed)
+    counts = tuple(int(n) for n in shape)
+    if len(counts) != 3 or any(n < 2 for n in counts):
+        raise tissue.InvalidArgumentError("shape", counts, "three integers >= 2")
+    if int(np.prod(counts)) > max_nodes:
+        raise tissue.InvalidArgumentError("shape", counts, f"at most {max_nodes} nodes")
+    model = tissue.box_lattice(counts, neighbours=neighbours, spacing=spacing_m, fixed=fixed)
     low, high = model.node_rest_position.min(axis=0), model.node_rest_position.max(axis=0)
+    name = "box-" + "x".join(str(n) for n in counts)
     summary = {
-        "name": f"box-{shape[0]}x{shape[1]}x{shape[2]}",
+        "name": name,
         "kind": "solid",
         "source": "lattice",
         "nodes": model.node_count,
@@ -85,9 +86,9 @@ def lattice_source(
         "bounds_m": [low.tolist(), high.tolist()],
     }
     return RoomSource(
-        name=summary["name"],
+        name=name,
         kind="solid",
         model=model,
-        triangles=box_surface(shape).astype(np.int64),
+        triangles=box_surface(counts).astype(np.int64),
         summary=summary,
     )

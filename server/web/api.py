@@ -17,7 +17,7 @@ constant time. Errors are ``{"detail": {"code", "message"}}`` with a 4xx status.
 from __future__ import annotations
 
 import json
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, File, Form, Header, HTTPException, Request, Response, UploadFile
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -35,20 +35,17 @@ router = APIRouter(prefix="/api")
 RoomId = Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
 
 
-def _bounded(name: str) -> dict[str, float]:
-    """Pydantic's constraints for a material field: the wire's bounds (rooms.materials)."""
+def _bounded(name: str, *default: float) -> Any:
+    """A material field (its default, if given) with the wire's bounds (rooms.materials) as
+    pydantic's constraints."""
     bounds = MATERIAL_BOUNDS[name]
-    low = "gt" if bounds.exclusive_minimum else "ge"
-    high = "lt" if bounds.exclusive_maximum else "le"
-    return {
-        key: value
-        for key, value in ((low, bounds.minimum), (high, bounds.maximum))
-        if value is not None
-    }
+    low = (bounds.minimum, None) if bounds.exclusive_minimum else (None, bounds.minimum)
+    high = (bounds.maximum, None) if bounds.exclusive_maximum else (None, bounds.maximum)
+    return Field(*default, gt=low[0], ge=low[1], lt=high[0], le=high[1])
 
 
 _DEFAULT_MATERIAL = material_to_wire(tissue.Material())
-_Stiffness = Annotated[float, Field(**_bounded("stiffness_n_per_m"))]
+_Stiffness = Annotated[float, _bounded("stiffness_n_per_m")]
 
 
 class MaterialModel(BaseModel):
@@ -58,16 +55,10 @@ class MaterialModel(BaseModel):
     stiffness_n_per_m: tuple[_Stiffness, _Stiffness, _Stiffness] = (
         _DEFAULT_MATERIAL.stiffness_n_per_m
     )
-    retardation_time_s: float = Field(
-        _DEFAULT_MATERIAL.retardation_time_s, **_bounded("retardation_time_s")
-    )
-    relaxation_ratio: float = Field(
-        _DEFAULT_MATERIAL.relaxation_ratio, **_bounded("relaxation_ratio")
-    )
-    relaxation_time_s: float = Field(
-        _DEFAULT_MATERIAL.relaxation_time_s, **_bounded("relaxation_time_s")
-    )
-    stiffening: float = Field(_DEFAULT_MATERIAL.stiffening, **_bounded("stiffening"))
+    retardation_time_s: float = _bounded("retardation_time_s", _DEFAULT_MATERIAL.retardation_time_s)
+    relaxation_ratio: float = _bounded("relaxation_ratio", _DEFAULT_MATERIAL.relaxation_ratio)
+    relaxation_time_s: float = _bounded("relaxation_time_s", _DEFAULT_MATERIAL.relaxation_time_s)
+    stiffening: float = _bounded("stiffening", _DEFAULT_MATERIAL.stiffening)
 
     def to_tissue(self) -> tissue.Material:
         return material_from_wire(wire.Material(**self.model_dump()))
@@ -161,17 +152,17 @@ def list_phantoms() -> list[str]:
 @router.post("/rooms", status_code=201, summary="create a room on a phantom or a lattice")
 async def post_room(body: RoomRequest, request: Request) -> RoomCreated:
     settings = _settings(request)
-    if (body.phantom is None) == (body.lattice is None):
-        raise _fail(422, "bad_value", "give exactly one of phantom and lattice")
+    phantom, lattice = body.phantom, body.lattice
     try:
-        if body.phantom is not None:
-            source = phantom_source(body.phantom)
-        else:
-            lattice = body.lattice
+        if phantom is not None and lattice is None:
+            source = phantom_source(phantom)
+        elif lattice is not None and phantom is None:
             source = lattice_source(
                 lattice.shape, neighbours=lattice.neighbours, spacing_m=lattice.spacing_m,
                 fixed=lattice.fixed, max_nodes=settings.max_lattice_nodes,
             )  # fmt: skip
+        else:
+            raise _fail(422, "bad_value", "give exactly one of phantom and lattice")
     except (tissue.TissueError, ValueError) as error:
         raise _fail(422, "bad_value", str(error)) from None
     room = await create_room(_registry(request), settings, source, body)
