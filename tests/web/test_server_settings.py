@@ -1,5 +1,6 @@
 """web.settings: every server and room setting comes from its SOFTROOM_ variable; a bad value
-is refused naming the variable."""
+is refused naming the variable. (Named apart from tests/organs/test_settings.py: test modules
+share one namespace.)"""
 
 import dataclasses
 

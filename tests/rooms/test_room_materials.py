@@ -1,5 +1,6 @@
 """rooms.materials: the engine's material and the wire's convert both ways, within the bounds of
-codes.json, and a value out of them is refused naming its field."""
+codes.json, and a value out of them is refused naming its field. (Named apart from
+tests/tissue/test_materials.py: test modules share one namespace.)"""
 
 import dataclasses
 
