@@ -15,7 +15,7 @@ LOCK_FLAGS := --quiet --universal --python-version 3.11 --generate-hashes \
 UV := uv==0.13.8
 LOCK_ARGS ?=
 
-.PHONY: run test lint format test-py test-js test-e2e client bench lock clean
+.PHONY: run test lint typecheck format test-py test-js test-e2e client bench lock clean
 
 # The server, the tools and the test tools from the lock; the project itself without resolving
 # anything (its build backend, setuptools, is in the lock too). pip check: a lock that lacks a
@@ -53,17 +53,23 @@ run: $(INSTALLED) client
 
 test: lint test-py test-js test-e2e
 
-# Python style, the import boundaries (pyproject.toml [tool.importlinter]), and the JS linter and
+# Python style, the import boundaries (pyproject.toml [tool.importlinter]), the types (mypy on wire,
+# rooms and web), and the JS linter and
 # formatter (biome.json: client/ and protocol/js/; installed in client/node_modules).
 lint: $(INSTALLED) $(CLIENT_DEPS)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/lint-imports --no-cache
+	$(MAKE) --no-print-directory typecheck
 	client/node_modules/.bin/biome ci .
 
 format: $(INSTALLED) $(CLIENT_DEPS)
 	$(BIN)/ruff format .
 	client/node_modules/.bin/biome format --write .
+
+# The type checker on wire (pyproject's [tool.mypy]); rooms and web join once their errors are fixed.
+typecheck: $(INSTALLED)
+	$(BIN)/mypy protocol/python/wire server/rooms server/web
 
 test-py: $(INSTALLED)
 	$(BIN)/pytest

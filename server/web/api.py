@@ -17,13 +17,15 @@ constant time. Errors are ``{"detail": {"code", "message"}}`` with a 4xx status.
 from __future__ import annotations
 
 import json
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, File, Form, Header, HTTPException, Request, Response, UploadFile
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 import tissue
+import wire
 from rooms import RequestError, Room, RoomRegistry, lattice_source, phantom_source
+from rooms.materials import MATERIAL_BOUNDS, material_from_wire, material_to_wire
 from rooms.sources import organ_source
 
 from .settings import Settings
@@ -33,26 +35,33 @@ router = APIRouter(prefix="/api")
 RoomId = Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
 
 
+def _bounded(name: str, *default: float) -> Any:
+    """A material field (its default, if given) with the wire's bounds (rooms.materials) as
+    pydantic's constraints."""
+    bounds = MATERIAL_BOUNDS[name]
+    low = (bounds.minimum, None) if bounds.exclusive_minimum else (None, bounds.minimum)
+    high = (bounds.maximum, None) if bounds.exclusive_maximum else (None, bounds.maximum)
+    return Field(*default, gt=low[0], ge=low[1], lt=high[0], le=high[1])
+
+
+_DEFAULT_MATERIAL = material_to_wire(tissue.Material())
+_Stiffness = Annotated[float, _bounded("stiffness_n_per_m")]
+
+
 class MaterialModel(BaseModel):
     """Spring material (SPEC §6.10): per-axis stiffness and viscoelasticity."""
 
     model_config = ConfigDict(extra="forbid")
-    stiffness_n_per_m: tuple[
-        Annotated[float, Field(gt=0, le=1e7)],
-        Annotated[float, Field(gt=0, le=1e7)],
-        Annotated[float, Field(gt=0, le=1e7)],
-    ] = (10.0, 10.0, 10.0)
-    retardation_time_s: float = Field(0.0, ge=0, le=1e6)
-    relaxation_ratio: float = Field(0.0, ge=0, le=1e6)
-    relaxation_time_s: float = Field(0.1, gt=0, le=1e6)
-    stiffening: float = Field(0.0, ge=0, le=1e6)
+    stiffness_n_per_m: tuple[_Stiffness, _Stiffness, _Stiffness] = (
+        _DEFAULT_MATERIAL.stiffness_n_per_m
+    )
+    retardation_time_s: float = _bounded("retardation_time_s", _DEFAULT_MATERIAL.retardation_time_s)
+    relaxation_ratio: float = _bounded("relaxation_ratio", _DEFAULT_MATERIAL.relaxation_ratio)
+    relaxation_time_s: float = _bounded("relaxation_time_s", _DEFAULT_MATERIAL.relaxation_time_s)
+    stiffening: float = _bounded("stiffening", _DEFAULT_MATERIAL.stiffening)
 
     def to_tissue(self) -> tissue.Material:
-        return tissue.Material(
-            stiffness=self.stiffness_n_per_m, retardation_time=self.retardation_time_s,
-            relaxation_ratio=self.relaxation_ratio, relaxation_time=self.relaxation_time_s,
-            stiffening=self.stiffening,
-        )  # fmt: skip
+        return material_from_wire(wire.Material(**self.model_dump()))
 
 
 class LatticeModel(BaseModel):
@@ -143,17 +152,17 @@ def list_phantoms() -> list[str]:
 @router.post("/rooms", status_code=201, summary="create a room on a phantom or a lattice")
 async def post_room(body: RoomRequest, request: Request) -> RoomCreated:
     settings = _settings(request)
-    if (body.phantom is None) == (body.lattice is None):
-        raise _fail(422, "bad_value", "give exactly one of phantom and lattice")
+    phantom, lattice = body.phantom, body.lattice
     try:
-        if body.phantom is not None:
-            source = phantom_source(body.phantom)
-        else:
-            lattice = body.lattice
+        if phantom is not None and lattice is None:
+            source = phantom_source(phantom)
+        elif lattice is not None and phantom is None:
             source = lattice_source(
                 lattice.shape, neighbours=lattice.neighbours, spacing_m=lattice.spacing_m,
                 fixed=lattice.fixed, max_nodes=settings.max_lattice_nodes,
             )  # fmt: skip
+        else:
+            raise _fail(422, "bad_value", "give exactly one of phantom and lattice")
     except (tissue.TissueError, ValueError) as error:
         raise _fail(422, "bad_value", str(error)) from None
     room = await create_room(_registry(request), settings, source, body)

@@ -197,7 +197,7 @@ class Connection:
         except wire.ProtocolError as error:
             self.bad_frames += 1
             await self._refuse(client, error.seq, error.code, error.detail)
-            if self.bad_frames > self.settings.bad_frame_strikes:
+            if self.bad_frames > self.settings.room.bad_frame_strikes:
                 await self._abuse(client, "protocol_error", "too many bad frames")
             return None
         self.bad_frames = 0

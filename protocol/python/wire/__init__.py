@@ -3,12 +3,20 @@ messages out. It imports nothing from the server (DESIGN §3).
 
 Text frames (SPEC §4–7): :func:`encode_control` / :func:`decode_control` with the dataclasses of
 :mod:`wire.messages`. Binary frames (SPEC §8): :func:`encode_welcome`, :func:`encode_snapshot`,
-:func:`encode_delta` and :func:`decode_binary`. Every rejected input raises
+:func:`encode_delta` and :func:`decode_binary`; without a full decode, :func:`read_frame_header`,
+:func:`read_node` and :func:`renumber_frame` (:mod:`wire.layout`). Every rejected input raises
 :class:`ProtocolError`, whose ``code`` names an error of ``codes.json`` (SPEC §9).
 """
 
 from .codes import CLOSE_CODES, ERRORS, LIMITS, PROTOCOL_VERSION, SUPPORTED_VERSIONS
-from .control import decode_control, encode_control, from_dict, object_to_dict, to_dict
+from .control import (
+    decode_control,
+    encode_control,
+    from_dict,
+    object_from_dict,
+    object_to_dict,
+    to_dict,
+)
 from .errors import ProtocolError
 from .frames import (
     Box,
@@ -20,8 +28,10 @@ from .frames import (
     encode_snapshot,
     encode_welcome,
 )
+from .layout import StateHeader, WelcomeHeader, read_frame_header, read_node, renumber_frame
 from .messages import *  # noqa: F403  (the message classes)
 from .messages import MESSAGE_CLASSES
+from .schema import Bounds, field_bounds
 
 __all__ = [
     "CLOSE_CODES",
@@ -30,10 +40,13 @@ __all__ = [
     "MESSAGE_CLASSES",
     "PROTOCOL_VERSION",
     "SUPPORTED_VERSIONS",
+    "Bounds",
     "Box",
     "ProtocolError",
     "StateFrame",
+    "StateHeader",
     "WelcomeFrame",
+    "WelcomeHeader",
     "decode_binary",
     "decode_control",
     "encode_control",
@@ -41,7 +54,12 @@ __all__ = [
     "encode_quantised_delta",
     "encode_snapshot",
     "encode_welcome",
+    "field_bounds",
     "from_dict",
+    "object_from_dict",
     "object_to_dict",
+    "read_frame_header",
+    "read_node",
+    "renumber_frame",
     "to_dict",
 ]

@@ -25,7 +25,8 @@ _MAX_TEXT = int(LIMITS["max_text_bytes"])
 def message_fields(type_name: str) -> list[dict[str, Any]]:
     """The field table of a message type; requests get ``seq`` first (SPEC §6)."""
     entry = MESSAGES[type_name]
-    return ([_SEQ_FIELD] if entry["from"] == "client" else []) + entry["fields"]
+    fields: list[dict[str, Any]] = entry["fields"]
+    return ([_SEQ_FIELD] if entry["from"] == "client" else []) + fields
 
 
 def encode_control(message: Message) -> str:
@@ -48,7 +49,12 @@ def decode_control(text: str | bytes, sender: str | None = None) -> Message:
     seq = read_seq(obj)
     type_name = obj.get("type")
     entry = MESSAGES.get(type_name) if isinstance(type_name, str) else None
-    if entry is None or entry.get("binary") or (sender and entry["from"] != sender):
+    if (
+        not isinstance(type_name, str)
+        or entry is None
+        or entry.get("binary")
+        or (sender and entry["from"] != sender)
+    ):
         raise ProtocolError(
             "unknown_type", f"expected a {sender or 'known'} type: {type_name!r}", seq
         )
@@ -105,6 +111,14 @@ def to_dict(message: Message) -> dict[str, Any]:
 def object_to_dict(obj: Any, object_name: str) -> dict[str, Any]:
     """An object of the ``objects`` table (``settings``, ``material``...) as JSON-ready values."""
     return _object_dict(obj, OBJECTS[object_name])
+
+
+def object_from_dict(object_name: str, values: dict[str, Any]) -> Any:
+    """The dataclass of an object of the ``objects`` table from JSON-ready values, checked as a
+    decoder checks it (SPEC §5): ProtocolError naming the field otherwise."""
+    fields = OBJECTS[object_name]
+    checked = check_object(values, fields, None, f"{object_name}.")
+    return OBJECT_CLASSES[object_name](**_object_args(checked, fields))
 
 
 def from_dict(type_name: str, values: dict[str, Any]) -> Message:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any
+from typing import Any, NamedTuple, TypeGuard
 
 from .codes import ENUMS, LIMITS, OBJECTS, limit
 from .errors import ProtocolError
@@ -19,7 +19,9 @@ _MAX_SEQ = int(LIMITS["max_seq"])
 _PATTERNS: dict[str, re.Pattern[str]] = {}
 
 
-def check_object(obj: dict[str, Any], fields: list[dict[str, Any]], seq: int | None, path: str):
+def check_object(
+    obj: dict[str, Any], fields: list[dict[str, Any]], seq: int | None, path: str
+) -> dict[str, Any]:
     """Check ``obj`` against ``fields``; return its values normalised, in table order."""
     out: dict[str, Any] = {}
     for spec in fields:
@@ -40,6 +42,30 @@ def check_object(obj: dict[str, Any], fields: list[dict[str, Any]], seq: int | N
     return out
 
 
+class Bounds(NamedTuple):
+    """A number field's range in ``codes.json`` (SPEC §5.1): None where it has no bound."""
+
+    minimum: float | None
+    exclusive_minimum: bool
+    maximum: float | None
+    exclusive_maximum: bool
+
+
+def field_bounds(object_name: str) -> dict[str, Bounds]:
+    """The ranges of an object's number and vec3 fields (per coordinate for a vec3)."""
+    return {
+        spec["name"]: _bounds(spec)
+        for spec in OBJECTS[object_name]
+        if spec["type"] in ("number", "vec3", "uint")
+    }
+
+
+def _bounds(spec: dict[str, Any]) -> Bounds:
+    low = limit(spec["min"]) if "min" in spec else None
+    high = limit(spec["max"]) if "max" in spec else None
+    return Bounds(low, bool(spec.get("exclusive_min")), high, bool(spec.get("exclusive_max")))
+
+
 def read_seq(obj: dict[str, Any]) -> int | None:
     """The object's ``seq`` when it is a valid sequence number, else ``None`` (SPEC §4.3)."""
     value = obj.get("seq")
@@ -48,7 +74,7 @@ def read_seq(obj: dict[str, Any]) -> int | None:
     return None
 
 
-def _is_number(value: Any) -> bool:
+def _is_number(value: Any) -> TypeGuard[int | float]:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
@@ -117,7 +143,9 @@ def _vec3(value: Any, spec: dict[str, Any], seq: int | None, where: str) -> tupl
     return (x, y, z)
 
 
-def _barycentric(value: Any, spec: dict[str, Any], seq: int | None, where: str):
+def _barycentric(
+    value: Any, spec: dict[str, Any], seq: int | None, where: str
+) -> tuple[float, float, float]:
     tolerance = LIMITS["barycentric_tolerance"]
     a, b, c = _vec3(value, {"min": -tolerance, "max": 1 + tolerance}, seq, where)
     if abs(a + b + c - 1) > LIMITS["barycentric_sum_tolerance"]:
