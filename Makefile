@@ -53,9 +53,9 @@ run: $(INSTALLED) client
 
 test: lint test-py test-js test-e2e
 
-# Python style, the import boundaries (pyproject.toml [tool.importlinter]), the types (mypy on wire,
-# rooms and web), and the JS linter and
-# formatter (biome.json: client/ and protocol/js/; installed in client/node_modules).
+# Python style, the import boundaries (pyproject.toml [tool.importlinter]), the types (mypy on
+# wire, rooms and web), and the JS linter and formatter (biome.json: client/ and protocol/js/;
+# installed in client/node_modules).
 lint: $(INSTALLED) $(CLIENT_DEPS)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .

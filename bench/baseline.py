@@ -1,4 +1,5 @@
-"""The full-body step as a user would write it in plain vectorised numpy (DESIGN §5's baseline).
+"""The full-body step as a user would write it in plain vectorised numpy (docs/design.md §5's
+baseline).
 
 The same semi-implicit (symplectic) Euler step as ``tissue.integrators.symplectic_euler`` on an
 elastic model (Eq. 1 of the paper: Hooke springs plus node damping), over a spring list:

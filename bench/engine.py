@@ -4,7 +4,7 @@ What it measures, all in one run on this machine (medians; compare figures as ra
 
 * ``bfs_counts``: nodes the propagation search reaches from a top-face node of a box large
   enough to be a half-space, at depths 0..15, for 6, 18 and 26 neighbours (6 must equal
-  N(n) = (n+1)(2n²+4n+3)/3, DESIGN §1).
+  N(n) = (n+1)(2n²+4n+3)/3, docs/design.md §1).
 * Fig. 6 on the paper's 30x15x30 lattice, a drag on the top-centre node, depths 1..20, at 6
   neighbours (the paper's lattice) and 18 (the product default):
   - ``init``: creating the Simulation and adding the drag (the queue is not built yet);

@@ -1,6 +1,7 @@
 """What a benchmark ran on: CPU, cores, load, versions, and numba's threading setup.
 
-Every figure in a benchmark JSON is only meaningful next to this (DESIGN §5): the targets are
+Every figure in a benchmark JSON is only meaningful next to this (docs/design.md §5): the targets
+are
 set for a 2-core machine, and numba's threading layer and thread count change the parallel
 kernels' times by up to 45× when another process holds a core (tissue.parallelism).
 """

@@ -2,7 +2,8 @@
 
 Workload: the paper's 30 × 15 × 30 lattice (13 500 nodes, spacing 0.01 m) with every node
 displaced a little (the snapshot), and the nodes a grab at depth 10 reaches (N(10) = 891 on the
-6-neighbour lattice, a half octahedron under a top-face node; DESIGN §1) moved (the delta). Each
+6-neighbour lattice, a half octahedron under a top-face node; docs/design.md §1) moved (the delta).
+Each
 is encoded in the full float32 form, the quantised form, and as JSON of the same content
 (``json.dumps`` of the index list and of the float32 positions as numbers), by the Python codec
 and, in a subprocess, the JavaScript codec (``protocol/js/bench.mjs``). Times are medians over
@@ -38,7 +39,8 @@ def lattice_workload(seed: int = 0):
     rest = (grid.reshape(-1, 3) * SPACING_M).astype(np.float32)
     rng = np.random.default_rng(seed)
     snapshot = rest + rng.normal(0, 1e-3, rest.shape).astype(np.float32)
-    # Nodes within graph distance DEPTH of the top-face centre (the 6-neighbour BFS, DESIGN §1).
+    # Nodes within graph distance DEPTH of the top-face centre (the 6-neighbour BFS, docs/design.md
+    # §1).
     contact = np.array([nx // 2, ny - 1, nz // 2])
     distance = np.abs(grid.reshape(-1, 3) - contact).sum(axis=1)
     index = np.flatnonzero(distance <= DEPTH).astype(np.uint32)

@@ -1,4 +1,4 @@
-"""Rooms: one tissue and the users who act on it together (issue 5, DESIGN §2).
+"""Rooms: one tissue and the users who act on it together (issue 5, docs/design.md §2).
 
 No sockets, threads or clocks here (Colyseus: the room never touches a transport). A
 :class:`Room` is the shell around a :class:`rooms.core.RoomCore`, the deterministic state

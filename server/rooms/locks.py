@@ -1,4 +1,4 @@
-"""Leases: a grab holds its contact node, and the nodes near it, exclusively (DESIGN §2).
+"""Leases: a grab holds its contact node, and the nodes near it, exclusively (docs/design.md §2).
 
 The paper's follow-up (J. Med. Syst.) keeps a shared tissue consistent with token control; here
 each grab takes a lease on its contact node and every node within ``radius`` (rest distance) of

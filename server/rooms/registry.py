@@ -1,4 +1,5 @@
-"""The rooms of one server process: create, find, list, close (DESIGN §2: one process owns its
+"""The rooms of one server process: create, find, list, close (docs/design.md §2: one process owns
+its
 rooms)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""A room: one tissue that every user in it acts on together (DESIGN §2, issue 5).
+"""A room: one tissue that every user in it acts on together (docs/design.md §2, issue 5).
 
 The shell around a :class:`rooms.core.RoomCore`: lifecycle hooks as Colyseus has them
 (:meth:`Room.join`, :meth:`Room.leave`, :meth:`Room.dispose`; a runner in :mod:`web` starts and

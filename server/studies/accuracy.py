@@ -1,4 +1,5 @@
-"""``softroom study accuracy``: error of depth-n propagation against speed (issue 7, DESIGN §5).
+"""``softroom study accuracy``: error of depth-n propagation against speed (issue 7, docs/design.md
+§5).
 
 For each body (the paper's 30×15×30 box and each organ phantom), a push on a top surface node
 near the middle, at three force sizes chosen so that the full body's peak displacement is

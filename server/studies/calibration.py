@@ -1,6 +1,6 @@
 """``softroom study calibration``: force → optimal depth per material, and adaptive depth in use.
 
-Calibration (DESIGN §1, Fig. 5; the rule of tissue.depth.calibrate_depth): for each push
+Calibration (docs/design.md §1, Fig. 5; the rule of tissue.depth.calibrate_depth): for each push
 magnitude F on the box's top-centre node, the static equilibrium of the depth-n region for
 n = 0, 1, 2, ...; the optimal depth is the smallest n whose field differs from depth n + 1's
 by less than TOLERANCE_M at every node; a larger force never gets a shallower depth. Solved

@@ -1,4 +1,4 @@
-"""``softroom study paper``: the source paper's figures as charts (DESIGN §1).
+"""``softroom study paper``: the source paper's figures as charts (docs/design.md §1).
 
 * Fig. 3: isotropic (kx = ky = kz = 10 N/m) against transversely isotropic (ky = 1) material,
   the same upward pull of PULL_N on the box's top-centre node, static equilibrium: the

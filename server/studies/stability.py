@@ -1,4 +1,4 @@
-"""``softroom study stability``: where each integrator fails (issue 7, DESIGN §4).
+"""``softroom study stability``: where each integrator fails (issue 7, docs/design.md §4).
 
 A map per integrator over time step dt (s) × spring stiffness k (N/m), at several node damping
 rates α = d/m (1/s). Each cell is one run on a small box (SHAPE, 18 neighbours): every free node

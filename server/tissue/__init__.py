@@ -1,4 +1,5 @@
-"""softroom's physics engine: the force propagation model of Choi, Sun and Heng (DESIGN §1, §4).
+"""softroom's physics engine: the force propagation model of Choi, Sun and Heng (docs/design.md §1,
+§4).
 
 Imports numpy, numba and scipy only: no web framework (a test proves it).
 """

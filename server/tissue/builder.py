@@ -1,6 +1,7 @@
 """Build a :class:`~tissue.model.Model` from plain arrays: node positions and an edge list.
 
-This is the one door into the engine for any mesh (DESIGN §4): lattices, tetrahedral meshes and
+This is the one door into the engine for any mesh (docs/design.md §4): lattices, tetrahedral meshes
+and
 triangle surfaces all end here. Everything is validated before anything is built, so a bad input
 raises one :class:`~tissue.errors.TissueError` naming the argument and the offending index.
 """

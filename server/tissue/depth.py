@@ -1,4 +1,5 @@
-"""Penetration depth policies, and the calibration that makes depth adaptive (DESIGN §1, Fig. 5).
+"""Penetration depth policies, and the calibration that makes depth adaptive (docs/design.md §1,
+Fig. 5).
 
 The paper observes that displacement profiles at increasing depth stop changing visibly beyond
 an optimum, and that the optimum grows with the force; so force → optimal depth can be

@@ -1,6 +1,7 @@
 """Errors the engine raises for bad input.
 
-Every error names the argument and the value it got (STYLE: Starlette's "expected ... but got"),
+Every error names the argument and the value it got (docs/style.md: Starlette's "expected ... but
+got"),
 and is raised before anything is changed, so a caller never sees a half-applied update.
 """
 

@@ -16,7 +16,8 @@ positive definite so conjugate gradients apply (it makes the step slightly stiff
 linearised backward Euler in compression, never less stable). Dashpots add c u uᵀ to C the same
 way; node damping d_i and a drag's coupling (k_c, c_c) add to the diagonal.
 
-The system is never assembled globally (DESIGN §1: "no global stiffness matrix"): each spring
+The system is never assembled globally (docs/design.md §1: "no global stiffness matrix"): each
+spring
 keeps its 3×3 block and the matrix–vector product loops over springs. Only ``nodes`` are
 unknowns; every other node is held where it is (Δv = 0).
 """

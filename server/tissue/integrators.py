@@ -1,4 +1,5 @@
-"""Time integrators, one signature (STYLE: Warp's ``simulate(model, state_in, state_out, dt)``):
+"""Time integrators, one signature (docs/style.md: Warp's ``simulate(model, state_in, state_out,
+dt)``):
 
     integrator(model, state_in, state_out, contacts, dt, nodes=None, ...) -> energy, J
 
@@ -18,7 +19,7 @@ Methods (h = dt, a = M⁻¹ f):
 * implicit Euler:   one linearised backward-Euler step (Baraff–Witkin), tissue.implicit.
 * the propagation sweep (the paper's method): symplectic Euler applied node by node in queue
   order, so a shallow node's new position is already seen by the deeper nodes of the same step
-  (DESIGN §1). Pass ``ordered=True`` to :func:`symplectic_euler`.
+  (docs/design.md §1). Pass ``ordered=True`` to :func:`symplectic_euler`.
 """
 
 from __future__ import annotations

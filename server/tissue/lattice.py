@@ -1,10 +1,11 @@
-"""Box lattices: the paper's test body (a 30×15×30 orthogonal lattice, DESIGN §1).
+"""Box lattices: the paper's test body (a 30×15×30 orthogonal lattice, docs/design.md §1).
 
 Node (ix, iy, iz) sits at (ix·h, iy·h, iz·h) and has index ``(ix * ny + iy) * nz + iz``; y is
 up, so the bottom face is iy = 0 and the top face iy = ny − 1.
 
 Adjacency (which neighbours get a spring, and so which graph the penetration depth counts over):
-* 6: the axis neighbours only: the paper's lattice. It has no shear stiffness (DESIGN §4): its
+* 6: the axis neighbours only: the paper's lattice. It has no shear stiffness (docs/design.md §4):
+its
   stiffness matrix is singular, so its static answer is not unique. Kept to reproduce the paper.
 * 18 (the product default): axis plus face-diagonal neighbours; shear-stiff and well-posed.
 * 26: axis, face-diagonal and body-diagonal neighbours.

@@ -15,7 +15,7 @@ diagonal spring it interpolates by the squared direction cosines, which is the s
 orthotropic continuum along that direction to first order. The weight w is 1 on a lattice and
 comes from the element geometry on meshes.
 
-Viscoelastic models (DESIGN §1, Fig. 4):
+Viscoelastic models (docs/design.md §1, Fig. 4):
 * Kelvin–Voigt: f = k·e + c·ė. Creeps towards k·e = F with retardation time c/k; no relaxation.
 * Standard linear solid (Zener): f = k·e + q, with the Maxwell arm q' = k1·ė − q/τ. Under a step
   strain the force relaxes from (k + k1)·e to k·e; under a step force the strain creeps from

@@ -1,4 +1,4 @@
-"""The frozen model and the state that steps (STYLE: Warp's Model/State, Box2D's SI fields).
+"""The frozen model and the state that steps (docs/style.md: Warp's Model/State, Box2D's SI fields).
 
 A :class:`Model` holds what never changes during a simulation: rest geometry, masses, springs and
 their material, which nodes are fixed, and the adjacency the force propagation searches. A

@@ -1,6 +1,7 @@
 """Force propagation: the multi-source breadth-first search that builds the update queue.
 
-DESIGN §1: an external force on a node spreads outward layer by layer over the spring graph; a
+docs/design.md §1: an external force on a node spreads outward layer by layer over the spring
+graph; a
 breadth-first search from the contacted nodes builds a queue ordered by depth, each node once,
 stopping at the penetration depth n. Nodes past n are not simulated.
 
@@ -240,6 +241,6 @@ def propagate(model: Model, contact_node, depth) -> Propagation:
 
 def half_space_count(depth: int) -> int:
     """N(n) = (n+1)(2n²+4n+3)/3: nodes within n axis steps of a surface node of a half-space
-    lattice with 6 neighbours (DESIGN §1; 891 at n = 10)."""
+    lattice with 6 neighbours (docs/design.md §1; 891 at n = 10)."""
     n = int(depth)
     return (n + 1) * (2 * n * n + 4 * n + 3) // 3

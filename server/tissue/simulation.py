@@ -73,7 +73,7 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         integrator: "symplectic_euler" (default), "explicit_euler", "velocity_verlet" or
             "implicit_euler".
         ordered: with "propagation" and symplectic Euler, sweep the nodes one by one in queue
-            order (the paper's update, DESIGN §1) instead of all together. Off by default:
+            order (the paper's update, docs/design.md §1) instead of all together. Off by default:
             measured here, the ordered sweep needs a 10× smaller step and damps more slowly
             (tissue.integrators.sweep_in_place, tissue.stability).
         depth: an int (fixed penetration depth n) or a DepthPolicy (e.g. tissue.depth.

@@ -1,6 +1,6 @@
 """Stability: a time step the explicit integrators can take, and the guard against blow-ups.
 
-Stable step (DESIGN §4). Linearised about rest, the body is M ü + C u̇ + K u = 0. Every
+Stable step (docs/design.md §4). Linearised about rest, the body is M ü + C u̇ + K u = 0. Every
 eigenvalue ω² of M⁻¹K is at most the largest Gershgorin row sum of M⁻¹K. Spring ij (stiffness
 k, unit rest direction u) puts k·u uᵀ in the diagonal block of node i and −k·u uᵀ off it, so
 scalar row (i, a) of K sums to at most 2·Σ_j k̂_ij·|u_a|·‖u‖₁, and

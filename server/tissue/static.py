@@ -1,4 +1,4 @@
-"""Static equilibrium: the accuracy reference (DESIGN §4, §5).
+"""Static equilibrium: the accuracy reference (docs/design.md §4, §5).
 
 Solves f_int(x) + f_contact(x) = 0 for the positions of ``nodes`` (default every free node),
 every other node held where it is, by Newton's method with a sparse direct solve (scipy) of the
@@ -10,7 +10,7 @@ exact tangent, solved by Jacobi-preconditioned CG, and converges quadratically (
 a push on an 8×5×8 box); where compressed springs make it indefinite (CG meets negative
 curvature: buckling), that step falls back to the tangent with the geometric term T/L clamped
 at zero in compression (as in tissue.implicit), positive semi-definite, solved directly.
-A 6-neighbour lattice has zero-energy shear modes (DESIGN §4): its tangent is singular, so a
+A 6-neighbour lattice has zero-energy shear modes (docs/design.md §4): its tangent is singular, so a
 small Tikhonov term REGULARISATION · mean(diag K) picks the least-displacement solution among
 the equilibria.
 """

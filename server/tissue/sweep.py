@@ -143,9 +143,9 @@ def sweep_in_place(
 ):
     """Run ``steps`` symplectic Euler steps of dt (s) over the nodes of ``order``, in place.
 
-    ``ordered`` True is the paper's sweep (DESIGN §1): nodes move one at a time in queue order
-    (contact nodes, then layer 1, layer 2, ...), so deeper nodes see the shallower ones' new
-    positions within the same step. ``ordered`` False computes every force from the step's
+    ``ordered`` True is the paper's sweep (docs/design.md §1): nodes move one at a time in queue
+    order (contact nodes, then layer 1, layer 2, ...), so deeper nodes see the shallower ones'
+    new positions within the same step. ``ordered`` False computes every force from the step's
     start positions first (plain symplectic Euler over the region). The sweep is the paper's,
     but measured here it needs a step about 10× smaller (tissue.stability.SWEEP_FACTOR) and
     damps more slowly (its node-by-node kicks are not symplectic), so the product default is

@@ -1,6 +1,7 @@
 """The FastAPI app: REST under ``/api``, the WebSocket at ``/ws``, metrics at ``/metrics``.
 
-One process owns its rooms (DESIGN §2); the app's lifespan opens the demo room (if configured)
+One process owns its rooms (docs/design.md §2); the app's lifespan opens the demo room (if
+configured)
 and closes every room with 4010 ``server_shutdown`` when the server stops.
 """
 

@@ -4,6 +4,7 @@ import contextlib
 import pytest
 import uvicorn
 
+from rooms import RoomConfig
 from web.app import create_app, uvicorn_config
 from web.settings import Settings
 
@@ -37,6 +38,8 @@ class LoopbackServer:
 async def server():
     # A busy machine must not close a client for being slow to join or to read here: these
     # tests count, and those closes are tested without a socket (tests/rooms/test_room.py).
-    settings = Settings(demo_room_id="", join_timeout_s=30.0, idle_timeout_s=30.0, too_slow_s=60.0)
+    settings = Settings(
+        demo_room_id="", join_timeout_s=30.0, idle_timeout_s=30.0, room=RoomConfig(too_slow_s=60.0)
+    )
     async with LoopbackServer(settings) as running:
         yield running

@@ -49,7 +49,7 @@ def test_version_is_supported():
 
 
 def test_the_codec_imports_nothing_from_the_server():
-    """DESIGN §3: the codec is usable without the server."""
+    """docs/design.md §3: the codec is usable without the server."""
     probe = "import sys, wire; print(sorted(m for m in sys.modules if m.split('.')[0] in {'tissue', 'web', 'rooms', 'organs'}))"  # noqa: E501
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -1,4 +1,4 @@
-"""The engine loads without the web stack (DESIGN §3)."""
+"""The engine loads without the web stack (docs/design.md §3)."""
 
 import subprocess
 import sys

@@ -1,4 +1,4 @@
-"""tissue.propagation: the multi-source breadth-first search (DESIGN §1)."""
+"""tissue.propagation: the multi-source breadth-first search (docs/design.md §1)."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,8 @@ from tissue.propagation import PropagationSearch, half_space_count, propagate
 #: Large enough to act as a half-space for depth 15 from the top-centre node.
 HALF_SPACE = (33, 17, 33)
 
-#: Pinned counts for 18 and 26 neighbours (DESIGN §1: 3,971 and 4,851 at n = 10). The 26-count
+#: Pinned counts for 18 and 26 neighbours (docs/design.md §1: 3,971 and 4,851 at n = 10). The
+# 26-count
 #: is the half cube (2n+1)²(n+1) (Chebyshev distance); the 18-count has no such simple form.
 COUNTS_18 = [1, 14, 59, 156, 325, 586, 959, 1464, 2121, 2950, 3971, 5204, 6669, 8386, 10375, 12656]
 COUNTS_26 = [(2 * n + 1) ** 2 * (n + 1) for n in range(16)]

@@ -23,7 +23,7 @@ VARIABLES = {
     "SOFTROOM_OBSERVER_THRESHOLD_M", "SOFTROOM_BOX_MARGIN_M", "SOFTROOM_QUANTISED",
     "SOFTROOM_MAX_USERS", "SOFTROOM_MAX_QUEUE_MESSAGES", "SOFTROOM_TOO_SLOW_S",
     "SOFTROOM_RESUME_GRACE_S", "SOFTROOM_RATE_LIMIT_PER_S", "SOFTROOM_RATE_BURST",
-    "SOFTROOM_RATE_STRIKES", "SOFTROOM_BAD_FRAME_STRIKES",
+    "SOFTROOM_RATE_STRIKES", "SOFTROOM_BAD_FRAME_STRIKES", "SOFTROOM_IDLE_POLL_S",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",

@@ -1,5 +1,5 @@
 """softroom's wire protocol, Python codec (SPEC.md in ``protocol/``): sans-I/O, bytes in and
-messages out. It imports nothing from the server (DESIGN §3).
+messages out. It imports nothing from the server (docs/design.md §3).
 
 Text frames (SPEC §4–7): :func:`encode_control` / :func:`decode_control` with the dataclasses of
 :mod:`wire.messages`. Binary frames (SPEC §8): :func:`encode_welcome`, :func:`encode_snapshot`,
