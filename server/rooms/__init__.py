@@ -3,8 +3,9 @@
 No sockets, threads or clocks here (Colyseus: the room never touches a transport). A
 :class:`Room` is the shell around a :class:`rooms.core.RoomCore`, the deterministic state
 machine over the room's input log (:mod:`rooms.inputs`, :mod:`rooms.handlers`): the shell keeps
-the connections (:mod:`rooms.clients`), the schedule of its two clocks (:mod:`rooms.schedule`),
-what is sent (:mod:`rooms.broadcast`, :mod:`rooms.delta`, :mod:`rooms.watch`) and its figures.
+its members and their connections (:mod:`rooms.members`, :mod:`rooms.clients`), the schedule of
+its two clocks (:mod:`rooms.schedule`), what is sent (:mod:`rooms.broadcast`, :mod:`rooms.delta`,
+:mod:`rooms.watch`) and its figures (:mod:`rooms.figures`).
 :mod:`web` runs each room's cycle and adapts WebSocket connections to clients.
 """
 

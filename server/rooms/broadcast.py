@@ -9,8 +9,6 @@ still waiting for its socket is skipped (the next delta coalesces), and one that
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
-
 import numpy as np
 
 import wire
@@ -117,46 +115,3 @@ class Broadcast:
             ]))  # fmt: skip
             for client in watchers:
                 client.send_text(text)
-
-
-class ClientFigures:
-    """Per client: bytes/s since the last stats, queue depth, frame lag, round-trip time."""
-
-    def __init__(self, now: float) -> None:
-        self._mark: tuple[float, dict[int, int]] = (now, {})
-        self.bytes_per_s: dict[int, float] = {}
-
-    def figures(self, clients: Iterable[Client], grab_node: Callable[[int], int | None],
-                now: float) -> list[dict]:  # fmt: skip
-        mark_time, mark = self._mark
-        span = max(now - mark_time, 1e-9)
-        figures = []
-        for client in clients:
-            rate = (client.bytes_sent - mark.get(client.user, 0)) / span
-            self.bytes_per_s[client.user] = rate
-            rtt = client.send_state.last_rtt_s
-            figures.append({
-                "user": client.user, "name": client.name, "role": client.role,
-                "bytes_per_s": rate, "queue_depth": client.queue_depth,
-                "frame_lag": client.send_state.frame_lag,
-                "latency_ms": 0.0 if rtt is None else rtt * 1e3,
-                "frames_sent": client.frames_sent, "frames_skipped": client.frames_skipped,
-                "grab_node": grab_node(client.user),
-            })  # fmt: skip
-        return figures
-
-    def stats_message(self, clients: list[Client], grab_node, stats: RoomStats, tick: int,
-                      time_s: float, now: float) -> wire.Stats:  # fmt: skip
-        """The ``stats`` event (SPEC §7.10), which starts a new bytes/s interval."""
-        figures = self.figures(clients, grab_node, now)
-        self._mark = (now, {c.user: c.bytes_sent for c in clients})
-        total = sum(f["bytes_per_s"] for f in figures)
-        lim = float(wire.LIMITS["max_time_s"])
-        return wire.Stats(
-            tick=tick, time_s=time_s, tick_ms=min(stats.last_tick_s * 1e3, lim),
-            physics_hz=min(stats.physics_hz_achieved, float(wire.LIMITS["max_rate_hz"])),
-            active_nodes=stats.active_nodes, bytes_out_per_s=min(total, lim),
-            clients=[wire.ClientStats(user=f["user"], latency_ms=min(f["latency_ms"], lim),
-                                      bytes_per_s=min(f["bytes_per_s"], lim),
-                                      frame_lag=f["frame_lag"]) for f in figures[:64]],
-        )  # fmt: skip

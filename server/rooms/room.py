@@ -15,12 +15,10 @@ on wall time (a dropped user's grace ran out, a lease went idle) enter the log a
 
 from __future__ import annotations
 
-import hmac
 import logging
-import secrets
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -30,43 +28,29 @@ import wire
 from tissue.simulation import Simulation, StepReport
 from wire import CLOSE_CODES
 
-from .broadcast import Broadcast, ClientFigures
+from .broadcast import Broadcast
 from .clients import Client
 from .config import RoomConfig
 from .core import RoomCore
 from .credentials import Credentials
 from .delta import Shared
 from .errors import JoinError
+from .figures import ClientFigures, describe_room, room_figures
 from .handlers import ROLE_REQUESTS
 from .inputs import Joined, LeaseExpired, Left, Requested
-from .outputs import Removed, Send, SnapshotAll, clip, lock_messages
+from .members import Member, resumable, send_welcome
+from .outputs import Removed, Send, SnapshotAll, clip
 from .schedule import Plan, Schedule
 from .sources import RoomSource
 from .stats import RoomStats
 
 log = logging.getLogger("softroom.rooms")
 
-#: Random bytes in a resume token (SPEC §6.1): 32 URL-safe characters.
-RESUME_TOKEN_BYTES = 24
-
 Clock = Callable[[], float]
 
 
 def _nothing() -> None:
     pass
-
-
-@dataclass
-class Member:
-    """A user's connection to the room; ``client`` is None while dropped (resumable)."""
-
-    user: int
-    name: str
-    role: str
-    client: Client | None
-    dropped_at: float | None = None
-    #: The secret a reconnecting client shows to take this identity back (SPEC §6.1).
-    resume_token: str = field(default_factory=lambda: secrets.token_urlsafe(RESUME_TOKEN_BYTES))
 
 
 @dataclass
@@ -102,7 +86,7 @@ class Room:
         self.node_count = self.core.node_count
         self.triangle_count = len(self.core.triangles)
         rest = source.model.node_rest_position
-        self._rest32 = rest.astype(np.float32)
+        self.rest32 = rest.astype(np.float32)
         self.broadcast = Broadcast(self.config, rest, self.sim.state.node_position)
         self.users: dict[int, Member] = {}
         self.inbox: deque[tuple[int, Client, Any]] = deque()
@@ -162,7 +146,7 @@ class Room:
         if not self.credentials.check(join.role, join.credentials):
             raise JoinError("unauthorised", "wrong credentials for this room and role",
                               "unauthorised")  # fmt: skip
-        member = self._resumable(join)
+        member = resumable(self.users, join)
         if member is not None and member.client is not None and not member.client.closed:
             # The new connection takes the identity, and its grab if any; the old one's leave,
             # queued when its socket closes, finds another client on the user and does nothing.
@@ -179,45 +163,10 @@ class Room:
         client = Client(member.user, member.name, member.role, self.config, self.node_count,
                         self.broadcast.threshold, clock=self.clock)  # fmt: skip
         member.client = client
-        self._welcome(client, join, member)
+        send_welcome(self, client, join, member)
         self.broadcast.quiet_sends = 0  # a newcomer gets a few deltas after its snapshot
         self.on_input()
         return client
-
-    def _welcome(self, client: Client, join: wire.Join, member: Member) -> None:
-        welcome = wire.Welcome(
-            seq=join.seq, client_id=member.user, room=self.id, role=member.role,
-            protocol=join.protocol, tick=self.latest.tick, settings=self.core.settings(),
-            users=[wire.User(user=u.user, name=u.name, role=u.role)
-                   for u in self.users.values() if u.user != member.user],
-            resume_token=member.resume_token,
-        )  # fmt: skip
-        triangles = self.core.triangles
-        client.send_frame(wire.encode_welcome(welcome, self._rest32, triangles), state=False)
-        self.broadcast.snapshot(client)
-        for lease in self.core.leases.leases.values():  # the locks in force (SPEC §7.7)
-            for message in lock_messages(lease.user, True, lease.nodes):
-                client.send_message(message)
-        for user in self.core.users.values():  # the grabs in force (a resumed user's own too)
-            if user.grab is not None:
-                client.send_message(wire.GrabGranted(
-                    user=user.user, seq=user.grab.seq, node=user.grab.node, tick=self.core.tick
-                ))  # fmt: skip
-
-    def _resumable(self, join: wire.Join) -> Member | None:
-        """The user whose resume token the join shows, of the same role (SPEC §6.1): dropped
-        and within its grace period, or still connected (a reconnect before the server saw the
-        old socket die). A name alone never resumes: anyone may choose any name."""
-        if join.resume_token is None:
-            return None
-        shown = join.resume_token.encode()
-        for member in self.users.values():
-            if (
-                hmac.compare_digest(member.resume_token.encode(), shown)
-                and member.role == join.role
-            ):
-                return member
-        return None
 
     def leave(self, client: Client, reason: str = "left") -> None:
         """on_leave: ``reason`` "left" (a clean close) or "dropped" (resumable for a while).
@@ -430,19 +379,19 @@ class Room:
         self.schedule.sent(now)
 
     def _send_stats(self, now: float) -> None:
-        clients = self._member_clients()
+        clients = self.member_clients()
         message = self.client_figures.stats_message(
-            clients, self._grab_node, self.stats, self.core.tick, self.latest.time_s, now
+            clients, self.grab_node, self.stats, self.core.tick, self.latest.time_s, now
         )
         text = wire.encode_control(message)
         for client in self._clients():
             if client.role != "trainee":
                 client.send_text(text)
 
-    def _member_clients(self) -> list[Client]:
+    def member_clients(self) -> list[Client]:
         return [m.client for m in self.users.values() if m.client is not None]
 
-    def _grab_node(self, user_id: int) -> int | None:
+    def grab_node(self, user_id: int) -> int | None:
         user = self.core.users.get(user_id)
         return None if user is None or user.grab is None else user.grab.node
 
@@ -451,32 +400,12 @@ class Room:
     @property
     def bytes_out_total(self) -> int:
         """Bytes written to every client since the room started."""
-        return self._departed_bytes + sum(c.bytes_sent for c in self._member_clients())
+        return self._departed_bytes + sum(c.bytes_sent for c in self.member_clients())
 
     def figures(self) -> dict:
         """The room's statistics for REST and metrics."""
-        stats = self.stats
-        clients = self.client_figures.figures(self._member_clients(), self._grab_node, self.clock())
-        return {
-            "tick": self.tick, "time_s": self.latest.time_s, "frozen": self.frozen,
-            "tick_ms_p50": stats.percentile_ms(50), "tick_ms_p99": stats.percentile_ms(99),
-            "physics_hz_nominal": self.config.physics_hz,
-            "physics_hz_achieved": stats.physics_hz_achieved,
-            "physics_rate_ratio": stats.physics_rate_ratio,
-            "active_nodes": stats.active_nodes, "regions": stats.regions,
-            "cycles": stats.cycles, "dropped_debt": stats.dropped_debt,
-            "engine_failures": stats.engine_failures, "errors": dict(stats.errors),
-            "clients": clients,
-        }  # fmt: skip
+        return room_figures(self)
 
     def describe(self) -> dict:
         """The room as REST shows it (no secrets)."""
-        return {
-            "room": self.id, "source": self.source.summary or {"name": self.source.name},
-            "nodes": self.node_count, "triangles": self.triangle_count,
-            "settings": wire.object_to_dict(self.core.settings(), "settings"),
-            "users": [{"user": m.user, "name": m.name, "role": m.role,
-                       "connected": m.client is not None, "grab_node": self._grab_node(m.user)}
-                      for m in self.users.values()],
-            "figures": self.figures(),
-        }  # fmt: skip
+        return describe_room(self)
