@@ -81,24 +81,26 @@ def _contact_node(core: RoomCore, msg: wire.Grab) -> int:
 
 
 def drag(core: RoomCore, user: User, msg: wire.Drag) -> None:
-    held = _grab_of(user)
-    target = np.asarray(msg.target_m, dtype=np.float64)
-    if held.mode != "drag":
-        core.sim.remove_contact(held.contact)
-        held.contact, held.mode = core.sim.add_drag(held.node, target), "drag"
-    else:
-        core.sim.move_drag(held.contact, target)
-    core.leases.touch(user.user, core.time_s)
+    _hold(core, user, "drag", np.asarray(msg.target_m, dtype=np.float64))
 
 
 def push(core: RoomCore, user: User, msg: wire.Push) -> None:
+    _hold(core, user, "push", np.asarray(msg.force_n, dtype=np.float64))
+
+
+def _hold(core: RoomCore, user: User, mode: str, value: np.ndarray) -> None:
+    """The grab's tool at ``value``: a drag's target (m) or a push's force (N); a grab that
+    changes mode gets a new contact of that mode on the same node."""
     held = _grab_of(user)
-    force = np.asarray(msg.force_n, dtype=np.float64)
-    if held.mode != "push":
-        core.sim.remove_contact(held.contact)
-        held.contact, held.mode = core.sim.add_push(held.node, force), "push"
+    sim = core.sim
+    if held.mode != mode:
+        sim.remove_contact(held.contact)
+        add = sim.add_drag if mode == "drag" else sim.add_push
+        held.contact, held.mode = add(held.node, value), mode
+    elif mode == "drag":
+        sim.move_drag(held.contact, value)
     else:
-        core.sim.set_force(held.contact, force)
+        sim.set_force(held.contact, value)
     core.leases.touch(user.user, core.time_s)
 
 
