@@ -21,17 +21,16 @@ from .errors import ProtocolError
 from .frames import (
     Box,
     StateFrame,
-    WelcomeFrame,
     decode_binary,
     encode_delta,
     encode_quantised_delta,
     encode_snapshot,
-    encode_welcome,
 )
 from .layout import StateHeader, WelcomeHeader, read_frame_header, read_node, renumber_frame
 from .messages import *  # noqa: F403  (the message classes)
 from .messages import MESSAGE_CLASSES
 from .schema import Bounds, field_bounds
+from .welcome import WelcomeFrame, encode_welcome
 
 __all__ = [
     "CLOSE_CODES",

@@ -1,4 +1,4 @@
-"""Binary frames: welcome, snapshot and delta (SPEC §8).
+"""Binary frames: snapshot and delta (SPEC §8.3), and the decoder of every binary frame.
 
 Little-endian, every array aligned to its element size from the start of the frame, so numpy
 reads them with ``np.frombuffer`` and JavaScript with typed-array views, with no loop over nodes.
@@ -11,13 +11,11 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import cast
 
 import numpy as np
 
+from .binary import MAX_BINARY, MAX_NODES, check_finite, limit_size, pad, positions
 from .codes import FRAME_KINDS, LIMITS
-from .control import _dump, check_message, from_dict, parse_json
-from .control import to_dict as _to_dict
 from .errors import ProtocolError
 from .layout import (
     BOX,
@@ -28,14 +26,10 @@ from .layout import (
     QUANTISED,
     STATE,
     VERSION,
-    WELCOME_COUNTS,
     check_common,
 )
-from .messages import Welcome
+from .welcome import WelcomeFrame, decode_welcome
 
-_MAX_BINARY = int(LIMITS["max_binary_bytes"])
-_MAX_NODES = int(LIMITS["max_nodes"])
-_MAX_TRIANGLES = int(LIMITS["max_triangles"])
 _MAX_U16_NODES = int(LIMITS["max_index_u16_nodes"])
 _MAX_U32 = 0xFFFFFFFF
 _QMAX = 65535
@@ -117,16 +111,6 @@ class StateFrame:
         node_position[self.node_index] = values
 
 
-@dataclass(frozen=True, eq=False)
-class WelcomeFrame:
-    """A decoded welcome (SPEC §8.2): the message, rest positions (N,3) float32 m, and the
-    render surface as (T,3) uint32 node indices, counter-clockwise seen from outside."""
-
-    welcome: Welcome
-    rest_position: np.ndarray
-    triangle: np.ndarray
-
-
 def encode_snapshot(
     frame_seq: int,
     tick: int,
@@ -137,7 +121,7 @@ def encode_snapshot(
     displacement: bool = False,
 ) -> bytes:
     """A snapshot: every node's position (N, 3) m (SPEC §8.3)."""
-    position = _positions(node_position)
+    position = positions(node_position)
     return _encode_state(
         FRAME_KINDS["snapshot"], frame_seq, 0, tick, time_s, len(position), None, position, box,
         displacement,
@@ -161,7 +145,7 @@ def encode_delta(
     index = np.asarray(node_index)
     if index.ndim != 1 or (index.size and not np.issubdtype(index.dtype, np.integer)):
         raise ProtocolError("bad_count", f"expected (k,) integer indices, got {index.shape}")
-    position = _positions(node_position)
+    position = positions(node_position)
     if len(position) != len(index):
         raise ProtocolError("bad_count", f"{len(index)} indices but {len(position)} positions")
     return _encode_state(
@@ -203,74 +187,17 @@ def encode_quantised_delta(
     )  # fmt: skip
 
 
-def encode_welcome(welcome: Welcome, rest_position: np.ndarray, triangle: np.ndarray) -> bytes:
-    """The welcome frame: the message as JSON, rest geometry (N,3) m, surface (T,3) (SPEC §8.2)."""
-    text = _dump(check_message("welcome", _to_dict(welcome))).encode("utf-8")
-    rest = _positions(rest_position)
-    tri = np.asarray(triangle)
-    if tri.size == 0:
-        tri = tri.reshape(0, 3)
-    if (
-        tri.ndim != 2
-        or tri.shape[1] != 3
-        or (tri.size and not np.issubdtype(tri.dtype, np.integer))
-    ):
-        raise ProtocolError("bad_count", f"expected (T, 3) integer triangles, got {tri.shape}")
-    _check_welcome_counts(len(text), len(rest), len(tri))
-    if tri.size and (tri.min() < 0 or tri.max() >= len(rest)):
-        raise ProtocolError("index_out_of_range", f"triangle corners must be < {len(rest)}")
-    _check_finite(rest, "rest position")
-    head = COMMON.pack(MAGIC, VERSION, FRAME_KINDS["welcome"], 0, 0)
-    head += WELCOME_COUNTS.pack(len(text), len(rest), len(tri), 0)
-    parts = [head, text, bytes(_pad(len(head) + len(text)))]
-    parts += [rest.astype("<f4").tobytes(), tri.astype("<u4").tobytes()]
-    return _limit_size(b"".join(parts))
-
-
 def decode_binary(data: bytes | bytearray | memoryview) -> StateFrame | WelcomeFrame:
     """The frame in a binary WebSocket message; ProtocolError on anything else (SPEC §8.5)."""
     if not isinstance(data, bytes | bytearray | memoryview):
         raise ProtocolError("bad_length", f"expected bytes, got {type(data).__name__}")
     data = bytes(data)
-    if len(data) > _MAX_BINARY:
-        raise ProtocolError("too_large", f"expected at most {_MAX_BINARY} bytes, got {len(data)}")
+    if len(data) > MAX_BINARY:
+        raise ProtocolError("too_large", f"expected at most {MAX_BINARY} bytes, got {len(data)}")
     kind, flags = check_common(data)
     if kind == FRAME_KINDS["welcome"]:
-        return _decode_welcome(data, flags)
+        return decode_welcome(data, flags)
     return _decode_state(data, kind, flags)
-
-
-# Shared pieces.
-
-
-def _pad(length: int) -> int:
-    """Zero bytes that bring ``length`` to a multiple of 4 (SPEC §8.1)."""
-    return -length % 4
-
-
-def _limit_size(frame: bytes) -> bytes:
-    if len(frame) > _MAX_BINARY:
-        raise ProtocolError("too_large", f"frame of {len(frame)} bytes over {_MAX_BINARY}")
-    return frame
-
-
-def _positions(node_position: np.ndarray) -> np.ndarray:
-    position = np.asarray(node_position)
-    if position.size == 0:
-        position = position.reshape(0, 3)
-    if position.ndim != 2 or position.shape[1] != 3:
-        raise ProtocolError("bad_count", f"expected (k, 3) positions, got {position.shape}")
-    if not (
-        np.issubdtype(position.dtype, np.floating) or np.issubdtype(position.dtype, np.integer)
-    ):
-        raise ProtocolError("bad_value", f"expected numbers, got {position.dtype}")
-    with np.errstate(over="ignore", invalid="ignore"):
-        return position.astype(np.float32)
-
-
-def _check_finite(values: np.ndarray, what: str) -> None:
-    if not np.isfinite(values).all():
-        raise ProtocolError("not_finite", f"a {what} is NaN or infinite")
 
 
 def _check_uint(name: str, value: int) -> int:
@@ -296,8 +223,8 @@ def _check_sequence(kind: int, frame_seq: int, base_seq: int) -> None:
 
 
 def _check_counts(kind: int, node_total: int, node_count: int) -> None:
-    if node_total > _MAX_NODES or node_count > _MAX_NODES:
-        raise ProtocolError("too_large", f"more than {_MAX_NODES} nodes")
+    if node_total > MAX_NODES or node_count > MAX_NODES:
+        raise ProtocolError("too_large", f"more than {MAX_NODES} nodes")
     if node_total == 0:
         raise ProtocolError("bad_count", "node_total must be at least 1")
     if kind == FRAME_KINDS["snapshot"] and node_count != node_total:
@@ -366,16 +293,16 @@ def _encode_state(
     if index is not None:
         _check_indices(index, node_total)
         block = index.astype("<u2" if flags & INDEX_U16 else "<u4").tobytes()
-        parts += [block, bytes(_pad(length + len(block)))]
+        parts += [block, bytes(pad(length + len(block)))]
     if quantised:
         parts.append(position.astype("<u2", copy=False).tobytes())
-        return _limit_size(b"".join(parts))
-    _check_finite(position, "node position")
+        return limit_size(b"".join(parts))
+    check_finite(position, "node position")
     if box is None:
         parts.append(position.astype("<f4").tobytes())
     else:
         parts.append(_quantise(position, minimum, step).tobytes())
-    return _limit_size(b"".join(parts))
+    return limit_size(b"".join(parts))
 
 
 def _quantise(position: np.ndarray, minimum: np.ndarray, step: np.ndarray) -> np.ndarray:
@@ -410,7 +337,7 @@ def _decode_state(data: bytes, kind: int, flags: int) -> StateFrame:
         box = Box(values[:3], values[3:])
     offset = header
     index_bytes = 0 if kind == FRAME_KINDS["snapshot"] else node_count * (2 if u16 else 4)
-    position_at = offset + index_bytes + _pad(offset + index_bytes)
+    position_at = offset + index_bytes + pad(offset + index_bytes)
     expected = position_at + node_count * (6 if quantised else 12)
     if len(data) != expected:
         raise ProtocolError("bad_length", f"counts give {expected} bytes, frame has {len(data)}")
@@ -427,51 +354,8 @@ def _decode_state(data: bytes, kind: int, flags: int) -> StateFrame:
         position = (np.asarray(box.minimum) + q * np.asarray(box.step)).astype(np.float32)
     else:
         position = np.frombuffer(data, "<f4", node_count * 3, position_at).reshape(node_count, 3)
-        _check_finite(position, "node position")
+        check_finite(position, "node position")
         position = position.astype(np.float32, copy=False)
     name = "snapshot" if kind == FRAME_KINDS["snapshot"] else "delta"
     return StateFrame(name, frame_seq, base_seq, tick, time_s, node_total, index, position, box,
                       bool(flags & DISPLACEMENT))  # fmt: skip
-
-
-# Welcome (SPEC §8.2).
-
-
-def _check_welcome_counts(json_bytes: int, node_total: int, triangle_count: int) -> None:
-    if json_bytes > LIMITS["max_text_bytes"]:
-        raise ProtocolError("too_large", f"welcome JSON over {LIMITS['max_text_bytes']} bytes")
-    if node_total > _MAX_NODES or triangle_count > _MAX_TRIANGLES:
-        raise ProtocolError("too_large", f"over {_MAX_NODES} nodes or {_MAX_TRIANGLES} triangles")
-    if node_total == 0:
-        raise ProtocolError("bad_count", "a welcome needs at least one node")
-
-
-def _decode_welcome(data: bytes, flags: int) -> WelcomeFrame:
-    if flags:
-        raise ProtocolError("bad_header", f"a welcome has no flags, got {flags:#x}")
-    header = COMMON.size + WELCOME_COUNTS.size
-    if len(data) < header:
-        raise ProtocolError("truncated", f"expected a {header}-byte header, got {len(data)} bytes")
-    json_bytes, node_total, triangle_count, reserved = WELCOME_COUNTS.unpack_from(data, COMMON.size)
-    if reserved:
-        raise ProtocolError("bad_header", f"reserved word must be 0, got {reserved:#x}")
-    _check_welcome_counts(json_bytes, node_total, triangle_count)
-    rest_at = header + json_bytes + _pad(header + json_bytes)
-    triangle_at = rest_at + node_total * 12
-    expected = triangle_at + triangle_count * 12
-    if len(data) != expected:
-        raise ProtocolError("bad_length", f"counts give {expected} bytes, frame has {len(data)}")
-    if any(data[header + json_bytes : rest_at]):
-        raise ProtocolError("bad_header", "padding bytes must be 0")
-    obj = parse_json(data[header : header + json_bytes])
-    if obj.get("type") != "welcome":
-        raise ProtocolError("unknown_type", f"expected a welcome, got {obj.get('type')!r}")
-    welcome = cast(Welcome, from_dict("welcome", check_message("welcome", obj)))
-    rest = np.frombuffer(data, "<f4", node_total * 3, rest_at).reshape(node_total, 3)
-    _check_finite(rest, "rest position")
-    triangle = np.frombuffer(data, "<u4", triangle_count * 3, triangle_at).reshape(-1, 3)
-    if triangle.size and triangle.max() >= node_total:
-        raise ProtocolError("index_out_of_range", f"triangle corners must be < {node_total}")
-    return WelcomeFrame(
-        welcome, rest.astype(np.float32, copy=False), triangle.astype(np.uint32, copy=False)
-    )

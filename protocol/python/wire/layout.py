@@ -1,9 +1,10 @@
 """The binary frames' byte layout (SPEC §8), and the readers that need no full decode.
 
-:mod:`wire.frames` encodes and decodes whole frames with these structures. A sender that encodes
-a frame once for many clients renumbers it per client (:func:`renumber_frame`, SPEC §1.6), and a
-load generator that follows many streams reads a frame's header (:func:`read_frame_header`) or
-one node's value (:func:`read_node`) without decoding every node.
+:mod:`wire.frames` and :mod:`wire.welcome` encode and decode whole frames with these structures.
+A sender that encodes a frame once for many clients renumbers it per client
+(:func:`renumber_frame`, SPEC §1.6), and a load generator that follows many streams reads a
+frame's header (:func:`read_frame_header`) or one node's value (:func:`read_node`) without
+decoding every node.
 """
 
 from __future__ import annotations
