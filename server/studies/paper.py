@@ -188,46 +188,56 @@ def run_paper(out: Path, quick: bool = False) -> dict:
 
 
 def chart(document: dict, path: Path):
+    """Figs. 3 to 6 of the document on one sheet, one panel each (Fig. 4: load and creep)."""
     plt = pyplot()
     figure, axes = plt.subplots(2, 3, figsize=(15, 8.5))
-    shape = document["shape"]
+    _fig3_panel(axes[0][0], document["fig3"], document["shape"])
+    _fig4_panels(axes[0][1], axes[0][2], document["fig4"])
+    _fig5_panel(axes[1][0], document["fig5"])
+    _fig6_panel(axes[1][1], document["fig6"])
+    axes[1][2].axis("off")
+    figure.tight_layout()
+    save_figure(figure, path)
+
+
+def _fig3_panel(ax, fig3: dict, shape) -> None:
     x = np.arange(shape[0]) * 4.0
-    ax = axes[0][0]
-    for name, m in document["fig3"]["materials"].items():
+    for name, m in fig3["materials"].items():
         ax.plot(
             x, np.array(m["top_uy_m"]) * 1e3, "-o", ms=3, label=f"{name} {m['stiffness_n_per_m']}"
         )
     ax.set(
         xlabel="x along the top, mm",
         ylabel="u_y, mm",
-        title=f"Fig. 3: pull {document['fig3']['pull_n']} N up",
+        title=f"Fig. 3: pull {fig3['pull_n']} N up",
     )
     ax.legend(fontsize=7)
-    ax = axes[0][1]
-    fig4 = document["fig4"]
+
+
+def _fig4_panels(load, creep, fig4: dict) -> None:
     for name, style in (("viscoelastic", "C3-"), ("elastic", "C0--")):
         run = fig4[name]
-        ax.plot(
+        load.plot(
             np.array(run["displacement_m"]) * 1e3,
             run["force_n"],
             style,
             label=f"{name} (loop {run['loop_area_j'] * 1e6:.2f} µJ)",
         )
-    ax.set(xlabel="push displacement, mm", ylabel="force, N", title="Fig. 4: cyclic load, unload")
-    ax.legend(fontsize=7)
-    ax = axes[0][2]
+    load.set(xlabel="push displacement, mm", ylabel="force, N", title="Fig. 4: cyclic load, unload")
+    load.legend(fontsize=7)
     for name, style in (("viscoelastic", "C3-"), ("elastic", "C0--")):
         run = fig4[name]
         t = np.arange(1, len(run["creep_displacement_m"]) + 1) * fig4["frame_s"]
-        ax.plot(t, np.array(run["creep_displacement_m"]) * 1e3, style, label=name)
-    ax.set(
+        creep.plot(t, np.array(run["creep_displacement_m"]) * 1e3, style, label=name)
+    creep.set(
         xlabel="time, s",
         ylabel="displacement, mm",
         title=f"Fig. 4: creep under {fig4['peak_force_n']} N held",
     )
-    ax.legend(fontsize=7)
-    ax = axes[1][0]
-    fig5 = document["fig5"]
+    creep.legend(fontsize=7)
+
+
+def _fig5_panel(ax, fig5: dict) -> None:
     xs = np.array(fig5["x_m"]) * 1e3
     for label, profile in fig5["profiles_uy_m"].items():
         ax.plot(
@@ -243,8 +253,9 @@ def chart(document: dict, path: Path):
         title=f"Fig. 5: push {fig5['push_n']} N at increasing depth",
     )
     ax.legend(fontsize=6)
-    ax = axes[1][1]
-    fig6 = document["fig6"]
+
+
+def _fig6_panel(ax, fig6: dict) -> None:
     for key, colour in (("n6", "C0"), ("n18", "C1")):
         rows = fig6[key]
         nodes = [r["nodes"] for r in rows]
@@ -274,6 +285,3 @@ def chart(document: dict, path: Path):
         title="Fig. 6: time against region size",
     )
     ax.legend(fontsize=6)
-    axes[1][2].axis("off")
-    figure.tight_layout()
-    save_figure(figure, path)
