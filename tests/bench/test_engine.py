@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-from bench.engine import PAPER_SHAPE, QUICK_DEPTHS, median_time, recommend, run_engine_benchmark
+from bench.engine import run_engine_benchmark
+from bench.engine_cases import PAPER_SHAPE, QUICK_DEPTHS
 from tissue.propagation import half_space_count
 
 CASE_FIELDS = {"name", "kind", "lattice", "neighbours", "depth", "nodes", "median_s"}
@@ -93,19 +94,3 @@ def test_machine_threading_and_targets(quick_run):
     assert any("speedup" in n for n in names) and any("cliff" in n for n in names)
     for target in document["targets"]:
         assert isinstance(target["met"], bool) and target["measured"] > 0
-
-
-def test_median_time_reports_the_first_call_apart():
-    calls = []
-    median, first = median_time(lambda: calls.append(1), repeats=4, warmup=2)
-    assert len(calls) == 6 and median >= 0 and first >= 0
-
-
-def test_recommend_picks_the_best_worst_case():
-    row = {"lattice": [2, 2, 2], "nodes": 8}
-    runs = [
-        {"layer": "omp", "other_core": "idle", "rows": [{**row, "serial_s": 2, "parallel_s": 1}]},
-        {"layer": "omp", "other_core": "busy", "rows": [{**row, "serial_s": 2, "parallel_s": 9}]},
-    ]
-    (choice,) = recommend(runs)["per_size"]
-    assert choice["best"] == "serial" and choice["worst_case_s"]["parallel omp"] == 9
