@@ -1,4 +1,4 @@
-"""wire.frames: binary welcome, snapshot and delta (SPEC §8)."""
+"""wire.frames: binary snapshot and delta, and the decoder of any binary frame (SPEC §8)."""
 
 from __future__ import annotations
 
@@ -10,32 +10,6 @@ from hypothesis.extra import numpy as hnp
 from protocol_vectors import load_vectors
 
 import wire
-
-SETTINGS = wire.Settings(
-    physics_hz=1000.0,
-    send_hz=30.0,
-    frozen=False,
-    depth_policy="fixed",
-    depth=10,
-    material=wire.Material(
-        stiffness_n_per_m=(10.0, 10.0, 10.0),
-        retardation_time_s=0.0,
-        relaxation_ratio=0.0,
-        relaxation_time_s=0.1,
-        stiffening=0.0,
-    ),
-)
-WELCOME = wire.Welcome(
-    seq=1,
-    client_id=3,
-    room="r",
-    role="trainee",
-    protocol=wire.PROTOCOL_VERSION,
-    tick=0,
-    settings=SETTINGS,
-    users=[wire.User(user=1, name="Bo", role="observer")],
-    resume_token="q3V9-aZ_0kLm8xYt2WcR7e",
-)
 
 
 @st.composite
@@ -144,15 +118,6 @@ def test_apply_to_writes_positions_and_displacements():
         disp.apply_to(state)
 
 
-def test_welcome_round_trip():
-    rest = np.random.default_rng(3).normal(size=(10, 3)).astype(np.float32)
-    triangle = np.array([[0, 1, 2], [2, 3, 9]], dtype=np.uint32)
-    frame = wire.decode_binary(wire.encode_welcome(WELCOME, rest, triangle))
-    assert frame.welcome == WELCOME
-    np.testing.assert_array_equal(frame.rest_position, rest)
-    np.testing.assert_array_equal(frame.triangle, triangle)
-
-
 @pytest.mark.parametrize(
     ("call", "code"),
     [
@@ -189,7 +154,6 @@ def test_welcome_round_trip():
             "bad_value",
         ),
         (lambda: wire.encode_snapshot(1, 2**32, 0.0, np.ones((2, 3))), "bad_value"),
-        (lambda: wire.encode_welcome(WELCOME, np.zeros((2, 3)), [[0, 1, 2]]), "index_out_of_range"),
         (
             lambda: wire.encode_quantised_delta(
                 2, 1, 0, 0.0, [1], np.zeros((1, 3)), node_total=5, box=wire.Box((0,) * 3, (1,) * 3)

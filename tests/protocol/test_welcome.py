@@ -1,0 +1,67 @@
+"""wire.welcome: the binary welcome frame (SPEC §8.2)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import wire
+
+SETTINGS = wire.Settings(
+    physics_hz=1000.0,
+    send_hz=30.0,
+    frozen=False,
+    depth_policy="fixed",
+    depth=10,
+    material=wire.Material(
+        stiffness_n_per_m=(10.0, 10.0, 10.0),
+        retardation_time_s=0.0,
+        relaxation_ratio=0.0,
+        relaxation_time_s=0.1,
+        stiffening=0.0,
+    ),
+)
+WELCOME = wire.Welcome(
+    seq=1,
+    client_id=3,
+    room="r",
+    role="trainee",
+    protocol=wire.PROTOCOL_VERSION,
+    tick=0,
+    settings=SETTINGS,
+    users=[wire.User(user=1, name="Bo", role="observer")],
+    resume_token="q3V9-aZ_0kLm8xYt2WcR7e",
+)
+
+
+def test_welcome_round_trip():
+    rest = np.random.default_rng(3).normal(size=(10, 3)).astype(np.float32)
+    triangle = np.array([[0, 1, 2], [2, 3, 9]], dtype=np.uint32)
+    frame = wire.decode_binary(wire.encode_welcome(WELCOME, rest, triangle))
+    assert frame.welcome == WELCOME
+    np.testing.assert_array_equal(frame.rest_position, rest)
+    np.testing.assert_array_equal(frame.triangle, triangle)
+
+
+@pytest.mark.parametrize(
+    ("rest", "triangle", "code"),
+    [
+        (np.zeros((2, 3)), [[0, 1, 2]], "index_out_of_range"),
+        (np.zeros((3, 3)), [[0, 1]], "bad_count"),
+        (np.zeros((3, 3)), [[0.0, 1.0, 2.0]], "bad_count"),
+        (np.zeros((0, 3)), [], "bad_count"),
+        (np.full((3, 3), np.inf), [[0, 1, 2]], "not_finite"),
+    ],
+)
+def test_encode_welcome_checks_its_input(rest, triangle, code):
+    with pytest.raises(wire.ProtocolError) as raised:
+        wire.encode_welcome(WELCOME, rest, triangle)
+    assert raised.value.code == code
+
+
+def test_a_welcome_with_flags_is_refused():
+    frame = bytearray(wire.encode_welcome(WELCOME, np.zeros((3, 3)), [[0, 1, 2]]))
+    frame[4] = 1  # the flags word (SPEC §8.1)
+    with pytest.raises(wire.ProtocolError) as raised:
+        wire.decode_binary(bytes(frame))
+    assert raised.value.code == "bad_header"
