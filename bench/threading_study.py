@@ -123,48 +123,47 @@ def threading_study(shapes, repeats: int, rounds: int = 1) -> dict:
         (r, layer, busy) for r in range(rounds) for layer in LAYERS for busy in (False, True)
     ]
     for round_index, layer, busy in conditions:
-        if True:
-            env = {**os.environ, "NUMBA_THREADING_LAYER": layer}
-            competitor = _start_busy_core() if busy else None
-            try:
-                time.sleep(0.2 if busy else 0.0)
-                done = subprocess.run(
-                    [
-                        sys.executable,
-                        "-c",
-                        code,
-                        json.dumps([list(s) for s in shapes]),
-                        str(repeats),
-                    ],
-                    env=env,
-                    cwd=ROOT,
-                    capture_output=True,
-                    text=True,
-                    timeout=BUSY_LIFETIME_S,
-                    check=False,
-                )
-            finally:
-                if competitor is not None:
-                    _stop(competitor)
-            if done.returncode != 0:
-                runs.append(
-                    {
-                        "round": round_index,
-                        "requested_layer": layer,
-                        "other_core": "busy" if busy else "idle",
-                        "error": done.stderr.strip().splitlines()[-1:],
-                    }
-                )
-                continue
-            result = json.loads(done.stdout.strip().splitlines()[-1])
+        env = {**os.environ, "NUMBA_THREADING_LAYER": layer}
+        competitor = _start_busy_core() if busy else None
+        try:
+            time.sleep(0.2 if busy else 0.0)
+            done = subprocess.run(
+                [
+                    sys.executable,
+                    "-c",
+                    code,
+                    json.dumps([list(s) for s in shapes]),
+                    str(repeats),
+                ],
+                env=env,
+                cwd=ROOT,
+                capture_output=True,
+                text=True,
+                timeout=BUSY_LIFETIME_S,
+                check=False,
+            )
+        finally:
+            if competitor is not None:
+                _stop(competitor)
+        if done.returncode != 0:
             runs.append(
                 {
                     "round": round_index,
                     "requested_layer": layer,
                     "other_core": "busy" if busy else "idle",
-                    **result,
+                    "error": done.stderr.strip().splitlines()[-1:],
                 }
             )
+            continue
+        result = json.loads(done.stdout.strip().splitlines()[-1])
+        runs.append(
+            {
+                "round": round_index,
+                "requested_layer": layer,
+                "other_core": "busy" if busy else "idle",
+                **result,
+            }
+        )
     return {"rounds": rounds, "runs": runs, "recommendation": recommend(runs)}
 
 
