@@ -6,8 +6,7 @@ from driver import FakeClock, drain, join, make_room, messages, request, run, to
 
 from rooms.clients import Close
 from rooms.inputs import LeaseExpired, Left
-from wire import CLOSE_CODES
-from wire.frames import StateFrame, WelcomeFrame
+from wire import CLOSE_CODES, StateFrame, WelcomeFrame
 
 
 def test_a_join_is_welcomed_with_a_snapshot_and_the_others_are_told():

@@ -5,7 +5,7 @@ from driver import FakeClock, drain, join, make_room, run
 
 from rooms.config import RoomConfig
 from rooms.schedule import CATCH_UP_CYCLES, Schedule
-from wire.frames import StateFrame
+from wire import StateFrame
 
 
 def test_sends_carry_ticks_33_or_34_apart_at_30_hz_on_a_1_khz_clock():
