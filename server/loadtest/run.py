@@ -19,7 +19,6 @@ import asyncio
 import contextlib
 import sys
 import time
-from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -27,15 +26,15 @@ import httpx
 import numpy as np
 
 from .client import Counters, ScriptedClient, Trainee
-from .figures import ms, percentiles
+from .figures import ms
 from .observers import ObserverProcesses, ObserverSpec
+from .report import Measures, build_report
 from .script import Script
 from .target import Target
 
 DEFAULT_ROOM = {"lattice": {"shape": [30, 15, 30]}}  # the paper's box, 13 500 nodes
 JOIN_CONCURRENCY = 16
 JOIN_TIMEOUT_S = 120.0
-TIMELINE_POINTS = 20_000
 GRACE_S = 5.0  # clients stop by themselves this long after the window even if not told
 
 
@@ -308,9 +307,11 @@ async def _run_clients(config: LoadConfig, http: httpx.AsyncClient, rooms: list[
         end_connected = [*end_connected, *remote.end_connected]
     for trainee in trainees:
         trainee.finish()
-    after = await _settled(http, rooms)
-    report = _report(config, rooms, clients, first_counts, end_counts, end_connected, first,
-                     last, after, lags, joined_s, t_window, t_end, samples_over_time)  # fmt: skip
+    bytes_after, settled = await _settled(http, rooms)
+    measures = Measures(rooms, clients, first_counts, end_counts, end_connected, first, last,
+                        bytes_after, settled, lags, joined_s, t_window, t_end,
+                        samples_over_time)  # fmt: skip
+    report = build_report(config, measures)
     report["observer_processes"] = len(remote.children) if remote is not None else 0
     observer_lags = remote.lags if remote is not None else []
     report["observer_loop_lag_p99_s"] = (
@@ -330,131 +331,3 @@ async def _settled(http: httpx.AsyncClient, rooms: list[dict]) -> tuple[dict, li
         await asyncio.sleep(0.1)
     sent = {k: v for k, v in (await _bytes_sent(http)).items() if k in ids}
     return sent, stats
-
-
-def _sum(counts: list[Counters], name: str, pick=None) -> int:
-    return sum(getattr(c, name) for i, c in enumerate(counts) if pick is None or pick(i))
-
-
-def _report(config, rooms, clients, first_counts, end_counts, end_connected, first, last,
-            bytes_after, lags, joined_s, t_window, t_end, samples_over_time) -> dict:  # fmt: skip
-    trainees = [c for c in clients if isinstance(c, Trainee)]
-    bytes_after, settled = bytes_after
-    window_s = (last[0] - first[0]) if first else 0.0
-    samples = [s for t in trainees for s in t.samples if t_window <= s.t_s < t_end]
-    samples.sort(key=lambda s: s.t_s)
-    is_trainee = [isinstance(c, Trainee) for c in clients]
-    errors = Counter()
-    for client in clients:
-        errors.update(client.counters.errors)
-    final = [c.counters for c in clients]
-    disconnects = [c for c in clients if c.disconnected is not None]
-
-    def window_rate(name: str, pick=None) -> float:
-        if not first_counts or window_s <= 0:
-            return 0.0
-        return (_sum(end_counts, name, pick) - _sum(first_counts, name, pick)) / window_s
-
-    per_client_bps = [
-        (end.bytes_in - start.bytes_in) / window_s if window_s > 0 else 0.0
-        for start, end in zip(first_counts, end_counts, strict=True)
-    ] if first_counts else []  # fmt: skip
-    rooms_out = []
-    for r, room in enumerate(rooms[: config.rooms]):
-        start, end = (first[1][r] if first else None), last[1][r]
-        mine = [i for i, c in enumerate(clients) if c.room == room["room"]]
-        refused = sum(clients[i].counters.grabs_refused for i in mine)
-        entry = {"room": room["room"], "server": None}
-        if start is not None and end is not None:
-            ours = {clients[i].name: i for i in mine}
-            frames_server = {
-                f["name"]: f["frames_sent"] for f in end["clients"] if f["name"] in ours
-            }
-            frames_client = {n: 1 + end_counts[i].snapshots + end_counts[i].deltas
-                             for n, i in ours.items()}  # fmt: skip
-            entry["server"] = {
-                "physics_rate_ratio": (end["time_s"] - start["time_s"]) / window_s,
-                "physics_rate_ratio_since_start": end["physics_rate_ratio"],
-                "physics_hz_achieved": end["physics_hz_achieved"],
-                "physics_hz_nominal": end["physics_hz_nominal"],
-                "tick_ms_p50": end["tick_ms_p50"], "tick_ms_p99": end["tick_ms_p99"],
-                "active_nodes": end["active_nodes"], "regions": end["regions"],
-                "dropped_debt": end["dropped_debt"] - start["dropped_debt"],
-                "engine_failures": end["engine_failures"], "errors": end["errors"],
-                "clients_connected": len(end["clients"]),
-                "frames_sent": sum(frames_server.values()),
-            }  # fmt: skip
-            entry["client"] = {"frames_received": sum(frames_client[n] for n in frames_server)}
-        entry["refused_grabs"] = refused
-        final_stats = settled[r] or end or {}  # after every client of ours left
-        entry["server_node_locked"] = final_stats.get("errors", {}).get("node_locked", 0)
-        entry["bytes_received"] = sum(clients[i].counters.bytes_in for i in mine)
-        entry["server_bytes_sent"] = bytes_after.get(room["room"])
-        rooms_out.append(entry)
-    server_rates = [e["server"]["physics_rate_ratio"] for e in rooms_out if e["server"]]
-    visible = [s.visible_s for s in samples if s.visible_s is not None]
-    report = {
-        "tool": "softroom loadtest",
-        "url": config.target.ws_url,
-        "rooms": config.rooms,
-        "users_per_room": config.users,
-        "observers_per_room": config.observers,
-        "users": config.users * config.rooms,
-        "observers": config.observers * config.rooms,
-        "seed": config.seed,
-        "duration_s": config.duration_s,
-        "warmup_s": config.warmup_s,
-        "window_s": window_s,
-        "join_s": joined_s,
-        "script": {**config.script.__dict__},
-        **percentiles([s.latency_s for s in samples], "latency"),
-        **percentiles(visible, "visible_latency"),
-        "drags_sent": _sum(final, "drags_sent"),
-        "drags_unmatched": _sum(final, "drags_unmatched"),
-        "deltas_received": _sum(final, "deltas"),
-        "snapshots_received": _sum(final, "snapshots"),
-        "grabs_sent": _sum(final, "grabs_sent"),
-        "grabs_granted": _sum(final, "grabs_granted"),
-        "refused_grabs": _sum(final, "grabs_refused"),
-        "errors": sum(errors.values()),
-        "errors_by_code": dict(errors),
-        "disconnects": len(disconnects),
-        "disconnect_codes": dict(Counter(str(c.disconnected[0]) for c in disconnects)),
-        "connected_at_end": sum(end_connected),
-        "clients": len(clients),
-        "deltas_per_s": window_rate("deltas"),
-        "deltas_per_s_per_client": window_rate("deltas") / max(len(clients), 1),
-        "bytes_per_s": window_rate("bytes_in"),
-        "bytes_per_s_per_client": {
-            "mean": float(np.mean(per_client_bps)) if per_client_bps else 0.0,
-            "min": float(np.min(per_client_bps)) if per_client_bps else 0.0,
-            "max": float(np.max(per_client_bps)) if per_client_bps else 0.0,
-            "trainee_mean": _mean(
-                [b for b, t in zip(per_client_bps, is_trainee, strict=True) if t]
-            ),
-            "observer_mean": _mean(
-                [b for b, t in zip(per_client_bps, is_trainee, strict=True) if not t]
-            ),
-        },
-        "physics_rate_ratio_min": min(server_rates) if server_rates else None,
-        "client_loop_lag_p99_s": float(np.percentile(lags, 99)) if lags else None,
-        "client_loop_lag_max_s": float(np.max(lags)) if lags else None,
-        "rooms_detail": rooms_out,
-        "timeline": _timeline(samples, t_window),
-    }
-    if samples_over_time:
-        report["samples"] = samples_over_time
-    return report
-
-
-def _timeline(samples: list, t_window: float, limit: int = TIMELINE_POINTS) -> dict:
-    """Send time (s into the window) and latency of each measured drag, every k-th past
-    ``limit`` points (the percentiles use them all)."""
-    step = max(1, -(-len(samples) // limit))
-    kept = samples[::step]
-    return {"every": step, "t_s": [s.t_s - t_window for s in kept],
-            "latency_s": [s.latency_s for s in kept]}  # fmt: skip
-
-
-def _mean(values) -> float | None:
-    return float(np.mean(values)) if values else None
