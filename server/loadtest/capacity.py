@@ -231,17 +231,7 @@ def run_capacity(
             return row
 
         load(dict(rooms=1, users=1, observers=0), 2.0)  # warm the server (kernels, caches)
-        for name, steps in ({} if soak_only else ladders).items():
-            rows = results[name] = []
-            for step in steps:
-                row = measured(step)
-                _print_row(name, row)
-                if not row["holds"]:  # once more: a busy machine, not the server, may break one
-                    row = {**measured(step), "retry_of": row}
-                    _print_row(name + " (retry)", row)
-                rows.append(row)
-                if not row["holds"]:
-                    break
+        results = _climb({} if soak_only else ladders, measured)
         if soak_s > 0:
             held = [r for r in results.get("rooms", []) if r["holds"]]
             rooms = soak_rooms or (held[-1]["rooms"] if held else 1)
@@ -271,6 +261,24 @@ def run_capacity(
     _chart(report, path / "capacity.png")
     print(_verdict(report))
     return report
+
+
+def _climb(ladders: dict[str, list[dict]], measured) -> dict[str, list[dict]]:
+    """Each ladder's rows, step by step (``measured(step)`` a row), up to the first step that
+    does not hold."""
+    results: dict[str, list[dict]] = {}
+    for name, steps in ladders.items():
+        rows = results[name] = []
+        for step in steps:
+            row = measured(step)
+            _print_row(name, row)
+            if not row["holds"]:  # once more: a busy machine, not the server, may break one
+                row = {**measured(step), "retry_of": row}
+                _print_row(name + " (retry)", row)
+            rows.append(row)
+            if not row["holds"]:
+                break
+    return results
 
 
 def _capacity(results: dict) -> dict:
