@@ -76,26 +76,75 @@ def hollow_organ(
     position = np.asarray(node_position, dtype=np.float64)
     node_count = len(position)
     check_node_limit(node_count, node_limit or default_node_limit())
+    triangles, topology, volume = _checked_surface(position, triangles)
+    edges = topology["edges"]
+    area = triangle_areas(position, triangles)
+    all_springs, all_k, bend_count = _shell_springs(
+        position, triangles, topology, area, material, bending
+    )
+    lumped = lumped_mass(triangles, material.density * area * material.wall_thickness, node_count)
+    mass = scaled_mass(lumped, all_springs, all_k, fixed_mask(fixed, node_count))
+    arguments = spring_material(all_k, material)
+    if material.spring_stiffness is not None:
+        arguments["spring_weight"] = all_k / material.spring_stiffness
+    model = build_model(
+        position,
+        all_springs,
+        node_mass=mass,
+        node_damping=material.damping_rate * mass,
+        node_fixed=fixed,
+        **arguments,
+        name=name,
+        metadata={"organ_kind": "hollow", "source": source},
+    )
+    shell = Shell(
+        closed=topology["closed"],
+        rest_volume=volume,
+        bulk_modulus=material.bulk_modulus if bulk_modulus is None else float(bulk_modulus),
+        edge_spring_count=len(edges),
+        bending_spring_count=bend_count,
+    )
+    return Organ(
+        name=name,
+        kind="hollow",
+        model=model,
+        surface=RenderSurface.from_triangles(triangles, node_count),
+        material=material,
+        units=units,
+        source=source,
+        shell=shell,
+        mass_scaled_nodes=int(np.sum(mass > lumped)),
+        added_mass=float(mass.sum() - lumped.sum()),
+    )
+
+
+def _checked_surface(position: np.ndarray, triangles: np.ndarray):
+    """The triangles (outward), the surface's topology (:func:`organs.checks.check_manifold`)
+    and its enclosed volume (0 if open); raises on a mesh the checks refuse."""
+    node_count = len(position)
     check_points(position)
     triangles = check_elements(triangles, node_count, "triangle")
     check_isolated(node_count, triangles)
     check_triangles(position, triangles)
     topology = check_manifold(triangles, node_count)
-    closed = topology["closed"]
-    volume = enclosed_volume(triangles, position) if closed else 0.0
+    volume = enclosed_volume(triangles, position) if topology["closed"] else 0.0
     if volume < 0.0:  # inward-facing file: flip every triangle (edge/topology data unchanged)
         triangles = triangles[:, [0, 2, 1]]
         volume = -volume
+    return triangles, topology, volume
 
+
+def _shell_springs(position, triangles, topology, area, material, bending: bool):
+    """Every spring (the edges first, then the bending pairs), its stiffness (module
+    docstring) and the number of bending springs."""
+    node_count = len(position)
     edges = topology["edges"]
-    area = triangle_areas(position, triangles)
     rest_length = np.linalg.norm(position[edges[:, 1]] - position[edges[:, 0]], axis=1)
-    thickness = material.wall_thickness
     edge_k = van_gelder_stiffness(
         edge_measure(topology["triangle_edge"], area, len(edges)),
         rest_length,
         material.young_modulus,
-        thickness,
+        material.wall_thickness,
     )
     springs, stiffness = [edges], [edge_k]
     bend = np.zeros((0, 2), dtype=np.int64)
@@ -113,40 +162,7 @@ def hollow_organ(
     all_k = np.concatenate(stiffness)
     if material.spring_stiffness is not None:
         all_k[: len(edges)] = material.spring_stiffness
-    lumped = lumped_mass(triangles, material.density * area * thickness, node_count)
-    mass = scaled_mass(lumped, all_springs, all_k, fixed_mask(fixed, node_count))
-    arguments = spring_material(all_k, material)
-    if material.spring_stiffness is not None:
-        arguments["spring_weight"] = all_k / material.spring_stiffness
-    model = build_model(
-        position,
-        all_springs,
-        node_mass=mass,
-        node_damping=material.damping_rate * mass,
-        node_fixed=fixed,
-        **arguments,
-        name=name,
-        metadata={"organ_kind": "hollow", "source": source},
-    )
-    shell = Shell(
-        closed=closed,
-        rest_volume=volume,
-        bulk_modulus=material.bulk_modulus if bulk_modulus is None else float(bulk_modulus),
-        edge_spring_count=len(edges),
-        bending_spring_count=len(bend),
-    )
-    return Organ(
-        name=name,
-        kind="hollow",
-        model=model,
-        surface=RenderSurface.from_triangles(triangles, node_count),
-        material=material,
-        units=units,
-        source=source,
-        shell=shell,
-        mass_scaled_nodes=int(np.sum(mass > lumped)),
-        added_mass=float(mass.sum() - lumped.sum()),
-    )
+    return all_springs, all_k, len(bend)
 
 
 def _bending_pairs(triangles: np.ndarray, topology: dict, node_count: int):
