@@ -59,15 +59,7 @@ def build_model(
     position = _as_positions(node_position)
     node_count = position.shape[0]
     springs = _as_springs(spring_node, node_count)
-    delta = position[springs[:, 1]] - position[springs[:, 0]]
-    rest_length = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-    short = np.flatnonzero(~(rest_length > 1e-12))
-    if short.size:
-        s = int(short[0])
-        raise InvalidMeshError(
-            f"spring {s} between nodes {springs[s, 0]} and {springs[s, 1]} has zero length "
-            f"({short.size} zero-length spring(s) in all)"
-        )
+    delta, rest_length = _spring_vectors(position, springs)
     mass = _per_node("node_mass", node_mass, node_count, positive=True)
     if node_damping is None:
         damping = DEFAULT_DAMPING_RATE * mass
@@ -106,6 +98,20 @@ def build_model(
     )
     validate_spring_material(model)
     return model
+
+
+def _spring_vectors(position: np.ndarray, springs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each spring's (S, 3) rest vector and its length; raises on a zero-length spring."""
+    delta = position[springs[:, 1]] - position[springs[:, 0]]
+    rest_length = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+    short = np.flatnonzero(~(rest_length > 1e-12))
+    if short.size:
+        s = int(short[0])
+        raise InvalidMeshError(
+            f"spring {s} between nodes {springs[s, 0]} and {springs[s, 1]} has zero length "
+            f"({short.size} zero-length spring(s) in all)"
+        )
+    return delta, rest_length
 
 
 def apply_material(model: Model, material: Material) -> Model:
