@@ -9,6 +9,10 @@ from web.app import create_app, uvicorn_config
 from web.settings import Settings
 
 
+#: How long the server may take to start (its kernels compile first): a busy machine is slow.
+STARTUP_TIMEOUT_S = 60.0
+
+
 class LoopbackServer:
     """uvicorn on 127.0.0.1, a free port, in the test's event loop."""
 
@@ -20,7 +24,7 @@ class LoopbackServer:
 
     async def __aenter__(self):
         self.task = asyncio.create_task(self.server.serve())
-        for _ in range(1000):
+        for _ in range(int(STARTUP_TIMEOUT_S / 0.01)):
             if self.server.started:
                 break
             await asyncio.sleep(0.01)

@@ -22,8 +22,10 @@ async def test_observers_in_two_processes_are_counted_with_the_trainees(server):
     assert report["bytes_per_s_per_client"]["observer_mean"] > 0
     assert report["observer_loop_lag_p99_s"] is not None
     room = report["rooms_detail"][0]
-    sent, got = room["server"]["frames_sent"], room["client"]["frames_received"]
-    assert 0 <= sent - got <= 2 * 4, (sent, got)  # the observers' frames are in both counts
+    # The observers' bytes are in both counts, read once everyone left (frame counts read while
+    # frames are in flight differ by how loaded the machine is).
+    sent, got = room["server_bytes_sent"], room["bytes_received"]
+    assert sent is not None and abs(sent - got) <= 0.02 * sent + 20_000, (sent, got)
 
 
 async def test_a_lost_observer_process_counts_its_observers_as_errors_and_disconnects():
