@@ -8,7 +8,6 @@ from rooms import RoomConfig
 from web.app import create_app, uvicorn_config
 from web.settings import Settings
 
-
 #: How long the server may take to start (its kernels compile first): a busy machine is slow.
 STARTUP_TIMEOUT_S = 60.0
 
