@@ -44,6 +44,8 @@ class RoomCore:
         source: RoomSource,
         config: RoomConfig | None = None,
         material: tissue.Material | None = None,
+        *,
+        log: list[Input] | None = None,
     ) -> None:
         self.source = source
         self.config = config or RoomConfig()
@@ -68,7 +70,9 @@ class RoomCore:
         self.next_user = 1
         rest = model.node_rest_position
         self.leases = LeaseTable(rest, self.config.lock_radius_m, self.config.lease_timeout_s)
-        self.log: list[Input] = []
+        #: What was applied, in order, when given a list to keep it in (a live room's inputs
+        #: would otherwise grow without bound; recording them is the recorder's, issue 19).
+        self.log = log
         self.outputs: list[Output] = []
 
     # --- inputs ---------------------------------------------------------------------------------
@@ -80,7 +84,8 @@ class RoomCore:
         """
         if entry.tick != self.tick:
             raise ValueError(f"input for tick {entry.tick} applied at tick {self.tick}")
-        self.log.append(entry)
+        if self.log is not None:
+            self.log.append(entry)
         if isinstance(entry, Joined):
             self._join(entry)
         elif isinstance(entry, Left):

@@ -37,7 +37,7 @@ from .delta import Shared
 from .errors import JoinError
 from .figures import ClientFigures, describe_room, room_figures
 from .handlers import ROLE_REQUESTS
-from .inputs import Joined, LeaseExpired, Left, Requested
+from .inputs import Input, Joined, LeaseExpired, Left, Requested
 from .members import Member, resumable, send_welcome
 from .outputs import Removed, Send, SnapshotAll, clip
 from .schedule import Plan, Schedule
@@ -76,11 +76,12 @@ class Room:
         material: tissue.Material | None = None,
         *,
         clock: Clock,
+        log: list[Input] | None = None,
     ) -> None:
         self.id = room_id
         self.source = source
         self.clock = clock
-        self.core = RoomCore(source, config, material)
+        self.core = RoomCore(source, config, material, log=log)
         self.config = self.core.config
         self.credentials = credentials or Credentials()
         self.node_count = self.core.node_count

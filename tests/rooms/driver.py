@@ -25,7 +25,8 @@ class FakeClock:
 
 
 def make_room(clock: FakeClock, **config) -> Room:
-    return Room("r1", lattice_source(SHAPE), RoomConfig(**config), clock=clock)
+    """A room on a small box that keeps its input log (``room.core.log``)."""
+    return Room("r1", lattice_source(SHAPE), RoomConfig(**config), clock=clock, log=[])
 
 
 def join(room: Room, name: str, role: str = "trainee", resume_token: str | None = None) -> Client:

@@ -34,6 +34,7 @@ async def test_an_idle_room_costs_under_half_a_percent_of_a_core_and_wakes_on_in
 
         client.on_ready = write_all
         write_all()
+        assert room.core.log is None  # a served room keeps no input log in memory
         await _until(lambda: room.idle)
         await asyncio.sleep(0.1)  # the cycle that made it idle may still be finishing
         cycles, cpu, wall = room.stats.cycles, time.process_time(), time.monotonic()
