@@ -251,7 +251,7 @@ class Room:
                 del self.users[member.user]
                 self._apply(Left(self.core.tick, member.user, "timeout"))
 
-    def _apply(self, entry) -> None:
+    def _apply(self, entry: Input) -> None:
         """Apply ``entry`` to the core and deliver what it says."""
         was_frozen = self.core.frozen
         self.core.apply(entry)
@@ -259,6 +259,8 @@ class Room:
             self.stats.pause()
         for output in self.core.take_outputs():
             if isinstance(output, Send):
+                if isinstance(output.message, wire.GrabEnded):  # its force is no one's now
+                    self.broadcast.forces.pop(output.message.user, None)
                 self._deliver(output)
             elif isinstance(output, SnapshotAll):
                 self.broadcast.latest = self._share()
@@ -268,9 +270,6 @@ class Room:
                 member = self.users.pop(output.user, None)
                 if member is not None and member.client is not None:
                     member.client.close("removed", output.reason)
-        self.broadcast.forces = {
-            u: f for u, f in self.broadcast.forces.items() if self._holds_grab(u)
-        }
 
     def _deliver(self, send: Send) -> None:
         message = send.message
