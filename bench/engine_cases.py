@@ -138,6 +138,23 @@ def _fig6_depth(model, search, node: int, target, depth: int, repeats: int) -> l
 # --- full body -----------------------------------------------------------------------------------
 
 
+def jacobi_step(kernel, nodes, pair, M, C, dt) -> None:
+    """One step of a per-node kernel (tissue.jacobi) from ``pair[0]`` into ``pair[1]``, then
+    the pair swapped for the next."""
+    kernel(
+        nodes,
+        pair[0].node_position,
+        pair[0].node_velocity,
+        pair[0].spring_relaxation_force,
+        pair[1].node_position,
+        pair[1].node_velocity,
+        M,
+        C,
+        dt,
+    )
+    pair.reverse()
+
+
 def perturbed_states(model, seed: int = 0):
     """Two states off rest (so no spring is trivially at its rest length), ping-pong buffers."""
     from tissue.model import State
@@ -200,27 +217,17 @@ def _bare_kernel_medians(model, pair: list, dt: float, repeats: int) -> dict:
     """full_case's medians of the bare kernels: Jacobi serial and parallel, springs-once."""
     from tissue import integrators
     from tissue.forces import kernel_model, no_contacts
+    from tissue.jacobi import JACOBI_KERNELS
 
     M = kernel_model(model)
     C = no_contacts(model.node_count)
     free = model.free_nodes
     kernels = {}
     for parallel in (False, True):
-        kernel = integrators._JACOBI_KERNELS[("symplectic_euler", False, parallel)]
+        kernel = JACOBI_KERNELS[("symplectic_euler", False, parallel)]
 
         def raw(kernel=kernel):
-            kernel(
-                free,
-                pair[0].node_position,
-                pair[0].node_velocity,
-                pair[0].spring_relaxation_force,
-                pair[1].node_position,
-                pair[1].node_velocity,
-                M,
-                C,
-                dt,
-            )
-            pair.reverse()
+            jacobi_step(kernel, free, pair, M, C, dt)
 
         kernels[parallel] = median_time(raw, repeats, warmup=3)[0]
 

@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from bench.engine_cases import perturbed_states
+from bench.engine_cases import jacobi_step, perturbed_states
 from bench.timing import median_p90, time_samples
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,6 +43,7 @@ def _probe_shape(shape, repeats: int) -> dict:
     import tissue
     from tissue import integrators, parallelism
     from tissue.forces import kernel_model, no_contacts
+    from tissue.jacobi import JACOBI_KERNELS
     from tissue.stability import stable_time_step
 
     model = tissue.box_lattice(shape, neighbours=18)
@@ -53,21 +54,10 @@ def _probe_shape(shape, repeats: int) -> dict:
     row = {"lattice": list(shape), "nodes": model.node_count, "repeats": count}
 
     def run(kernel):
-        kernel(
-            free,
-            pair[0].node_position,
-            pair[0].node_velocity,
-            pair[0].spring_relaxation_force,
-            pair[1].node_position,
-            pair[1].node_velocity,
-            M,
-            C,
-            dt,
-        )
-        pair.reverse()
+        jacobi_step(kernel, free, pair, M, C, dt)
 
-    serial = integrators._JACOBI_KERNELS[("symplectic_euler", False, False)]
-    parallel = integrators._JACOBI_KERNELS[("symplectic_euler", False, True)]
+    serial = JACOBI_KERNELS[("symplectic_euler", False, False)]
+    parallel = JACOBI_KERNELS[("symplectic_euler", False, True)]
     row["serial_s"], row["serial_p90_s"] = median_p90(
         time_samples(lambda: run(serial), count, warmup=2)[0]
     )

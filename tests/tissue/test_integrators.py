@@ -156,12 +156,12 @@ def test_the_ordered_sweep_is_stable_at_its_own_bound():
 
 def test_whole_body_spring_kernel_equals_the_per_node_gather(undamped_box, perturb):
     from tissue.forces import kernel_model
-    from tissue.integrators import _JACOBI_KERNELS
+    from tissue.jacobi import JACOBI_KERNELS
 
     state = perturb(undamped_box)
     fast, gathered = state.copy(), state.copy()
     energy_fast = INTEGRATORS["symplectic_euler"](undamped_box, state, fast, None, 1e-5)
-    energy_gathered = _JACOBI_KERNELS["symplectic_euler", False, False](
+    energy_gathered = JACOBI_KERNELS["symplectic_euler", False, False](
         undamped_box.free_nodes, state.node_position, state.node_velocity,
         state.spring_relaxation_force, gathered.node_position, gathered.node_velocity,
         kernel_model(undamped_box), no_contacts(undamped_box.node_count), 1e-5,
