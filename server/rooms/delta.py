@@ -19,8 +19,8 @@ client reconstructs, per axis: threshold + step/2 + float32 rounding.
 Only nodes whose value changed since a client's previous frame can have moved for it (a node
 unchanged since then was either sent then or within the threshold then, and still is), so the
 quantiser keeps the set of changed nodes of its last shares and each client compares only those
-(:meth:`Quantiser.changed_since`): a full comparison of every node per client per send took a
-seventh of the server's CPU with 10 trainees on the 30×15×30 box, for a few hundred moving nodes.
+(:meth:`Quantiser.changed_since`): comparing every node per client per send was a large share of
+a loaded server's CPU for a few hundred moving nodes (docs/performance/server.md).
 
 Watchers (observers and instructors) follow a view of their role instead (:mod:`rooms.watch`):
 their frames are encoded once per group of watchers in step, and :meth:`SendState.follow` and
@@ -151,10 +151,8 @@ class SendState:
         self._sent: deque[tuple[int, float]] = deque()  # (frame seq, time sent) for the RTT
         # The nodes of the last frame sent. Each delta carries every node of the frames after
         # its base, so the last one carries them all: while it is not acked, the next delta
-        # carries its nodes too (once it is, nothing earlier is owed). Recomputing that set from
-        # every unacked frame on each send cost O(frames in flight), a third of the server's
-        # samples once a loaded server's clients fell behind (py-spy, 10 rooms × 5 trainees),
-        # which made them fall further behind.
+        # carries its nodes too (once it is, nothing earlier is owed): O(1) per send, not
+        # O(frames in flight) (docs/decisions/owed-nodes.md).
         self._last_nodes: np.ndarray | None = None
         self.last_rtt_s: float | None = None
         self.last_serial = 0  # the share this client's last frame was made from
@@ -275,9 +273,8 @@ def _quantise_share(
     ``step``, (3,) float64 m) and ``held`` what a client holds after applying them, rest32 +
     (minimum + q·step) in float32; outside the box (in_box False) or without ``quantise``, held
     is rest32 + value. ``changed[:count]`` gets the nodes whose held differs from
-    ``previous_held`` (when ``compare``). The same bytes as the numpy form it replaced (the
-    module's tests compare them): 0.77 → 0.15 ms per send on a 13,500-node state (medians of
-    200, one process), in the cycle right before the send.
+    ``previous_held`` (when ``compare``). The same bytes as a numpy form (the module's tests
+    compare them), several times faster (docs/performance/server.md, the send kernels).
     """
     n = position.shape[0]
     in_box = quantise
@@ -317,13 +314,8 @@ def _collect_delta(changed, shared_held, held, touched, threshold, source, index
     every touched node in increasing order, writes its index to ``index_out[:k]``, its wire
     value (row of ``source``: (N, 3) uint16 quantised, or float32 displacements, m) to
     ``values_out[:k]``, and updates ``held`` to the shared value.
-
-    With numpy (a gather, subtract, max, compare, scatter; then flatnonzero and three fancy
-    indexings) and quantising per client, a delta of 3,500 changed nodes on the 30×15×30 box took
-    0.44 ms per client; with the comparison in numba and Shared.quantised, 0.15 ms (168 µs in
-    the benchmark below), of which the fancy indexing took 0.12 (the held update alone 72 µs).
-    With this pass: 168 → 50 µs per client for the whole delta, encoding included, the same
-    bytes (medians of 3,500 deltas of 10 clients, 3,500 changed nodes each, one process).
+    One pass instead of numpy's gathers and fancy indexing (docs/performance/server.md, the send
+    kernels).
     """
     for i in range(changed.size):
         node = changed[i]

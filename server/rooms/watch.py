@@ -6,17 +6,16 @@ holds, advanced once per send, and the frames that bring a watcher from any of i
 to the current one. Watchers whose last frame came from the same view state (its ``serial``) are
 sent the same nodes, so each such group's frame is encoded once and renumbered per client
 (:func:`wire.renumber_frame`): its own frame number, based on its own previous frame (SPEC
-§1.6). With 10 trainees and 50 observers on the 30×15×30 box, encoding a delta per client was
-a quarter of the server's samples (py-spy) and the room's physics fell to 48–73 % of its rate.
+§1.6). A delta encoded per watcher cost a class's room its physics rate
+(docs/decisions/shared-encoding.md).
 
 A view sends a node when its quantised position differs from what the view holds by more than
 the view's threshold on some axis, and, once a node has stopped (its quantised value equal in two
 shares running), whatever small difference is left: so a watcher's error is below the threshold
 (plus the quantum's half-step) while a node moves, and none once it rests. With the instructors'
 threshold (the room's delta threshold: half a quantum, any change) the view is the share itself.
-The observers' default, ``observer_threshold_m`` = 50 µm, is a third of a pixel with the
-11.6 cm paper box 800 pixels wide; with 10 trainees dragging on it, it cuts a frame from a median
-of 4,116 nodes to 611 (p90 4,732 → 1,072; 6 s of the load test's script on the engine alone).
+The observers' default, ``observer_threshold_m`` = 50 µm, is a third of a pixel on the paper box
+across 800 pixels, and cuts their frames severalfold (docs/decisions/observer-threshold.md).
 """
 
 from __future__ import annotations
@@ -162,10 +161,8 @@ def _take_all(share_held, share_value, quantised, share_grid, minimum, step, hel
               displacement, on_grid)  # fmt: skip
 
 
-# nogil, though it runs on the event loop's thread: with the per-client delta kernel
-# (rooms.delta._collect_delta) holding the interpreter lock instead, the physics thread waited
-# (10 trainees + 100 observers on the 30×15×30 box, alternating runs: physics 77–98 % against
-# 100 %).
+# nogil, though it runs on the event loop's thread: holding the interpreter lock here made the
+# physics thread wait (docs/performance/server.md, the send kernels).
 @numba.njit(cache=True, nogil=True, boundscheck=False)
 def _advance_view(share_held, share_value, quantised, share_grid, last_share_held, threshold,
                   minimum, step, held, grid, displacement, on_grid, index_out):  # fmt: skip

@@ -24,6 +24,7 @@ from starlette.websockets import WebSocket, WebSocketDisconnect
 import wire
 from rooms import Client, JoinError, Room, RoomRegistry
 from rooms.clients import Close
+from rooms.outputs import clip
 from wire import CLOSE_CODES
 
 from .settings import Settings
@@ -119,10 +120,9 @@ class Connection:
         """Requests to the room until the connection ends; "left" for a clean close.
 
         One waiter for the room closing the client lives as long as the loop, and each frame
-        costs one task (its receive) and one wait with the idle timeout. A waiter and a wait_for
-        per frame as well (3,300 frames a second at 10 trainees + 100 observers, mostly acks)
-        cost the loop 13 % more CPU and took that step's p99 from 41–42 to 75–91 ms on 12×6×12
-        (alternating runs).
+        costs one task (its receive) and one wait with the idle timeout: a waiter and a wait_for
+        per frame cost the loop dearly at a class's message rate (docs/performance/server.md,
+        the socket loop).
         """
         idle_s = self.settings.idle_timeout_s
         closed = asyncio.ensure_future(self._closed.wait())
@@ -206,7 +206,7 @@ class Connection:
     async def _refuse(self, client, seq, code: str, message: str) -> None:
         self.metrics.errors.labels(code=code).inc()
         if client is not None:
-            client.send_message(wire.Error(seq=seq, code=code, message=_clip(message)))
+            client.send_message(wire.Error(seq=seq, code=code, message=clip(message)))
         else:
             await self._error_direct(seq, code, message)
 
@@ -218,7 +218,7 @@ class Connection:
             self._gone = True
 
     async def _error_direct(self, seq, code: str, message: str) -> None:
-        await self._send_direct(wire.Error(seq=seq, code=code, message=_clip(message)))
+        await self._send_direct(wire.Error(seq=seq, code=code, message=clip(message)))
 
     async def _send_direct(self, message: wire.Message) -> None:
         with contextlib.suppress(WebSocketDisconnect, RuntimeError, OSError):
@@ -229,13 +229,8 @@ class Connection:
             await self.ws.close(code=code, reason=reason)
 
 
-#: An ack as every client encodes it (SPEC §4.1's canonical form): one per frame per client,
-#: 3,300 a second at 10 trainees + 100 observers, decoded here in 1 µs instead of the full
-#: decoder's 9. Anything else, a valid ack in another form included, takes the full decoder,
-#: which this gives the same message for every text it accepts.
+#: An ack as every client encodes it (SPEC §4.1's canonical form), the commonest message, read
+#: without the full decoder (docs/decisions/watcher-acks.md). Anything else, a valid ack in
+#: another form included, takes the full decoder, which gives the same message for each.
 _CANONICAL_ACK = re.compile(r'\{"type":"ack","seq":(0|[1-9][0-9]{0,9}),"frame":([1-9][0-9]{0,9})\}')
 _MAX_SEQ = int(wire.LIMITS["max_seq"])
-
-
-def _clip(text: str, limit: int = int(wire.LIMITS["max_error_message_bytes"])) -> str:
-    return text.encode("utf-8")[:limit].decode("utf-8", "ignore")
