@@ -1,0 +1,102 @@
+"""The database's tables (SQLAlchemy Core), the same on SQLite and PostgreSQL (issue 21).
+
+Migrations (store/migrations/versions) create exactly these; tests/store/test_schema.py checks
+that a migrated database matches them. Times are wall-clock seconds since the epoch (REAL), ids
+are text, secrets are stored only as their SHA-256 (store.tokens).
+"""
+
+from __future__ import annotations
+
+from sqlalchemy import (
+    Column,
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    LargeBinary,
+    MetaData,
+    String,
+    Table,
+    Text,
+)
+
+metadata = MetaData()
+
+#: Who may create rooms: the operator (one, its token from SOFTROOM_ADMIN_TOKEN or printed once)
+#: and the instructors the operator adds.
+principals = Table(
+    "principals",
+    metadata,
+    Column("id", String(32), primary_key=True),
+    Column("kind", String(16), nullable=False),  # "operator" | "instructor"
+    Column("name", String(128), nullable=False),
+    Column("token_hash", String(64), nullable=False, unique=True),
+    Column("created_at", Float, nullable=False),
+    Column("revoked_at", Float),
+)
+
+#: Uploaded mesh files, kept under the data directory by the SHA-256 of their bytes.
+bodies = Table(
+    "bodies",
+    metadata,
+    Column("hash", String(64), primary_key=True),
+    Column("filename", String(255), nullable=False),
+    Column("size_bytes", Integer, nullable=False),
+    Column("created_at", Float, nullable=False),
+)
+
+rooms = Table(
+    "rooms",
+    metadata,
+    Column("id", String(64), primary_key=True),
+    Column("owner_id", ForeignKey("principals.id"), nullable=False),
+    Column("state", String(16), nullable=False),  # "open" | "closed"
+    #: JSON: {"kind": "phantom"|"lattice"|"upload", ...} (what rebuilds the body).
+    Column("source", Text, nullable=False),
+    Column("material", Text),  # JSON (SPEC §6.10), None: the body's own
+    Column("options", Text, nullable=False),  # JSON: the room's settings as created
+    Column("created_at", Float, nullable=False),
+    Column("opened_at", Float, nullable=False),
+    Column("closed_at", Float),
+    Index("rooms_by_owner", "owner_id"),
+)
+
+#: Per-person (and class) invitations to a room; "remove" revokes.
+invitations = Table(
+    "invitations",
+    metadata,
+    Column("id", String(32), primary_key=True),
+    Column("room_id", ForeignKey("rooms.id", ondelete="CASCADE"), nullable=False),
+    Column("role", String(16), nullable=False),  # "trainee" | "instructor" | "observer"
+    Column("kind", String(16), nullable=False),  # "personal" | "class"
+    Column("name", String(64)),  # a personal invitation's person; None for a class link
+    Column("token_hash", String(64), nullable=False, unique=True),
+    Column("created_at", Float, nullable=False),
+    Column("expires_at", Float),
+    Column("revoked_at", Float),
+    Column("class_id", String(32)),  # the class link a personal token was issued from
+    Index("invitations_by_room", "room_id"),
+)
+
+#: A room's users as the shell knows them, so a reconnect after a restart resumes (SPEC §6.1).
+members = Table(
+    "members",
+    metadata,
+    Column("room_id", ForeignKey("rooms.id", ondelete="CASCADE"), primary_key=True),
+    Column("user", Integer, primary_key=True),
+    Column("name", String(64), nullable=False),
+    Column("role", String(16), nullable=False),
+    Column("invitation_id", String(32)),
+    Column("resume_token_hash", String(64), nullable=False),
+)
+
+#: The room core's full state (rooms.checkpoint), the newest few per room.
+checkpoints = Table(
+    "checkpoints",
+    metadata,
+    Column("room_id", ForeignKey("rooms.id", ondelete="CASCADE"), primary_key=True),
+    Column("tick", Integer, primary_key=True),
+    Column("state_hash", String(64), nullable=False),
+    Column("created_at", Float, nullable=False),
+    Column("blob", LargeBinary, nullable=False),
+)
