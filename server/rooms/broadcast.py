@@ -26,12 +26,19 @@ Force = tuple[float, float, float]
 class Broadcast:
     """The shared state of the last send and each watching role's view."""
 
-    def __init__(self, config: RoomConfig, rest: np.ndarray, position: np.ndarray) -> None:
+    def __init__(
+        self,
+        config: RoomConfig,
+        rest: np.ndarray,
+        position: np.ndarray,
+        tick: int = 0,
+        time_s: float = 0.0,
+    ) -> None:
         self.config = config
         self.quantiser = Quantiser(rest, config.box_margin_m, config.quantised)
         threshold = config.delta_threshold_m
         self.threshold = self.quantiser.half_step_m if threshold is None else float(threshold)
-        self.latest: Shared = self.quantiser.shared(0, 0.0, position)
+        self.latest: Shared = self.quantiser.shared(tick, time_s, position)
         # What each watching role holds (rooms.watch): instructors every change the trainees
         # get, observers what they can see.
         observer_threshold = max(self.threshold, config.observer_threshold_m)

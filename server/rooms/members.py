@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import hmac
 import secrets
 from dataclasses import dataclass, field
@@ -29,8 +30,22 @@ class Member:
     role: str
     client: Client | None
     dropped_at: float | None = None
-    #: The secret a reconnecting client shows to take this identity back (SPEC §6.1).
+    #: The secret a reconnecting client shows to take this identity back (SPEC §6.1). The
+    #: store keeps only its hash (web.keeper), so a member restored after a restart knows the
+    #: hash alone until the client shows the token again (Room.join puts it back).
     resume_token: str = field(default_factory=lambda: secrets.token_urlsafe(RESUME_TOKEN_BYTES))
+    resume_token_hash: str = ""
+    #: How long this member may stay dropped, s (None: the room's resume_grace_s); a room
+    #: restored after a restart gives its members longer, to reconnect (web.keeper).
+    grace_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if not self.resume_token_hash:
+            self.resume_token_hash = resume_token_hash(self.resume_token)
+
+
+def resume_token_hash(token: str) -> str:
+    return hashlib.sha256(token.encode("utf-8", "replace")).hexdigest()
 
 
 def resumable(members: dict[int, Member], join: wire.Join) -> Member | None:
@@ -39,9 +54,10 @@ def resumable(members: dict[int, Member], join: wire.Join) -> Member | None:
     old socket die). A name alone never resumes: anyone may choose any name."""
     if join.resume_token is None:
         return None
-    shown = join.resume_token.encode()
+    shown = resume_token_hash(join.resume_token).encode()
     for member in members.values():
-        if hmac.compare_digest(member.resume_token.encode(), shown) and member.role == join.role:
+        held = member.resume_token_hash.encode()
+        if hmac.compare_digest(held, shown) and member.role == join.role:
             return member
     return None
 

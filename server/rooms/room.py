@@ -38,7 +38,7 @@ from .errors import JoinError
 from .figures import ClientFigures, describe_room, room_figures
 from .handlers import ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested
-from .members import Member, resumable, send_welcome
+from .members import Member, resumable, resume_token_hash, send_welcome
 from .outputs import Removed, Send, SnapshotAll, clip
 from .schedule import Plan, Schedule
 from .sources import RoomSource
@@ -77,18 +77,22 @@ class Room:
         *,
         clock: Clock,
         log: list[Input] | None = None,
+        core: RoomCore | None = None,
     ) -> None:
         self.id = room_id
         self.source = source
         self.clock = clock
-        self.core = RoomCore(source, config, material, log=log)
+        #: ``core``: a core restored from a checkpoint (rooms.checkpoint), else a new one.
+        self.core = core if core is not None else RoomCore(source, config, material, log=log)
         self.config = self.core.config
         self.credentials = credentials or Credentials()
         self.node_count = self.core.node_count
         self.triangle_count = len(self.core.triangles)
         rest = source.model.node_rest_position
         self.rest32 = rest.astype(np.float32)
-        self.broadcast = Broadcast(self.config, rest, self.sim.state.node_position)
+        self.broadcast = Broadcast(
+            self.config, rest, self.sim.state.node_position, self.core.tick, self.core.time_s
+        )
         self.users: dict[int, Member] = {}
         self.inbox: deque[tuple[int, Client, Any]] = deque()
         now = clock()
@@ -161,6 +165,11 @@ class Room:
             # Applied at once, at the tick of the boundary before it: a join moves nothing.
             self._apply(Joined(self.core.tick, member.user, member.name, member.role))
         member.dropped_at = None
+        member.grace_s = None
+        if join.resume_token is not None and member.resume_token_hash == resume_token_hash(
+            join.resume_token
+        ):
+            member.resume_token = join.resume_token  # a restored member learns its token again
         client = Client(member.user, member.name, member.role, self.config, self.node_count,
                         self.broadcast.threshold, clock=self.clock)  # fmt: skip
         member.client = client
@@ -245,8 +254,8 @@ class Room:
     def _expire(self, now: float) -> None:
         for user_id in self.core.expired_leases():
             self._apply(LeaseExpired(self.core.tick, user_id))
-        grace = self.config.resume_grace_s
         for member in list(self.users.values()):
+            grace = self.config.resume_grace_s if member.grace_s is None else member.grace_s
             if member.dropped_at is not None and now - member.dropped_at > grace:
                 del self.users[member.user]
                 self._apply(Left(self.core.tick, member.user, "timeout"))
