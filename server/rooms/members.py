@@ -38,6 +38,8 @@ class Member:
     #: How long this member may stay dropped, s (None: the room's resume_grace_s); a room
     #: restored after a restart gives its members longer, to reconnect (web.keeper).
     grace_s: float | None = None
+    #: Who this is beyond the connection: the invitation (or account) the member joined with.
+    person: str | None = None
 
     def __post_init__(self) -> None:
         if not self.resume_token_hash:

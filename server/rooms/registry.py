@@ -12,6 +12,7 @@ from typing import Protocol
 import tissue
 
 from .config import RoomConfig
+from .core import RoomCore
 from .errors import RequestError
 from .room import Room
 from .sources import RoomSource
@@ -43,9 +44,10 @@ class RoomRegistry:
         *,
         room_id: str | None = None,
         material: tissue.Material | None = None,
+        core: RoomCore | None = None,
     ) -> Room:
-        """A new, started room. RequestError ``bad_value`` for a taken or malformed id,
-        ``room_full`` past ``max_rooms``."""
+        """A new, started room (``core``: its state restored from a checkpoint). RequestError
+        ``bad_value`` for a taken or malformed id, ``room_full`` past ``max_rooms``."""
         if len(self.rooms) >= self.max_rooms:
             raise RequestError("room_full", f"this server holds at most {self.max_rooms} rooms")
         if room_id is None:
@@ -56,7 +58,7 @@ class RoomRegistry:
             raise RequestError("bad_value", f"room id: expected {ROOM_ID.pattern}, got {room_id!r}")
         if room_id in self.rooms:
             raise RequestError("bad_value", f"room {room_id!r} exists")
-        room = Room(room_id, source, config, material=material, clock=self.clock)
+        room = Room(room_id, source, config, material=material, clock=self.clock, core=core)
         self.rooms[room_id] = room
         await self.runner.start(room)
         return room

@@ -101,6 +101,8 @@ class Room:
         self.client_figures = ClientFigures(now)
         self._departed_bytes = 0
         self.closed = False
+        #: The account that owns the room (web.keeper records it; None for a room of a test).
+        self.owner_id: str | None = None
         #: Called when a join, a request or a leave comes (the runner wakes an idle room).
         self.on_input: Callable[[], None] = _nothing
 
@@ -243,6 +245,12 @@ class Room:
         self._apply(
             Left(self.core.tick, member.user, "left" if reason == "left" else "disconnected")
         )
+
+    def forget_users_without_members(self) -> None:
+        """After a restore: a user the core holds but the shell has no member for (a checkpoint
+        written before the members it came with) leaves, as a dropped user whose grace ended."""
+        for user_id in [u for u in self.core.users if u not in self.users]:
+            self._apply(Left(self.core.tick, user_id, "timeout"))
 
     def tend(self, now: float) -> None:
         """An idle room's wall-time deadlines at ``now`` (:attr:`idle`), without a cycle: the

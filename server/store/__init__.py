@@ -8,5 +8,6 @@ thread in batched transactions (:mod:`store.writer`).
 
 from .database import Database, StoreError
 from .datadir import DataDirectory, DataDirectoryBusyError
+from .service import Store
 
-__all__ = ["DataDirectory", "DataDirectoryBusyError", "Database", "StoreError"]
+__all__ = ["DataDirectory", "DataDirectoryBusyError", "Database", "Store", "StoreError"]

@@ -113,6 +113,17 @@ def save_member(connection: Connection, member: MemberRecord) -> None:
     ))  # fmt: skip
 
 
+def replace_members(connection: Connection, room_id: str, rows: list[MemberRecord]) -> None:
+    """The room's members are ``rows`` (written with its checkpoint, so the two agree)."""
+    connection.execute(delete(members).where(members.c.room_id == room_id))
+    if rows:
+        connection.execute(insert(members), [
+            {"room_id": row.room_id, "user": row.user, "name": row.name, "role": row.role,
+             "invitation_id": row.invitation_id, "resume_token_hash": row.resume_token_hash}
+            for row in rows
+        ])  # fmt: skip
+
+
 def remove_member(connection: Connection, room_id: str, user: int) -> None:
     connection.execute(
         delete(members).where((members.c.room_id == room_id) & (members.c.user == user))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 from rooms import Room
@@ -21,15 +22,22 @@ log = logging.getLogger("softroom.rooms")
 STOP_TIMEOUT_S = 5.0
 
 
-class RoomLoops:
-    """The loops of a registry's rooms (rooms.registry.RoomRunner)."""
+def _nothing(_room: Room) -> None:
+    return None
 
-    def __init__(self) -> None:
+
+class RoomLoops:
+    """The loops of a registry's rooms (rooms.registry.RoomRunner). ``on_boundary(room)`` is
+    called between cycles, the physics thread idle, and while an idle room is tended: the
+    checkpoints' moment (web.keeper)."""
+
+    def __init__(self, on_boundary: Callable[[Room], None] = _nothing) -> None:
         self._loops: dict[int, tuple[asyncio.Task, ThreadPoolExecutor]] = {}
+        self.on_boundary = on_boundary
 
     async def start(self, room: Room) -> None:
         executor = ThreadPoolExecutor(1, thread_name_prefix=f"room-{room.id}")
-        task = asyncio.create_task(_run(room, executor), name=f"room-{room.id}")
+        task = asyncio.create_task(self._run(room, executor), name=f"room-{room.id}")
         self._loops[id(room)] = (task, executor)
 
     async def stop(self, room: Room) -> None:
@@ -42,8 +50,17 @@ class RoomLoops:
             task.cancel()
         executor.shutdown(wait=False, cancel_futures=True)
 
+    async def _run(self, room: Room, executor: ThreadPoolExecutor) -> None:
+        await _run(room, executor, self._boundary)
 
-async def _run(room: Room, executor: ThreadPoolExecutor) -> None:
+    def _boundary(self, room: Room) -> None:
+        try:
+            self.on_boundary(room)
+        except Exception:  # a failing checkpoint must not stop the room
+            log.exception("room %s: boundary hook failed", room.id)
+
+
+async def _run(room: Room, executor: ThreadPoolExecutor, boundary: Callable[[Room], None]) -> None:
     loop = asyncio.get_running_loop()
     woken = asyncio.Event()
     room.on_input = woken.set
@@ -61,17 +78,21 @@ async def _run(room: Room, executor: ThreadPoolExecutor) -> None:
             room.stats.engine_failures += 1
             log.exception("room %s: cycle failed", room.id)
             delay = room.schedule.finish(plan, room.clock())[0] if plan is not None else 0.0
+        boundary(room)
         if room.idle:  # it costs nothing until something comes (issue 18)
-            await _wait_for_input(room, woken)
+            await _wait_for_input(room, woken, boundary)
         else:
             await asyncio.sleep(delay)
 
 
-async def _wait_for_input(room: Room, woken: asyncio.Event) -> None:
+async def _wait_for_input(
+    room: Room, woken: asyncio.Event, boundary: Callable[[Room], None]
+) -> None:
     woken.clear()
     while not woken.is_set() and not room.closed:
         try:
             await asyncio.wait_for(woken.wait(), timeout=room.config.idle_poll_s)
         except TimeoutError:
             room.tend(room.clock())
+            boundary(room)
     room.schedule.restart(room.clock())

@@ -32,7 +32,17 @@ class Settings:
 
     host, port: where ``softroom serve`` listens.
     demo_room: start with a room called ``demo_room_id`` on ``demo_phantom`` ("" for none).
-    max_rooms: rooms one process holds.
+    max_rooms: rooms one process holds open.
+    data_dir: the data directory (store.datadir: the database and uploaded bodies).
+    public_url: the address links carry (``https://sim.example.org``; "" for the address
+        served on).
+    checkpoint_interval_s: a room that changed is checkpointed at least this often; a crash
+        loses at most this much (docs/decisions/durable-rooms.md).
+    restart_grace_s: after a restart, how long a room keeps its users for their clients to
+        reconnect and resume.
+    room_idle_close_s: a room with no client connected this long is closed (its state kept;
+        its instructor may reopen it).
+    max_open_rooms_per_instructor: rooms one instructor may have open at once.
     join_timeout_s, idle_timeout_s: SPEC §1.5 (close 4002, 4008).
     max_text_bytes: a text frame's limit (SPEC §1.3; larger → error too_large, close 4009).
     max_frame_bytes: any frame the WebSocket layer accepts at all (beyond → close 1009).
@@ -52,6 +62,12 @@ class Settings:
     demo_room_id: str = "demo"
     demo_phantom: str = "paper-box"
     max_rooms: int = 32
+    data_dir: str = "softroom-data"
+    public_url: str = ""
+    checkpoint_interval_s: float = 5.0
+    restart_grace_s: float = 120.0
+    room_idle_close_s: float = 1800.0
+    max_open_rooms_per_instructor: int = 4
     join_timeout_s: float = 10.0
     idle_timeout_s: float = 30.0
     max_text_bytes: int = 16384

@@ -58,3 +58,13 @@ def test_a_missing_or_changed_body_is_a_clear_error(tmp_path):
         directory.read_body(digest)
     with pytest.raises(StoreError, match="not a body hash"):
         directory.read_body("../../etc/passwd")
+
+
+def test_a_store_holds_its_directory_until_closed(tmp_path):
+    from store import Store
+
+    store = Store(tmp_path)
+    with pytest.raises(DataDirectoryBusyError):
+        Store(tmp_path)
+    store.close()
+    Store(tmp_path).close()

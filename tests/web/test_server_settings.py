@@ -13,7 +13,9 @@ from web.settings import NOT_FROM_ENVIRONMENT, Settings, room_fields, server_fie
 #: renames its variable, so the list is spelled out.
 VARIABLES = {
     "SOFTROOM_HOST", "SOFTROOM_PORT", "SOFTROOM_DEMO_ROOM_ID", "SOFTROOM_DEMO_PHANTOM",
-    "SOFTROOM_MAX_ROOMS", "SOFTROOM_JOIN_TIMEOUT_S", "SOFTROOM_IDLE_TIMEOUT_S",
+    "SOFTROOM_MAX_ROOMS", "SOFTROOM_DATA_DIR", "SOFTROOM_PUBLIC_URL",
+    "SOFTROOM_CHECKPOINT_INTERVAL_S", "SOFTROOM_RESTART_GRACE_S", "SOFTROOM_ROOM_IDLE_CLOSE_S",
+    "SOFTROOM_MAX_OPEN_ROOMS_PER_INSTRUCTOR", "SOFTROOM_JOIN_TIMEOUT_S", "SOFTROOM_IDLE_TIMEOUT_S",
     "SOFTROOM_MAX_TEXT_BYTES", "SOFTROOM_MAX_FRAME_BYTES", "SOFTROOM_WS_COMPRESSION",
     "SOFTROOM_MAX_UPLOAD_BYTES", "SOFTROOM_UPLOAD_TIMEOUT_S", "SOFTROOM_UPLOAD_MEMORY_BYTES",
     "SOFTROOM_MAX_LATTICE_NODES", "SOFTROOM_LOG_LEVEL",
@@ -27,7 +29,8 @@ VARIABLES = {
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
-               "log_level": "debug", "depth_policy": "adaptive"}  # fmt: skip
+               "log_level": "debug", "depth_policy": "adaptive", "data_dir": "/var/lib/softroom",
+               "public_url": "https://sim.example.org"}  # fmt: skip
 
 
 def _other_value(name, default):
