@@ -189,5 +189,9 @@ class EnergyBudget:
         """The largest acceptable energy estimate, J (inf while no budget is set)."""
         return self._limit
 
+    def set_limit(self, limit: float) -> None:
+        """Put back a limit :meth:`limit` gave (a restored checkpoint, tissue.checkpoint)."""
+        self._limit = float(limit)
+
     def accepts(self, energy: float) -> bool:
         return bool(math.isfinite(energy) and energy <= self._limit)
