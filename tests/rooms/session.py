@@ -14,10 +14,10 @@ CONFIG = {"lock_radius_m": 0.006, "resume_grace_s": 5.0}
 SECONDS = 10.0
 
 
-def run_session(*, stall_at: float | None = 2.0) -> tuple[Room, dict[int, str]]:
+def run_session(*, stall_at: float | None = 2.0, at_boundary=None) -> tuple[Room, dict[int, str]]:
     """The room after the session, and its state hash at every cycle boundary it passed (the
     last one of each tick, once that tick's inputs are applied). ``stall_at``: the loop stalls
-    for 30 ms there, and catches up."""
+    for 30 ms there, and catches up. ``at_boundary(room, elapsed)`` after every cycle."""
     clock = FakeClock()
     room = make_room(clock, **CONFIG)
     rest = room.source.model.node_rest_position
@@ -46,6 +46,8 @@ def run_session(*, stall_at: float | None = 2.0) -> tuple[Room, dict[int, str]]:
             stalled = True
         for client in people.values():
             drain(client)
+        if at_boundary is not None:
+            at_boundary(room, elapsed)
     return room, hashes
 
 

@@ -1,0 +1,347 @@
+"""A room core's checkpoint: captured at a cycle boundary, written as a blob, restored into a
+new core that goes on as the old one would have (issue 18; issue 19's replay keyframe).
+
+Three steps, split so that the physics thread pays only the first (docs/decisions/checkpoint.md):
+:func:`capture` copies the core's state (:mod:`tissue.checkpoint`'s arrays and a header of plain
+values); :func:`encode` turns that into bytes on any thread; :func:`decode` and :func:`restore`
+read it back and rebuild a :class:`rooms.core.RoomCore` from the room's source and config, then
+check that its state hash is the one recorded.
+
+A blob is ``PREFIX`` (magic, format version, flags, header and array lengths), the header as
+JSON, the arrays as ``.npy`` records in the header's order (zlib'd when flags say so), and a
+blake2b checksum of all that. A blob may come from disk, so nothing in it is unpickled: object
+dtypes are refused, and every length is checked against the blob before it is read.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import struct
+import weakref
+import zlib
+from dataclasses import dataclass
+
+import numpy as np
+
+import wire
+from tissue import checkpoint as engine
+from tissue.model import Model
+
+from .config import RoomConfig, depth_policy
+from .core import RoomCore
+from .handlers import ROLE_REQUESTS
+from .locks import Lease
+from .materials import material_from_wire, material_to_wire
+from .sources import RoomSource
+from .users import Grab, User
+
+#: The blob's first bytes (the "\r\n" and "\0" catch a text-mode copy, as PNG's do).
+MAGIC = b"SRCK\r\n\0\x1a"
+#: The blob format this module writes and reads; another one is refused (checkpoint_version).
+FORMAT_VERSION = 1
+#: magic, format version, flags, header bytes, array bytes.
+PREFIX = struct.Struct("<8sHHIQ")
+CHECKSUM_BYTES = 32
+#: Flag: the array records are zlib-compressed.
+FLAG_ZLIB = 1
+#: zlib level of :func:`encode`: level 1 keeps most of level 6's saving at a fraction of its
+#: time (docs/performance/checkpoint.md).
+ZLIB_LEVEL = 1
+#: Largest header and array sections :func:`decode` accepts, bytes (a blob's lengths are
+#: checked against these before anything is allocated).
+MAX_HEADER_BYTES = 64 << 20
+MAX_ARRAY_BYTES = 4 << 30
+
+#: Why a checkpoint was refused.
+CHECKPOINT_ERRORS = {
+    "checkpoint_corrupt": "truncated, damaged or not a checkpoint",
+    "checkpoint_version": "written in another format version",
+    "checkpoint_model": "of another body",
+    "checkpoint_config": "of a room with other rates",
+    "checkpoint_hash": "restored to another state than it recorded",
+}
+
+
+class CheckpointError(Exception):
+    """A checkpoint refused with ``code`` (one of CHECKPOINT_ERRORS) and a ``message``."""
+
+    def __init__(self, code: str, message: str) -> None:
+        if code not in CHECKPOINT_ERRORS:
+            raise KeyError(f"unknown checkpoint error code {code!r}")
+        super().__init__(f"{code}: {message}")
+        self.code = code
+        self.message = message
+
+
+@dataclass(frozen=True, eq=False)
+class CoreSnapshot:
+    """A core's state: ``header`` (plain JSON values) and ``arrays`` (the simulation's
+    checkpoint, tissue.checkpoint.SimulationCheckpoint.as_arrays)."""
+
+    header: dict
+    arrays: dict[str, np.ndarray]
+
+    @property
+    def tick(self) -> int:
+        return int(self.header["tick"])
+
+    @property
+    def state_hash(self) -> str:
+        return str(self.header["state_hash"])
+
+
+_fingerprints: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def fingerprint(model: Model) -> dict:
+    """What a checkpoint's body must match: node and spring counts and a digest of the rest
+    positions and fixed nodes (the material may change; the body may not). Cached per model."""
+    cached = _fingerprints.get(model)
+    if cached is None:
+        digest = hashlib.blake2b(digest_size=16)
+        digest.update(np.ascontiguousarray(model.node_rest_position, np.float64).tobytes())
+        digest.update(np.ascontiguousarray(model.node_fixed, np.bool_).tobytes())
+        digest.update(np.ascontiguousarray(model.spring_node, np.int64).tobytes())
+        cached = {
+            "nodes": model.node_count,
+            "springs": model.spring_count,
+            "digest": digest.hexdigest(),
+        }
+        _fingerprints[model] = cached
+    return dict(cached)
+
+
+# --- capture and restore ------------------------------------------------------------------------
+
+
+def capture(core: RoomCore) -> CoreSnapshot:
+    """The core's state now, as copies (call it at a cycle boundary, on the thread that runs
+    the physics); the core is not changed."""
+    users = []
+    for user in core.users.values():
+        grab = user.grab
+        held = None if grab is None else {
+            "seq": grab.seq, "node": grab.node, "contact": grab.contact, "mode": grab.mode,
+        }  # fmt: skip
+        users.append({"user": user.user, "name": user.name, "role": user.role, "grab": held})
+    leases = [
+        {"user": lease.user, "contact": lease.contact, "touched_s": lease.touched_s,
+         "nodes": [int(n) for n in lease.nodes]}
+        for lease in core.leases.leases.values()
+    ]  # fmt: skip
+    header = {
+        "tick": core.tick,
+        "frozen": core.frozen,
+        "next_user": core.next_user,
+        "active_nodes": core.active_nodes,
+        "depth_policy": core.depth_policy,
+        "depth": core.depth,
+        "material": wire.object_to_dict(material_to_wire(core.material), "material"),
+        "material_applied": core.sim.model is not core.source.model,
+        "physics_hz": float(core.config.physics_hz),
+        "send_hz": float(core.config.send_hz),
+        "users": users,
+        "leases": leases,
+        "model": fingerprint(core.source.model),
+        "state_hash": core.state_hash(),
+    }
+    return CoreSnapshot(header, engine.capture(core.sim).as_arrays())
+
+
+def restore(
+    source: RoomSource,
+    config: RoomConfig,
+    snapshot: CoreSnapshot,
+    *,
+    log: list | None = None,
+) -> RoomCore:
+    """A new core on ``source`` and ``config`` in the snapshot's state (``log``: as
+    RoomCore's). CheckpointError: checkpoint_model (another body), checkpoint_config (other
+    rates), checkpoint_corrupt (a header or arrays a capture does not write), checkpoint_hash
+    (the restored core's state hash is not the one recorded)."""
+    header = snapshot.header
+    try:
+        recorded = str(header["state_hash"])
+        _check_fits(source, config, header)
+        core = _core_from_header(source, config, header, log)
+        checkpoint = engine.SimulationCheckpoint.from_arrays(snapshot.arrays)
+    except CheckpointError:
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError, wire.ProtocolError) as error:
+        raise CheckpointError("checkpoint_corrupt", f"header: {error!r}") from None
+    try:
+        engine.restore(core.sim, checkpoint)
+    except engine.CheckpointMismatchError as error:
+        raise CheckpointError("checkpoint_model", str(error)) from None
+    except (KeyError, TypeError, ValueError) as error:
+        raise CheckpointError("checkpoint_corrupt", f"arrays: {error!r}") from None
+    restored = core.state_hash()
+    if restored != recorded:
+        raise CheckpointError(
+            "checkpoint_hash",
+            f"restored state hash {restored} at tick {core.tick}, the checkpoint recorded"
+            f" {recorded}",
+        )
+    return core
+
+
+def _check_fits(source: RoomSource, config: RoomConfig, header: dict) -> None:
+    body = fingerprint(source.model)
+    if header["model"] != body:
+        raise CheckpointError(
+            "checkpoint_model",
+            f"checkpoint of a body of {header['model'].get('nodes')} nodes and"
+            f" {header['model'].get('springs')} springs (digest {header['model'].get('digest')}),"
+            f" this room's has {body['nodes']} and {body['springs']} ({body['digest']})",
+        )
+    for name in ("physics_hz", "send_hz"):
+        if float(header[name]) != float(getattr(config, name)):
+            raise CheckpointError(
+                "checkpoint_config",
+                f"{name}: the checkpoint's room ran at {header[name]} Hz,"
+                f" this one at {getattr(config, name)} Hz",
+            )
+
+
+def _core_from_header(
+    source: RoomSource, config: RoomConfig, header: dict, log: list | None
+) -> RoomCore:
+    material = material_from_wire(wire.object_from_dict("material", header["material"]))
+    applied = _flag(header["material_applied"])
+    core = RoomCore(source, config, material if applied else None, log=log)
+    core.material = material
+    policy, depth = str(header["depth_policy"]), _count(header["depth"])
+    core.sim.set_depth_policy(depth_policy(policy, depth))
+    core.depth_policy, core.depth = policy, depth
+    core.tick, core.frozen = _count(header["tick"]), _flag(header["frozen"])
+    core.next_user, core.active_nodes = _count(header["next_user"]), _count(header["active_nodes"])
+    for item in header["users"]:
+        user = User(_count(item["user"]), str(item["name"]), str(item["role"]))
+        if user.role not in ROLE_REQUESTS or user.user >= core.next_user:
+            raise ValueError(f"user {user.user}: role {user.role!r} or id out of range")
+        held = item["grab"]
+        if held is not None:
+            user.grab = Grab(_count(held["seq"]), _count(held["node"]),
+                             _count(held["contact"]), str(held["mode"]))  # fmt: skip
+        core.users[user.user] = user
+    for item in header["leases"]:
+        nodes = np.array(item["nodes"], dtype=np.int64)
+        if nodes.ndim != 1 or (nodes.size and (nodes.min() < 0 or nodes.max() >= core.node_count)):
+            raise ValueError(f"lease of user {item['user']}: nodes outside the body")
+        lease = Lease(_count(item["user"]), _count(item["contact"]), nodes,
+                      float(item["touched_s"]))  # fmt: skip
+        core.leases.leases[lease.user] = lease
+        core.leases.holder[nodes] = lease.user
+    return core
+
+
+def _count(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"expected an integer >= 0, got {value!r}")
+    return value
+
+
+def _flag(value) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"expected true or false, got {value!r}")
+    return value
+
+
+# --- the blob -----------------------------------------------------------------------------------
+
+
+def encode(snapshot: CoreSnapshot, *, compress: bool = True) -> bytes:
+    """The snapshot as a blob (module docstring); may run on any thread."""
+    records = io.BytesIO()
+    names = list(snapshot.arrays)
+    for name in names:
+        np.lib.format.write_array(records, np.asarray(snapshot.arrays[name]), allow_pickle=False)
+    raw = records.getvalue()
+    payload = zlib.compress(raw, ZLIB_LEVEL) if compress else raw
+    header = {**snapshot.header, "arrays": names, "array_bytes": len(raw)}
+    text = json.dumps(header, separators=(",", ":"), allow_nan=False).encode()
+    flags = FLAG_ZLIB if compress else 0
+    body = b"".join(
+        [PREFIX.pack(MAGIC, FORMAT_VERSION, flags, len(text), len(payload)), text, payload]
+    )
+    return body + hashlib.blake2b(body, digest_size=CHECKSUM_BYTES).digest()
+
+
+def decode(blob: bytes) -> CoreSnapshot:
+    """The snapshot of a blob :func:`encode` wrote. CheckpointError checkpoint_corrupt (not a
+    checkpoint, truncated, damaged: its checksum) or checkpoint_version (another format)."""
+    blob = bytes(blob)
+    if len(blob) < len(MAGIC) or blob[: len(MAGIC)] != MAGIC:
+        raise CheckpointError("checkpoint_corrupt", "not a softroom checkpoint (its first bytes)")
+    if len(blob) < PREFIX.size + CHECKSUM_BYTES:
+        raise CheckpointError("checkpoint_corrupt", f"truncated: {len(blob)} bytes")
+    _, version, flags, header_bytes, array_bytes = PREFIX.unpack_from(blob)
+    if version != FORMAT_VERSION:
+        raise CheckpointError(
+            "checkpoint_version",
+            f"format version {version}, this server reads version {FORMAT_VERSION}",
+        )
+    expected = PREFIX.size + header_bytes + array_bytes + CHECKSUM_BYTES
+    if len(blob) != expected:
+        raise CheckpointError(
+            "checkpoint_corrupt", f"{len(blob)} bytes, its lengths say {expected}: truncated"
+        )
+    body, checksum = blob[:-CHECKSUM_BYTES], blob[-CHECKSUM_BYTES:]
+    if hashlib.blake2b(body, digest_size=CHECKSUM_BYTES).digest() != checksum:
+        raise CheckpointError("checkpoint_corrupt", "its checksum does not match: damaged")
+    try:
+        header = json.loads(body[PREFIX.size : PREFIX.size + header_bytes])
+        names = header.pop("arrays")
+        raw = _inflate(body[PREFIX.size + header_bytes :], flags, header.pop("array_bytes"))
+        return CoreSnapshot(header, _read_records(raw, names))
+    except CheckpointError:
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError, zlib.error) as error:
+        raise CheckpointError("checkpoint_corrupt", f"its contents: {error!r}") from None
+
+
+def _inflate(payload: bytes, flags: int, size: int) -> bytes:
+    if flags & ~FLAG_ZLIB:
+        raise ValueError(f"unknown flags {flags:#x}")
+    if not isinstance(size, int) or not 0 <= size <= MAX_ARRAY_BYTES:
+        raise ValueError(f"array_bytes: expected at most {MAX_ARRAY_BYTES}, got {size!r}")
+    if not flags & FLAG_ZLIB:
+        raw = payload
+    else:
+        inflater = zlib.decompressobj()
+        raw = inflater.decompress(payload, size)
+        if inflater.unconsumed_tail or not inflater.eof:
+            raise ValueError("the arrays inflate to another size than recorded")
+    if len(raw) != size:
+        raise ValueError(f"the arrays are {len(raw)} bytes, recorded {size}")
+    return raw
+
+
+def _read_records(raw: bytes, names: list) -> dict[str, np.ndarray]:
+    """The ``.npy`` records of ``names`` in ``raw``, read without unpickling anything."""
+    stream = io.BytesIO(raw)
+    arrays: dict[str, np.ndarray] = {}
+    for name in names:
+        if not isinstance(name, str) or name in arrays:
+            raise ValueError(f"array name {name!r}: repeated or not a string")
+        version = np.lib.format.read_magic(stream)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(stream)
+        elif version == (2, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(stream)
+        else:
+            raise ValueError(f"{name}: .npy format {version}, expected 1.0 or 2.0")
+        if dtype.hasobject:
+            raise ValueError(f"{name}: object arrays are refused (they would be unpickled)")
+        count = int(np.prod(shape, dtype=np.int64))
+        start = stream.tell()
+        if count * dtype.itemsize > len(raw) - start:
+            raise ValueError(f"{name}: {shape} of {dtype} runs past the arrays' end")
+        array = np.frombuffer(raw, dtype=dtype, count=count, offset=start)
+        arrays[name] = array.reshape(shape, order="F" if fortran else "C").copy()
+        stream.seek(start + count * dtype.itemsize)
+    if stream.tell() != len(raw):
+        raise ValueError(f"{len(raw) - stream.tell()} bytes after the last array")
+    return arrays

@@ -1,0 +1,249 @@
+"""rooms.checkpoint: a core captured mid-session, written and read back, restores to the same
+state hash, and the rest of the session's input log then gives the same hash at every tick;
+a blob that is truncated, damaged, of another version, body or room is refused by name."""
+
+import hashlib
+import io
+import json
+
+import numpy as np
+import pytest
+from driver import SHAPE, FakeClock, join, make_room, request, run, top_node
+from session import run_session
+
+from rooms import RoomConfig, lattice_source
+from rooms.checkpoint import (
+    CHECKSUM_BYTES,
+    FORMAT_VERSION,
+    MAGIC,
+    PREFIX,
+    CheckpointError,
+    CoreSnapshot,
+    capture,
+    decode,
+    encode,
+    restore,
+)
+from rooms.inputs import Joined, Requested
+from rooms.replay import replay
+from wire import decode_control
+
+#: Seconds into the session (tests/rooms/session.py) to capture at: three grabs and their
+#: leases after the stall; frozen after a material change; a user dropped; near the end.
+CAPTURE_AT = (2.5, 4.2, 6.5, 9.5)
+#: Ticks the rest of the log is replayed from each capture (the session's whole remainder would
+#: add seconds without adding a case).
+WINDOW_TICKS = 500
+
+
+@pytest.fixture(scope="module")
+def session():
+    taken = []
+
+    def at_boundary(room, elapsed):
+        if len(taken) < len(CAPTURE_AT) and elapsed >= CAPTURE_AT[len(taken)]:
+            taken.append((encode(capture(room.core)), len(room.core.log)))
+
+    room, hashes = run_session(at_boundary=at_boundary)
+    return room, hashes, taken
+
+
+def test_the_captures_hold_what_they_claim(session):
+    _, _, taken = session
+    headers = [decode(blob).header for blob, _ in taken]
+    grabbing, frozen, dropped, late = headers
+    assert len(grabbing["leases"]) == 3 and all(u["grab"] for u in grabbing["users"][:3])
+    assert len(grabbing["leases"][0]["nodes"]) > 1  # the lock radius covers neighbours
+    assert frozen["frozen"] and frozen["material_applied"]
+    assert frozen["material"]["relaxation_ratio"] == 0.3
+    bo = next(u for u in dropped["users"] if u["name"] == "bo")
+    assert bo["grab"] is None and len(dropped["users"]) == 5
+    assert len(late["users"]) == 4 and late["tick"] > dropped["tick"] > frozen["tick"]
+
+
+@pytest.mark.parametrize("index", range(len(CAPTURE_AT)))
+def test_the_rest_of_the_log_replays_the_same_from_a_checkpoint(session, index):
+    room, live, taken = session
+    blob, applied = taken[index]
+    snapshot = decode(blob)
+    core = restore(room.source, room.config, snapshot)
+    assert core.state_hash() == snapshot.state_hash and core.tick == snapshot.tick
+    end = min(snapshot.tick + WINDOW_TICKS, room.core.tick)
+    rest = [e for e in room.core.log[applied:] if e.tick <= end]
+    hashes = {}
+    replay(core, rest, end, on_tick=lambda c: hashes.__setitem__(c.tick, c.state_hash()))
+    common = [t for t in hashes if t in live]
+    assert len(common) >= (end - snapshot.tick) // 5  # the live hashes: one per cycle
+    mismatched = [t for t in common if hashes[t] != live[t]]
+    assert not mismatched, f"first mismatch at tick {mismatched[:1]}"
+
+
+def _small_room():
+    clock = FakeClock()
+    room = make_room(clock, lock_radius_m=0.006)
+    ana = join(room, "ana")
+    join(room, "teacher", role="instructor")
+    request(room, ana, "grab", node=top_node())
+    run(room, clock, 0.02)
+    request(room, ana, "drag", target_m=[0.02, 0.026, 0.02])
+    run(room, clock, 0.02)
+    return room, clock, ana
+
+
+def test_capturing_changes_nothing():
+    def hashes(capturing: bool):
+        room, clock, ana = _small_room()
+        seen = []
+        for step in range(10):
+            request(room, ana, "drag", target_m=[0.02, 0.026 - step * 2e-4, 0.02])
+            each_cycle = (lambda r: capture(r.core)) if capturing else None
+            run(room, clock, 0.01, each_cycle=each_cycle)
+            seen.append(room.core.state_hash())
+        return seen
+
+    assert hashes(True) == hashes(False)
+
+
+def test_an_uncompressed_blob_reads_back_the_same():
+    room, _, _ = _small_room()
+    snapshot = capture(room.core)
+    plain, packed = encode(snapshot, compress=False), encode(snapshot)
+    assert len(packed) < len(plain)
+    for blob in (plain, packed):
+        core = restore(room.source, room.config, decode(blob))
+        assert core.state_hash() == room.core.state_hash()
+
+
+def test_a_restored_core_keeps_the_leases_and_answers_as_the_original():
+    room, _, _ = _small_room()
+    original = room.core
+    restored = restore(room.source, room.config, decode(encode(capture(original))))
+    assert restored.active_nodes == original.active_nodes and not restored.at_rest
+    text = json.dumps({"type": "grab", "seq": 3, "node": top_node() + 1})  # within ana's lease
+    entries = [Joined(original.tick, original.next_user, "bo", "trainee")]
+    entries.append(Requested(original.tick, original.next_user, decode_control(text, "client")))
+    answers = []
+    for core in (original, restored):
+        core.take_outputs()
+        for entry in entries:
+            core.apply(entry)
+        answers.append(core.take_outputs())
+    assert answers[0] == answers[1]
+    assert [m.message.type for m in answers[1]] == ["user_joined", "grab_refused", "error"]
+    assert restored.state_hash() == original.state_hash()
+
+
+@pytest.fixture(scope="module")
+def blob():
+    room, _, _ = _small_room()
+    return room, encode(capture(room.core))
+
+
+def _refused(code, blob, source=None, config=None):
+    with pytest.raises(CheckpointError) as caught:
+        restore(source or lattice_source(SHAPE), config or RoomConfig(lock_radius_m=0.006),
+                decode(blob))  # fmt: skip
+    assert caught.value.code == code, caught.value
+    return caught.value.message
+
+
+def test_a_truncated_blob_is_refused_at_every_cut(blob):
+    _, whole = blob
+    header_bytes = PREFIX.unpack_from(whole)[3]
+    cuts = [0, 4, len(MAGIC), 10, PREFIX.size, PREFIX.size + header_bytes // 2,
+            PREFIX.size + header_bytes + 5, len(whole) // 2, len(whole) - CHECKSUM_BYTES,
+            len(whole) - 1]  # fmt: skip
+    for cut in cuts:
+        with pytest.raises(CheckpointError) as caught:
+            decode(whole[:cut])
+        assert caught.value.code == "checkpoint_corrupt", cut
+    with pytest.raises(CheckpointError, match="truncated"):
+        decode(whole[:-1])
+
+
+def test_a_damaged_blob_is_refused_by_its_checksum(blob):
+    _, whole = blob
+    header_bytes = PREFIX.unpack_from(whole)[3]
+    for where in (PREFIX.size + 3, PREFIX.size + header_bytes + 40, len(whole) - 2):
+        damaged = bytearray(whole)
+        damaged[where] ^= 0x10
+        with pytest.raises(CheckpointError, match="checksum") as caught:
+            decode(bytes(damaged))
+        assert caught.value.code == "checkpoint_corrupt"
+    for junk in (b"", b"hello", bytes(200), b"PK\x03\x04" + bytes(100)):
+        with pytest.raises(CheckpointError, match="not a softroom checkpoint"):
+            decode(junk)
+
+
+def test_a_blob_of_another_format_version_is_refused(blob):
+    _, whole = blob
+    newer = bytearray(whole)
+    newer[len(MAGIC) : len(MAGIC) + 2] = (FORMAT_VERSION + 1).to_bytes(2, "little")
+    with pytest.raises(CheckpointError, match=f"format version {FORMAT_VERSION + 1}") as caught:
+        decode(bytes(newer))
+    assert caught.value.code == "checkpoint_version"
+
+
+def test_a_blob_of_another_body_or_room_is_refused(blob):
+    _, whole = blob
+    _refused("checkpoint_model", whole, source=lattice_source((10, 6, 11)))
+    message = _refused("checkpoint_model", whole, source=lattice_source(SHAPE, spacing_m=0.005))
+    assert "600 nodes" in message  # the same counts, another shape
+    message = _refused("checkpoint_config", whole, config=RoomConfig(physics_hz=500.0))
+    assert "physics_hz" in message
+
+
+def _rewritten(room, change_header=None, change_arrays=None):
+    snapshot = capture(room.core)
+    header = json.loads(json.dumps(snapshot.header))
+    arrays = {k: v.copy() for k, v in snapshot.arrays.items()}
+    if change_header:
+        change_header(header)
+    if change_arrays:
+        change_arrays(arrays)
+    return encode(CoreSnapshot(header, arrays))
+
+
+def test_a_restore_that_reaches_another_state_is_refused(blob):
+    room, _ = blob
+    free = int(np.flatnonzero(~room.source.model.node_fixed)[-1])
+
+    def nudge(arrays):
+        arrays["node_velocity"][free, 1] += 1e-3
+
+    assert "the checkpoint recorded" in _refused("checkpoint_hash", _rewritten(room, None, nudge))
+    tick = _rewritten(room, lambda h: h.__setitem__("tick", h["tick"] + 1))
+    _refused("checkpoint_hash", tick)
+
+
+def test_a_header_or_arrays_a_capture_does_not_write_are_refused(blob):
+    room, _ = blob
+
+    def admin(header):
+        header["users"][0]["role"] = "admin"
+
+    _refused("checkpoint_corrupt", _rewritten(room, admin))
+    _refused("checkpoint_corrupt", _rewritten(room, lambda h: h.pop("leases")))
+    _refused("checkpoint_corrupt", _rewritten(room, lambda h: h.__setitem__("depth", -3)))
+    _refused("checkpoint_corrupt", _rewritten(room, None, lambda a: a.pop("order")))
+
+
+def _framed(header: dict, records: bytes) -> bytes:
+    """A blob around ``records`` as encode frames it, with a valid checksum."""
+    text = json.dumps(header).encode()
+    body = PREFIX.pack(MAGIC, FORMAT_VERSION, 0, len(text), len(records)) + text + records
+    return body + hashlib.blake2b(body, digest_size=CHECKSUM_BYTES).digest()
+
+
+def test_a_pickled_array_is_never_unpickled(blob):
+    room, _ = blob
+    records = io.BytesIO()
+    np.lib.format.write_array(records, np.array([{"x": 1}], dtype=object), allow_pickle=True)
+    raw = records.getvalue()
+    header = {**capture(room.core).header, "arrays": ["evil"], "array_bytes": len(raw)}
+    with pytest.raises(CheckpointError, match="object arrays are refused"):
+        decode(_framed(header, raw))
+    long = {**header, "arrays": ["a", "b"]}  # names more records than there are
+    with pytest.raises(CheckpointError) as caught:
+        decode(_framed(long, raw))
+    assert caught.value.code == "checkpoint_corrupt"
