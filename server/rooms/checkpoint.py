@@ -30,10 +30,10 @@ from tissue import checkpoint as engine
 from tissue.model import Model
 
 from .config import RoomConfig, depth_policy
-from .core import RoomCore
+from .core import RoomCore, core_hash
 from .handlers import ROLE_REQUESTS
 from .locks import Lease
-from .materials import material_from_wire, material_to_wire
+from .materials import material_from_wire
 from .sources import RoomSource
 from .users import Grab, User
 
@@ -89,7 +89,9 @@ class CoreSnapshot:
 
     @property
     def state_hash(self) -> str:
-        return str(self.header["state_hash"])
+        """The recorded hash (a decoded snapshot's), else computed (:func:`snapshot_hash`)."""
+        recorded = self.header.get("state_hash")
+        return str(recorded) if recorded is not None else snapshot_hash(self)
 
 
 _fingerprints: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -118,7 +120,7 @@ def fingerprint(model: Model) -> dict:
 
 def capture(core: RoomCore) -> CoreSnapshot:
     """The core's state now, as copies (call it at a cycle boundary, on the thread that runs
-    the physics); the core is not changed."""
+    the physics; the state hash is left to :func:`encode`); the core is not changed."""
     users = []
     for user in core.users.values():
         grab = user.grab
@@ -128,26 +130,34 @@ def capture(core: RoomCore) -> CoreSnapshot:
         users.append({"user": user.user, "name": user.name, "role": user.role, "grab": held})
     leases = [
         {"user": lease.user, "contact": lease.contact, "touched_s": lease.touched_s,
-         "nodes": [int(n) for n in lease.nodes]}
+         "nodes": lease.nodes.tolist()}
         for lease in core.leases.leases.values()
     ]  # fmt: skip
     header = {
         "tick": core.tick,
-        "frozen": core.frozen,
         "next_user": core.next_user,
         "active_nodes": core.active_nodes,
-        "depth_policy": core.depth_policy,
-        "depth": core.depth,
-        "material": wire.object_to_dict(material_to_wire(core.material), "material"),
+        # rates, frozen, depth policy and depth, material: the wire's form (SPEC §6.10)
+        "settings": wire.object_to_dict(core.settings(), "settings"),
         "material_applied": core.sim.model is not core.source.model,
-        "physics_hz": float(core.config.physics_hz),
-        "send_hz": float(core.config.send_hz),
         "users": users,
         "leases": leases,
         "model": fingerprint(core.source.model),
-        "state_hash": core.state_hash(),
     }
     return CoreSnapshot(header, engine.capture(core.sim).as_arrays())
+
+
+def snapshot_hash(snapshot: CoreSnapshot) -> str:
+    """The state hash of the core ``snapshot`` was captured from (RoomCore.state_hash),
+    computed from the snapshot alone: on any thread."""
+    header = snapshot.header
+    checkpoint = engine.SimulationCheckpoint.from_arrays(snapshot.arrays)
+    users = [(u["user"], u["name"], u["role"], _grab(u["grab"])) for u in header["users"]]
+    leases = [(x["user"], x["contact"], x["touched_s"], x["nodes"]) for x in header["leases"]]
+    sim_hash = engine.checkpoint_hash(checkpoint)
+    return core_hash(
+        sim_hash, header["tick"], header["next_user"], header["settings"], users, leases
+    )
 
 
 def restore(
@@ -163,8 +173,8 @@ def restore(
     (the restored core's state hash is not the one recorded)."""
     header = snapshot.header
     try:
-        recorded = str(header["state_hash"])
         _check_fits(source, config, header)
+        recorded = str(header["state_hash"]) if "state_hash" in header else snapshot_hash(snapshot)
         core = _core_from_header(source, config, header, log)
         checkpoint = engine.SimulationCheckpoint.from_arrays(snapshot.arrays)
     except CheckpointError:
@@ -188,19 +198,20 @@ def restore(
 
 
 def _check_fits(source: RoomSource, config: RoomConfig, header: dict) -> None:
-    body = fingerprint(source.model)
-    if header["model"] != body:
+    body, theirs = fingerprint(source.model), header["model"]
+    if theirs != body:
         raise CheckpointError(
             "checkpoint_model",
-            f"checkpoint of a body of {header['model'].get('nodes')} nodes and"
-            f" {header['model'].get('springs')} springs (digest {header['model'].get('digest')}),"
-            f" this room's has {body['nodes']} and {body['springs']} ({body['digest']})",
+            f"checkpoint of a body of {theirs.get('nodes')} nodes and {theirs.get('springs')}"
+            f" springs (digest {theirs.get('digest')}), this room's has {body['nodes']} and"
+            f" {body['springs']} ({body['digest']})",
         )
     for name in ("physics_hz", "send_hz"):
-        if float(header[name]) != float(getattr(config, name)):
+        recorded = header["settings"][name]
+        if float(recorded) != float(getattr(config, name)):
             raise CheckpointError(
                 "checkpoint_config",
-                f"{name}: the checkpoint's room ran at {header[name]} Hz,"
+                f"{name}: the checkpoint's room ran at {recorded} Hz,"
                 f" this one at {getattr(config, name)} Hz",
             )
 
@@ -208,23 +219,20 @@ def _check_fits(source: RoomSource, config: RoomConfig, header: dict) -> None:
 def _core_from_header(
     source: RoomSource, config: RoomConfig, header: dict, log: list | None
 ) -> RoomCore:
-    material = material_from_wire(wire.object_from_dict("material", header["material"]))
+    settings = header["settings"]
+    material = material_from_wire(wire.object_from_dict("material", settings["material"]))
     applied = _flag(header["material_applied"])
     core = RoomCore(source, config, material if applied else None, log=log)
     core.material = material
-    policy, depth = str(header["depth_policy"]), _count(header["depth"])
+    policy, depth = str(settings["depth_policy"]), _count(settings["depth"])
     core.sim.set_depth_policy(depth_policy(policy, depth))
     core.depth_policy, core.depth = policy, depth
-    core.tick, core.frozen = _count(header["tick"]), _flag(header["frozen"])
+    core.tick, core.frozen = _count(header["tick"]), _flag(settings["frozen"])
     core.next_user, core.active_nodes = _count(header["next_user"]), _count(header["active_nodes"])
     for item in header["users"]:
-        user = User(_count(item["user"]), str(item["name"]), str(item["role"]))
+        user = User(_count(item["user"]), str(item["name"]), str(item["role"]), _grab(item["grab"]))
         if user.role not in ROLE_REQUESTS or user.user >= core.next_user:
             raise ValueError(f"user {user.user}: role {user.role!r} or id out of range")
-        held = item["grab"]
-        if held is not None:
-            user.grab = Grab(_count(held["seq"]), _count(held["node"]),
-                             _count(held["contact"]), str(held["mode"]))  # fmt: skip
         core.users[user.user] = user
     for item in header["leases"]:
         nodes = np.array(item["nodes"], dtype=np.int64)
@@ -235,6 +243,13 @@ def _core_from_header(
         core.leases.leases[lease.user] = lease
         core.leases.holder[nodes] = lease.user
     return core
+
+
+def _grab(held: dict | None) -> Grab | None:
+    if held is None:
+        return None
+    return Grab(_count(held["seq"]), _count(held["node"]), _count(held["contact"]),
+                str(held["mode"]))  # fmt: skip
 
 
 def _count(value) -> int:
@@ -260,7 +275,8 @@ def encode(snapshot: CoreSnapshot, *, compress: bool = True) -> bytes:
         np.lib.format.write_array(records, np.asarray(snapshot.arrays[name]), allow_pickle=False)
     raw = records.getvalue()
     payload = zlib.compress(raw, ZLIB_LEVEL) if compress else raw
-    header = {**snapshot.header, "arrays": names, "array_bytes": len(raw)}
+    state_hash = snapshot_hash(snapshot)
+    header = {**snapshot.header, "state_hash": state_hash, "arrays": names, "array_bytes": len(raw)}
     text = json.dumps(header, separators=(",", ":"), allow_nan=False).encode()
     flags = FLAG_ZLIB if compress else 0
     body = b"".join(
@@ -294,6 +310,8 @@ def decode(blob: bytes) -> CoreSnapshot:
     try:
         header = json.loads(body[PREFIX.size : PREFIX.size + header_bytes])
         names = header.pop("arrays")
+        if not isinstance(header.get("state_hash"), str):
+            raise ValueError("the header records no state hash")
         raw = _inflate(body[PREFIX.size + header_bytes :], flags, header.pop("array_bytes"))
         return CoreSnapshot(header, _read_records(raw, names))
     except CheckpointError:

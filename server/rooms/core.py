@@ -215,16 +215,27 @@ class RoomCore:
 
     def state_hash(self) -> str:
         """A digest of everything that decides the room's future (module docstring)."""
-        digest = hashlib.blake2b(digest_size=16)
-        digest.update(self.sim.state_hash().encode())
-        digest.update(repr((self.tick, self.frozen, self.next_user)).encode())
-        digest.update(self.depth_policy.encode())
-        digest.update(repr((self.depth, wire.object_to_dict(self.settings(), "settings"))).encode())
-        for user in self.users.values():
-            grab = user.grab
-            held = None if grab is None else (grab.seq, grab.node, grab.contact, grab.mode)
-            digest.update(repr((user.user, user.name, user.role, held)).encode())
-        for lease in self.leases.leases.values():
-            digest.update(repr((lease.user, lease.contact, lease.touched_s)).encode())
-            digest.update(np.ascontiguousarray(lease.nodes, dtype=np.int64).tobytes())
-        return digest.hexdigest()
+        users = [(u.user, u.name, u.role, u.grab) for u in self.users.values()]
+        leases = [(x.user, x.contact, x.touched_s, x.nodes) for x in self.leases.leases.values()]
+        settings = wire.object_to_dict(self.settings(), "settings")
+        return core_hash(self.sim.state_hash(), self.tick, self.next_user, settings, users, leases)
+
+
+def core_hash(
+    sim_hash: str, tick: int, next_user: int, settings: dict, users: list, leases: list
+) -> str:
+    """RoomCore.state_hash from its parts (rooms.checkpoint computes it from a snapshot's):
+    the simulation's hash, the tick, the next user id, the settings' wire form, (user, name,
+    role, grab or None) per user and (user, contact, touched_s, nodes) per lease, in order."""
+    digest = hashlib.blake2b(digest_size=16)
+    digest.update(sim_hash.encode())
+    digest.update(repr((tick, settings["frozen"], next_user)).encode())
+    digest.update(settings["depth_policy"].encode())
+    digest.update(repr((settings["depth"], settings)).encode())
+    for user, name, role, grab in users:
+        held = None if grab is None else (grab.seq, grab.node, grab.contact, grab.mode)
+        digest.update(repr((user, name, role, held)).encode())
+    for user, contact, touched_s, nodes in leases:
+        digest.update(repr((user, contact, touched_s)).encode())
+        digest.update(np.ascontiguousarray(nodes, dtype=np.int64).tobytes())
+    return digest.hexdigest()

@@ -27,7 +27,7 @@ import numpy as np
 from .contacts import Contact
 from .errors import TissueError
 from .propagation import MAX_DEPTH, Propagation
-from .statehash import model_digest
+from .statehash import digest_parts, model_digest
 
 if TYPE_CHECKING:
     from .simulation import Simulation
@@ -194,6 +194,31 @@ def capture(sim: Simulation) -> SimulationCheckpoint:
         model_digest=model_digest(sim.model).hex(),
         settings=settings_key(sim),
     )
+
+
+def checkpoint_hash(checkpoint: SimulationCheckpoint) -> str:
+    """The state hash of the simulation ``checkpoint`` was captured from, computed from the
+    checkpoint alone (tissue.statehash.digest_parts), so off the thread that captured it."""
+    cp = checkpoint
+    depths = dict(zip(cp.depth_contact.tolist(), cp.depth_value.tolist(), strict=True))
+    contacts = [
+        (i, node, depth, depths.get(i, -1), force, target, stiffness, damping)
+        for i, node, depth, force, target, stiffness, damping in zip(
+            cp.contact_id.tolist(), cp.contact_node.tolist(), cp.contact_depth.tolist(),
+            cp.contact_force, cp.contact_target, cp.contact_stiffness.tolist(),
+            cp.contact_damping.tolist(), strict=True,
+        )
+    ]  # fmt: skip
+    return digest_parts(
+        bytes.fromhex(cp.model_digest),
+        (cp.node_position, cp.node_velocity, cp.spring_relaxation_force, cp.order,
+         cp.queue_order, cp.queue_node_depth, cp.last_depth),
+        contacts,
+        (cp.next_contact_id, len(contacts), cp.substep_factor, cp.ticks),
+        (cp.topology_pending, cp.load_pending, cp.body_force, cp.body_force_seen),
+        (cp.time, cp.tick_s, cp.tick_origin, cp.next_settle_check,
+         math.nan if cp.load_pending else cp.budget_limit),
+    )  # fmt: skip
 
 
 def restore(sim: Simulation, checkpoint: SimulationCheckpoint) -> None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import math
 import weakref
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -32,46 +33,53 @@ _model_digests: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def state_hash(sim: Simulation) -> str:
     """The hex digest of ``sim`` (module docstring)."""
-    digest = hashlib.blake2b(digest_size=DIGEST_SIZE)
-    digest.update(model_digest(sim.model))
     state = sim.state
-    _arrays(
-        digest,
-        state.node_position,
-        state.node_velocity,
-        state.spring_relaxation_force,
-        sim._order,
-        sim._queue.order,
-        sim._queue.node_depth,
-        sim._last_depth,
-    )
-    for contact in sim.contacts:
-        target = contact.target if contact.target is not None else np.full(3, math.nan)
-        depth = -1 if contact.depth is None else contact.depth
-        _arrays(
-            digest, np.array([contact.id, contact.node, depth, sim._depths.get(contact.id, -1)])
-        )
-        _arrays(digest, contact.force, target, np.array([contact.stiffness, contact.damping]))
+    contacts = [
+        (c.id, c.node, -1 if c.depth is None else c.depth, sim._depths.get(c.id, -1),
+         c.force, c.target if c.target is not None else np.full(3, math.nan), c.stiffness,
+         c.damping)
+        for c in sim.contacts
+    ]  # fmt: skip
     pending = (
         sim.contacts.topology_version != sim._topology_seen,
         sim.contacts.load_version != sim._load_seen,
         sim._body_force is not None,
         sim._body_force_seen,
     )
-    _arrays(
-        digest,
-        np.array([sim.contacts._next_id, len(sim.contacts), sim._substep_factor, sim._ticks]),
-        np.array(pending),
-        np.array(
-            [
-                state.time,
-                math.nan if sim._tick_s is None else sim._tick_s,
-                sim._tick_origin,
-                sim._next_settle_check,
-                math.nan if pending[1] else sim._budget.limit(),  # stale when a reset is due
-            ]
-        ),
-    )
+    return digest_parts(
+        model_digest(sim.model),
+        (state.node_position, state.node_velocity, state.spring_relaxation_force, sim._order,
+         sim._queue.order, sim._queue.node_depth, sim._last_depth),
+        contacts,
+        (sim.contacts._next_id, len(contacts), sim._substep_factor, sim._ticks),
+        pending,
+        (state.time, math.nan if sim._tick_s is None else sim._tick_s, sim._tick_origin,
+         sim._next_settle_check, math.nan if pending[1] else sim._budget.limit()),
+    )  # fmt: skip
+
+
+def digest_parts(
+    model: bytes,
+    arrays: Sequence[np.ndarray],
+    contacts: Sequence[tuple],
+    counters: Sequence[int],
+    pending: Sequence[bool],
+    clock: Sequence[float],
+) -> str:
+    """The digest of a simulation given as its parts (state_hash gathers them from a
+    simulation, tissue.checkpoint from a checkpoint): the model's digest; the state, the active
+    set, the queue and the last depths; per contact (id, node, own depth or −1, queue depth or
+    −1, force, target or NaN, stiffness, damping); the counters (next contact id, contacts,
+    substep factor, ticks); what is pending (a topology refresh, a budget, a body force, its
+    first evaluation); the clock (time, tick or NaN, tick origin, next settle check, budget
+    limit or NaN while a new one is pending)."""
+    digest = hashlib.blake2b(digest_size=DIGEST_SIZE)
+    digest.update(model)
+    _arrays(digest, *arrays)
+    for id_, node, depth, queue_depth, force, target, stiffness, damping in contacts:
+        _arrays(digest, np.array([id_, node, depth, queue_depth]))
+        _arrays(digest, force, target, np.array([stiffness, damping]))
+    _arrays(digest, np.array(counters), np.array(pending), np.array(clock))
     return digest.hexdigest()
 
 

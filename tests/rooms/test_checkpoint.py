@@ -54,8 +54,8 @@ def test_the_captures_hold_what_they_claim(session):
     grabbing, frozen, dropped, late = headers
     assert len(grabbing["leases"]) == 3 and all(u["grab"] for u in grabbing["users"][:3])
     assert len(grabbing["leases"][0]["nodes"]) > 1  # the lock radius covers neighbours
-    assert frozen["frozen"] and frozen["material_applied"]
-    assert frozen["material"]["relaxation_ratio"] == 0.3
+    assert frozen["settings"]["frozen"] and frozen["material_applied"]
+    assert frozen["settings"]["material"]["relaxation_ratio"] == 0.3
     bo = next(u for u in dropped["users"] if u["name"] == "bo")
     assert bo["grab"] is None and len(dropped["users"]) == 5
     assert len(late["users"]) == 4 and late["tick"] > dropped["tick"] > frozen["tick"]
@@ -107,6 +107,7 @@ def test_capturing_changes_nothing():
 def test_an_uncompressed_blob_reads_back_the_same():
     room, _, _ = _small_room()
     snapshot = capture(room.core)
+    assert snapshot.state_hash == room.core.state_hash()  # computed from the snapshot alone
     plain, packed = encode(snapshot, compress=False), encode(snapshot)
     assert len(packed) < len(plain)
     for blob in (plain, packed):
@@ -140,9 +141,13 @@ def blob():
 
 
 def _refused(code, blob, source=None, config=None):
+    return _refused_snapshot(code, decode(blob), source, config)
+
+
+def _refused_snapshot(code, snapshot, source=None, config=None):
     with pytest.raises(CheckpointError) as caught:
         restore(source or lattice_source(SHAPE), config or RoomConfig(lock_radius_m=0.006),
-                decode(blob))  # fmt: skip
+                snapshot)  # fmt: skip
     assert caught.value.code == code, caught.value
     return caught.value.message
 
@@ -194,26 +199,32 @@ def test_a_blob_of_another_body_or_room_is_refused(blob):
 
 
 def _rewritten(room, change_header=None, change_arrays=None):
+    """The room's checkpoint with its header or arrays changed, framed with a valid checksum
+    (encode would not write it: its state hash needs a whole snapshot)."""
     snapshot = capture(room.core)
-    header = json.loads(json.dumps(snapshot.header))
-    arrays = {k: v.copy() for k, v in snapshot.arrays.items()}
+    header = {**json.loads(json.dumps(snapshot.header)), "state_hash": snapshot.state_hash}
+    arrays = dict(snapshot.arrays)
     if change_header:
         change_header(header)
     if change_arrays:
         change_arrays(arrays)
-    return encode(CoreSnapshot(header, arrays))
+    records = io.BytesIO()
+    for array in arrays.values():
+        np.lib.format.write_array(records, array)
+    raw = records.getvalue()
+    return _framed({**header, "arrays": list(arrays), "array_bytes": len(raw)}, raw)
 
 
-def test_a_restore_that_reaches_another_state_is_refused(blob):
-    room, _ = blob
+def test_a_restore_that_reaches_another_state_than_recorded_is_refused(blob):
+    room, whole = blob
+    snapshot = decode(whole)
     free = int(np.flatnonzero(~room.source.model.node_fixed)[-1])
-
-    def nudge(arrays):
-        arrays["node_velocity"][free, 1] += 1e-3
-
-    assert "the checkpoint recorded" in _refused("checkpoint_hash", _rewritten(room, None, nudge))
-    tick = _rewritten(room, lambda h: h.__setitem__("tick", h["tick"] + 1))
-    _refused("checkpoint_hash", tick)
+    arrays = {k: v.copy() for k, v in snapshot.arrays.items()}
+    arrays["node_velocity"][free, 1] += 1e-3  # damaged after its hash was taken
+    message = _refused_snapshot("checkpoint_hash", CoreSnapshot(snapshot.header, arrays))
+    assert snapshot.state_hash in message
+    header = {**snapshot.header, "state_hash": "0" * 32}
+    _refused_snapshot("checkpoint_hash", CoreSnapshot(header, snapshot.arrays))
 
 
 def test_a_header_or_arrays_a_capture_does_not_write_are_refused(blob):
@@ -224,7 +235,7 @@ def test_a_header_or_arrays_a_capture_does_not_write_are_refused(blob):
 
     _refused("checkpoint_corrupt", _rewritten(room, admin))
     _refused("checkpoint_corrupt", _rewritten(room, lambda h: h.pop("leases")))
-    _refused("checkpoint_corrupt", _rewritten(room, lambda h: h.__setitem__("depth", -3)))
+    _refused("checkpoint_corrupt", _rewritten(room, lambda h: h["settings"].update(depth=-3)))
     _refused("checkpoint_corrupt", _rewritten(room, None, lambda a: a.pop("order")))
 
 
@@ -240,7 +251,8 @@ def test_a_pickled_array_is_never_unpickled(blob):
     records = io.BytesIO()
     np.lib.format.write_array(records, np.array([{"x": 1}], dtype=object), allow_pickle=True)
     raw = records.getvalue()
-    header = {**capture(room.core).header, "arrays": ["evil"], "array_bytes": len(raw)}
+    header = {**capture(room.core).header, "state_hash": "0" * 32, "arrays": ["evil"],
+              "array_bytes": len(raw)}  # fmt: skip
     with pytest.raises(CheckpointError, match="object arrays are refused"):
         decode(_framed(header, raw))
     long = {**header, "arrays": ["a", "b"]}  # names more records than there are

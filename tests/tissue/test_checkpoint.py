@@ -7,7 +7,13 @@ import pytest
 from scripted import PATHS, SCRIPT, TICK_S, TICKS
 
 from tissue import Material, box_lattice, top_centre_node
-from tissue.checkpoint import CheckpointMismatchError, SimulationCheckpoint, capture, restore
+from tissue.checkpoint import (
+    CheckpointMismatchError,
+    SimulationCheckpoint,
+    capture,
+    checkpoint_hash,
+    restore,
+)
 from tissue.simulation import Simulation
 
 
@@ -59,7 +65,9 @@ def test_a_restored_simulation_continues_as_the_original(path):
         _act(sim, nodes, drags, 0)
         _play(sim, nodes, drags, 0, at)
         copy, _ = PATHS[path]()
-        restore(copy, _through_arrays(capture(sim)))
+        checkpoint = _through_arrays(capture(sim))
+        assert checkpoint_hash(checkpoint) == sim.state_hash()
+        restore(copy, checkpoint)
         assert copy.state_hash() == sim.state_hash()
         ahead = _play(copy, nodes, drags, at, TICKS, sizes=(3, 1, 7))
         common = [t for t in ahead if t in reference]
