@@ -49,9 +49,7 @@ FLAG_ZLIB = 1
 #: zlib level of :func:`encode`: level 1 keeps most of level 6's saving at a fraction of its
 #: time (docs/performance/checkpoint.md).
 ZLIB_LEVEL = 1
-#: Largest header and array sections :func:`decode` accepts, bytes (a blob's lengths are
-#: checked against these before anything is allocated).
-MAX_HEADER_BYTES = 64 << 20
+#: Largest array section :func:`decode` inflates, bytes (checked before inflating).
 MAX_ARRAY_BYTES = 4 << 30
 
 #: Why a checkpoint was refused.
@@ -355,7 +353,7 @@ def _read_records(raw: bytes, names: list) -> dict[str, np.ndarray]:
             raise ValueError(f"{name}: object arrays are refused (they would be unpickled)")
         count = int(np.prod(shape, dtype=np.int64))
         start = stream.tell()
-        if count * dtype.itemsize > len(raw) - start:
+        if min(shape, default=0) < 0 or count * dtype.itemsize > len(raw) - start:
             raise ValueError(f"{name}: {shape} of {dtype} runs past the arrays' end")
         array = np.frombuffer(raw, dtype=dtype, count=count, offset=start)
         arrays[name] = array.reshape(shape, order="F" if fortran else "C").copy()

@@ -111,13 +111,38 @@ def test_an_organ_restores_mid_drag():
     drag = sim.add_drag(top, model.node_rest_position[top] + [0.0, 0.004, 0.0])
     sim.advance_ticks(6, TICK_S)
     copy = Simulation(model, depth=4)
-    restore(copy, _through_arrays(capture(sim)))
+    checkpoint = _through_arrays(capture(sim))
+    assert checkpoint_hash(checkpoint) == sim.state_hash()
+    restore(copy, checkpoint)
     assert copy.state_hash() == sim.state_hash()
     for one in (sim, copy):
         one.move_drag(drag, model.node_rest_position[top] + [0.001, 0.003, 0.0])
         one.advance_ticks(5, TICK_S)
     assert copy.state_hash() == sim.state_hash()
     assert copy.active_node_count > 50
+
+
+def test_a_simulation_that_went_elsewhere_is_put_back():
+    """A seek back (issue 19): restored into a simulation with other contacts, another active
+    set and a later clock, it goes on as the captured one."""
+    model = box_lattice((8, 5, 8), neighbours=18)
+    top = top_centre_node((8, 5, 8))
+    sim = Simulation(model, depth=3)
+    drag = sim.add_drag(top, model.node_rest_position[top] + [0.0, 0.002, 0.0])
+    sim.advance_ticks(6, TICK_S)
+    checkpoint = capture(sim)
+    elsewhere = Simulation(model, depth=3)
+    elsewhere.add_push(top - 1, [0.0, -0.05, 0.0])
+    elsewhere.add_drag(top + 2, model.node_rest_position[top + 2] + [0.001, 0.0, 0.0])
+    elsewhere.advance_ticks(30, TICK_S)
+    restore(elsewhere, checkpoint)
+    assert elsewhere.state_hash() == sim.state_hash()
+    for one in (sim, elsewhere):
+        one.move_drag(drag, model.node_rest_position[top] + [0.0, 0.003, 0.0])
+        one.advance_ticks(7, TICK_S)
+        one.remove_contact(drag)
+        one.advance_ticks(40, TICK_S)
+    assert elsewhere.state_hash() == sim.state_hash()
 
 
 def test_a_material_change_restores_into_the_same_material():
