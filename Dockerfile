@@ -20,6 +20,13 @@ COPY server server
 COPY protocol protocol
 RUN pip install --no-cache-dir --no-deps --no-build-isolation . && rm -rf server protocol build
 COPY --from=client /src/client/dist /app/client-dist
-ENV SOFTROOM_HOST=0.0.0.0 SOFTROOM_PORT=8000 SOFTROOM_CLIENT_DIST=/app/client-dist
+# Not root: the server needs to write only its data directory (a volume in docker-compose.yml).
+RUN useradd --system --uid 10001 --home-dir /var/lib/softroom --create-home softroom
+USER softroom
+ENV SOFTROOM_HOST=0.0.0.0 SOFTROOM_PORT=8000 SOFTROOM_CLIENT_DIST=/app/client-dist \
+    SOFTROOM_DATA_DIR=/var/lib/softroom
+VOLUME /var/lib/softroom
 EXPOSE 8000
+HEALTHCHECK --interval=10s --timeout=3s --start-period=120s \
+    CMD python -c "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/api/health', timeout=2)"
 CMD ["softroom", "serve", "--host", "0.0.0.0", "--port", "8000"]

@@ -1,0 +1,336 @@
+"""Keeps a server's rooms in its store: a new room is recorded, a running room checkpointed,
+every open room restored at start, an idle room closed and a closed one reopened (issue 18;
+docs/decisions/durable-rooms.md).
+
+The checkpoint is taken at a cycle boundary on the event loop (``rooms.checkpoint.capture``:
+copies, while the physics thread is not running) and encoded and written on the store's
+writer thread, so neither the loop nor the physics waits for a disk.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import wire
+from rooms import RequestError, Room, RoomRegistry
+from rooms import checkpoint as checkpoints
+from rooms.materials import material_from_wire, material_to_wire
+from rooms.members import Member
+from store import Database, DataDirectory
+from store import checkpoints as stored
+from store import rooms as records
+from store.writer import Writer
+
+from .room_bodies import BodyError, Spec, build_source
+from .settings import Settings
+
+log = logging.getLogger("softroom.keeper")
+
+
+class KeeperError(Exception):
+    """A room request the keeper refuses: ``status`` (HTTP), ``code`` and ``message``."""
+
+    def __init__(self, status: int, code: str, message: str) -> None:
+        super().__init__(message)
+        self.status, self.code, self.message = status, code, message
+
+
+@dataclass
+class _Kept:
+    """What was last checkpointed of a room, to skip checkpoints of a room that did not change."""
+
+    state_hash: str = ""
+    members: tuple = ()
+    at: float = -1e30
+    failed: bool = False
+
+
+class RoomKeeper:
+    """The registry's rooms, kept in ``database`` through ``writer``; ``wall`` is the clock of
+    the records (s since the epoch), the registry's the clock of the rooms."""
+
+    def __init__(
+        self,
+        registry: RoomRegistry,
+        database: Database,
+        writer: Writer,
+        data: DataDirectory,
+        settings: Settings,
+        wall: Callable[[], float] = time.time,
+    ) -> None:
+        self.registry, self.database, self.writer = registry, database, writer
+        self.data, self.settings, self.wall = data, settings, wall
+        self._kept: dict[str, _Kept] = {}
+        #: Rooms that are recorded open but could not be restored, with why (REST shows it).
+        self.unavailable: dict[str, str] = {}
+        self._empty_since: dict[str, float] = {}
+
+    # --- reads (callers in a thread when on the event loop) -------------------------------------
+
+    def record(self, room_id: str) -> records.RoomRecord | None:
+        with self.database.engine.connect() as connection:
+            return records.get_room(connection, room_id)
+
+    def list_records(self, owner_id: str | None = None) -> list[records.RoomRecord]:
+        with self.database.engine.connect() as connection:
+            return records.list_rooms(connection, owner_id=owner_id)
+
+    async def _write(self, write) -> object:
+        return await asyncio.wrap_future(self.writer.submit(write))
+
+    # --- create, open, close --------------------------------------------------------------------
+
+    def _check_limits(self, owner_id: str, owner_is_operator: bool) -> None:
+        open_rooms = len(self.registry.rooms)
+        if open_rooms >= self.registry.max_rooms:
+            raise KeeperError(
+                409, "too_many_rooms", f"this server has {open_rooms} rooms open, its limit "
+                "(max_rooms): close one first",
+            )  # fmt: skip
+        limit = self.settings.max_open_rooms_per_instructor
+        owned = sum(1 for room in self.registry.rooms.values() if room.owner_id == owner_id)
+        if not owner_is_operator and owned >= limit:
+            raise KeeperError(
+                409, "too_many_rooms", f"you have {owned} rooms open, the limit per instructor "
+                "(max_open_rooms_per_instructor): close one first",
+            )  # fmt: skip
+
+    async def create(
+        self,
+        spec: Spec,
+        source,
+        options: dict,
+        material,
+        owner_id: str,
+        *,
+        owner_is_operator: bool = False,
+        room_id: str | None = None,
+    ) -> Room:
+        """A new room on ``source`` (rebuilt from ``spec`` after a restart), recorded as open.
+
+        KeeperError ``too_many_rooms`` past a limit, ``exists`` for a taken id; RequestError
+        ``bad_value`` for a malformed id (the registry's)."""
+        self._check_limits(owner_id, owner_is_operator)
+        if room_id is not None and await asyncio.to_thread(self.record, room_id) is not None:
+            raise KeeperError(409, "exists", f"room {room_id!r} exists")
+        config = self.settings.room_config(**options)
+        room = await self.registry.create(source, config, room_id=room_id, material=material)
+        room.owner_id = owner_id
+        now = self.wall()
+        material_wire = None if material is None else wire.object_to_dict(
+            material_to_wire(material), "material")  # fmt: skip
+        record = records.RoomRecord(
+            id=room.id, owner_id=owner_id, state=records.OPEN, source=spec,
+            material=material_wire, options=options, created_at=now, opened_at=now,
+        )  # fmt: skip
+        try:
+            await self._write(lambda connection: records.add_room(connection, record))
+        except Exception as error:
+            await self.registry.close(room.id)
+            message = f"the room could not be saved: {error}"
+            raise KeeperError(503, "not_saved", message) from None
+        self._kept[room.id] = _Kept()
+        return room
+
+    async def restore_all(self) -> list[Room]:
+        """Every room recorded open, from its newest readable checkpoint; a room that cannot be
+        restored stays recorded (and listed as unavailable, with why), the others open."""
+        opened = []
+        open_records = await asyncio.to_thread(
+            lambda: [r for r in self.list_records() if r.state == records.OPEN]
+        )
+        for record in open_records:
+            try:
+                opened.append(await self.open(record))
+            except (BodyError, KeeperError, RequestError) as error:
+                reason = getattr(error, "message", None) or str(error)
+                self.unavailable[record.id] = reason
+                log.error("room %s cannot be restored: %s", record.id, reason)
+        return opened
+
+    async def open(self, record: records.RoomRecord) -> Room:
+        """The room of ``record`` running again, at its newest readable checkpoint (or at rest
+        when it has none); BodyError when its body cannot be rebuilt."""
+        source = await build_source(record.source, self.data, self.settings)
+        config = self.settings.room_config(**record.options)
+        material = None if record.material is None else material_from_wire(
+            wire.object_from_dict("material", record.material))  # fmt: skip
+        saved = await asyncio.to_thread(self._checkpoints, record.id)
+        core, members = None, []
+        for checkpoint in saved:
+            try:
+                snapshot = await asyncio.to_thread(checkpoints.decode, checkpoint.blob)
+                core = checkpoints.restore(source, config, snapshot)
+            except checkpoints.CheckpointError as error:
+                log.warning("room %s: checkpoint at tick %d unusable (%s); trying an older one",
+                            record.id, checkpoint.tick, error.message)  # fmt: skip
+                continue
+            members = await asyncio.to_thread(self._members, record.id)
+            break
+        if saved and core is None:
+            log.error("room %s: no checkpoint could be read; it starts at rest", record.id)
+        room = await self.registry.create(
+            source, config, room_id=record.id, material=material, core=core
+        )
+        room.owner_id = record.owner_id
+        self._restore_members(room, members)
+        self._kept[room.id] = _Kept(at=room.clock())
+        self.unavailable.pop(record.id, None)
+        return room
+
+    def _checkpoints(self, room_id: str) -> list[stored.Checkpoint]:
+        with self.database.engine.connect() as connection:
+            return stored.room_checkpoints(connection, room_id)
+
+    def _members(self, room_id: str) -> list[records.MemberRecord]:
+        with self.database.engine.connect() as connection:
+            return records.room_members(connection, room_id)
+
+    def _restore_members(self, room: Room, members: list[records.MemberRecord]) -> None:
+        now = room.clock()
+        users = room.core.users
+        for record in members:
+            if record.user not in users:
+                continue
+            member = Member(record.user, record.name, record.role, None, dropped_at=now,
+                            resume_token_hash=record.resume_token_hash,
+                            grace_s=self.settings.restart_grace_s,
+                            person=record.invitation_id)  # fmt: skip
+            room.users[member.user] = member
+        room.forget_users_without_members()
+
+    async def close(self, room_id: str, close: str = "room_closed") -> bool:
+        """Checkpoint the room, record it closed and stop it; False if it is not open."""
+        room = self.registry.get(room_id)
+        if room is None:
+            return False
+        await self.registry.close(room_id, close)
+        await self.checkpoint(room, force=True)
+        await self._write(lambda c: records.set_room_state(c, room_id, records.CLOSED, self.wall()))
+        self._kept.pop(room_id, None)
+        self._empty_since.pop(room_id, None)
+        return True
+
+    async def reopen(self, room_id: str) -> Room:
+        """A closed room running again at its last checkpoint."""
+        record = await asyncio.to_thread(self.record, room_id)
+        if record is None:
+            raise KeeperError(404, "no_such_room", f"no room {room_id!r}")
+        running = self.registry.get(room_id)
+        if running is not None:
+            return running
+        self._check_limits(record.owner_id, owner_is_operator=False)
+        room = await self.open(record)
+        await self._write(lambda c: records.set_room_state(c, room_id, records.OPEN, self.wall()))
+        return room
+
+    async def delete(self, room_id: str) -> bool:
+        """The room closed and gone from the store, with its checkpoints and invitations."""
+        if await asyncio.to_thread(self.record, room_id) is None:
+            return False
+        await self.registry.close(room_id)
+        await self._write(lambda connection: records.delete_room(connection, room_id))
+        self._kept.pop(room_id, None)
+        self.unavailable.pop(room_id, None)
+        return True
+
+    async def shutdown(self) -> None:
+        """Every room checkpointed and stopped (recorded open: it comes back at the next start)."""
+        for room_id in list(self.registry.rooms):
+            room = self.registry.get(room_id)
+            await self.registry.close(room_id, "server_shutdown")
+            if room is not None:
+                await self.checkpoint(room, force=True)
+        await asyncio.to_thread(self.writer.flush)
+
+    # --- checkpoints ----------------------------------------------------------------------------
+
+    def on_boundary(self, room: Room) -> None:
+        """A cycle boundary of ``room`` (web.room_loop): a checkpoint when one is due and the
+        room changed since the last; the idle-close clock."""
+        now = room.clock()
+        self._note_presence(room, now)
+        kept = self._kept.setdefault(room.id, _Kept())
+        if now - kept.at < self.settings.checkpoint_interval_s:
+            return
+        kept.at = now
+        self._submit_checkpoint(room, kept)
+
+    def _submit_checkpoint(self, room: Room, kept: _Kept, force: bool = False):
+        """Capture ``room`` now; on the writer's thread, hash it and write it unless neither its
+        state nor its members changed since the last (``force``: write it anyway)."""
+        snapshot = checkpoints.capture(room.core)
+        members = _signature(room)
+        rows = [
+            records.MemberRecord(room.id, m.user, m.name, m.role, m.person, m.resume_token_hash)
+            for m in room.users.values()
+        ]
+        room_id, at = room.id, self.wall()
+
+        def write(connection) -> bool:
+            state_hash = snapshot.state_hash
+            if not force and (state_hash, members) == (kept.state_hash, kept.members):
+                return False
+            blob = checkpoints.encode(snapshot)
+            stored.save_checkpoint(connection, stored.Checkpoint(
+                room_id, snapshot.tick, state_hash, at, blob))  # fmt: skip
+            records.replace_members(connection, room_id, rows)
+            kept.state_hash, kept.members = state_hash, members
+            return True
+
+        future = self.writer.submit(write)
+
+        def done(result) -> None:
+            error = result.exception()
+            if error is not None and not kept.failed:
+                log.error("room %s: checkpoint not saved: %s", room_id, error)
+            kept.failed = error is not None
+
+        future.add_done_callback(done)
+        return future
+
+    async def checkpoint(self, room: Room, *, force: bool = False) -> None:
+        """Checkpoint ``room`` now (its loop stopped, or at a boundary) and wait for the write."""
+        kept = self._kept.setdefault(room.id, _Kept())
+        try:
+            await asyncio.wrap_future(self._submit_checkpoint(room, kept, force=force))
+        except Exception as error:  # logged by done(); the room's state stays in memory
+            log.debug("room %s: checkpoint failed: %s", room.id, error)
+
+    def not_saved(self, room_id: str) -> bool:
+        """Whether the room's last checkpoint failed (a full disk): REST and figures say so."""
+        kept = self._kept.get(room_id)
+        return kept is not None and kept.failed
+
+    # --- idle close -----------------------------------------------------------------------------
+
+    def _note_presence(self, room: Room, now: float) -> None:
+        if any(m.client is not None for m in room.users.values()):
+            self._empty_since.pop(room.id, None)
+        else:
+            self._empty_since.setdefault(room.id, now)
+
+    def idle_rooms(self, now: float) -> list[str]:
+        """Rooms with no client connected for ``room_idle_close_s``."""
+        limit = self.settings.room_idle_close_s
+        return [
+            room_id for room_id, since in self._empty_since.items()
+            if now - since >= limit and room_id in self.registry.rooms
+        ]  # fmt: skip
+
+    async def close_idle(self) -> list[str]:
+        closed = []
+        for room_id in self.idle_rooms(self.registry.clock()):
+            if await self.close(room_id, "room_closed"):
+                log.info("room %s closed: no one connected for %gs", room_id,
+                         self.settings.room_idle_close_s)  # fmt: skip
+                closed.append(room_id)
+        return closed
+
+
+def _signature(room: Room) -> tuple:
+    return tuple((m.user, m.name, m.role, m.resume_token_hash) for m in room.users.values())
