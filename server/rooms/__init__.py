@@ -9,17 +9,17 @@ its two clocks (:mod:`rooms.schedule`), what is sent (:mod:`rooms.broadcast`, :m
 :mod:`web` runs each room's cycle and adapts WebSocket connections to clients.
 """
 
+from .admission import Admission
 from .clients import Client
 from .config import RoomConfig
-from .credentials import Credentials
 from .errors import JoinError, RequestError
 from .registry import RoomRegistry
 from .room import Room
 from .sources import RoomSource, lattice_source, phantom_source
 
 __all__ = [
+    "Admission",
     "Client",
-    "Credentials",
     "JoinError",
     "RequestError",
     "Room",

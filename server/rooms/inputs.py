@@ -17,8 +17,9 @@ from dataclasses import dataclass
 
 import wire
 
-#: Why a user leaves (SPEC §7.3's reasons, plus "dropped": gone but resumable, SPEC §6.1).
-LEAVE_REASONS = ("dropped", "left", "disconnected", "timeout")
+#: Why a user leaves (SPEC §7.3's reasons, plus "dropped": gone but resumable, SPEC §6.1);
+#: "removed" here is an invitation revoked over REST (an instructor's remove_user is a request).
+LEAVE_REASONS = ("dropped", "left", "disconnected", "timeout", "removed")
 
 
 @dataclass(frozen=True)

@@ -3,13 +3,13 @@
 
 from __future__ import annotations
 
-import hmac
 import secrets
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import wire
 
+from .admission import Admission
 from .clients import Client
 from .outputs import lock_messages
 
@@ -22,26 +22,26 @@ RESUME_TOKEN_BYTES = 24
 
 @dataclass
 class Member:
-    """A user's connection to the room; ``client`` is None while dropped (resumable)."""
+    """A user's connection to the room; ``client`` is None while dropped (resumable).
+    ``person``: the admission's (rooms.admission), the same on every join of that person."""
 
     user: int
     name: str
     role: str
     client: Client | None
+    person: str = ""
     dropped_at: float | None = None
     #: The secret a reconnecting client shows to take this identity back (SPEC §6.1).
     resume_token: str = field(default_factory=lambda: secrets.token_urlsafe(RESUME_TOKEN_BYTES))
 
 
-def resumable(members: dict[int, Member], join: wire.Join) -> Member | None:
-    """The user whose resume token the join shows, of the same role (SPEC §6.1): dropped
-    and within its grace period, or still connected (a reconnect before the server saw the
-    old socket die). A name alone never resumes: anyone may choose any name."""
-    if join.resume_token is None:
-        return None
-    shown = join.resume_token.encode()
+def returning(members: dict[int, Member], admission: Admission) -> Member | None:
+    """The member who is ``admission``'s person: dropped and within its grace period, or still
+    connected (a reload, another tab, a reconnect before the server saw the old socket die).
+    The admission proves the person, so it resumes as a resume token would (SPEC §6.1), and a
+    resume token shown by another person resumes nothing."""
     for member in members.values():
-        if hmac.compare_digest(member.resume_token.encode(), shown) and member.role == join.role:
+        if member.person == admission.person:
             return member
     return None
 

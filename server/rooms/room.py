@@ -28,17 +28,17 @@ import wire
 from tissue.simulation import Simulation, StepReport
 from wire import CLOSE_CODES
 
+from .admission import Admission
 from .broadcast import Broadcast
 from .clients import Client
 from .config import RoomConfig
 from .core import RoomCore
-from .credentials import Credentials
 from .delta import Shared
 from .errors import JoinError
 from .figures import ClientFigures, describe_room, room_figures
 from .handlers import ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested
-from .members import Member, resumable, send_welcome
+from .members import Member, returning, send_welcome
 from .outputs import Removed, Send, SnapshotAll, clip
 from .schedule import Plan, Schedule
 from .sources import RoomSource
@@ -50,6 +50,10 @@ Clock = Callable[[], float]
 
 
 def _nothing() -> None:
+    pass
+
+
+def _ignore(_member: Member) -> None:
     pass
 
 
@@ -72,7 +76,6 @@ class Room:
         room_id: str,
         source: RoomSource,
         config: RoomConfig | None = None,
-        credentials: Credentials | None = None,
         material: tissue.Material | None = None,
         *,
         clock: Clock,
@@ -83,22 +86,25 @@ class Room:
         self.clock = clock
         self.core = RoomCore(source, config, material, log=log)
         self.config = self.core.config
-        self.credentials = credentials or Credentials()
         self.node_count = self.core.node_count
         self.triangle_count = len(self.core.triangles)
         rest = source.model.node_rest_position
         self.rest32 = rest.astype(np.float32)
         self.broadcast = Broadcast(self.config, rest, self.sim.state.node_position)
         self.users: dict[int, Member] = {}
-        self.inbox: deque[tuple[int, Client, Any]] = deque()
+        self.inbox: deque[tuple[int, Client | None, Any]] = deque()
         now = clock()
         self.stats = RoomStats(self.config.physics_hz, now)
         self.schedule = Schedule(self.config, now)
         self.client_figures = ClientFigures(now)
         self._departed_bytes = 0
         self.closed = False
+        #: The principal who owns the room (web.access decides who manages it).
+        self.owner_id: str | None = None
         #: Called when a join, a request or a leave comes (the runner wakes an idle room).
         self.on_input: Callable[[], None] = _nothing
+        #: Called with a member an instructor removed (the web layer revokes its invitation).
+        self.on_removed: Callable[[Member], None] = _ignore
 
     @property
     def sim(self) -> Simulation:
@@ -132,10 +138,12 @@ class Room:
                 member.client.close(close, reason)
         self.on_input()
 
-    def join(self, join: wire.Join) -> Client:
-        """on_join: a checked join message; the new client, with its welcome and snapshot queued.
+    def join(self, join: wire.Join, admission: Admission) -> Client:
+        """on_join: a checked join message of the person ``admission`` admits (its credentials
+        were checked by whoever made it: web.access); the new client, with its welcome and
+        snapshot queued. A person who is a member already takes that member back.
 
-        Raises JoinError (unsupported_version, unauthorised, room_full).
+        Raises JoinError (unsupported_version, room_full, unauthorised for a closed room).
         """
         if self.closed:
             raise JoinError("unauthorised", "the room is closed", "room_closed")
@@ -144,10 +152,7 @@ class Room:
                 "unsupported_version", f"protocol {join.protocol} is not supported",
                 "unsupported_version",
             )  # fmt: skip
-        if not self.credentials.check(join.role, join.credentials):
-            raise JoinError("unauthorised", "wrong credentials for this room and role",
-                              "unauthorised")  # fmt: skip
-        member = resumable(self.users, join)
+        member = returning(self.users, admission)
         if member is not None and member.client is not None and not member.client.closed:
             # The new connection takes the identity, and its grab if any; the old one's leave,
             # queued when its socket closes, finds another client on the user and does nothing.
@@ -156,7 +161,8 @@ class Room:
         if member is None:
             if len(self.users) >= self.config.max_users:
                 raise JoinError("room_full", f"the room has {len(self.users)} users", "room_full")
-            member = Member(self.core.next_user, join.client, join.role, None)
+            member = Member(self.core.next_user, admission.name, admission.role, None,
+                            person=admission.person)  # fmt: skip
             self.users[member.user] = member
             # Applied at once, at the tick of the boundary before it: a join moves nothing.
             self._apply(Joined(self.core.tick, member.user, member.name, member.role))
@@ -175,6 +181,17 @@ class Room:
         Applied at the next cycle boundary (the engine may be running)."""
         self.inbox.append((client.user, client, ("leave", reason)))
         self.on_input()
+
+    def expel(self, person: str, reason: str) -> bool:
+        """Take ``person`` out of the room (its invitation was revoked): its connection closed
+        with 4004 ``removed`` and the others told, at the next cycle boundary. False if the
+        person is not a member."""
+        member = next((m for m in self.users.values() if m.person == person), None)
+        if member is None:
+            return False
+        self.inbox.append((member.user, member.client, ("expel", reason)))
+        self.on_input()
+        return True
 
     # --- requests -------------------------------------------------------------------------------
 
@@ -216,11 +233,13 @@ class Room:
         for _ in range(len(self.inbox)):
             user_id, client, message = self.inbox.popleft()
             member = self.users.get(user_id)
-            if member is None or member.client is not client:
+            if member is not None and isinstance(message, tuple) and message[0] == "expel":
+                self._expel_now(member, message[1])  # whichever connection it has now
+            elif member is None or member.client is not client:
                 continue  # already removed, or resumed by a newer connection
-            if isinstance(message, tuple):
+            elif isinstance(message, tuple):
                 self._leave_now(member, message[1], now)
-            elif not client.closed:  # else it left before its request came up
+            elif client is not None and not client.closed:  # else it left before it came up
                 self._apply(Requested(self.core.tick, user_id, message))
 
     def _leave_now(self, member: Member, reason: str, now: float) -> None:
@@ -234,6 +253,13 @@ class Room:
         self._apply(
             Left(self.core.tick, member.user, "left" if reason == "left" else "disconnected")
         )
+
+    def _expel_now(self, member: Member, reason: str) -> None:
+        if member.client is not None:
+            self._departed_bytes += member.client.bytes_sent
+            member.client.close("removed", reason)
+        del self.users[member.user]
+        self._apply(Left(self.core.tick, member.user, "removed"))
 
     def tend(self, now: float) -> None:
         """An idle room's wall-time deadlines at ``now`` (:attr:`idle`), without a cycle: the
@@ -268,8 +294,10 @@ class Room:
                     self.broadcast.snapshot(client)
             elif isinstance(output, Removed):
                 member = self.users.pop(output.user, None)
-                if member is not None and member.client is not None:
-                    member.client.close("removed", output.reason)
+                if member is not None:
+                    if member.client is not None:
+                        member.client.close("removed", output.reason)
+                    self.on_removed(member)
 
     def _deliver(self, send: Send) -> None:
         message = send.message

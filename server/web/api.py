@@ -8,18 +8,22 @@
 * ``GET /api/rooms`` — every room with its users and figures; ``GET /api/rooms/{room}`` one;
   ``GET /api/rooms/{room}/stats`` its figures (tick time p50/p99, achieved physics rate, active
   nodes and regions, per client bytes/s, queue depth, round-trip time).
-* ``DELETE /api/rooms/{room}`` — close it (``Authorization: Bearer <instructor credential>``).
+* ``DELETE /api/rooms/{room}`` — close it.
 
-Creating a room answers one credential per role, once; they are secrets and compared in
-constant time. Errors are ``{"detail": {"code", "message"}}`` with a 4xx status.
+Every route but the phantoms needs ``Authorization: Bearer``: creating and listing an operator's
+or an instructor's token (who creates a room owns it), one room's figures its manager's or an
+instructor's or observer's invitation of it, closing its manager's (web.access_api). Access to a
+room is by invitation (``POST /api/rooms/{room}/invitations``). Errors are
+``{"detail": {"code", "message"}}`` with a 4xx status.
 """
 
 from __future__ import annotations
 
+import asyncio
 import json
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, File, Form, Header, HTTPException, Request, Response, UploadFile
+from fastapi import APIRouter, Depends, File, Form, HTTPException, Request, Response, UploadFile
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 import tissue
@@ -28,6 +32,8 @@ from rooms import RequestError, Room, RoomRegistry, lattice_source, phantom_sour
 from rooms.materials import MATERIAL_BOUNDS, material_from_wire, material_to_wire
 from rooms.sources import organ_source
 
+from .access import Principal
+from .access_api import access_of, caller, managed_room, watched_room
 from .settings import Settings
 from .uploads import UploadError, load_upload
 
@@ -100,7 +106,7 @@ class RoomRequest(RoomOptions):
 
 class RoomCreated(BaseModel):
     room: str
-    credentials: dict[str, str] = Field(description="one secret per role, shown once")
+    owner: str = Field(description="the principal who owns it (created it)")
     websocket: str = Field(description="path of the WebSocket endpoint")
     info: dict
 
@@ -117,9 +123,8 @@ def _settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-async def create_room(
-    registry: RoomRegistry, settings: Settings, source, options: RoomOptions
-) -> Room:
+async def create_room(request: Request, owner: Principal, source, options: RoomOptions) -> Room:
+    registry, settings = _registry(request), _settings(request)
     config_changes = {
         "depth_policy": options.depth_policy, "depth": options.depth,
         "physics_hz": options.physics_hz, "send_hz": options.send_hz,
@@ -128,17 +133,22 @@ async def create_room(
     try:
         config = settings.room_config(**config_changes)
         material = options.material.to_tissue() if options.material else None
-        return await registry.create(source, config, room_id=options.room, material=material)
+        room = await registry.create(source, config, room_id=options.room, material=material)
     except RequestError as error:
         status = 409 if "exists" in error.message else 422
         raise _fail(status, error.code, error.message) from None
     except (tissue.TissueError, ValueError) as error:
         raise _fail(422, "bad_value", str(error)) from None
+    room.owner_id = owner.id
+    access = access_of(request)
+    await asyncio.wrap_future(access.record_room(room.id, owner.id))
+    access.attach(room)
+    return room
 
 
 def _created(room: Room) -> RoomCreated:
     return RoomCreated(
-        room=room.id, credentials=room.credentials.as_dict(), websocket="/ws", info=room.describe()
+        room=room.id, owner=room.owner_id or "", websocket="/ws", info=room.describe()
     )
 
 
@@ -150,7 +160,9 @@ def list_phantoms() -> list[str]:
 
 
 @router.post("/rooms", status_code=201, summary="create a room on a phantom or a lattice")
-async def post_room(body: RoomRequest, request: Request) -> RoomCreated:
+async def post_room(
+    body: RoomRequest, request: Request, owner: Annotated[Principal, Depends(caller)]
+) -> RoomCreated:
     settings = _settings(request)
     phantom, lattice = body.phantom, body.lattice
     try:
@@ -165,13 +177,14 @@ async def post_room(body: RoomRequest, request: Request) -> RoomCreated:
             raise _fail(422, "bad_value", "give exactly one of phantom and lattice")
     except (tissue.TissueError, ValueError) as error:
         raise _fail(422, "bad_value", str(error)) from None
-    room = await create_room(_registry(request), settings, source, body)
+    room = await create_room(request, owner, source, body)
     return _created(room)
 
 
 @router.post("/rooms/upload", status_code=201, summary="create a room on an uploaded mesh file")
 async def post_room_upload(
     request: Request,
+    owner: Annotated[Principal, Depends(caller)],
     file: Annotated[UploadFile, File(description="a mesh: .msh .vtk .vtu .mesh .obj .stl …")],
     units: Annotated[Literal["m", "cm", "mm"] | None, Form()] = None,
     build: Annotated[Literal["auto", "solid", "hollow", "fill"], Form()] = "auto",
@@ -197,39 +210,27 @@ async def post_room_upload(
         )  # fmt: skip
     except UploadError as error:
         raise _fail(error.status, "bad_value", error.message) from None
-    room = await create_room(_registry(request), settings, organ_source(organ), room_options)
+    room = await create_room(request, owner, organ_source(organ), room_options)
     return _created(room)
 
 
-@router.get("/rooms", summary="every room with its users and figures")
-def get_rooms(request: Request) -> list[dict]:
-    return [room.describe() for room in _registry(request).rooms.values()]
+@router.get("/rooms", summary="the rooms the caller manages, with their users and figures")
+def get_rooms(request: Request, principal: Annotated[Principal, Depends(caller)]) -> list[dict]:
+    rooms = _registry(request).rooms.values()
+    return [room.describe() for room in rooms if access_of(request).may_manage(principal, room)]
 
 
-def _room(request: Request, room_id: str) -> Room:
-    room = _registry(request).get(room_id)
-    if room is None:
-        raise _fail(404, "no_such_room", f"no room {room_id!r}")
-    return room
+@router.get("/rooms/{room_id}", summary="one room (its manager, instructors and observers)")
+def get_room(room: Annotated[Room, Depends(watched_room)]) -> dict:
+    return room.describe()
 
 
-@router.get("/rooms/{room_id}", summary="one room")
-def get_room(room_id: str, request: Request) -> dict:
-    return _room(request, room_id).describe()
+@router.get("/rooms/{room_id}/stats", summary="a room's figures (as one room)")
+def get_room_stats(room: Annotated[Room, Depends(watched_room)]) -> dict:
+    return room.figures()
 
 
-@router.get("/rooms/{room_id}/stats", summary="a room's figures")
-def get_room_stats(room_id: str, request: Request) -> dict:
-    return _room(request, room_id).figures()
-
-
-@router.delete("/rooms/{room_id}", status_code=204, summary="close a room (instructor)")
-async def delete_room(
-    room_id: str, request: Request, authorization: Annotated[str | None, Header()] = None
-) -> Response:
-    room = _room(request, room_id)
-    token = (authorization or "").removeprefix("Bearer ").strip()
-    if not room.credentials.check("instructor", token):
-        raise _fail(403, "unauthorised", "closing a room needs its instructor credential")
-    await _registry(request).close(room_id)
+@router.delete("/rooms/{room_id}", status_code=204, summary="close a room (its manager)")
+async def delete_room(request: Request, room: Annotated[Room, Depends(managed_room)]) -> Response:
+    await _registry(request).close(room.id)
     return Response(status_code=204)

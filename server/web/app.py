@@ -10,6 +10,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import os
+import tempfile
 import time
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -18,11 +19,16 @@ from typing import Any
 from fastapi import FastAPI, Response, WebSocket
 from fastapi.staticfiles import StaticFiles
 
-from rooms import RoomRegistry, phantom_source
+from rooms import Room, RoomRegistry, phantom_source
 from rooms.delta import warm_up as warm_up_deltas
 from rooms.watch import warm_up as warm_up_views
+from store import Database
+from store.writer import Writer
 from tissue.warmup import warm_up as warm_up_engine
 
+from .access import Access, Principal
+from .access_api import link
+from .access_api import router as access_router
 from .api import router
 from .metrics import CONTENT_TYPE, Metrics
 from .room_loop import RoomLoops
@@ -32,27 +38,47 @@ from .socket import Connection
 log = logging.getLogger("softroom.web")
 
 
-def demo_links(settings: Settings, room_id: str, credentials: dict[str, str]) -> str:
-    """The lines ``softroom serve`` prints so a user can open the demo room at once.
+def demo_links(links: dict[str, str], room_id: str) -> str:
+    """The lines ``softroom serve`` prints so a user can open the demo room at once: ``links``
+    (web.access_api.link) by what they open.
 
-    Credentials ride in the URL fragment (#...), which browsers never send to the server, so
-    they stay out of access logs; they are the room's secrets, printed only on the console of
+    Tokens ride in the URL fragment (#...), which browsers never send to the server, so they
+    stay out of access logs; they are the demo's invitations, printed only on the console of
     the person who started it.
     """
-    host = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
-    base = f"http://{host}:{settings.port}"
     return "\n".join(
-        [
-            f"softroom: demo room {room_id!r} is open",
-            f"  trainee view:  {base}/#room={room_id}&credentials={credentials['trainee']}",
-            f"  dashboard:     {base}/dashboard/#room={room_id}"
-            f"&credentials={credentials['instructor']}",
-            # The trainee page always joins as a trainee; observers watch on the dashboard,
-            # read-only (client/README.md).
-            f"  observer view: {base}/dashboard/#room={room_id}&role=observer"
-            f"&credentials={credentials['observer']}",
-        ]
+        [f"softroom: demo room {room_id!r} is open"]
+        + [f"  {what + ':':<14} {url}" for what, url in links.items()]
     )
+
+
+#: The demo's invitations: what each link opens, (role, kind, name). The trainee link is a class
+#: link (each trainee enrols a name); the trainee page always joins as a trainee, observers
+#: watch on the dashboard, read-only (client/README.md).
+DEMO_INVITATIONS = {
+    "trainee view": ("trainee", "class", None),
+    "dashboard": ("instructor", "personal", "Demo instructor"),
+    "observer view": ("observer", "personal", "Demo observer"),
+}
+
+
+async def open_demo(app: FastAPI, settings: Settings, owner: Principal) -> Room:
+    """The demo room on ``settings.demo_phantom``, owned by ``owner``, and its printed links."""
+    registry: RoomRegistry = app.state.registry
+    access: Access = app.state.access
+    room = await registry.create(
+        phantom_source(settings.demo_phantom), settings.room_config(),
+        room_id=settings.demo_room_id,
+    )  # fmt: skip
+    room.owner_id = owner.id
+    await asyncio.wrap_future(access.record_room(room.id, owner.id))
+    access.attach(room)
+    links = {}
+    for what, (role, kind, name) in DEMO_INVITATIONS.items():
+        issued = await asyncio.wrap_future(access.invite(room.id, role, kind, name))
+        links[what] = link(settings, room.id, role, kind, issued.token)
+    print(demo_links(links, room.id), flush=True)
+    return room
 
 
 def warm_up_kernels() -> None:
@@ -63,27 +89,45 @@ def warm_up_kernels() -> None:
     warm_up_views()
 
 
-def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastAPI:
-    """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``."""
+def create_app(
+    settings: Settings | None = None, *, demo: bool = False, database: Database | None = None,
+    admin_token: str | None = None,
+) -> FastAPI:  # fmt: skip
+    """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``.
+    ``database``: where access lasts (default: a temporary one, gone when the app stops);
+    ``admin_token``: the operator's token (default SOFTROOM_ADMIN_TOKEN; neither: one is
+    made at the first start and printed once)."""
     settings = settings or Settings.from_env()
     registry = RoomRegistry(RoomLoops(), time.monotonic, settings.max_rooms)
     metrics = Metrics(registry)
+    scratch = None
+    if database is None:
+        scratch = tempfile.TemporaryDirectory(prefix="softroom-")
+        database = Database.sqlite(Path(scratch.name) / "softroom.db")
+    writer = Writer(database.engine)
+    access = Access(database, writer)
+    new_token = access.ensure_operator(admin_token or os.environ.get("SOFTROOM_ADMIN_TOKEN"))
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         # Compile the kernels before the first room needs them (tissue.warmup says why).
         await asyncio.to_thread(warm_up_kernels)
+        if new_token is not None:
+            print("softroom: the operator's token (shown once; SOFTROOM_ADMIN_TOKEN sets your "
+                  f"own): {new_token}", flush=True)  # fmt: skip
         if demo and settings.demo_room_id:
-            room = await registry.create(
-                phantom_source(settings.demo_phantom), settings.room_config(),
-                room_id=settings.demo_room_id,
-            )  # fmt: skip
-            app.state.demo_room = room
-            print(demo_links(settings, room.id, room.credentials.as_dict()), flush=True)
+            operator = access.principal(admin_token or os.environ.get("SOFTROOM_ADMIN_TOKEN")
+                                        or new_token)  # fmt: skip
+            assert operator is not None
+            app.state.demo_room = await open_demo(app, settings, operator)
         try:
             yield
         finally:
             await registry.close_all("server_shutdown")
+            writer.close()
+            database.close()
+            if scratch is not None:
+                scratch.cleanup()
 
     app = FastAPI(
         title="softroom",
@@ -94,7 +138,9 @@ def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastA
     app.state.settings = settings
     app.state.registry = registry
     app.state.metrics = metrics
+    app.state.access = access
     app.include_router(router)
+    app.include_router(access_router)
 
     @app.get("/metrics", include_in_schema=False)
     def get_metrics() -> Response:
@@ -106,7 +152,7 @@ def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastA
 
     @app.websocket("/ws")
     async def websocket(ws: WebSocket) -> None:
-        await Connection(ws, registry, settings, metrics).run()
+        await Connection(ws, registry, settings, metrics, access).run()
 
     # The browser client (client/, built by Vite into client/dist): / and /dashboard/. Last, so
     # every route above wins; absent (not built), the API still serves.

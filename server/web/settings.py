@@ -44,6 +44,10 @@ class Settings:
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
     max_lattice_nodes: the largest lattice a room may ask for.
+    public_url: the address links carry ("" for http://host:port).
+    max_name_bytes: a person's name on an invitation (at most the wire's max_name_bytes).
+    max_room_invitations: invitations one room may have (a class link enrols within it).
+    max_batch_invitations: names in one batch of invitations.
     room: the defaults of every room (:class:`rooms.RoomConfig`).
     """
 
@@ -61,6 +65,10 @@ class Settings:
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30
     max_lattice_nodes: int = 262_144
+    public_url: str = ""
+    max_name_bytes: int = 64
+    max_room_invitations: int = 1000
+    max_batch_invitations: int = 500
     log_level: str = "info"
     room: RoomConfig = field(default_factory=RoomConfig)
 

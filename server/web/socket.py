@@ -27,6 +27,7 @@ from rooms.clients import Close
 from rooms.outputs import clip
 from wire import CLOSE_CODES
 
+from .access import Access
 from .settings import Settings
 
 log = logging.getLogger("softroom.web")
@@ -36,8 +37,10 @@ _NORMAL_CLOSES = (1000, 1001)
 class Connection:
     """One WebSocket connection's session (SPEC §1.5)."""
 
-    def __init__(self, ws: WebSocket, registry: RoomRegistry, settings: Settings, metrics) -> None:
+    def __init__(self, ws: WebSocket, registry: RoomRegistry, settings: Settings, metrics,
+                 access: Access) -> None:  # fmt: skip
         self.ws, self.registry, self.settings, self.metrics = ws, registry, settings, metrics
+        self.access = access
         self.bad_frames = 0
 
     async def run(self) -> None:
@@ -82,7 +85,11 @@ class Connection:
                 if room is None:
                     raise JoinError("unauthorised", "wrong credentials for this room and role",
                                     "unauthorised")  # fmt: skip
-                return room, room.join(message)
+                # The database read runs off the event loop (web.access).
+                admission = await asyncio.to_thread(
+                    self.access.admit, message.room, message.role, message.credentials
+                )
+                return room, room.join(message, admission)
             except JoinError as refused:
                 versions = (
                     tuple(wire.SUPPORTED_VERSIONS)

@@ -8,7 +8,7 @@ import json
 import numpy as np
 
 import wire
-from rooms import Room, RoomConfig, lattice_source
+from rooms import Admission, Room, RoomConfig, lattice_source
 from rooms.clients import Client, Close
 
 SHAPE = (10, 6, 10)
@@ -29,12 +29,14 @@ def make_room(clock: FakeClock, **config) -> Room:
     return Room("r1", lattice_source(SHAPE), RoomConfig(**config), clock=clock, log=[])
 
 
-def join(room: Room, name: str, role: str = "trainee", resume_token: str | None = None) -> Client:
-    credential = room.credentials.as_dict()[role]
-    message = wire.Join(seq=1, room=room.id, role=role, credentials=credential,
+def join(room: Room, name: str, role: str = "trainee", resume_token: str | None = None,
+         person: str | None = None) -> Client:  # fmt: skip
+    """``name`` joins as ``role``; the same ``person`` (by default one per name and role) is
+    the same identity, as web.access admits it."""
+    message = wire.Join(seq=1, room=room.id, role=role, credentials="checked by web.access",
                         protocol=max(wire.SUPPORTED_VERSIONS), client=name,
                         resume_token=resume_token)  # fmt: skip
-    return room.join(message)
+    return room.join(message, Admission(name, person or f"{role}:{name}", role))
 
 
 def request(room: Room, client: Client, kind: str, seq: int = 7, **fields) -> None:

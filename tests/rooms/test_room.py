@@ -60,7 +60,7 @@ def test_a_room_wide_change_is_told_before_any_frame_of_its_tick():
     assert refused.code == "frozen"
 
 
-def test_a_dropped_user_resumes_with_its_token_and_a_stranger_cannot():
+def test_a_dropped_user_resumes_and_a_stranger_with_its_name_and_token_cannot():
     clock = FakeClock()
     room = make_room(clock, resume_grace_s=5.0)
     ana, bo = join(room, "ana"), join(room, "bo")
@@ -68,7 +68,7 @@ def test_a_dropped_user_resumes_with_its_token_and_a_stranger_cannot():
     room.leave(ana, "dropped")
     run(room, clock, 1.0)
     assert room.users[ana.user].client is None and not messages(drain(bo), "user_left")
-    stranger = join(room, "ana", resume_token="x" * 32)
+    stranger = join(room, "ana", resume_token=token, person="someone else")
     assert stranger.user != ana.user
     again = join(room, "ana", resume_token=token)
     assert again.user == ana.user and drain(again)[0].welcome.client_id == ana.user

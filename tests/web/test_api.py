@@ -11,33 +11,30 @@ TRIANGLE_OBJ = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 async def test_create_list_get_and_close_a_room(server):
     created = await server.create_room({"lattice": {"shape": [10, 6, 10]}, "room": "ward-1",
                                         "physics_hz": 500, "send_hz": 20, "depth": 3})  # fmt: skip
-    assert set(created["credentials"]) == {"trainee", "instructor", "observer"}
-    assert len(set(created["credentials"].values())) == 3
     assert created["room"] == "ward-1" and created["websocket"] == "/ws"
+    assert created["owner"].startswith("op_")
     user = await User(server, created).connect()
-    rooms = (await server.http.get("/api/rooms")).json()
+    rooms = (await server.admin.get("/api/rooms")).json()
     assert [r["room"] for r in rooms] == ["ward-1"]
     assert rooms[0]["users"][0]["name"] == "u" and "credentials" not in rooms[0]
-    one = (await server.http.get("/api/rooms/ward-1")).json()
+    one = (await server.admin.get("/api/rooms/ward-1")).json()
     assert one["settings"]["physics_hz"] == 500 and one["settings"]["depth"] == 3
-    stats = (await server.http.get("/api/rooms/ward-1/stats")).json()
+    stats = (await server.admin.get("/api/rooms/ward-1/stats")).json()
     assert {"tick_ms_p50", "tick_ms_p99", "physics_hz_achieved", "active_nodes", "regions",
             "clients"} <= set(stats)  # fmt: skip
     assert (
-        await server.http.post(
+        await server.admin.post(
             "/api/rooms", json={"lattice": {"shape": [4, 4, 4]}, "room": "ward-1"}
         )
     ).status_code == 409
     wrong = await server.http.delete("/api/rooms/ward-1",
                                      headers={"Authorization": "Bearer nope"})  # fmt: skip
-    assert wrong.status_code == 403
-    token = created["credentials"]["instructor"]
-    done = await server.http.delete(
-        "/api/rooms/ward-1", headers={"Authorization": f"Bearer {token}"}
-    )
+    assert wrong.status_code == 401
+    assert wrong.json()["detail"]["code"] == "unauthorised"
+    done = await server.admin.delete("/api/rooms/ward-1")
     assert done.status_code == 204
     assert await user.wait_closed() == 4006
-    assert (await server.http.get("/api/rooms/ward-1")).status_code == 404
+    assert (await server.admin.get("/api/rooms/ward-1")).status_code == 404
 
 
 @pytest.mark.parametrize(
@@ -54,7 +51,7 @@ async def test_create_list_get_and_close_a_room(server):
     ],
 )
 async def test_bad_room_requests_are_422(server, body):
-    response = await server.http.post("/api/rooms", json=body)
+    response = await server.admin.post("/api/rooms", json=body)
     assert response.status_code == 422, response.text
 
 
@@ -70,11 +67,11 @@ async def test_phantoms_openapi_and_metrics(server):
 
 async def test_a_bad_upload_gets_the_loaders_message(server):
     files = {"file": ("broken.obj", b"v 0 0 0\nf 1 2 3\n", "application/octet-stream")}
-    response = await server.http.post("/api/rooms/upload", files=files)
+    response = await server.admin.post("/api/rooms/upload", files=files)
     assert response.status_code == 422
     assert "broken.obj" in response.json()["detail"]["message"]  # the user's name, not a temp one
     files = {"file": ("noext", TRIANGLE_OBJ, "application/octet-stream")}
-    assert (await server.http.post("/api/rooms/upload", files=files)).status_code == 422
+    assert (await server.admin.post("/api/rooms/upload", files=files)).status_code == 422
     assert (await server.http.get("/api/health")).json()["ok"]
 
 
@@ -86,7 +83,7 @@ async def small_uploads(settings):
 
 async def test_an_oversized_upload_is_413(small_uploads):
     files = {"file": ("big.obj", TRIANGLE_OBJ * 20, "application/octet-stream")}
-    response = await small_uploads.http.post("/api/rooms/upload", files=files)
+    response = await small_uploads.admin.post("/api/rooms/upload", files=files)
     assert response.status_code == 413
 
 
@@ -130,14 +127,14 @@ def _cube_gmsh(n: int = 3, h: float = 1.0) -> bytes:
 
 async def test_an_uploaded_mesh_becomes_a_room_users_can_pull(server):
     files = {"file": ("cube.msh", _cube_gmsh(), "application/octet-stream")}
-    response = await server.http.post("/api/rooms/upload", files=files, data={"units": "cm"})
+    response = await server.admin.post("/api/rooms/upload", files=files, data={"units": "cm"})
     assert response.status_code == 201, response.text
     room = response.json()
-    described = (await server.http.get(f"/api/rooms/{room['room']}")).json()
+    described = (await server.admin.get(f"/api/rooms/{room['room']}")).json()
     assert described["source"]["nodes"] == 64 and described["source"]["kind"] == "solid"
     assert described["source"]["name"] == "cube.msh"
     assert described["source"]["fixed_nodes"] == 16  # attached by its bottom (organs.load)
-    unattached = await server.http.post(
+    unattached = await server.admin.post(
         "/api/rooms/upload", files=files, data={"units": "cm", "fixed": "none"}
     )
     assert unattached.json()["info"]["source"]["fixed_nodes"] == 0

@@ -1,17 +1,18 @@
-"""web.app: what ``softroom serve`` prints for the demo room."""
+"""web.app: what ``softroom serve`` prints for the demo room, and that its links join."""
 
-from web.app import demo_links
-from web.settings import Settings
+from web.app import DEMO_INVITATIONS, demo_links
 
 
-def test_the_demo_links_open_each_role_on_a_page_that_joins_as_that_role():
+def test_the_demo_links_are_printed_one_a_line_by_what_they_open():
+    links = {"trainee view": "http://h/#room=demo&class=T", "dashboard": "http://h/dashboard/#x"}
+    text = demo_links(links, "demo")
+    assert text.splitlines()[0] == "softroom: demo room 'demo' is open"
+    printed = dict(line.strip().split(": ", 1) for line in text.splitlines()[1:])
+    assert {name: url.strip() for name, url in printed.items()} == links
+
+
+def test_the_demo_invites_a_class_of_trainees_an_instructor_and_an_observer():
     # The trainee page always joins as a trainee; an observer watches on the dashboard.
-    credentials = {"trainee": "T", "instructor": "I", "observer": "O"}
-    text = demo_links(Settings(port=8123), "demo", credentials)
-    links = dict(line.strip().split(": ", 1) for line in text.splitlines()[1:])
-    links = {name: link.strip() for name, link in links.items()}
-    assert links == {
-        "trainee view": "http://127.0.0.1:8123/#room=demo&credentials=T",
-        "dashboard": "http://127.0.0.1:8123/dashboard/#room=demo&credentials=I",
-        "observer view": "http://127.0.0.1:8123/dashboard/#room=demo&role=observer&credentials=O",
-    }
+    assert DEMO_INVITATIONS["trainee view"][:2] == ("trainee", "class")
+    assert DEMO_INVITATIONS["dashboard"][0] == "instructor"
+    assert DEMO_INVITATIONS["observer view"][0] == "observer"

@@ -4,7 +4,7 @@ import asyncio
 import time
 
 import wire
-from rooms import RoomConfig, RoomRegistry, lattice_source
+from rooms import Admission, RoomConfig, RoomRegistry, lattice_source
 from web.room_loop import RoomLoops
 
 
@@ -17,9 +17,9 @@ async def _until(condition, timeout: float = 10.0) -> None:
 
 def _join(room):
     return room.join(wire.Join(
-        seq=1, room=room.id, role="trainee", credentials=room.credentials.trainee,
+        seq=1, room=room.id, role="trainee", credentials="checked by web.access",
         protocol=max(wire.SUPPORTED_VERSIONS), client="ana",
-    ))  # fmt: skip
+    ), Admission("ana", "inv_ana", "trainee"))  # fmt: skip
 
 
 async def test_an_idle_room_costs_under_half_a_percent_of_a_core_and_wakes_on_input():

@@ -16,7 +16,8 @@ VARIABLES = {
     "SOFTROOM_MAX_ROOMS", "SOFTROOM_JOIN_TIMEOUT_S", "SOFTROOM_IDLE_TIMEOUT_S",
     "SOFTROOM_MAX_TEXT_BYTES", "SOFTROOM_MAX_FRAME_BYTES", "SOFTROOM_WS_COMPRESSION",
     "SOFTROOM_MAX_UPLOAD_BYTES", "SOFTROOM_UPLOAD_TIMEOUT_S", "SOFTROOM_UPLOAD_MEMORY_BYTES",
-    "SOFTROOM_MAX_LATTICE_NODES", "SOFTROOM_LOG_LEVEL",
+    "SOFTROOM_MAX_LATTICE_NODES", "SOFTROOM_LOG_LEVEL", "SOFTROOM_PUBLIC_URL",
+    "SOFTROOM_MAX_NAME_BYTES", "SOFTROOM_MAX_ROOM_INVITATIONS", "SOFTROOM_MAX_BATCH_INVITATIONS",
     "SOFTROOM_PHYSICS_HZ", "SOFTROOM_CYCLE_HZ", "SOFTROOM_SEND_HZ", "SOFTROOM_STATS_HZ",
     "SOFTROOM_DEPTH_POLICY", "SOFTROOM_DEPTH", "SOFTROOM_MAX_CATCH_UP_S",
     "SOFTROOM_LOCK_RADIUS_M", "SOFTROOM_LEASE_TIMEOUT_S", "SOFTROOM_DELTA_THRESHOLD_M",
@@ -27,7 +28,8 @@ VARIABLES = {
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
-               "log_level": "debug", "depth_policy": "adaptive"}  # fmt: skip
+               "log_level": "debug", "depth_policy": "adaptive",
+               "public_url": "https://class.example"}  # fmt: skip
 
 
 def _other_value(name, default):

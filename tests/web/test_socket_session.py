@@ -27,10 +27,10 @@ async def test_wrong_credentials_are_refused_and_closed(server):
     assert await user.wait_closed() == CODES["unauthorised"]
     assert user.errors()[0].code == "unauthorised"
     # Another role's token is wrong too.
-    user = await User(server, room, role="instructor").connect(
-        credentials=room["credentials"]["trainee"]
-    )
+    trainee = await server.token(room["room"], "trainee", "u")
+    user = await User(server, room, role="instructor").connect(credentials=trainee)
     assert await user.wait_closed() == CODES["unauthorised"]
+    assert "for the trainee role" in user.errors()[0].message
 
 
 async def test_unsupported_version_lists_the_supported_ones(server):
@@ -111,7 +111,7 @@ async def test_resume_keeps_the_identity_within_the_grace_period(server):
     await other.close()
 
 
-async def test_a_name_alone_does_not_take_a_dropped_identity(server):
+async def test_another_person_of_the_same_name_does_not_take_a_dropped_identity(server):
     room = await server.create_room()
     other = await User(server, room, name="other").connect()
     user = await User(server, room, name="alice").connect()
@@ -120,8 +120,10 @@ async def test_a_name_alone_does_not_take_a_dropped_identity(server):
     await user.wait_closed()
     server_room = server.registry.get(room["room"])
     await other.wait(lambda: server_room.users[user_id].client is None)
-    impostor = await User(server, room, name="alice").connect()
-    guess = await User(server, room, name="alice").connect(resume_token="A" * 32)
+    # Invited under the same name, they are other people (other invitations).
+    tokens = [(await server.invite(room["room"], name="alice"))["token"] for _ in range(2)]
+    impostor = await User(server, room, name="alice", token=tokens[0]).connect()
+    guess = await User(server, room, name="alice", token=tokens[1]).connect(resume_token="A" * 32)
     assert impostor.welcome.client_id != user_id and guess.welcome.client_id != user_id
     assert server_room.users[user_id].client is None  # still waiting for its owner
     for client in (impostor, guess, other):

@@ -32,7 +32,8 @@ async def _stalled_client(server, room) -> websockets.ClientConnection:
     ws = await websockets.connect(server.ws_url, sock=sock, max_queue=1, max_size=None,
                                   ping_interval=None)  # fmt: skip
     await ws.send(json.dumps({"type": "join", "seq": 1, "room": room["room"], "role": "trainee",
-                              "credentials": room["credentials"]["trainee"],
+                              "credentials": await server.token(room["room"], "trainee",
+                                                                "stalled"),
                               "protocol": wire.PROTOCOL_VERSION, "client": "stalled"}))  # fmt: skip
     return ws, sock
 

@@ -19,6 +19,8 @@ from web.settings import Settings
 
 TIMEOUT = 10.0
 SMALL = {"lattice": {"shape": [10, 6, 10]}}
+#: The tests' operator token (create_app's admin_token).
+ADMIN = "test-operator-token"
 
 
 class Server:
@@ -26,7 +28,9 @@ class Server:
 
     def __init__(self, settings: Settings) -> None:
         self.settings = settings
-        self.app = create_app(settings)
+        self.app = create_app(settings, admin_token=ADMIN)
+        #: Personal invitations' tokens by (room, role, name): a name is one person.
+        self.tokens: dict[tuple[str, str, str], str] = {}
         self.server = uvicorn.Server(
             uvicorn_config(self.app, settings, port=0, log_level="warning")
         )
@@ -39,10 +43,14 @@ class Server:
         self.base = f"http://127.0.0.1:{port}"
         self.ws_url = f"ws://127.0.0.1:{port}/ws"
         self.http = httpx.AsyncClient(base_url=self.base, timeout=TIMEOUT)
+        self.admin = httpx.AsyncClient(
+            base_url=self.base, timeout=TIMEOUT, headers={"Authorization": f"Bearer {ADMIN}"}
+        )
         return self
 
     async def __aexit__(self, *exc) -> None:
         await self.http.aclose()
+        await self.admin.aclose()
         self.server.should_exit = True
         with contextlib.suppress(Exception):
             await asyncio.wait_for(self.task, 10)
@@ -52,17 +60,33 @@ class Server:
         return self.app.state.registry
 
     async def create_room(self, body: dict | None = None) -> dict:
-        response = await self.http.post("/api/rooms", json=body or SMALL)
+        response = await self.admin.post("/api/rooms", json=body or SMALL)
         assert response.status_code == 201, response.text
         return response.json()
+
+    async def invite(self, room: str, role: str = "trainee", name: str = "u", **fields) -> dict:
+        """A new invitation to ``room`` (by the operator): {id, role, kind, name, token, link}."""
+        body = {"role": role, "name": name, **fields}
+        response = await self.admin.post(f"/api/rooms/{room}/invitations", json=body)
+        assert response.status_code == 201, response.text
+        return response.json()
+
+    async def token(self, room: str, role: str, name: str) -> str:
+        """The personal token of ``name`` as ``role`` in ``room``, invited on first use."""
+        key = (room, role, name)
+        if key not in self.tokens:
+            self.tokens[key] = (await self.invite(room, role, name))["token"]
+        return self.tokens[key]
 
 
 class User:
     """One WebSocket client: joins, applies every state frame, acks, records control messages."""
 
     def __init__(self, server: Server, room: dict, role: str = "trainee", name: str = "u",
-                 ack: bool = True) -> None:  # fmt: skip
+                 ack: bool = True, token: str | None = None) -> None:  # fmt: skip
+        """``token``: the invitation to join with (default: ``name``'s own, as ``role``)."""
         self.server, self.room, self.role, self.name, self.ack = server, room, role, name, ack
+        self.token = token
         self.messages: list[wire.Message] = []
         self.frames: list[wire.StateFrame] = []
         self.position: np.ndarray | None = None
@@ -77,7 +101,9 @@ class User:
     async def connect(self, join: bool = True, credentials: str | None = None, **fields) -> User:
         self.ws = await websockets.connect(self.server.ws_url, max_size=None, ping_interval=None)
         if join:
-            creds = self.room["credentials"][self.role] if credentials is None else credentials
+            creds = credentials or self.token
+            if creds is None:
+                creds = await self.server.token(self.room["room"], self.role, self.name)
             await self.send_json({"type": "join", "seq": 1, "room": self.room["room"],
                                   "role": self.role, "credentials": creds,
                                   "protocol": wire.PROTOCOL_VERSION, "client": self.name,

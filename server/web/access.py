@@ -1,0 +1,299 @@
+"""Who may do what (issue 18 item 3; docs/decisions/access.md): the operator, the instructors,
+and the invitations that admit a person to one room.
+
+Every token is random (store.tokens) and kept only as its hash. A principal's token (the
+operator's or an instructor's) manages rooms over REST and joins a room it may manage as its
+instructor; an invitation's token joins one room in one role as one named person. A class link
+joins nobody: it enrols a name and answers that person's own invitation.
+
+Reads are synchronous database reads (callers on the event loop run them in a thread); writes
+go through the store's one writer and answer a Future (``asyncio.wrap_future``).
+"""
+
+from __future__ import annotations
+
+import time
+import unicodedata
+from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from typing import Any
+
+from rooms import Admission, JoinError, Room
+from rooms.members import Member
+from store import Database
+from store.access import (
+    CLASS,
+    INSTRUCTOR,
+    OPERATOR,
+    PERSONAL,
+    InvitationRecord,
+    PrincipalRecord,
+    add_invitation,
+    add_principal,
+    get_invitation,
+    invitation_by_token,
+    list_principals,
+    principal_by_token,
+    revoke_invitation,
+    revoke_principal,
+    room_invitations,
+    set_principal_token,
+)
+from store.rooms import OPEN, RoomRecord, add_room, get_room
+from store.tokens import new_id, new_token, token_hash
+from store.writer import Writer
+
+ROLES = ("trainee", "instructor", "observer")
+KINDS = (PERSONAL, CLASS)
+
+
+@dataclass(frozen=True)
+class Principal:
+    """Who a principal token is: ``kind`` "operator" or "instructor"."""
+
+    id: str
+    kind: str
+    name: str
+
+    @property
+    def is_operator(self) -> bool:
+        return self.kind == OPERATOR
+
+
+@dataclass(frozen=True)
+class Issued:
+    """A new invitation and its token (shown once: only its hash is kept)."""
+
+    invitation: InvitationRecord
+    token: str
+
+
+class AccessError(Exception):
+    """A token refused over REST: ``status`` 401 (unknown), 403 (not for this), 410 (revoked or
+    expired), 422 (bad input); ``code`` names it in ``{"detail": {"code", "message"}}``."""
+
+    def __init__(self, status: int, code: str, message: str) -> None:
+        super().__init__(message)
+        self.status, self.code, self.message = status, code, message
+
+
+def check_name(name: str, max_bytes: int) -> str:
+    """A person's name as shown to the room: trimmed, 1..``max_bytes`` UTF-8 bytes, printable
+    (no control or format characters). AccessError 422 otherwise."""
+    name = " ".join(str(name).split())
+    if not name:
+        raise AccessError(422, "bad_value", "the name is empty")
+    if len(name.encode("utf-8")) > max_bytes:
+        raise AccessError(422, "bad_value", f"the name is over {max_bytes} bytes")
+    if any(unicodedata.category(c)[0] == "C" for c in name):
+        raise AccessError(422, "bad_value", "the name has control characters")
+    return name
+
+
+def _principal(record: PrincipalRecord) -> Principal:
+    return Principal(record.id, record.kind, record.name)
+
+
+def _when(at: float) -> str:
+    return datetime.fromtimestamp(at, UTC).strftime("%Y-%m-%d %H:%M UTC")
+
+
+class Access:
+    """The access service over ``database`` (read) and ``writer`` (write); ``clock`` wall
+    seconds (invitations expire on it)."""
+
+    def __init__(
+        self, database: Database, writer: Writer, clock: Callable[[], float] = time.time
+    ) -> None:
+        self.database, self.writer, self.clock = database, writer, clock
+        #: Ids revoked by this process, refused at once, before the writer has committed them.
+        self._revoked: set[str] = set()
+
+    def _read(self, read: Callable[[Any], Any]) -> Any:
+        with self.database.engine.connect() as connection:
+            return read(connection)
+
+    # --- principals -----------------------------------------------------------------------------
+
+    def ensure_operator(self, admin_token: str | None) -> str | None:
+        """The operator's token: ``admin_token`` (SOFTROOM_ADMIN_TOKEN) replaces any older one;
+        without it, the first start creates one and answers it, to print once; else None."""
+        operators = self._read(lambda c: list_principals(c, OPERATOR))
+        if admin_token:
+            digest = token_hash(admin_token)
+            if not operators:
+                self._add_principal(OPERATOR, "operator", digest).result()
+            elif operators[0].token_hash != digest:
+                operator_id = operators[0].id
+                self.writer.submit(lambda c: set_principal_token(c, operator_id, digest)).result()
+            return None
+        if operators:
+            return None
+        token = new_token()
+        self._add_principal(OPERATOR, "operator", token_hash(token)).result()
+        return token
+
+    def _add_principal(self, kind: str, name: str, digest: str) -> Future:
+        record = PrincipalRecord(new_id("op" if kind == OPERATOR else "ins"), kind, name, digest,
+                                 self.clock())  # fmt: skip
+
+        def write(connection) -> Principal:
+            add_principal(connection, record)
+            return _principal(record)
+
+        return self.writer.submit(write)
+
+    def principal(self, token: str | None) -> Principal | None:
+        """Whose principal token ``token`` is; None if it is none (or was revoked)."""
+        if not token:
+            return None
+        record = self._read(lambda c: principal_by_token(c, token_hash(token)))
+        if record is None or record.revoked_at is not None or record.id in self._revoked:
+            return None
+        return _principal(record)
+
+    def add_instructor(self, name: str) -> Future:
+        """A new instructor named ``name``: a Future of (Principal, its token, shown once)."""
+        token = new_token()
+        future = self._add_principal(INSTRUCTOR, name, token_hash(token))
+        done: Future = Future()
+        future.add_done_callback(
+            lambda f: done.set_exception(f.exception()) if f.exception() else
+            done.set_result((f.result(), token))
+        )  # fmt: skip
+        return done
+
+    def instructors(self) -> list[PrincipalRecord]:
+        return self._read(lambda c: list_principals(c, INSTRUCTOR))
+
+    def revoke_instructor(self, principal_id: str) -> Future:
+        """A Future of whether an instructor's token was revoked (False: none such)."""
+        record = self._read(lambda c: next(
+            (p for p in list_principals(c, INSTRUCTOR) if p.id == principal_id), None))  # fmt: skip
+        if record is None:
+            done: Future = Future()
+            done.set_result(False)
+            return done
+        self._revoked.add(principal_id)
+        return self.writer.submit(lambda c: revoke_principal(c, principal_id, self.clock()))
+
+    @staticmethod
+    def may_manage(principal: Principal | None, room: Any) -> bool:
+        """Whether ``principal`` manages ``room`` (anything with an ``owner_id``: a RoomRecord,
+        a Room): the operator every room, an instructor the rooms it owns."""
+        if principal is None:
+            return False
+        return principal.is_operator or getattr(room, "owner_id", None) == principal.id
+
+    # --- invitations ----------------------------------------------------------------------------
+
+    def invite(
+        self, room_id: str, role: str, kind: str = PERSONAL, name: str | None = None,
+        expires_in_s: float | None = None, class_id: str | None = None,
+    ) -> Future:  # fmt: skip
+        """A new invitation to ``room_id``: a Future of :class:`Issued`."""
+        if role not in ROLES or kind not in KINDS:
+            raise AccessError(422, "bad_value", f"role {role!r} or kind {kind!r} is not known")
+        if kind == PERSONAL and not name:
+            raise AccessError(422, "bad_value", "a personal invitation needs the person's name")
+        now = self.clock()
+        token = new_token()
+        record = InvitationRecord(
+            id=new_id("inv"), room_id=room_id, role=role, kind=kind,
+            name=name if kind == PERSONAL else (name or None), token_hash=token_hash(token),
+            created_at=now, expires_at=None if expires_in_s is None else now + expires_in_s,
+            class_id=class_id,
+        )  # fmt: skip
+
+        def write(connection) -> Issued:
+            add_invitation(connection, record)
+            return Issued(record, token)
+
+        return self.writer.submit(write)
+
+    def invitations(self, room_id: str) -> list[InvitationRecord]:
+        return self._read(lambda c: room_invitations(c, room_id))
+
+    def invitation(self, invitation_id: str) -> InvitationRecord | None:
+        return self._read(lambda c: get_invitation(c, invitation_id))
+
+    def revoke(self, invitation_id: str) -> Future:
+        """A Future of whether the invitation was revoked now (False: revoked before)."""
+        self._revoked.add(invitation_id)
+        return self.writer.submit(lambda c: revoke_invitation(c, invitation_id, self.clock()))
+
+    def room_invitation(self, room_id: str, token: str | None) -> InvitationRecord:
+        """The valid invitation of ``room_id`` whose token ``token`` is; AccessError (401
+        unknown, 410 revoked or expired, 403 another room's) otherwise."""
+        record = None
+        if token:
+            record = self._read(lambda c: invitation_by_token(c, token_hash(token)))
+        if record is None:
+            raise AccessError(401, "unauthorised", "these credentials are not valid")
+        if record.revoked_at is not None or record.id in self._revoked:
+            raise AccessError(410, "revoked", "this invitation was revoked by the instructor")
+        if record.expires_at is not None and self.clock() >= record.expires_at:
+            expired = f"this invitation expired ({_when(record.expires_at)})"
+            raise AccessError(410, "expired", expired)
+        if record.room_id != room_id:
+            raise AccessError(403, "forbidden", "this invitation is for another room")
+        return record
+
+    def record_room(self, room_id: str, owner_id: str) -> Future:
+        """A room's record with its owner, so its invitations have a room to hang on: a bridge
+        until the registry keeps every room's RoomRecord (issue 18 item 2); a record already
+        there is kept."""
+        now = self.clock()
+        record = RoomRecord(room_id, owner_id, OPEN, {"kind": "unrecorded"}, None, {}, now, now)
+
+        def write(connection) -> None:
+            if get_room(connection, room_id) is None:
+                add_room(connection, record)
+
+        return self.writer.submit(write)
+
+    def attach(self, room: Room) -> None:
+        """Revoke the invitation of anyone an instructor removes from ``room`` (so the
+        removed person's link no longer joins); a principal removed is only closed."""
+
+        def revoke(member: Member) -> None:
+            if member.person.startswith("inv_"):
+                self.revoke(member.person)
+
+        room.on_removed = revoke
+
+    # --- joins ----------------------------------------------------------------------------------
+
+    def admit(self, room_id: str, role: str, token: str) -> Admission:
+        """Who a join of ``room_id`` as ``role`` with ``token`` admits: the person of a personal
+        invitation, or a principal who may manage the room (as its instructor). Raises
+        JoinError ``unauthorised`` (close 4003) with the reason in its message."""
+        principal = self.principal(token)
+        if principal is not None:
+            return self._admit_principal(room_id, role, principal)
+        try:
+            record = self.room_invitation(room_id, token)
+        except AccessError as refused:
+            message = refused.message
+            if refused.status == 401:
+                message = "wrong credentials for this room and role"
+            raise JoinError("unauthorised", message, "unauthorised") from None
+        if record.kind == CLASS:
+            raise JoinError("unauthorised", "this is a class link: enrol with your name to get "
+                            "your own link", "unauthorised")  # fmt: skip
+        if record.role != role:
+            raise JoinError("unauthorised", f"this invitation is for the {record.role} role, "
+                            f"not {role}", "unauthorised")  # fmt: skip
+        return Admission(record.name or "?", record.id, record.role)
+
+    def _admit_principal(self, room_id: str, role: str, principal: Principal) -> Admission:
+        room = self._read(lambda c: get_room(c, room_id))
+        if not principal.is_operator and not self.may_manage(principal, room):
+            raise JoinError("unauthorised", f"{principal.name} does not own this room",
+                            "unauthorised")  # fmt: skip
+        if role != "instructor":
+            message = f"an {principal.kind}'s own token joins as the room's instructor"
+            raise JoinError("unauthorised", message, "unauthorised")
+        return Admission(principal.name, principal.id, "instructor")
