@@ -16,6 +16,7 @@ import contextlib
 import json
 import os
 import platform
+import secrets
 import socket
 import subprocess
 import sys
@@ -52,8 +53,10 @@ def _grab_nodes(count: int) -> list[int]:
 
 
 class BenchUser:
-    def __init__(self, url: str, room: dict, name: str, node: int, period_s: float) -> None:
+    def __init__(self, url: str, room: dict, name: str, token: str, node: int,
+                 period_s: float) -> None:  # fmt: skip
         self.url, self.room, self.name, self.node, self.period = url, room, name, node, period_s
+        self.token = token  # this user's own invitation
         self.latencies: list[float] = []
         self.bytes = 0
         self.pending: tuple[float, float, float] | None = None  # (sent at, y before, direction)
@@ -64,7 +67,7 @@ class BenchUser:
         async with websockets.connect(self.url, max_size=None, ping_interval=None) as ws:
             join = {"type": "join", "seq": 1, "room": self.room["room"], "role": "trainee",
                     "protocol": wire.PROTOCOL_VERSION, "client": self.name,
-                    "credentials": self.room["credentials"]["trainee"]}  # fmt: skip
+                    "credentials": self.token}  # fmt: skip
             await ws.send(json.dumps(join))
             welcome = wire.decode_binary(await ws.recv())
             rest = welcome.rest_position.astype(np.float64)
@@ -109,15 +112,21 @@ class BenchUser:
             await ws.send(json.dumps({"type": "ack", "seq": seq, "frame": header.frame_seq}))
 
 
-async def _measure(base: str, users: int, seconds: float, warmup_s: float, depth: int) -> dict:
-    async with httpx.AsyncClient(base_url=base, timeout=60) as http:
+async def _measure(base: str, admin_token: str, users: int, seconds: float, warmup_s: float,
+                   depth: int) -> dict:  # fmt: skip
+    headers = {"Authorization": f"Bearer {admin_token}"}
+    async with httpx.AsyncClient(base_url=base, timeout=60, headers=headers) as http:
         body = {"lattice": {"shape": list(SHAPE)}, "physics_hz": 1000, "send_hz": 30,
                 "depth": depth}  # fmt: skip
         room = (await http.post("/api/rooms", json=body)).json()
+        names = [f"user{k}" for k in range(users)]
+        invited = await http.post(f"/api/rooms/{room['room']}/invitations/batch",
+                                  json={"names": names})  # fmt: skip
+        tokens = {made["name"]: made["token"] for made in invited.json()}
         url = base.replace("http", "ws") + "/ws"
         stop = asyncio.Event()
-        bench_users = [BenchUser(url, room, f"user{k}", node, 0.25)
-                       for k, node in enumerate(_grab_nodes(users))]  # fmt: skip
+        bench_users = [BenchUser(url, room, name, tokens[name], node, 0.25)
+                       for name, node in zip(names, _grab_nodes(users), strict=True)]  # fmt: skip
         readies = [asyncio.Event() for _ in bench_users]
         tasks = [
             asyncio.create_task(u.run(stop, r)) for u, r in zip(bench_users, readies, strict=True)
@@ -136,10 +145,7 @@ async def _measure(base: str, users: int, seconds: float, warmup_s: float, depth
         last = (await http.get(f"/api/rooms/{room['room']}/stats")).json()
         stop.set()
         await asyncio.gather(*tasks, return_exceptions=True)
-        token = room["credentials"]["instructor"]
-        await http.delete(
-            f"/api/rooms/{room['room']}", headers={"Authorization": f"Bearer {token}"}
-        )
+        await http.delete(f"/api/rooms/{room['room']}")
     latencies = np.concatenate([u.latencies for u in bench_users] or [[]])
     node_count = int(np.prod(SHAPE))
     full = (64 + 6 * node_count) * 30.0  # a quantised snapshot every send
@@ -166,7 +172,9 @@ def run_server_benchmark(
     users = users or ((1, 10) if quick else (1, 10, 50))
     seconds = seconds or (3.0 if quick else 10.0)
     port = _free_port()
-    env = {**os.environ, "SOFTROOM_RATE_LIMIT_PER_S": "1000"}
+    # The operator's token: SOFTROOM_ADMIN_TOKEN if set, else one for this server alone.
+    admin_token = os.environ.get("SOFTROOM_ADMIN_TOKEN") or secrets.token_urlsafe(24)
+    env = {**os.environ, "SOFTROOM_RATE_LIMIT_PER_S": "1000", "SOFTROOM_ADMIN_TOKEN": admin_token}
     server = subprocess.Popen(
         [sys.executable, "-m", "cli", "serve", "--no-demo", "--port", str(port)],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -183,7 +191,7 @@ def run_server_benchmark(
             if time.monotonic() > deadline or server.poll() is not None:
                 raise RuntimeError("the server did not start")
             time.sleep(0.2)
-        results = [asyncio.run(_measure(base, n, seconds, 2.0, depth)) for n in users]
+        results = [asyncio.run(_measure(base, admin_token, n, seconds, 2.0, depth)) for n in users]
     finally:
         server.terminate()
         server.wait(10)

@@ -39,6 +39,7 @@ import contextlib
 import json
 import os
 import platform
+import secrets
 import socket
 import subprocess
 import sys
@@ -48,7 +49,7 @@ from pathlib import Path
 import httpx
 
 from .figures import ms, slope_per_min
-from .run import DEFAULT_ROOM, LoadConfig, run_load
+from .run import ADMIN_TOKEN_VARIABLE, DEFAULT_ROOM, LoadConfig, run_load
 from .target import Target
 
 TARGET_P99_S = 0.050
@@ -79,8 +80,10 @@ class ServerProcess:
 
     def __init__(self, max_rooms: int = 64) -> None:
         self.port = _free_port()
+        #: The operator's token the load runs use (this server's only).
+        self.admin_token = secrets.token_urlsafe(24)
         env = {**os.environ, "SOFTROOM_MAX_ROOMS": str(max_rooms), "SOFTROOM_LOG_LEVEL": "warning",
-               "SOFTROOM_HOST": "127.0.0.1"}  # fmt: skip
+               "SOFTROOM_HOST": "127.0.0.1", ADMIN_TOKEN_VARIABLE: self.admin_token}  # fmt: skip
         self.process = subprocess.Popen(
             [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",
              "--port", str(self.port)],
@@ -210,7 +213,7 @@ def run_capacity(
         def load(step: dict, duration: float, **extra) -> dict:
             config = LoadConfig(target=target, duration_s=duration, warmup_s=2.0, seed=1,
                                 room_body=room, progress=False, compression=compression,
-                                **step, **extra)  # fmt: skip
+                                admin_token=server.admin_token, **step, **extra)  # fmt: skip
             return asyncio.run(run_load(config))
 
         def measured(step: dict) -> dict:

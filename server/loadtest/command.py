@@ -45,7 +45,7 @@ def _existing(path: str | None) -> list[dict] | None:
     data = json.loads(Path(path).read_text())
     rooms = data if isinstance(data, list) else [data]
     for room in rooms:
-        if not isinstance(room, dict) or "room" not in room or "credentials" not in room:
+        if not isinstance(room, dict) or "room" not in room:
             raise ValueError(f"--rooms-json: expected POST /api/rooms answers, got {room!r:.80}")
     return rooms
 

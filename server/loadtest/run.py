@@ -1,9 +1,11 @@
 """One load run: rooms, scripted clients, a progress line, the server's figures, the report.
 
 Rooms. By default the tool creates ``rooms`` rooms with ``POST /api/rooms`` (body
-:attr:`LoadConfig.room_body`) and closes them at the end with their instructor credential
-(``DELETE /api/rooms/{id}``). Given ``existing`` (the JSON ``POST /api/rooms`` answered, one per
-room) it joins those instead and leaves them open.
+:attr:`LoadConfig.room_body`) and closes them at the end (``DELETE /api/rooms/{id}``), both with
+the operator's token (:attr:`LoadConfig.admin_token`, default ``SOFTROOM_ADMIN_TOKEN``). Given
+``existing`` (the JSON ``POST /api/rooms`` answered, one per room) it joins those instead and
+leaves them open. Either way each simulated user gets its own personal invitation
+(``POST /api/rooms/{id}/invitations/batch``), as a class's people would.
 
 Clock. All clients connect and join first; the run clock starts when the last has its welcome.
 Then ``warmup_s`` (not measured), then the measured window of ``duration_s``. Counts (drags sent,
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -36,6 +39,12 @@ DEFAULT_ROOM = {"lattice": {"shape": [30, 15, 30]}}  # the paper's box, 13 500 n
 JOIN_CONCURRENCY = 16
 JOIN_TIMEOUT_S = 120.0
 GRACE_S = 5.0  # clients stop by themselves this long after the window even if not told
+#: Where the operator's token is read from by default (the server's own variable).
+ADMIN_TOKEN_VARIABLE = "SOFTROOM_ADMIN_TOKEN"
+
+
+def admin_token_from_env() -> str | None:
+    return os.environ.get(ADMIN_TOKEN_VARIABLE) or None
 
 
 @dataclass
@@ -58,6 +67,8 @@ class LoadConfig:
     #: Processes the observers run in (loadtest.observers); 0: in this one, beside the trainees.
     observer_processes: int = 1
     sampler: Callable[[float], dict] | None = None  # extra figures over time (the soak)
+    #: The operator's (or an instructor's) token: creates, invites, reads figures, closes.
+    admin_token: str | None = field(default_factory=admin_token_from_env, repr=False)
 
     def __post_init__(self) -> None:
         for name, low in (("rooms", 1), ("users", 0), ("observers", 0)):
@@ -87,17 +98,43 @@ async def _create_rooms(http: httpx.AsyncClient, config: LoadConfig) -> list[dic
         if response.status_code != 201:
             for room in rooms:
                 await _close_room(http, room)
-            raise LoadTestError(f"POST /api/rooms: {response.status_code} {response.text[:300]}")
+            hint = f" (set {ADMIN_TOKEN_VARIABLE})" if response.status_code == 401 else ""
+            raise LoadTestError(
+                f"POST /api/rooms: {response.status_code} {response.text[:300]}{hint}"
+            )
         rooms.append(response.json())
     return rooms
 
 
 async def _close_room(http: httpx.AsyncClient, room: dict) -> None:
-    token = room["credentials"]["instructor"]
     with contextlib.suppress(httpx.HTTPError):
-        await http.delete(
-            f"/api/rooms/{room['room']}", headers={"Authorization": f"Bearer {token}"}
-        )
+        await http.delete(f"/api/rooms/{room['room']}")
+
+
+def _names(config: LoadConfig, r: int) -> dict[str, list[str]]:
+    """The simulated people of room number ``r``, by role."""
+    return {
+        "trainee": [f"lt-r{r}-t{k}" for k in range(config.users)],
+        "observer": [f"lt-r{r}-o{k}" for k in range(config.observers)],
+    }
+
+
+async def _invite(http: httpx.AsyncClient, config: LoadConfig, rooms: list[dict]) -> dict:
+    """A personal invitation per simulated user: their tokens by name."""
+    tokens = {}
+    for r, room in enumerate(rooms[: config.rooms]):
+        for role, names in _names(config, r).items():
+            if not names:
+                continue
+            response = await http.post(f"/api/rooms/{room['room']}/invitations/batch",
+                                       json={"names": names, "role": role})  # fmt: skip
+            if response.status_code != 201:
+                raise LoadTestError(
+                    f"POST /api/rooms/{room['room']}/invitations/batch: {response.status_code} "
+                    f"{response.text[:300]}"
+                )
+            tokens.update({made["name"]: made["token"] for made in response.json()})
+    return tokens
 
 
 async def _room_stats(http: httpx.AsyncClient, rooms: list[dict]) -> list[dict | None]:
@@ -184,10 +221,10 @@ async def _loop_lag(stop: asyncio.Event, lags: list[float]) -> None:
         lags.append(max(time.perf_counter() - start - period, 0.0))
 
 
-def _observer_specs(config: LoadConfig, rooms: list[dict]) -> list[ObserverSpec]:
-    return [ObserverSpec(room["room"], room["credentials"]["observer"], f"lt-r{r}-o{k}")
+def _observer_specs(config: LoadConfig, rooms: list[dict], tokens: dict) -> list[ObserverSpec]:
+    return [ObserverSpec(room["room"], tokens[name], name)
             for r, room in enumerate(rooms[: config.rooms])
-            for k in range(config.observers)]  # fmt: skip
+            for name in _names(config, r)["observer"]]  # fmt: skip
 
 
 def start_clients(clients: list[ScriptedClient], stop: asyncio.Event, go: asyncio.Event):
@@ -207,28 +244,31 @@ def start_clients(clients: list[ScriptedClient], stop: asyncio.Event, go: asynci
     return tasks, joined
 
 
-def _make_clients(config: LoadConfig, rooms: list[dict], clock0: float) -> list[ScriptedClient]:
+def _make_clients(
+    config: LoadConfig, rooms: list[dict], tokens: dict, clock0: float
+) -> list[ScriptedClient]:
     """This process's clients: the trainees, and the observers unless they get processes of
     their own (loadtest.observers)."""
     clients: list[ScriptedClient] = []
     url = config.target.ws_url
     for r, room in enumerate(rooms[: config.rooms]):
-        for k in range(config.users):
+        for k, name in enumerate(_names(config, r)["trainee"]):
             rng = np.random.default_rng([config.seed, r, k])
-            clients.append(Trainee(url, room["room"], room["credentials"]["trainee"],
-                                   f"lt-r{r}-t{k}", clock0, compression=config.compression,
-                                   script=config.script, rng=rng))  # fmt: skip
+            clients.append(Trainee(url, room["room"], tokens[name], name, clock0,
+                                   compression=config.compression, script=config.script,
+                                   rng=rng))  # fmt: skip
     if not config.observer_processes:
         clients += [ScriptedClient(url, s.room, s.credential, s.name, clock0,
                                    compression=config.compression)
-                    for s in _observer_specs(config, rooms)]  # fmt: skip
+                    for s in _observer_specs(config, rooms, tokens)]  # fmt: skip
     return clients
 
 
 async def run_load(config: LoadConfig) -> dict:
     """Run ``config`` against its target; the report (see :mod:`loadtest.report`)."""
     target = config.target
-    async with httpx.AsyncClient(base_url=target.http_base, timeout=30) as http:
+    headers = {"Authorization": f"Bearer {config.admin_token}"} if config.admin_token else {}
+    async with httpx.AsyncClient(base_url=target.http_base, timeout=30, headers=headers) as http:
         try:
             health = await http.get("/api/health")
         except httpx.HTTPError as error:
@@ -238,18 +278,21 @@ async def run_load(config: LoadConfig) -> dict:
         created = config.existing is None
         rooms = await _create_rooms(http, config) if created else config.existing[: config.rooms]
         try:
-            return await _run_clients(config, http, rooms)
+            tokens = await _invite(http, config, rooms)
+            return await _run_clients(config, http, rooms, tokens)
         finally:
             if created:
                 for room in rooms:
                     await _close_room(http, room)
 
 
-async def _run_clients(config: LoadConfig, http: httpx.AsyncClient, rooms: list[dict]) -> dict:
+async def _run_clients(
+    config: LoadConfig, http: httpx.AsyncClient, rooms: list[dict], tokens: dict
+) -> dict:
     clock0 = time.perf_counter()
-    clients = _make_clients(config, rooms, clock0)
+    clients = _make_clients(config, rooms, tokens, clock0)
     trainees = [c for c in clients if isinstance(c, Trainee)]
-    specs = _observer_specs(config, rooms) if config.observer_processes else []
+    specs = _observer_specs(config, rooms, tokens) if config.observer_processes else []
     remote = (ObserverProcesses(specs, config.observer_processes, config.target.ws_url,
                                 config.compression, clock0) if specs else None)  # fmt: skip
     stop, go = asyncio.Event(), asyncio.Event()

@@ -10,13 +10,15 @@ from web.settings import Settings
 
 #: How long the server may take to start (its kernels compile first): a busy machine is slow.
 STARTUP_TIMEOUT_S = 60.0
+#: The operator's token of the test server (the load tool reads it from SOFTROOM_ADMIN_TOKEN).
+ADMIN = "loadtest-operator-token"
 
 
 class LoopbackServer:
     """uvicorn on 127.0.0.1, a free port, in the test's event loop."""
 
     def __init__(self, settings: Settings) -> None:
-        self.app = create_app(settings)
+        self.app = create_app(settings, admin_token=ADMIN)
         self.server = uvicorn.Server(
             uvicorn_config(self.app, settings, host="127.0.0.1", port=0, log_level="warning")
         )
@@ -38,7 +40,8 @@ class LoopbackServer:
 
 
 @pytest.fixture
-async def server():
+async def server(monkeypatch):
+    monkeypatch.setenv("SOFTROOM_ADMIN_TOKEN", ADMIN)
     # A busy machine must not close a client for being slow to join or to read here: these
     # tests count, and those closes are tested without a socket (tests/rooms/test_room.py).
     settings = Settings(

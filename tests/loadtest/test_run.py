@@ -53,11 +53,13 @@ async def test_short_run_counts_agree_with_the_server(server, tmp_path):
 
 async def test_existing_rooms_and_a_server_close_counts_as_disconnects(server):
     import asyncio
+    import os
 
     import httpx
 
     base = server.ws_url.replace("ws://", "http://").removesuffix("/ws")
-    async with httpx.AsyncClient(base_url=base, timeout=10) as http:
+    headers = {"Authorization": f"Bearer {os.environ['SOFTROOM_ADMIN_TOKEN']}"}  # the fixture's
+    async with httpx.AsyncClient(base_url=base, timeout=10, headers=headers) as http:
         room = (await http.post("/api/rooms", json={"lattice": {"shape": [8, 5, 8]}})).json()
         config = LoadConfig(
             Target.parse(server.ws_url), rooms=1, users=2, observers=1, duration_s=3.0,
@@ -69,10 +71,7 @@ async def test_existing_rooms_and_a_server_close_counts_as_disconnects(server):
             if len(users) == 3:
                 break
             await asyncio.sleep(0.05)
-        token = room["credentials"]["instructor"]
-        closed = await http.delete(
-            f"/api/rooms/{room['room']}", headers={"Authorization": f"Bearer {token}"}
-        )
+        closed = await http.delete(f"/api/rooms/{room['room']}")
         assert closed.status_code == 204
         report = await asyncio.wait_for(run, 30)
     assert report["disconnects"] == 3
