@@ -3,14 +3,13 @@
 
 from __future__ import annotations
 
-import hashlib
-import hmac
 import secrets
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import wire
 
+from .admission import Admission
 from .clients import Client
 from .outputs import lock_messages
 
@@ -23,43 +22,29 @@ RESUME_TOKEN_BYTES = 24
 
 @dataclass
 class Member:
-    """A user's connection to the room; ``client`` is None while dropped (resumable)."""
+    """A user's connection to the room; ``client`` is None while dropped (resumable).
+    ``person``: the admission's (rooms.admission), the same on every join of that person."""
 
     user: int
     name: str
     role: str
     client: Client | None
+    person: str = ""
     dropped_at: float | None = None
-    #: The secret a reconnecting client shows to take this identity back (SPEC §6.1). The
-    #: store keeps only its hash (web.keeper), so a member restored after a restart knows the
-    #: hash alone until the client shows the token again (Room.join puts it back).
+    #: The secret a reconnecting client shows to take this identity back (SPEC §6.1).
     resume_token: str = field(default_factory=lambda: secrets.token_urlsafe(RESUME_TOKEN_BYTES))
-    resume_token_hash: str = ""
     #: How long this member may stay dropped, s (None: the room's resume_grace_s); a room
     #: restored after a restart gives its members longer, to reconnect (web.keeper).
     grace_s: float | None = None
-    #: Who this is beyond the connection: the invitation (or account) the member joined with.
-    person: str | None = None
-
-    def __post_init__(self) -> None:
-        if not self.resume_token_hash:
-            self.resume_token_hash = resume_token_hash(self.resume_token)
 
 
-def resume_token_hash(token: str) -> str:
-    return hashlib.sha256(token.encode("utf-8", "replace")).hexdigest()
-
-
-def resumable(members: dict[int, Member], join: wire.Join) -> Member | None:
-    """The user whose resume token the join shows, of the same role (SPEC §6.1): dropped
-    and within its grace period, or still connected (a reconnect before the server saw the
-    old socket die). A name alone never resumes: anyone may choose any name."""
-    if join.resume_token is None:
-        return None
-    shown = resume_token_hash(join.resume_token).encode()
+def returning(members: dict[int, Member], admission: Admission) -> Member | None:
+    """The member who is ``admission``'s person: dropped and within its grace period, or still
+    connected (a reload, another tab, a reconnect before the server saw the old socket die).
+    The admission proves the person, so it resumes as a resume token would (SPEC §6.1), and a
+    resume token shown by another person resumes nothing."""
     for member in members.values():
-        held = member.resume_token_hash.encode()
-        if hmac.compare_digest(held, shown) and member.role == join.role:
+        if member.person == admission.person:
             return member
     return None
 

@@ -197,9 +197,8 @@ class RoomKeeper:
             if record.user not in users:
                 continue
             member = Member(record.user, record.name, record.role, None, dropped_at=now,
-                            resume_token_hash=record.resume_token_hash,
                             grace_s=self.settings.restart_grace_s,
-                            person=record.invitation_id)  # fmt: skip
+                            person=record.person)  # fmt: skip
             room.users[member.user] = member
         room.forget_users_without_members()
 
@@ -266,7 +265,7 @@ class RoomKeeper:
         snapshot = checkpoints.capture(room.core)
         members = _signature(room)
         rows = [
-            records.MemberRecord(room.id, m.user, m.name, m.role, m.person, m.resume_token_hash)
+            records.MemberRecord(room.id, m.user, m.name, m.role, m.person)
             for m in room.users.values()
         ]
         room_id, at = room.id, self.wall()
@@ -333,4 +332,4 @@ class RoomKeeper:
 
 
 def _signature(room: Room) -> tuple:
-    return tuple((m.user, m.name, m.role, m.resume_token_hash) for m in room.users.values())
+    return tuple((m.user, m.name, m.role, m.person) for m in room.users.values())

@@ -34,8 +34,8 @@ class Settings:
     demo_room: start with a room called ``demo_room_id`` on ``demo_phantom`` ("" for none).
     max_rooms: rooms one process holds open.
     data_dir: the data directory (store.datadir: the database and uploaded bodies).
-    public_url: the address links carry (``https://sim.example.org``; "" for the address
-        served on).
+    public_url: the address links carry (``https://sim.example.org``; "" for
+        http://host:port).
     checkpoint_interval_s: a room that changed is checkpointed at least this often; a crash
         loses at most this much (docs/decisions/durable-rooms.md).
     restart_grace_s: after a restart, how long a room keeps its users for their clients to
@@ -54,6 +54,9 @@ class Settings:
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
     max_lattice_nodes: the largest lattice a room may ask for.
+    max_name_bytes: a person's name on an invitation (at most the wire's max_name_bytes).
+    max_room_invitations: invitations one room may have (a class link enrols within it).
+    max_batch_invitations: names in one batch of invitations.
     room: the defaults of every room (:class:`rooms.RoomConfig`).
     """
 
@@ -77,6 +80,9 @@ class Settings:
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30
     max_lattice_nodes: int = 262_144
+    max_name_bytes: int = 64
+    max_room_invitations: int = 1000
+    max_batch_invitations: int = 500
     log_level: str = "info"
     room: RoomConfig = field(default_factory=RoomConfig)
 

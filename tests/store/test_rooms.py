@@ -65,11 +65,10 @@ def test_rooms_list_by_owner_and_state(connection):
 
 def test_members_are_replaced_by_user_and_removed(connection):
     add_room(connection, _room("r1"))
-    save_member(connection, MemberRecord("r1", 1, "Ana", "trainee", "inv_1", "h1"))
-    save_member(connection, MemberRecord("r1", 2, "Ben", "observer", None, "h2"))
-    save_member(connection, MemberRecord("r1", 1, "Ana", "trainee", "inv_1", "h3"))
-    assert [(m.user, m.resume_token_hash) for m in room_members(connection, "r1")] == [
-        (1, "h3"), (2, "h2")]  # fmt: skip
+    save_member(connection, MemberRecord("r1", 1, "Ana", "trainee", "inv_1"))
+    save_member(connection, MemberRecord("r1", 2, "Ben", "observer", "inv_2"))
+    save_member(connection, MemberRecord("r1", 1, "Ann", "trainee", "inv_1"))
+    assert [(m.user, m.name) for m in room_members(connection, "r1")] == [(1, "Ann"), (2, "Ben")]
     remove_member(connection, "r1", 2)
     assert [m.user for m in room_members(connection, "r1")] == [1]
 
@@ -85,7 +84,7 @@ def test_only_the_newest_checkpoints_are_kept(connection):
 
 def test_deleting_a_room_deletes_what_hangs_on_it(connection):
     add_room(connection, _room("r1"))
-    save_member(connection, MemberRecord("r1", 1, "Ana", "trainee", None, "h1"))
+    save_member(connection, MemberRecord("r1", 1, "Ana", "trainee", "inv_1"))
     save_checkpoint(connection, Checkpoint("r1", 1, "h", 1.0, b"state"))
     delete_room(connection, "r1")
     assert room_members(connection, "r1") == []

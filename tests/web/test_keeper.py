@@ -95,12 +95,12 @@ def _run(room, clock: FakeClock, seconds: float, keeper: RoomKeeper | None = Non
 
 def _pull(room, clock: FakeClock, keeper: RoomKeeper, seconds: float = 6.0):
     ana = join(room, "ana")
-    welcome = drain(ana)[0].welcome
+    drain(ana)
     top = int(np.argmax(room.source.model.node_rest_position[:, 1]))
     request(room, ana, "grab", seq=1, node=top)
     request(room, ana, "drag", seq=2, target_m=[0.0, 0.05, 0.0])
     _run(room, clock, seconds, keeper)
-    return ana, welcome.resume_token
+    return ana
 
 
 async def test_a_new_room_is_recorded_with_what_rebuilds_it(server):
@@ -134,7 +134,7 @@ async def test_a_changing_room_is_checkpointed_every_interval_and_a_still_one_is
 
 async def test_after_a_crash_a_room_comes_back_at_its_last_checkpoint(tmp_path, server, clocks):
     room = await _lattice_room(server)
-    _, token = _pull(room, server.clock, server.keeper, seconds=1.5)
+    _pull(room, server.clock, server.keeper, seconds=1.5)
     server.store.writer.flush()
     with server.store.database.engine.connect() as connection:
         last = stored.room_checkpoints(connection, room.id)[0]
@@ -149,7 +149,7 @@ async def test_after_a_crash_a_room_comes_back_at_its_last_checkpoint(tmp_path, 
     member = back.users[1]
     assert (member.name, member.role, member.client) == ("ana", "trainee", None)
     assert member.grace_s == 60.0
-    resumed = join(back, "ana", resume_token=token)
+    resumed = join(back, "ana")  # the same person (their invitation), as web.access admits it
     assert resumed.user == 1 and back.users[1].client is resumed
     again.store.close()
 
