@@ -253,7 +253,7 @@ def restore(sim: Simulation, checkpoint: SimulationCheckpoint) -> None:
         cp.queue_order.copy(), cp.queue_node_depth.copy(), cp.queue_layer_start.copy(),
         cp.queue_region_label.copy(),
     )  # fmt: skip
-    sim._set_order(cp.order)  # the active mask, springs, stepper: as the lifecycle sets them
+    sim._set_order(cp.order.copy())  # the active mask, springs, stepper: as the lifecycle does
     sim._stable_dt_key = None
     sim._substep_factor = cp.substep_factor
     sim._tick_s = None if math.isnan(cp.tick_s) else cp.tick_s
