@@ -20,6 +20,7 @@ import secrets
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -175,8 +176,10 @@ def run_server_benchmark(
     # The operator's token: SOFTROOM_ADMIN_TOKEN if set, else one for this server alone.
     admin_token = os.environ.get("SOFTROOM_ADMIN_TOKEN") or secrets.token_urlsafe(24)
     env = {**os.environ, "SOFTROOM_RATE_LIMIT_PER_S": "1000", "SOFTROOM_ADMIN_TOKEN": admin_token}
+    data = tempfile.TemporaryDirectory(prefix="softroom-bench-")  # its rooms are this run's
     server = subprocess.Popen(
-        [sys.executable, "-m", "cli", "serve", "--no-demo", "--port", str(port)],
+        [sys.executable, "-m", "cli", "serve", "--no-demo", "--port", str(port),
+         "--data", data.name],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     base = f"http://127.0.0.1:{port}"
@@ -195,6 +198,7 @@ def run_server_benchmark(
     finally:
         server.terminate()
         server.wait(10)
+        data.cleanup()
     report = {
         "benchmark": "server",
         "model": {

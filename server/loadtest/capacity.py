@@ -43,6 +43,7 @@ import secrets
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -84,9 +85,10 @@ class ServerProcess:
         self.admin_token = secrets.token_urlsafe(24)
         env = {**os.environ, "SOFTROOM_MAX_ROOMS": str(max_rooms), "SOFTROOM_LOG_LEVEL": "warning",
                "SOFTROOM_HOST": "127.0.0.1", ADMIN_TOKEN_VARIABLE: self.admin_token}  # fmt: skip
+        self.data = tempfile.TemporaryDirectory(prefix="softroom-capacity-")  # this run's rooms
         self.process = subprocess.Popen(
             [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",
-             "--port", str(self.port)],
+             "--port", str(self.port), "--data", self.data.name],
             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         )  # fmt: skip
         self.base = f"http://127.0.0.1:{self.port}"
@@ -110,6 +112,7 @@ class ServerProcess:
         except subprocess.TimeoutExpired:
             self.process.kill()
             self.process.wait(5)
+        self.data.cleanup()
 
 
 def process_sample(pid: int) -> dict:

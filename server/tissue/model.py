@@ -139,9 +139,12 @@ class Model:
         }
         changed = replace(self, **arrays)
         validate_spring_material(changed)
+        # Its own metadata: a material noted on the copy must not show on the original (a
+        # phantom's cached model, which the next room on it starts from).
         return replace(
             changed,
             adjacency_stiffness=changed.spring_stiffness[self.adjacency_spring],
+            metadata=dict(self.metadata),
         )
 
 

@@ -41,7 +41,7 @@ from store.access import (
     room_invitations,
     set_principal_token,
 )
-from store.rooms import OPEN, RoomRecord, add_room, get_room
+from store.rooms import get_room
 from store.tokens import new_id, new_token, token_hash
 from store.writer import Writer
 
@@ -134,6 +134,10 @@ class Access:
         token = new_token()
         self._add_principal(OPERATOR, "operator", token_hash(token)).result()
         return token
+
+    def operator(self) -> Principal:
+        """The operator (there is one once :meth:`ensure_operator` ran)."""
+        return _principal(self._read(lambda c: list_principals(c, OPERATOR))[0])
 
     def _add_principal(self, kind: str, name: str, digest: str) -> Future:
         record = PrincipalRecord(new_id("op" if kind == OPERATOR else "ins"), kind, name, digest,
@@ -240,19 +244,6 @@ class Access:
         if record.room_id != room_id:
             raise AccessError(403, "forbidden", "this invitation is for another room")
         return record
-
-    def record_room(self, room_id: str, owner_id: str) -> Future:
-        """A room's record with its owner, so its invitations have a room to hang on: a bridge
-        until the registry keeps every room's RoomRecord (issue 18 item 2); a record already
-        there is kept."""
-        now = self.clock()
-        record = RoomRecord(room_id, owner_id, OPEN, {"kind": "unrecorded"}, None, {}, now, now)
-
-        def write(connection) -> None:
-            if get_room(connection, room_id) is None:
-                add_room(connection, record)
-
-        return self.writer.submit(write)
 
     def attach(self, room: Room) -> None:
         """Revoke the invitation of anyone an instructor removes from ``room`` (so the

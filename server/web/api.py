@@ -5,10 +5,12 @@
 * ``POST /api/rooms/upload`` — a room on an uploaded mesh file (multipart ``file``, ``units``,
   ``build``, ``fixed``: "bottom" or "none" (organs.load), ``options``: a RoomRequest as JSON
   without phantom/lattice).
-* ``GET /api/rooms`` — every room with its users and figures; ``GET /api/rooms/{room}`` one;
-  ``GET /api/rooms/{room}/stats`` its figures (tick time p50/p99, achieved physics rate, active
-  nodes and regions, per client bytes/s, queue depth, round-trip time).
-* ``DELETE /api/rooms/{room}`` — close it.
+* ``GET /api/rooms`` — the rooms the caller manages, open, closed or unavailable, with an open
+  room's users and figures; ``GET /api/rooms/{room}`` one open room; ``GET
+  /api/rooms/{room}/stats`` its figures (tick time p50/p99, achieved physics rate, active nodes
+  and regions, per client bytes/s, queue depth, round-trip time).
+* ``POST /api/rooms/{room}/close`` — close it, keeping its state; ``.../reopen`` — run it again
+  at its last checkpoint; ``DELETE /api/rooms/{room}`` — delete it for good (web.keeper).
 
 Every route but the phantoms needs ``Authorization: Bearer``: creating and listing an operator's
 or an instructor's token (who creates a room owns it), one room's figures its manager's or an
@@ -31,9 +33,13 @@ import wire
 from rooms import RequestError, Room, RoomRegistry, lattice_source, phantom_source
 from rooms.materials import MATERIAL_BOUNDS, material_from_wire, material_to_wire
 from rooms.sources import organ_source
+from store import StoreError
+from store.rooms import CLOSED, RoomRecord
 
 from .access import Principal
-from .access_api import access_of, caller, managed_room, watched_room
+from .access_api import access_of, caller, watched_room
+from .keeper import KeeperError, RoomKeeper
+from .room_bodies import BodyError, Spec, lattice_spec, phantom_spec, upload_spec
 from .settings import Settings
 from .uploads import UploadError, load_upload
 
@@ -123,26 +129,40 @@ def _settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-async def create_room(request: Request, owner: Principal, source, options: RoomOptions) -> Room:
-    registry, settings = _registry(request), _settings(request)
-    config_changes = {
+def keeper_of(request: Request) -> RoomKeeper:
+    return request.app.state.keeper
+
+
+def _keeper_failure(error: KeeperError) -> HTTPException:
+    return _fail(error.status, error.code, error.message)
+
+
+async def create_room(
+    request: Request, owner: Principal, spec: Spec, source, options: RoomOptions
+) -> Room:
+    """A room on ``source``, recorded with ``spec`` and its settings as they are now (so a
+    restart under other server defaults keeps the room's own rates and depth)."""
+    settings = _settings(request)
+    changes = {
         "depth_policy": options.depth_policy, "depth": options.depth,
         "physics_hz": options.physics_hz, "send_hz": options.send_hz,
         "lock_radius_m": options.lock_radius_m,
     }  # fmt: skip
     try:
-        config = settings.room_config(**config_changes)
+        config = settings.room_config(**changes)
         material = options.material.to_tissue() if options.material else None
-        room = await registry.create(source, config, room_id=options.room, material=material)
+        kept = {name: getattr(config, name) for name in changes}
+        room = await keeper_of(request).create(
+            spec, source, kept, material, owner.id, owner_is_operator=owner.is_operator,
+            room_id=options.room,
+        )  # fmt: skip
+    except KeeperError as error:
+        raise _keeper_failure(error) from None
     except RequestError as error:
-        status = 409 if "exists" in error.message else 422
-        raise _fail(status, error.code, error.message) from None
+        raise _fail(422, error.code, error.message) from None
     except (tissue.TissueError, ValueError) as error:
         raise _fail(422, "bad_value", str(error)) from None
-    room.owner_id = owner.id
-    access = access_of(request)
-    await asyncio.wrap_future(access.record_room(room.id, owner.id))
-    access.attach(room)
+    access_of(request).attach(room)
     return room
 
 
@@ -167,17 +187,18 @@ async def post_room(
     phantom, lattice = body.phantom, body.lattice
     try:
         if phantom is not None and lattice is None:
-            source = phantom_source(phantom)
+            source, spec = phantom_source(phantom), phantom_spec(phantom)
         elif lattice is not None and phantom is None:
             source = lattice_source(
                 lattice.shape, neighbours=lattice.neighbours, spacing_m=lattice.spacing_m,
                 fixed=lattice.fixed, max_nodes=settings.max_lattice_nodes,
             )  # fmt: skip
+            spec = lattice_spec(lattice.shape, lattice.neighbours, lattice.spacing_m, lattice.fixed)
         else:
             raise _fail(422, "bad_value", "give exactly one of phantom and lattice")
     except (tissue.TissueError, ValueError) as error:
         raise _fail(422, "bad_value", str(error)) from None
-    room = await create_room(request, owner, source, body)
+    room = await create_room(request, owner, spec, source, body)
     return _created(room)
 
 
@@ -210,14 +231,52 @@ async def post_room_upload(
         )  # fmt: skip
     except UploadError as error:
         raise _fail(error.status, "bad_value", error.message) from None
-    room = await create_room(request, owner, organ_source(organ), room_options)
+    keeper = keeper_of(request)
+    try:  # kept by content, so the room can be rebuilt after a restart (web.room_bodies)
+        digest = await asyncio.to_thread(keeper.data.store_body, data)
+        await asyncio.to_thread(keeper.record_body, digest, file.filename or "", len(data))
+    except StoreError as error:
+        raise _fail(507, "not_saved", error.message) from None
+    spec = upload_spec(digest, file.filename or "", units, build, fixed)
+    room = await create_room(request, owner, spec, organ_source(organ), room_options)
     return _created(room)
 
 
-@router.get("/rooms", summary="the rooms the caller manages, with their users and figures")
-def get_rooms(request: Request, principal: Annotated[Principal, Depends(caller)]) -> list[dict]:
-    rooms = _registry(request).rooms.values()
-    return [room.describe() for room in rooms if access_of(request).may_manage(principal, room)]
+class RoomListed(BaseModel):
+    room: str
+    owner: str
+    state: Literal["open", "closed", "unavailable"] = Field(
+        description="open (running), closed (kept; its manager may reopen it), or unavailable "
+        "(recorded open but it cannot be rebuilt: ``reason`` says why)"
+    )
+    created_at: float = Field(description="s since the epoch")
+    source: dict = Field(description="what it simulates: a phantom, a lattice or an upload")
+    reason: str | None = None
+    info: dict | None = Field(None, description="an open room's users and figures")
+
+
+def _listed(request: Request, record: RoomRecord) -> RoomListed:
+    keeper = keeper_of(request)
+    room = _registry(request).get(record.id)
+    reason = keeper.unavailable.get(record.id)
+    state: Literal["open", "closed", "unavailable"] = (
+        "open" if room is not None else "unavailable" if reason
+        else "closed" if record.state == CLOSED else "open"
+    )  # fmt: skip
+    source = {k: v for k, v in record.source.items() if k != "body"}
+    return RoomListed(
+        room=record.id, owner=record.owner_id, state=state, created_at=record.created_at,
+        source=source, reason=reason, info=None if room is None else room.describe(),
+    )  # fmt: skip
+
+
+@router.get("/rooms", summary="the rooms the caller manages: open, closed and unavailable")
+async def get_rooms(
+    request: Request, principal: Annotated[Principal, Depends(caller)]
+) -> list[RoomListed]:
+    owner = None if principal.is_operator else principal.id
+    saved = await asyncio.to_thread(keeper_of(request).list_records, owner)
+    return [_listed(request, record) for record in saved]
 
 
 @router.get("/rooms/{room_id}", summary="one room (its manager, instructors and observers)")
@@ -230,7 +289,50 @@ def get_room_stats(room: Annotated[Room, Depends(watched_room)]) -> dict:
     return room.figures()
 
 
-@router.delete("/rooms/{room_id}", status_code=204, summary="close a room (its manager)")
-async def delete_room(request: Request, room: Annotated[Room, Depends(managed_room)]) -> Response:
-    await _registry(request).close(room.id)
+async def managed_record(
+    room_id: str, request: Request, principal: Annotated[Principal, Depends(caller)]
+) -> RoomRecord:
+    """The record of room ``room_id``, open or closed, if the caller manages it."""
+    record = await asyncio.to_thread(keeper_of(request).record, room_id)
+    if record is None:
+        raise _fail(404, "no_such_room", f"no room {room_id!r}")
+    if not access_of(request).may_manage(principal, record):
+        raise _fail(403, "forbidden", f"room {room_id!r} is not yours")
+    return record
+
+
+async def _fresh(keeper: RoomKeeper, record: RoomRecord) -> RoomRecord:
+    again = await asyncio.to_thread(keeper.record, record.id)
+    return record if again is None else again
+
+
+@router.post("/rooms/{room_id}/close", summary="close a room, keeping it (its manager)")
+async def close_room(
+    request: Request, record: Annotated[RoomRecord, Depends(managed_record)]
+) -> RoomListed:
+    keeper = keeper_of(request)
+    await keeper.close(record.id)
+    return _listed(request, await _fresh(keeper, record))
+
+
+@router.post("/rooms/{room_id}/reopen", summary="reopen a closed room at its last state")
+async def reopen_room(
+    request: Request, record: Annotated[RoomRecord, Depends(managed_record)]
+) -> RoomListed:
+    keeper = keeper_of(request)
+    try:
+        room = await keeper.reopen(record.id)
+    except KeeperError as error:
+        raise _keeper_failure(error) from None
+    except BodyError as error:
+        raise _fail(409, "unavailable", str(error)) from None
+    access_of(request).attach(room)
+    return _listed(request, await _fresh(keeper, record))
+
+
+@router.delete("/rooms/{room_id}", status_code=204, summary="delete a room for good (its manager)")
+async def delete_room(
+    request: Request, record: Annotated[RoomRecord, Depends(managed_record)]
+) -> Response:
+    await keeper_of(request).delete(record.id)
     return Response(status_code=204)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import os
-import tempfile
+import sys
 import time
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -22,15 +22,16 @@ from fastapi.staticfiles import StaticFiles
 from rooms import Room, RoomRegistry, phantom_source
 from rooms.delta import warm_up as warm_up_deltas
 from rooms.watch import warm_up as warm_up_views
-from store import Database
-from store.writer import Writer
+from store import Store, StoreError
 from tissue.warmup import warm_up as warm_up_engine
 
 from .access import Access, Principal
 from .access_api import link
 from .access_api import router as access_router
 from .api import router
+from .keeper import RoomKeeper
 from .metrics import CONTENT_TYPE, Metrics
+from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
 from .settings import Settings
 from .socket import Connection
@@ -63,15 +64,19 @@ DEMO_INVITATIONS = {
 
 
 async def open_demo(app: FastAPI, settings: Settings, owner: Principal) -> Room:
-    """The demo room on ``settings.demo_phantom``, owned by ``owner``, and its printed links."""
-    registry: RoomRegistry = app.state.registry
+    """The demo room on ``settings.demo_phantom``, owned by ``owner`` (made at the first start,
+    restored or reopened at the next), and fresh links to it printed (the earlier ones still
+    work: tokens are kept only hashed, so they cannot be printed again)."""
+    keeper: RoomKeeper = app.state.keeper
     access: Access = app.state.access
-    room = await registry.create(
-        phantom_source(settings.demo_phantom), settings.room_config(),
-        room_id=settings.demo_room_id,
-    )  # fmt: skip
-    room.owner_id = owner.id
-    await asyncio.wrap_future(access.record_room(room.id, owner.id))
+    room_id = settings.demo_room_id
+    room = app.state.registry.get(room_id)
+    if room is None and await asyncio.to_thread(keeper.record, room_id) is not None:
+        room = await keeper.reopen(room_id)
+    if room is None:
+        spec, source = phantom_spec(settings.demo_phantom), phantom_source(settings.demo_phantom)
+        room = await keeper.create(spec, source, {}, None, owner.id, owner_is_operator=True,
+                                   room_id=room_id)  # fmt: skip
     access.attach(room)
     links = {}
     for what, (role, kind, name) in DEMO_INVITATIONS.items():
@@ -79,6 +84,16 @@ async def open_demo(app: FastAPI, settings: Settings, owner: Principal) -> Room:
         links[what] = link(settings, room.id, role, kind, issued.token)
     print(demo_links(links, room.id), flush=True)
     return room
+
+
+async def close_idle_rooms(keeper: RoomKeeper, every_s: float) -> None:
+    """Close the rooms no one has been in for ``room_idle_close_s`` (web.keeper), forever."""
+    while True:
+        await asyncio.sleep(every_s)
+        try:
+            await keeper.close_idle()
+        except Exception:  # the sweep must not die with one room
+            log.exception("closing idle rooms failed")
 
 
 def warm_up_kernels() -> None:
@@ -90,23 +105,24 @@ def warm_up_kernels() -> None:
 
 
 def create_app(
-    settings: Settings | None = None, *, demo: bool = False, database: Database | None = None,
+    settings: Settings | None = None, *, demo: bool = False, store: Store | None = None,
     admin_token: str | None = None,
 ) -> FastAPI:  # fmt: skip
     """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``.
-    ``database``: where access lasts (default: a temporary one, gone when the app stops);
-    ``admin_token``: the operator's token (default SOFTROOM_ADMIN_TOKEN; neither: one is
-    made at the first start and printed once)."""
+    ``store``: where rooms and access last (default: ``settings.data_dir``, opened here, so a
+    directory another server holds fails now with StoreError); the app closes it when it stops.
+    ``admin_token``: the operator's token (default SOFTROOM_ADMIN_TOKEN; neither: one is made
+    at the first start and printed once)."""
     settings = settings or Settings.from_env()
-    registry = RoomRegistry(RoomLoops(), time.monotonic, settings.max_rooms)
+    store = store or Store(settings.data_dir)
+    loops = RoomLoops()
+    registry = RoomRegistry(loops, time.monotonic, settings.max_rooms)
+    keeper = RoomKeeper(registry, store.database, store.writer, store.data, settings)
+    loops.on_boundary = keeper.on_boundary
     metrics = Metrics(registry)
-    scratch = None
-    if database is None:
-        scratch = tempfile.TemporaryDirectory(prefix="softroom-")
-        database = Database.sqlite(Path(scratch.name) / "softroom.db")
-    writer = Writer(database.engine)
-    access = Access(database, writer)
-    new_token = access.ensure_operator(admin_token or os.environ.get("SOFTROOM_ADMIN_TOKEN"))
+    access = Access(store.database, store.writer)
+    admin_token = admin_token or os.environ.get("SOFTROOM_ADMIN_TOKEN")
+    new_token = access.ensure_operator(admin_token)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -115,19 +131,20 @@ def create_app(
         if new_token is not None:
             print("softroom: the operator's token (shown once; SOFTROOM_ADMIN_TOKEN sets your "
                   f"own): {new_token}", flush=True)  # fmt: skip
+        for room in await keeper.restore_all():
+            access.attach(room)
+            log.info("room %s restored at tick %d", room.id, room.tick)
         if demo and settings.demo_room_id:
-            operator = access.principal(admin_token or os.environ.get("SOFTROOM_ADMIN_TOKEN")
-                                        or new_token)  # fmt: skip
-            assert operator is not None
+            operator = access.operator()
             app.state.demo_room = await open_demo(app, settings, operator)
+        sweep_s = max(1.0, min(60.0, settings.room_idle_close_s / 10))
+        sweeper = asyncio.create_task(close_idle_rooms(keeper, sweep_s))
         try:
             yield
         finally:
-            await registry.close_all("server_shutdown")
-            writer.close()
-            database.close()
-            if scratch is not None:
-                scratch.cleanup()
+            sweeper.cancel()
+            await keeper.shutdown()
+            await asyncio.to_thread(store.close)
 
     app = FastAPI(
         title="softroom",
@@ -139,6 +156,8 @@ def create_app(
     app.state.registry = registry
     app.state.metrics = metrics
     app.state.access = access
+    app.state.keeper = keeper
+    app.state.store = store
     app.include_router(router)
     app.include_router(access_router)
 
@@ -184,6 +203,10 @@ def serve(settings: Settings, *, demo: bool = True) -> int:
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     keep_freed_heap()
-    app = create_app(settings, demo=demo)
+    try:
+        app = create_app(settings, demo=demo)
+    except StoreError as error:  # a directory in use, a damaged or newer database: say so
+        print(f"softroom serve: {error.message}", file=sys.stderr)
+        return 2
     uvicorn.Server(uvicorn_config(app, settings)).run()
     return 0

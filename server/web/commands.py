@@ -13,7 +13,10 @@ def _serve(args: argparse.Namespace) -> int:
     from .app import serve
     from .settings import Settings
 
-    return serve(Settings.from_env(host=args.host, port=args.port), demo=not args.no_demo)
+    settings = Settings.from_env(
+        host=args.host, port=args.port, data_dir=args.data, public_url=args.public_url
+    )
+    return serve(settings, demo=not args.no_demo)
 
 
 def register(commands: Commands) -> None:
@@ -21,4 +24,12 @@ def register(commands: Commands) -> None:
     serve.add_argument("--host", help="address to listen on (default 127.0.0.1)")
     serve.add_argument("--port", type=int, help="port (default 8000)")
     serve.add_argument("--no-demo", action="store_true", help="start without the demo room")
+    serve.add_argument(
+        "--data", metavar="DIR",
+        help="data directory: the rooms, their checkpoints and uploads (default ./softroom-data)",
+    )  # fmt: skip
+    serve.add_argument(
+        "--public-url", metavar="URL",
+        help="the address printed links carry, e.g. https://sim.example.org (default: host:port)",
+    )  # fmt: skip
     serve.set_defaults(run=_serve)

@@ -79,6 +79,11 @@ class RoomKeeper:
         with self.database.engine.connect() as connection:
             return records.list_rooms(connection, owner_id=owner_id)
 
+    def record_body(self, digest: str, filename: str, size: int) -> None:
+        """Record an uploaded file kept in the data directory (from a thread: it waits)."""
+        at = self.wall()
+        self.writer.submit(lambda c: records.add_body(c, digest, filename, size, at)).result()
+
     async def _write(self, write) -> object:
         return await asyncio.wrap_future(self.writer.submit(write))
 

@@ -2,9 +2,10 @@
 // the built client, and headless Chromium (Debian's package) driven by playwright-core.
 // Screenshots go to test-artifacts/e2e/ at the repository root (kept by CI).
 import { spawn } from 'node:child_process';
-import { existsSync, mkdirSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { createServer } from 'node:net';
+import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 
@@ -50,7 +51,9 @@ export async function startServer(env = {}) {
   }
   const port = await freePort();
   const exe = join(ROOT, '.venv', 'bin', 'softroom');
-  const child = spawn(exe, ['serve', '--host', '127.0.0.1', '--port', String(port), '--no-demo'], {
+  // Each server its own data directory: test files run in parallel, one server per directory.
+  const data = mkdtempSync(join(tmpdir(), 'softroom-e2e-'));
+  const child = spawn(exe, ['serve', '--host', '127.0.0.1', '--port', String(port), '--no-demo', '--data', data], {
     cwd: ROOT, env: { ...process.env, SOFTROOM_LOG_LEVEL: 'warning', ...env }, stdio: ['ignore', 'pipe', 'pipe'],
   });
   let output = '';
@@ -66,12 +69,16 @@ export async function startServer(env = {}) {
   return {
     url, port, log: () => output,
     async stop() {
-      if (child.exitCode !== null) return;
+      if (child.exitCode !== null) {
+        rmSync(data, { recursive: true, force: true });
+        return;
+      }
       const exited = new Promise((r) => child.once('exit', r));
       child.kill('SIGINT');
       const timer = setTimeout(() => child.kill('SIGKILL'), 8000);
       await exited;
       clearTimeout(timer);
+      rmSync(data, { recursive: true, force: true });
     },
   };
 }

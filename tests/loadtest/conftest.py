@@ -40,12 +40,13 @@ class LoopbackServer:
 
 
 @pytest.fixture
-async def server(monkeypatch):
+async def server(monkeypatch, tmp_path):
     monkeypatch.setenv("SOFTROOM_ADMIN_TOKEN", ADMIN)
     # A busy machine must not close a client for being slow to join or to read here: these
     # tests count, and those closes are tested without a socket (tests/rooms/test_room.py).
     settings = Settings(
-        demo_room_id="", join_timeout_s=30.0, idle_timeout_s=30.0, room=RoomConfig(too_slow_s=60.0)
-    )
+        demo_room_id="", join_timeout_s=30.0, idle_timeout_s=30.0,
+        room=RoomConfig(too_slow_s=60.0), data_dir=str(tmp_path / "data"),
+    )  # fmt: skip
     async with LoopbackServer(settings) as running:
         yield running

@@ -3,12 +3,11 @@
 
 import csv
 import io
+from pathlib import Path
 
 import httpx
 import pytest
 from wsclient import ADMIN, Server, User
-
-from store import Database
 
 UNAUTHORISED, REMOVED = 4003, 4004
 
@@ -194,10 +193,9 @@ async def test_every_guarded_route_shows_its_bearer_scheme_in_openapi(server):
 
 
 @pytest.fixture
-async def on_disk(settings, tmp_path):
-    database = Database.sqlite(tmp_path / "softroom.db")
-    async with Server(settings, database=database) as running:
-        yield running, tmp_path
+async def on_disk(settings):
+    async with Server(settings) as running:
+        yield running, Path(settings.data_dir)
 
 
 async def test_no_token_is_stored_in_clear(on_disk):

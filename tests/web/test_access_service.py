@@ -5,6 +5,7 @@ import pytest
 
 from rooms import JoinError
 from store import Database
+from store.rooms import OPEN, RoomRecord, add_room
 from store.writer import Writer
 from web.access import Access, AccessError, check_name
 
@@ -33,7 +34,10 @@ def access(tmp_path, clock):
 
 
 def _room(access: Access, room_id: str, owner_id: str) -> None:
-    access.record_room(room_id, owner_id).result()
+    """A room's record (web.keeper writes them), for its invitations to hang on."""
+    record = RoomRecord(room_id, owner_id, OPEN, {"kind": "phantom", "name": "liver"}, None, {},
+                        access.clock(), access.clock())  # fmt: skip
+    access.writer.submit(lambda connection: add_room(connection, record)).result()
 
 
 def test_the_operator_token_is_made_once_or_taken_from_the_environment(access):

@@ -8,15 +8,17 @@ from wsclient import Server, User
 TRIANGLE_OBJ = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 
 
-async def test_create_list_get_and_close_a_room(server):
+async def test_create_list_get_close_reopen_and_delete_a_room(server):
     created = await server.create_room({"lattice": {"shape": [10, 6, 10]}, "room": "ward-1",
                                         "physics_hz": 500, "send_hz": 20, "depth": 3})  # fmt: skip
     assert created["room"] == "ward-1" and created["websocket"] == "/ws"
     assert created["owner"].startswith("op_")
     user = await User(server, created).connect()
     rooms = (await server.admin.get("/api/rooms")).json()
-    assert [r["room"] for r in rooms] == ["ward-1"]
-    assert rooms[0]["users"][0]["name"] == "u" and "credentials" not in rooms[0]
+    assert [(r["room"], r["state"]) for r in rooms] == [("ward-1", "open")]
+    assert rooms[0]["info"]["users"][0]["name"] == "u" and "credentials" not in rooms[0]
+    assert rooms[0]["source"] == {"kind": "lattice", "shape": [10, 6, 10], "neighbours": 18,
+                                  "spacing_m": 0.004, "fixed": "bottom"}  # fmt: skip
     one = (await server.admin.get("/api/rooms/ward-1")).json()
     assert one["settings"]["physics_hz"] == 500 and one["settings"]["depth"] == 3
     stats = (await server.admin.get("/api/rooms/ward-1/stats")).json()
@@ -31,10 +33,18 @@ async def test_create_list_get_and_close_a_room(server):
                                      headers={"Authorization": "Bearer nope"})  # fmt: skip
     assert wrong.status_code == 401
     assert wrong.json()["detail"]["code"] == "unauthorised"
+    closed = await server.admin.post("/api/rooms/ward-1/close")
+    assert closed.status_code == 200 and closed.json()["state"] == "closed"
+    assert await user.wait_closed() == 4006
+    assert (await server.admin.get("/api/rooms/ward-1")).status_code == 404  # not running
+    assert [r["state"] for r in (await server.admin.get("/api/rooms")).json()] == ["closed"]
+    reopened = await server.admin.post("/api/rooms/ward-1/reopen")
+    assert reopened.json()["state"] == "open"
+    assert reopened.json()["info"]["settings"]["physics_hz"] == 500  # its own settings
     done = await server.admin.delete("/api/rooms/ward-1")
     assert done.status_code == 204
-    assert await user.wait_closed() == 4006
-    assert (await server.admin.get("/api/rooms/ward-1")).status_code == 404
+    assert (await server.admin.get("/api/rooms")).json() == []
+    assert (await server.admin.post("/api/rooms/ward-1/reopen")).status_code == 404
 
 
 @pytest.mark.parametrize(

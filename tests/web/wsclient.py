@@ -26,9 +26,9 @@ ADMIN = "test-operator-token"
 class Server:
     """uvicorn on 127.0.0.1, a free port, in this event loop."""
 
-    def __init__(self, settings: Settings, database=None) -> None:
+    def __init__(self, settings: Settings) -> None:
         self.settings = settings
-        self.app = create_app(settings, admin_token=ADMIN, database=database)
+        self.app = create_app(settings, admin_token=ADMIN)
         #: Personal invitations' tokens by (room, role, name): a name is one person.
         self.tokens: dict[tuple[str, str, str], str] = {}
         self.server = uvicorn.Server(
