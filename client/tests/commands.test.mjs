@@ -4,7 +4,7 @@ import { test } from 'node:test';
 import { encodeControl } from '../../protocol/js/wire/index.js';
 import { materialCommand } from '../src/dashboard/commands.js';
 import { dragCommand, grabCommand, normaliseBarycentric, releaseCommand } from '../src/input/commands.js';
-import { joinLink, joinParams, uploadRoom } from '../src/ui/join.js';
+import { enrol, joinLink, joinParams, uploadRoom } from '../src/ui/join.js';
 
 test('barycentric coordinates are clamped and sum to one', () => {
   const b = normaliseBarycentric([1.2, -0.1, 0.0]);
@@ -38,7 +38,14 @@ test('join links carry the parameters in the fragment', () => {
   const link = joinLink('http://h:1', '/', { room: 'demo', credentials: 'a b', name: null });
   assert.equal(link, 'http://h:1/#room=demo&credentials=a+b');
   const url = new URL(link);
-  assert.deepEqual(joinParams(url), { room: 'demo', role: null, credentials: 'a b', name: null, phantom: null });
+  assert.deepEqual(joinParams(url), {
+    room: 'demo',
+    role: null,
+    credentials: 'a b',
+    classToken: null,
+    name: null,
+    phantom: null,
+  });
 });
 
 test('a mesh upload posts the file, its units and its attachment as a form', async () => {
@@ -72,4 +79,18 @@ test('a refused upload raises the loader’s message', async () => {
     json: async () => ({ detail: { code: 'bad_value', message: 'MeshFileError: x.vtk: corrupt' } }),
   });
   await assert.rejects(uploadRoom(new File(['x'], 'x.vtk'), {}, fetchImpl), /x\.vtk: corrupt/);
+});
+
+test('a class link enrols a name with its token as Bearer and answers the personal token', async () => {
+  const calls = [];
+  const fetchImpl = async (url, init) => {
+    calls.push({ url, init });
+    return { ok: true, json: async () => ({ token: 'mine', name: 'Ana' }) };
+  };
+  const own = await enrol('ward 1', 'class-token', 'Ana', fetchImpl);
+  assert.equal(own.token, 'mine');
+  assert.equal(calls[0].url, '/api/rooms/ward%201/enrol');
+  assert.equal(calls[0].init.headers.Authorization, 'Bearer class-token');
+  assert.deepEqual(JSON.parse(calls[0].init.body), { name: 'Ana' });
+  assert.equal(joinParams(new URL('http://h/#room=r&class=K')).classToken, 'K');
 });

@@ -33,6 +33,7 @@ from store.access import (
     add_invitation,
     add_principal,
     get_invitation,
+    get_principal,
     invitation_by_token,
     list_principals,
     principal_by_token,
@@ -124,7 +125,7 @@ class Access:
         if admin_token:
             digest = token_hash(admin_token)
             if not operators:
-                self._add_principal(OPERATOR, "operator", digest).result()
+                self._add_operator(digest)
             elif operators[0].token_hash != digest:
                 operator_id = operators[0].id
                 self.writer.submit(lambda c: set_principal_token(c, operator_id, digest)).result()
@@ -132,18 +133,12 @@ class Access:
         if operators:
             return None
         token = new_token()
-        self._add_principal(OPERATOR, "operator", token_hash(token)).result()
+        self._add_operator(token_hash(token))
         return token
 
-    def _add_principal(self, kind: str, name: str, digest: str) -> Future:
-        record = PrincipalRecord(new_id("op" if kind == OPERATOR else "ins"), kind, name, digest,
-                                 self.clock())  # fmt: skip
-
-        def write(connection) -> Principal:
-            add_principal(connection, record)
-            return _principal(record)
-
-        return self.writer.submit(write)
+    def _add_operator(self, digest: str) -> None:
+        record = PrincipalRecord(new_id("op"), OPERATOR, "operator", digest, self.clock())
+        self.writer.submit(lambda connection: add_principal(connection, record)).result()
 
     def principal(self, token: str | None) -> Principal | None:
         """Whose principal token ``token`` is; None if it is none (or was revoked)."""
@@ -157,22 +152,21 @@ class Access:
     def add_instructor(self, name: str) -> Future:
         """A new instructor named ``name``: a Future of (Principal, its token, shown once)."""
         token = new_token()
-        future = self._add_principal(INSTRUCTOR, name, token_hash(token))
-        done: Future = Future()
-        future.add_done_callback(
-            lambda f: done.set_exception(f.exception()) if f.exception() else
-            done.set_result((f.result(), token))
-        )  # fmt: skip
-        return done
+        record = PrincipalRecord(new_id("ins"), INSTRUCTOR, name, token_hash(token), self.clock())
+
+        def write(connection) -> tuple[Principal, str]:
+            add_principal(connection, record)
+            return _principal(record), token
+
+        return self.writer.submit(write)
 
     def instructors(self) -> list[PrincipalRecord]:
         return self._read(lambda c: list_principals(c, INSTRUCTOR))
 
     def revoke_instructor(self, principal_id: str) -> Future:
         """A Future of whether an instructor's token was revoked (False: none such)."""
-        record = self._read(lambda c: next(
-            (p for p in list_principals(c, INSTRUCTOR) if p.id == principal_id), None))  # fmt: skip
-        if record is None:
+        record = self._read(lambda c: get_principal(c, principal_id))
+        if record is None or record.kind != INSTRUCTOR:
             done: Future = Future()
             done.set_result(False)
             return done

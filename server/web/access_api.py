@@ -92,10 +92,8 @@ async def watched_room(
     invitation (what the dashboard shows)."""
     access = access_of(request)
     principal = await asyncio.to_thread(access.principal, token)
-    if principal is None and not token:
-        raise fail(401, "unauthorised", "this needs a token of this room")
-    room = _room(request, room_id)
     if principal is not None:
+        room = _room(request, room_id)
         if not access.may_manage(principal, room):
             raise fail(403, "forbidden", f"room {room_id!r} is not yours")
         return room
@@ -105,7 +103,7 @@ async def watched_room(
         raise fail(refused.status, refused.code, refused.message) from None
     if invitation.role == "trainee" or invitation.kind == CLASS:
         raise fail(403, "forbidden", "a trainee's link does not show the room's figures")
-    return room
+    return _room(request, room_id)
 
 
 # --- who -----------------------------------------------------------------------------------------
@@ -204,9 +202,12 @@ def _name(request: Request, name: str) -> str:
         raise fail(refused.status, refused.code, refused.message) from None
 
 
-def link(settings: Settings, room_id: str, role: str, kind: str, token: str) -> str:
-    """The link a person opens: trainees the trainee view, others the dashboard; the token in
-    the fragment, which browsers never send (so it stays out of logs)."""
+def link(
+    settings: Settings, room_id: str, role: str, kind: str, token: str, name: str | None = None
+) -> str:
+    """The link a person opens: trainees the trainee view, others the dashboard; the token (and
+    the invitation's name, which the page shows as its own) in the fragment, which browsers
+    never send (so it stays out of logs)."""
     base = settings.public_url.rstrip("/")
     if not base:
         host = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
@@ -214,12 +215,14 @@ def link(settings: Settings, room_id: str, role: str, kind: str, token: str) -> 
     page = "/" if role == "trainee" else "/dashboard/"
     secret = f"class={token}" if kind == CLASS else f"credentials={token}"
     observer = "&role=observer" if role == "observer" else ""
-    return f"{base}{page}#room={quote(room_id)}&{secret}{observer}"
+    named = f"&name={quote(name)}" if name and kind != CLASS else ""
+    return f"{base}{page}#room={quote(room_id)}&{secret}{observer}{named}"
 
 
 def _created(request: Request, issued: Issued) -> InvitationCreated:
     record = issued.invitation
-    made = link(request.app.state.settings, record.room_id, record.role, record.kind, issued.token)
+    made = link(request.app.state.settings, record.room_id, record.role, record.kind,
+                issued.token, record.name)  # fmt: skip
     return InvitationCreated(id=record.id, role=record.role, kind=record.kind, name=record.name,
                              token=issued.token, link=made)  # fmt: skip
 

@@ -76,7 +76,7 @@ async def open_demo(app: FastAPI, settings: Settings, owner: Principal) -> Room:
     links = {}
     for what, (role, kind, name) in DEMO_INVITATIONS.items():
         issued = await asyncio.wrap_future(access.invite(room.id, role, kind, name))
-        links[what] = link(settings, room.id, role, kind, issued.token)
+        links[what] = link(settings, room.id, role, kind, issued.token, name)
     print(demo_links(links, room.id), flush=True)
     return room
 

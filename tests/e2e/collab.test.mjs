@@ -3,7 +3,7 @@
 // dashboard shows both users, live figures and charts, and its commands act on the room.
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
-import { createRoom, launchBrowser, roomInfo, screenshot, startServer, topNode, until } from './harness.mjs';
+import { createRoom, invite, launchBrowser, roomInfo, screenshot, startServer, topNode, until } from './harness.mjs';
 
 let server;
 let browser;
@@ -23,11 +23,11 @@ before(async () => {
   browser = await launchBrowser();
   // A lock radius of 1 cm: the nodes around a contact are leased with it (SPEC §7.7).
   room = await createRoom(server, { phantom: 'paper-box', lock_radius_m: 0.01 });
-  const link = (name) => `${server.url}/#room=${room.room}&credentials=${room.credentials.trainee}&name=${name}`;
+  const link = async (name) => (await invite(server, room.room, 'trainee', name)).link;
   ana = await browser.page({ width: 900, height: 640 });
   bo = await browser.page({ width: 900, height: 640 });
-  await ana.goto(link('Ana'));
-  await bo.goto(link('Bo'));
+  await ana.goto(await link('Ana'));
+  await bo.goto(await link('Bo'));
   await joined(ana);
   await joined(bo);
 });
@@ -98,7 +98,7 @@ test('Ana pulls and Bo sees the surface move; Bo grabs elsewhere and Ana sees it
 
 test('the dashboard shows both users, live figures and charts', async () => {
   dash = await browser.page({ width: 1400, height: 1000 });
-  await dash.goto(`${server.url}/dashboard#room=${room.room}&credentials=${room.credentials.instructor}&name=Teacher`);
+  await dash.goto((await invite(server, room.room, 'instructor', 'Teacher')).link);
   await until(dash, (id) => document.querySelector('#rooms')?.textContent.includes(id), room.room);
   const rows = await until(dash, () => {
     const cells = [...document.querySelectorAll('#users-table tr')].map((tr) => [...tr.cells].map((c) => c.textContent.trim()));
@@ -154,13 +154,12 @@ test('the instructor freezes, resumes, sets depth and material, releases a grab,
 
 test('an observer on the dashboard follows the pull, has no commands, and holds the organ exactly at rest', async () => {
   const obs = await browser.page({ width: 1200, height: 900 });
-  await obs.goto(`${server.url}/dashboard#room=${room.room}&credentials=${room.credentials.observer}&role=observer`);
+  await obs.goto((await invite(server, room.room, 'observer', 'Olga')).link);
   await until(obs, () => window.__softroom.viewport?.renders > 0 && window.__softroom.figures?.().framesApplied > 0, undefined, 20_000);
   assert.equal(await obs.isHidden('#commands'), true);
-  // Joined without a name, the observer is named after its role (it was 'instructor-…').
+  // Named by the invitation, whatever the page calls itself (it would be 'observer-…').
   const names = (await roomInfo(server, room.room)).users.filter((u) => u.role === 'observer').map((u) => u.name);
-  assert.equal(names.length, 1);
-  assert.match(names[0], /^observer-[0-9a-z]+$/);
+  assert.deepEqual(names, ['Olga']);
   const rest = await obs.evaluate((i) => window.__softroom.vertex(i), node);
   await ana.mouse.up(); // the reset above ended Ana's grab under a pressed button
   const at = await press(ana, node);

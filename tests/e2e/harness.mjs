@@ -43,6 +43,10 @@ async function waitForHttp(url, process_, timeoutMs) {
   throw new Error(`no answer from ${url} in ${timeoutMs} ms`);
 }
 
+/** The operator's token of the servers started here (SOFTROOM_ADMIN_TOKEN). */
+export const ADMIN = 'e2e-operator-token';
+const AS_ADMIN = { Authorization: `Bearer ${ADMIN}` };
+
 /** Start `softroom serve`; returns {url, port, log(), stop()}. `env`: extra SOFTROOM_* settings. */
 export async function startServer(env = {}) {
   if (!existsSync(join(ROOT, 'client', 'dist', 'index.html'))) {
@@ -51,7 +55,8 @@ export async function startServer(env = {}) {
   const port = await freePort();
   const exe = join(ROOT, '.venv', 'bin', 'softroom');
   const child = spawn(exe, ['serve', '--host', '127.0.0.1', '--port', String(port), '--no-demo'], {
-    cwd: ROOT, env: { ...process.env, SOFTROOM_LOG_LEVEL: 'warning', ...env }, stdio: ['ignore', 'pipe', 'pipe'],
+    cwd: ROOT, env: { ...process.env, SOFTROOM_LOG_LEVEL: 'warning', SOFTROOM_ADMIN_TOKEN: ADMIN, ...env },
+    stdio: ['ignore', 'pipe', 'pipe'],
   });
   let output = '';
   child.stdout.on('data', (d) => { output += d; });
@@ -76,18 +81,27 @@ export async function startServer(env = {}) {
   };
 }
 
-/** POST /api/rooms: the created room's {room, credentials}. */
-export async function createRoom(server, body) {
-  const response = await fetch(`${server.url}/api/rooms`, {
-    method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body),
+async function post(server, path, body) {
+  const response = await fetch(`${server.url}${path}`, {
+    method: 'POST', headers: { 'content-type': 'application/json', ...AS_ADMIN }, body: JSON.stringify(body),
   });
   const data = await response.json();
-  if (response.status !== 201) throw new Error(`POST /api/rooms: ${response.status} ${JSON.stringify(data)}`);
+  if (response.status !== 201) throw new Error(`POST ${path}: ${response.status} ${JSON.stringify(data)}`);
   return data;
 }
 
+/** POST /api/rooms as the operator: the created room's {room, owner, …}. */
+export function createRoom(server, body) {
+  return post(server, '/api/rooms', body);
+}
+
+/** A personal invitation of `name` as `role`: {id, token, link, …} (the link opens its page). */
+export function invite(server, room, role, name) {
+  return post(server, `/api/rooms/${room}/invitations`, { role, name });
+}
+
 export async function roomInfo(server, room) {
-  return (await fetch(`${server.url}/api/rooms/${room}`)).json();
+  return (await fetch(`${server.url}/api/rooms/${room}`, { headers: AS_ADMIN })).json();
 }
 
 /** Headless Chromium with WebGL on SwiftShader; each page() is a new context (its own person). */

@@ -9,7 +9,7 @@ import { mkdirSync, writeFileSync } from 'node:fs';
 import { cpus } from 'node:os';
 import { join } from 'node:path';
 import { after, before, test } from 'node:test';
-import { ARTIFACTS, createRoom, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
+import { ARTIFACTS, createRoom, invite, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
 
 const SECONDS = Number(process.env.SOFTROOM_PERF_SECONDS ?? 6);
 let server;
@@ -44,7 +44,7 @@ test('two users dragging the 30×15×30 box: frame rate and delta apply time', a
   const pages = [];
   for (const name of ['Ana', 'Bo']) {
     const page = await browser.page({ width: 1000, height: 700 });
-    await page.goto(`${server.url}/#room=${room.room}&credentials=${room.credentials.trainee}&name=${name}`);
+    await page.goto((await invite(server, room.room, 'trainee', name)).link);
     await until(page, () => window.__softroom?.figures().state === 'live' && window.__softroom.figures().renders > 0);
     pages.push(page);
   }

@@ -3,7 +3,7 @@
 // and a dropped connection comes back by itself and resumes as the same user.
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
-import { createRoom, dragNode, launchBrowser, roomInfo, screenshot, startServer, topNode, until } from './harness.mjs';
+import { ADMIN, createRoom, dragNode, invite, launchBrowser, roomInfo, screenshot, startServer, topNode, until } from './harness.mjs';
 
 let server;
 let browser;
@@ -23,7 +23,7 @@ after(async () => {
 });
 
 test('the page loads, joins and renders the organ lit and shaded', async () => {
-  await page.goto(`${server.url}/#room=${room.room}&credentials=${room.credentials.trainee}&name=Ana`);
+  await page.goto((await invite(server, room.room, 'trainee', 'Ana')).link);
   const figures = await until(page, () => {
     const f = window.__softroom?.figures();
     return f && f.state === 'live' && f.framesApplied >= 2 && f.renders >= 2 && f;
@@ -106,10 +106,11 @@ test('without a link, the form creates a room, shows the links to hand out, and 
   const form = await browser.page();
   await form.goto(`${server.url}/`);
   await form.waitForSelector('.join-form');
+  await form.fill('.join-form input[name=owner]', ADMIN);
   await form.click('[data-action=create]');
   const links = await until(form, () => document.querySelectorAll('.join-form .links a').length === 2
     && [...document.querySelectorAll('.join-form .links a')].map((a) => a.href));
-  assert.match(links[0], /\/#room=[^&]+&credentials=/);
+  assert.match(links[0], /\/#room=[^&]+&class=/);
   assert.match(links[1], /\/dashboard\/#room=[^&]+&credentials=/);
   await screenshot(form, 'trainee-join-form');
   await form.fill('.join-form input[name=name]', 'Cy');
@@ -130,6 +131,7 @@ test('the form makes a room on a mesh file the user brings, attached by its bott
   const cube = ['v 0 0 0', 'v 2 0 0', 'v 2 2 0', 'v 0 2 0', 'v 0 0 2', 'v 2 0 2', 'v 2 2 2', 'v 0 2 2',
     'f 1 3 2', 'f 1 4 3', 'f 5 6 7', 'f 5 7 8', 'f 1 2 6', 'f 1 6 5', 'f 2 3 7', 'f 2 7 6',
     'f 3 4 8', 'f 3 8 7', 'f 4 1 5', 'f 4 5 8'].join('\n');
+  await form.fill('.join-form input[name=owner]', ADMIN);
   await form.click('[data-action=upload]');
   await until(form, () => /choose a mesh file/.test(document.querySelector('.join-form .error').textContent));
   await form.setInputFiles('.join-form input[name=mesh]', { name: 'my cube.obj', mimeType: 'text/plain', buffer: Buffer.from(cube) });

@@ -79,12 +79,15 @@ export class Session {
     this.room.welcome(frame.welcome, this.join.name);
     this.tissue = new TissueState(frame);
     this._emit('welcome', this.tissue);
-    this._seedGrabs(frame.welcome.room);
+    // A trainee's token does not read the room over REST; the grabs in force follow the
+    // welcome as grab_granted messages anyway (rooms/members.py).
+    if (this.join.role !== 'trainee') this._seedGrabs(frame.welcome.room);
   }
 
   async _seedGrabs(room) {
     try {
-      const response = await fetch(`/api/rooms/${encodeURIComponent(room)}`);
+      const headers = { Authorization: `Bearer ${this.join.credentials}` };
+      const response = await fetch(`/api/rooms/${encodeURIComponent(room)}`, { headers });
       if (response.ok) this.room.seedGrabs((await response.json()).users ?? []);
     } catch {
       // no REST (another server): the grabs show from their next event on

@@ -5,19 +5,45 @@ import { GrabControls } from '../input/grab-controls.js';
 import { Marks } from '../render/marks.js';
 import { Viewport } from '../render/viewport.js';
 import { Hud } from '../ui/hud.js';
-import { joinForm, joinParams, randomName } from '../ui/join.js';
+import { enrol, joinForm, joinLink, joinParams, randomName } from '../ui/join.js';
 import { renderUsers } from '../ui/users.js';
 import { installHooks } from './hooks.js';
 import { Session } from './session.js';
 
 const DRAG_INTERVAL_MS = 1000 / 60; // at most 60 drags per second (the server allows 200 requests/s)
 
+/**
+ * A class link: enrol the name for this person's own token, and put that token in the page's
+ * fragment, so a reload joins again as the same person. A refusal shows the form again.
+ */
+async function enrolled(join) {
+  const element = document.getElementById('join');
+  for (;;) {
+    try {
+      const own = await enrol(join.room, join.classToken, join.name);
+      globalThis.history.replaceState(
+        null,
+        '',
+        joinLink('', '', { room: join.room, credentials: own.token, name: own.name }),
+      );
+      return { room: join.room, credentials: own.token, name: own.name };
+    } catch (error) {
+      const asking = joinForm(element, join);
+      element.querySelector('.error').textContent = `could not enrol: ${error.message}`;
+      join = { ...join, ...(await asking) };
+    }
+  }
+}
+
 async function main() {
   const params = joinParams();
-  let join = { room: params.room, credentials: params.credentials, name: params.name ?? randomName() };
-  if (!join.room || join.credentials == null) {
-    join = await joinForm(document.getElementById('join'), join);
+  const { room, credentials, classToken } = params;
+  // A class link asks the person's own name (no random one).
+  let join = { room, credentials, classToken, name: params.name ?? (classToken ? '' : randomName()) };
+  if (!join.room || (join.credentials == null && !(join.classToken && join.name))) {
+    join = { ...join, ...(await joinForm(document.getElementById('join'), join)) };
   }
+  if (!join.credentials && join.classToken) join = await enrolled(join);
   const session = new Session({ ...join, role: 'trainee' });
   const viewport = new Viewport(document.getElementById('view'));
   const hud = new Hud(document.getElementById('hud'));

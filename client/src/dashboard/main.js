@@ -7,7 +7,7 @@ import { Marks } from '../render/marks.js';
 import { Viewport } from '../render/viewport.js';
 import { userColour } from '../state/room-state.js';
 import { Hud } from '../ui/hud.js';
-import { joinParams } from '../ui/join.js';
+import { bearer, joinParams } from '../ui/join.js';
 import { escapeHtml } from '../ui/users.js';
 import { Charts } from './charts.js';
 import { Commands } from './commands.js';
@@ -15,10 +15,25 @@ import { Commands } from './commands.js';
 const POLL_MS = 2000;
 const $ = (id) => document.getElementById(id);
 
-async function pollRooms(state) {
+/**
+ * The rooms the token of the form sees: an instructor's or the operator's token lists theirs; an
+ * invitation's (an instructor or observer of one room) sees that room only (asked once: a
+ * 401 from the list is remembered for the token).
+ */
+async function pollRooms(state, form) {
+  const token = form.credentials.value;
+  const headers = bearer(token);
   try {
-    const response = await fetch('/api/rooms');
-    state.rooms = await response.json();
+    let response = state.notPrincipal === token ? null : await fetch('/api/rooms', { headers });
+    if (response?.ok) {
+      state.rooms = await response.json();
+    } else if (form.room.value && (response === null || response.status === 401)) {
+      state.notPrincipal = token;
+      response = await fetch(`/api/rooms/${encodeURIComponent(form.room.value)}`, { headers });
+      state.rooms = response.ok ? [await response.json()] : [];
+    } else {
+      state.rooms = [];
+    }
   } catch {
     state.rooms = state.rooms ?? [];
   }
@@ -119,6 +134,7 @@ function watch(join, state) {
 function main() {
   const state = {
     rooms: [],
+    notPrincipal: null,
     selected: null,
     session: null,
     commands: null,
@@ -148,8 +164,8 @@ function main() {
     if (room) form.room.value = room;
   });
   window.__softroom = { dashboard: state, charts: state.charts };
-  pollRooms(state);
-  setInterval(() => pollRooms(state), POLL_MS);
+  pollRooms(state, form);
+  setInterval(() => pollRooms(state, form), POLL_MS);
   let last = { t: performance.now(), frames: 0, renders: 0 };
   setInterval(() => {
     const now = performance.now();

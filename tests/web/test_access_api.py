@@ -77,9 +77,9 @@ async def test_names_come_from_the_invitation_and_links_carry_the_token(server):
     room = (await server.create_room())["room"]
     made = await server.invite(room, "trainee", "  Ana   Lima ")
     assert made["name"] == "Ana Lima" and made["link"].endswith(
-        f"/#room={room}&credentials={made['token']}")  # fmt: skip
+        f"/#room={room}&credentials={made['token']}&name=Ana%20Lima")  # fmt: skip
     watch = await server.invite(room, "observer", "Obs")
-    assert "/dashboard/#" in watch["link"] and watch["link"].endswith("&role=observer")
+    assert "/dashboard/#" in watch["link"] and watch["link"].endswith("&role=observer&name=Obs")
     user = await User(
         server, {"room": room}, name="I am the teacher", token=made["token"]
     ).connect()
