@@ -33,6 +33,9 @@ class Member:
     dropped_at: float | None = None
     #: The secret a reconnecting client shows to take this identity back (SPEC §6.1).
     resume_token: str = field(default_factory=lambda: secrets.token_urlsafe(RESUME_TOKEN_BYTES))
+    #: How long this member may stay dropped, s (None: the room's resume_grace_s); a room
+    #: restored after a restart gives its members longer, to reconnect (web.keeper).
+    grace_s: float | None = None
 
 
 def returning(members: dict[int, Member], admission: Admission) -> Member | None:

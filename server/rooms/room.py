@@ -80,17 +80,21 @@ class Room:
         *,
         clock: Clock,
         log: list[Input] | None = None,
+        core: RoomCore | None = None,
     ) -> None:
         self.id = room_id
         self.source = source
         self.clock = clock
-        self.core = RoomCore(source, config, material, log=log)
+        #: ``core``: a core restored from a checkpoint (rooms.checkpoint), else a new one.
+        self.core = core if core is not None else RoomCore(source, config, material, log=log)
         self.config = self.core.config
         self.node_count = self.core.node_count
         self.triangle_count = len(self.core.triangles)
         rest = source.model.node_rest_position
         self.rest32 = rest.astype(np.float32)
-        self.broadcast = Broadcast(self.config, rest, self.sim.state.node_position)
+        self.broadcast = Broadcast(
+            self.config, rest, self.sim.state.node_position, self.core.tick, self.core.time_s
+        )
         self.users: dict[int, Member] = {}
         self.inbox: deque[tuple[int, Client | None, Any]] = deque()
         now = clock()
@@ -99,7 +103,8 @@ class Room:
         self.client_figures = ClientFigures(now)
         self._departed_bytes = 0
         self.closed = False
-        #: The principal who owns the room (web.access decides who manages it).
+        #: The principal who owns the room (web.keeper records it, web.access decides who
+        #: manages it; None for a room of a test).
         self.owner_id: str | None = None
         #: Called when a join, a request or a leave comes (the runner wakes an idle room).
         self.on_input: Callable[[], None] = _nothing
@@ -167,6 +172,7 @@ class Room:
             # Applied at once, at the tick of the boundary before it: a join moves nothing.
             self._apply(Joined(self.core.tick, member.user, member.name, member.role))
         member.dropped_at = None
+        member.grace_s = None
         client = Client(member.user, member.name, member.role, self.config, self.node_count,
                         self.broadcast.threshold, clock=self.clock)  # fmt: skip
         member.client = client
@@ -254,6 +260,12 @@ class Room:
             Left(self.core.tick, member.user, "left" if reason == "left" else "disconnected")
         )
 
+    def forget_users_without_members(self) -> None:
+        """After a restore: a user the core holds but the shell has no member for (a checkpoint
+        written before the members it came with) leaves, as a dropped user whose grace ended."""
+        for user_id in [u for u in self.core.users if u not in self.users]:
+            self._apply(Left(self.core.tick, user_id, "timeout"))
+
     def _expel_now(self, member: Member, reason: str) -> None:
         if member.client is not None:
             self._departed_bytes += member.client.bytes_sent
@@ -271,8 +283,8 @@ class Room:
     def _expire(self, now: float) -> None:
         for user_id in self.core.expired_leases():
             self._apply(LeaseExpired(self.core.tick, user_id))
-        grace = self.config.resume_grace_s
         for member in list(self.users.values()):
+            grace = self.config.resume_grace_s if member.grace_s is None else member.grace_s
             if member.dropped_at is not None and now - member.dropped_at > grace:
                 del self.users[member.user]
                 self._apply(Left(self.core.tick, member.user, "timeout"))

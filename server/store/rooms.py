@@ -38,8 +38,7 @@ class MemberRecord:
     user: int
     name: str
     role: str
-    invitation_id: str | None
-    resume_token_hash: str
+    person: str
 
 
 def _record(row) -> RoomRecord:
@@ -109,8 +108,19 @@ def save_member(connection: Connection, member: MemberRecord) -> None:
     ))  # fmt: skip
     connection.execute(insert(members).values(
         room_id=member.room_id, user=member.user, name=member.name, role=member.role,
-        invitation_id=member.invitation_id, resume_token_hash=member.resume_token_hash,
+        person=member.person,
     ))  # fmt: skip
+
+
+def replace_members(connection: Connection, room_id: str, rows: list[MemberRecord]) -> None:
+    """The room's members are ``rows`` (written with its checkpoint, so the two agree)."""
+    connection.execute(delete(members).where(members.c.room_id == room_id))
+    if rows:
+        connection.execute(insert(members), [
+            {"room_id": row.room_id, "user": row.user, "name": row.name, "role": row.role,
+             "person": row.person}
+            for row in rows
+        ])  # fmt: skip
 
 
 def remove_member(connection: Connection, room_id: str, user: int) -> None:

@@ -86,8 +86,9 @@ members = Table(
     Column("user", Integer, primary_key=True),
     Column("name", String(64), nullable=False),
     Column("role", String(16), nullable=False),
-    Column("invitation_id", String(32)),
-    Column("resume_token_hash", String(64), nullable=False),
+    #: Who the member is (rooms.admission: an invitation's or a principal's id): a join of that
+    #: person takes the member back.
+    Column("person", String(64), nullable=False),
 )
 
 #: The room core's full state (rooms.checkpoint), the newest few per room.

@@ -32,7 +32,17 @@ class Settings:
 
     host, port: where ``softroom serve`` listens.
     demo_room: start with a room called ``demo_room_id`` on ``demo_phantom`` ("" for none).
-    max_rooms: rooms one process holds.
+    max_rooms: rooms one process holds open.
+    data_dir: the data directory (store.datadir: the database and uploaded bodies).
+    public_url: the address links carry (``https://sim.example.org``; "" for
+        http://host:port).
+    checkpoint_interval_s: a room that changed is checkpointed at least this often; a crash
+        loses at most this much (docs/decisions/durable-rooms.md).
+    restart_grace_s: after a restart, how long a room keeps its users for their clients to
+        reconnect and resume.
+    room_idle_close_s: a room with no client connected this long is closed (its state kept;
+        its instructor may reopen it).
+    max_open_rooms_per_instructor: rooms one instructor may have open at once.
     join_timeout_s, idle_timeout_s: SPEC §1.5 (close 4002, 4008).
     max_text_bytes: a text frame's limit (SPEC §1.3; larger → error too_large, close 4009).
     max_frame_bytes: any frame the WebSocket layer accepts at all (beyond → close 1009).
@@ -44,7 +54,6 @@ class Settings:
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
     max_lattice_nodes: the largest lattice a room may ask for.
-    public_url: the address links carry ("" for http://host:port).
     max_name_bytes: a person's name on an invitation (at most the wire's max_name_bytes).
     max_room_invitations: invitations one room may have (a class link enrols within it).
     max_batch_invitations: names in one batch of invitations.
@@ -56,6 +65,12 @@ class Settings:
     demo_room_id: str = "demo"
     demo_phantom: str = "paper-box"
     max_rooms: int = 32
+    data_dir: str = "softroom-data"
+    public_url: str = ""
+    checkpoint_interval_s: float = 5.0
+    restart_grace_s: float = 120.0
+    room_idle_close_s: float = 1800.0
+    max_open_rooms_per_instructor: int = 4
     join_timeout_s: float = 10.0
     idle_timeout_s: float = 30.0
     max_text_bytes: int = 16384
@@ -65,7 +80,6 @@ class Settings:
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30
     max_lattice_nodes: int = 262_144
-    public_url: str = ""
     max_name_bytes: int = 64
     max_room_invitations: int = 1000
     max_batch_invitations: int = 500

@@ -71,8 +71,7 @@ def upgrade() -> None:
         sa.Column("user", sa.Integer, primary_key=True),
         sa.Column("name", sa.String(64), nullable=False),
         sa.Column("role", sa.String(16), nullable=False),
-        sa.Column("invitation_id", sa.String(32)),
-        sa.Column("resume_token_hash", sa.String(64), nullable=False),
+        sa.Column("person", sa.String(64), nullable=False),
     )
     op.create_table(
         "checkpoints",
