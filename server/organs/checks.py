@@ -49,6 +49,43 @@ def check_points(node_position: np.ndarray) -> None:
         )
 
 
+def check_extent(
+    node_position: np.ndarray,
+    min_extent_m: float,
+    max_extent_m: float,
+    max_coordinate_m: float | None = None,
+    source: str = "mesh",
+) -> None:
+    """Raise InvalidMeshError if the bounding box's largest side (m) is outside
+    [min_extent_m, max_extent_m] or a coordinate's magnitude is over ``max_coordinate_m``."""
+    extent = float(np.ptp(node_position, axis=0).max())
+    if not min_extent_m <= extent <= max_extent_m:
+        raise InvalidMeshError(
+            f"{source}: the mesh is {extent:.3g} m across (its bounding box's largest side); "
+            f"a mesh must be {min_extent_m:g}..{max_extent_m:g} m (settings "
+            "SOFTROOM_MESH_MIN_EXTENT_M, SOFTROOM_MESH_MAX_EXTENT_M); if the file is not in "
+            "metres, give its units (m, cm, mm)"
+        )
+    if max_coordinate_m is None:
+        return
+    far = np.flatnonzero(np.any(np.abs(node_position) > max_coordinate_m, axis=1))
+    if far.size:
+        raise InvalidMeshError(
+            f"{source}: node {int(far[0])} is at {node_position[far[0]].tolist()} m, over the "
+            f"protocol's {max_coordinate_m:g} m from the origin ({far.size} such node(s)); "
+            "move the mesh nearer the origin"
+        )
+
+
+def check_triangle_limit(triangle_count: int, limit: int | None, source: str = "mesh") -> None:
+    """Raise InvalidMeshError if the render surface has more than ``limit`` triangles."""
+    if limit is not None and triangle_count > limit:
+        raise InvalidMeshError(
+            f"{source}: its surface has {triangle_count} triangles, over the protocol's limit of "
+            f"{limit} (max_triangles, SPEC §3): no client could receive it"
+        )
+
+
 def check_elements(elements: np.ndarray, node_count: int, kind: str) -> np.ndarray:
     """Check an (E, k) element table: integer, in range, no repeated node, no repeated element.
 

@@ -81,7 +81,7 @@ def organ_report(organ: Organ) -> str:
     step = stable_time_step(organ.model)
     lines.append(
         f"  stable step        {step * 1e3:.3g} ms"
-        + (f" ({math.ceil(1e-3 / step)} substeps per 1 ms tick)" if step < 1e-3 else "")
+        + (f" ({math.ceil(1e-3 / step)} substeps per 1 ms tick)" if 0 < step < 1e-3 else "")
     )
     extent = max(s["size_m"])
     low, high = PLAUSIBLE_SIZE

@@ -8,7 +8,10 @@ here: Gmsh's format 1 (``$NOD``/``$ELM``, the SOFA liver) and VTK legacy ``POLYD
 
 Units: a file carries none in general. Coordinates are scaled to metres by the ``units``
 argument ("m", "cm", "mm"); when it is None the file's header comments are read for a statement
-such as "This file uses centimeters as units", else metres are assumed.
+such as "This file uses centimeters as units", else the unit is guessed from the mesh's size: the
+one that makes its largest bounding-box side nearest an organ's (ORGAN_EXTENT_M, 5–30 cm), so a
+file in millimetres is not read as a 150 m organ (issue 16). The argument and the header are
+authoritative; a guess says so in ``units_source``.
 
 Nothing here builds a model; :mod:`organs.load` checks the arrays and builds.
 """
@@ -24,9 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MeshFileError
+from .settings import ORGAN_EXTENT_M
 
 #: Metres per unit.
 UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+#: ``units_source`` when the unit was guessed from the mesh's size (module docstring).
+GUESSED = "guessed from its size"
 
 SURFACE_SUFFIXES = (".obj", ".stl", ".ply", ".off")
 VOLUME_SUFFIXES = (".msh", ".vtk", ".vtu", ".mesh", ".inp")
@@ -50,7 +56,7 @@ class MeshData:
         tetra: (E, 4) int64 node indices, or None for a surface file.
         triangles: (T, 3) int64 node indices, or None when the file has tetrahedra only.
         units: the file's unit, "m", "cm" or "mm".
-        units_source: how the unit was decided: "argument", "file header" or "default".
+        units_source: how the unit was decided: "argument", "file header" or GUESSED.
         source: the file name.
     """
 
@@ -105,7 +111,7 @@ def read_mesh(path: str | Path, units: str | None = None) -> MeshData:
         unit, unit_source = units, "argument"
     else:
         found = _units_from_header(head, suffix)
-        unit, unit_source = (found, "file header") if found else ("m", "default")
+        unit, unit_source = (found, "file header") if found else (guess_units(points), GUESSED)
     return MeshData(
         node_position=np.ascontiguousarray(points, dtype=np.float64) * UNIT_SCALE[unit],
         tetra=tetra,
@@ -114,6 +120,23 @@ def read_mesh(path: str | Path, units: str | None = None) -> MeshData:
         units_source=unit_source,
         source=path.name,
     )
+
+
+def guess_units(points: np.ndarray) -> str:
+    """The unit that puts the largest bounding-box side of ``points`` (file units) nearest
+    ORGAN_EXTENT_M on a log scale; metres on a tie, or when nothing is finite."""
+    finite = np.asarray(points, dtype=np.float64)
+    finite = finite[np.all(np.isfinite(finite), axis=1)] if finite.ndim == 2 else finite[:0]
+    extent = float(np.ptp(finite, axis=0).max()) if len(finite) else 0.0
+    if not extent > 0.0:
+        return "m"
+    low, high = ORGAN_EXTENT_M
+
+    def distance(unit: str) -> float:
+        size = extent * UNIT_SCALE[unit]
+        return max(np.log10(low / size), np.log10(size / high), 0.0)
+
+    return min(UNIT_SCALE, key=distance)  # dicts keep order: "m" first wins a tie
 
 
 def _units_from_header(head: str, suffix: str) -> str | None:

@@ -26,13 +26,21 @@ import numpy as np
 
 from tissue.errors import InvalidArgumentError, InvalidMeshError
 
-from .checks import check_elements, check_node_limit, check_points, check_tetrahedra
+from .checks import (
+    check_elements,
+    check_extent,
+    check_node_limit,
+    check_points,
+    check_tetrahedra,
+    check_triangle_limit,
+)
 from .elastic import ElasticMaterial
 from .errors import MeshFileError
 from .files import read_mesh
 from .fill import fill_surface
 from .hollow import hollow_organ
 from .organ import Organ
+from .settings import MeshLimits
 from .settings import node_limit as default_node_limit
 from .solid import solid_organ
 from .surface import boundary_faces
@@ -53,6 +61,7 @@ def load_organ(
     fixed: np.ndarray | str | None = "bottom",
     node_limit: int | None = None,
     name: str | None = None,
+    limits: MeshLimits | None = None,
 ) -> Organ:
     """Read a mesh file and build an organ from it (see the module docstring for ``build``).
 
@@ -60,7 +69,10 @@ def load_organ(
         units: the file's unit ("m", "cm", "mm"); None reads the header, else metres.
         fixed: "bottom", "none" (or None), or node indices or an (N,) mask of the attachment
             over the file's nodes (module docstring).
-        node_limit: the most nodes allowed; default :func:`organs.settings.node_limit`.
+        node_limit: the most nodes allowed; default ``limits.node_limit``, else
+            :func:`organs.settings.node_limit`.
+        limits: extent, coordinate and triangle limits (:class:`organs.settings.MeshLimits`;
+            default its defaults).
 
     Raises:
         MeshFileError, NodeLimitError, NonManifoldError, InvalidMeshError: each names the file
@@ -70,10 +82,15 @@ def load_organ(
         raise MeshFileError(f"build: expected one of {BUILDS}, got {build!r}")
     if isinstance(fixed, str) and fixed not in ATTACHMENTS:
         raise MeshFileError(f"fixed: expected one of {ATTACHMENTS} or node indices, got {fixed!r}")
-    limit = node_limit or default_node_limit()
+    limits = limits or MeshLimits()
+    limit = node_limit or limits.node_limit or default_node_limit()
     mesh = read_mesh(path, units)
     try:
+        check_points(mesh.node_position)
+        check_extent(mesh.node_position, limits.min_extent_m, limits.max_extent_m,
+                     limits.max_coordinate_m, mesh.source)  # fmt: skip
         organ = _build(mesh, build, material, fixed, limit, name or mesh.source)
+        check_triangle_limit(organ.surface.triangle_count, limits.triangle_limit, mesh.source)
     except InvalidArgumentError:
         raise
     except InvalidMeshError as error:  # name the file in every mesh error

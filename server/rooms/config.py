@@ -41,6 +41,9 @@ class RoomConfig:
         material: the springs' material.
         max_catch_up_s: how far behind (s) the loop may fall and still catch up (cycles back to
             back); past that it drops the debt (the achieved physics rate shows it).
+        max_steps_per_s: engine steps per simulated second the material's stable step may need
+            (RoomCore.check_step_rate); a material past it is refused (docs/decisions/
+            hardening.md: the stomach phantom needs 3000).
 
     Locks: lock_radius_m (nodes within this rest distance of a contact are leased with it),
         lease_timeout_s (a grab with no drag, push or grab for this long expires).
@@ -67,6 +70,7 @@ class RoomConfig:
     depth: int = 5
     material: Material = field(default_factory=Material)
     max_catch_up_s: float = 0.25
+    max_steps_per_s: float = 50_000.0
     lock_radius_m: float = 0.0
     lease_timeout_s: float = 30.0
     delta_threshold_m: float | None = None

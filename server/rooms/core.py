@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import math
 
 import numpy as np
 
@@ -63,6 +64,7 @@ class RoomCore:
         if source.body_force is not None:
             self.sim.set_body_force(source.body_force)
         self.tick_s = 1.0 / self.config.physics_hz
+        self.check_step_rate("the room's material")
         self.tick = 0
         self.active_nodes = 0  # simulated after the last physics (the simulation's own figure)
         self.frozen = False
@@ -176,6 +178,22 @@ class RoomCore:
         The core still steps every tick it is given: which ticks a call skipped would depend on
         how the ticks were grouped."""
         return self.active_nodes == 0 and all(u.grab is None for u in self.users.values())
+
+    def check_step_rate(self, what: str) -> None:
+        """RequestError ``bad_value`` if the engine's stable step needs more steps per simulated
+        second than ``config.max_steps_per_s``: a stiff material or a long retardation time
+        shrinks the step until the room cannot keep time, or its ticks exceed what one call
+        may step (docs/decisions/hardening.md)."""
+        step = self.sim.max_dt
+        substeps = math.ceil(self.tick_s / step - 1e-9) if step > 0 else math.inf
+        rate = substeps / self.tick_s
+        if not rate <= self.config.max_steps_per_s:
+            raise RequestError(
+                "bad_value",
+                f"{what} needs a stable step of {step:.3g} s, {rate:.3g} engine steps per "
+                f"simulated second; this server allows {self.config.max_steps_per_s:g} "
+                "(setting SOFTROOM_MAX_STEPS_PER_S): choose a softer or less viscous material",
+            )
 
     def step_physics(self, ticks: int) -> tissue.simulation.StepReport:
         """Advance the tissue ``ticks`` ticks; :meth:`commit_ticks` then moves the clock. Apart

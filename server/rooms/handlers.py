@@ -140,6 +140,11 @@ def reset(core: RoomCore, user: User, msg: wire.Reset) -> None:
 def set_material(core: RoomCore, user: User, msg: wire.SetMaterial) -> None:
     material = material_from_wire(msg.material)
     core.sim.set_material(material)
+    try:
+        core.check_step_rate("this material")
+    except RequestError:
+        core.sim.set_material(core.material)  # refused: nothing changed
+        raise
     core.material = material
     core.room_changed(user, msg.seq, "material")
 

@@ -15,7 +15,6 @@ on wall time (a dropped user's grace ran out, a lease went idle) enter the log a
 
 from __future__ import annotations
 
-import logging
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,8 +43,6 @@ from .schedule import Plan, Schedule
 from .sources import RoomSource
 from .stats import RoomStats
 
-log = logging.getLogger("softroom.rooms")
-
 Clock = Callable[[], float]
 
 
@@ -62,6 +59,8 @@ class Physics:
     forces: dict[int, np.ndarray]
     compute_s: float
     failed: bool = False
+    #: What made it fail; the loop logs it, rate-limited (web.room_loop).
+    error: Exception | None = None
 
 
 class Room:
@@ -326,9 +325,8 @@ class Room:
                 tick = self.core.tick + plan.ticks
                 position = self.sim.state.node_position
                 shared = self.broadcast.share(tick, tick * self.core.tick_s, position)
-        except Exception:  # a failing engine must not take the loop with it
-            log.exception("room %s: physics failed", self.id)
-            return Physics(StepReport(), None, {}, self.clock() - start, failed=True)
+        except Exception as error:  # a failing engine must not take the loop with it
+            return Physics(StepReport(), None, {}, self.clock() - start, failed=True, error=error)
         return Physics(report, shared, forces, self.clock() - start)
 
     def send_due(self, plan: Plan, now: float) -> None:

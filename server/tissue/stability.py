@@ -154,7 +154,9 @@ def stable_time_step(
         return safety * 2.0 * gamma_min / (gamma_min**2 + omega2)
     if method == "velocity_verlet":
         gamma_max = 0.0  # Verlet's kicks split the damping; undamped limit 2/ω
-    limit = (-gamma_max + math.sqrt(gamma_max**2 + 4.0 * omega2)) / omega2
+    # (−γ + √(γ² + 4ω²)) / ω², rationalised: the difference cancels to 0.0 when γ ≫ ω (a
+    # retardation time of 1e6 s made the stable step 0 and every tick divide by it, issue 16).
+    limit = 4.0 / (gamma_max + math.sqrt(gamma_max**2 + 4.0 * omega2))
     limit = min(limit, 2.0 / gamma_max if gamma_max > 0 else math.inf)
     return safety * limit * (SWEEP_FACTOR if method == "propagation" else 1.0)
 

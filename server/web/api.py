@@ -194,6 +194,7 @@ async def post_room_upload(
         organ = await load_upload(
             data, file.filename or "", units=units, build=build, fixed=fixed,
             timeout_s=settings.upload_timeout_s, memory_bytes=settings.upload_memory_bytes,
+            limits=settings.mesh_limits(),
         )  # fmt: skip
     except UploadError as error:
         raise _fail(error.status, "bad_value", error.message) from None

@@ -15,6 +15,8 @@ from rooms import Room
 from rooms.room import Physics
 from tissue.simulation import StepReport
 
+from .logs import RateLimitedLog
+
 log = logging.getLogger("softroom.rooms")
 
 #: How long a room's loop may take to stop when the room closes, s.
@@ -24,12 +26,14 @@ STOP_TIMEOUT_S = 5.0
 class RoomLoops:
     """The loops of a registry's rooms (rooms.registry.RoomRunner)."""
 
-    def __init__(self) -> None:
+    def __init__(self, failures: RateLimitedLog | None = None) -> None:
         self._loops: dict[int, tuple[asyncio.Task, ThreadPoolExecutor]] = {}
+        #: A room's failing cycles: one line per room per interval (web.logs).
+        self.failures = failures or RateLimitedLog(log)
 
     async def start(self, room: Room) -> None:
         executor = ThreadPoolExecutor(1, thread_name_prefix=f"room-{room.id}")
-        task = asyncio.create_task(_run(room, executor), name=f"room-{room.id}")
+        task = asyncio.create_task(_run(room, executor, self.failures), name=f"room-{room.id}")
         self._loops[id(room)] = (task, executor)
 
     async def stop(self, room: Room) -> None:
@@ -43,7 +47,7 @@ class RoomLoops:
         executor.shutdown(wait=False, cancel_futures=True)
 
 
-async def _run(room: Room, executor: ThreadPoolExecutor) -> None:
+async def _run(room: Room, executor: ThreadPoolExecutor, failures: RateLimitedLog) -> None:
     loop = asyncio.get_running_loop()
     woken = asyncio.Event()
     room.on_input = woken.set
@@ -54,12 +58,16 @@ async def _run(room: Room, executor: ThreadPoolExecutor) -> None:
             running = loop.run_in_executor(executor, room.physics, plan) if plan.ticks else None
             room.send_due(plan, room.clock())
             physics = await running if running is not None else Physics(StepReport(), None, {}, 0.0)
+            if physics.error is not None:
+                failures.log(logging.ERROR, f"physics {room.id}", "room %s: physics failed",
+                             room.id, error=physics.error)  # fmt: skip
             delay = room.finish_cycle(plan, physics, room.clock())
         except asyncio.CancelledError:
             raise
-        except Exception:  # a bug in one cycle must not stop the room
+        except Exception as error:  # a bug in one cycle must not stop the room
             room.stats.engine_failures += 1
-            log.exception("room %s: cycle failed", room.id)
+            failures.log(logging.ERROR, f"cycle {room.id}", "room %s: cycle failed", room.id,
+                         error=error)  # fmt: skip
             delay = room.schedule.finish(plan, room.clock())[0] if plan is not None else 0.0
         if room.idle:  # it costs nothing until something comes (issue 18)
             await _wait_for_input(room, woken)

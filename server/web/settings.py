@@ -17,6 +17,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+import wire
+from organs.settings import DEFAULT_MAX_EXTENT_M, DEFAULT_MIN_EXTENT_M, MeshLimits
 from rooms import RoomConfig
 
 PREFIX = "SOFTROOM_"
@@ -44,6 +46,9 @@ class Settings:
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
     max_lattice_nodes: the largest lattice a room may ask for.
+    mesh_min_extent_m, mesh_max_extent_m: an uploaded mesh's smallest and largest bounding-box
+        side (organs.settings.MeshLimits; beyond → 422). Its triangles and coordinates are held
+        to the protocol's max_triangles and max_coordinate_m (SPEC §3).
     room: the defaults of every room (:class:`rooms.RoomConfig`).
     """
 
@@ -61,6 +66,8 @@ class Settings:
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30
     max_lattice_nodes: int = 262_144
+    mesh_min_extent_m: float = DEFAULT_MIN_EXTENT_M
+    mesh_max_extent_m: float = DEFAULT_MAX_EXTENT_M
     log_level: str = "info"
     room: RoomConfig = field(default_factory=RoomConfig)
 
@@ -87,6 +94,15 @@ class Settings:
     def room_config(self, **changes: Any) -> RoomConfig:
         """A room's configuration: ``room`` with ``changes`` (None leaves a field as it is)."""
         return self.room.with_changes(**{k: v for k, v in changes.items() if v is not None})
+
+    def mesh_limits(self) -> MeshLimits:
+        """What an uploaded mesh may be: these settings and the protocol's limits."""
+        return MeshLimits(
+            triangle_limit=int(wire.LIMITS["max_triangles"]),
+            min_extent_m=self.mesh_min_extent_m,
+            max_extent_m=self.mesh_max_extent_m,
+            max_coordinate_m=float(wire.LIMITS["max_coordinate_m"]),
+        )
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

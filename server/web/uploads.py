@@ -40,7 +40,8 @@ class UploadError(Exception):
         self.message = message
 
 
-def _child(path: str, units: str | None, build: str, fixed: str, memory_bytes: int, conn) -> None:
+def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_bytes: int,
+           conn) -> None:  # fmt: skip
     try:
         import resource
 
@@ -50,7 +51,7 @@ def _child(path: str, units: str | None, build: str, fixed: str, memory_bytes: i
     try:
         from organs import load_organ
 
-        organ = load_organ(path, units=units, build=build, fixed=fixed)
+        organ = load_organ(path, units=units, build=build, fixed=fixed, limits=limits)
         conn.send(("ok", organ))
     except MemoryError:
         conn.send(("memory", "the mesh needs more memory than the server allows"))
@@ -60,11 +61,11 @@ def _child(path: str, units: str | None, build: str, fixed: str, memory_bytes: i
         conn.close()
 
 
-def _run(path: str, units, build: str, fixed: str, timeout_s: float, memory_bytes: int):
+def _run(path: str, units, build: str, fixed: str, limits, timeout_s: float, memory_bytes: int):
     context = multiprocessing.get_context("spawn")
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(
-        target=_child, args=(path, units, build, fixed, memory_bytes, sender), daemon=True
+        target=_child, args=(path, units, build, fixed, limits, memory_bytes, sender), daemon=True
     )
     process.start()
     sender.close()
@@ -83,7 +84,15 @@ def _run(path: str, units, build: str, fixed: str, timeout_s: float, memory_byte
     kind, value = result
     if kind == "ok":
         return value
-    raise UploadError(413 if kind == "memory" else 422, value)
+    raise UploadError(413 if kind == "memory" else 422, _without_paths(value, path))
+
+
+def _without_paths(message: str, path: str) -> str:
+    """A loader's message without the server's temporary folder: a library may name the file
+    by its full path (issue 16); the user knows it by its name."""
+    folder = os.path.dirname(path)
+    message = message.replace(folder + os.sep, "").replace(folder, "")
+    return re.sub(r"\S*softroom-upload-[^\s/\\]*[/\\]?", "", message)
 
 
 async def load_upload(
@@ -95,8 +104,10 @@ async def load_upload(
     fixed: str = "bottom",
     timeout_s: float,
     memory_bytes: int,
+    limits=None,
 ):
-    """The organ in an uploaded file (bytes already size-checked); UploadError otherwise."""
+    """The organ in an uploaded file (bytes already size-checked); UploadError otherwise.
+    ``limits``: an :class:`organs.settings.MeshLimits` (None: its defaults)."""
     match = _SUFFIX.search(filename or "")
     if match is None:
         raise UploadError(422, f"file name {filename!r}: expected an extension (.msh, .obj, …)")
@@ -105,7 +116,9 @@ async def load_upload(
     try:
         with open(path, "xb") as out:
             out.write(data)
-        return await asyncio.to_thread(_run, path, units, build, fixed, timeout_s, memory_bytes)
+        return await asyncio.to_thread(
+            _run, path, units, build, fixed, limits, timeout_s, memory_bytes
+        )
     finally:
         with contextlib.suppress(OSError):
             os.unlink(path)

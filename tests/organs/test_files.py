@@ -5,7 +5,7 @@ import trimesh
 from organ_meshes import cube_tetra, sphere_surface
 
 from organs.errors import MeshFileError
-from organs.files import read_mesh
+from organs.files import GUESSED, read_mesh
 
 
 @pytest.mark.parametrize(
@@ -93,7 +93,19 @@ def test_units_from_the_header_and_the_argument(tmp_path):
     assert forced.node_position[:, 0].max() == pytest.approx(0.1)
     plain = tmp_path / "plain.obj"
     plain.write_text("v 0 0 0\nv 2 0 0\nv 0 2 0\nf 1 2 3\n")
-    assert read_mesh(plain).units_source == "default"
+    assert read_mesh(plain).units_source == GUESSED
+
+
+@pytest.mark.parametrize(
+    ("size", "unit"), [(0.2, "m"), (1.0, "m"), (15.0, "cm"), (150.0, "mm"), (2500.0, "mm")]
+)
+def test_without_units_the_size_says_which(tmp_path, size, unit):
+    # An organ is 5-30 cm across: the unit that puts the file's size nearest that is taken.
+    path = tmp_path / "organ.obj"
+    path.write_text(f"v 0 0 0\nv {size} 0 0\nv 0 {size} 0\nf 1 2 3\n")
+    mesh = read_mesh(path)
+    assert (mesh.units, mesh.units_source) == (unit, GUESSED)
+    assert read_mesh(path, units="m").units == "m"  # a given unit is never second-guessed
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,7 @@ from organ_meshes import cube_tetra, sphere_surface
 
 from organs.errors import MeshFileError, NodeLimitError
 from organs.load import load_organ
+from organs.settings import MeshLimits
 from tissue.errors import InvalidMeshError
 
 
@@ -84,3 +85,33 @@ def test_errors_name_the_file(cube_file, tmp_path):
         load_organ(bad)
     with pytest.raises(MeshFileError, match="build"):
         load_organ(cube_file, build="melt")
+
+
+def _triangle_file(tmp_path, size: float, offset: float = 0.0):
+    path = tmp_path / "tet.obj"
+    corners = [(0, 0, 0), (size, 0, 0), (0, size, 0), (0, 0, size)]
+    lines = [f"v {x + offset} {y} {z}" for x, y, z in corners]
+    lines += ["f 1 3 2", "f 1 2 4", "f 1 4 3", "f 2 3 4"]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_mesh_no_organ_could_be_is_refused_with_its_size(tmp_path):
+    huge = _triangle_file(tmp_path, 1e30)
+    with pytest.raises(InvalidMeshError, match=r"tet\.obj: the mesh is 1e\+30 m across"):
+        load_organ(huge, units="m")
+    tiny = _triangle_file(tmp_path, 1e-5)
+    with pytest.raises(InvalidMeshError, match=r"1e-05 m across.*0\.001\.\.2 m"):
+        load_organ(tiny, units="m")
+    limits = MeshLimits(min_extent_m=1e-6)
+    assert load_organ(tiny, units="m", limits=limits).model.node_count == 4
+
+
+def test_a_mesh_far_from_the_origin_or_with_too_many_triangles_is_refused(tmp_path):
+    far = _triangle_file(tmp_path, 0.1, offset=50.0)
+    with pytest.raises(InvalidMeshError, match=r"node 0 is at \[50.0, 0.0, 0.0\] m, over"):
+        load_organ(far, units="m", limits=MeshLimits(max_coordinate_m=10.0))
+    near = _triangle_file(tmp_path, 0.1)
+    with pytest.raises(InvalidMeshError, match=r"4 triangles, over the protocol's limit of 3"):
+        load_organ(near, units="m", limits=MeshLimits(triangle_limit=3))
+    assert load_organ(near, units="m", limits=MeshLimits(triangle_limit=4)).model.node_count == 4

@@ -8,10 +8,11 @@ import sys
 from pathlib import Path
 
 import pytest
-from driver import SHAPE, FakeClock, join, make_room, request, run, top_node
+from driver import SHAPE, FakeClock, drain, join, make_room, messages, request, run, top_node
 from session import CONFIG, run_session
 
-from rooms import RoomConfig, lattice_source
+import tissue
+from rooms import RequestError, RoomConfig, lattice_source
 from rooms.core import RoomCore
 from rooms.inputs import Joined, Requested, dumps, loads
 from rooms.replay import replay
@@ -101,6 +102,42 @@ def test_refused_requests_change_nothing():
     dirty, room = hashes(True)
     assert room.stats.errors["bad_value"] == 40 and room.stats.errors["forbidden"] == 20
     assert dirty == clean
+
+
+def _material(**changes) -> dict:
+    base = {"stiffness_n_per_m": [50.0, 50.0, 50.0], "retardation_time_s": 0.0,
+            "relaxation_ratio": 0.0, "relaxation_time_s": 0.1, "stiffening": 0.0}  # fmt: skip
+    return {**base, **changes}
+
+
+@pytest.mark.parametrize(
+    "material",
+    [
+        _material(stiffness_n_per_m=[1e7, 1e7, 1e7]),
+        _material(stiffening=1e6),
+        _material(retardation_time_s=1e6),
+    ],
+)
+def test_a_material_the_engine_cannot_step_at_the_rooms_rate_is_refused(material):
+    clock = FakeClock()
+    room = make_room(clock)
+    teacher = join(room, "teacher", role="instructor")
+    drain(teacher)
+    before = room.core.material
+    request(room, teacher, "set_material", material=material)
+    run(room, clock, 0.05)
+    (error,) = messages(drain(teacher), "error")
+    assert error.code == "bad_value" and "engine steps per simulated second" in error.message
+    assert room.core.material == before and room.stats.engine_failures == 0
+    request(room, teacher, "set_material", seq=8, material=_material())  # a sane one still works
+    run(room, clock, 0.05)
+    assert messages(drain(teacher), "room_changed")
+
+
+def test_a_room_on_a_material_it_cannot_step_is_not_made():
+    stiff = tissue.Material(stiffness=(1e7, 1e7, 1e7))
+    with pytest.raises(RequestError, match="the room's material needs a stable step"):
+        RoomCore(lattice_source(SHAPE), RoomConfig(), material=stiff)
 
 
 def test_an_entry_for_another_tick_is_refused():

@@ -58,3 +58,10 @@ def test_budget_limits_growth_and_rejects_non_finite():
     assert not budget.accepts(math.nan) and not budget.accepts(math.inf)
     budget.reset(None)
     assert budget.accepts(1e30)
+
+
+def test_heavy_damping_still_gives_a_positive_step():
+    # −γ + √(γ² + 4ω²) cancelled to 0.0 for γ ≫ ω, and a room divided by the step (issue 16).
+    model = box_lattice(SHAPE, material=Material(retardation_time=1e6))
+    step = stable_time_step(model)
+    assert 0.0 < step < stable_time_step(box_lattice(SHAPE))
