@@ -24,6 +24,8 @@ from rooms.watch import warm_up as warm_up_views
 from tissue.warmup import warm_up as warm_up_engine
 
 from .api import router
+from .guard import ConnectionGuard, protocols
+from .logs import limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .room_loop import RoomLoops
 from .settings import Settings
@@ -66,6 +68,7 @@ def warm_up_kernels() -> None:
 def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastAPI:
     """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``."""
     settings = settings or Settings.from_env()
+    limit_server_logs()  # a flood of broken connections logs a line per interval (web.logs)
     registry = RoomRegistry(RoomLoops(), time.monotonic, settings.max_rooms)
     metrics = Metrics(registry)
 
@@ -92,6 +95,7 @@ def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastA
         lifespan=lifespan,
     )
     app.state.settings = settings
+    app.state.guard = ConnectionGuard(settings)
     app.state.registry = registry
     app.state.metrics = metrics
     app.include_router(router)
@@ -106,7 +110,7 @@ def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastA
 
     @app.websocket("/ws")
     async def websocket(ws: WebSocket) -> None:
-        await Connection(ws, registry, settings, metrics).run()
+        await Connection(ws, registry, settings, metrics, app.state.guard).run()
 
     # The browser client (client/, built by Vite into client/dist): / and /dashboard/. Last, so
     # every route above wins; absent (not built), the API still serves.
@@ -118,13 +122,17 @@ def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastA
 
 
 def uvicorn_config(app: FastAPI, settings: Settings, **overrides):
-    """uvicorn's configuration for ``app``: frames over ``max_frame_bytes`` closed with 1009."""
+    """uvicorn's configuration for ``app``: frames over ``max_frame_bytes`` closed with 1009,
+    the connection caps and deadlines of :mod:`web.guard`."""
     import uvicorn
 
     values: dict[str, Any] = {
         "host": settings.host, "port": settings.port, "ws_max_size": settings.max_frame_bytes,
         "log_level": settings.log_level, "lifespan": "on", "ws_ping_interval": None,
         "timeout_graceful_shutdown": 5, "ws_per_message_deflate": settings.ws_compression,
+        "timeout_keep_alive": settings.http_keep_alive_s,
+        "h11_max_incomplete_event_size": settings.max_head_bytes,
+        **protocols(app.state.guard),
     }  # fmt: skip
     values.update(overrides)
     return uvicorn.Config(app, **values)

@@ -43,7 +43,7 @@ class RateLimitedLog:
             self._held[cause] = self._held.get(cause, 0) + 1
             return False
         held = self._held.pop(cause, 0)
-        if held:
+        if held and last is not None:
             message += f" ({held} more in the last {now - last:.0f} s)"
         first = cause not in self._seen
         if error is not None and not first:
@@ -64,3 +64,39 @@ class RateLimitedLog:
             del self._last[oldest]
             self._held.pop(oldest, None)
             self._seen.discard(oldest)
+
+
+class RateLimitFilter(logging.Filter):
+    """A :class:`logging.Filter` that lets one record per message template per interval pass,
+    telling how many it held back: for loggers the server does not write itself (uvicorn's
+    "Invalid HTTP request received." for every broken connection)."""
+
+    def __init__(self, interval_s: float = LOG_INTERVAL_S, clock=time.monotonic) -> None:
+        super().__init__()
+        self.interval_s, self.clock = interval_s, clock
+        self._last: dict[str, float] = {}
+        self._held: dict[str, int] = {}
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        cause, now = f"{record.name}:{record.msg}", self.clock()
+        last = self._last.get(cause)
+        if last is not None and now - last < self.interval_s:
+            self._held[cause] = self._held.get(cause, 0) + 1
+            return False
+        held = self._held.pop(cause, 0)
+        if held and last is not None:
+            record.msg = f"{record.msg} ({held} more in the last {now - last:.0f} s)"
+        if last is not None:
+            record.exc_info = record.exc_text = None  # a traceback once per cause
+        self._last[cause] = now
+        if len(self._last) > MAX_CAUSES:
+            del self._last[next(iter(self._last))]
+        return True
+
+
+def limit_server_logs(names: tuple[str, ...] = ("uvicorn.error", "softroom.web")) -> None:
+    """Rate-limit the loggers ``names`` (once each, however often called)."""
+    for name in names:
+        logger = logging.getLogger(name)
+        if not any(isinstance(f, RateLimitFilter) for f in logger.filters):
+            logger.addFilter(RateLimitFilter())

@@ -42,6 +42,13 @@ class Settings:
         30×15×30 box, compressing every client's binary deltas took a fifth of the server's
         CPU, which the physics needs more than the link needs the bytes (quantised deltas are
         already ≤ 10 bytes a node).
+    max_connections, max_connections_per_ip: open TCP connections in all and from one address
+        (beyond → 503 and closed; web.guard). One address may be a whole class behind a NAT.
+    http_head_timeout_s: a request head must be complete this long after the connection opened
+        or its last response (else closed); http_body_timeout_s: a body, after its head.
+    http_keep_alive_s: an idle kept-alive connection is closed after this long.
+    max_head_bytes: a request head's limit (h11; beyond → 400).
+    ws_close_timeout_s: how long a WebSocket close waits for the client's own close frame.
     max_upload_bytes: a mesh upload's limit (larger → 413).
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
@@ -62,6 +69,13 @@ class Settings:
     max_text_bytes: int = 16384
     max_frame_bytes: int = 1 << 20
     ws_compression: bool = False
+    max_connections: int = 4096
+    max_connections_per_ip: int = 256
+    http_head_timeout_s: float = 10.0
+    http_body_timeout_s: float = 120.0
+    http_keep_alive_s: float = 5.0
+    max_head_bytes: int = 16384
+    ws_close_timeout_s: float = 1.0
     max_upload_bytes: int = 16 << 20
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30

@@ -36,8 +36,11 @@ _NORMAL_CLOSES = (1000, 1001)
 class Connection:
     """One WebSocket connection's session (SPEC §1.5)."""
 
-    def __init__(self, ws: WebSocket, registry: RoomRegistry, settings: Settings, metrics) -> None:
+    def __init__(
+        self, ws: WebSocket, registry: RoomRegistry, settings: Settings, metrics, guard=None
+    ) -> None:
         self.ws, self.registry, self.settings, self.metrics = ws, registry, settings, metrics
+        self.guard = guard  # web.guard.ConnectionGuard: when the TCP connection was accepted
         self.bad_frames = 0
 
     async def run(self) -> None:
@@ -56,7 +59,10 @@ class Connection:
     # --- before the welcome ---------------------------------------------------------------------
 
     async def _join(self) -> tuple[Room, Client] | None:
-        deadline = time.monotonic() + self.settings.join_timeout_s
+        # SPEC §1.5: the join deadline runs from the TCP accept, not from the upgrade.
+        peer = self.ws.scope.get("client")
+        accepted = self.guard.accepted_at(peer) if self.guard is not None else None
+        deadline = (accepted or time.monotonic()) + self.settings.join_timeout_s
         while True:
             remaining = deadline - time.monotonic()
             try:
@@ -82,7 +88,10 @@ class Connection:
                 if room is None:
                     raise JoinError("unauthorised", "wrong credentials for this room and role",
                                     "unauthorised")  # fmt: skip
-                return room, room.join(message)
+                joined = room, room.join(message)
+                if self.guard is not None:
+                    self.guard.mark_joined(peer)
+                return joined
             except JoinError as refused:
                 versions = (
                     tuple(wire.SUPPORTED_VERSIONS)

@@ -2,7 +2,7 @@
 
 import logging
 
-from web.logs import RateLimitedLog
+from web.logs import RateLimitedLog, RateLimitFilter
 
 
 class Clock:
@@ -36,3 +36,17 @@ def test_a_cause_writes_one_line_per_interval_with_the_count_it_held(caplog):
     assert "249 more in the last 10 s" in again.getMessage()
     assert "ValueError: step is 0" in again.getMessage() and again.exc_info is None
     assert other.getMessage().startswith("room r2") and other.exc_info is not None
+
+
+def test_a_filter_lets_one_record_per_template_per_interval_through(caplog):
+    clock = Clock()
+    logger = logging.getLogger("test.filtered")
+    logger.addFilter(RateLimitFilter(interval_s=10.0, clock=clock))
+    with caplog.at_level(logging.WARNING, logger="test.filtered"):
+        for _ in range(1000):  # a thousand broken requests in a second
+            logger.warning("Invalid HTTP request received.")
+            clock.now += 0.001
+        clock.now = 11.0
+        logger.warning("Invalid HTTP request received.")
+    _, again = caplog.records
+    assert "999 more in the last 11 s" in again.getMessage()
