@@ -106,7 +106,8 @@ class Broadcast:
             force = self.forces.get(client.user)
             if force is not None and client.role == "trainee" and not client.closed:
                 client.send_text(
-                    wire.encode_control(wire.Force(user=client.user, tick=tick, force_n=force))
+                    wire.encode_control(wire.Force(user=client.user, tick=tick, force_n=force)),
+                    key="force",
                 )
         watchers = [c for c in clients if c.role != "trainee" and not c.closed]
         if watchers:
@@ -114,4 +115,4 @@ class Broadcast:
                 wire.UserForce(user=user, force_n=force) for user, force in self.forces.items()
             ]))  # fmt: skip
             for client in watchers:
-                client.send_text(text)
+                client.send_text(text, key="forces")

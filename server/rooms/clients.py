@@ -7,7 +7,9 @@ the outbox and reports each one :meth:`Client.written`. No I/O and no clock of i
 room's clock is injected. Backpressure:
 * state frames: at most one waits in the outbox; while it waits, the room skips this client's
   sends, so the next delta coalesces everything since (it is relative to what the client holds);
-* control messages: at most ``max_queue_messages`` wait;
+* control messages: at most ``max_queue_messages`` wait; one sent with a ``key`` (a reaction
+  force, the figures) replaces the one of that key still waiting, so what is sent every send or
+  stats period holds one place in a slow watcher's queue, not one per period;
 * a state frame waiting longer than ``too_slow_s``, or a full control queue, closes the client
   with 4007 ``too_slow`` and says why. The others never wait for it.
 """
@@ -56,6 +58,20 @@ class TokenBucket:
         return False
 
 
+#: The request kinds rate-limited apart (SPEC §6.14): the bucket each request type takes from.
+REQUEST_KINDS = {"grab": "grab", "release": "grab", "drag": "drag", "push": "drag", "ping": "ping"}
+
+
+def kind_buckets(config: RoomConfig, now: float) -> dict[str, TokenBucket]:
+    """One bucket per request kind, with the room's limits."""
+    return {
+        kind: TokenBucket(
+            getattr(config, f"{kind}_rate_per_s"), getattr(config, f"{kind}_burst"), now
+        )
+        for kind in set(REQUEST_KINDS.values())
+    }
+
+
 class Client:
     """One connection of user ``user`` (``name``, ``role``) to a room; ``clock`` the room's."""
 
@@ -77,6 +93,8 @@ class Client:
         self.outbox: deque[str | bytes | Close] = deque()
         self.state_waiting_since: float | None = None
         self.bucket = TokenBucket(config.rate_limit_per_s, config.rate_burst, clock())
+        self.kind_buckets = kind_buckets(config, clock())
+        self._keyed: dict[object, str] = {}  # the keyed text still waiting, by key
         self.rate_strikes = 0
         self.bad_frames = 0
         self.bytes_sent = 0
@@ -102,14 +120,42 @@ class Client:
     def send_message(self, message: wire.Message) -> None:
         self.send_text(wire.encode_control(message))
 
-    def send_text(self, text: str) -> None:
+    def allowed(self, message_type: str, now: float) -> str | None:
+        """None if a ``message_type`` request may go on now, else the limit it is over."""
+        kind = REQUEST_KINDS.get(message_type)
+        if not self.bucket.take(now):
+            return f"more than {self.config.rate_limit_per_s:g} requests per second"
+        if kind is not None and not self.kind_buckets[kind].take(now):
+            rate = getattr(self.config, f"{kind}_rate_per_s")
+            return f"more than {rate:g} {kind} requests per second"
+        return None
+
+    def send_text(self, text: str, key: object = None) -> None:
+        """Queue ``text``; with a ``key``, in place of the text of that key still waiting
+        behind the head (the head may be being written)."""
         if self.closed:
+            return
+        if key is not None and self._replace(key, text):
             return
         if len(self.outbox) >= self.config.max_queue_messages:
             self.close("too_slow", f"too slow: {len(self.outbox)} messages waiting")
             return
         self.outbox.append(text)
+        if key is not None:
+            self._keyed[key] = text
         self.on_ready()
+
+    def _replace(self, key: object, text: str) -> bool:
+        waiting = self._keyed.get(key)
+        if waiting is None or (self.outbox and self.outbox[0] is waiting):
+            return False  # none waits, or it is the head, which may be being written
+        for at in range(len(self.outbox) - 1, 0, -1):
+            if self.outbox[at] is waiting:
+                self.outbox[at] = text
+                self._keyed[key] = text
+                return True
+        del self._keyed[key]
+        return False
 
     def send_frame(self, frame: bytes, state: bool = True) -> None:
         if self.closed:
@@ -133,6 +179,7 @@ class Client:
         self.closed = Close(CLOSE_CODES[name], reason)
         if name == "too_slow":
             self.outbox.clear()
+            self._keyed.clear()
             self.state_waiting_since = None
         self.outbox.append(self.closed)
         self.on_ready()
@@ -148,6 +195,11 @@ class Client:
         """The transport wrote ``item`` (the head of the outbox)."""
         if self.outbox and self.outbox[0] is item:
             self.outbox.popleft()
+        if self._keyed and isinstance(item, str):
+            for key, waiting in self._keyed.items():
+                if waiting is item:
+                    del self._keyed[key]  # sent: the next of its key queues anew
+                    break
         if isinstance(item, bytes):
             self.bytes_sent += len(item)
             if self.state_waiting_since is not None and not any(

@@ -57,6 +57,9 @@ class RoomConfig:
         resume_grace_s (a dropped client may rejoin as itself this long), rate_limit_per_s and
         rate_burst (token bucket of requests), rate_strikes (requests refused for rate in a row
         before close 4000), bad_frame_strikes (undecodable frames before close 4000).
+        Per kind, on top (SPEC §6.14; one client's grab storm reached every watcher's queue,
+        issue 16): grab_rate_per_s / grab_burst (grab and release), drag_rate_per_s /
+        drag_burst (drag and push), ping_rate_per_s / ping_burst.
     Idle: idle_poll_s (an idle room, rooms.room.Room.idle, wakes on its next input, and at
         least this often for its wall-time deadlines: a dropped user's grace, the stats).
     """
@@ -85,6 +88,12 @@ class RoomConfig:
     rate_burst: float = 400.0
     rate_strikes: int = 200
     bad_frame_strikes: int = 20
+    grab_rate_per_s: float = 10.0
+    grab_burst: float = 20.0
+    drag_rate_per_s: float = 125.0
+    drag_burst: float = 125.0
+    ping_rate_per_s: float = 125.0
+    ping_burst: float = 125.0
     idle_poll_s: float = 1.0
 
     def __post_init__(self) -> None:

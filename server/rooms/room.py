@@ -183,14 +183,14 @@ class Room:
             return
         kind = message.type
         seq = getattr(message, "seq", None)
-        if not client.bucket.take(self.clock()):
+        over = client.allowed(kind, self.clock())  # SPEC §6.14
+        if over is not None:
             client.rate_strikes += 1
             if client.rate_strikes > self.config.rate_strikes:
                 self.stats.errors["rate_limited"] += 1
                 client.close("protocol_error", "rate limit exceeded")
             else:
-                limit = self.config.rate_limit_per_s
-                self._error(client, seq, "rate_limited", f"more than {limit:g} requests per second")
+                self._error(client, seq, "rate_limited", over)
             return
         client.rate_strikes = 0
         if isinstance(message, wire.Ping):
@@ -384,7 +384,7 @@ class Room:
         text = wire.encode_control(message)
         for client in self._clients():
             if client.role != "trainee":
-                client.send_text(text)
+                client.send_text(text, key="stats")
 
     def member_clients(self) -> list[Client]:
         return [m.client for m in self.users.values() if m.client is not None]

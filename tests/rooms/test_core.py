@@ -84,7 +84,7 @@ def test_the_log_written_and_read_back_replays_the_same_in_a_fresh_process(sessi
 def test_refused_requests_change_nothing():
     def hashes(with_bad: bool):
         clock = FakeClock()
-        room = make_room(clock)
+        room = make_room(clock, grab_burst=100)  # 41 grabs in 0.4 s: refused, not rate-limited
         ana = join(room, "ana")
         request(room, ana, "grab", node=top_node())
         seen = []

@@ -213,3 +213,34 @@ def test_an_idle_room_still_lets_a_dropped_user_go_when_its_grace_ends():
     clock.now += 5.0
     room.tend(clock.now)  # what the runner calls while the room idles
     assert ana.user not in room.users and messages(drain(bo), "user_left")[0].reason == "timeout"
+
+
+def _storm(**config) -> tuple:
+    """A trainee grabs and releases every 4 ms cycle (500 requests a second) for 8 s while two
+    observers and another trainee read one item a cycle (250 a second, a slow browser's)."""
+    clock = FakeClock()
+    room = make_room(clock, **config)
+    storm = join(room, "storm")
+    watchers = [join(room, "obs1", "observer"), join(room, "obs2", "observer"), join(room, "bo")]
+    seq = iter(range(10, 10**9))
+
+    def each_cycle(room):
+        request(room, storm, "grab", seq=next(seq), node=top_node())
+        request(room, storm, "release", seq=next(seq))
+        drain(storm)
+        for watcher in watchers:
+            if (item := watcher.next_item()) is not None:
+                watcher.written(item)
+
+    run(room, clock, 8.0, each_cycle=each_cycle)
+    return room, storm, watchers
+
+
+def test_one_trainees_grab_storm_does_not_close_the_watchers():
+    room, storm, watchers = _storm()
+    assert not any(w.closed for w in watchers)
+    assert room.stats.errors["rate_limited"] > 0 and not storm.closed
+    assert max(w.queue_depth for w in watchers) < 100  # bounded, far from max_queue_messages
+    # The same storm without the per-kind limit closes them (issue 16: in 1.3-5 s).
+    _, _, unguarded = _storm(grab_rate_per_s=1e9, grab_burst=1e9)
+    assert all(w.closed and w.closed.code == CLOSE_CODES["too_slow"] for w in unguarded)

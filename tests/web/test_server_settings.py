@@ -29,6 +29,8 @@ VARIABLES = {
     "SOFTROOM_MAX_CONNECTIONS", "SOFTROOM_MAX_CONNECTIONS_PER_IP",
     "SOFTROOM_HTTP_HEAD_TIMEOUT_S", "SOFTROOM_HTTP_BODY_TIMEOUT_S", "SOFTROOM_HTTP_KEEP_ALIVE_S",
     "SOFTROOM_MAX_HEAD_BYTES", "SOFTROOM_WS_CLOSE_TIMEOUT_S",
+    "SOFTROOM_GRAB_RATE_PER_S", "SOFTROOM_GRAB_BURST", "SOFTROOM_DRAG_RATE_PER_S",
+    "SOFTROOM_DRAG_BURST", "SOFTROOM_PING_RATE_PER_S", "SOFTROOM_PING_BURST",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
