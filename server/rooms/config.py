@@ -80,7 +80,8 @@ class RoomConfig:
     observer_threshold_m: float = 50e-6
     box_margin_m: float = 0.05
     quantised: bool = True
-    max_users: int = 128
+    # SPEC §3: a room takes up to the protocol's max_users (a server may set fewer).
+    max_users: int = int(wire.LIMITS["max_users"])
     max_queue_messages: int = 512
     too_slow_s: float = 3.0
     resume_grace_s: float = 10.0

@@ -19,7 +19,9 @@ class ClientFigures:
     """Per client: bytes/s since the last stats, queue depth, frame lag, round-trip time."""
 
     def __init__(self, now: float) -> None:
-        self._mark: tuple[float, dict[int, int]] = (now, {})
+        # By connection, not user: a resumed user's new connection counts from 0, and its old
+        # count made its rate negative, which no stats message carries (issue 16).
+        self._mark: tuple[float, dict[Client, int]] = (now, {})
         self.bytes_per_s: dict[int, float] = {}
 
     def figures(self, clients: Iterable[Client], grab_node: Callable[[int], int | None],
@@ -28,7 +30,7 @@ class ClientFigures:
         span = max(now - mark_time, 1e-9)
         figures = []
         for client in clients:
-            rate = (client.bytes_sent - mark.get(client.user, 0)) / span
+            rate = (client.bytes_sent - mark.get(client, 0)) / span
             self.bytes_per_s[client.user] = rate
             rtt = client.send_state.last_rtt_s
             figures.append({
@@ -45,7 +47,7 @@ class ClientFigures:
                       time_s: float, now: float) -> wire.Stats:  # fmt: skip
         """The ``stats`` event (SPEC §7.10), which starts a new bytes/s interval."""
         figures = self.figures(clients, grab_node, now)
-        self._mark = (now, {c.user: c.bytes_sent for c in clients})
+        self._mark = (now, {c: c.bytes_sent for c in clients})
         total = sum(f["bytes_per_s"] for f in figures)
         lim = float(wire.LIMITS["max_time_s"])
         return wire.Stats(

@@ -138,14 +138,35 @@ def uvicorn_config(app: FastAPI, settings: Settings, **overrides):
     return uvicorn.Config(app, **values)
 
 
+def server(app: FastAPI, settings: Settings, **overrides):
+    """uvicorn's server for ``app`` that closes every room with 4010 ``server_shutdown``
+    (SPEC §9.2, clients resume after a restart) before uvicorn closes what is left with 1012."""
+    import uvicorn
+
+    class Server(uvicorn.Server):
+        async def shutdown(self, sockets=None) -> None:
+            await app.state.registry.close_all("server_shutdown")
+            deadline = time.monotonic() + settings.ws_close_timeout_s
+            while _closing(self.server_state.connections) and time.monotonic() < deadline:
+                await asyncio.sleep(0.01)  # the rooms' close frames go out first
+            await super().shutdown(sockets)
+
+    return Server(uvicorn_config(app, settings, **overrides))
+
+
+def _closing(connections) -> bool:
+    """Whether a WebSocket connection has a close to send (its room closed it)."""
+    return any(getattr(c, "handshake_complete", False) and not c.close_sent
+               and not c.transport.is_closing() for c in connections)  # fmt: skip
+
+
 def serve(settings: Settings, *, demo: bool = True) -> int:
     """``softroom serve``: run the server until interrupted."""
-    import uvicorn
 
     from .heap import keep_freed_heap
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     keep_freed_heap()
     app = create_app(settings, demo=demo)
-    uvicorn.Server(uvicorn_config(app, settings)).run()
+    server(app, settings).run()
     return 0

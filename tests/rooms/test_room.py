@@ -2,8 +2,11 @@
 as a transport would (leases, refusals, room-wide changes, resume, slow clients, catch-up)."""
 
 import numpy as np
+import pytest
 from driver import FakeClock, drain, join, make_room, messages, request, run, top_node
 
+import wire
+from rooms import JoinError
 from rooms.clients import Close
 from rooms.inputs import LeaseExpired, Left
 from wire import CLOSE_CODES, StateFrame, WelcomeFrame
@@ -244,3 +247,36 @@ def test_one_trainees_grab_storm_does_not_close_the_watchers():
     # The same storm without the per-kind limit closes them (issue 16: in 1.3-5 s).
     _, _, unguarded = _storm(grab_rate_per_s=1e9, grab_burst=1e9)
     assert all(w.closed and w.closed.code == CLOSE_CODES["too_slow"] for w in unguarded)
+
+
+def test_a_resumed_user_counts_its_bytes_from_its_new_connection():
+    # Its old connection's count made bytes_per_s negative and the stats cycle fail (issue 16).
+    clock = FakeClock()
+    room = make_room(clock, resume_grace_s=5.0, stats_hz=4.0)
+    ana, teacher = join(room, "ana"), join(room, "teacher", "instructor")
+    token = drain(ana)[0].welcome.resume_token
+    run(room, clock, 0.6, each_cycle=lambda room: (drain(ana), drain(teacher)))
+    room.leave(ana, "dropped")
+    run(room, clock, 0.1)
+    again = join(room, "ana", resume_token=token)
+    stats = []
+
+    def read(room):
+        drain(again)
+        stats.extend(messages(drain(teacher), "stats"))
+
+    run(room, clock, 1.0, each_cycle=read)
+    assert room.stats.engine_failures == 0 and len(stats) >= 3
+    assert all(c.bytes_per_s >= 0 for s in stats for c in s.clients)
+
+
+def test_a_room_is_full_only_past_the_protocols_max_users():
+    clock = FakeClock()
+    room = make_room(clock)
+    for k in range(int(wire.LIMITS["max_users"])):  # 256: SPEC §3 (the room took 128)
+        join(room, f"u{k}", "observer")
+    with pytest.raises(JoinError) as refused:
+        join(room, "one-too-many", "observer")
+    assert (
+        refused.value.code == "room_full" and refused.value.close_code == CLOSE_CODES["room_full"]
+    )

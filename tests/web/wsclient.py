@@ -10,11 +10,10 @@ import json
 
 import httpx
 import numpy as np
-import uvicorn
 import websockets
 
 import wire
-from web.app import create_app, uvicorn_config
+from web.app import create_app, server
 from web.settings import Settings
 
 TIMEOUT = 10.0
@@ -27,9 +26,7 @@ class Server:
     def __init__(self, settings: Settings) -> None:
         self.settings = settings
         self.app = create_app(settings)
-        self.server = uvicorn.Server(
-            uvicorn_config(self.app, settings, port=0, log_level="warning")
-        )
+        self.server = server(self.app, settings, port=0, log_level="warning")
 
     async def __aenter__(self) -> Server:
         self.task = asyncio.create_task(self.server.serve())
