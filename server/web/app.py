@@ -27,6 +27,7 @@ from .api import router
 from .guard import ConnectionGuard, protocols
 from .logs import limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
+from .origins import OriginCheck
 from .room_loop import RoomLoops
 from .settings import Settings
 from .socket import Connection
@@ -99,6 +100,7 @@ def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastA
     app.state.registry = registry
     app.state.metrics = metrics
     app.include_router(router)
+    app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)
     def get_metrics() -> Response:

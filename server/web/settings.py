@@ -49,6 +49,9 @@ class Settings:
     http_keep_alive_s: an idle kept-alive connection is closed after this long.
     max_head_bytes: a request head's limit (h11; beyond → 400).
     ws_close_timeout_s: how long a WebSocket close waits for the client's own close frame.
+    allowed_origins: comma-separated origins (``https://school.example``, or "*") whose pages
+        may open sockets and change rooms besides the server's own and ``public_url``'s
+        (web.origins); public_url: the URL users reach the server at behind a proxy ("": none).
     max_upload_bytes: a mesh upload's limit (larger → 413).
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
@@ -76,6 +79,8 @@ class Settings:
     http_keep_alive_s: float = 5.0
     max_head_bytes: int = 16384
     ws_close_timeout_s: float = 1.0
+    allowed_origins: str = ""
+    public_url: str = ""
     max_upload_bytes: int = 16 << 20
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30

@@ -31,9 +31,11 @@ VARIABLES = {
     "SOFTROOM_MAX_HEAD_BYTES", "SOFTROOM_WS_CLOSE_TIMEOUT_S",
     "SOFTROOM_GRAB_RATE_PER_S", "SOFTROOM_GRAB_BURST", "SOFTROOM_DRAG_RATE_PER_S",
     "SOFTROOM_DRAG_BURST", "SOFTROOM_PING_RATE_PER_S", "SOFTROOM_PING_BURST",
+    "SOFTROOM_ALLOWED_ORIGINS", "SOFTROOM_PUBLIC_URL",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
+               "allowed_origins": "https://school.example", "public_url": "https://sim.example",
                "log_level": "debug", "depth_policy": "adaptive"}  # fmt: skip
 
 
@@ -42,7 +44,7 @@ def _other_value(name, default):
     if isinstance(default, bool):
         return str(not default).lower()
     if isinstance(default, int):
-        return str(default + 1)
+        return str(default - 1 if name == "max_users" else default + 1)  # at SPEC's limit
     if isinstance(default, float):
         return repr(default * 2 if default else 0.001)
     if default is None:  # delta_threshold_m: a distance
