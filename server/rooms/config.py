@@ -104,6 +104,8 @@ class RoomConfig:
                 raise ValueError(f"{name}: expected a rate in (0, 1e5] Hz, got {value!r}")
         if self.cycle_hz > self.physics_hz:
             object.__setattr__(self, "cycle_hz", self.physics_hz)
+        if self.send_hz > self.cycle_hz:  # one send a cycle at most: the welcome says so (§7.1)
+            object.__setattr__(self, "send_hz", self.cycle_hz)
         if self.depth_policy not in DEPTH_POLICIES:
             raise ValueError(
                 f"depth_policy: expected one of {DEPTH_POLICIES}, got {self.depth_policy!r}"

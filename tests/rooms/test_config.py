@@ -28,3 +28,10 @@ def test_the_defaults_hold_and_a_cycle_is_never_longer_than_a_tick():
     assert config.observer_threshold_m == 50e-6
     assert RoomConfig(physics_hz=100, cycle_hz=250).cycle_hz == 100
     assert config.ticks_per_cycle == 4
+
+
+def test_the_send_rate_is_at_most_one_send_a_cycle_and_says_so():
+    # A room sends once a cycle at most; a welcome saying 1000 Hz promised frames that never
+    # came (SPEC §7.1, issue 16).
+    assert RoomConfig(send_hz=1000).send_hz == RoomConfig().cycle_hz == 250
+    assert RoomConfig().max_users == 256  # SPEC §3's max_users
