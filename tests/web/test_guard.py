@@ -49,6 +49,17 @@ async def test_a_partial_request_head_is_closed_after_the_head_timeout(guarded):
     assert (await guarded.http.get("/api/health")).json()["ok"]  # others are served
 
 
+async def test_a_body_that_stops_coming_is_closed_after_the_body_timeout(settings):
+    async with Server(dataclasses.replace(settings, http_body_timeout_s=0.5)) as server:
+        reader, writer = await _open(server)
+        writer.write(b"POST /api/rooms HTTP/1.1\r\nHost: test\r\ncontent-type: application/json"
+                     b"\r\ncontent-length: 1000\r\n\r\n{\"lattice\": ")  # fmt: skip
+        await writer.drain()
+        assert not (await _until_closed(reader)).startswith(b"HTTP/1.1 201")
+        await _close(writer)
+        assert not server.registry.rooms
+
+
 async def test_connections_past_the_per_address_limit_are_refused(guarded):
     held = [await _open(guarded) for _ in range(3)]
     reader, extra = await _open(guarded)
