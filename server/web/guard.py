@@ -8,10 +8,10 @@ client out (issue 16). Here uvicorn's own protocols are subclassed, not replaced
   ``max_connections_per_ip`` from one address (503, closed at once), closes one whose request
   head is not complete ``http_head_timeout_s`` after it was accepted or after its last
   response, and one whose body is not complete ``http_body_timeout_s`` after its head.
-* :class:`GuardedWebSocketProtocol` closes its handshake in ``ws_close_timeout_s`` (websockets'
-  default waited 10 s for a client that never answers), and aborts a socket that has not joined
-  ``join_timeout_s`` + ``ws_close_timeout_s`` after the TCP accept (SPEC §1.5: the join
-  deadline runs from the connection, not from the app's accept).
+* :class:`GuardedWebSocketProtocol` aborts a socket that has not joined ``join_timeout_s`` +
+  ``ws_close_timeout_s`` after the TCP accept (SPEC §1.5: the join deadline runs from the
+  connection, not from the app's accept; the close of 4002 waited 10 s for a client that never
+  answers it). A joined client's close keeps uvicorn's 10 s: a busy client may answer late.
 
 :class:`ConnectionGuard` holds the counts, keyed by transport, pruned of closed ones as it goes
 (a transport has no close callback that survives uvicorn's switch to the WebSocket protocol).
@@ -174,14 +174,9 @@ class GuardedH11Protocol(H11Protocol):
 
 
 class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
-    """uvicorn's default WebSocket protocol (sans-I/O) with a short close and the join
-    deadline."""
+    """uvicorn's default WebSocket protocol (sans-I/O) with the join deadline."""
 
     guard: ConnectionGuard  # set by :func:`protocols`
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self.close_timeout = self.guard.settings.ws_close_timeout_s
 
     def connection_made(self, transport) -> None:
         super().connection_made(transport)

@@ -48,7 +48,9 @@ class Settings:
         or its last response (else closed); http_body_timeout_s: a body, after its head.
     http_keep_alive_s: an idle kept-alive connection is closed after this long.
     max_head_bytes: a request head's limit (h11; beyond → 400).
-    ws_close_timeout_s: how long a WebSocket close waits for the client's own close frame.
+    ws_close_timeout_s: how long the close of a connection that never joined waits for the
+        client's answer before the socket is dropped (web.guard); also how long a stopping
+        server waits for its rooms' close frames to go out.
     allowed_origins: comma-separated origins (``https://school.example``, or "*") whose pages
         may open sockets and change rooms besides the server's own and ``public_url``'s
         (web.origins); public_url: the URL users reach the server at behind a proxy ("": none).
