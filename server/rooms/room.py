@@ -15,7 +15,6 @@ on wall time (a dropped user's grace ran out, a lease went idle) enter the log a
 
 from __future__ import annotations
 
-import logging
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,8 +43,6 @@ from .schedule import Plan, Schedule
 from .sources import RoomSource
 from .stats import RoomStats
 
-log = logging.getLogger("softroom.rooms")
-
 Clock = Callable[[], float]
 
 
@@ -66,6 +63,8 @@ class Physics:
     forces: dict[int, np.ndarray]
     compute_s: float
     failed: bool = False
+    #: What made it fail; the loop logs it, rate-limited (web.room_loop).
+    error: Exception | None = None
 
 
 class Room:
@@ -207,14 +206,14 @@ class Room:
             return
         kind = message.type
         seq = getattr(message, "seq", None)
-        if not client.bucket.take(self.clock()):
+        over = client.allowed(kind, self.clock())  # SPEC §6.14
+        if over is not None:
             client.rate_strikes += 1
             if client.rate_strikes > self.config.rate_strikes:
                 self.stats.errors["rate_limited"] += 1
                 client.close("protocol_error", "rate limit exceeded")
             else:
-                limit = self.config.rate_limit_per_s
-                self._error(client, seq, "rate_limited", f"more than {limit:g} requests per second")
+                self._error(client, seq, "rate_limited", over)
             return
         client.rate_strikes = 0
         if isinstance(message, wire.Ping):
@@ -366,9 +365,8 @@ class Room:
                 tick = self.core.tick + plan.ticks
                 position = self.sim.state.node_position
                 shared = self.broadcast.share(tick, tick * self.core.tick_s, position)
-        except Exception:  # a failing engine must not take the loop with it
-            log.exception("room %s: physics failed", self.id)
-            return Physics(StepReport(), None, {}, self.clock() - start, failed=True)
+        except Exception as error:  # a failing engine must not take the loop with it
+            return Physics(StepReport(), None, {}, self.clock() - start, failed=True, error=error)
         return Physics(report, shared, forces, self.clock() - start)
 
     def send_due(self, plan: Plan, now: float) -> None:
@@ -426,7 +424,7 @@ class Room:
         text = wire.encode_control(message)
         for client in self._clients():
             if client.role != "trainee":
-                client.send_text(text)
+                client.send_text(text, key="stats")
 
     def member_clients(self) -> list[Client]:
         return [m.client for m in self.users.values() if m.client is not None]

@@ -29,8 +29,11 @@ from .access import Access, Principal
 from .access_api import link
 from .access_api import router as access_router
 from .api import router
+from .guard import ConnectionGuard, protocols
 from .keeper import RoomKeeper
+from .logs import limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
+from .origins import OriginCheck
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
 from .settings import Settings
@@ -114,6 +117,7 @@ def create_app(
     ``admin_token``: the operator's token (default SOFTROOM_ADMIN_TOKEN; neither: one is made
     at the first start and printed once)."""
     settings = settings or Settings.from_env()
+    limit_server_logs()  # a flood of broken connections logs a line per interval (web.logs)
     store = store or Store(settings.data_dir)
     loops = RoomLoops()
     registry = RoomRegistry(loops, time.monotonic, settings.max_rooms)
@@ -153,6 +157,7 @@ def create_app(
         lifespan=lifespan,
     )
     app.state.settings = settings
+    app.state.guard = ConnectionGuard(settings)
     app.state.registry = registry
     app.state.metrics = metrics
     app.state.access = access
@@ -160,6 +165,7 @@ def create_app(
     app.state.store = store
     app.include_router(router)
     app.include_router(access_router)
+    app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)
     def get_metrics() -> Response:
@@ -171,7 +177,7 @@ def create_app(
 
     @app.websocket("/ws")
     async def websocket(ws: WebSocket) -> None:
-        await Connection(ws, registry, settings, metrics, access).run()
+        await Connection(ws, registry, settings, metrics, access, app.state.guard).run()
 
     # The browser client (client/, built by Vite into client/dist): / and /dashboard/. Last, so
     # every route above wins; absent (not built), the API still serves.
@@ -183,21 +189,46 @@ def create_app(
 
 
 def uvicorn_config(app: FastAPI, settings: Settings, **overrides):
-    """uvicorn's configuration for ``app``: frames over ``max_frame_bytes`` closed with 1009."""
+    """uvicorn's configuration for ``app``: frames over ``max_frame_bytes`` closed with 1009,
+    the connection caps and deadlines of :mod:`web.guard`."""
     import uvicorn
 
     values: dict[str, Any] = {
         "host": settings.host, "port": settings.port, "ws_max_size": settings.max_frame_bytes,
         "log_level": settings.log_level, "lifespan": "on", "ws_ping_interval": None,
         "timeout_graceful_shutdown": 5, "ws_per_message_deflate": settings.ws_compression,
+        "timeout_keep_alive": settings.http_keep_alive_s,
+        "h11_max_incomplete_event_size": settings.max_head_bytes,
+        **protocols(app.state.guard),
     }  # fmt: skip
     values.update(overrides)
     return uvicorn.Config(app, **values)
 
 
+def server(app: FastAPI, settings: Settings, **overrides):
+    """uvicorn's server for ``app`` that closes every room with 4010 ``server_shutdown``
+    (SPEC §9.2, clients resume after a restart) before uvicorn closes what is left with 1012."""
+    import uvicorn
+
+    class Server(uvicorn.Server):
+        async def shutdown(self, sockets=None) -> None:
+            await app.state.keeper.shutdown()  # checkpointed, clients closed with 4010
+            deadline = time.monotonic() + settings.ws_close_timeout_s
+            while _closing(self.server_state.connections) and time.monotonic() < deadline:
+                await asyncio.sleep(0.01)  # the rooms' close frames go out first
+            await super().shutdown(sockets)
+
+    return Server(uvicorn_config(app, settings, **overrides))
+
+
+def _closing(connections) -> bool:
+    """Whether a WebSocket connection has a close to send (its room closed it)."""
+    return any(getattr(c, "handshake_complete", False) and not c.close_sent
+               and not c.transport.is_closing() for c in connections)  # fmt: skip
+
+
 def serve(settings: Settings, *, demo: bool = True) -> int:
     """``softroom serve``: run the server until interrupted."""
-    import uvicorn
 
     from .heap import keep_freed_heap
 
@@ -208,5 +239,5 @@ def serve(settings: Settings, *, demo: bool = True) -> int:
     except StoreError as error:  # a directory in use, a damaged or newer database: say so
         print(f"softroom serve: {error.message}", file=sys.stderr)
         return 2
-    uvicorn.Server(uvicorn_config(app, settings)).run()
+    server(app, settings).run()
     return 0

@@ -16,6 +16,8 @@ from rooms import Room
 from rooms.room import Physics
 from tissue.simulation import StepReport
 
+from .logs import RateLimitedLog
+
 log = logging.getLogger("softroom.rooms")
 
 #: How long a room's loop may take to stop when the room closes, s.
@@ -31,8 +33,14 @@ class RoomLoops:
     called between cycles, the physics thread idle, and while an idle room is tended: the
     checkpoints' moment (web.keeper)."""
 
-    def __init__(self, on_boundary: Callable[[Room], None] = _nothing) -> None:
+    def __init__(
+        self,
+        failures: RateLimitedLog | None = None,
+        on_boundary: Callable[[Room], None] = _nothing,
+    ) -> None:
         self._loops: dict[int, tuple[asyncio.Task, ThreadPoolExecutor]] = {}
+        #: A room's failing cycles: one line per room per interval (web.logs).
+        self.failures = failures or RateLimitedLog(log)
         self.on_boundary = on_boundary
 
     async def start(self, room: Room) -> None:
@@ -51,16 +59,22 @@ class RoomLoops:
         executor.shutdown(wait=False, cancel_futures=True)
 
     async def _run(self, room: Room, executor: ThreadPoolExecutor) -> None:
-        await _run(room, executor, self._boundary)
+        await _run(room, executor, self.failures, self._boundary)
 
     def _boundary(self, room: Room) -> None:
         try:
             self.on_boundary(room)
-        except Exception:  # a failing checkpoint must not stop the room
-            log.exception("room %s: boundary hook failed", room.id)
+        except Exception as error:  # a failing checkpoint must not stop the room
+            self.failures.log(logging.ERROR, f"boundary {room.id}",
+                              "room %s: checkpoint hook failed", room.id, error=error)  # fmt: skip
 
 
-async def _run(room: Room, executor: ThreadPoolExecutor, boundary: Callable[[Room], None]) -> None:
+async def _run(
+    room: Room,
+    executor: ThreadPoolExecutor,
+    failures: RateLimitedLog,
+    boundary: Callable[[Room], None],
+) -> None:
     loop = asyncio.get_running_loop()
     woken = asyncio.Event()
     room.on_input = woken.set
@@ -71,12 +85,16 @@ async def _run(room: Room, executor: ThreadPoolExecutor, boundary: Callable[[Roo
             running = loop.run_in_executor(executor, room.physics, plan) if plan.ticks else None
             room.send_due(plan, room.clock())
             physics = await running if running is not None else Physics(StepReport(), None, {}, 0.0)
+            if physics.error is not None:
+                failures.log(logging.ERROR, f"physics {room.id}", "room %s: physics failed",
+                             room.id, error=physics.error)  # fmt: skip
             delay = room.finish_cycle(plan, physics, room.clock())
         except asyncio.CancelledError:
             raise
-        except Exception:  # a bug in one cycle must not stop the room
+        except Exception as error:  # a bug in one cycle must not stop the room
             room.stats.engine_failures += 1
-            log.exception("room %s: cycle failed", room.id)
+            failures.log(logging.ERROR, f"cycle {room.id}", "room %s: cycle failed", room.id,
+                         error=error)  # fmt: skip
             delay = room.schedule.finish(plan, room.clock())[0] if plan is not None else 0.0
         boundary(room)
         if room.idle:  # it costs nothing until something comes (issue 18)

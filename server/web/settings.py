@@ -17,6 +17,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+import wire
+from organs.settings import DEFAULT_MAX_EXTENT_M, DEFAULT_MIN_EXTENT_M, MeshLimits
 from rooms import RoomConfig
 
 PREFIX = "SOFTROOM_"
@@ -50,6 +52,18 @@ class Settings:
         30×15×30 box, compressing every client's binary deltas took a fifth of the server's
         CPU, which the physics needs more than the link needs the bytes (quantised deltas are
         already ≤ 10 bytes a node).
+    max_connections, max_connections_per_ip: open TCP connections in all and from one address
+        (beyond → 503 and closed; web.guard). One address may be a whole class behind a NAT.
+    http_head_timeout_s: a request head must be complete this long after the connection opened
+        or its last response (else closed); http_body_timeout_s: a body, after its head.
+    http_keep_alive_s: an idle kept-alive connection is closed after this long.
+    max_head_bytes: a request head's limit (h11; beyond → 400).
+    ws_close_timeout_s: how long the close of a connection that never joined waits for the
+        client's answer before the socket is dropped (web.guard); also how long a stopping
+        server waits for its rooms' close frames to go out.
+    allowed_origins: comma-separated origins (``https://school.example``, or "*") whose pages
+        may open sockets and change rooms besides the server's own and ``public_url``'s
+        (web.origins).
     max_upload_bytes: a mesh upload's limit (larger → 413).
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
@@ -57,6 +71,9 @@ class Settings:
     max_name_bytes: a person's name on an invitation (at most the wire's max_name_bytes).
     max_room_invitations: invitations one room may have (a class link enrols within it).
     max_batch_invitations: names in one batch of invitations.
+    mesh_min_extent_m, mesh_max_extent_m: an uploaded mesh's smallest and largest bounding-box
+        side (organs.settings.MeshLimits; beyond → 422). Its triangles and coordinates are held
+        to the protocol's max_triangles and max_coordinate_m (SPEC §3).
     room: the defaults of every room (:class:`rooms.RoomConfig`).
     """
 
@@ -76,6 +93,14 @@ class Settings:
     max_text_bytes: int = 16384
     max_frame_bytes: int = 1 << 20
     ws_compression: bool = False
+    max_connections: int = 4096
+    max_connections_per_ip: int = 256
+    http_head_timeout_s: float = 10.0
+    http_body_timeout_s: float = 120.0
+    http_keep_alive_s: float = 5.0
+    max_head_bytes: int = 16384
+    ws_close_timeout_s: float = 1.0
+    allowed_origins: str = ""
     max_upload_bytes: int = 16 << 20
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30
@@ -83,6 +108,8 @@ class Settings:
     max_name_bytes: int = 64
     max_room_invitations: int = 1000
     max_batch_invitations: int = 500
+    mesh_min_extent_m: float = DEFAULT_MIN_EXTENT_M
+    mesh_max_extent_m: float = DEFAULT_MAX_EXTENT_M
     log_level: str = "info"
     room: RoomConfig = field(default_factory=RoomConfig)
 
@@ -109,6 +136,15 @@ class Settings:
     def room_config(self, **changes: Any) -> RoomConfig:
         """A room's configuration: ``room`` with ``changes`` (None leaves a field as it is)."""
         return self.room.with_changes(**{k: v for k, v in changes.items() if v is not None})
+
+    def mesh_limits(self) -> MeshLimits:
+        """What an uploaded mesh may be: these settings and the protocol's limits."""
+        return MeshLimits(
+            triangle_limit=int(wire.LIMITS["max_triangles"]),
+            min_extent_m=self.mesh_min_extent_m,
+            max_extent_m=self.mesh_max_extent_m,
+            max_coordinate_m=float(wire.LIMITS["max_coordinate_m"]),
+        )
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -27,11 +27,20 @@ VARIABLES = {
     "SOFTROOM_MAX_USERS", "SOFTROOM_MAX_QUEUE_MESSAGES", "SOFTROOM_TOO_SLOW_S",
     "SOFTROOM_RESUME_GRACE_S", "SOFTROOM_RATE_LIMIT_PER_S", "SOFTROOM_RATE_BURST",
     "SOFTROOM_RATE_STRIKES", "SOFTROOM_BAD_FRAME_STRIKES", "SOFTROOM_IDLE_POLL_S",
+    # hardening (issue 16)
+    "SOFTROOM_MESH_MIN_EXTENT_M", "SOFTROOM_MESH_MAX_EXTENT_M", "SOFTROOM_MAX_STEPS_PER_S",
+    "SOFTROOM_MAX_CONNECTIONS", "SOFTROOM_MAX_CONNECTIONS_PER_IP",
+    "SOFTROOM_HTTP_HEAD_TIMEOUT_S", "SOFTROOM_HTTP_BODY_TIMEOUT_S", "SOFTROOM_HTTP_KEEP_ALIVE_S",
+    "SOFTROOM_MAX_HEAD_BYTES", "SOFTROOM_WS_CLOSE_TIMEOUT_S",
+    "SOFTROOM_GRAB_RATE_PER_S", "SOFTROOM_GRAB_BURST", "SOFTROOM_DRAG_RATE_PER_S",
+    "SOFTROOM_DRAG_BURST", "SOFTROOM_PING_RATE_PER_S", "SOFTROOM_PING_BURST",
+    "SOFTROOM_ALLOWED_ORIGINS",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
                "log_level": "debug", "depth_policy": "adaptive", "data_dir": "/var/lib/softroom",
-               "public_url": "https://class.example"}  # fmt: skip
+               "allowed_origins": "https://school.example",
+               "public_url": "https://sim.example"}  # fmt: skip
 
 
 def _other_value(name, default):
@@ -39,7 +48,7 @@ def _other_value(name, default):
     if isinstance(default, bool):
         return str(not default).lower()
     if isinstance(default, int):
-        return str(default + 1)
+        return str(default - 1 if name == "max_users" else default + 1)  # at SPEC's limit
     if isinstance(default, float):
         return repr(default * 2 if default else 0.001)
     if default is None:  # delta_threshold_m: a distance
