@@ -26,6 +26,10 @@ MAX_MESSAGE_BYTES = int(wire.LIMITS["max_binary_bytes"])
 ANSWER_TIMEOUT_S = 5.0  # a grab not answered in this long counts as an error
 OBSERVER_PING_S = 5.0  # observers ping this often (SPEC §1.5 wants one every 30 s)
 _OUR_CLOSES = (1000, 1001)  # the server's answer to our own close
+#: How long our own close waits for the server's answer before dropping the connection (then
+#: counted as a disconnect, 1006): uvicorn's own close timeout, since a server busy with its
+#: rooms' cycles may answer a close after a few seconds without losing anything.
+CLOSE_TIMEOUT_S = 10.0
 #: Most often an observer acks, s: as the browser client does (WATCHER_ACK_INTERVAL_MS in
 #: client/src/net/connection.js; its deltas are based on its previous frame, SPEC §1.6).
 WATCHER_ACK_INTERVAL_S = 0.25
@@ -104,7 +108,7 @@ class ScriptedClient:
             self.ws = await asyncio.wait_for(
                 websockets.connect(
                     self.ws_url, max_size=MAX_MESSAGE_BYTES, ping_interval=None,
-                    close_timeout=2, compression=self.compression,
+                    close_timeout=CLOSE_TIMEOUT_S, compression=self.compression,
                 ),
                 timeout_s,
             )  # fmt: skip
