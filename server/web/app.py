@@ -25,7 +25,7 @@ from tissue.warmup import warm_up as warm_up_engine
 
 from .api import router
 from .guard import ConnectionGuard, protocols
-from .logs import limit_server_logs
+from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
 from .room_loop import RoomLoops
@@ -69,8 +69,10 @@ def warm_up_kernels() -> None:
 def create_app(settings: Settings | None = None, *, demo: bool = False) -> FastAPI:
     """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``."""
     settings = settings or Settings.from_env()
-    limit_server_logs()  # a flood of broken connections logs a line per interval (web.logs)
-    registry = RoomRegistry(RoomLoops(), time.monotonic, settings.max_rooms)
+    # A flood of broken connections or failing cycles logs a line per interval (web.logs).
+    limit_server_logs(settings.log_interval_s)
+    loops = RoomLoops(RateLimitedLog(logging.getLogger("softroom.rooms"), settings.log_interval_s))
+    registry = RoomRegistry(loops, time.monotonic, settings.max_rooms)
     metrics = Metrics(registry)
 
     @asynccontextmanager

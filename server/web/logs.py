@@ -94,9 +94,13 @@ class RateLimitFilter(logging.Filter):
         return True
 
 
-def limit_server_logs(names: tuple[str, ...] = ("uvicorn.error", "softroom.web")) -> None:
-    """Rate-limit the loggers ``names`` (once each, however often called)."""
+def limit_server_logs(
+    interval_s: float = LOG_INTERVAL_S, names: tuple[str, ...] = ("uvicorn.error", "softroom.web")
+) -> None:
+    """Rate-limit the loggers ``names`` to a line per template per ``interval_s``: one filter
+    each, the last call's (a new server starts with nothing held back)."""
     for name in names:
         logger = logging.getLogger(name)
-        if not any(isinstance(f, RateLimitFilter) for f in logger.filters):
-            logger.addFilter(RateLimitFilter())
+        for old in [f for f in logger.filters if isinstance(f, RateLimitFilter)]:
+            logger.removeFilter(old)
+        logger.addFilter(RateLimitFilter(interval_s))

@@ -55,6 +55,8 @@ class Settings:
         may open sockets and change rooms besides the server's own and ``public_url``'s
         (web.origins); public_url: the URL users reach the server at behind a proxy ("": none).
     max_upload_bytes: a mesh upload's limit (larger → 413).
+    log_interval_s: a repeated log line (a failing room cycle, a broken request) is written once
+        per this interval with the count held back (web.logs).
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
     max_lattice_nodes: the largest lattice a room may ask for.
@@ -90,6 +92,7 @@ class Settings:
     mesh_min_extent_m: float = DEFAULT_MIN_EXTENT_M
     mesh_max_extent_m: float = DEFAULT_MAX_EXTENT_M
     log_level: str = "info"
+    log_interval_s: float = 10.0
     room: RoomConfig = field(default_factory=RoomConfig)
 
     @classmethod

@@ -5,6 +5,7 @@ import asyncio
 import contextlib
 import dataclasses
 import json
+import logging
 
 import pytest
 from wsclient import TIMEOUT, Server
@@ -21,7 +22,7 @@ UPGRADE = (
 async def guarded(settings):
     changed = dataclasses.replace(
         settings, http_head_timeout_s=0.5, max_connections_per_ip=3, join_timeout_s=1.0,
-        ws_close_timeout_s=0.5,
+        ws_close_timeout_s=0.5, log_interval_s=600.0,
     )  # fmt: skip
     async with Server(changed) as running:
         yield running
@@ -105,3 +106,21 @@ async def _close(writer) -> None:
     writer.close()
     with contextlib.suppress(OSError):
         await writer.wait_closed()
+
+
+async def test_a_flood_of_broken_requests_logs_one_line(guarded):
+    seen: list[logging.LogRecord] = []
+    handler = logging.Handler()
+    handler.emit = seen.append
+    logger = logging.getLogger("uvicorn.error")
+    logger.addHandler(handler)
+    try:
+        for _ in range(30):
+            reader, writer = await _open(guarded)
+            writer.write(b"NOT HTTP AT ALL\r\n\r\n")
+            await writer.drain()
+            assert (await _until_closed(reader)).startswith(b"HTTP/1.1 400")
+            await _close(writer)
+    finally:
+        logger.removeHandler(handler)
+    assert [r.getMessage() for r in seen] == ["Invalid HTTP request received."]
