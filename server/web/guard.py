@@ -13,8 +13,9 @@ client out (issue 16). Here uvicorn's own protocols are subclassed, not replaced
   connection, not from the app's accept; the close of 4002 waited 10 s for a client that never
   answers it). A joined client's close keeps uvicorn's 10 s: a busy client may answer late.
 
-:class:`ConnectionGuard` holds the counts, keyed by transport, pruned of closed ones as it goes
-(a transport has no close callback that survives uvicorn's switch to the WebSocket protocol).
+:class:`ConnectionGuard` holds the counts, keyed by transport: counted in at the accept, out when
+the protocol that owns the connection then (h11's, or the WebSocket one after an upgrade) loses
+it.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ _BUSY = (
 class _Entry:
     ip: str
     accepted_at: float
+    peer: tuple
     joined: bool = False
 
 
@@ -55,7 +57,6 @@ class ConnectionGuard:
 
     def admit(self, transport) -> str | None:
         """Count ``transport`` in, or say why not (it is then not counted)."""
-        self._prune()
         peer = transport.get_extra_info("peername")
         ip = str(peer[0]) if isinstance(peer, tuple) and peer else "?"
         if len(self._open) >= self.settings.max_connections:
@@ -63,11 +64,24 @@ class ConnectionGuard:
         if self._per_ip.get(ip, 0) >= self.settings.max_connections_per_ip:
             limit = self.settings.max_connections_per_ip
             return f"this address holds its limit of {limit} connections"
-        self._open[transport] = _Entry(ip, self.clock())
+        self._open[transport] = _Entry(
+            ip, self.clock(), peer[:2] if isinstance(peer, tuple) else ()
+        )
         self._per_ip[ip] = self._per_ip.get(ip, 0) + 1
         if isinstance(peer, tuple):
             self._by_peer[peer[:2]] = transport
         return None
+
+    def release(self, transport) -> None:
+        """``transport``'s connection is lost (a transport not counted in is ignored)."""
+        entry = self._open.pop(transport, None)
+        if entry is None:
+            return
+        self._per_ip[entry.ip] -= 1
+        if not self._per_ip[entry.ip]:
+            del self._per_ip[entry.ip]
+        if self._by_peer.get(entry.peer) is transport:
+            del self._by_peer[entry.peer]
 
     def accepted_at(self, peer) -> float | None:
         """When the connection from ``peer`` (an ASGI scope's ``client``) was accepted."""
@@ -86,22 +100,11 @@ class ConnectionGuard:
 
     @property
     def open_count(self) -> int:
-        self._prune()
         return len(self._open)
 
     def _entry(self, peer) -> _Entry | None:
         transport = self._by_peer.get(tuple(peer)[:2]) if peer else None
         return None if transport is None else self._open.get(transport)
-
-    def _prune(self) -> None:
-        closed = [t for t in self._open if t.is_closing()]
-        for transport in closed:
-            entry = self._open.pop(transport)
-            self._per_ip[entry.ip] -= 1
-            if not self._per_ip[entry.ip]:
-                del self._per_ip[entry.ip]
-        if closed:
-            self._by_peer = {p: t for p, t in self._by_peer.items() if t in self._open}
 
 
 class GuardedH11Protocol(H11Protocol):
@@ -154,6 +157,8 @@ class GuardedH11Protocol(H11Protocol):
     def connection_lost(self, exc) -> None:
         self._cancel("_head_timer")
         self._cancel("_body_timer")
+        if not self._upgraded:  # else the WebSocket protocol owns the connection now
+            self.guard.release(self.transport)
         super().connection_lost(exc)
 
     def _arm_head(self) -> None:
@@ -197,6 +202,7 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
         timer = getattr(self, "_join_timer", None)
         if timer is not None:
             timer.cancel()
+        self.guard.release(self.transport)
         super().connection_lost(exc)
 
 
