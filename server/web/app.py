@@ -31,7 +31,7 @@ from .access_api import router as access_router
 from .api import router
 from .guard import ConnectionGuard, protocols
 from .keeper import RoomKeeper
-from .logs import limit_server_logs
+from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
 from .room_bodies import phantom_spec
@@ -117,9 +117,10 @@ def create_app(
     ``admin_token``: the operator's token (default SOFTROOM_ADMIN_TOKEN; neither: one is made
     at the first start and printed once)."""
     settings = settings or Settings.from_env()
-    limit_server_logs()  # a flood of broken connections logs a line per interval (web.logs)
+    # A flood of broken connections or failing cycles logs a line per interval (web.logs).
+    limit_server_logs(settings.log_interval_s)
     store = store or Store(settings.data_dir)
-    loops = RoomLoops()
+    loops = RoomLoops(RateLimitedLog(logging.getLogger("softroom.rooms"), settings.log_interval_s))
     registry = RoomRegistry(loops, time.monotonic, settings.max_rooms)
     keeper = RoomKeeper(registry, store.database, store.writer, store.data, settings)
     loops.on_boundary = keeper.on_boundary
