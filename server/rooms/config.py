@@ -41,6 +41,9 @@ class RoomConfig:
         material: the springs' material.
         max_catch_up_s: how far behind (s) the loop may fall and still catch up (cycles back to
             back); past that it drops the debt (the achieved physics rate shows it).
+        max_steps_per_s: engine steps per simulated second the material's stable step may need
+            (RoomCore.check_step_rate); a material past it is refused (docs/decisions/
+            hardening.md: the stomach phantom needs 3000).
 
     Locks: lock_radius_m (nodes within this rest distance of a contact are leased with it),
         lease_timeout_s (a grab with no drag, push or grab for this long expires).
@@ -54,6 +57,9 @@ class RoomConfig:
         resume_grace_s (a dropped client may rejoin as itself this long), rate_limit_per_s and
         rate_burst (token bucket of requests), rate_strikes (requests refused for rate in a row
         before close 4000), bad_frame_strikes (undecodable frames before close 4000).
+        Per kind, on top (SPEC §6.14; one client's grab storm reached every watcher's queue,
+        issue 16): grab_rate_per_s / grab_burst (grab and release), drag_rate_per_s /
+        drag_burst (drag and push), ping_rate_per_s / ping_burst.
     Idle: idle_poll_s (an idle room, rooms.room.Room.idle, wakes on its next input, and at
         least this often for its wall-time deadlines: a dropped user's grace, the stats).
     """
@@ -67,13 +73,15 @@ class RoomConfig:
     depth: int = 5
     material: Material = field(default_factory=Material)
     max_catch_up_s: float = 0.25
+    max_steps_per_s: float = 50_000.0
     lock_radius_m: float = 0.0
     lease_timeout_s: float = 30.0
     delta_threshold_m: float | None = None
     observer_threshold_m: float = 50e-6
     box_margin_m: float = 0.05
     quantised: bool = True
-    max_users: int = 128
+    # SPEC §3: a room takes up to the protocol's max_users (a server may set fewer).
+    max_users: int = int(wire.LIMITS["max_users"])
     max_queue_messages: int = 512
     too_slow_s: float = 3.0
     resume_grace_s: float = 10.0
@@ -81,6 +89,12 @@ class RoomConfig:
     rate_burst: float = 400.0
     rate_strikes: int = 200
     bad_frame_strikes: int = 20
+    grab_rate_per_s: float = 10.0
+    grab_burst: float = 20.0
+    drag_rate_per_s: float = 125.0
+    drag_burst: float = 125.0
+    ping_rate_per_s: float = 125.0
+    ping_burst: float = 125.0
     idle_poll_s: float = 1.0
 
     def __post_init__(self) -> None:
@@ -90,6 +104,8 @@ class RoomConfig:
                 raise ValueError(f"{name}: expected a rate in (0, 1e5] Hz, got {value!r}")
         if self.cycle_hz > self.physics_hz:
             object.__setattr__(self, "cycle_hz", self.physics_hz)
+        if self.send_hz > self.cycle_hz:  # one send a cycle at most: the welcome says so (§7.1)
+            object.__setattr__(self, "send_hz", self.cycle_hz)
         if self.depth_policy not in DEPTH_POLICIES:
             raise ValueError(
                 f"depth_policy: expected one of {DEPTH_POLICIES}, got {self.depth_policy!r}"
