@@ -89,12 +89,12 @@ async def test_a_file_without_units_is_read_in_the_unit_its_size_suggests(server
     # A 150 mm tetrahedron with no units: read as metres it was a 150 m organ (issue 16).
     corners = b"v 0 0 0\nv 150 0 0\nv 0 150 0\nv 0 0 150\n"
     files = {"file": ("mm.obj", corners + b"f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n", "text/plain")}
-    response = await server.http.post("/api/rooms/upload", files=files)
+    response = await server.admin.post("/api/rooms/upload", files=files)
     assert response.status_code == 201, response.text
     source = response.json()["info"]["source"]
     assert (source["units"], source["units_source"]) == ("mm", "guessed from its size")
     assert max(source["size_m"]) == pytest.approx(0.15)
-    given = await server.http.post("/api/rooms/upload", files=files, data={"units": "m"})
+    given = await server.admin.post("/api/rooms/upload", files=files, data={"units": "m"})
     assert given.status_code == 422 and "150 m across" in given.json()["detail"]["message"]
 
 

@@ -85,7 +85,8 @@ async def test_the_join_deadline_runs_from_the_tcp_accept(settings):
 async def _join_late(guarded: Server) -> None:
     room = await guarded.create_room()
     join = {"type": "join", "seq": 1, "room": room["room"], "role": "trainee",
-            "credentials": room["credentials"]["trainee"], "protocol": wire.PROTOCOL_VERSION,
+            "credentials": await guarded.token(room["room"], "trainee", "late"),
+            "protocol": wire.PROTOCOL_VERSION,
             "client": "late"}  # fmt: skip
     reader, writer = await _open(guarded)
     await asyncio.sleep(1.5)  # the scenario: the upgrade comes after join_timeout_s (1 s)

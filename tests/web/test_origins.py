@@ -39,15 +39,16 @@ async def test_a_cross_site_socket_or_room_is_refused_and_the_servers_own_page_i
     with pytest.raises(websockets.InvalidStatus) as refused:
         await websockets.connect(server.ws_url, additional_headers=evil)
     assert refused.value.response.status_code == 403
-    response = await server.http.post("/api/rooms", json=SMALL, headers=evil)
+    response = await server.admin.post("/api/rooms", json=SMALL, headers=evil)
     assert response.status_code == 403 and response.json()["detail"]["code"] == "forbidden_origin"
     files = {"file": ("x.obj", b"v 0 0 0\n", "text/plain")}
     assert (
-        await server.http.post("/api/rooms/upload", files=files, headers=evil)
+        await server.admin.post("/api/rooms/upload", files=files, headers=evil)
     ).status_code == 403
-    assert (await server.http.get("/api/rooms", headers=evil)).status_code == 200  # reads stay open
+    reads = await server.admin.get("/api/rooms", headers=evil)
+    assert reads.status_code == 200  # reads stay open
     own = {"Origin": server.base}
-    assert (await server.http.post("/api/rooms", json=SMALL, headers=own)).status_code == 201
+    assert (await server.admin.post("/api/rooms", json=SMALL, headers=own)).status_code == 201
     user = await User(server, room).connect()  # no Origin: a non-browser client
     await user.close()
 
@@ -55,7 +56,7 @@ async def test_a_cross_site_socket_or_room_is_refused_and_the_servers_own_page_i
 async def test_an_allowed_origin_may(settings):
     allowed = dataclasses.replace(settings, allowed_origins="http://evil.example")
     async with Server(allowed) as running:
-        response = await running.http.post(
+        response = await running.admin.post(
             "/api/rooms", json=SMALL, headers={"Origin": "http://evil.example"}
         )
         assert response.status_code == 201
