@@ -1,14 +1,18 @@
 // The trainee page: join, see the organ, grab and pull it with the others.
 // Wiring only: input emits commands → the connection sends them; the network delivers state →
 // the tissue and room states; the viewport, marks and HUD react to those states.
+import { dragCommand } from '../input/commands.js';
 import { GrabControls } from '../input/grab-controls.js';
+import { KeyboardGrab } from '../input/keyboard-grab.js';
 import { Marks } from '../render/marks.js';
 import { Viewport } from '../render/viewport.js';
+import { backToFormLink, showEnding } from '../ui/ending.js';
 import { Hud } from '../ui/hud.js';
 import { joinForm, joinParams, randomName } from '../ui/join.js';
 import { renderUsers } from '../ui/users.js';
 import { installHooks } from './hooks.js';
 import { Session } from './session.js';
+import { TraineeNotices } from './trainee-notices.js';
 
 const DRAG_INTERVAL_MS = 1000 / 60; // at most 60 drags per second (the server allows 200 requests/s)
 
@@ -44,30 +48,22 @@ async function main() {
   }
   new Marks(viewport, document.getElementById('labels'), { room: session.room, target: () => controls.target });
 
+  const notices = new TraineeNotices({
+    session,
+    hud,
+    controls,
+    showEnding: (ending) =>
+      showEnding(document.getElementById('ending'), ending, backToFormLink(location.origin, join)),
+    grab: (node) => {
+      pendingGrab = { seq: session.send({ type: 'grab', node }), node };
+      if (controls.target) session.send(dragCommand(controls.target));
+    },
+  });
+  notices.pendingNode = () => pendingGrab?.node ?? null;
+  new KeyboardGrab(controls, (text) => hud.notice(text, 'warn'));
   session.on((type, value) => {
-    if (type === 'welcome') {
-      viewport.setTissue(value);
-      hud.set('room', `room ${session.room.room} · ${join.name}`);
-      if (session.connection.connects > 1) hud.notice('reconnected: resumed', 'info');
-    } else if (type === 'state') {
-      hud.state(value);
-      if (value === 'reconnecting') hud.notice('connection lost: reconnecting…', 'warn');
-    } else if (type === 'close' && value.final) {
-      hud.notice(`disconnected (${value.code}${value.reason ? `: ${value.reason}` : ''})`, 'error');
-    } else if (type === 'message') {
-      const m = value;
-      const mine = m.user === session.room.self;
-      if (m.type === 'grab_refused' && mine) hud.notice(session.room.refusalText(pendingGrab?.node ?? null), 'warn');
-      if (m.type === 'error' && m.code === 'node_locked')
-        hud.notice(session.room.refusalText(pendingGrab?.node ?? null), 'warn');
-      if (m.type === 'grab_granted' && mine) hud.notice(`holding node ${m.node}`, 'info');
-      // The last notice stays up: once the grab ends it must not still say "holding".
-      if (m.type === 'grab_ended' && mine) {
-        if (m.reason === 'released') hud.notice('released', 'info');
-        else hud.notice(`grab ended: ${m.reason}`, 'warn');
-      }
-      if (m.type === 'room_changed') hud.notice(`instructor: ${m.change}`, 'info');
-    }
+    if (type === 'welcome') viewport.setTissue(value);
+    notices.handle(type, value);
   });
 
   // Figures, a few times a second.
@@ -89,11 +85,12 @@ async function main() {
     hud.set('apply', session.lastApplyMs === null ? '–' : session.lastApplyMs.toFixed(3));
     hud.set('tick', String(session.tissue?.tick ?? '–'));
     const me = session.room.users.get(session.room.self);
-    hud.set('force', me?.force ? Math.hypot(...me.force).toFixed(3) : '–');
+    hud.gauge.show(me?.grab != null && me.force ? Math.hypot(...me.force) : null);
     renderUsers(usersList, session.room);
   }, 250);
   const rates = { fps: 0, renders: 0, states: 0 };
   installHooks({ session, viewport, controls, hud, rates });
+  notices.refresh();
   session.open();
 }
 

@@ -51,7 +51,7 @@ export class GrabControls {
     event.stopImmediatePropagation(); // not an orbit
     event.preventDefault();
     this.viewport.controls.enabled = false;
-    this.viewport.canvas.setPointerCapture?.(event.pointerId);
+    if (!event.virtual) this.viewport.canvas.setPointerCapture?.(event.pointerId); // a key grab has no pointer
     const normal = this.viewport.camera.getWorldDirection(new THREE.Vector3()).negate();
     const plane = new THREE.Plane().setFromNormalAndCoplanarPoint(normal, hit.point);
     // Pull the contact node, not the hit point: keep the hit → node offset while dragging.
@@ -76,7 +76,7 @@ export class GrabControls {
     this.active = null;
     this.target = null;
     this.viewport.controls.enabled = true;
-    this.viewport.canvas.releasePointerCapture?.(event.pointerId);
+    if (!event.virtual) this.viewport.canvas.releasePointerCapture?.(event.pointerId);
     this.emit(releaseCommand());
   }
 }

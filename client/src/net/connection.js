@@ -19,6 +19,7 @@ const FINAL = new Set([
   CLOSE_CODES.unauthorised,
   CLOSE_CODES.removed,
   CLOSE_CODES.room_full,
+  CLOSE_CODES.room_closed, // a rejoin finds no room (or one that refuses joins: closed)
   CLOSE_CODES.replaced, // another connection resumed this identity: reconnecting would take it back
 ]);
 
