@@ -2,7 +2,7 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { encodeControl } from '../../protocol/js/wire/index.js';
-import { materialCommand } from '../src/dashboard/commands.js';
+import { checkMaterial } from '../src/dashboard/validate.js';
 import { dragCommand, grabCommand, normaliseBarycentric, releaseCommand } from '../src/input/commands.js';
 import { joinLink, joinParams, uploadRoom } from '../src/ui/join.js';
 
@@ -22,7 +22,7 @@ test('commands encode with the codec', () => {
     '{"type":"drag","seq":2,"target_m":[0.1,10,-10]}',
   );
   assert.equal(encodeControl({ ...releaseCommand(), seq: 3 }), '{"type":"release","seq":3}');
-  const material = materialCommand({
+  const { command: material } = checkMaterial({
     kx: '10',
     ky: '1',
     kz: '10',

@@ -124,10 +124,18 @@ test('the instructor freezes, resumes, sets depth and material, releases a grab,
   await dash.selectOption('[data-form=depth] select[name=policy]', 'adaptive');
   await dash.fill('[data-form=depth] input[name=depth]', '7');
   await dash.click('[data-form=depth] button[type=submit]');
-  await until(ana, () => {
+  // A depth the room's measured ticks cannot afford is bounded, after a warning (SPEC §7.10).
+  await until(dash, () => document.querySelector('dialog.confirm[open]')
+    || window.__softroom.session.room.settings.depth_policy === 'adaptive');
+  let depth = 7;
+  if (await dash.isVisible('dialog.confirm[open]')) {
+    depth = Number((await dash.textContent('dialog.confirm [data-confirm=yes]')).match(/\d+/)[0]);
+    await dash.click('dialog.confirm [data-confirm=yes]');
+  }
+  await until(ana, (d) => {
     const s = window.__softroom.session.room.settings;
-    return s.depth_policy === 'adaptive' && s.depth === 7;
-  });
+    return s.depth_policy === 'adaptive' && s.depth === d;
+  }, depth);
   await dash.fill('[data-form=material] input[name=ky]', '1'); // the paper's transverse isotropy
   await dash.click('[data-form=material] button[type=submit]');
   await until(ana, () => window.__softroom.session.room.settings.material.stiffness_n_per_m.join() === '10,1,10');
@@ -141,12 +149,14 @@ test('the instructor freezes, resumes, sets depth and material, releases a grab,
   await until(ana, () => /overridden/.test(window.__softroom.notice()));
   const boId = await bo.evaluate(() => window.__softroom.self);
   await dash.click(`button[data-act=remove_user][data-user="${boId}"]`);
+  await dash.click('dialog.confirm [data-confirm=yes]'); // remove asks first
   await until(bo, () => window.__softroom.state === 'closed');
-  assert.match(await bo.evaluate(() => window.__softroom.notice()), /4004/);
+  await until(bo, () => document.querySelector('#ending')?.dataset.ending === 'removed');
   const info = await roomInfo(server, room.room);
   assert.deepEqual(info.users.map((u) => u.name).sort(), ['Ana', 'Teacher']);
   await until(dash, () => /removed/.test(document.querySelector('#log').textContent));
   await dash.click('button[data-cmd=reset]');
+  await dash.click('dialog.confirm [data-confirm=yes]'); // reset asks first
   await until(ana, () => window.__softroom.events().some((e) => /: reset/.test(e.text)));
   await until(ana, () => window.__softroom.figures().maxDisplacementM < 1e-4);
   await screenshot(dash, 'dashboard-after-commands');

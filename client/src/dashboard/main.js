@@ -11,6 +11,8 @@ import { joinParams } from '../ui/join.js';
 import { escapeHtml } from '../ui/users.js';
 import { Charts } from './charts.js';
 import { Commands } from './commands.js';
+import { confirmAction } from './confirm.js';
+import { PeopleTable } from './people.js';
 
 const POLL_MS = 2000;
 const $ = (id) => document.getElementById(id);
@@ -35,29 +37,17 @@ async function pollRooms(state) {
   if ($('rooms').innerHTML !== html) $('rooms').innerHTML = html;
 }
 
-function renderTable(session, emit) {
-  const room = session.room;
-  const rows = [...room.users.values()].map((u) => {
-    const force = u.force ? Math.hypot(...u.force).toFixed(3) : '–';
-    const fmt = (v, d = 1) => (v === null || v === undefined ? '–' : Number(v).toFixed(d));
-    const me = u.user === room.self;
-    const actions =
-      me || room.role !== 'instructor'
-        ? ''
-        : `${u.grab === null ? '' : `<button data-act="release_user" data-user="${u.user}">release</button>`}<button data-act="remove_user" data-user="${u.user}">remove</button>`;
-    return `<tr data-user="${u.user}"><td style="color:${userColour(u.user).css}">${escapeHtml(u.name)}${me ? ' (you)' : ''}</td><td>${u.role}</td>
-      <td>${u.grab ?? '–'}</td><td>${force}</td><td>${fmt(u.latency_ms)}</td><td>${fmt(u.bytes_per_s, 0)}</td><td>${u.frame_lag ?? '–'}</td><td>${actions}</td></tr>`;
-  });
-  const html = rows.join('');
-  const body = $('users-table');
-  if (body.innerHTML !== html) body.innerHTML = html;
-  if (!body.dataset.wired) {
-    body.dataset.wired = '1';
-    body.addEventListener('click', (event) => {
-      const button = event.target.closest('[data-act]');
-      if (button) emit({ type: button.dataset.act, user: Number(button.dataset.user) });
+/** The people table's buttons: release at once, remove after a confirmation. */
+async function act(state, { type, user, name }) {
+  if (type === 'remove_user') {
+    const yes = await confirmAction({
+      title: `Remove ${name} from the room?`,
+      text: 'Their connection closes and the page tells them the instructor removed them.',
+      yes: 'Remove',
     });
+    if (!yes) return;
   }
+  state.emit({ type, user });
 }
 
 function renderLog(session) {
@@ -88,6 +78,8 @@ function watch(join, state) {
   const session = new Session(join);
   state.session = session;
   state.charts.clear();
+  state.people?.body.replaceChildren();
+  state.people = new PeopleTable($('users-table'), (action) => act(state, action));
   const emit = (command) => {
     session.send(command);
     session.room.log('command', `sent ${command.type}${command.user ? ` ${command.user}` : ''}`);
@@ -97,8 +89,10 @@ function watch(join, state) {
   $('commands').hidden = join.role !== 'instructor';
   session.on((type, value) => {
     if (type === 'welcome') state.viewport.setTissue(value);
+    if (type === 'welcome') state.commands.setOrgan(value);
     if (type === 'state') state.hud.state(value);
     if (type === 'message' && value.type === 'stats') state.charts.push(value);
+    if (type === 'message' && value.type === 'stats') state.commands.stats(value);
     if (type === 'message' && (value.type === 'room_changed' || value.type === 'error')) {
       state.hud.notice(
         value.type === 'error' ? `${value.code}: ${value.message}` : `${value.change}`,
@@ -128,7 +122,7 @@ function main() {
     charts: new Charts($('charts')),
     rates: { fps: 0, renders: 0, states: 0 },
   };
-  state.hud = new Hud($('hud'));
+  state.hud = new Hud($('hud'), { gauge: false });
   state.viewport.canvas.style.position = 'absolute';
   const params = joinParams();
   const form = $('enter');
@@ -165,7 +159,7 @@ function main() {
     state.hud.set('rtt', session.connection.rttMs === null ? '–' : session.connection.rttMs.toFixed(1));
     state.hud.set('tick', String(session.tissue?.tick ?? '–'));
     state.hud.set('room', `room ${session.room.room ?? ''}`);
-    renderTable(session, (c) => state.emit(c));
+    state.people.update(session.room);
     renderLog(session);
     renderFigures(session);
     if (session.room.settings && state.commands) state.commands.settings(session.room.settings);

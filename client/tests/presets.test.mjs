@@ -1,0 +1,30 @@
+// dashboard/presets.js: published moduli → per-axis spring stiffness by k = E·h (docs/tissue-presets.md).
+import assert from 'node:assert/strict';
+import { test } from 'node:test';
+import { nodeSpacing, PRESETS, presetMaterial, stiffnessFor, youngFor } from '../src/dashboard/presets.js';
+import { SETTINGS, grid } from './fixtures.mjs';
+
+test('the spacing of a lattice surface is its spacing (the median edge, not the diagonals)', () => {
+  const { rest, triangle } = grid(6, 5, 0.004);
+  assert.ok(Math.abs(nodeSpacing(rest, triangle) - 0.004) < 1e-9);
+  assert.equal(nodeSpacing(rest, []), null);
+});
+
+test('k = E·h and back; a preset sets an isotropic stiffness and keeps the other fields', () => {
+  assert.ok(Math.abs(stiffnessFor(2.5, 0.004) - 10) < 1e-12); // the paper box's k = 10 N/m is 2.5 kPa
+  assert.ok(Math.abs(youngFor(10, 0.004) - 2.5) < 1e-12);
+  const current = { ...SETTINGS.material, retardation_time_s: 0.05 };
+  const liver = presetMaterial('liver', 0.004, current);
+  assert.deepEqual(liver.stiffness_n_per_m, [16.4, 16.4, 16.4]); // 4.1 kPa × 4 mm
+  assert.equal(liver.retardation_time_s, 0.05);
+  assert.throws(() => presetMaterial('kidney', 0.004, current), /no preset kidney/);
+  assert.throws(() => presetMaterial('liver', null, current), /no node spacing/);
+});
+
+test('the presets run from soft to firm', () => {
+  const order = ['soft', 'liver', 'stomach', 'firm'].map((name) => PRESETS[name].youngKpa);
+  assert.deepEqual(
+    order,
+    [...order].sort((a, b) => a - b),
+  );
+});
