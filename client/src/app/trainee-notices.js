@@ -31,9 +31,14 @@ export class TraineeNotices {
   handle(type, value) {
     if (type === 'welcome') this._welcome();
     else if (type === 'state') this._state(value);
-    else if (type === 'close' && value.final) this.showEnding(endingOf(value, this.lastError));
+    else if (type === 'close' && value.final) this._end(value);
     else if (type === 'message') this._message(value);
     this.refresh();
+  }
+
+  _end(close) {
+    this.hud.notice('', 'info'); // the ending panel says it all; a last "resumed" would mislead
+    this.showEnding(endingOf(close, this.lastError));
   }
 
   _welcome() {

@@ -193,7 +193,7 @@ export class Connection {
 
   /** Send a request (a plain object without seq); returns its seq, or null when not live. */
   send(message) {
-    if (this.state !== 'live' || !this.ws) return null;
+    if (this.state !== 'live' || !this.ws || this.ws.readyState > 1) return null; // > OPEN: closing, its close follows
     const seq = this._nextSeq();
     this._sendNow({ ...message, seq, type: message.type });
     return seq;

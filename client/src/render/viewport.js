@@ -137,7 +137,11 @@ export class Viewport {
     const centre = box.getCenter(new THREE.Vector3());
     const size = box.getSize(new THREE.Vector3()).length();
     this.controls.target.copy(centre);
-    this.camera.position.copy(centre).add(new THREE.Vector3(0.55, 0.75, 1.0).normalize().multiplyScalar(size * 1.5));
+    // A portrait view (a phone) backs off until the organ's width fits, not only its height.
+    const portrait = 1 / Math.max(Math.min(this.camera.aspect, 1), 0.4);
+    this.camera.position
+      .copy(centre)
+      .add(new THREE.Vector3(0.55, 0.75, 1.0).normalize().multiplyScalar(size * 1.5 * portrait));
     this.camera.near = size / 100;
     this.camera.far = size * 50;
     this.camera.updateProjectionMatrix();
