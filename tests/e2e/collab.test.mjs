@@ -70,8 +70,8 @@ test('each sees the other’s grab, tool and name', async () => {
   assert.equal(seen.grab, node);
   assert.ok(seen.colour, 'Ana’s tag is in her colour');
   // The users panel re-renders on the next frame after the state changed: wait for it.
-  await until(bo, () => /Ana[\s\S]*holds node/.test(document.querySelector('#users').textContent));
-  assert.match(await bo.textContent('#users'), /Ana[\s\S]*holds node/);
+  await until(bo, () => /Ana[\s\S]*holding the organ/.test(document.querySelector('#users').textContent));
+  assert.match(await bo.textContent('#users'), /Ana[\s\S]*holding the organ/);
 });
 
 test('a grab on the held node is refused and says who holds it', async () => {

@@ -8,6 +8,7 @@ import { Viewport } from '../render/viewport.js';
 import { userColour } from '../state/room-state.js';
 import { Hud } from '../ui/hud.js';
 import { joinParams } from '../ui/join.js';
+import { endingOf } from '../ui/status.js';
 import { escapeHtml } from '../ui/users.js';
 import { Charts } from './charts.js';
 import { Commands } from './commands.js';
@@ -99,7 +100,11 @@ function watch(join, state) {
         value.type === 'error' ? 'warn' : 'info',
       );
     }
-    if (type === 'close' && value.final) state.hud.notice(`disconnected (${value.code})`, 'error');
+    if (type === 'message' && value.type === 'error') state.lastError = value;
+    if (type === 'close' && value.final) {
+      const end = endingOf(value, state.lastError); // what happened and what to do (SPEC §9.2)
+      state.hud.notice(`${end.title} (${value.code}). ${end.text} ${end.todo}`, 'error');
+    }
   });
   if (state.marks) state.marks.sources.room = session.room;
   else

@@ -5,7 +5,7 @@ export function renderUsers(element, room) {
   const rows = [...room.users.values()].map((u) => {
     const colour = userColour(u.user).css;
     const me = u.user === room.self ? ' (you)' : '';
-    const grab = u.grab === null ? '' : ` · holds node ${u.grab}`;
+    const grab = u.grab === null ? '' : ' · holding the organ'; // the node's number is in the HUD's details
     return `<li data-user="${u.user}" style="--c:${colour}"><span class="swatch"></span>${escapeHtml(u.name)}${me}
       <small>${u.role}${grab}</small></li>`;
   });
