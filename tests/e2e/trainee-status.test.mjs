@@ -78,6 +78,10 @@ test('the instructor’s pause shows as "paused by the instructor", and live aga
   await until(ana, () => document.getElementById('hud').dataset.status === 'paused');
   assert.match(await ana.textContent('#hud'), /paused by the instructor/);
   assert.match(await ana.textContent('#hud'), /grabs wait until the instructor resumes/);
+  const node = await topNode(ana);
+  const at = await ana.evaluate((i) => window.__softroom.screenOf(i), node);
+  await ana.mouse.click(at.x, at.y);
+  await until(ana, () => /paused by the instructor: grab again when they resume/.test(window.__softroom.notice()));
   await screenshot(ana, 'trainee-paused');
   await dash.click('button[data-cmd=resume]');
   await until(ana, () => document.getElementById('hud').dataset.status === 'live');
@@ -103,6 +107,12 @@ test('the keyboard reaches the view, grabs with Space, pulls with the arrows, le
   });
   assert.ok(['ok', 'warning', 'over'].includes(level));
   await screenshot(bo, 'trainee-keyboard-grab');
+  // The room's limits (issue 19) replace the marks: under tiny ones the same pull is over.
+  await bo.evaluate(() => window.__softroom.hud.gauge.setLimits({ warningN: 0.001, damageN: 0.002 }));
+  assert.equal(await bo.evaluate(() => document.querySelector('.gauge').dataset.level), 'over');
+  assert.match(await bo.textContent('.gauge'), /over the limit/);
+  await screenshot(bo, 'trainee-gauge-over');
+  await bo.evaluate(() => window.__softroom.hud.gauge.setLimits());
   await bo.keyboard.press('Space');
   await until(bo, () => window.__softroom.users().find((u) => u.user === window.__softroom.self)?.grab === null);
   assert.equal(await bo.evaluate(() => document.querySelector('.gauge').dataset.level), 'none');

@@ -71,7 +71,10 @@ export class TraineeNotices {
     if (m.type === 'error') this.lastError = m;
     const refused = (m.type === 'grab_refused' && mine) || (m.type === 'error' && m.code === 'node_locked');
     if (refused) {
-      const text = this.room.refusalText(this.pendingNode());
+      const frozen = this.room.lastRefusal?.code === 'frozen';
+      const text = frozen
+        ? 'paused by the instructor: grab again when they resume'
+        : this.room.refusalText(this.pendingNode());
       const lost = this.retaking !== null;
       this.retaking = null;
       this.hud.notice(lost ? `your grab was lost while reconnecting (${text})` : text, 'warn');
