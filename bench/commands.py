@@ -1,4 +1,4 @@
-"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server``: the benches."""
+"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server|restart``: the benches."""
 
 from __future__ import annotations
 
@@ -51,6 +51,13 @@ def _server(args: argparse.Namespace) -> int:
     return 0
 
 
+def _restart(args: argparse.Namespace) -> int:
+    from .restart import run_restart_benchmark
+
+    run_restart_benchmark(args.out, rooms=args.rooms, repeats=args.repeats)
+    return 0
+
+
 def _add_recovery(benches: Commands) -> None:
     recovery = benches.add_parser(
         "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
@@ -94,3 +101,11 @@ def register(commands: Commands) -> None:
     server.add_argument("--users", help="comma-separated user counts (default 1,10,50)")
     server.add_argument("--seconds", type=float, help="measured seconds per user count")
     server.set_defaults(run=_server)
+
+    restart = benches.add_parser(
+        "restart", help="kill a served process with rooms, restart it: time to serve, state lost"
+    )
+    restart.add_argument("--out", default="bench-out", help="directory for restart.json")
+    restart.add_argument("--rooms", type=int, default=20, help="rooms (20)")
+    restart.add_argument("--repeats", type=int, default=3, help="kills and restarts (3)")
+    restart.set_defaults(run=_restart)
