@@ -150,3 +150,14 @@ async def test_rooms_links_and_users_survive_sigkill(tmp_path):
         assert "revoked" in next(e.message for e in refused.errors())
         for user in back:
             await user.close()
+
+
+def test_a_damaged_database_stops_the_server_with_what_to_do(tmp_path):
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "softroom.db").write_bytes(b"not a database, a text file someone saved here\n" * 100)
+    result = subprocess.run(_command(data, _free_port()), env=ENV, capture_output=True, text=True,
+                            timeout=START_TIMEOUT_S)  # fmt: skip
+    assert result.returncode == 2
+    assert "cannot be read" in result.stderr and "backup" in result.stderr
+    assert "Traceback" not in result.stderr
