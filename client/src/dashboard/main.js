@@ -1,57 +1,22 @@
-// The instructor dashboard: every room with its users (REST, polled), and in one room a live
+// The instructor dashboard: the rooms the token manages (rooms-panel.js), and in one room a live
 // read-only 3D view, the users' table, charts of the server's figures, the event log and the
 // instructor's commands. Joins the room as an instructor (or an observer: no commands).
 import { installHooks } from '../app/hooks.js';
 import { Session } from '../app/session.js';
 import { Marks } from '../render/marks.js';
 import { Viewport } from '../render/viewport.js';
-import { userColour } from '../state/room-state.js';
 import { Hud } from '../ui/hud.js';
-import { bearer, joinParams } from '../ui/join.js';
+import { joinParams } from '../ui/join.js';
 import { endingOf } from '../ui/status.js';
 import { escapeHtml } from '../ui/users.js';
 import { Charts } from './charts.js';
 import { Commands } from './commands.js';
 import { confirmAction } from './confirm.js';
 import { PeopleTable } from './people.js';
+import { RoomsPanel } from './rooms-panel.js';
 
 const POLL_MS = 2000;
 const $ = (id) => document.getElementById(id);
-
-/**
- * The rooms the token of the form sees: an instructor's or the operator's token lists theirs; an
- * invitation's (an instructor or observer of one room) sees that room only (asked once: a
- * 401 from the list is remembered for the token).
- */
-async function pollRooms(state, form) {
-  const token = form.credentials.value;
-  const headers = bearer(token);
-  try {
-    let response = state.notPrincipal === token ? null : await fetch('/api/rooms', { headers });
-    if (response?.ok) {
-      state.rooms = await response.json();
-    } else if (form.room.value && (response === null || response.status === 401)) {
-      state.notPrincipal = token;
-      response = await fetch(`/api/rooms/${encodeURIComponent(form.room.value)}`, { headers });
-      state.rooms = response.ok ? [await response.json()] : [];
-    } else {
-      state.rooms = [];
-    }
-  } catch {
-    state.rooms = state.rooms ?? [];
-  }
-  const items = state.rooms.map((r) => {
-    const users = r.users.map(
-      (u) =>
-        `<span style="color:${userColour(u.user).css}">${escapeHtml(u.name)}</span> (${u.role}${u.grab_node === null ? '' : `, node ${u.grab_node}`})`,
-    );
-    const selected = r.room === state.selected ? ' class="selected"' : '';
-    return `<li data-room="${escapeHtml(r.room)}"${selected}>${escapeHtml(r.room)} · ${r.source?.name ?? ''} · ${r.nodes} nodes
-      <small>${r.users.length} users: ${users.join(', ') || '–'}</small></li>`;
-  });
-  const html = items.join('') || '<li>no rooms</li>';
-  if ($('rooms').innerHTML !== html) $('rooms').innerHTML = html;
-}
 
 /** The people table's buttons: release at once, remove after a confirmation. */
 async function act(state, { type, user, name }) {
@@ -132,8 +97,7 @@ function watch(join, state) {
 
 function main() {
   const state = {
-    rooms: [],
-    notPrincipal: null,
+    rooms: null,
     selected: null,
     session: null,
     commands: null,
@@ -158,13 +122,22 @@ function main() {
     const name = params.name ?? `${role}-${suffix}`;
     watch({ room: form.room.value, role, credentials: form.credentials.value, name }, state);
   });
-  $('rooms').addEventListener('click', (event) => {
-    const room = event.target.closest('[data-room]')?.dataset.room;
-    if (room) form.room.value = room;
+  state.rooms = new RoomsPanel($('rooms-panel'), {
+    token: () => form.credentials.value,
+    selected: () => form.room.value || null,
+    select: (room) => {
+      form.room.value = room;
+      state.rooms.render();
+    },
+    open: (room) => {
+      form.room.value = room;
+      form.role.value = 'instructor';
+      form.requestSubmit();
+    },
   });
   window.__softroom = { dashboard: state, charts: state.charts };
-  pollRooms(state, form);
-  setInterval(() => pollRooms(state, form), POLL_MS);
+  state.rooms.refresh();
+  setInterval(() => state.rooms.refresh(), POLL_MS);
   let last = { t: performance.now(), frames: 0, renders: 0 };
   setInterval(() => {
     const now = performance.now();
