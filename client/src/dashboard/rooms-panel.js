@@ -46,15 +46,14 @@ const TEMPLATE = `
   </details>`;
 
 function rowHtml(row, readOnly) {
-  const button = (act, label, shown) =>
-    shown ? `<button type="button" data-act="${act}">${label}</button>` : '';
+  const button = (act, label, shown) => (shown ? `<button type="button" data-act="${act}">${label}</button>` : '');
   const names = row.names.length ? `: ${row.names.map(escapeHtml).join(', ')}` : '';
   const actions = readOnly
     ? ''
     : `<div class="room-actions">${button('open', 'Open', row.actions.open)}${button('close', 'Close', row.actions.close)}${button('reopen', 'Reopen', row.actions.reopen)}${button('invite', 'Invite…', row.actions.invite)}${button('delete', 'Delete…', row.actions.delete)}</div>`;
   return `<li data-room="${escapeHtml(row.room)}" data-state="${row.state}"${row.selected ? ' class="selected"' : ''}>
     <div class="room-name">${escapeHtml(row.room)} <span class="room-state" data-k="state">${escapeHtml(row.stateText)}</span></div>
-    <small>${escapeHtml(row.source)} · ${row.users} users${names}</small>${actions}</li>`;
+    <small>${escapeHtml(row.source)} · ${row.users} ${row.users === 1 ? 'user' : 'users'}${names}</small>${actions}</li>`;
 }
 
 export class RoomsPanel {
@@ -211,7 +210,9 @@ export class RoomsPanel {
     this.k.invitations.innerHTML =
       invitationRows(answer.data)
         .map(
-          (r) => `<li data-invitation="${escapeHtml(r.id)}" data-status="${r.status}">${escapeHtml(r.who)} · ${r.role} · ${r.status}
+          (
+            r,
+          ) => `<li data-invitation="${escapeHtml(r.id)}" data-status="${r.status}">${escapeHtml(r.who)} · ${r.role} · ${r.status}
         ${r.revocable ? `<button type="button" data-revoke="${escapeHtml(r.id)}">Revoke</button>` : ''}</li>`,
         )
         .join('') || '<li>none yet</li>';
