@@ -16,9 +16,19 @@ import {
 } from '../src/dashboard/rooms-model.js';
 
 const OPEN = {
-  room: 'r1', owner: 'op', state: 'open', created_at: 1, reason: null,
+  room: 'r1',
+  owner: 'op',
+  state: 'open',
+  created_at: 1,
+  reason: null,
   source: { kind: 'phantom', name: 'liver' },
-  info: { room: 'r1', users: [{ user: 1, name: 'Ana', role: 'trainee' }, { user: 2, name: 'Bo', role: 'trainee' }] },
+  info: {
+    room: 'r1',
+    users: [
+      { user: 1, name: 'Ana', role: 'trainee' },
+      { user: 2, name: 'Bo', role: 'trainee' },
+    ],
+  },
 }; // prettier-ignore
 
 test('an open room: its organ, its users, and open, close, invite and delete', () => {
@@ -39,7 +49,10 @@ test('a closed room reopens (no users, no invite); an unavailable one says why',
   const lost = roomRow({ ...OPEN, state: 'unavailable', info: null, reason: 'its mesh file is missing' });
   assert.equal(lost.stateText, 'unavailable: its mesh file is missing');
   assert.equal(lost.actions.reopen, false);
-  assert.deepEqual(roomRows([OPEN, { ...OPEN, room: 'r2' }]).map((r) => r.room), ['r1', 'r2']);
+  assert.deepEqual(
+    roomRows([OPEN, { ...OPEN, room: 'r2' }]).map((r) => r.room),
+    ['r1', 'r2'],
+  );
 });
 
 test('sources: a lattice by its shape, an upload by its file name', () => {
@@ -60,10 +73,13 @@ test('one name: a personal invitation; several: a batch; a class link needs none
     batch: false,
     body: { role: 'trainee', kind: 'personal', name: 'Ana' },
   });
-  assert.deepEqual(invitationRequest({ role: 'observer', kind: 'personal', names: 'Ana\nBo, Cy\n\n', expiresHours: '2' }), {
-    batch: true,
-    body: { role: 'observer', names: ['Ana', 'Bo', 'Cy'], expires_in_s: 7200 },
-  });
+  assert.deepEqual(
+    invitationRequest({ role: 'observer', kind: 'personal', names: 'Ana\nBo, Cy\n\n', expiresHours: '2' }),
+    {
+      batch: true,
+      body: { role: 'observer', names: ['Ana', 'Bo', 'Cy'], expires_in_s: 7200 },
+    },
+  );
   assert.deepEqual(invitationRequest({ role: 'trainee', kind: 'class', names: 'ignored' }), {
     batch: false,
     body: { role: 'trainee', kind: 'class' },
@@ -115,7 +131,10 @@ test('invitations: active ones revocable, revoked and expired ones not', () => {
 });
 
 test("a REST error's line: the server's detail, FastAPI's validation list, else the status", () => {
-  assert.equal(problemText(403, { detail: { code: 'forbidden', message: "room 'x' is not yours" } }), "room 'x' is not yours (forbidden)");
+  assert.equal(
+    problemText(403, { detail: { code: 'forbidden', message: "room 'x' is not yours" } }),
+    "room 'x' is not yours (forbidden)",
+  );
   assert.equal(
     problemText(422, { detail: [{ loc: ['body', 'role'], msg: 'Input should be trainee' }] }),
     'role: Input should be trainee',

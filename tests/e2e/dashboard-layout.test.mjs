@@ -5,7 +5,7 @@
 // depth the measured ticks cannot afford is bounded. Screenshots: test-artifacts/e2e/.
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
-import { createRoom, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
+import { createRoom, invite, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
 
 let server;
 let browser;
@@ -24,11 +24,11 @@ before(async () => {
   server = await startServer();
   browser = await launchBrowser();
   room = await createRoom(server, { phantom: 'paper-box' });
-  const link = (name) => `${server.url}/#room=${room.room}&credentials=${room.credentials.trainee}&name=${name}`;
+  const link = async (name) => (await invite(server, room.room, 'trainee', name)).link;
   ana = await browser.page({ width: 640, height: 480 });
   bo = await browser.page({ width: 640, height: 480 });
-  await ana.goto(link('Ana'));
-  await bo.goto(link('Bo'));
+  await ana.goto(await link('Ana'));
+  await bo.goto(await link('Bo'));
   await joined(ana);
   await joined(bo);
   // Ana holds the organ and pulls it: a force, a tool with her name, ticks under a grab.
@@ -51,7 +51,7 @@ after(async () => {
 async function openDashboard(viewport) {
   const page = await browser.page(viewport);
   page.on('pageerror', (e) => pageErrors.push(e.message));
-  await page.goto(`${server.url}/dashboard/#room=${room.room}&credentials=${room.credentials.instructor}&name=Teacher`);
+  await page.goto((await invite(server, room.room, 'instructor', 'Teacher')).link);
   await until(page, () => {
     const rows = [...document.querySelectorAll('#users-table tr')].map((tr) => tr.cells[0].textContent);
     return rows.includes('Ana') && rows.includes('Bo') && window.__softroom.charts.points >= 1
