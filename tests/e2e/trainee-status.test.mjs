@@ -4,7 +4,7 @@
 // at phone size the HUD leaves the people panel clear; the keyboard grabs and pulls.
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
-import { createRoom, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
+import { ADMIN, createRoom, invite, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
 
 let server;
 let browser;
@@ -17,8 +17,9 @@ const joined = (page) => until(page, () => {
   const f = window.__softroom?.figures?.();
   return f && f.state === 'live' && f.framesApplied >= 1 && f.renders >= 1;
 });
-const link = (name, credentials = room.credentials.trainee) =>
-  `${server.url}/#room=${room.room}&credentials=${credentials}&name=${name}`;
+const link = async (name, credentials = null) => credentials
+  ? `${server.url}/#room=${room.room}&credentials=${credentials}&name=${name}`
+  : (await invite(server, room.room, 'trainee', name)).link;
 const ending = (page) => page.evaluate(() => document.querySelector('#ending:not([hidden])')?.dataset.ending ?? null);
 const myGrab = (page) => page.evaluate(() => window.__softroom.users().find((u) => u.user === window.__softroom.self)?.grab ?? null);
 
@@ -44,7 +45,7 @@ async function backToForm(page) {
 
 test('a wrong link says it was not accepted and what to do, and leads back to the form', async () => {
   const page = await browser.page();
-  await page.goto(link('Cy', 'not-the-credential'));
+  await page.goto(await link('Cy', 'not-the-credential'));
   await until(page, () => document.querySelector('#ending:not([hidden])')?.dataset.ending);
   assert.equal(await ending(page), 'bad_link');
   const text = await page.textContent('#ending');
@@ -58,7 +59,7 @@ test('a wrong link says it was not accepted and what to do, and leads back to th
 
 test('at phone size the HUD does not cover the people panel', async () => {
   ana = await browser.page({ width: 375, height: 667 });
-  await ana.goto(link('Ana'));
+  await ana.goto(await link('Ana'));
   await joined(ana);
   const boxes = await ana.evaluate(() => [document.getElementById('hud'), document.querySelector('.people')]
     .map((e) => e.getBoundingClientRect().toJSON()));
@@ -72,7 +73,7 @@ test('at phone size the HUD does not cover the people panel', async () => {
 
 test('the instructor’s pause shows as "paused by the instructor", and live again on resume', async () => {
   dash = await browser.page({ width: 1280, height: 800 });
-  await dash.goto(`${server.url}/dashboard/#room=${room.room}&credentials=${room.credentials.instructor}&name=Teacher`);
+  await dash.goto((await invite(server, room.room, 'instructor', 'Teacher')).link);
   await until(dash, () => window.__softroom.figures?.().state === 'live' && document.querySelector('button[data-cmd=freeze]'));
   await dash.click('button[data-cmd=freeze]');
   await until(ana, () => document.getElementById('hud').dataset.status === 'paused');
@@ -90,7 +91,7 @@ test('the instructor’s pause shows as "paused by the instructor", and live aga
 
 test('the keyboard reaches the view, grabs with Space, pulls with the arrows, lets go with Space', async () => {
   bo = await browser.page({ width: 1000, height: 700 });
-  await bo.goto(link('Bo'));
+  await bo.goto(await link('Bo'));
   await joined(bo);
   await bo.keyboard.press('Tab');
   const focus = await bo.evaluate(() => ({
@@ -156,7 +157,7 @@ test('removed by the instructor: the page says so and leads back to the form', a
 
 test('a closed room: the page says so instead of reconnecting', async () => {
   const response = await fetch(`${server.url}/api/rooms/${room.room}`, {
-    method: 'DELETE', headers: { authorization: `Bearer ${room.credentials.instructor}` },
+    method: 'DELETE', headers: { authorization: `Bearer ${ADMIN}` },
   });
   assert.equal(response.status, 204);
   await until(bo, () => document.querySelector('#ending:not([hidden])')?.dataset.ending === 'room_closed');
