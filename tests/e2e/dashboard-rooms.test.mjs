@@ -65,6 +65,10 @@ test('two trainees invited by name at once: their links shown once, copied, and 
       [li.querySelector('span').textContent.split(' (')[0], li.querySelector('input').value])));
   assert.deepEqual(Object.keys(links), ['Ana', 'Bo']);
   assert.match(links.Ana, new RegExp(`/#room=${ROOM}&credentials=[^&]+&name=Ana$`));
+  await dash.context().grantPermissions(['clipboard-read', 'clipboard-write'], { origin: server.url });
+  await dash.click('[data-k=link-list] li:first-child [data-act=copy]');
+  await until(dash, () => document.querySelector('[data-k=link-list] li [data-act=copy]').textContent === 'Copied');
+  assert.equal(await dash.evaluate(() => navigator.clipboard.readText()), links.Ana);
   const [download] = await Promise.all([dash.waitForEvent('download'), dash.click('[data-k=links] [data-act=csv]')]);
   assert.equal(download.suggestedFilename(), `${ROOM}-links.csv`);
   const csv = await readFile(await download.path(), 'utf8');
@@ -130,5 +134,22 @@ test('closed, reopened, then deleted after a confirmation', async () => {
   const listed = await (await fetch(`${server.url}/api/rooms`, { headers: { Authorization: `Bearer ${ADMIN}` } })).json();
   assert.deepEqual(listed.map((r) => r.room), []);
   assert.equal(await dash.textContent('[data-k=error]'), '');
+  assert.deepEqual(pageErrors, []);
+});
+
+test('New room on a mesh file: without a file the panel says so; with one the room lists its file', async () => {
+  await dash.click('[data-form=new-room] [data-act=upload]');
+  await until(dash, () => /choose a mesh file first/.test(document.querySelector('[data-k=new-error]').textContent));
+  // A closed cube surface, 2 cm a side: a hollow organ of 8 nodes.
+  const cube = ['v 0 0 0', 'v 2 0 0', 'v 2 2 0', 'v 0 2 0', 'v 0 0 2', 'v 2 0 2', 'v 2 2 2', 'v 0 2 2',
+    'f 1 3 2', 'f 1 4 3', 'f 5 6 7', 'f 5 7 8', 'f 1 2 6', 'f 1 6 5', 'f 2 3 7', 'f 2 7 6',
+    'f 3 4 8', 'f 3 8 7', 'f 4 1 5', 'f 4 5 8'].join('\n');
+  await dash.setInputFiles('[data-form=new-room] input[name=mesh]', { name: 'cube.obj', mimeType: 'text/plain', buffer: Buffer.from(cube) });
+  await dash.selectOption('[data-form=new-room] select[name=units]', 'cm');
+  await dash.fill('[data-form=new-room] input[name=room]', 'ward-2');
+  await dash.click('[data-form=new-room] [data-act=upload]');
+  await dash.waitForSelector('#rooms li[data-room="ward-2"]');
+  assert.match(await dash.textContent('#rooms li[data-room="ward-2"] small'), /^cube\.obj · 0 users/);
+  assert.equal(await dash.textContent('[data-k=new-error]'), '');
   assert.deepEqual(pageErrors, []);
 });
