@@ -45,7 +45,8 @@ async def test_a_cross_site_socket_or_room_is_refused_and_the_servers_own_page_i
     assert (
         await server.admin.post("/api/rooms/upload", files=files, headers=evil)
     ).status_code == 403
-    assert (await server.admin.get("/api/rooms", headers=evil)).status_code == 200  # reads stay open
+    listed = await server.admin.get("/api/rooms", headers=evil)
+    assert listed.status_code == 200  # reads stay open
     own = {"Origin": server.base}
     assert (await server.admin.post("/api/rooms", json=SMALL, headers=own)).status_code == 201
     user = await User(server, room).connect()  # no Origin: a non-browser client
