@@ -116,7 +116,8 @@ test('the keyboard reaches the view, grabs with Space, pulls with the arrows, le
   await bo.evaluate(() => window.__softroom.hud.gauge.setLimits());
   await bo.keyboard.press('Space');
   await until(bo, () => window.__softroom.users().find((u) => u.user === window.__softroom.self)?.grab === null);
-  assert.equal(await bo.evaluate(() => document.querySelector('.gauge').dataset.level), 'none');
+  // A force sent before the release may still come after it: the gauge clears on the next send.
+  await until(bo, () => document.querySelector('.gauge').dataset.level === 'none');
 });
 
 test('a grab held across a reconnect is taken again; let go while away, the page says it was lost', async () => {
