@@ -234,6 +234,7 @@ def serve(settings: Settings, *, demo: bool = True) -> int:
     from .heap import keep_freed_heap
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    logging.getLogger("alembic").setLevel(logging.WARNING)  # its migration steps, every start
     keep_freed_heap()
     try:
         app = create_app(settings, demo=demo)
