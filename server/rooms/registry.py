@@ -48,20 +48,44 @@ class RoomRegistry:
     ) -> Room:
         """A new, started room (``core``: its state restored from a checkpoint). RequestError
         ``bad_value`` for a taken or malformed id, ``room_full`` past ``max_rooms``."""
-        if len(self.rooms) >= self.max_rooms:
-            raise RequestError("room_full", f"this server holds at most {self.max_rooms} rooms")
+        room = self.build(source, config, room_id=room_id, material=material, core=core)
+        return await self.adopt(room)
+
+    def build(
+        self,
+        source: RoomSource,
+        config: RoomConfig | None = None,
+        *,
+        room_id: str | None = None,
+        material: tissue.Material | None = None,
+        core: RoomCore | None = None,
+    ) -> Room:
+        """A room not yet held or started: what :meth:`create` builds, callable on another
+        thread (a large body takes seconds to build; the event loop must not wait for it)."""
+        self._check(room_id)
         if room_id is None:
             room_id = secrets.token_hex(4)
             while room_id in self.rooms:
                 room_id = secrets.token_hex(4)
+        return Room(room_id, source, config, material=material, clock=self.clock, core=core)
+
+    async def adopt(self, room: Room) -> Room:
+        """Hold and start ``room`` (from :meth:`build`); the checks again, as another room may
+        have come while it was built."""
+        self._check(room.id)
+        self.rooms[room.id] = room
+        await self.runner.start(room)
+        return room
+
+    def _check(self, room_id: str | None) -> None:
+        if len(self.rooms) >= self.max_rooms:
+            raise RequestError("room_full", f"this server holds at most {self.max_rooms} rooms")
+        if room_id is None:
+            return
         if not ROOM_ID.fullmatch(room_id):
             raise RequestError("bad_value", f"room id: expected {ROOM_ID.pattern}, got {room_id!r}")
         if room_id in self.rooms:
             raise RequestError("bad_value", f"room {room_id!r} exists")
-        room = Room(room_id, source, config, material=material, clock=self.clock, core=core)
-        self.rooms[room_id] = room
-        await self.runner.start(room)
-        return room
 
     def get(self, room_id: str) -> Room | None:
         return self.rooms.get(room_id)

@@ -189,9 +189,11 @@ async def post_room(
         if phantom is not None and lattice is None:
             source, spec = phantom_source(phantom), phantom_spec(phantom)
         elif lattice is not None and phantom is None:
-            source = lattice_source(
-                lattice.shape, neighbours=lattice.neighbours, spacing_m=lattice.spacing_m,
-                fixed=lattice.fixed, max_nodes=settings.max_lattice_nodes,
+            # Seconds for a large box: on a thread, so the other rooms keep their cycles.
+            source = await asyncio.to_thread(
+                lattice_source, lattice.shape, neighbours=lattice.neighbours,
+                spacing_m=lattice.spacing_m, fixed=lattice.fixed,
+                max_nodes=settings.max_lattice_nodes,
             )  # fmt: skip
             spec = lattice_spec(lattice.shape, lattice.neighbours, lattice.spacing_m, lattice.fixed)
         else:

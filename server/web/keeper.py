@@ -123,7 +123,7 @@ class RoomKeeper:
         if room_id is not None and await asyncio.to_thread(self.record, room_id) is not None:
             raise KeeperError(409, "exists", f"room {room_id!r} exists")
         config = self.settings.room_config(**options)
-        room = await self.registry.create(source, config, room_id=room_id, material=material)
+        room = await self._start(source, config, room_id=room_id, material=material)
         room.owner_id = owner_id
         now = self.wall()
         material_wire = None if material is None else wire.object_to_dict(
@@ -178,14 +178,29 @@ class RoomKeeper:
             break
         if saved and core is None:
             log.error("room %s: no checkpoint could be read; it starts at rest", record.id)
-        room = await self.registry.create(
-            source, config, room_id=record.id, material=material, core=core
-        )
+        room = await self._start(source, config, room_id=record.id, material=material, core=core)
         room.owner_id = record.owner_id
         self._restore_members(room, members)
         self._kept[room.id] = _Kept(at=room.clock())
         self.unavailable.pop(record.id, None)
         return room
+
+    async def _start(self, source, config, **room) -> Room:
+        """The room built on a thread (a large body's build must not stall the other rooms,
+        issue 16), then held and started by the registry."""
+        self._check_budget(source)
+        built = await asyncio.to_thread(self.registry.build, source, config, **room)
+        self._check_budget(source)  # again: rooms may have come while it was built
+        return await self.registry.adopt(built)
+
+    def _check_budget(self, source) -> None:
+        held = sum(room.node_count for room in self.registry.rooms.values())
+        nodes, budget = source.model.node_count, self.settings.max_server_nodes
+        if held + nodes > budget:
+            raise KeeperError(
+                503, "too_many_nodes", f"this server's open rooms hold {held} nodes; a body of "
+                f"{nodes} more is past its budget (max_server_nodes {budget}): close a room first",
+            )  # fmt: skip
 
     def _checkpoints(self, room_id: str) -> list[stored.Checkpoint]:
         with self.database.engine.connect() as connection:

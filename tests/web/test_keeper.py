@@ -193,6 +193,20 @@ async def test_open_rooms_are_bounded_per_instructor_and_per_server(tmp_path, cl
     server.store.close()
 
 
+async def test_open_rooms_are_bounded_by_the_nodes_they_hold(tmp_path, clocks):
+    nodes = int(np.prod(SHAPE))
+    server = Server(tmp_path, *clocks, max_server_nodes=2 * nodes + 1)
+    _principal(server.store, "alice")
+    first = await _lattice_room(server)
+    await _lattice_room(server)
+    with pytest.raises(KeeperError, match=f"hold {2 * nodes} nodes") as refused:
+        await _lattice_room(server)
+    assert (refused.value.status, refused.value.code) == (503, "too_many_nodes")
+    await server.keeper.close(first.id)
+    await _lattice_room(server)
+    server.store.close()
+
+
 async def test_an_unreadable_checkpoint_falls_back_to_the_one_before(tmp_path, server, clocks):
     room = await _lattice_room(server)
     _pull(room, server.clock, server.keeper, seconds=1.2)
