@@ -191,8 +191,9 @@ def run_restart_benchmark(out: str, rooms: int = 20, repeats: int = 3) -> dict:
     (Path(out) / "restart.json").write_text(json.dumps(report, indent=2))
     for run in result["runs"]:
         print(
-            f"restart: {rooms} rooms listed open after {run['serving_s']:.2f} s, every link "
-            f"welcomed after {run['all_welcomed_s']:.2f} s; the crash lost "
+            f"restart: {rooms} rooms listed open after {run['serving_s']:.2f} s (an empty "
+            f"server: {run['empty_start_s']:.2f} s, so restoring took {run['restore_s']:.2f} s);"
+            f" every link welcomed after {run['all_welcomed_s']:.2f} s; the crash lost "
             f"{run['lost_s_median']:.2f} s (max {run['lost_s_max']:.2f} s) of simulated time"
         )
     return report
