@@ -2,10 +2,11 @@
 
 A batch that produces NaN, infinity or an energy blow-up is discarded (the active nodes are
 restored from a copy) and redone up to the tick that failed; that tick is redone with twice as
-many substeps, up to MAX_SUBSTEP_FACTOR, and past that with implicit Euler. The substep factor
-stays raised until the model, material or contacts change. Redoing exactly the ticks before
-the failing one keeps the result independent of how the ticks were grouped into calls
-(Simulation.advance_ticks).
+many substeps, up to MAX_SUBSTEP_FACTOR, and past that with implicit Euler. A raised substep
+factor is halved after RELAX_TICKS ticks accepted at it (and reset when the model, material or
+contacts change), so one rejection does not keep the step small for good. Redoing exactly the
+ticks before the failing one, and relaxing only on tick boundaries counted by the guard, keeps
+the result independent of how the ticks were grouped into calls (Simulation.advance_ticks).
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from .steppers import BodyForceStepper, ImplicitStepper
 
 #: Most substeps per step the guard tries before falling back to implicit Euler.
 MAX_SUBSTEP_FACTOR = 16
+#: Ticks accepted at a raised substep factor before the guard tries half as many substeps.
+RELAX_TICKS = 50
 
 
 class GuardedRun:
@@ -29,6 +32,8 @@ class GuardedRun:
     and stepper)."""
 
     _budget: EnergyBudget
+    _substep_factor: int
+    _raised_ticks: int
 
     def _run_guarded(self, ticks: int, steps: int, dt: float, report: StepReport) -> None:
         """``ticks`` ticks of ``steps`` steps of dt, as that many guarded ticks one by one
@@ -37,21 +42,35 @@ class GuardedRun:
         time_before = self.state.time
         while ticks:
             factor = self._substep_factor
+            span = ticks if factor == 1 else min(ticks, RELAX_TICKS - self._raised_ticks)
             per_tick = steps * factor
             backup = self._backup()
-            energy, done = self._run_batch(ticks * per_tick, dt / factor)
+            energy, done = self._run_batch(span * per_tick, dt / factor)
             report.batches += 1
-            if done == ticks * per_tick:
+            if done == span * per_tick:
                 report.energy = energy
-                break
+                self._count_raised_ticks(span)
+                ticks -= span
+                continue
             self._restore(backup)
             good = done // per_tick
             if good:  # the same steps from the same state: accepted again
                 report.energy, _ = self._run_batch(good * per_tick, dt / factor)
                 report.batches += 1
+                self._count_raised_ticks(good)
             self._substep_rejected_tick(steps, dt, report)
             ticks -= good + 1
         self.state.time = time_before
+
+    def _count_raised_ticks(self, accepted: int) -> None:
+        """``accepted`` ticks passed at the current factor: halve a raised factor after
+        RELAX_TICKS of them."""
+        if self._substep_factor == 1:
+            return
+        self._raised_ticks += accepted
+        if self._raised_ticks >= RELAX_TICKS:
+            self._substep_factor //= 2
+            self._raised_ticks = 0
 
     def _substep_rejected_tick(self, steps: int, dt: float, report: StepReport) -> None:
         """One tick whose batch at the current substep factor was rejected: double the factor
@@ -73,6 +92,7 @@ class GuardedRun:
                 return
             factor *= 2
             self._substep_factor = factor
+            self._raised_ticks = 0
             energy, done = self._run_batch(steps * factor, dt / factor)
             report.batches += 1
             if done == steps * factor:

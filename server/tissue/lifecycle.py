@@ -84,6 +84,7 @@ class RegionLifecycle:
             return
         self._topology_seen = self.contacts.topology_version
         self._substep_factor = 1
+        self._raised_ticks = 0
         if self.method == "full":
             self._queue = self._search.search(np.zeros(0, np.int32), np.zeros(0))
             self._set_order(self.model.free_nodes)

@@ -140,6 +140,7 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self._topology_seen = -1
         self._load_seen = -1
         self._substep_factor = 1
+        self._raised_ticks = 0
         self._depths: dict[int, int] = {}
         self._body_force: Callable[[np.ndarray], np.ndarray] | None = None
         self._body_force_seen = False
@@ -253,6 +254,7 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self._springs = np.zeros(0, np.int32)
         self._topology_seen = -1
         self._substep_factor = 1
+        self._raised_ticks = 0
         self._banded = False
         self._stepper = None
         self._region_count_cache = None
@@ -418,6 +420,7 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self._search = PropagationSearch(model)
         self._force_scratch = np.empty((model.node_count, 3))
         self._substep_factor = 1
+        self._raised_ticks = 0
 
 
 def _as_policy(depth: int | DepthPolicy) -> DepthPolicy:

@@ -1,43 +1,40 @@
 """Stability: a time step the explicit integrators can take, and the guard against blow-ups.
 
-Stable step (docs/design.md §4). Linearised about rest, the body is M ü + C u̇ + K u = 0. Every
-eigenvalue ω² of M⁻¹K is at most the largest Gershgorin row sum of M⁻¹K. Spring ij (stiffness
-k, unit rest direction u) puts k·u uᵀ in the diagonal block of node i and −k·u uᵀ off it, so
-scalar row (i, a) of K sums to at most 2·Σ_j k̂_ij·|u_a|·‖u‖₁, and
+Stable step (docs/design.md §4, derivations and figures in docs/decisions/stable-step-bound.md).
+Linearised, the body is M ü + C u̇ + K u = 0. Every eigenvalue ω² of M⁻¹K is at most the largest
+Gershgorin row sum of M⁻¹K. Spring ij (stiffness k, unit rest direction u) puts k·u uᵀ in the
+diagonal block of node i and −k·u uᵀ off it, so scalar row (i, a) of K sums to at most
+2·Σ_j k̂_ij·|u_a|·‖u‖₁ at rest ("axis" rows), and every 3×3 block has norm at most k̂ in any
+state whose springs are stretched, or compressed by less than half (its eigenvalues are k along
+the spring and the tension over the length across it), so 2·Σ_j k̂_ij per node ("block" rows)
+bounds ω² under load too. k̂ is the stiffest the spring gets (k + k1 for a standard linear
+solid, whose Maxwell arm is instantaneous; ×(1 + 3β·ε²) for stiffening, at the strain ε =
+STIFFENING_STRAIN).
 
-    ω²_max <= max_(i,a) 2·Σ_j k̂_ij·|u_a|·‖u‖₁ / m_i,
+Loaded rows. A body whose springs all lie along the axes (the 6-neighbour lattice) has exact
+axis rows at rest and no shear stiffness, so the tension of a loaded spring adds stiffness
+that rest rows do not hold: its ω²_max grows past them (1.2–1.9× on the paper box under
+0.005–0.1 N). Its step uses the block rows, which hold in the loaded state; a body with
+shear-stiff springs keeps the axis rows, whose slack its loaded spectrum stays within (0.59
+of them on the 18-neighbour box under the same loads).
 
-where k̂ is the stiffest the spring gets (k + k1 for a standard linear solid, whose Maxwell arm
-is instantaneous; ×(1 + 3β·ε²) for stiffening, at the strain ε = STIFFENING_STRAIN). Bounding
-each 3×3 block by its norm instead (2·Σ_j k̂_ij per node, rotation-invariant) loses the
-directions: on the 30×15×30 box with 18 neighbours it gave ω² ≤ 5.6·10⁶ s⁻² against 3.1·10⁶
-per row and 1.9·10⁶ exact (Lanczos), so a stable step of 0.76 ms against 1.01 ms, two substeps
-per 1 ms tick instead of one; with 6 neighbours the rows are exact (6.25·10⁵ against 6.23·10⁵)
-and the block bound 3× too high. The rows hold at rest; a body deformed far from it turns its
-springs, which the safety factor and the guard below absorb. The same bound on M⁻¹C gives
-γ_max. Symplectic Euler on x'' + γx' + ω²x = 0 has amplification matrix [[1 − hγ, −hω²],
-[h(1 − hγ), 1 − h²ω²]]: trace 2 − hγ − h²ω², determinant 1 − hγ; the Jury conditions give
-stability iff h²ω² + 2hγ < 4 and hγ < 2, i.e.
+Per mode (γ = damping rate, ω² = stiffness over mass, h = step), from the Jury conditions of
+each method's 2×2 amplification matrix:
 
-    h < (−γ + √(γ² + 4ω²)) / ω²      (= 2/ω undamped).
+* symplectic Euler: h²ω² + 2hγ < 4 and hγ < 2, i.e. h < (−γ + √(γ² + 4ω²)) / ω², at γ_max;
+* velocity Verlet (both half kicks damped): hγ < 4 and
+  γω²h³ + (2γ² − 4ω²)h² − 8γh + 16 > 0; 2/ω undamped, down to 1.82/ω at hγ = 4 − 2√2;
+* explicit Euler: h < γ/ω² and h²ω² − 2hγ + 4 > 0; over the spectrum, h < γ_min/ω²_max and
+  h < 2/γ_max. Unstable undamped at any h.
 
-Velocity Verlet has the same undamped limit 2/ω. A drag's coupling (k_c, c_c) counts for
-explicit Euler and Verlet, which take it explicitly; symplectic Euler takes it implicitly
-(tissue.forces.implicit_coupling), stable for any k_c and c_c, so its step is the springs'.
+A drag's coupling (k_c, c_c) counts for explicit Euler and Verlet, which take it explicitly;
+symplectic Euler takes it implicitly (tissue.forces.implicit_coupling), stable for any k_c and
+c_c, so its step is the springs'. Implicit Euler is unconditionally stable.
 
 The paper's propagation sweep (symplectic Euler node by node in queue order, each node seeing
-its shallower neighbours' new positions) is not symplectic: a single node's kick uses a row of
-the Hessian, not the whole, so its map is not a symplectic shear, and its stable step is
-smaller. Measured by bisection on drag-loaded boxes (12×8×12 to 30×15×30, depths 5 to 20,
-6/18/26 neighbours; bench/engine.py reproduces it), the sweep's critical step was 0.19–0.40 of
-the block bound (2·Σ_j k̂_ij per node, with the drags' couplings), falling with region size and
-neighbour count and levelling off near 0.2 at depth 10–20. So the sweep keeps that bound and
-takes SWEEP_FACTOR of it (times SAFETY), and the guard substeps if a scene still finds an
-instability. Explicit Euler is unstable undamped for any h
-(its amplification |1 + iωh| > 1); damped, it needs h < 2γ/(γ² + ω²) per mode, for which the
-bound below uses the smallest γ against the largest ω. Implicit Euler is unconditionally
-stable. The bound is conservative: tests check it lies below the true critical step computed
-from the exact ω_max.
+its shallower neighbours' new positions) is not symplectic, and its stable step is smaller:
+measured by bisection on drag-loaded boxes (bench/engine.py reproduces it) it was 0.19–0.40 of
+the block bound, so the sweep takes SWEEP_FACTOR of that bound (times SAFETY).
 
 Guard. A step is accepted only if its energy estimate (tissue.integrators) is finite and within
 :class:`EnergyBudget`: the mechanical energy of a damped body under fixed loads never grows, so
@@ -70,14 +67,17 @@ FLOOR = 1e-9
 class NodeBounds(NamedTuple):
     """Per node, without contacts: Gershgorin row sums (module docstring).
 
-    block: (N,) float64, N/m. 2·Σ_j k̂_ij, the rows' bound by block norms.
-    axis: (N,) float64, N/m. max over axes a of 2·Σ_j k̂_ij·|u_a|·‖u‖₁, the scalar rows.
+    block: (N,) float64, N/m. 2·Σ_j k̂_ij, the rows' bound by block norms (holds loaded).
+    axis: (N,) float64, N/m. max over axes a of 2·Σ_j k̂_ij·|u_a|·‖u‖₁, the scalar rows at rest.
     damping: (N,) float64, N·s/m. The row sums of C.
+    loaded: (N,) float64, N/m. The rows the step uses: ``axis``, or ``block`` for a body whose
+        springs all lie along the axes (module docstring, "Loaded rows").
     """
 
     block: np.ndarray
     axis: np.ndarray
     damping: np.ndarray
+    loaded: np.ndarray
 
 
 def node_bounds(model: Model) -> NodeBounds:
@@ -98,22 +98,28 @@ def node_bounds(model: Model) -> NodeBounds:
         for a in range(3):
             axis[:, a] += np.bincount(node, 2.0 * stiffest * weight[:, a], model.node_count)
         damping += np.bincount(node, 2.0 * model.spring_damping, model.node_count)
-    return NodeBounds(block, axis.max(axis=1), damping)
+    along_axes = bool(np.all(np.abs(direction).max(axis=1) > 1.0 - 1e-9))
+    axis = axis.max(axis=1)
+    return NodeBounds(block, axis, damping, block if along_axes else axis)
 
 
 def stiffness_bounds(
     model: Model,
     contacts: KernelContacts | None = None,
     rows: NodeBounds | None = None,
-    by: str = "axis",
+    by: str = "loaded",
 ):
     """(ω²_max 1/s², γ_max 1/s, γ_min 1/s): Gershgorin bounds on M⁻¹K and M⁻¹C, free nodes.
 
-    ``by``: "axis" (scalar rows) or "block" (block norms); ``contacts``: couplings to add (None:
-    none). ``rows`` is :func:`node_bounds` of the model, if the caller keeps it.
+    ``by``: "loaded" (the rows the step uses), "axis" (scalar rows at rest) or "block" (block
+    norms); ``contacts``: couplings to add (None: none). ``rows`` is :func:`node_bounds` of the
+    model, if the caller keeps it. γ_min is the nodes' own damping (springs' dashpots damp the
+    stiff modes more, never less).
     """
+    if by not in ("loaded", "axis", "block"):
+        raise ValueError(f"by: expected 'loaded', 'axis' or 'block', got {by!r}")
     rows = rows if rows is not None else node_bounds(model)
-    row, damping = (rows.axis if by == "axis" else rows.block), rows.damping
+    row, damping = getattr(rows, by), rows.damping
     if contacts is not None:
         slot = contacts.node_contact
         touched = np.flatnonzero(slot >= 0)
@@ -123,8 +129,37 @@ def stiffness_bounds(
         damping[touched] += contacts.contact_damping[slot[touched]]
     free = ~model.node_fixed
     omega2 = float(np.max(row[free] / model.node_mass[free]))
-    gamma = damping[free] / model.node_mass[free]
-    return omega2, float(np.max(gamma)), float(np.min(gamma))
+    gamma_max = float(np.max(damping[free] / model.node_mass[free]))
+    gamma_min = float(np.min(model.node_damping[free] / model.node_mass[free]))
+    return omega2, gamma_max, gamma_min
+
+
+def symplectic_limit(omega2: float, gamma: float) -> float:
+    """Symplectic Euler's critical step, s, for x'' + γx' + ω²x = 0 (module docstring)."""
+    limit = (-gamma + math.sqrt(gamma**2 + 4.0 * omega2)) / omega2
+    return min(limit, 2.0 / gamma if gamma > 0 else math.inf)
+
+
+def verlet_limit(omega2: float, gamma: float) -> float:
+    """Velocity Verlet's critical step, s, for x'' + γx' + ω²x = 0, both half kicks damped: the
+    smallest positive root of γω²h³ + (2γ² − 4ω²)h² − 8γh + 16, and h < 4/γ."""
+    roots = np.roots([gamma * omega2, 2.0 * gamma**2 - 4.0 * omega2, -8.0 * gamma, 16.0])
+    real = roots[(np.abs(roots.imag) <= 1e-12 * np.abs(roots)) & (roots.real > 0)].real
+    limit = float(real.min()) if real.size else math.inf
+    return min(limit, 4.0 / gamma if gamma > 0 else math.inf)
+
+
+def explicit_euler_limit(omega2: float, gamma_min: float, gamma_max: float) -> float:
+    """Explicit Euler's critical step, s, over modes with ω² <= omega2 and γ in [γ_min, γ_max]:
+    min(γ_min/ω², 2/γ_max) (module docstring); 0.0 undamped."""
+    if gamma_min <= 0.0:
+        return 0.0
+    return min(gamma_min / omega2, 2.0 / gamma_max)
+
+
+#: Damping rates between γ_min and γ_max at which Verlet's limit is evaluated (it is not
+#: monotonic in γ).
+VERLET_GAMMA_SAMPLES = 33
 
 
 def stable_time_step(
@@ -146,16 +181,18 @@ def stable_time_step(
     if method not in ("symplectic_euler", "velocity_verlet", "propagation", "explicit_euler"):
         raise ValueError(f"method: expected an integrator name, got {method!r}")
     coupled = None if method == "symplectic_euler" else contacts
-    by = "block" if method == "propagation" else "axis"
+    by = "block" if method == "propagation" else "loaded"
     omega2, gamma_max, gamma_min = stiffness_bounds(model, coupled, rows, by)
     if omega2 <= 0.0:
         return math.inf
     if method == "explicit_euler":
-        return safety * 2.0 * gamma_min / (gamma_min**2 + omega2)
+        return safety * explicit_euler_limit(omega2, gamma_min, gamma_max)
     if method == "velocity_verlet":
-        gamma_max = 0.0  # Verlet's kicks split the damping; undamped limit 2/ω
-    limit = (-gamma_max + math.sqrt(gamma_max**2 + 4.0 * omega2)) / omega2
-    limit = min(limit, 2.0 / gamma_max if gamma_max > 0 else math.inf)
+        gammas = np.unique(
+            np.r_[np.linspace(gamma_min, gamma_max, VERLET_GAMMA_SAMPLES), gamma_min, gamma_max]
+        )
+        return safety * min(verlet_limit(omega2, float(g)) for g in gammas)
+    limit = symplectic_limit(omega2, gamma_max)
     return safety * limit * (SWEEP_FACTOR if method == "propagation" else 1.0)
 
 

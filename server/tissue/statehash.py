@@ -60,7 +60,15 @@ def state_hash(sim: Simulation) -> str:
     )
     _arrays(
         digest,
-        np.array([sim.contacts._next_id, len(sim.contacts), sim._substep_factor, sim._ticks]),
+        np.array(
+            [
+                sim.contacts._next_id,
+                len(sim.contacts),
+                sim._substep_factor,
+                sim._raised_ticks,
+                sim._ticks,
+            ]
+        ),
         np.array(pending),
         np.array(
             [

@@ -15,15 +15,15 @@ from scripted import scripted_run
 GOLDEN_TICK = {"guard": 43}
 DEFAULT_TICK = 21
 GOLDEN = {
-    "adaptive_depth": "d33ca12fc8e9033b3b0d63d60861eff6",
-    "banded": "5f7b4b85b3f385c72936a788867b4e04",
-    "explicit_euler": "adb891c8b2d5139dccea895db0eb490d",
-    "guard": "269d228f77944b486f682bf0ab203285",
-    "pressure": "fbbd8195cfd2e19de08f7e807f430aad",
-    "region": "4958762dd12cda76e16a8f40255342cb",
-    "sweep": "6fbce77dac6f1d54827bd0169fdf4543",
-    "velocity_verlet": "1d4927e13d4c01168d9a0315532741b9",
-    "viscoelastic": "4da6de47a97539380db79a2c0f2301a7",
+    "adaptive_depth": "d79e24cc0903f00b360c0d664e4a8554",
+    "banded": "7237a3250f27ffeff7f4fae90322dfa4",
+    "explicit_euler": "e83d8b69fb8042516733780aa3d44d53",
+    "guard": "27890f779706dab98b8b83cde49d9fe2",
+    "pressure": "ef7969c475fe2fca8d2e6df461d5b445",
+    "region": "99d49fb46d7a2cdebe00778920cd5f85",
+    "sweep": "be69d1b5c557f40483419330fcc30770",
+    "velocity_verlet": "8c2967619101d1b78d14d46c365ca288",
+    "viscoelastic": "d99a621d444f548e71aff420b8f82915",
 }
 
 

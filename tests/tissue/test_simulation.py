@@ -143,6 +143,24 @@ def test_guard_substeps_an_unstable_step_and_reports_it(box):
     assert np.all(np.isfinite(sim.state.node_position))
 
 
+def test_guard_relaxes_a_raised_substep_factor_after_accepted_ticks(box):
+    from tissue.guard import RELAX_TICKS
+
+    sim = Simulation(box, depth=4)
+    top = top_centre_node(SHAPE)
+    sim.add_drag(top, lift(box, top))
+    stable = sim.max_dt
+    sim.run_steps(5, 3.0 * stable / 0.9 / 0.2)
+    raised = sim._substep_factor
+    assert raised > 1
+    for _ in range(RELAX_TICKS):
+        sim.run_steps(1, stable)
+    assert sim._substep_factor == raised // 2
+    for _ in range(4 * RELAX_TICKS):
+        sim.run_steps(1, stable)
+    assert sim._substep_factor == 1
+
+
 def test_guard_falls_back_to_implicit_euler_when_substeps_are_not_enough(box):
     sim = Simulation(box, depth=4)
     top = top_centre_node(SHAPE)
