@@ -32,6 +32,10 @@ class InvalidMeshError(TissueError):
     """Mesh data (positions, edges, elements) that cannot form a model."""
 
 
+class SingularProblemError(TissueError):
+    """A static problem with no unique answer: some nodes can move with no spring resisting."""
+
+
 def check_positive(argument: str, value: float) -> float:
     """Return ``value`` as float if it is finite and > 0, else raise InvalidArgumentError."""
     number = float(value)

@@ -35,6 +35,14 @@ from .errors import InvalidArgumentError, check_non_negative, check_positive
 class Material:
     """Spring material, geometry-free. See the module docstring for how it maps to springs.
 
+    What it cannot express: a lattice of central pair springs obeys the Cauchy relation
+    C12 = C44, so an isotropic one has Poisson's ratio ν = 1/4 whatever the stiffness, and
+    nearly incompressible tissue (ν 0.45–0.499) cannot be modelled by a Material
+    (docs/studies/README.md, "Against the continuum"). ``stiffness`` is the springs' along
+    each axis, not the body's Young's modulus along it: on the 18-neighbour lattice the face
+    diagonals mix the axes, so ``Material(stiffness=(10, 1, 10))`` gives E_y/E_x = 0.50, not
+    the 0.1 it asks for, and the x–z plane is 1.18× stiffer at 45° (issue 23's audit).
+
     Attributes:
         stiffness: (kx, ky, kz), N/m. Stiffness of a unit-weight spring along each axis.
         retardation_time: s, >= 0. Kelvin–Voigt dashpot c = k · retardation_time.

@@ -10,9 +10,12 @@ exact tangent, solved by Jacobi-preconditioned CG, and converges quadratically (
 a push on an 8×5×8 box); where compressed springs make it indefinite (CG meets negative
 curvature: buckling), that step falls back to the tangent with the geometric term T/L clamped
 at zero in compression (as in tissue.implicit), positive semi-definite, solved directly.
-A 6-neighbour lattice has zero-energy shear modes (docs/design.md §4): its tangent is singular, so a
-small Tikhonov term REGULARISATION · mean(diag K) picks the least-displacement solution among
-the equilibria.
+A 6-neighbour lattice has zero-energy shear modes (docs/design.md §4). Where they let a set of
+nodes translate along an axis with no spring to a held node resisting (every free line of the
+whole 6-neighbour body: nothing holds a horizontal line but its own springs), the problem has
+no unique answer and :func:`check_determined` says so at once (SingularProblemError) instead of
+letting Newton grind through a singular tangent. Otherwise a small Tikhonov term
+REGULARISATION · mean(diag K) picks the least-displacement solution among the equilibria.
 """
 
 from __future__ import annotations
@@ -22,8 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse
+import scipy.sparse.csgraph
 import scipy.sparse.linalg
 
+from .errors import SingularProblemError
 from .forces import KernelContacts, compute_forces, kernel_model, no_contacts
 from .integrators import incident_springs
 from .model import Model, State
@@ -73,6 +78,7 @@ def solve_static(
     solve = solve_spd if solver is None else solver
     C = contacts if contacts is not None else no_contacts(model.node_count)
     nodes = model.free_nodes if nodes is None else np.asarray(nodes, dtype=np.int32)
+    check_determined(model, nodes, C)
     springs = incident_springs(model, nodes)
     state = (initial or State.at_rest(model)).copy()
     state.node_velocity[...] = 0.0
@@ -124,6 +130,49 @@ def solve_static(
         residual, norm = trial_residual, trial_norm
         iterations += 1
     return StaticResult(state, iterations, norm, norm <= tolerance)
+
+
+#: A rest direction component below this counts as zero (a spring across the axis).
+ACROSS = 1e-9
+
+
+def check_determined(model: Model, nodes: np.ndarray, contacts: KernelContacts) -> None:
+    """Raise SingularProblemError if some of ``nodes`` can translate along an axis at rest with
+    no spring to a held node (or a drag) resisting: per axis a, every connected set of solved
+    nodes joined by springs with a component along a must reach a held node by such a spring.
+    Exact for a lattice whose springs lie along the axes; a necessary condition otherwise."""
+    solved = np.zeros(model.node_count, bool)
+    solved[nodes] = True
+    solved &= ~model.node_fixed
+    dragged = np.zeros(model.node_count, bool)
+    slot = contacts.node_contact
+    dragged[slot >= 0] = contacts.contact_stiffness[slot[slot >= 0]] > 0.0
+    rest = model.node_rest_position
+    pair = model.spring_node
+    direction = rest[pair[:, 1]] - rest[pair[:, 0]]
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    for axis, name in enumerate("xyz"):
+        along = np.abs(direction[:, axis]) > ACROSS
+        first, second = pair[along, 0], pair[along, 1]
+        inside = solved[first] & solved[second]
+        graph = scipy.sparse.coo_matrix(
+            (np.ones(int(inside.sum())), (first[inside], second[inside])),
+            shape=(model.node_count, model.node_count),
+        )
+        _, label = scipy.sparse.csgraph.connected_components(graph, directed=False)
+        held = np.zeros(label.max() + 1, bool)
+        held[label[dragged & solved]] = True
+        for a, b in ((first, second), (second, first)):
+            reaches = solved[a] & ~solved[b]
+            held[label[a[reaches]]] = True
+        loose = solved & ~held[label]
+        if np.any(loose):
+            raise SingularProblemError(
+                f"the static problem has no unique answer: {int(loose.sum())} nodes (e.g. "
+                f"{int(np.flatnonzero(loose)[0])}) can move along {name} with no spring to a "
+                "held node resisting them (a lattice without shear stiffness, such as 6 "
+                "neighbours, needs more fixed nodes or a region held around them)"
+            )
 
 
 def solve_spd(matrix, rhs: np.ndarray, *, direct: bool = False) -> np.ndarray | None:

@@ -1,12 +1,14 @@
 """tissue.static: equilibrium as the accuracy reference."""
 
 import numpy as np
+import pytest
 
 from tissue import box_lattice, top_centre_node
 from tissue.contacts import Contacts
 from tissue.forces import compute_forces, kernel_model
 from tissue.simulation import Simulation
-from tissue.static import solve_static
+from tissue.errors import SingularProblemError
+from tissue.static import check_determined, solve_static
 
 SHAPE = (8, 5, 8)
 
@@ -78,3 +80,18 @@ def test_a_solver_argument_solves_each_newton_step():
     np.testing.assert_allclose(
         ours.state.node_position, reference.state.node_position, rtol=0, atol=1e-9
     )
+
+
+
+def test_the_whole_six_neighbour_body_is_singular_and_says_so_at_once():
+    shape = (30, 15, 30)
+    model = box_lattice(shape, neighbours=6)
+    contacts = Contacts(model)
+    contacts.add_push(top_centre_node(shape), [0.0, -0.01, 0.0])
+    with pytest.raises(SingularProblemError, match="along x"):
+        solve_static(model, contacts.kernel())
+    # Its regions are held all round, and an 18-neighbour body is held by its diagonals.
+    region = np.array([top_centre_node(shape), *model.neighbours(top_centre_node(shape))])
+    check_determined(model, region.astype(np.int32), contacts.kernel())
+    stiff = box_lattice(shape, neighbours=18)
+    check_determined(stiff, stiff.free_nodes, Contacts(stiff).kernel())
