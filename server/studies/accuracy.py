@@ -8,16 +8,22 @@ stiffness, so one force in newtons would barely move one and crush another), and
 depth n in DEPTHS and the full body:
 
 * error: the static equilibrium of the depth-n region (others held at rest: the propagation
-  model's static answer) against the full body's equilibrium, RMS over the deformed zone and
-  max over every node, both relative to the peak displacement (studies.common.field_error);
-* time per step: the engine's region update (``propagation``: every region node from the
-  step's start positions), the paper's queue-order sweep (``ordered``, which needs a smaller
-  stable step, so its cost per simulated millisecond is also recorded) and the full-body
-  update (``full``), studies.common.time_per_step.
+  model's static answer) against the full body's equilibrium, by every measure of
+  studies.common (field relative L2, energy norm, max nodal, tip, and the old zone RMS under
+  its own name), and the reaction-force error at the tool: the force on a tool holding the
+  contact node at the full body's displacement, region against full body
+  (studies.common.tool_reaction);
+* cost: the engine's region update (``propagation``: every region node from the step's start
+  positions), the paper's queue-order sweep (``ordered``, which needs a smaller stable step)
+  and the full-body update (``full``), as wall seconds per simulated second
+  (studies.common.time_per_step). The region is the depth-n region at every depth: the
+  engine's switch to the whole body past WHOLE_BODY_FRACTION is off (``whole_body_fraction=
+  None``), so depth n means depth n.
 
-The chart plots RMS error against time per step, one point per method and depth, and marks
-the Pareto front; a second chart plots error against depth with the 1 % and 5 % lines, from
-which ``depth_for_error`` (also in the JSON) reads the smallest depth meeting each level.
+The chart plots the field's relative L2 error against cost, one point per method and depth,
+and marks the Pareto front; a second chart plots every measure against depth with the 1 % and
+5 % lines, from which ``depth_for_error`` (also in the JSON) reads the smallest depth meeting
+each level; ``accuracy_map.png`` shows the error field on the box's vertical mid-slice.
 """
 
 from __future__ import annotations
@@ -30,8 +36,8 @@ from tissue.lattice import PAPER_SHAPE, box_lattice, top_centre_node
 from tissue.propagation import PropagationSearch
 
 from .common import (
+    ErrorNorms,
     Progress,
-    field_error,
     pareto_front,
     pick_contact,
     push_displacement,
@@ -40,6 +46,7 @@ from .common import (
     save_figure,
     surface_nodes,
     time_per_step,
+    tool_reaction,
     write_json,
 )
 
@@ -49,8 +56,21 @@ QUICK_DEPTHS = (1, 2, 4, 8)
 PEAK_TARGETS_M = (0.5e-3, 1.5e-3, 3e-3)
 QUICK_PEAK_TARGETS_M = (0.5e-3, 3e-3)
 QUICK_BOX = (14, 7, 14)
-#: Error levels the JSON reads depths off for (fractions of the peak).
+#: Error levels the JSON reads depths off for (fractions).
 LEVELS = (0.01, 0.05)
+#: The measures each depth row records (studies.common), and the tool's force error.
+MEASURES = ("rel_l2", "energy", "max_nodal", "tip", "force", "zone_rms")
+#: What each measure is, for the charts' axes and legends.
+MEASURE_LABELS = {
+    "rel_l2": "field rel. L2",
+    "energy": "energy norm",
+    "max_nodal": "max nodal / peak",
+    "tip": "tip",
+    "force": "tool force",
+    "zone_rms": "RMS over moving nodes / peak",
+}
+#: Depths drawn on the box's error map.
+MAP_DEPTHS = (1, 5, 10)
 METHODS = ("propagation", "ordered", "full")
 PROBE_FORCE_N = 1e-3
 
@@ -78,15 +98,21 @@ def study_body(name, model, node, depths, targets, *, repeats: int, progress: Pr
     compliance = float(np.linalg.norm(probe, axis=1).max()) / PROBE_FORCE_N  # m/N
     forces = [target / compliance for target in targets]
     search = PropagationSearch(model)
+    norms = ErrorNorms(model)
     cases = []
     for force in forces:
         reference = push_displacement(model, node, force * down)
+        held = -force * down  # the tissue's force on a tool holding the full body's answer
         rows = []
         for depth in depths:
             nodes = region(model, node, depth, search)
             u = push_displacement(model, node, force * down, nodes)
-            error = field_error(u, reference)
-            rows.append({"depth": depth, "nodes": int(nodes.size), **error.as_dict()})
+            error = norms.of(u, reference, node)
+            felt = tool_reaction(model, node, reference[node], nodes)
+            force_error = float(np.linalg.norm(felt - held) / np.linalg.norm(held))
+            rows.append(
+                {"depth": depth, "nodes": int(nodes.size), **error.as_dict(), "force": force_error}
+            )
             progress.advance(f"{name} {force:.3g} N depth {depth}")
         cases.append(
             {
@@ -117,11 +143,11 @@ def study_body(name, model, node, depths, targets, *, repeats: int, progress: Pr
     }
 
 
-def depth_for_error(rows: list[dict]) -> dict:
-    """Smallest depth whose RMS (and whose max) error is at most each level; None if none."""
+def depth_for_error(rows: list[dict], measures=MEASURES) -> dict:
+    """Smallest depth whose error by each measure is at most each level; None if none."""
     found = {}
     for level in LEVELS:
-        for measure in ("rms", "max"):
+        for measure in measures:
             depth = next((r["depth"] for r in rows if r[measure] <= level), None)
             found[f"{measure}<={level:g}"] = depth
     return found
@@ -145,26 +171,34 @@ def run_accuracy(out: Path, quick: bool = False) -> dict:
         "quick": quick,
         "depths": list(depths),
         "peak_targets_m": list(targets),
-        "error_measure": "fractions of the full body's peak displacement: RMS over nodes with "
-        "|u| >= 1 % of the peak, max over every node",
+        "error_measures": {m: MEASURE_LABELS[m] for m in MEASURES},
+        "error_reference": "the full body's static equilibrium under the same push",
+        "whole_body_fraction": None,
         "bodies": results,
     }
     write_json(document, out, "accuracy")
     chart_pareto(document, out / "accuracy.png")
     chart_depth(document, out / "accuracy_depth.png")
+    chart_error_map(chosen[0][1], chosen[0][2], document["bodies"][0], out / "accuracy_map.png")
     return document
 
 
 def chart_points(body: dict) -> list[dict]:
-    """One point per method and depth: the middle force's RMS error against time per step."""
+    """One point per method and depth: the middle force's field relative L2 error against the
+    cost per simulated second."""
     case = body["cases"][len(body["cases"]) // 2]
-    error = {r["depth"]: r["rms"] for r in case["depths"]}
+    error = {r["depth"]: r["rel_l2"] for r in case["depths"]}
     points = []
     for method in METHODS:
         for t in body["timing"][method]:
-            rms = 0.0 if t["depth"] is None else error[t["depth"]]
+            rel_l2 = 0.0 if t["depth"] is None else error[t["depth"]]
             points.append(
-                {"method": method, "depth": t["depth"], "step_s": t["step_s"], "rms": rms}
+                {
+                    "method": method,
+                    "depth": t["depth"],
+                    "cost": t["cost_per_simulated_s"],
+                    "rel_l2": rel_l2,
+                }
             )
     return points
 
@@ -172,16 +206,16 @@ def chart_points(body: dict) -> list[dict]:
 def chart_pareto(document: dict, path: Path):
     plt = pyplot()
     count = len(document["bodies"])
-    figure, axes = plt.subplots(1, count, figsize=(5 * count, 4.2), squeeze=False)
+    figure, axes = plt.subplots(1, count, figsize=(5 * count, 4.4), squeeze=False)
     style = {"propagation": ("o", "C0"), "ordered": ("s", "C1"), "full": ("*", "C3")}
     for ax, body in zip(axes[0], document["bodies"], strict=True):
         points = chart_points(body)
-        floor = 1e-6
+        floor = 1e-4  # the full body's own error, 0, drawn at 1e-2 %
         for method, (marker, colour) in style.items():
             mine = [p for p in points if p["method"] == method]
             ax.scatter(
-                [p["step_s"] * 1e6 for p in mine],
-                [max(p["rms"], floor) * 100 for p in mine],
+                [p["cost"] for p in mine],
+                [max(p["rel_l2"], floor) * 100 for p in mine],
                 marker=marker,
                 color=colour,
                 s=60 if method == "full" else 22,
@@ -189,14 +223,18 @@ def chart_pareto(document: dict, path: Path):
                 zorder=3,
             )
             for p in mine:
-                if p["depth"] in (1, 2, 4, 8, 10, 15, 20):
+                if method == "propagation" and p["depth"] in (1, 2, 4, 8, 10, 15, 20):
                     ax.annotate(
-                        str(p["depth"]), (p["step_s"] * 1e6, max(p["rms"], floor) * 100), fontsize=7
+                        str(p["depth"]),
+                        (p["cost"], max(p["rel_l2"], floor) * 100),
+                        fontsize=7,
+                        xytext=(3, 3),
+                        textcoords="offset points",
                     )
-        front = pareto_front([(p["step_s"], p["rms"]) for p in points])
+        front = pareto_front([(p["cost"], p["rel_l2"]) for p in points])
         ax.plot(
-            [points[i]["step_s"] * 1e6 for i in front],
-            [max(points[i]["rms"], floor) * 100 for i in front],
+            [points[i]["cost"] for i in front],
+            [max(points[i]["rel_l2"], floor) * 100 for i in front],
             "k--",
             lw=1,
             label="Pareto front",
@@ -207,49 +245,85 @@ def chart_pareto(document: dict, path: Path):
         ax.set(
             xscale="log",
             yscale="log",
-            xlabel="time per step, µs",
-            ylabel="RMS error, % of peak",
+            xlabel="wall s per simulated s (this machine)",
+            ylabel="field rel. L2 error vs full body, %",
             title=f"{body['body']}: push {force:.3g} N",
         )
         ax.legend(fontsize=7)
-    figure.suptitle("Accuracy against speed (labels: penetration depth; full body at 1e-4 %)")
+    figure.suptitle("Accuracy against cost (labels: penetration depth; full body at 0.01 %)")
     figure.tight_layout()
     save_figure(figure, path)
 
 
 def chart_depth(document: dict, path: Path):
+    """Every measure against depth for the middle force; the other forces' rel. L2 thin."""
     plt = pyplot()
     count = len(document["bodies"])
-    figure, axes = plt.subplots(1, count, figsize=(5 * count, 4), squeeze=False)
+    figure, axes = plt.subplots(1, count, figsize=(5 * count, 4.4), squeeze=False)
     for ax, body in zip(axes[0], document["bodies"], strict=True):
-        for index, case in enumerate(body["cases"]):
-            depth = [r["depth"] for r in case["depths"]]
-            colour = f"C{index}"
-            label = f"{case['force_n']:.3g} N"
+        middle = len(body["cases"]) // 2
+        case = body["cases"][middle]
+        depth = [r["depth"] for r in case["depths"]]
+        for index, measure in enumerate(MEASURES):
             ax.plot(
                 depth,
-                [max(r["rms"], 1e-7) * 100 for r in case["depths"]],
-                "-o",
+                [max(r[measure], 1e-7) * 100 for r in case["depths"]],
+                "-o" if measure != "zone_rms" else ":",
                 ms=3,
-                color=colour,
-                label=f"RMS {label}",
+                color=f"C{index}",
+                label=MEASURE_LABELS[measure],
             )
-            ax.plot(
-                depth,
-                [max(r["max"], 1e-7) * 100 for r in case["depths"]],
-                "--",
-                color=colour,
-                lw=1,
-                label=f"max {label}",
-            )
+        for other, c in enumerate(body["cases"]):
+            if other != middle:
+                ax.plot(
+                    depth,
+                    [max(r["rel_l2"], 1e-7) * 100 for r in c["depths"]],
+                    "-",
+                    lw=0.6,
+                    color="C0",
+                    alpha=0.5,
+                )
         for level in (1, 5):
             ax.axhline(level, color="grey", lw=0.6, ls=":")
         ax.set(
             yscale="log",
-            xlabel="penetration depth n",
-            ylabel="error, % of peak",
-            title=body["body"],
+            xlabel="penetration depth n (no whole-body switch)",
+            ylabel="error vs full body, %",
+            title=f"{body['body']}: push {case['force_n']:.3g} N (thin: other forces, L2)",
         )
         ax.legend(fontsize=6)
+    figure.tight_layout()
+    save_figure(figure, path)
+
+
+def chart_error_map(model, node: int, body: dict, path: Path, depths=MAP_DEPTHS):
+    """|u − u*| (mm) on the box's vertical slice through the contact, for a few depths, with
+    the middle force; the depth-n region's outline is where the error jumps."""
+    plt = pyplot()
+    shape = tuple(model.metadata["lattice_shape"])
+    case = body["cases"][len(body["cases"]) // 2]
+    down = np.array([0.0, -1.0, 0.0])
+    reference = push_displacement(model, node, case["force_n"] * down)
+    search = PropagationSearch(model)
+    depths = [d for d in depths if d in {r["depth"] for r in case["depths"]}]
+    figure, axes = plt.subplots(1, len(depths), figsize=(4.6 * len(depths), 3.4), squeeze=False)
+    grid = model.node_rest_position.reshape((*shape, 3))
+    z_slice = node % shape[2]
+    for ax, depth in zip(axes[0], depths, strict=True):
+        nodes = region(model, node, depth, search)
+        u = push_displacement(model, node, case["force_n"] * down, nodes)
+        error = np.linalg.norm(u - reference, axis=1).reshape(shape)[:, :, z_slice]
+        x = grid[:, 0, z_slice, 0] * 1e3
+        y = grid[0, :, z_slice, 1] * 1e3
+        image = ax.pcolormesh(x, y, error.T * 1e3, shading="nearest", cmap="magma")
+        row = next(r for r in case["depths"] if r["depth"] == depth)
+        ax.set(
+            aspect="equal",
+            xlabel="x, mm",
+            ylabel="y, mm",
+            title=f"depth {depth}: rel. L2 {100 * row['rel_l2']:.0f} %",
+        )
+        figure.colorbar(image, ax=ax, label="|u - u*|, mm")
+    figure.suptitle(f"{body['body']}: error field on the slice through the contact")
     figure.tight_layout()
     save_figure(figure, path)

@@ -24,8 +24,12 @@ calibrates the isotropic body at TIGHT_TOLERANCE_M and runs the drag with both p
 Scripted drag: a drag on the top-centre node whose tool goes down by DRAG_DEPTH_M over 0.25 s,
 holds 0.15 s and comes back over 0.25 s, simulated with the adaptive policy and with fixed
 depths, against the full body (method "full") under the same script. Every 10 ms it records
-the nodes simulated and the error max_i |x_i − x_i(full)| relative to the full body's peak
-displacement over the run.
+the nodes simulated, the field's relative L2 error (mass-weighted, against the full body's
+displacement at that frame) and the max nodal error max_i |x_i − x_i(full)| over the full
+body's peak displacement over the run. The depth-n runs have the engine's whole-body switch off
+(``whole_body_fraction=None``: depth n means depth n); one more run of the tight policy keeps
+the engine's default switch, to show what it does: past 40 % of the body it simulates the whole
+body, so its error is the full body's, not the policy's.
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ from tissue.depth import CALIBRATION_TOLERANCE, AdaptiveDepth
 from tissue.lattice import PAPER_SHAPE, box_lattice, top_centre_node
 from tissue.materials import ISOTROPIC, TRANSVERSELY_ISOTROPIC, VISCOELASTIC, Material
 from tissue.propagation import PropagationSearch
-from tissue.simulation import Simulation
+from tissue.simulation import WHOLE_BODY_FRACTION, Simulation
 
 from .common import Progress, push_displacement, pyplot, region, save_figure, write_json
 
@@ -123,9 +127,17 @@ def drag_target(rest: np.ndarray, t: float) -> np.ndarray:
 SCRIPT_S = 0.65
 
 
-def scripted_drag(model, node, *, depth=None, method="propagation") -> dict:
-    """Positions (frames, N, 3) m and nodes simulated per frame under the drag script."""
-    sim = Simulation(model, method=method, depth=depth if depth is not None else 10)
+def scripted_drag(
+    model, node, *, depth=None, method="propagation", whole_body_fraction=None
+) -> dict:
+    """Positions (frames, N, 3) m and nodes simulated per frame under the drag script;
+    ``whole_body_fraction`` as Simulation's (None: no switch to the whole body)."""
+    sim = Simulation(
+        model,
+        method=method,
+        depth=depth if depth is not None else 10,
+        whole_body_fraction=whole_body_fraction,
+    )
     rest = model.node_rest_position[node]
     contact = sim.add_drag(node, rest.copy())
     frames = round(SCRIPT_S / FRAME_S)
@@ -144,23 +156,39 @@ def drag_comparison(model, node, policy, fixed_depths, progress, tight=None) -> 
     displacement = reference["positions"] - model.node_rest_position
     peak = float(np.linalg.norm(displacement, axis=2).max())
     progress.advance("drag: full body")
+    mass = model.node_mass[None, :]
+    reference_norm = np.sqrt(np.sum(mass * np.sum(displacement**2, axis=2), axis=1))
     runs = {}
-    chosen = [("adaptive", policy)] + ([("adaptive tight", tight)] if tight else [])
-    for label, depth in chosen + [(f"depth {d}", d) for d in fixed_depths]:
-        run = scripted_drag(model, node, depth=depth)
-        error = np.linalg.norm(run["positions"] - reference["positions"], axis=2).max(axis=1)
+    chosen = [("adaptive", policy, None)]
+    if tight:
+        switched = ("adaptive tight, whole-body switch", tight, WHOLE_BODY_FRACTION)
+        chosen += [("adaptive tight", tight, None), switched]
+    chosen += [(f"depth {d}", d, None) for d in fixed_depths]
+    for label, depth, fraction in chosen:
+        run = scripted_drag(model, node, depth=depth, whole_body_fraction=fraction)
+        difference = run["positions"] - reference["positions"]
+        nodal = np.linalg.norm(difference, axis=2).max(axis=1)
+        l2 = np.sqrt(np.sum(mass * np.sum(difference**2, axis=2), axis=1))
+        rel_l2 = l2 / np.where(reference_norm > 0, reference_norm, 1.0)
         runs[label] = {
+            "whole_body_fraction": fraction,
             "active_nodes": run["active"],
             "depths": run["depths"],
-            "max_error": (error / peak).tolist(),
+            "rel_l2": rel_l2.tolist(),
+            "max_nodal_error": (nodal / peak).tolist(),
             "mean_active_nodes": float(np.mean(run["active"])),
-            "worst_error": float(error.max() / peak),
+            "worst_rel_l2": float(rel_l2.max()),
+            "worst_max_nodal_error": float(nodal.max() / peak),
         }
         progress.advance(f"drag: {label}")
     return {
         "frame_s": FRAME_S,
         "peak_m": peak,
         "full_active_nodes": reference["active"][0],
+        "error_measures": {
+            "rel_l2": "field relative L2 against the full body at the same frame (mass-weighted)",
+            "max_nodal_error": "max nodal |x - x_full| over the full body's peak displacement",
+        },
         "runs": runs,
     }
 
@@ -173,7 +201,7 @@ def run_calibration(out: Path, quick: bool = False) -> dict:
     fixed = QUICK_FIXED_DEPTHS if quick else FIXED_DEPTHS
     max_depth = 8 if quick else MAX_DEPTH
     node = top_centre_node(shape)
-    total = (len(MATERIALS) + 2) * len(forces) + len(fixed) + 3
+    total = (len(MATERIALS) + 2) * len(forces) + len(fixed) + 4
     progress = Progress(total, "calibration")
     policies, instantaneous = {}, {}
     for name, material in MATERIALS.items():
@@ -239,8 +267,9 @@ def chart(document: dict, path: Path):
     for label, run in drag["runs"].items():
         t = np.arange(1, len(run["active_nodes"]) + 1) * drag["frame_s"]
         style = "k-" if label == "adaptive" else ("k-." if label.startswith("adaptive") else "--")
+        style = "r:" if "switch" in label else style
         axes[1].plot(t, run["active_nodes"], style, label=label)
-        axes[2].plot(t, np.maximum(run["max_error"], 1e-6) * 100, style, label=label)
+        axes[2].plot(t, np.maximum(run["rel_l2"], 1e-6) * 100, style, label=label)
     axes[1].axhline(drag["full_active_nodes"], color="grey", ls=":", label="full body")
     axes[1].set(
         yscale="log",
@@ -251,7 +280,7 @@ def chart(document: dict, path: Path):
     axes[2].set(
         yscale="log",
         xlabel="time, s",
-        ylabel="max error, % of peak",
+        ylabel="field rel. L2 error vs full body, %",
         title="scripted drag: error against the full body",
     )
     for ax in axes[1:]:

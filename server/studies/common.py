@@ -10,10 +10,21 @@ arms) and only swaps the linear solver. The tangent is positive definite on a bo
 shear-stiff springs and fixed nodes, which CG needs; a 6-neighbour lattice's singular tangent
 gets the engine's Tikhonov term.
 
-Errors (:func:`field_error`) compare a displacement field u with a reference u*, both (N, 3) m,
-relative to the reference's peak |u*|: the RMS of |u − u*| over the deformed zone (nodes where
-|u*| >= 1 % of the peak: a far-field of near-zero nodes would dilute an RMS over the body) and
-the max of |u − u*| over every node.
+Errors (:class:`ErrorNorms`, docs/studies/README.md "What the errors measure") compare a
+displacement field u with a reference u*, both (N, 3) m, each named for what it measures:
+
+* ``rel_l2``: the field's relative L2 error, √(Σ m_i |u_i − u*_i|² / Σ m_i |u*_i|²) over every
+  node (mass-weighted, so a mesh's small elements do not count more);
+* ``energy``: the relative energy-norm error, √(eᵀ K e / u*ᵀ K u*), e = u − u*, K the body's
+  tangent stiffness at rest (free nodes);
+* ``max_nodal``: max_i |u_i − u*_i| over the reference's peak max_i |u*_i|;
+* ``tip``: |u − u*| at the loaded node over |u*| there;
+* ``zone_rms``: the earlier studies' figure, kept under its own name: the RMS of |u − u*| over
+  the nodes moving at least 1 % of the peak, over the peak. It hides the far field's error.
+
+The reaction-force error at the tool (:func:`tool_reaction`) is measured with the tool holding
+its node at the reference's displacement: the force the tissue then exerts, against the push
+that produced that displacement on the reference body.
 """
 
 from __future__ import annotations
@@ -31,9 +42,9 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from tissue.contacts import Contacts
-from tissue.forces import KernelContacts, no_contacts
+from tissue.forces import KernelContacts, compute_forces, kernel_model, no_contacts
 from tissue.integrators import incident_springs
-from tissue.model import Model
+from tissue.model import Model, State
 from tissue.propagation import PropagationSearch
 from tissue.simulation import Simulation
 from tissue.static import FORCE_TOLERANCE, StaticResult, solve_static, tangent_stiffness
@@ -124,26 +135,84 @@ def region(model: Model, node: int, depth: int, search: PropagationSearch | None
 
 @dataclass(frozen=True)
 class FieldError:
-    """Error of a displacement field against a reference, as fractions of the reference peak."""
+    """Errors of a displacement field against a reference (module docstring), as fractions."""
 
-    rms: float
-    max: float
+    rel_l2: float
+    energy: float
+    max_nodal: float
+    tip: float
+    zone_rms: float
     peak_m: float
 
     def as_dict(self) -> dict:
-        return {"rms": self.rms, "max": self.max, "peak_m": self.peak_m}
+        return {
+            "rel_l2": self.rel_l2,
+            "energy": self.energy,
+            "max_nodal": self.max_nodal,
+            "tip": self.tip,
+            "zone_rms": self.zone_rms,
+            "peak_m": self.peak_m,
+        }
 
 
-def field_error(u: np.ndarray, reference: np.ndarray, zone_fraction=ZONE_FRACTION) -> FieldError:
-    """See the module docstring: RMS over the deformed zone, max over every node."""
-    magnitude = np.linalg.norm(reference, axis=1)
-    peak = float(magnitude.max())
-    if peak == 0.0:
-        return FieldError(0.0, 0.0, 0.0)
-    difference = np.linalg.norm(u - reference, axis=1)
-    zone = magnitude >= zone_fraction * peak
-    rms = float(np.sqrt(np.mean(difference[zone] ** 2)))
-    return FieldError(rms / peak, float(difference.max()) / peak, peak)
+class ErrorNorms:
+    """The module docstring's error measures on one body (its masses and rest stiffness)."""
+
+    def __init__(self, model: Model) -> None:
+        self.mass = model.node_mass
+        self.free = model.free_nodes
+        self.stiffness = rest_stiffness(model, self.free)
+
+    def energy_norm(self, u: np.ndarray) -> float:
+        """√(uᵀ K u) over the free nodes, √J."""
+        flat = u[self.free].ravel()
+        return math.sqrt(max(0.0, float(flat @ (self.stiffness @ flat))))
+
+    def of(self, u: np.ndarray, reference: np.ndarray, tip: int) -> FieldError:
+        """Every measure of ``u`` against ``reference`` (N, 3) m, the load on node ``tip``."""
+        magnitude = np.linalg.norm(reference, axis=1)
+        peak = float(magnitude.max())
+        if peak == 0.0:
+            return FieldError(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        error = u - reference
+        difference = np.linalg.norm(error, axis=1)
+        weighted = float(np.sum(self.mass * difference**2))
+        rel_l2 = math.sqrt(weighted / float(np.sum(self.mass * magnitude**2)))
+        reference_energy = self.energy_norm(reference)
+        energy = self.energy_norm(error) / reference_energy if reference_energy else 0.0
+        zone = magnitude >= ZONE_FRACTION * peak
+        return FieldError(
+            rel_l2=rel_l2,
+            energy=energy,
+            max_nodal=float(difference.max()) / peak,
+            tip=float(difference[tip] / magnitude[tip]) if magnitude[tip] else 0.0,
+            zone_rms=float(np.sqrt(np.mean(difference[zone] ** 2))) / peak,
+            peak_m=peak,
+        )
+
+
+def tool_reaction(
+    model: Model, node: int, displacement: np.ndarray, nodes: np.ndarray | None = None
+) -> np.ndarray:
+    """(3,) N: the force the tissue exerts on a tool holding ``node`` at ``displacement`` (m)
+    from rest, the other ``nodes`` (default every free node) at equilibrium, the rest held."""
+    nodes = model.free_nodes if nodes is None else np.asarray(nodes, np.int32)
+    nodes = nodes[nodes != node]
+    initial = State.at_rest(model)
+    initial.node_position[node] += np.asarray(displacement, np.float64)
+    state = solve_static(model, None, nodes, initial=initial).state
+    force = np.zeros_like(state.node_position)
+    compute_forces(
+        np.array([node], np.int32),
+        state.node_position,
+        state.node_velocity,
+        state.spring_relaxation_force,
+        kernel_model(model),
+        no_contacts(model.node_count),
+        False,
+        force,
+    )
+    return force[node].copy()
 
 
 def time_per_step(
@@ -182,7 +251,7 @@ def time_per_step(
         "step_s": seconds,
         "dt_s": dt,
         "active_nodes": int(sim.active_node_count),
-        "cost_per_simulated_ms": seconds * 1e-3 / dt,
+        "cost_per_simulated_s": seconds / dt,
     }
 
 

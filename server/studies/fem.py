@@ -45,8 +45,8 @@ from tissue.lattice import box_lattice, lattice_node
 from tissue.static import solve_spd
 
 from .common import (
+    ErrorNorms,
     Progress,
-    field_error,
     push_displacement,
     pyplot,
     rest_stiffness,
@@ -161,8 +161,9 @@ def profiles(shape, u: np.ndarray) -> dict:
     }
 
 
-def compare(shape, u: np.ndarray, reference: np.ndarray) -> dict:
-    """Errors relative to the reference peak: top face, depth line, whole body."""
+def compare(shape, u: np.ndarray, reference: np.ndarray, norms: ErrorNorms) -> dict:
+    """Errors relative to the reference peak: top face, depth line; the whole body's by every
+    measure of studies.common (``norms`` of the lattice), the tip at the patch's centre."""
     nx, ny, nz = shape
     grid = grid_index(shape)
     peak = float(np.linalg.norm(reference, axis=1).max())
@@ -173,7 +174,7 @@ def compare(shape, u: np.ndarray, reference: np.ndarray) -> dict:
         "surface_rms": float(np.sqrt(np.mean(difference[top] ** 2)) / peak),
         "surface_max": float(difference[top].max() / peak),
         "depth_rms": float(np.sqrt(np.mean(difference[line] ** 2)) / peak),
-        "body": field_error(u, reference).as_dict(),
+        "body": norms.of(u, reference, int(load_patch(shape)[4])).as_dict(),
         "peak_ratio": float(np.linalg.norm(u, axis=1).max() / peak),
     }
 
@@ -234,7 +235,8 @@ def fit_case(shape, poisson: float, progress: Progress) -> dict:
     for label, stiffness in (("rule", rule), ("fitted", fitted)):
         model = lattice_model(shape, stiffness)
         u = push_displacement(model, int(patch[0]), pushes[int(patch[1])], extra=pushes)
-        results[label] = {"errors": compare(shape, u, reference), "profiles": profiles(shape, u)}
+        errors = compare(shape, u, reference, ErrorNorms(model))
+        results[label] = {"errors": errors, "profiles": profiles(shape, u)}
     progress.advance(f"nu={poisson} checked")
     return {
         "poisson_ratio": poisson,

@@ -13,7 +13,13 @@ step) but needs many steps to show it at small dt, so its boundary moves left as
 Methods: explicit Euler, symplectic Euler, velocity Verlet, implicit Euler (linearised,
 Baraff–Witkin, CG) and the paper's queue-order sweep (symplectic Euler node by node, ordered by
 depth from a top-centre node: ``ordered=True``). On each map the engine's stable step
-(tissue.stability.stable_time_step, with its safety factor) is drawn against k.
+(tissue.stability.stable_time_step, with its safety factor) is drawn against k, and, for the
+methods with a closed-form limit, the exact critical step: that limit (tissue.stability; its
+derivation in docs/decisions/stable-step-bound.md) at the box's exact ω²_max and ω²_min, from a
+dense eigendecomposition of M⁻¹K at rest. The damping is mass-proportional, so the modes
+decouple and the one-mode limit is the body's. The JSON records the margin, exact over engine.
+A run is STEPS steps (IMPLICIT_STEPS for implicit Euler, whose steps cost a CG solve each), the
+energy checked every ENERGY_EVERY steps, on a dt grid of STEPS_DT (a factor 1.23 per point).
 
 The guard at the boundary: a tissue.simulation.Simulation with symplectic Euler, pushed, made
 to take 20 steps of dt = multiples of its stable step (its guarded batch, past step()'s own
@@ -36,25 +42,29 @@ from tissue.materials import Material
 from tissue.model import State
 from tissue.propagation import PropagationSearch
 from tissue.simulation import Simulation
-from tissue.stability import stable_time_step
+from tissue.stability import stable_time_step, symplectic_limit, verlet_limit
 
-from .common import Progress, pyplot, save_figure, write_json
+from .common import Progress, pyplot, rest_stiffness, save_figure, write_json
 
 SHAPE = (6, 4, 6)
 METHODS = ("explicit_euler", "symplectic_euler", "velocity_verlet", "implicit_euler", "ordered")
 #: The stable-step bound's name for each method.
 BOUND_NAME = {"ordered": "propagation"}
 STIFFNESSES = tuple(np.geomspace(1.0, 1000.0, 7))
-STEPS_DT = tuple(np.geomspace(1e-5, 3e-2, 16))
+STEPS_DT = tuple(np.geomspace(1e-5, 3e-2, 40))
 DAMPING_RATES = (0.0, 20.0, 200.0)
 QUICK_STIFFNESSES = (1.0, 10.0, 100.0, 1000.0)
-QUICK_STEPS_DT = tuple(np.geomspace(1e-5, 3e-2, 8))
+QUICK_STEPS_DT = tuple(np.geomspace(1e-5, 3e-2, 12))
 QUICK_DAMPING_RATES = (0.0, 20.0)
-STEPS = 300
-QUICK_STEPS = 120
+STEPS = 3000
+QUICK_STEPS = 400
+IMPLICIT_STEPS = 300
+ENERGY_EVERY = 10
 GROWTH = 10.0
 AMPLITUDE_M = 2e-4
 GUARD_MULTIPLES = (0.5, 1.0, 1.5, 2.0, 4.0, 8.0, 16.0, 40.0)
+#: Lattices the guard is tried on (the 6-neighbour one has no slack in its rest rows).
+GUARD_NEIGHBOURS = (18, 6)
 
 
 def small_box(stiffness: float, damping_rate: float, shape=SHAPE):
@@ -98,14 +108,41 @@ def is_stable(model, method: str, dt: float, steps: int) -> bool:
         def integrate(a, b):
             return function(model, a, b, None, dt)
 
-    for _ in range(steps):
+    for step in range(1, steps + 1):
         integrate(current, other)
         current, other = other, current
+        if step % ENERGY_EVERY and step != steps:
+            continue
         if not np.all(np.isfinite(current.node_position)):
             return False
-        if mechanical_energy(model, current, contacts, free) > limit:
+        if not mechanical_energy(model, current, contacts, free) <= limit:
             return False
     return True
+
+
+def exact_critical_step(model, method: str, damping_rate: float) -> float | None:
+    """The exact critical step, s, of ``method`` on ``model`` at rest (module docstring), or
+    None where there is no closed form (the ordered sweep, implicit Euler) or no stable step."""
+    free = model.free_nodes
+    scale = 1.0 / np.sqrt(np.repeat(model.node_mass[free], 3))
+    stiffness = rest_stiffness(model, free).toarray()
+    omega2 = np.linalg.eigvalsh(scale[:, None] * stiffness * scale[None, :])
+    high, low = float(omega2.max()), max(float(omega2.min()), 0.0)
+    gamma = damping_rate
+    if method == "symplectic_euler":
+        return symplectic_limit(high, gamma)
+    if method == "velocity_verlet":
+        return verlet_limit(high, gamma)
+    if method == "explicit_euler" and gamma > 0:
+        return min(explicit_mode_limit(high, gamma), explicit_mode_limit(low, gamma))
+    return None
+
+
+def explicit_mode_limit(omega2: float, gamma: float) -> float:
+    """Explicit Euler's critical step for one mode, s (docs/decisions/stable-step-bound.md)."""
+    if gamma * gamma <= 4.0 * omega2:
+        return gamma / omega2
+    return 4.0 / (gamma + math.sqrt(gamma * gamma - 4.0 * omega2))
 
 
 def SHAPE_OF(model) -> tuple:  # noqa: N802  (reads like the constant it stands for)
@@ -115,13 +152,17 @@ def SHAPE_OF(model) -> tuple:  # noqa: N802  (reads like the constant it stands 
 def stability_map(
     method: str, stiffnesses, steps_dt, damping_rate: float, steps: int, progress, skip=True
 ):
-    """(len(stiffnesses), len(steps_dt)) bool grid, and the engine's bound per stiffness, s."""
+    """(len(stiffnesses), len(steps_dt)) bool grid, the engine's bound and the exact critical
+    step per stiffness, s (None where there is none)."""
     grid = np.zeros((len(stiffnesses), len(steps_dt)), bool)
-    bounds = []
+    bounds, exact = [], []
+    if method == "implicit_euler":
+        steps = min(steps, IMPLICIT_STEPS)
     for row, k in enumerate(stiffnesses):
         model = small_box(float(k), damping_rate)
         bound = stable_time_step(model, None, BOUND_NAME.get(method, method))
-        bounds.append(bound if math.isfinite(bound) else None)
+        bounds.append(bound if math.isfinite(bound) and bound > 0 else None)
+        exact.append(exact_critical_step(model, method, damping_rate))
         for column, dt in enumerate(steps_dt):
             # Past the first unstable step every larger one fails too (the tests check it on
             # the quick grid, run in full); ``skip`` leaves them out (not for implicit Euler).
@@ -130,7 +171,7 @@ def stability_map(
                 continue
             grid[row, column] = is_stable(model, method, float(dt), steps)
         progress.advance(f"{method} alpha={damping_rate:g} k={k:.3g}")
-    return grid, bounds
+    return grid, bounds, exact
 
 
 def critical_steps(grid: np.ndarray, steps_dt) -> list:
@@ -150,13 +191,13 @@ def critical_steps(grid: np.ndarray, steps_dt) -> list:
     return result
 
 
-def guard_boundary(multiples=GUARD_MULTIPLES) -> list[dict]:
+def guard_boundary(multiples=GUARD_MULTIPLES, neighbours: int = 18) -> list[dict]:
     """One step() of dt = multiple × the stable step, with the guard on and off."""
     rows = []
     for multiple in multiples:
         row = {"multiple_of_stable_step": multiple}
         for guard in (False, True):
-            model = box_lattice((10, 6, 10), neighbours=18)
+            model = box_lattice((10, 6, 10), neighbours=neighbours)
             sim = Simulation(model, depth=6, guard=guard)
             sim.add_push(top_centre_node((10, 6, 10)), (0.0, -0.05, 0.0))
             dt = multiple * sim.max_dt
@@ -185,24 +226,36 @@ def run_stability(out: Path, quick: bool = False) -> dict:
     steps_dt = QUICK_STEPS_DT if quick else STEPS_DT
     damping = QUICK_DAMPING_RATES if quick else DAMPING_RATES
     steps = QUICK_STEPS if quick else STEPS
-    progress = Progress(len(METHODS) * len(damping) * len(stiffnesses) + 1, "stability")
+    progress = Progress(
+        len(METHODS) * len(damping) * len(stiffnesses) + len(GUARD_NEIGHBOURS), "stability"
+    )
     maps = []
     for rate in damping:
         for method in METHODS:
-            grid, bounds = stability_map(
+            grid, bounds, exact = stability_map(
                 method, stiffnesses, steps_dt, rate, steps, progress, skip=not quick
             )
+            margins = [
+                e / b if (e is not None and b is not None) else None
+                for e, b in zip(exact, bounds, strict=True)
+            ]
             maps.append(
                 {
                     "method": method,
                     "damping_rate_per_s": rate,
                     "stable": grid.astype(int).tolist(),
                     "engine_stable_step_s": bounds,
+                    "exact_critical_step_s": exact,
+                    "exact_over_engine": margins,
                     "measured_critical_step_s": critical_steps(grid, steps_dt),
                 }
             )
-    guard = guard_boundary(GUARD_MULTIPLES[:5] if quick else GUARD_MULTIPLES)
-    progress.advance("guard")
+    multiples = GUARD_MULTIPLES[:5] if quick else GUARD_MULTIPLES
+    guards = {}
+    for neighbours in GUARD_NEIGHBOURS:
+        guards[str(neighbours)] = guard_boundary(multiples, neighbours)
+        progress.advance(f"guard n{neighbours}")
+    guard = guards["18"]
     progress.close()
     document = {
         "study": "stability",
@@ -212,8 +265,11 @@ def run_stability(out: Path, quick: bool = False) -> dict:
         "growth_limit": GROWTH,
         "stiffness_n_per_m": [float(k) for k in stiffnesses],
         "dt_s": [float(t) for t in steps_dt],
+        "implicit_steps": IMPLICIT_STEPS,
+        "energy_every": ENERGY_EVERY,
         "maps": maps,
         "guard": guard,
+        "guard_by_neighbours": guards,
     }
     write_json(document, out, "stability")
     chart(document, out / "stability.png")
@@ -246,6 +302,17 @@ def chart(document: dict, path: Path):
                 lw=1.2,
                 label="engine stable step",
             )
+        exact = [
+            (e, kv) for e, kv in zip(entry.get("exact_critical_step_s", []), k, strict=False) if e
+        ]
+        if exact:
+            ax.plot(
+                [e for e, _ in exact],
+                [kv for _, kv in exact],
+                "b--",
+                lw=1.2,
+                label="exact critical step",
+            )
         ax.set(
             xscale="log",
             yscale="log",
@@ -265,7 +332,20 @@ def chart(document: dict, path: Path):
         "s--",
         label="fell back (16 = yes)",
     )
-    ax.set(xscale="log", xlabel="dt / stable step", title="guard (symplectic, pushed)")
+    six = document.get("guard_by_neighbours", {}).get("6")
+    if six:
+        ax.plot(
+            [g["multiple_of_stable_step"] for g in six],
+            [g["guard"]["substep_factor"] for g in six],
+            "^:",
+            label="substep factor, 6 neighbours",
+        )
+    ax.set(
+        xscale="log",
+        xlabel="dt / stable step",
+        ylabel="substeps per step",
+        title="guard (symplectic, pushed)",
+    )
     ax.legend(fontsize=6)
     ax = axes[-1][1]
     for key, style in (("no_guard", "C3x-"), ("guard", "C0o-")):

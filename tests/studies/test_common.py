@@ -4,7 +4,14 @@ import io
 
 import numpy as np
 
-from studies.common import Progress, equilibrium, field_error, pareto_front, push_displacement
+from studies.common import (
+    ErrorNorms,
+    Progress,
+    equilibrium,
+    pareto_front,
+    push_displacement,
+    tool_reaction,
+)
 from tissue import box_lattice, top_centre_node
 from tissue.contacts import Contacts
 from tissue.static import solve_static
@@ -32,16 +39,28 @@ def test_push_displacement_on_a_region_leaves_the_rest_at_rest():
     assert u[node, 1] < 0
 
 
-def test_field_error_is_relative_to_the_reference_peak():
-    reference = np.zeros((4, 3))
-    reference[0, 1] = 2.0
-    reference[1, 1] = 1.0
-    u = reference.copy()
-    assert field_error(u, reference).rms == 0.0
-    u[0, 1] = 1.0
-    error = field_error(u, reference)
-    assert error.max == 0.5
-    assert np.isclose(error.rms, np.sqrt(0.5**2 / 2))
+def test_error_norms_name_what_they_measure():
+    model = box_lattice((4, 3, 4), neighbours=18)
+    norms = ErrorNorms(model)
+    node = top_centre_node((4, 3, 4))
+    reference = push_displacement(model, node, (0.0, -1e-3, 0.0))
+    assert norms.of(reference.copy(), reference, node).rel_l2 == 0.0
+    error = norms.of(0.5 * reference, reference, node)
+    # Half the field everywhere: every relative measure is one half.
+    for value in (error.rel_l2, error.energy, error.max_nodal, error.tip):
+        assert np.isclose(value, 0.5)
+    moved = reference.copy()
+    moved[node] = 0.0  # only the tip wrong: the tip error is total, the field's much less
+    error = norms.of(moved, reference, node)
+    assert np.isclose(error.tip, 1.0) and error.rel_l2 < 0.9 and error.max_nodal == 1.0
+
+
+def test_tool_reaction_of_the_full_body_is_the_push_that_made_its_displacement():
+    model = box_lattice((5, 3, 5), neighbours=18)
+    node = top_centre_node((5, 3, 5))
+    push = np.array([0.0, -2e-3, 0.0])
+    u = push_displacement(model, node, push)
+    assert np.allclose(tool_reaction(model, node, u[node]), -push, atol=1e-6)
 
 
 def test_pareto_front_keeps_only_undominated_points():
