@@ -306,11 +306,40 @@ def rest_stiffness(model: Model, nodes: np.ndarray | None = None) -> scipy.spars
 
 
 def write_json(document: dict, out: Path, name: str) -> Path:
-    """Write ``document`` to ``out/name.json`` (the directory is made if needed)."""
+    """Write ``document`` to ``out/name.json`` (the directory is made if needed), with the
+    source it ran on (:func:`provenance`)."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.json"
+    document = {**document, "provenance": provenance()}
     path.write_text(json.dumps(document, indent=1, default=_plain) + "\n")
     return path
+
+
+def provenance() -> dict:
+    """The git commit of the source tree (None outside a checkout), whether it had local
+    changes outside docs/ (where the studies write), and the numba version: what a study's
+    figures came from."""
+    import subprocess
+
+    import numba
+
+    here = Path(__file__).resolve().parent
+
+    def git(*args: str) -> str | None:
+        try:
+            done = subprocess.run(
+                ["git", *args], cwd=here, capture_output=True, text=True, timeout=10, check=True
+            )
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return done.stdout.strip()
+
+    status = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)docs")
+    return {
+        "commit": git("rev-parse", "HEAD"),
+        "local_changes": None if status is None else bool(status),
+        "numba": numba.__version__,
+    }
 
 
 def _plain(value):

@@ -74,3 +74,14 @@ def test_progress_bar_counts_to_the_total():
     bar.advance("a")
     bar.close()
     assert "3/3" in stream.getvalue().splitlines()[-1]
+
+
+def test_a_study_json_records_the_source_it_ran_on(tmp_path):
+    import json
+
+    from studies.common import write_json
+
+    path = write_json({"study": "x"}, tmp_path, "x")
+    recorded = json.loads(path.read_text())["provenance"]
+    assert set(recorded) == {"commit", "local_changes", "numba"}
+    assert recorded["commit"] is None or len(recorded["commit"]) == 40

@@ -5,9 +5,9 @@ import pytest
 
 from tissue import box_lattice, top_centre_node
 from tissue.contacts import Contacts
+from tissue.errors import SingularProblemError
 from tissue.forces import compute_forces, kernel_model
 from tissue.simulation import Simulation
-from tissue.errors import SingularProblemError
 from tissue.static import check_determined, solve_static
 
 SHAPE = (8, 5, 8)
@@ -80,7 +80,6 @@ def test_a_solver_argument_solves_each_newton_step():
     np.testing.assert_allclose(
         ours.state.node_position, reference.state.node_position, rtol=0, atol=1e-9
     )
-
 
 
 def test_the_whole_six_neighbour_body_is_singular_and_says_so_at_once():
