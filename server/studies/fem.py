@@ -318,7 +318,10 @@ def chart(document: dict, path: Path):
                     np.array(p[x]) * 1e3,
                     np.array(p[y]) * 1e3,
                     style,
-                    label=f"lattice {name} (RMS {100 * measure:.1f} %)",
+                    label=(
+                        f"lattice {name} (profile RMS/peak {100 * measure:.1f} %, "
+                        f"body rel. L2 {100 * e['body']['rel_l2']:.1f} %)"
+                    ),
                 )
             ax.set(xlabel=label, ylabel="u_y, mm", title=f"ν = {case['poisson_ratio']}")  # noqa: RUF001
             ax.legend(fontsize=7)
