@@ -321,7 +321,7 @@ def chart(document: dict, path: Path):
         ax.tick_params(labelsize=7)
         ax.set_xlabel("dt, s", fontsize=8)
         ax.set_ylabel("k, N/m", fontsize=8)
-    axes[0][0].legend(fontsize=6)
+    axes[0][1].legend(fontsize=6)  # its panel has both lines
     ax = axes[-1][0]
     guard = document["guard"]
     multiple = [g["multiple_of_stable_step"] for g in guard]
@@ -359,6 +359,9 @@ def chart(document: dict, path: Path):
         title="after 20 steps",
     )
     ax.legend(fontsize=6)
+    for ax in axes[-1][:2]:  # one label per multiple: log minor labels overlap
+        ax.set_xticks(multiple, [f"{m:g}" for m in multiple], fontsize=7)
+        ax.minorticks_off()
     for ax in axes[-1][2:]:
         ax.axis("off")
     figure.tight_layout()
