@@ -93,13 +93,21 @@ def equilibrium(
     contacts: KernelContacts | None = None,
     nodes: np.ndarray | None = None,
     *,
+    initial: State | None = None,
     tolerance: float = FORCE_TOLERANCE,
     max_iterations: int = MAX_NEWTON,
 ) -> StaticResult:
-    """Static equilibrium of ``nodes`` (default every free node), others held at rest: the
-    engine's tissue.static.solve_static (exact-tangent Newton with CG). ``tolerance`` is the
-    largest residual force accepted, N."""
-    return solve_static(model, contacts, nodes, tolerance=tolerance, max_iterations=max_iterations)
+    """Static equilibrium of ``nodes`` (default every free node), others held where
+    ``initial`` has them (default at rest): the engine's tissue.static.solve_static
+    (exact-tangent Newton with CG). ``tolerance`` is the largest residual force accepted, N."""
+    return solve_static(
+        model,
+        contacts,
+        nodes,
+        initial=initial,
+        tolerance=tolerance,
+        max_iterations=max_iterations,
+    )
 
 
 def tangent(model, C, position, springs, nodes, local, *, exact: bool = True):
@@ -115,16 +123,30 @@ def push_displacement(
     nodes: np.ndarray | None = None,
     *,
     extra: dict[int, np.ndarray] | None = None,
+    guess: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N, 3) m: static displacement under a push ``force`` (N) on ``node`` (plus ``extra``
-    pushes, node → N), solved over ``nodes`` (default the whole free body)."""
+    pushes, node → N), solved over ``nodes`` (default the whole free body). ``guess``: a
+    displacement (N, 3) m for Newton to start from (e.g. the answer one depth shallower, which
+    halves the iterations on the paper box), taken on ``nodes`` only."""
     loads = {int(node): np.asarray(force, np.float64), **(extra or {})}
     largest = max(float(np.linalg.norm(f)) for f in loads.values())
     contacts = Contacts(model, max_force=max(1.0, 2.0 * largest))
     for where, load in loads.items():
         contacts.add_push(where, load)
-    result = equilibrium(model, contacts.kernel(), nodes)
+    start = _start_state(model, nodes, guess)
+    result = equilibrium(model, contacts.kernel(), nodes, initial=start)
     return result.state.node_position - model.node_rest_position
+
+
+def _start_state(model: Model, nodes: np.ndarray | None, guess: np.ndarray | None):
+    """The rest state, with ``guess`` (N, 3) m added on ``nodes`` (all free nodes if None)."""
+    if guess is None:
+        return None
+    state = State.at_rest(model)
+    where = model.free_nodes if nodes is None else np.asarray(nodes)
+    state.node_position[where] += np.asarray(guess, np.float64)[where]
+    return state
 
 
 def region(model: Model, node: int, depth: int, search: PropagationSearch | None = None):
@@ -192,15 +214,23 @@ class ErrorNorms:
 
 
 def tool_reaction(
-    model: Model, node: int, displacement: np.ndarray, nodes: np.ndarray | None = None
+    model: Model,
+    node: int,
+    displacement: np.ndarray,
+    nodes: np.ndarray | None = None,
+    *,
+    guess: np.ndarray | None = None,
 ) -> np.ndarray:
     """(3,) N: the force the tissue exerts on a tool holding ``node`` at ``displacement`` (m)
-    from rest, the other ``nodes`` (default every free node) at equilibrium, the rest held."""
+    from rest, the other ``nodes`` (default every free node) at equilibrium, the rest held.
+    ``guess``: a displacement field (N, 3) m for Newton to start from, as push_displacement's."""
     nodes = model.free_nodes if nodes is None else np.asarray(nodes, np.int32)
     nodes = nodes[nodes != node]
-    initial = State.at_rest(model)
-    initial.node_position[node] += np.asarray(displacement, np.float64)
-    state = solve_static(model, None, nodes, initial=initial).state
+    initial = _start_state(model, nodes, guess) or State.at_rest(model)
+    initial.node_position[node] = model.node_rest_position[node] + np.asarray(
+        displacement, np.float64
+    )
+    state = equilibrium(model, None, nodes, initial=initial).state
     force = np.zeros_like(state.node_position)
     compute_forces(
         np.array([node], np.int32),

@@ -85,3 +85,13 @@ def test_a_study_json_records_the_source_it_ran_on(tmp_path):
     recorded = json.loads(path.read_text())["provenance"]
     assert set(recorded) == {"commit", "local_changes", "numba"}
     assert recorded["commit"] is None or len(recorded["commit"]) == 40
+
+
+def test_a_guess_changes_where_newton_starts_not_where_it_ends():
+    model = box_lattice((6, 4, 6), neighbours=18)
+    node = top_centre_node((6, 4, 6))
+    push = np.array([0.0, -5e-3, 0.0])
+    cold = push_displacement(model, node, push)
+    warm = push_displacement(model, node, push, guess=0.9 * cold)
+    assert np.abs(warm - cold).max() < 1e-9
+    assert np.allclose(tool_reaction(model, node, cold[node], guess=cold), -push, atol=1e-6)
