@@ -310,7 +310,10 @@ def chart_error_map(model, node: int, body: dict, path: Path, depths=MAP_DEPTHS)
     down = np.array([0.0, -1.0, 0.0])
     reference = push_displacement(model, node, case["force_n"] * down)
     search = PropagationSearch(model)
-    depths = [d for d in depths if d in {r["depth"] for r in case["depths"]}]
+    studied = [r["depth"] for r in case["depths"]]
+    depths = [d for d in depths if d in studied]
+    if len(depths) < 3:  # a quick run's depths: its first, middle and last
+        depths = sorted({studied[0], studied[len(studied) // 2], studied[-1]})
     figure, axes = plt.subplots(1, len(depths), figsize=(4.6 * len(depths), 3.4), squeeze=False)
     grid = model.node_rest_position.reshape((*shape, 3))
     z_slice = node % shape[2]
