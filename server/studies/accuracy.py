@@ -41,6 +41,7 @@ from .common import (
     pareto_front,
     pick_contact,
     push_displacement,
+    push_equilibrium,
     pyplot,
     region,
     save_figure,
@@ -103,26 +104,35 @@ def study_body(name, model, node, depths, targets, *, repeats: int, progress: Pr
     for force in forces:
         # Newton starts from the probe scaled (the body is nearly linear) and each depth from
         # the depth before: the same answers (to 1e-11 m) in about half the iterations.
-        reference = push_displacement(
-            model, node, force * down, guess=probe * force / PROBE_FORCE_N
-        )
+        solved = push_equilibrium(model, node, force * down, guess=probe * force / PROBE_FORCE_N)
+        reference = solved.state.node_position - model.node_rest_position
         held = -force * down  # the tissue's force on a tool holding the full body's answer
         rows = []
         u = None
         for depth in depths:
             nodes = region(model, node, depth, search)
-            u = push_displacement(model, node, force * down, nodes, guess=u)
+            result = push_equilibrium(model, node, force * down, nodes, guess=u)
+            u = result.state.node_position - model.node_rest_position
             error = norms.of(u, reference, node)
             felt = tool_reaction(model, node, reference[node], nodes, guess=u)
             force_error = float(np.linalg.norm(felt - held) / np.linalg.norm(held))
             rows.append(
-                {"depth": depth, "nodes": int(nodes.size), **error.as_dict(), "force": force_error}
+                {
+                    "depth": depth,
+                    "nodes": int(nodes.size),
+                    **error.as_dict(),
+                    "force": force_error,
+                    "converged": result.converged,
+                    "residual_n": result.residual,
+                }
             )
             progress.advance(f"{name} {force:.3g} N depth {depth}")
         cases.append(
             {
                 "force_n": force,
                 "peak_m": float(np.linalg.norm(reference, axis=1).max()),
+                "reference_converged": solved.converged,
+                "reference_residual_n": solved.residual,
                 "depths": rows,
                 "depth_for_error": depth_for_error(rows),
             }
@@ -294,11 +304,20 @@ def chart_depth(document: dict, path: Path):
             yscale="log",
             xlabel="penetration depth n (no whole-body switch)",
             ylabel="error vs full body, %",
-            title=f"{body['body']}: push {case['force_n']:.3g} N (thin: other forces, L2)",
+            title=f"{body['body']}: push {case['force_n']:.3g} N (thin: other forces, L2)"
+            + _unconverged_note(body),
         )
         ax.legend(fontsize=6)
     figure.tight_layout()
     save_figure(figure, path)
+
+
+def _unconverged_note(body: dict) -> str:
+    """A title's warning when some of the body's static solves stopped before converging."""
+    solves = [c.get("reference_converged", True) for c in body["cases"]]
+    solves += [r.get("converged", True) for c in body["cases"] for r in c["depths"]]
+    failed = solves.count(False)
+    return f"\n{failed} of {len(solves)} static solves did not converge" if failed else ""
 
 
 def chart_error_map(model, node: int, body: dict, path: Path, depths=MAP_DEPTHS):

@@ -129,14 +129,26 @@ def push_displacement(
     pushes, node → N), solved over ``nodes`` (default the whole free body). ``guess``: a
     displacement (N, 3) m for Newton to start from (e.g. the answer one depth shallower, which
     halves the iterations on the paper box), taken on ``nodes`` only."""
+    result = push_equilibrium(model, node, force, nodes, extra=extra, guess=guess)
+    return result.state.node_position - model.node_rest_position
+
+
+def push_equilibrium(
+    model: Model,
+    node: int,
+    force: np.ndarray,
+    nodes: np.ndarray | None = None,
+    *,
+    extra: dict[int, np.ndarray] | None = None,
+    guess: np.ndarray | None = None,
+) -> StaticResult:
+    """:func:`push_displacement`'s solve itself, with whether Newton converged."""
     loads = {int(node): np.asarray(force, np.float64), **(extra or {})}
     largest = max(float(np.linalg.norm(f)) for f in loads.values())
     contacts = Contacts(model, max_force=max(1.0, 2.0 * largest))
     for where, load in loads.items():
         contacts.add_push(where, load)
-    start = _start_state(model, nodes, guess)
-    result = equilibrium(model, contacts.kernel(), nodes, initial=start)
-    return result.state.node_position - model.node_rest_position
+    return equilibrium(model, contacts.kernel(), nodes, initial=_start_state(model, nodes, guess))
 
 
 def _start_state(model: Model, nodes: np.ndarray | None, guess: np.ndarray | None):

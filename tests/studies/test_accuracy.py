@@ -67,3 +67,10 @@ def test_depth_for_error_reads_the_first_depth_under_each_level():
     found = depth_for_error(rows, ("rel_l2", "tip"))
     assert found["rel_l2<=0.05"] == 2 and found["rel_l2<=0.01"] == 3
     assert found["tip<=0.05"] == 3 and found["tip<=0.01"] is None
+
+
+def test_each_depth_says_whether_its_static_solve_converged():
+    body = small_result()
+    case = body["cases"][0]
+    assert case["reference_converged"] is True
+    assert all(r["converged"] is True and r["residual_n"] <= 1e-9 for r in case["depths"])
