@@ -24,12 +24,14 @@ calibrates the isotropic body at TIGHT_TOLERANCE_M and runs the drag with both p
 Scripted drag: a drag on the top-centre node whose tool goes down by DRAG_DEPTH_M over 0.25 s,
 holds 0.15 s and comes back over 0.25 s, simulated with the adaptive policy and with fixed
 depths, against the full body (method "full") under the same script. Every 10 ms it records
-the nodes simulated, the field's relative L2 error (mass-weighted, against the full body's
-displacement at that frame) and the max nodal error max_i |x_i − x_i(full)| over the full
-body's peak displacement over the run. The depth-n runs have the engine's whole-body switch off
-(``whole_body_fraction=None``: depth n means depth n); one more run of the tight policy keeps
-the engine's default switch, to show what it does: past 40 % of the body it simulates the whole
-body, so its error is the full body's, not the policy's.
+the nodes simulated, the field's L2 error against the full body's field at that frame
+(mass-weighted) over the largest full-body field of the run, and the max nodal error
+max_i |x_i − x_i(full)| over the full body's peak displacement over the run; and the field's
+relative L2 error in the middle of the hold (HOLD_FRAME_S). The depth-n runs have the
+engine's whole-body switch off (``whole_body_fraction=None``: depth n means depth n); one more
+run of the tight policy keeps the engine's default switch, to show what it does: while a
+region exceeds 40 % of the body it simulates the whole body, whose error is zero, whatever
+the policy chose.
 """
 
 from __future__ import annotations
@@ -125,6 +127,8 @@ def drag_target(rest: np.ndarray, t: float) -> np.ndarray:
 
 
 SCRIPT_S = 0.65
+#: The time, s, at which the drag's held state is compared (the middle of the hold).
+HOLD_FRAME_S = 0.33
 
 
 def scripted_drag(
@@ -169,7 +173,10 @@ def drag_comparison(model, node, policy, fixed_depths, progress, tight=None) -> 
         difference = run["positions"] - reference["positions"]
         nodal = np.linalg.norm(difference, axis=2).max(axis=1)
         l2 = np.sqrt(np.sum(mass * np.sum(difference**2, axis=2), axis=1))
-        rel_l2 = l2 / np.where(reference_norm > 0, reference_norm, 1.0)
+        # Over the run's largest field, as max_nodal_error is over its peak: a frame's own
+        # norm is near zero early in the drag and would make any error look total.
+        rel_l2 = l2 / float(reference_norm.max())
+        hold = round(HOLD_FRAME_S / FRAME_S) - 1
         runs[label] = {
             "whole_body_fraction": fraction,
             "active_nodes": run["active"],
@@ -178,6 +185,7 @@ def drag_comparison(model, node, policy, fixed_depths, progress, tight=None) -> 
             "max_nodal_error": (nodal / peak).tolist(),
             "mean_active_nodes": float(np.mean(run["active"])),
             "worst_rel_l2": float(rel_l2.max()),
+            "hold_rel_l2": float(l2[hold] / reference_norm[hold]),
             "worst_max_nodal_error": float(nodal.max() / peak),
         }
         progress.advance(f"drag: {label}")
@@ -186,7 +194,9 @@ def drag_comparison(model, node, policy, fixed_depths, progress, tight=None) -> 
         "peak_m": peak,
         "full_active_nodes": reference["active"][0],
         "error_measures": {
-            "rel_l2": "field relative L2 against the full body at the same frame (mass-weighted)",
+            "rel_l2": "field L2 error against the full body at the same frame (mass-weighted), "
+            "over the full body's largest field norm in the run",
+            "hold_rel_l2": f"field relative L2 error at {HOLD_FRAME_S} s, the middle of the hold",
             "max_nodal_error": "max nodal |x - x_full| over the full body's peak displacement",
         },
         "runs": runs,
@@ -280,7 +290,7 @@ def chart(document: dict, path: Path):
     axes[2].set(
         yscale="log",
         xlabel="time, s",
-        ylabel="field rel. L2 error vs full body, %",
+        ylabel="field L2 error / peak field L2, %",
         title="scripted drag: error against the full body",
     )
     for ax in axes[1:]:

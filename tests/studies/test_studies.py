@@ -23,5 +23,8 @@ def test_cli_quick_calibration_writes_json_and_chart(tmp_path, capsys):
         assert len(policy["forces_n"]) == len(policy["depths"])
     runs = document["drag"]["runs"]
     assert runs["adaptive"]["mean_active_nodes"] < document["drag"]["full_active_nodes"]
+    # The whole-body switch makes the tight policy the full body at its peak: no error there.
+    switched = runs["adaptive tight, whole-body switch"]
+    assert switched["hold_rel_l2"] < 1e-6 < runs["adaptive tight"]["hold_rel_l2"]
     assert (tmp_path / "calibration.png").stat().st_size > 1000
     assert "calibration" in capsys.readouterr().err
