@@ -264,14 +264,26 @@ def chart(document: dict, path: Path):
     figure, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     ax = axes[0]
     tolerance_mm = document["policies"]["isotropic"]["tolerance_m"] * 1e3
-    for name, policy in document["policies"].items():
-        ax.step(policy["forces_n"], policy["depths"], "o-", where="post", label=name)
+    # Equal tables (the viscoelastic body's long-term one is the isotropic one) would hide
+    # each other: each curve is nudged up by a tenth of a layer and drawn thinner.
+    for index, (name, policy) in enumerate(document["policies"].items()):
+        ax.step(
+            policy["forces_n"],
+            np.array(policy["depths"]) + 0.1 * index,
+            "o-",
+            where="post",
+            lw=2.5 - 0.7 * index,
+            label=f"{name} (+{0.1 * index:g})" if index else name,
+        )
+    forces = document["policies"]["isotropic"]["forces_n"]
     ax.set(
         xscale="log",
         xlabel="push force, N",
         ylabel="optimal depth n",
         title=f"calibration (tolerance {tolerance_mm:g} mm)",
     )
+    ax.set_xticks(forces, [f"{f:g}" for f in forces])
+    ax.minorticks_off()
     ax.legend(fontsize=7)
     drag = document["drag"]
     for label, run in drag["runs"].items():

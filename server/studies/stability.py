@@ -322,7 +322,16 @@ def chart(document: dict, path: Path):
         ax.set_xlabel("dt, s", fontsize=8)
         ax.set_ylabel("k, N/m", fontsize=8)
     axes[0][1].legend(fontsize=6)  # its panel has both lines
-    ax = axes[-1][0]
+    chart_guard(axes[-1], document)
+    for ax in axes[-1][2:]:
+        ax.axis("off")
+    figure.tight_layout()
+    save_figure(figure, path)
+
+
+def chart_guard(row, document: dict) -> None:
+    """The guard's two panels: substeps and the displacement after 20 steps, by multiple."""
+    ax = row[0]
     guard = document["guard"]
     multiple = [g["multiple_of_stable_step"] for g in guard]
     ax.plot(multiple, [g["guard"]["substep_factor"] for g in guard], "o-", label="substep factor")
@@ -347,7 +356,7 @@ def chart(document: dict, path: Path):
         title="guard (symplectic, pushed)",
     )
     ax.legend(fontsize=6)
-    ax = axes[-1][1]
+    ax = row[1]
     for key, style in (("no_guard", "C3x-"), ("guard", "C0o-")):
         values = [g[key]["max_displacement_m"] or 1.0 for g in guard]
         ax.plot(multiple, np.array(values) * 1e3, style, label=key.replace("_", " "))
@@ -359,10 +368,6 @@ def chart(document: dict, path: Path):
         title="after 20 steps",
     )
     ax.legend(fontsize=6)
-    for ax in axes[-1][:2]:  # one label per multiple: log minor labels overlap
+    for ax in row[:2]:  # one label per multiple: log minor labels overlap
         ax.set_xticks(multiple, [f"{m:g}" for m in multiple], fontsize=7)
         ax.minorticks_off()
-    for ax in axes[-1][2:]:
-        ax.axis("off")
-    figure.tight_layout()
-    save_figure(figure, path)
