@@ -10,10 +10,21 @@ arms) and only swaps the linear solver. The tangent is positive definite on a bo
 shear-stiff springs and fixed nodes, which CG needs; a 6-neighbour lattice's singular tangent
 gets the engine's Tikhonov term.
 
-Errors (:func:`field_error`) compare a displacement field u with a reference u*, both (N, 3) m,
-relative to the reference's peak |u*|: the RMS of |u − u*| over the deformed zone (nodes where
-|u*| >= 1 % of the peak: a far-field of near-zero nodes would dilute an RMS over the body) and
-the max of |u − u*| over every node.
+Errors (:class:`ErrorNorms`, docs/studies/README.md "What the errors measure") compare a
+displacement field u with a reference u*, both (N, 3) m, each named for what it measures:
+
+* ``rel_l2``: the field's relative L2 error, √(Σ m_i |u_i − u*_i|² / Σ m_i |u*_i|²) over every
+  node (mass-weighted, so a mesh's small elements do not count more);
+* ``energy``: the relative energy-norm error, √(eᵀ K e / u*ᵀ K u*), e = u − u*, K the body's
+  tangent stiffness at rest (free nodes);
+* ``max_nodal``: max_i |u_i − u*_i| over the reference's peak max_i |u*_i|;
+* ``tip``: |u − u*| at the loaded node over |u*| there;
+* ``zone_rms``: the earlier studies' figure, kept under its own name: the RMS of |u − u*| over
+  the nodes moving at least 1 % of the peak, over the peak. It hides the far field's error.
+
+The reaction-force error at the tool (:func:`tool_reaction`) is measured with the tool holding
+its node at the reference's displacement: the force the tissue then exerts, against the push
+that produced that displacement on the reference body.
 """
 
 from __future__ import annotations
@@ -31,9 +42,9 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from tissue.contacts import Contacts
-from tissue.forces import KernelContacts, no_contacts
+from tissue.forces import KernelContacts, compute_forces, kernel_model, no_contacts
 from tissue.integrators import incident_springs
-from tissue.model import Model
+from tissue.model import Model, State
 from tissue.propagation import PropagationSearch
 from tissue.simulation import Simulation
 from tissue.static import FORCE_TOLERANCE, StaticResult, solve_static, tangent_stiffness
@@ -82,13 +93,21 @@ def equilibrium(
     contacts: KernelContacts | None = None,
     nodes: np.ndarray | None = None,
     *,
+    initial: State | None = None,
     tolerance: float = FORCE_TOLERANCE,
     max_iterations: int = MAX_NEWTON,
 ) -> StaticResult:
-    """Static equilibrium of ``nodes`` (default every free node), others held at rest: the
-    engine's tissue.static.solve_static (exact-tangent Newton with CG). ``tolerance`` is the
-    largest residual force accepted, N."""
-    return solve_static(model, contacts, nodes, tolerance=tolerance, max_iterations=max_iterations)
+    """Static equilibrium of ``nodes`` (default every free node), others held where
+    ``initial`` has them (default at rest): the engine's tissue.static.solve_static
+    (exact-tangent Newton with CG). ``tolerance`` is the largest residual force accepted, N."""
+    return solve_static(
+        model,
+        contacts,
+        nodes,
+        initial=initial,
+        tolerance=tolerance,
+        max_iterations=max_iterations,
+    )
 
 
 def tangent(model, C, position, springs, nodes, local, *, exact: bool = True):
@@ -104,16 +123,42 @@ def push_displacement(
     nodes: np.ndarray | None = None,
     *,
     extra: dict[int, np.ndarray] | None = None,
+    guess: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N, 3) m: static displacement under a push ``force`` (N) on ``node`` (plus ``extra``
-    pushes, node → N), solved over ``nodes`` (default the whole free body)."""
+    pushes, node → N), solved over ``nodes`` (default the whole free body). ``guess``: a
+    displacement (N, 3) m for Newton to start from (e.g. the answer one depth shallower, which
+    halves the iterations on the paper box), taken on ``nodes`` only."""
+    result = push_equilibrium(model, node, force, nodes, extra=extra, guess=guess)
+    return result.state.node_position - model.node_rest_position
+
+
+def push_equilibrium(
+    model: Model,
+    node: int,
+    force: np.ndarray,
+    nodes: np.ndarray | None = None,
+    *,
+    extra: dict[int, np.ndarray] | None = None,
+    guess: np.ndarray | None = None,
+) -> StaticResult:
+    """:func:`push_displacement`'s solve itself, with whether Newton converged."""
     loads = {int(node): np.asarray(force, np.float64), **(extra or {})}
     largest = max(float(np.linalg.norm(f)) for f in loads.values())
     contacts = Contacts(model, max_force=max(1.0, 2.0 * largest))
     for where, load in loads.items():
         contacts.add_push(where, load)
-    result = equilibrium(model, contacts.kernel(), nodes)
-    return result.state.node_position - model.node_rest_position
+    return equilibrium(model, contacts.kernel(), nodes, initial=_start_state(model, nodes, guess))
+
+
+def _start_state(model: Model, nodes: np.ndarray | None, guess: np.ndarray | None):
+    """The rest state, with ``guess`` (N, 3) m added on ``nodes`` (all free nodes if None)."""
+    if guess is None:
+        return None
+    state = State.at_rest(model)
+    where = model.free_nodes if nodes is None else np.asarray(nodes)
+    state.node_position[where] += np.asarray(guess, np.float64)[where]
+    return state
 
 
 def region(model: Model, node: int, depth: int, search: PropagationSearch | None = None):
@@ -124,26 +169,92 @@ def region(model: Model, node: int, depth: int, search: PropagationSearch | None
 
 @dataclass(frozen=True)
 class FieldError:
-    """Error of a displacement field against a reference, as fractions of the reference peak."""
+    """Errors of a displacement field against a reference (module docstring), as fractions."""
 
-    rms: float
-    max: float
+    rel_l2: float
+    energy: float
+    max_nodal: float
+    tip: float
+    zone_rms: float
     peak_m: float
 
     def as_dict(self) -> dict:
-        return {"rms": self.rms, "max": self.max, "peak_m": self.peak_m}
+        return {
+            "rel_l2": self.rel_l2,
+            "energy": self.energy,
+            "max_nodal": self.max_nodal,
+            "tip": self.tip,
+            "zone_rms": self.zone_rms,
+            "peak_m": self.peak_m,
+        }
 
 
-def field_error(u: np.ndarray, reference: np.ndarray, zone_fraction=ZONE_FRACTION) -> FieldError:
-    """See the module docstring: RMS over the deformed zone, max over every node."""
-    magnitude = np.linalg.norm(reference, axis=1)
-    peak = float(magnitude.max())
-    if peak == 0.0:
-        return FieldError(0.0, 0.0, 0.0)
-    difference = np.linalg.norm(u - reference, axis=1)
-    zone = magnitude >= zone_fraction * peak
-    rms = float(np.sqrt(np.mean(difference[zone] ** 2)))
-    return FieldError(rms / peak, float(difference.max()) / peak, peak)
+class ErrorNorms:
+    """The module docstring's error measures on one body (its masses and rest stiffness)."""
+
+    def __init__(self, model: Model) -> None:
+        self.mass = model.node_mass
+        self.free = model.free_nodes
+        self.stiffness = rest_stiffness(model, self.free)
+
+    def energy_norm(self, u: np.ndarray) -> float:
+        """√(uᵀ K u) over the free nodes, √J."""
+        flat = u[self.free].ravel()
+        return math.sqrt(max(0.0, float(flat @ (self.stiffness @ flat))))
+
+    def of(self, u: np.ndarray, reference: np.ndarray, tip: int) -> FieldError:
+        """Every measure of ``u`` against ``reference`` (N, 3) m, the load on node ``tip``."""
+        magnitude = np.linalg.norm(reference, axis=1)
+        peak = float(magnitude.max())
+        if peak == 0.0:
+            return FieldError(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        error = u - reference
+        difference = np.linalg.norm(error, axis=1)
+        weighted = float(np.sum(self.mass * difference**2))
+        rel_l2 = math.sqrt(weighted / float(np.sum(self.mass * magnitude**2)))
+        reference_energy = self.energy_norm(reference)
+        energy = self.energy_norm(error) / reference_energy if reference_energy else 0.0
+        zone = magnitude >= ZONE_FRACTION * peak
+        return FieldError(
+            rel_l2=rel_l2,
+            energy=energy,
+            max_nodal=float(difference.max()) / peak,
+            tip=float(difference[tip] / magnitude[tip]) if magnitude[tip] else 0.0,
+            zone_rms=float(np.sqrt(np.mean(difference[zone] ** 2))) / peak,
+            peak_m=peak,
+        )
+
+
+def tool_reaction(
+    model: Model,
+    node: int,
+    displacement: np.ndarray,
+    nodes: np.ndarray | None = None,
+    *,
+    guess: np.ndarray | None = None,
+) -> np.ndarray:
+    """(3,) N: the force the tissue exerts on a tool holding ``node`` at ``displacement`` (m)
+    from rest, the other ``nodes`` (default every free node) at equilibrium, the rest held.
+    ``guess``: a displacement field (N, 3) m for Newton to start from, as push_displacement's."""
+    nodes = model.free_nodes if nodes is None else np.asarray(nodes, np.int32)
+    nodes = nodes[nodes != node]
+    initial = _start_state(model, nodes, guess) or State.at_rest(model)
+    initial.node_position[node] = model.node_rest_position[node] + np.asarray(
+        displacement, np.float64
+    )
+    state = equilibrium(model, None, nodes, initial=initial).state
+    force = np.zeros_like(state.node_position)
+    compute_forces(
+        np.array([node], np.int32),
+        state.node_position,
+        state.node_velocity,
+        state.spring_relaxation_force,
+        kernel_model(model),
+        no_contacts(model.node_count),
+        False,
+        force,
+    )
+    return force[node].copy()
 
 
 def time_per_step(
@@ -182,7 +293,7 @@ def time_per_step(
         "step_s": seconds,
         "dt_s": dt,
         "active_nodes": int(sim.active_node_count),
-        "cost_per_simulated_ms": seconds * 1e-3 / dt,
+        "cost_per_simulated_s": seconds / dt,
     }
 
 
@@ -237,11 +348,40 @@ def rest_stiffness(model: Model, nodes: np.ndarray | None = None) -> scipy.spars
 
 
 def write_json(document: dict, out: Path, name: str) -> Path:
-    """Write ``document`` to ``out/name.json`` (the directory is made if needed)."""
+    """Write ``document`` to ``out/name.json`` (the directory is made if needed), with the
+    source it ran on (:func:`provenance`)."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.json"
+    document = {**document, "provenance": provenance()}
     path.write_text(json.dumps(document, indent=1, default=_plain) + "\n")
     return path
+
+
+def provenance() -> dict:
+    """The git commit of the source tree (None outside a checkout), whether it had local
+    changes outside docs/ (where the studies write), and the numba version: what a study's
+    figures came from."""
+    import subprocess
+
+    import numba
+
+    here = Path(__file__).resolve().parent
+
+    def git(*args: str) -> str | None:
+        try:
+            done = subprocess.run(
+                ["git", *args], cwd=here, capture_output=True, text=True, timeout=10, check=True
+            )
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return done.stdout.strip()
+
+    status = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)docs")
+    return {
+        "commit": git("rev-parse", "HEAD"),
+        "local_changes": None if status is None else bool(status),
+        "numba": numba.__version__,
+    }
 
 
 def _plain(value):

@@ -67,6 +67,7 @@ _FIELDS: dict[str, tuple[str, tuple]] = {
     "next_settle_check": ("f8", ()),
     "budget_limit": ("f8", ()),
     "substep_factor": ("i8", ()),
+    "raised_ticks": ("i8", ()),  # accepted ticks at a raised substep factor (tissue.guard)
     "next_contact_id": ("i8", ()),
     "total_steps": ("i8", ()),
     "topology_pending": ("b1", ()),
@@ -108,6 +109,7 @@ class SimulationCheckpoint:
     next_settle_check: float
     budget_limit: float
     substep_factor: int
+    raised_ticks: int
     next_contact_id: int
     total_steps: int
     topology_pending: bool
@@ -185,6 +187,7 @@ def capture(sim: Simulation) -> SimulationCheckpoint:
         next_settle_check=float(sim._next_settle_check),
         budget_limit=float(sim._budget.limit()),
         substep_factor=int(sim._substep_factor),
+        raised_ticks=int(sim._raised_ticks),
         next_contact_id=int(contacts._next_id),
         total_steps=int(sim.total_steps),
         topology_pending=contacts.topology_version != sim._topology_seen,
@@ -214,7 +217,7 @@ def checkpoint_hash(checkpoint: SimulationCheckpoint) -> str:
         (cp.node_position, cp.node_velocity, cp.spring_relaxation_force, cp.order,
          cp.queue_order, cp.queue_node_depth, cp.last_depth),
         contacts,
-        (cp.next_contact_id, len(contacts), cp.substep_factor, cp.ticks),
+        (cp.next_contact_id, len(contacts), cp.substep_factor, cp.raised_ticks, cp.ticks),
         (cp.topology_pending, cp.load_pending, cp.body_force, cp.body_force_seen),
         (cp.time, cp.tick_s, cp.tick_origin, cp.next_settle_check,
          math.nan if cp.load_pending else cp.budget_limit),
@@ -256,6 +259,7 @@ def restore(sim: Simulation, checkpoint: SimulationCheckpoint) -> None:
     sim._set_order(cp.order.copy())  # the active mask, springs, stepper: as the lifecycle does
     sim._stable_dt_key = None
     sim._substep_factor = cp.substep_factor
+    sim._raised_ticks = cp.raised_ticks
     sim._tick_s = None if math.isnan(cp.tick_s) else cp.tick_s
     sim._tick_origin = cp.tick_origin
     sim._ticks = cp.ticks
@@ -320,5 +324,5 @@ def _check_indices(model, cp: SimulationCheckpoint) -> None:
     depth = cp.contact_depth
     if depth.size and (depth.min() < -1 or depth.max() > MAX_DEPTH):
         raise CheckpointMismatchError(f"contact_depth: expected -1 or 0..{MAX_DEPTH}")
-    if cp.substep_factor < 1 or cp.ticks < 0:
-        raise CheckpointMismatchError("substep_factor / ticks: out of range")
+    if cp.substep_factor < 1 or cp.ticks < 0 or cp.raised_ticks < 0:
+        raise CheckpointMismatchError("substep_factor / raised_ticks / ticks: out of range")

@@ -51,7 +51,8 @@ def state_hash(sim: Simulation) -> str:
         (state.node_position, state.node_velocity, state.spring_relaxation_force, sim._order,
          sim._queue.order, sim._queue.node_depth, sim._last_depth),
         contacts,
-        (sim.contacts._next_id, len(contacts), sim._substep_factor, sim._ticks),
+        (sim.contacts._next_id, len(contacts), sim._substep_factor, sim._raised_ticks,
+         sim._ticks),
         pending,
         (state.time, math.nan if sim._tick_s is None else sim._tick_s, sim._tick_origin,
          sim._next_settle_check, math.nan if pending[1] else sim._budget.limit()),
@@ -70,9 +71,9 @@ def digest_parts(
     simulation, tissue.checkpoint from a checkpoint): the model's digest; the state, the active
     set, the queue and the last depths; per contact (id, node, own depth or −1, queue depth or
     −1, force, target or NaN, stiffness, damping); the counters (next contact id, contacts,
-    substep factor, ticks); what is pending (a topology refresh, a budget, a body force, its
-    first evaluation); the clock (time, tick or NaN, tick origin, next settle check, budget
-    limit or NaN while a new one is pending)."""
+    substep factor, ticks at a raised factor, ticks); what is pending (a topology refresh, a
+    budget, a body force, its first evaluation); the clock (time, tick or NaN, tick origin,
+    next settle check, budget limit or NaN while a new one is pending)."""
     digest = hashlib.blake2b(digest_size=DIGEST_SIZE)
     digest.update(model)
     _arrays(digest, *arrays)
