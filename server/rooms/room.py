@@ -259,11 +259,16 @@ class Room:
             Left(self.core.tick, member.user, "left" if reason == "left" else "disconnected")
         )
 
-    def forget_users_without_members(self) -> None:
-        """After a restore: a user the core holds but the shell has no member for (a checkpoint
-        written before the members it came with) leaves, as a dropped user whose grace ended."""
+    def settle_restored_members(self) -> None:
+        """After a restore (web.keeper): a user the core holds but the shell has no member for
+        (a checkpoint written before its members) leaves as one whose grace ended; a member
+        with no connection is dropped, so its grab ends (SPEC §6.1: a dropped identity's grab
+        ends when it drops) until it comes back and grabs again."""
         for user_id in [u for u in self.core.users if u not in self.users]:
             self._apply(Left(self.core.tick, user_id, "timeout"))
+        for member in self.users.values():
+            if member.client is None:
+                self._apply(Left(self.core.tick, member.user, "dropped"))
 
     def _expel_now(self, member: Member, reason: str) -> None:
         if member.client is not None:

@@ -220,7 +220,7 @@ class RoomKeeper:
                             grace_s=self.settings.restart_grace_s,
                             person=record.person)  # fmt: skip
             room.users[member.user] = member
-        room.forget_users_without_members()
+        room.settle_restored_members()
 
     async def close(self, room_id: str, close: str = "room_closed") -> bool:
         """Checkpoint the room, record it closed and stop it; False if it is not open."""

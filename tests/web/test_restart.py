@@ -130,7 +130,7 @@ async def test_rooms_links_and_users_survive_sigkill(tmp_path):
         assert (await first.admin.delete(f"/api/rooms/ward/invitations/{cleo}")).status_code == 204
         assert await users[2].wait_closed() == CLOSE_CODES["removed"]
         await users[0].wait_frames(60)  # two seconds: checkpoints every 0.5 s
-        held = _displaced(users[0])
+        seen = users[0].frames[-1].tick
         first.kill()
         for user in users[:2]:
             await user.wait_closed()
@@ -139,11 +139,14 @@ async def test_rooms_links_and_users_survive_sigkill(tmp_path):
         again.tokens = first.tokens  # the links handed out before the crash
         listed = {r["room"]: r for r in (await again.admin.get("/api/rooms")).json()}
         assert {room: r["state"] for room, r in listed.items()} == {"ward": "open", "organ": "open"}
+        # At its last checkpoint: at most an interval (0.5 s, 500 ticks) and the frames in
+        # flight before the tick the trainee last saw, not back at rest at tick 0.
+        restored = listed["ward"]["info"]["figures"]["tick"]
+        assert seen - 1000 <= restored
         back = [await User(again, box, name=name).connect() for name in names[:2]]
         for user in back:
             assert user.welcome.client_id == ids[user.name]  # the same users, by their links
         assert {u.name for u in back[0].welcome.users} >= {"Ben"}
-        assert _displaced(back[0]) > 0.5 * held  # at its last checkpoint, not at rest
         cleo_link = again.tokens[("ward", "trainee", "Cleo")]
         refused = await User(again, box, name="Cleo").connect(credentials=cleo_link)
         assert await refused.wait_closed() == CLOSE_CODES["unauthorised"]
