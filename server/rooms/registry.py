@@ -37,19 +37,11 @@ class RoomRegistry:
         self.max_rooms = max_rooms
         self.rooms: dict[str, Room] = {}
 
-    async def create(
-        self,
-        source: RoomSource,
-        config: RoomConfig | None = None,
-        *,
-        room_id: str | None = None,
-        material: tissue.Material | None = None,
-        core: RoomCore | None = None,
-    ) -> Room:
-        """A new, started room (``core``: its state restored from a checkpoint). RequestError
-        ``bad_value`` for a taken or malformed id, ``room_full`` past ``max_rooms``."""
-        room = self.build(source, config, room_id=room_id, material=material, core=core)
-        return await self.adopt(room)
+    async def create(self, source: RoomSource, config: RoomConfig | None = None, **room) -> Room:
+        """A new, started room: :meth:`build` (``room``: its keywords) then :meth:`adopt`.
+        RequestError ``bad_value`` for a taken or malformed id, ``room_full`` past
+        ``max_rooms``."""
+        return await self.adopt(self.build(source, config, **room))
 
     def build(
         self,

@@ -81,11 +81,6 @@ def set_room_state(connection: Connection, room_id: str, state: str, at: float) 
     connection.execute(update(rooms).where(rooms.c.id == room_id).values(**values))
 
 
-def set_room_material(connection: Connection, room_id: str, material: dict | None) -> None:
-    text = None if material is None else json.dumps(material)
-    connection.execute(update(rooms).where(rooms.c.id == room_id).values(material=text))
-
-
 def delete_room(connection: Connection, room_id: str) -> None:
     """The room and everything hanging on it (invitations, members, checkpoints: CASCADE)."""
     connection.execute(delete(rooms).where(rooms.c.id == room_id))
@@ -102,16 +97,6 @@ def add_body(connection: Connection, digest: str, filename: str, size: int, at: 
 # --- members ------------------------------------------------------------------------------------
 
 
-def save_member(connection: Connection, member: MemberRecord) -> None:
-    connection.execute(delete(members).where(
-        (members.c.room_id == member.room_id) & (members.c.user == member.user)
-    ))  # fmt: skip
-    connection.execute(insert(members).values(
-        room_id=member.room_id, user=member.user, name=member.name, role=member.role,
-        person=member.person,
-    ))  # fmt: skip
-
-
 def replace_members(connection: Connection, room_id: str, rows: list[MemberRecord]) -> None:
     """The room's members are ``rows`` (written with its checkpoint, so the two agree)."""
     connection.execute(delete(members).where(members.c.room_id == room_id))
@@ -121,12 +106,6 @@ def replace_members(connection: Connection, room_id: str, rows: list[MemberRecor
              "person": row.person}
             for row in rows
         ])  # fmt: skip
-
-
-def remove_member(connection: Connection, room_id: str, user: int) -> None:
-    connection.execute(
-        delete(members).where((members.c.room_id == room_id) & (members.c.user == user))
-    )
 
 
 def room_members(connection: Connection, room_id: str) -> list[MemberRecord]:

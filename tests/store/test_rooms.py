@@ -14,9 +14,8 @@ from store.rooms import (
     delete_room,
     get_room,
     list_rooms,
-    remove_member,
+    replace_members,
     room_members,
-    save_member,
     set_room_state,
 )
 from store.schema import principals
@@ -63,14 +62,18 @@ def test_rooms_list_by_owner_and_state(connection):
     assert get_room(connection, "r3").opened_at == 10.0
 
 
-def test_members_are_replaced_by_user_and_removed(connection):
+def test_a_rooms_members_are_replaced_as_a_whole(connection):
     add_room(connection, _room("r1"))
-    save_member(connection, MemberRecord("r1", 1, "Ana", "trainee", "inv_1"))
-    save_member(connection, MemberRecord("r1", 2, "Ben", "observer", "inv_2"))
-    save_member(connection, MemberRecord("r1", 1, "Ann", "trainee", "inv_1"))
-    assert [(m.user, m.name) for m in room_members(connection, "r1")] == [(1, "Ann"), (2, "Ben")]
-    remove_member(connection, "r1", 2)
-    assert [m.user for m in room_members(connection, "r1")] == [1]
+    add_room(connection, _room("r2"))
+    replace_members(connection, "r2", [MemberRecord("r2", 1, "Cy", "trainee", "inv_9")])
+    two = [MemberRecord("r1", 1, "Ana", "trainee", "inv_1"),
+           MemberRecord("r1", 2, "Ben", "observer", "inv_2")]  # fmt: skip
+    replace_members(connection, "r1", two)
+    replace_members(connection, "r1", [MemberRecord("r1", 1, "Ann", "trainee", "inv_1")])
+    assert [(m.user, m.name) for m in room_members(connection, "r1")] == [(1, "Ann")]
+    replace_members(connection, "r1", [])
+    assert room_members(connection, "r1") == []
+    assert [m.name for m in room_members(connection, "r2")] == ["Cy"]
 
 
 def test_only_the_newest_checkpoints_are_kept(connection):
@@ -84,7 +87,7 @@ def test_only_the_newest_checkpoints_are_kept(connection):
 
 def test_deleting_a_room_deletes_what_hangs_on_it(connection):
     add_room(connection, _room("r1"))
-    save_member(connection, MemberRecord("r1", 1, "Ana", "trainee", "inv_1"))
+    replace_members(connection, "r1", [MemberRecord("r1", 1, "Ana", "trainee", "inv_1")])
     save_checkpoint(connection, Checkpoint("r1", 1, "h", 1.0, b"state"))
     delete_room(connection, "r1")
     assert room_members(connection, "r1") == []
