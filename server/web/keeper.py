@@ -20,7 +20,7 @@ from rooms import RequestError, Room, RoomRegistry
 from rooms import checkpoint as checkpoints
 from rooms.materials import material_from_wire, material_to_wire
 from rooms.members import Member
-from store import Database, DataDirectory
+from store import Database, DataDirectory, access
 from store import checkpoints as stored
 from store import rooms as records
 from store.writer import Writer
@@ -202,6 +202,11 @@ class RoomKeeper:
                 f"{nodes} more is past its budget (max_server_nodes {budget}): close a room first",
             )  # fmt: skip
 
+    def _owner_kind(self, owner_id: str) -> str | None:
+        with self.database.engine.connect() as connection:
+            principal = access.get_principal(connection, owner_id)
+        return None if principal is None else principal.kind
+
     def _checkpoints(self, room_id: str) -> list[stored.Checkpoint]:
         with self.database.engine.connect() as connection:
             return stored.room_checkpoints(connection, room_id)
@@ -242,7 +247,8 @@ class RoomKeeper:
         running = self.registry.get(room_id)
         if running is not None:
             return running
-        self._check_limits(record.owner_id, owner_is_operator=False)
+        owner = await asyncio.to_thread(self._owner_kind, record.owner_id)
+        self._check_limits(record.owner_id, owner_is_operator=owner == access.OPERATOR)
         room = await self.open(record)
         await self._write(lambda c: records.set_room_state(c, room_id, records.OPEN, self.wall()))
         return room

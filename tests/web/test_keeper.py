@@ -280,3 +280,17 @@ async def test_a_full_disk_keeps_the_room_running_and_says_it_is_not_saved(serve
     server.store.writer.flush()
     assert server.keeper.not_saved(room.id)
     assert room.core.tick > 0 and not room.closed
+
+
+async def test_the_operators_rooms_reopen_past_the_per_instructor_limit(tmp_path, clocks):
+    server = Server(tmp_path, *clocks, max_open_rooms_per_instructor=1)
+    with server.store.database.engine.begin() as connection:
+        connection.execute(insert(principals).values(
+            id="op_1", kind="operator", name="operator", token_hash="o" * 64, created_at=0.0
+        ))  # fmt: skip
+    spec = lattice_spec(SHAPE, 18, 0.004, "bottom")
+    rooms = [await server.keeper.create(spec, lattice_source(SHAPE), {}, None, "op_1",
+                                        owner_is_operator=True) for _ in range(2)]  # fmt: skip
+    await server.keeper.close(rooms[0].id)
+    assert (await server.keeper.reopen(rooms[0].id)).id == rooms[0].id
+    server.store.close()
