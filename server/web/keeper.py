@@ -169,7 +169,7 @@ class RoomKeeper:
         for checkpoint in saved:
             try:
                 snapshot = await asyncio.to_thread(checkpoints.decode, checkpoint.blob)
-                core = checkpoints.restore(source, config, snapshot)
+                core = await asyncio.to_thread(checkpoints.restore, source, config, snapshot)
             except checkpoints.CheckpointError as error:
                 log.warning("room %s: checkpoint at tick %d unusable (%s); trying an older one",
                             record.id, checkpoint.tick, error.message)  # fmt: skip
