@@ -3,6 +3,7 @@ is refused naming the variable. (Named apart from tests/organs/test_settings.py:
 share one namespace.)"""
 
 import dataclasses
+import re
 
 import pytest
 
@@ -124,3 +125,15 @@ def test_a_room_config_is_the_room_defaults_with_its_changes():
     settings = Settings(room=RoomConfig(send_hz=20.0))
     config = settings.room_config(depth=3, physics_hz=None)
     assert (config.depth, config.send_hz, config.physics_hz) == (3, 20.0, 1000.0)
+
+
+def test_docker_compose_sets_only_settings_the_server_reads():
+    # docker-compose.yml cannot run here (no Docker engine): its variables are checked instead.
+    from pathlib import Path
+
+    compose = (Path(__file__).parents[2] / "docker-compose.yml").read_text()
+    named = set(re.findall(r"^\s+(SOFTROOM_[A-Z_]+):", compose, flags=re.MULTILINE))
+    assert named, "docker-compose.yml sets no SOFTROOM_ variable"
+    # The operator's token is a secret, read by web.access, never a setting.
+    assert named - {"SOFTROOM_ADMIN_TOKEN"} <= VARIABLES
+    assert "SOFTROOM_DATA_DIR" in named and "/api/health" in compose
