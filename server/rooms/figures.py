@@ -60,6 +60,19 @@ class ClientFigures:
         )  # fmt: skip
 
 
+def send_stats(room: Room, now: float) -> None:
+    """The room's ``stats`` message to its watchers (SPEC §7.10), keyed in their queues so a
+    newer one replaces one still waiting (issue 16)."""
+    clients = room.member_clients()
+    message = room.client_figures.stats_message(
+        clients, room.grab_node, room.stats, room.core.tick, room.latest.time_s, now
+    )
+    text = wire.encode_control(message)
+    for client in clients:
+        if not client.closed and client.role != "trainee":
+            client.send_text(text, key="stats")
+
+
 def room_figures(room: Room) -> dict:
     """The room's statistics for REST and metrics."""
     stats = room.stats

@@ -34,7 +34,7 @@ from .config import RoomConfig
 from .core import RoomCore
 from .delta import Shared
 from .errors import JoinError
-from .figures import ClientFigures, describe_room, room_figures
+from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested
 from .members import Member, returning, send_welcome
@@ -282,7 +282,7 @@ class Room:
         dropped users' grace, and the watchers' stats."""
         self._expire(now)
         if self.schedule.stats_due(now):
-            self._send_stats(now)
+            send_stats(self, now)
 
     def _expire(self, now: float) -> None:
         for user_id in self.core.expired_leases():
@@ -379,7 +379,7 @@ class Room:
         if plan.send_now:
             self._send(now)
         if plan.stats_now:
-            self._send_stats(now)
+            send_stats(self, now)
 
     def finish_cycle(self, plan: Plan, physics: Physics, now: float) -> float:
         """The physics is done at ``now``: commit it, send the share it made; returns the
@@ -420,16 +420,6 @@ class Room:
     def _send(self, now: float) -> None:
         self.broadcast.send_states(self._clients(), now, self.stats)
         self.schedule.sent(now)
-
-    def _send_stats(self, now: float) -> None:
-        clients = self.member_clients()
-        message = self.client_figures.stats_message(
-            clients, self.grab_node, self.stats, self.core.tick, self.latest.time_s, now
-        )
-        text = wire.encode_control(message)
-        for client in self._clients():
-            if client.role != "trainee":
-                client.send_text(text, key="stats")
 
     def member_clients(self) -> list[Client]:
         return [m.client for m in self.users.values() if m.client is not None]

@@ -45,8 +45,8 @@ class Settings:
     room_idle_close_s: a room with no client connected this long is closed (its state kept;
         its instructor may reopen it).
     max_open_rooms_per_instructor: rooms one instructor may have open at once.
-    max_server_nodes: the nodes every open room's body holds together (a node costs about
-        2 kB of memory with its springs: 1,000,000 is about 2 GB); a room past it is refused.
+    max_server_nodes: the nodes every open room's body holds together; a room past it is
+        refused (what a node costs in memory: docs/decisions/durable-rooms.md).
     join_timeout_s, idle_timeout_s: SPEC §1.5 (close 4002, 4008).
     max_text_bytes: a text frame's limit (SPEC §1.3; larger → error too_large, close 4009).
     max_frame_bytes: any frame the WebSocket layer accepts at all (beyond → close 1009).
