@@ -133,3 +133,15 @@ test('a late joiner takes the grabs in force from REST, unless an event told it 
   assert.equal(r.holderOf(77), 1);
   assert.equal(r.users.get(5).grab, null); // the event is newer than any REST answer
 });
+
+test("breaches are kept and logged with the user's name; a replay's position is kept", () => {
+  const r = room();
+  r.handle({ type: 'force_breach', user: 1, tick: 1200, level: 'damage', force_n: 6.25 });
+  assert.equal(r.breaches.length, 1);
+  assert.equal(r.events.at(-1).kind, 'force_breach');
+  assert.equal(r.events.at(-1).text, 'Ana over the damage limit: 6.25 N (tick 1200)');
+  assert.equal(r.replay, null);
+  const replay = { type: 'replay', tick: 5, start_tick: 0, end_tick: 10, playing: true, speed: 2 };
+  r.handle(replay);
+  assert.equal(r.replay, replay);
+});

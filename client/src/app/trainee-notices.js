@@ -2,7 +2,9 @@
 // notices of grabs (granted, refused with the holder's name, ended), the ending panel when the
 // connection is closed for good, and a grab held across a reconnect: the server ended it when
 // the socket dropped (SPEC §6.1), so the page takes it again if the button is still down, or
-// says it was lost.
+// says it was lost. The gauge's marks follow the room's force limits (welcome and each
+// `room_changed`), and a breach of mine (`force_breach`) is said at once.
+import { breachText, limitsOf } from '../ui/gauge.js';
 import { endingOf, liveStatus } from '../ui/status.js';
 
 export class TraineeNotices {
@@ -41,7 +43,12 @@ export class TraineeNotices {
     this.showEnding(endingOf(close, this.lastError));
   }
 
+  _limits() {
+    this.hud.gauge?.setLimits(limitsOf(this.room.settings));
+  }
+
   _welcome() {
+    this._limits();
     this.hud.set('room', `· ${this.session.join.name} in room ${this.room.room}`);
     if (this.session.connection.connects <= 1) return;
     const held = this.heldAtDrop;
@@ -90,6 +97,10 @@ export class TraineeNotices {
       if (m.reason === 'released') this.hud.notice('released', 'info');
       else this.hud.notice(GRAB_ENDED[m.reason] ?? `grab ended: ${m.reason}`, 'warn');
     }
+    if (m.type === 'force_breach' && mine) {
+      this.hud.notice(breachText(m, limitsOf(this.room.settings)), m.level === 'damage' ? 'error' : 'warn');
+    }
+    if (m.type === 'room_changed') this._limits();
     if (m.type === 'room_changed') this.hud.notice(ROOM_CHANGED[m.change] ?? `instructor: ${m.change}`, 'info');
   }
 }
@@ -109,4 +120,5 @@ const ROOM_CHANGED = {
   reset: 'the instructor reset the organ to rest',
   material: 'the instructor changed the tissue',
   depth: 'the instructor changed the simulation depth',
+  assessment: 'the instructor changed the force limits or the task',
 };

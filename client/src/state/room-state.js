@@ -3,6 +3,8 @@
 // it never touches the network or the scene (they read it).
 
 const MAX_EVENTS = 200;
+/** Breaches kept (SPEC §7 `force_breach`, v4): the newest, for the log and the timeline. */
+export const MAX_BREACHES = 1000;
 
 /** A user's colour: a hue per id, well spread (golden angle), as a CSS hsl() string and 0xRRGGBB. */
 export function userColour(user) {
@@ -35,6 +37,8 @@ export class RoomState {
     this.stats = null;
     this.events = [];
     this.lastRefusal = null; // {code, holder, holderName, node, message}
+    this.breaches = []; // force_breach messages, oldest first
+    this.replay = null; // the last `replay` event (SPEC §7, v4): a replay room's position, or null
     this.version = 0;
   }
 
@@ -139,6 +143,14 @@ export class RoomState {
           const u = this.users.get(c.user);
           if (u) Object.assign(u, { latency_ms: c.latency_ms, bytes_per_s: c.bytes_per_s, frame_lag: c.frame_lag });
         }
+        break;
+      case 'force_breach':
+        this.breaches.push(m);
+        if (this.breaches.length > MAX_BREACHES) this.breaches.shift();
+        this.log(m.type, `${this.name(m.user)} over the ${m.level} limit: ${m.force_n.toFixed(2)} N (tick ${m.tick})`);
+        break;
+      case 'replay':
+        this.replay = m;
         break;
       case 'error':
         if (m.code === 'node_locked' && this.lastRefusal && this.lastRefusal.seq === m.seq) {

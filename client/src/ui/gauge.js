@@ -1,6 +1,6 @@
 // The force gauge: the magnitude of my grab's reaction force (SPEC §7.9 `force`) on a bar with
-// a warning mark and a damage mark. The room's limits are to come from the assessment (issue
-// 19); until then these defaults, and `limits` may be given.
+// a warning mark and a damage mark at the room's force limits (`settings.force_limits`, SPEC
+// §7.1; an instructor changes them with `set_assessment`), and a clear warning when over.
 
 /** Default warning mark, N: a pull this hard is firm handling of soft tissue. */
 export const FORCE_WARNING_N = 2;
@@ -18,6 +18,31 @@ export function gaugeLevel(newtons, { warningN = FORCE_WARNING_N, damageN = FORC
 }
 
 /** Where `newtons` lies on the bar, 0..1. */
+/**
+ * The room's limits from its settings (SPEC §7.1 `force_limits`) as the gauge takes them;
+ * the defaults for a server that sends none.
+ */
+export function limitsOf(settings) {
+  const limits = settings?.force_limits;
+  if (!limits) return { warningN: FORCE_WARNING_N, damageN: FORCE_DAMAGE_N };
+  return { warningN: limits.warning_n, damageN: limits.damage_n };
+}
+
+/** What the gauge says at a level, in words (a warning a trainee cannot miss when over). */
+export function gaugeText(level, { warningN = FORCE_WARNING_N, damageN = FORCE_DAMAGE_N } = {}) {
+  if (level === 'over') return `over the limit of ${damageN} N: ease off`;
+  if (level === 'warning') return `firm: past the warning mark of ${warningN} N`;
+  return '';
+}
+
+/** A `force_breach` (SPEC §7, v4) of mine, in words: which limit, how hard. */
+export function breachText({ level, force_n: newtons }, limits = {}) {
+  const { warningN = FORCE_WARNING_N, damageN = FORCE_DAMAGE_N } = limits;
+  return level === 'damage'
+    ? `too hard: ${newtons.toFixed(1)} N, over the damage limit of ${damageN} N`
+    : `careful: ${newtons.toFixed(1)} N, past the warning limit of ${warningN} N`;
+}
+
 export function gaugeFraction(newtons, { damageN = FORCE_DAMAGE_N } = {}) {
   if (!(newtons > 0)) return 0;
   return Math.min(newtons / (damageN * GAUGE_HEADROOM), 1);
@@ -44,9 +69,10 @@ export class ForceGauge {
     this.setLimits(limits);
   }
 
-  /** The warning and damage marks, N (the room's limits when the assessment gives them). */
+  /** The warning and damage marks, N (the room's limits: limitsOf(settings)). */
   setLimits({ warningN = FORCE_WARNING_N, damageN = FORCE_DAMAGE_N } = {}) {
-    if (!(warningN > 0 && damageN > warningN)) throw new RangeError('need 0 < warningN < damageN');
+    if (!(warningN > 0 && damageN >= warningN)) throw new RangeError('need 0 < warningN <= damageN');
+    if (this.limits?.warningN === warningN && this.limits?.damageN === damageN) return;
     this.limits = { warningN, damageN };
     const full = damageN * GAUGE_HEADROOM;
     this.parts.warning.style.left = `${(100 * warningN) / full}%`;
@@ -64,7 +90,7 @@ export class ForceGauge {
     this.element.dataset.level = level;
     this.parts.value.textContent = level === 'none' ? '–' : newtons.toFixed(2);
     this.parts.fill.style.width = `${100 * gaugeFraction(newtons, this.limits)}%`;
-    this.parts.state.textContent = level === 'over' ? 'over the limit' : level === 'warning' ? 'firm' : '';
+    this.parts.state.textContent = gaugeText(level, this.limits);
     this.bar.setAttribute('aria-valuenow', level === 'none' ? '0' : newtons.toFixed(2));
   }
 }
