@@ -20,6 +20,14 @@ test('forces are timed by their tick and measured as magnitudes; a grab starts a
     [5, 5, 5, 5],
   ]);
   assert.deepEqual(s.of(9), { t: [], f: [] });
+  // A trainee with nothing yet: a flat zero over the window up to the newest time, limits drawn.
+  assert.deepEqual(s.chartData(9, LIMITS), [
+    [0, 2],
+    [0, 0],
+    [2, 2],
+    [5, 5],
+  ]);
+  assert.deepEqual(new ForceSeries().chartData(9, LIMITS), [[], [], [], []]);
 });
 
 test('only the window is kept, and a force older than the last is dropped', () => {

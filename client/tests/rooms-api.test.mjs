@@ -23,6 +23,15 @@ before(async () => {
       } else if (request.url === '/api/rooms/broken') {
         response.writeHead(500, { 'content-type': 'text/plain' });
         response.end('Internal Server Error');
+      } else if (request.url === '/api/sessions/s-1/report.csv') {
+        response.writeHead(200, {
+          'content-type': 'text/csv',
+          'content-disposition': 'attachment; filename="s-1.csv"',
+        });
+        response.end('user,peak\r\n2,1.5\r\n');
+      } else if (request.url === '/api/sessions/s-gone/report') {
+        response.writeHead(404, { 'content-type': 'application/json' });
+        response.end(JSON.stringify({ detail: { code: 'not_found', message: "no session 's-gone'" } }));
       } else if (request.method === 'DELETE') {
         response.writeHead(204);
         response.end();
@@ -71,4 +80,16 @@ test('no token sends no Authorization; no server answers a problem, not an excep
   assert.equal(answer.ok, false);
   assert.equal(answer.status, 0);
   assert.match(answer.problem, /^no answer from the server: /);
+});
+
+test("sessions, a replay and a report's download go to their routes with the token", async () => {
+  await api().sessions('r 1');
+  assert.equal(seen.at(-1).url, '/api/rooms/r%201/sessions');
+  await api().openReplay('s-1');
+  assert.deepEqual([seen.at(-1).method, seen.at(-1).url], ['POST', '/api/sessions/s-1/replay']);
+  const file = await api().download('/api/sessions/s-1/report.csv', 'fallback.csv');
+  assert.equal(seen.at(-1).auth, 'Bearer T');
+  assert.deepEqual([file.ok, file.filename, await file.blob.text()], [true, 's-1.csv', 'user,peak\r\n2,1.5\r\n']);
+  const gone = await api().download('/api/sessions/s-gone/report', 's-gone.html');
+  assert.deepEqual([gone.ok, gone.status, gone.problem], [false, 404, "no session 's-gone' (not_found)"]);
 });

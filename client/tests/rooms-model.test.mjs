@@ -38,14 +38,21 @@ test('an open room: its organ, its users, and open, close, invite and delete', (
   assert.deepEqual(row.names, ['Ana', 'Bo']);
   assert.equal(row.selected, true);
   assert.equal(row.stateText, 'open');
-  assert.deepEqual(row.actions, { open: true, close: true, reopen: false, invite: true, delete: true });
+  assert.deepEqual(row.actions, { open: true, close: true, reopen: false, invite: true, sessions: true, delete: true });
 });
 
 test('a closed room reopens (no users, no invite); an unavailable one says why', () => {
   const closed = roomRow({ ...OPEN, state: 'closed', info: null }, 'other');
   assert.equal(closed.users, 0);
   assert.equal(closed.selected, false);
-  assert.deepEqual(closed.actions, { open: false, close: false, reopen: true, invite: false, delete: true });
+  assert.deepEqual(closed.actions, {
+    open: false,
+    close: false,
+    reopen: true,
+    invite: false,
+    sessions: true,
+    delete: true,
+  });
   const lost = roomRow({ ...OPEN, state: 'unavailable', info: null, reason: 'its mesh file is missing' });
   assert.equal(lost.stateText, 'unavailable: its mesh file is missing');
   assert.equal(lost.actions.reopen, false);

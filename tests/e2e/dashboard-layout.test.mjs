@@ -83,7 +83,7 @@ for (const [width, height] of [[1280, 800], [1920, 1080]]) {
   test(`at ${width}×${height} no panel overlaps another, the tool has its name, each row a force sparkline`, async () => {
     const page = await openDashboard({ width, height });
     const layout = await page.evaluate(layoutProblems);
-    assert.deepEqual(layout.names.sort(), ['charts', 'commands', 'log', 'people', 'rooms', 'view']);
+    assert.deepEqual(layout.names.sort(), ['charts', 'commands', 'forces', 'log', 'people', 'replay', 'rooms', 'view']);
     assert.deepEqual(layout.problems, []);
     // Ana's name tag is inside the 3D view and drawn above its canvas.
     const tag = await page.evaluate(() => {

@@ -94,7 +94,7 @@ export class ForceCharts {
         this.charts.set(user, chart);
       }
       const { t } = series.of(user);
-      const key = `${t.length} ${t.at(-1)} ${t[0]} ${limits.warningN} ${limits.damageN}`;
+      const key = `${t.length} ${t.at(-1)} ${t[0]} ${series.lastTimeS} ${limits.warningN} ${limits.damageN}`;
       Object.assign(chart.box.dataset, {
         warningN: String(limits.warningN),
         damageN: String(limits.damageN),

@@ -18,6 +18,7 @@ export class ForceSeries {
     this.names = new Map(); // user → name (a loaded session's trainees)
     this.whole = false; // loaded from a session: live messages no longer change it
     this.lastTick = null;
+    this.lastTimeS = null; // the newest time pushed: where an idle trainee's flat line ends
   }
 
   clear() {
@@ -25,6 +26,7 @@ export class ForceSeries {
     this.names.clear();
     this.whole = false;
     this.lastTick = null;
+    this.lastTimeS = null;
   }
 
   /** A decoded server message; `physicsHz` turns its tick into seconds. */
@@ -45,7 +47,10 @@ export class ForceSeries {
 
   /** A tick earlier than the last one seen (a replay's seek back, a restore) starts afresh. */
   _moved(tick) {
-    if (this.lastTick !== null && tick < this.lastTick && !this.whole) this.series.clear();
+    if (this.lastTick !== null && tick < this.lastTick && !this.whole) {
+      this.series.clear();
+      this.lastTimeS = null;
+    }
     this.lastTick = tick;
   }
 
@@ -55,6 +60,7 @@ export class ForceSeries {
     if (s.t.length && timeS < s.t.at(-1)) return; // out of order: a force sent before a release
     s.t.push(timeS);
     s.f.push(newtons);
+    this.lastTimeS = Math.max(this.lastTimeS ?? timeS, timeS);
     let drop = 0;
     while (drop < s.t.length && s.t[drop] < timeS - this.windowS) drop++;
     drop = Math.max(drop, s.t.length - this.maxPoints);
@@ -95,9 +101,16 @@ export class ForceSeries {
     for (const user of this.series.keys()) if (!users.has(user)) this.series.delete(user);
   }
 
-  /** uPlot's data for `user`: time, force, and the warning and damage levels at every time. */
+  /**
+   * uPlot's data for `user`: time, force, and the warning and damage levels at every time. A
+   * trainee with no force yet gets a line at zero over the last window, so the limits show.
+   */
   chartData(user, { warningN, damageN }) {
-    const { t, f } = this.of(user);
+    let { t, f } = this.of(user);
+    if (t.length === 0 && this.lastTimeS !== null) {
+      t = [Math.max(this.lastTimeS - this.windowS, 0), this.lastTimeS];
+      f = [0, 0];
+    }
     return [t.slice(), f.slice(), t.map(() => warningN), t.map(() => damageN)];
   }
 

@@ -1,19 +1,28 @@
-// The instructor dashboard: the rooms the token manages (rooms-panel.js), and in one room a live
-// read-only 3D view, the users' table, charts of the server's figures, the event log and the
-// instructor's commands. Joins the room as an instructor (or an observer: no commands).
+// The instructor dashboard: the rooms the token manages (rooms-panel.js) and their recorded
+// sessions (sessions-panel.js), and in one room a live read-only 3D view, the users' table,
+// each trainee's force–time chart with the room's limits, charts of the server's figures, the
+// event log (breaches included) and the instructor's commands and assessment. Joins the room as
+// an instructor (or an observer: no commands); a session opens as a replay room, with the
+// replay's controls (replay/replay-panel.js) in place of the commands (a replay is read-only).
 import { installHooks } from '../app/hooks.js';
 import { Session } from '../app/session.js';
 import { Marks } from '../render/marks.js';
 import { Viewport } from '../render/viewport.js';
 import { Hud } from '../ui/hud.js';
 import { joinParams } from '../ui/join.js';
+import { ReplayPanel } from '../replay/replay-panel.js';
+import { limitsOf } from '../ui/gauge.js';
 import { endingOf } from '../ui/status.js';
 import { escapeHtml } from '../ui/users.js';
+import { AssessmentControl } from './assessment-control.js';
 import { Charts } from './charts.js';
 import { Commands } from './commands.js';
 import { confirmAction } from './confirm.js';
+import { ForceCharts } from './force-charts.js';
+import { ForceSeries } from './force-series.js';
 import { PeopleTable } from './people.js';
 import { RoomsPanel } from './rooms-panel.js';
+import { SessionsPanel } from './sessions-panel.js';
 
 const POLL_MS = 2000;
 const $ = (id) => document.getElementById(id);
@@ -52,13 +61,18 @@ function renderFigures(session) {
   if ($('figures').innerHTML !== html) $('figures').innerHTML = html;
 }
 
-function watch(join, state) {
+/** Watch a room; `replayRow` the session (sessions-model.js row) when it is that session's replay. */
+function watch(join, state, replayRow = null) {
   state.session?.connection.close();
   state.selected = join.room;
-  $('room-title').textContent = `Room ${join.room} (${join.role})`;
+  $('room-title').textContent = replayRow
+    ? `Replay of ${replayRow.id} (${join.role})`
+    : `Room ${join.room} (${join.role})`;
   const session = new Session(join);
   state.session = session;
   state.charts.clear();
+  state.forces.clear();
+  if (!replayRow) state.replay.close();
   state.people?.body.replaceChildren();
   state.people = new PeopleTable($('users-table'), (action) => act(state, action));
   const emit = (command) => {
@@ -66,9 +80,13 @@ function watch(join, state) {
     session.room.log('command', `sent ${command.type}${command.user ? ` ${command.user}` : ''}`);
   };
   if (!state.commands) state.commands = new Commands($('commands'), (c) => state.emit(c));
+  if (!state.assessment) state.assessment = new AssessmentControl($('assessment'), (c) => state.emit(c));
   state.emit = emit;
-  $('commands').hidden = join.role !== 'instructor';
+  $('commands').hidden = join.role !== 'instructor' || replayRow !== null;
+  $('assessment').hidden = $('commands').hidden;
+  $('read-only').hidden = replayRow === null;
   session.on((type, value) => {
+    if (type === 'message') state.forces.handle(value, session.room.settings?.physics_hz);
     if (type === 'welcome') state.viewport.setTissue(value);
     if (type === 'welcome') state.commands.setOrgan(value);
     if (type === 'state') state.hud.state(value);
@@ -95,6 +113,24 @@ function watch(join, state) {
   session.open();
 }
 
+/** Each trainee's force chart with the room's limits; in a replay its cursor, follow and controls. */
+function updateForces(state, session) {
+  const room = session.room;
+  const replaying = state.replay.isOpen && room.replay !== null;
+  let trainees = [...room.users.values()].filter((u) => u.role === 'trainee');
+  if (replaying) {
+    state.replay.update(room);
+    trainees = state.replay.trainees(room);
+    state.replay.followCamera(room, session.tissue, state.viewport);
+  }
+  const follow = replaying ? state.replay.follow : null;
+  if (follow !== null) trainees = trainees.filter((t) => t.user === follow);
+  state.forces.keep(new Set(room.users.keys()));
+  const hz = room.settings?.physics_hz ?? 1000;
+  const cursorS = replaying ? room.replay.tick / hz : null;
+  state.forceCharts.update({ trainees, series: state.forces, limits: limitsOf(room.settings), cursorS, follow });
+}
+
 function main() {
   const state = {
     rooms: null,
@@ -105,6 +141,11 @@ function main() {
     viewport: new Viewport($('view3d')),
     hud: null,
     charts: new Charts($('charts')),
+    forces: new ForceSeries(),
+    forceCharts: new ForceCharts($('force-charts')),
+    assessment: null,
+    replay: null,
+    sessions: null,
     rates: { fps: 0, renders: 0, states: 0 },
   };
   state.hud = new Hud($('hud'), { gauge: false });
@@ -134,6 +175,19 @@ function main() {
       form.role.value = 'instructor';
       form.requestSubmit();
     },
+    sessions: (room) => state.sessions.show(room),
+  });
+  const name = () => params.name ?? `instructor-${suffix}`;
+  state.sessions = new SessionsPanel($('sessions-panel'), {
+    api: () => state.rooms.api,
+    replay: (row) => state.replay.start(row),
+  });
+  state.replay = new ReplayPanel($('replay'), {
+    api: () => state.rooms.api,
+    send: (command) => state.emit(command),
+    download: (report) => state.sessions.download(report),
+    watch: (join, row) => watch({ ...join, name: name() }, state, row),
+    loaded: (assessment) => state.forces.load(assessment),
   });
   window.__softroom = { dashboard: state, charts: state.charts };
   state.rooms.refresh();
@@ -157,6 +211,8 @@ function main() {
     renderLog(session);
     renderFigures(session);
     if (session.room.settings && state.commands) state.commands.settings(session.room.settings);
+    if (session.room.settings && state.assessment) state.assessment.settings(session.room.settings);
+    updateForces(state, session);
   }, 250);
   if (params.room && params.credentials != null) form.requestSubmit();
 }

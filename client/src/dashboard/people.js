@@ -3,7 +3,7 @@
 // the instructor's release and remove buttons. Rows are kept per user and only their cells
 // change, so a button is never replaced under the instructor's pointer.
 import { userColour } from '../state/room-state.js';
-import { FORCE_DAMAGE_N, FORCE_WARNING_N } from '../ui/gauge.js';
+import { FORCE_DAMAGE_N, limitsOf } from '../ui/gauge.js';
 
 /** Force samples kept per user (the dashboard samples 4 times a second: 30 s). */
 export const HISTORY = 120;
@@ -81,13 +81,11 @@ export class PeopleTable {
     const cells = Object.fromEntries([...tr.querySelectorAll('[data-c]')].map((td) => [td.dataset.c, td]));
     const svg = cells.spark.querySelector('svg');
     const warn = document.createElementNS(SVG, 'line');
-    const y = SPARK_H - (SPARK_H * FORCE_WARNING_N) / FORCE_DAMAGE_N;
-    for (const [k, v] of Object.entries({ x1: 0, x2: SPARK_W, y1: y, y2: y, class: 'spark-warning' }))
-      warn.setAttribute(k, v);
+    for (const [k, v] of Object.entries({ x1: 0, x2: SPARK_W, class: 'spark-warning' })) warn.setAttribute(k, v);
     const line = document.createElementNS(SVG, 'polyline');
     line.setAttribute('class', 'spark-line');
     svg.append(warn, line);
-    return { tr, cells, line, actions: '' };
+    return { tr, cells, line, warn, limits: '', actions: '' };
   }
 
   /** Sample every user's force and redraw the rows (a few times a second). */
@@ -122,7 +120,16 @@ export class PeopleTable {
     set('role', u.role);
     set('grab', u.grab === null ? '–' : `node ${u.grab}`);
     set('force', newtons === null ? '–' : newtons.toFixed(3));
-    row.line.setAttribute('points', sparklinePoints(this.history.of(u.user)));
+    // The scale tops at the room's damage limit and the dashed line is its warning limit.
+    const { warningN, damageN } = limitsOf(room.settings);
+    const values = this.history.of(u.user);
+    row.line.setAttribute('points', sparklinePoints(values, { top: damageN }));
+    const y = (SPARK_H - (SPARK_H * warningN) / Math.max(damageN, ...values)).toFixed(1);
+    if (row.limits !== y) {
+      row.limits = y;
+      row.warn.setAttribute('y1', y);
+      row.warn.setAttribute('y2', y);
+    }
     set('latency', fmt(u.latency_ms));
     set('bytes', fmt(u.bytes_per_s, 0));
     set('lag', u.frame_lag === null || u.frame_lag === undefined ? '–' : String(u.frame_lag));

@@ -1,10 +1,13 @@
-// The REST routes the room list uses (server/web/api.py, access_api.py; OpenAPI at /docs), each
-// with the dashboard's token as Bearer. Every call resolves {ok, status, data, problem} and
+// The REST routes the room list uses (server/web/api.py, access_api.py; the sessions, replay and
+// report routes of issue 19: sessions_api.py, replay_api.py, reports_api.py; OpenAPI at /docs),
+// each with the dashboard's token as Bearer. Every call resolves {ok, status, data, problem} and
 // never throws: the panel shows `problem` (problemText: the server's detail) instead.
 import { bearer } from '../ui/join.js';
 import { problemText } from './rooms-model.js';
+import { dispositionName } from './sessions-model.js';
 
 const room = (id) => `/api/rooms/${encodeURIComponent(id)}`;
+const session = (id) => `/api/sessions/${encodeURIComponent(id)}`;
 
 export class RoomsApi {
   constructor(token, fetchImpl = globalThis.fetch.bind(globalThis)) {
@@ -47,6 +50,10 @@ export class RoomsApi {
   invitations = (id) => this.call('GET', `${room(id)}/invitations`);
   invite = (id, body) => this.call('POST', `${room(id)}/invitations`, { json: body });
   batch = (id, body) => this.call('POST', `${room(id)}/invitations/batch`, { json: body });
+  sessions = (id) => this.call('GET', `${room(id)}/sessions`);
+  session = (id) => this.call('GET', session(id));
+  openReplay = (id) => this.call('POST', `${session(id)}/replay`);
+  assessment = (id) => this.call('GET', `${session(id)}/report.json`);
   revoke = (id, invitation) => this.call('DELETE', `${room(id)}/invitations/${encodeURIComponent(invitation)}`);
 
   /** POST /api/rooms/upload: multipart, the file and how to read it (see ui/join.js uploadRoom). */
@@ -58,5 +65,42 @@ export class RoomsApi {
     form.append('fixed', fixed);
     form.append('options', JSON.stringify(options));
     return this.call('POST', '/api/rooms/upload', { form });
+  }
+
+  /**
+   * A file the server sends (a report): {ok, status, blob, filename, problem}; the name from
+   * its Content-Disposition, else `fallback`. Fetched with the token (a link could not carry it).
+   */
+  async download(path, fallback) {
+    let response;
+    try {
+      response = await this.fetch(path, { headers: bearer(this.token) });
+    } catch (error) {
+      return {
+        ok: false,
+        status: 0,
+        blob: null,
+        filename: fallback,
+        problem: `no answer from the server: ${error.message}`,
+      };
+    }
+    if (!response.ok) {
+      const text = await response.text();
+      let data = text;
+      try {
+        data = JSON.parse(text);
+      } catch {
+        // a text body: its status says it
+      }
+      return {
+        ok: false,
+        status: response.status,
+        blob: null,
+        filename: fallback,
+        problem: problemText(response.status, data),
+      };
+    }
+    const filename = dispositionName(response.headers.get('content-disposition'), fallback);
+    return { ok: true, status: response.status, blob: await response.blob(), filename, problem: null };
   }
 }

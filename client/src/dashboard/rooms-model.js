@@ -20,7 +20,7 @@ export function sourceLabel(source) {
 /**
  * One row of the list for a room as GET /api/rooms lists it ({room, owner, state, source,
  * reason, info}); `selected` the room the dashboard watches. Actions follow the state: only an
- * open room is watched, closed or invited to; only a closed one reopens.
+ * open room is watched, closed or invited to; only a closed one reopens; any lists its sessions.
  */
 export function roomRow(listed, selected = null) {
   const users = listed.info?.users ?? [];
@@ -35,7 +35,7 @@ export function roomRow(listed, selected = null) {
     users: users.length,
     names: users.map((u) => u.name),
     selected: listed.room === selected,
-    actions: { open, close: open, reopen: state === 'closed', invite: open, delete: true },
+    actions: { open, close: open, reopen: state === 'closed', invite: open, sessions: true, delete: true },
   };
 }
 

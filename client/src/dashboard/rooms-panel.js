@@ -50,7 +50,7 @@ function rowHtml(row, readOnly) {
   const names = row.names.length ? `: ${row.names.map(escapeHtml).join(', ')}` : '';
   const actions = readOnly
     ? ''
-    : `<div class="room-actions">${button('open', 'Open', row.actions.open)}${button('close', 'Close', row.actions.close)}${button('reopen', 'Reopen', row.actions.reopen)}${button('invite', 'Invite…', row.actions.invite)}${button('delete', 'Delete…', row.actions.delete)}</div>`;
+    : `<div class="room-actions">${button('open', 'Open', row.actions.open)}${button('close', 'Close', row.actions.close)}${button('reopen', 'Reopen', row.actions.reopen)}${button('invite', 'Invite…', row.actions.invite)}${button('sessions', 'Sessions…', row.actions.sessions)}${button('delete', 'Delete…', row.actions.delete)}</div>`;
   return `<li data-room="${escapeHtml(row.room)}" data-state="${row.state}"${row.selected ? ' class="selected"' : ''}>
     <div class="room-name">${escapeHtml(row.room)} <span class="room-state" data-k="state">${escapeHtml(row.stateText)}</span></div>
     <small>${escapeHtml(row.source)} · ${row.users} ${row.users === 1 ? 'user' : 'users'}${names}</small>${actions}</li>`;
@@ -60,7 +60,7 @@ export class RoomsPanel {
   /**
    * @param {HTMLElement} element the panel's container (filled here)
    * @param {{token: () => string, selected: () => string | null, open: (room: string) => void,
-   *   select: (room: string) => void, fetchImpl?: typeof fetch}} hooks
+   *   select: (room: string) => void, sessions?: (room: string) => void, fetchImpl?: typeof fetch}} hooks
    */
   constructor(element, hooks) {
     this.element = element;
@@ -178,6 +178,7 @@ export class RoomsPanel {
     const api = this.api;
     if (act === 'open') this.hooks.open(room);
     else if (act === 'invite') this.manage(room);
+    else if (act === 'sessions') this.hooks.sessions?.(room);
     else if (act === 'close') this._failed(await api.close(room), this.k.error, `close ${room}: `);
     else if (act === 'reopen') this._failed(await api.reopen(room), this.k.error, `reopen ${room}: `);
     else if (act === 'delete') {
@@ -189,7 +190,7 @@ export class RoomsPanel {
       if (!yes) return;
       this._failed(await api.remove(room), this.k.error, `delete ${room}: `);
     }
-    if (act !== 'open' && act !== 'invite') await this._list();
+    if (!['open', 'invite', 'sessions'].includes(act)) await this._list();
   }
 
   /** Show the invitations of `room` (null: hide them). */

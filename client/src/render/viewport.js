@@ -148,6 +148,20 @@ export class Viewport {
     this.controls.update();
   }
 
+  /**
+   * Follow a point (a replayed trainee's grab): the camera keeps its offset from the point it
+   * looks at and moves with it; `ease` of the way each call, so a follow glides.
+   */
+  follow(x, y, z, ease = 0.5) {
+    const target = this.controls.target;
+    const step = new THREE.Vector3(x, y, z).sub(target).multiplyScalar(ease);
+    if (step.lengthSq() < 1e-10) return; // within 10 µm: nothing to redraw
+    target.add(step);
+    this.camera.position.add(step);
+    this.controls.update();
+    this.requestRender();
+  }
+
   resize() {
     const w = Math.max(this.container.clientWidth, 1);
     const h = Math.max(this.container.clientHeight, 1);
