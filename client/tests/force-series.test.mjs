@@ -60,8 +60,17 @@ test("a session's assessment loads whole, on the room's clock, and live messages
     physics_hz: 1000,
     start_tick: 2000,
     trainees: [{ user: 2, name: 'Ana', force_series: { t_s: [0, 0.5, 1], force_n: [0, 3, 1] } }],
+    limit_changes: [
+      { time_s: 0, warning_n: 2, damage_n: 5 },
+      { time_s: 0.4, warning_n: 1, damage_n: 1.5 },
+    ],
   });
   assert.deepEqual(s.of(2), { t: [2, 2.5, 3], f: [0, 3, 1] });
+  // The limit lines step where the instructor changed them.
+  assert.deepEqual(s.chartData(2, { warningN: 9, damageN: 9 }).slice(2), [
+    [2, 1, 1],
+    [5, 1.5, 1.5],
+  ]);
   assert.equal(s.names.get(2), 'Ana');
   s.handle({ type: 'forces', tick: 9000, forces: [{ user: 2, force_n: [9, 9, 9] }] }, 1000);
   s.handle({ type: 'replay', tick: 0 }, 1000);

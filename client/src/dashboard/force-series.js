@@ -1,7 +1,8 @@
 // Each trainee's reaction force over time, as the instructor's force–time charts draw it: fed
 // the live `forces`/`force` messages (SPEC §7.9, timed by their tick) and the grabs' ends, or
 // loaded whole from a finished session's assessment (its per-trainee `force_series`), with the
-// room's warning and damage limits as two level lines. No DOM.
+// room's warning and damage limits as two level lines (a loaded session's as they changed over
+// it: `limit_changes`). No DOM.
 
 /** Seconds of live force kept per trainee (the chart's width). */
 export const FORCE_WINDOW_S = 60;
@@ -17,6 +18,7 @@ export class ForceSeries {
     this.series = new Map(); // user → {t: number[], f: number[]}
     this.names = new Map(); // user → name (a loaded session's trainees)
     this.whole = false; // loaded from a session: live messages no longer change it
+    this.limitChanges = []; // a loaded session's [{t, warningN, damageN}], oldest first
     this.lastTick = null;
     this.lastTimeS = null; // the newest time pushed: where an idle trainee's flat line ends
   }
@@ -25,6 +27,7 @@ export class ForceSeries {
     this.series.clear();
     this.names.clear();
     this.whole = false;
+    this.limitChanges = [];
     this.lastTick = null;
     this.lastTimeS = null;
   }
@@ -84,6 +87,11 @@ export class ForceSeries {
       this.series.set(trainee.user, { t: t.map((x) => x + offset), f: f.slice() });
       this.names.set(trainee.user, trainee.name);
     }
+    this.limitChanges = (assessment.limit_changes ?? []).map((c) => ({
+      t: c.time_s + offset,
+      warningN: c.warning_n,
+      damageN: c.damage_n,
+    }));
     this.whole = true;
   }
 
@@ -103,15 +111,27 @@ export class ForceSeries {
 
   /**
    * uPlot's data for `user`: time, force, and the warning and damage levels at every time. A
-   * trainee with no force yet gets a line at zero over the last window, so the limits show.
+   * trainee with no force yet gets a line at zero over the last window, so the limits show. A
+   * loaded session's levels are those in force at each time; `limits` where it has none.
    */
-  chartData(user, { warningN, damageN }) {
+  chartData(user, limits) {
     let { t, f } = this.of(user);
     if (t.length === 0 && this.lastTimeS !== null) {
       t = [Math.max(this.lastTimeS - this.windowS, 0), this.lastTimeS];
       f = [0, 0];
     }
-    return [t.slice(), f.slice(), t.map(() => warningN), t.map(() => damageN)];
+    const at = t.map((time) => this.limitsAt(time, limits));
+    return [t.slice(), f.slice(), at.map((l) => l.warningN), at.map((l) => l.damageN)];
+  }
+
+  /** The limits in force at `timeS` in a loaded session (the last change at or before it), else `limits`. */
+  limitsAt(timeS, limits) {
+    let now = limits;
+    for (const change of this.limitChanges) {
+      if (change.t > timeS) break;
+      now = change;
+    }
+    return { warningN: now.warningN, damageN: now.damageN };
   }
 
   /** The largest force of `user` in what is kept, N (0 with none). */
