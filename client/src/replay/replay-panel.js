@@ -1,9 +1,11 @@
 // The replay's controls on the dashboard (replay-model.js computes what they show and send):
 // play/pause, speed 0.25–8×, a scrub bar over a timeline of each trainee's grasps, attempts
 // and breaches (click or drag to seek), follow one trainee, the recording's hash status (a
-// mismatch in red, never hidden) and the session report's downloads.
+// mismatch in red, never hidden), the session's assessment per trainee (summary-table.js) and
+// the session report's downloads.
 import { userColour } from '../state/room-state.js';
 import { escapeHtml } from '../ui/users.js';
+import { renderSummary } from './summary-table.js';
 import { replayJoin } from '../dashboard/sessions-model.js';
 import {
   followPoint,
@@ -33,6 +35,7 @@ const TEMPLATE = `<h2 data-k="title">Replay</h2>
   <input type="range" class="scrub" data-k="scrub" min="0" max="${SCRUB_STEPS}" step="1" value="0" aria-label="replay position">
   <svg class="timeline" data-k="timeline" width="100%" height="${TRACK_H}" role="img" aria-label="each trainee's grasps and breaches"></svg>
   <p class="hash" data-k="hash" data-status="unchecked"></p>
+  <div class="replay-summary" data-k="summary"></div>
   <div class="room-actions" data-k="reports"></div>
   <p class="error" data-k="error" role="alert"></p>`;
 
@@ -115,6 +118,7 @@ export class ReplayPanel {
       .map((r) => `<button type="button" data-report="${r.kind}">Download ${r.label}</button>`)
       .join('');
     this.k.follow.value = '';
+    renderSummary(this.k.summary, null);
   }
 
   /**
@@ -168,6 +172,7 @@ export class ReplayPanel {
   setAssessment(assessment) {
     this.assessment = assessment;
     this.drawn = '';
+    renderSummary(this.k.summary, assessment);
   }
 
   _position(tick) {
