@@ -45,6 +45,8 @@ export class TraineeNotices {
 
   _limits() {
     this.hud.gauge?.setLimits(limitsOf(this.room.settings));
+    const task = this.room.settings?.task;
+    this.hud.set('task', task ? `task: ${task.replaceAll('_', ' ')}` : '');
   }
 
   _welcome() {

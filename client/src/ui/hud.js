@@ -13,6 +13,7 @@ export class Hud {
         <span class="hud-room" data-k="room"></span></div>
       <p class="hud-help" data-k="help"></p>
       <div data-k="gauge"></div>
+      <div class="hud-row hud-task" data-k="task"></div>
       <div class="hud-row notice" data-k="notice" role="status" aria-live="polite"></div>
       <details class="hud-details"><summary>details</summary>
         <div class="hud-row">RTT <b data-k="rtt">–</b> ms · <b data-k="fps">–</b> fps · render <b data-k="rps">–</b>/s at <b data-k="scale">–</b>× · state <b data-k="sps">–</b>/s</div>
