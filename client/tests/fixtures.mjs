@@ -26,6 +26,8 @@ export const SETTINGS = {
     relaxation_time_s: 0.1,
     stiffening: 0,
   },
+  force_limits: { warning_n: 2, damage_n: 5 },
+  task: '',
 };
 
 export function welcomeMessage(overrides = {}) {

@@ -28,20 +28,20 @@ MATERIAL = (
 )
 SETTINGS = (
     '{"physics_hz":1000,"send_hz":30,"frozen":false,"depth_policy":"adaptive","depth":10,'
-    f'"material":{MATERIAL}}}'
+    f'"material":{MATERIAL},"force_limits":{{"warning_n":2,"damage_n":5}},"task":""}}'
 )
 
 # (name, comment, canonical text, sender). value = the text parsed as JSON (SPEC §10.1).
 CONTROL = [
     ("join", "SPEC §6.1, every field",
      '{"type":"join","seq":1,"room":"liver-1","role":"trainee","credentials":"token-abc",'
-     '"protocol":3,"client":"Ann"}', "client"),
+     '"protocol":4,"client":"Ann"}', "client"),
     ("join-unicode", "SPEC §4.1: UTF-8 as is, only quote and backslash and controls escaped",
      '{"type":"join","seq":2,"room":"a.b_C-9","role":"observer","credentials":"p\\"w\\\\d\\n",'
-     '"protocol":3,"client":"Zoë 外科"}', "client"),
+     '"protocol":4,"client":"Zoë 外科"}', "client"),
     ("join-resume", "SPEC §6.1, §7.1: rejoin as the identity of a welcome's resume_token",
      '{"type":"join","seq":3,"room":"liver-1","role":"trainee","credentials":"token-abc",'
-     '"protocol":3,"client":"Ann","resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}', "client"),
+     '"protocol":4,"client":"Ann","resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}', "client"),
     ("grab-node", "SPEC §6.2, a node", '{"type":"grab","seq":3,"node":4321}', "client"),
     ("grab-surface", "SPEC §6.2, a surface hit",
      '{"type":"grab","seq":4,"triangle":17,"barycentric":[0.25,0.25,0.5]}', "client"),
@@ -58,6 +58,17 @@ CONTROL = [
      f'{{"type":"set_material","seq":12,"material":{MATERIAL}}}', "client"),
     ("set_depth", "SPEC §6.11", '{"type":"set_depth","seq":13,"policy":"fixed","depth":10}',
      "client"),
+    ("set_assessment", "SPEC §6.15, the force limits and an exercise",
+     '{"type":"set_assessment","seq":17,"force_limits":{"warning_n":1.5,"damage_n":4},'
+     '"task":"retraction"}', "client"),
+    ("set_assessment-no-task", "SPEC §6.15, \"\" for no exercise",
+     '{"type":"set_assessment","seq":18,"force_limits":{"warning_n":2,"damage_n":2},"task":""}',
+     "client"),
+    ("replay_play", "SPEC §6.16", '{"type":"replay_play","seq":19}', "client"),
+    ("replay_pause", "SPEC §6.16", '{"type":"replay_pause","seq":20}', "client"),
+    ("replay_seek", "SPEC §6.16", '{"type":"replay_seek","seq":21,"tick":12000}', "client"),
+    ("replay_speed", "SPEC §6.16, the slowest speed",
+     '{"type":"replay_speed","seq":22,"speed":0.25}', "client"),
     ("release_user", "SPEC §6.12", '{"type":"release_user","seq":14,"user":3}', "client"),
     ("remove_user", "SPEC §6.13", '{"type":"remove_user","seq":15,"user":3,"reason":"idle"}',
      "client"),
@@ -94,6 +105,17 @@ CONTROL = [
      '{"user":4,"force_n":[0,0,0]}]}', "server"),
     ("forces-none", "SPEC §7.9: an empty list is valid",
      '{"type":"forces","tick":6001,"forces":[]}', "server"),
+    ("force_breach", "SPEC §7.11",
+     '{"type":"force_breach","user":1,"tick":6001,"level":"warning","force_n":2.25}', "server"),
+    ("replay", "SPEC §7.12, playing, every hash so far matched",
+     '{"type":"replay","tick":6000,"start_tick":0,"end_tick":20000,"playing":true,"speed":2,'
+     '"checked_tick":5000,"mismatch_tick":null,"truncated":false}', "server"),
+    ("replay-mismatch", "SPEC §7.12, a recorded hash that did not match, a truncated recording",
+     '{"type":"replay","tick":9000,"start_tick":1000,"end_tick":9000,"playing":false,"speed":1,'
+     '"checked_tick":7000,"mismatch_tick":8000,"truncated":true}', "server"),
+    ("room_changed-assessment", "SPEC §7.8, §6.15: new force limits",
+     f'{{"type":"room_changed","user":2,"seq":17,"change":"assessment","tick":6000,'
+     f'"settings":{SETTINGS}}}', "server"),
     ("stats", "SPEC §7.10",
      '{"type":"stats","tick":6002,"time_s":6.002,"tick_ms":0.83,"physics_hz":1000,'
      '"active_nodes":891,"bytes_out_per_s":215000,"clients":[{"user":1,"latency_ms":12.5,'
@@ -140,28 +162,28 @@ CONTROL_INVALID = [
     ("forces-entry-without-force", "SPEC §7.9: each entry has user and force_n",
      '{"type":"forces","tick":6001,"forces":[{"user":1}]}', "server", "missing_field", None),
     ("join-bad-role", "SPEC §6.1",
-     '{"type":"join","seq":7,"room":"r","role":"surgeon","credentials":"","protocol":3,'
+     '{"type":"join","seq":7,"room":"r","role":"surgeon","credentials":"","protocol":4,'
      '"client":"A"}', "client", "bad_value", 7),
     ("join-bad-room", "SPEC §6.1: room pattern",
-     '{"type":"join","seq":7,"room":"a b","role":"trainee","credentials":"","protocol":3,'
+     '{"type":"join","seq":7,"room":"a b","role":"trainee","credentials":"","protocol":4,'
      '"client":"A"}', "client", "bad_value", 7),
     ("join-missing-client", "SPEC §6.1",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3}',
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":4}',
      "client", "missing_field", 7),
     ("join-name-control", "SPEC §6.1: no control characters in a name",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":4,'
      '"client":"A\\u0007"}', "client", "bad_value", 7),
     ("join-name-too-long", "SPEC §6.1: name ≤ 64 UTF-8 bytes (22 * 3 = 66)",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":4,'
      '"client":"' + "外" * 22 + '"}', "client", "bad_value", 7),
     ("join-lone-surrogate", "SPEC §5.1: strings must be well-formed Unicode",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":4,'
      '"client":"\\ud800"}', "client", "bad_value", 7),
     ("join-resume-token-short", "SPEC §6.1: resume_token is 16..64 of [A-Za-z0-9_-]",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":4,'
      '"client":"A","resume_token":"abc"}', "client", "bad_value", 7),
     ("join-resume-token-null", "SPEC §5.1: optional is not nullable",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":3,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":4,'
      '"client":"A","resume_token":null}', "client", "bad_type", 7),
     ("join-protocol-zero", "SPEC §2", '{"type":"join","seq":7,"room":"r","role":"trainee",'
      '"credentials":"","protocol":0,"client":"A"}', "client", "bad_value", 7),
@@ -209,6 +231,27 @@ CONTROL_INVALID = [
      "bad_value", 13),
     ("depth-policy", "SPEC §6.11", '{"type":"set_depth","seq":13,"policy":"deep","depth":3}', None,
      "bad_value", 13),
+    ("limits-zero", "SPEC §6.15: limits > 0",
+     '{"type":"set_assessment","seq":17,"force_limits":{"warning_n":0,"damage_n":5},"task":""}',
+     None, "bad_value", 17),
+    ("limits-over", "SPEC §6.15: limits <= max_force_n",
+     '{"type":"set_assessment","seq":17,"force_limits":{"warning_n":2,"damage_n":1001},'
+     '"task":""}', None, "bad_value", 17),
+    ("task-pattern", "SPEC §6.15: a task name is [a-z_], at most 32",
+     '{"type":"set_assessment","seq":17,"force_limits":{"warning_n":2,"damage_n":5},'
+     '"task":"Retract!"}', None, "bad_value", 17),
+    ("replay-speed-negative", "SPEC §6.16: speed in [0.25, 8]",
+     '{"type":"replay_speed","seq":22,"speed":-1}', None, "bad_value", 22),
+    ("replay-speed-fast", "SPEC §6.16", '{"type":"replay_speed","seq":22,"speed":16}', None,
+     "bad_value", 22),
+    ("replay-seek-negative", "SPEC §6.16: a tick is a uint",
+     '{"type":"replay_seek","seq":21,"tick":-5}', None, "bad_value", 21),
+    ("replay-mismatch-missing", "SPEC §7.12: nullable is not optional",
+     '{"type":"replay","tick":1,"start_tick":0,"end_tick":5,"playing":true,"speed":1,'
+     '"checked_tick":0,"truncated":false}', "server", "missing_field", None),
+    ("breach-level", "SPEC §7.11: level is warning or damage",
+     '{"type":"force_breach","user":1,"tick":5,"level":"ouch","force_n":3}', "server",
+     "bad_value", None),
     ("error-unknown-code", "SPEC §7.3: code from codes.json",
      '{"type":"error","seq":1,"code":"oops","message":""}', "server", "bad_value", 1),
     ("lock-too-many", "SPEC §7.7: nodes ≤ max_lock_nodes",
@@ -287,7 +330,7 @@ def welcome_frame(message_text: str, rest, triangles) -> tuple[bytes, dict]:
 
 
 WELCOME_TEXT = (
-    '{"type":"welcome","seq":1,"client_id":7,"room":"liver-1","role":"trainee","protocol":3,'
+    '{"type":"welcome","seq":1,"client_id":7,"room":"liver-1","role":"trainee","protocol":4,'
     f'"tick":1200,"settings":{SETTINGS},"users":[{{"user":2,"name":"Bo","role":"instructor"}}],'
     '"resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}'
 )
@@ -350,7 +393,9 @@ def binary_vectors() -> tuple[list[dict], list[dict]]:
          "unsupported_version"),
         ("version-2", "SPEC §2: a version no longer supported (3 added forces, §7.9)",
          patch(delta, 2, "<B", 2), "unsupported_version"),
-        ("version-4", "SPEC §2: unknown version", patch(delta, 2, "<B", 4), "unsupported_version"),
+        ("version-3", "SPEC §2: a version no longer supported (4 added the assessment, §6.15)",
+         patch(delta, 2, "<B", 3), "unsupported_version"),
+        ("version-5", "SPEC §2: unknown version", patch(delta, 2, "<B", 5), "unsupported_version"),
         ("version-0", "SPEC §2", patch(delta, 2, "<B", 0), "unsupported_version"),
         ("kind-9", "SPEC §8.1", patch(delta, 3, "<B", 9), "bad_kind"),
         ("unknown-flag", "SPEC §8.1", patch(delta, 4, "<H", 0x0102), "bad_header"),

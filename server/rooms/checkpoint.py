@@ -226,6 +226,9 @@ def _core_from_header(
     core.sim.set_depth_policy(depth_policy(policy, depth))
     core.depth_policy, core.depth = policy, depth
     core.tick, core.frozen = _count(header["tick"]), _flag(settings["frozen"])
+    if "force_limits" in settings:  # a checkpoint of protocol 3 has neither: the room's config
+        limits = wire.object_from_dict("force_limits", settings["force_limits"])
+        core.force_limits, core.task = limits, str(settings["task"])
     core.next_user, core.active_nodes = _count(header["next_user"]), _count(header["active_nodes"])
     for item in header["users"]:
         user = User(_count(item["user"]), str(item["name"]), str(item["role"]), _grab(item["grab"]))

@@ -39,6 +39,9 @@ class RoomConfig:
         stats_hz: ``stats`` messages to observers and instructors, Hz.
         depth_policy / depth: "fixed" n, or "adaptive" (the default table above, at most depth).
         material: the springs' material.
+        force_warning_n / force_damage_n: the force limits a trainee's reaction force is
+            assessed against, N (SPEC §6.15; the assessment, issue 19); task: the exercise the
+            room carries ("" for none).
         max_catch_up_s: how far behind (s) the loop may fall and still catch up (cycles back to
             back); past that it drops the debt (the achieved physics rate shows it).
         max_steps_per_s: engine steps per simulated second the material's stable step may need
@@ -72,6 +75,9 @@ class RoomConfig:
     depth_policy: str = "fixed"
     depth: int = 5
     material: Material = field(default_factory=Material)
+    force_warning_n: float = 2.0
+    force_damage_n: float = 5.0
+    task: str = ""
     max_catch_up_s: float = 0.25
     max_steps_per_s: float = 50_000.0
     lock_radius_m: float = 0.0
@@ -119,6 +125,7 @@ class RoomConfig:
                     f"{name}: expected a distance in [0, box_margin_m = {self.box_margin_m}] m,"
                     f" got {value!r}"
                 )
+        check_force_limits(self.force_warning_n, self.force_damage_n)
         limit = wire.LIMITS["max_users"]  # SPEC §4: the welcome lists every user
         if not 1 <= self.max_users <= limit:
             raise ValueError(f"max_users: expected 1..{limit}, got {self.max_users!r}")
@@ -130,6 +137,16 @@ class RoomConfig:
 
     def with_changes(self, **changes) -> RoomConfig:
         return replace(self, **changes)
+
+
+def check_force_limits(warning_n: float, damage_n: float) -> None:
+    """ValueError unless 0 < warning_n <= damage_n <= the wire's max_force_n (SPEC §6.15)."""
+    top = float(wire.LIMITS["max_force_n"])
+    if not 0 < warning_n <= damage_n <= top:
+        raise ValueError(
+            f"force limits: expected 0 < warning_n <= damage_n <= {top:g} N,"
+            f" got warning_n {warning_n!r}, damage_n {damage_n!r}"
+        )
 
 
 def adaptive_policy(depth: int) -> AdaptiveDepth:

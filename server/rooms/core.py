@@ -57,6 +57,10 @@ class RoomCore:
             model, depth=depth_policy(self.config.depth_policy, self.config.depth)
         )
         self.depth_policy, self.depth = self.config.depth_policy, int(self.config.depth)
+        self.force_limits = wire.ForceLimits(
+            warning_n=float(self.config.force_warning_n), damage_n=float(self.config.force_damage_n)
+        )
+        self.task = self.config.task
         if material is not None:
             self.sim.set_material(material)
         meta = self.sim.model.metadata.get("material")
@@ -228,7 +232,8 @@ class RoomCore:
         return wire.Settings(
             physics_hz=float(self.config.physics_hz), send_hz=float(self.config.send_hz),
             frozen=self.frozen, depth_policy=self.depth_policy, depth=self.depth,
-            material=material_to_wire(self.material),
+            material=material_to_wire(self.material), force_limits=self.force_limits,
+            task=self.task,
         )  # fmt: skip
 
     def state_hash(self) -> str:

@@ -14,7 +14,7 @@ import numpy as np
 
 import wire
 
-from .config import depth_policy
+from .config import check_force_limits, depth_policy
 from .errors import RequestError
 from .materials import material_from_wire
 from .outputs import Removed, Send, SnapshotAll, lock_messages
@@ -26,8 +26,11 @@ if TYPE_CHECKING:
 #: Requests each role may send besides ping and ack (SPEC §6).
 TRAINEE_REQUESTS = frozenset({"grab", "drag", "push", "release"})
 INSTRUCTOR_REQUESTS = TRAINEE_REQUESTS | {
-    "freeze", "resume", "reset", "set_material", "set_depth", "release_user", "remove_user",
+    "freeze", "resume", "reset", "set_material", "set_depth", "set_assessment", "release_user",
+    "remove_user",
 }  # fmt: skip
+#: Requests only a replay room takes (SPEC §6.16); a live room answers them ``read_only``.
+REPLAY_REQUESTS = frozenset({"replay_play", "replay_pause", "replay_seek", "replay_speed"})
 ROLE_REQUESTS = {
     "trainee": TRAINEE_REQUESTS,
     "instructor": INSTRUCTOR_REQUESTS,
@@ -155,6 +158,20 @@ def set_depth(core: RoomCore, user: User, msg: wire.SetDepth) -> None:
     core.room_changed(user, msg.seq, "depth")
 
 
+def set_assessment(core: RoomCore, user: User, msg: wire.SetAssessment) -> None:
+    limits = msg.force_limits
+    try:
+        check_force_limits(limits.warning_n, limits.damage_n)
+    except ValueError as error:
+        raise RequestError("bad_value", str(error)) from None
+    if msg.task:
+        raise RequestError("bad_value", f"task {msg.task!r}: this server has no such exercise")
+    core.force_limits = wire.ForceLimits(warning_n=float(limits.warning_n),
+                                         damage_n=float(limits.damage_n))  # fmt: skip
+    core.task = msg.task
+    core.room_changed(user, msg.seq, "assessment")
+
+
 def release_user(core: RoomCore, user: User, msg: wire.ReleaseUser) -> None:
     target = _user(core, msg.user)
     if target.grab is None:
@@ -180,5 +197,6 @@ def _user(core: RoomCore, user_id: int) -> User:
 HANDLERS: dict[str, Callable] = {
     "grab": grab, "drag": drag, "push": push, "release": release,
     "freeze": freeze, "resume": resume, "reset": reset, "set_material": set_material,
-    "set_depth": set_depth, "release_user": release_user, "remove_user": remove_user,
+    "set_depth": set_depth, "set_assessment": set_assessment, "release_user": release_user,
+    "remove_user": remove_user,
 }  # fmt: skip

@@ -35,7 +35,7 @@ from .core import RoomCore
 from .delta import Shared
 from .errors import JoinError
 from .figures import ClientFigures, describe_room, room_figures, send_stats
-from .handlers import ROLE_REQUESTS
+from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested
 from .members import Member, returning, send_welcome
 from .outputs import Removed, Send, SnapshotAll, clip
@@ -224,6 +224,8 @@ class Room:
             client.send_state.ack(message.frame)
         elif kind == "join":
             self._error(client, seq, "already_joined", "this connection has joined")
+        elif kind in REPLAY_REQUESTS:
+            self._error(client, seq, "read_only", f"{kind} is for replay rooms; this room is live")
         elif kind not in ROLE_REQUESTS.get(client.role, ()):
             self._error(client, seq, "forbidden", f"a {client.role} may not send {kind}")
         else:

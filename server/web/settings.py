@@ -22,9 +22,9 @@ from organs.settings import DEFAULT_MAX_EXTENT_M, DEFAULT_MIN_EXTENT_M, MeshLimi
 from rooms import RoomConfig
 
 PREFIX = "SOFTROOM_"
-#: RoomConfig fields not read from the environment: a room's material is its organ's own
-#: unless a request sets one (POST /api/rooms, SPEC §6.10).
-NOT_FROM_ENVIRONMENT = frozenset({"material"})
+#: RoomConfig fields not read from the environment: a room's material, force limits and
+#: exercise are its organ's and its creator's (POST /api/rooms, SPEC §6.10, §6.15).
+NOT_FROM_ENVIRONMENT = frozenset({"material", "force_warning_n", "force_damage_n", "task"})
 _TRUE, _FALSE = ("1", "true", "yes"), ("0", "false", "no")
 
 

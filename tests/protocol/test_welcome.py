@@ -20,6 +20,8 @@ SETTINGS = wire.Settings(
         relaxation_time_s=0.1,
         stiffening=0.0,
     ),
+    force_limits=wire.ForceLimits(warning_n=2.0, damage_n=5.0),
+    task="",
 )
 WELCOME = wire.Welcome(
     seq=1,

@@ -145,3 +145,36 @@ def test_an_entry_for_another_tick_is_refused():
     core.advance(4)
     with pytest.raises(ValueError, match="tick 0 applied at tick 4"):
         core.apply(Joined(0, 1, "ana", "trainee"))
+
+
+def test_the_force_limits_are_set_by_an_instructor_and_refused_when_inverted():
+    clock = FakeClock()
+    room = make_room(clock)
+    teacher = join(room, "teacher", role="instructor")
+    ana = join(room, "ana")
+    drain(teacher), drain(ana)
+    request(room, ana, "set_assessment", force_limits={"warning_n": 1.0, "damage_n": 3.0},
+            task="")  # fmt: skip
+    request(room, teacher, "set_assessment", seq=8,
+            force_limits={"warning_n": 4.0, "damage_n": 3.0}, task="")  # fmt: skip
+    run(room, clock, 0.02)
+    assert [e.code for e in messages(drain(ana), "error")] == ["forbidden"]
+    (inverted,) = messages(drain(teacher), "error")
+    assert inverted.code == "bad_value" and "warning_n <= damage_n" in inverted.message
+    request(room, teacher, "set_assessment", seq=9,
+            force_limits={"warning_n": 1.5, "damage_n": 3.0}, task="")  # fmt: skip
+    run(room, clock, 0.02)
+    (changed,) = messages(drain(ana), "room_changed")
+    assert changed.change == "assessment" and changed.settings.force_limits.warning_n == 1.5
+    assert room.core.settings().force_limits == changed.settings.force_limits
+
+
+def test_a_live_room_answers_replay_requests_read_only():
+    clock = FakeClock()
+    room = make_room(clock)
+    teacher = join(room, "teacher", role="instructor")
+    drain(teacher)
+    request(room, teacher, "replay_seek", tick=0)
+    assert not room.inbox  # answered at once, never applied to the core
+    (error,) = messages(drain(teacher), "error")
+    assert error.code == "read_only"

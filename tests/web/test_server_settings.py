@@ -63,10 +63,11 @@ def test_the_variables_are_the_field_names():
     assert {"SOFTROOM_" + name.upper() for name in names} == VARIABLES
 
 
-def test_every_room_field_but_the_material_comes_from_the_environment():
+def test_every_room_field_but_the_organs_and_the_creators_comes_from_the_environment():
     every = {f.name for f in dataclasses.fields(RoomConfig)}
-    assert set(room_fields()) == every - {"material"}
-    assert set(NOT_FROM_ENVIRONMENT) == {"material"}
+    per_room = {"material", "force_warning_n", "force_damage_n", "task"}
+    assert set(room_fields()) == every - per_room
+    assert set(NOT_FROM_ENVIRONMENT) == per_room
 
 
 @pytest.mark.parametrize("name", sorted(room_fields()))

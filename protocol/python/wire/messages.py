@@ -31,8 +31,18 @@ class Material:
 
 
 @dataclass(frozen=True, kw_only=True)
+class ForceLimits:
+    """A room's force limits (SPEC §6.15), N: a trainee's reaction force at or above
+    ``warning_n`` is a warning, at or above ``damage_n`` damage; warning_n <= damage_n."""
+
+    warning_n: float
+    damage_n: float
+
+
+@dataclass(frozen=True, kw_only=True)
 class Settings:
-    """A room's settings (SPEC §7.1): rates in Hz, depth policy, the material."""
+    """A room's settings (SPEC §7.1): rates in Hz, depth policy, the material, the force
+    limits and the exercise (``task``, "" for none)."""
 
     physics_hz: float
     send_hz: float
@@ -40,6 +50,8 @@ class Settings:
     depth_policy: str
     depth: int
     material: Material
+    force_limits: ForceLimits
+    task: str
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -189,6 +201,50 @@ class SetDepth(Message):
     seq: int
     policy: str
     depth: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class SetAssessment(Message):
+    """SPEC §6.15 (instructor): the room's force limits and exercise (``task``, "" none)."""
+
+    type: ClassVar[str] = "set_assessment"
+    seq: int
+    force_limits: ForceLimits
+    task: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplayPlay(Message):
+    """SPEC §6.16 (replay rooms): play from the current tick at the current speed."""
+
+    type: ClassVar[str] = "replay_play"
+    seq: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplayPause(Message):
+    """SPEC §6.16 (replay rooms): stop at the current tick."""
+
+    type: ClassVar[str] = "replay_pause"
+    seq: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplaySeek(Message):
+    """SPEC §6.16 (replay rooms): go to ``tick``, within the recording."""
+
+    type: ClassVar[str] = "replay_seek"
+    seq: int
+    tick: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplaySpeed(Message):
+    """SPEC §6.16 (replay rooms): play at ``speed`` times real time, 0.25 to 8."""
+
+    type: ClassVar[str] = "replay_speed"
+    seq: int
+    speed: float
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -344,6 +400,35 @@ class Forces(Message):
 
 
 @dataclass(frozen=True, kw_only=True)
+class ForceBreach(Message):
+    """SPEC §7.11: ``user``'s reaction force rose to ``force_n`` (N), past the room's
+    ``level`` limit, at ``tick``."""
+
+    type: ClassVar[str] = "force_breach"
+    user: int
+    tick: int
+    level: str
+    force_n: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Replay(Message):
+    """SPEC §7.12: where a replay room's playback is: ``tick`` in [start_tick, end_tick],
+    playing or not at ``speed``; the recorded hashes matched up to ``checked_tick``, and first
+    failed at ``mismatch_tick`` (None: none failed); ``truncated``: the recording has no end."""
+
+    type: ClassVar[str] = "replay"
+    tick: int
+    start_tick: int
+    end_tick: int
+    playing: bool
+    speed: float
+    checked_tick: int
+    mismatch_tick: int | None
+    truncated: bool
+
+
+@dataclass(frozen=True, kw_only=True)
 class Stats(Message):
     """SPEC §7.10: room figures for observers: tick time ms, physics Hz, active nodes, bytes/s."""
 
@@ -361,11 +446,12 @@ MESSAGE_CLASSES: dict[str, type[Message]] = {
     cls.type: cls
     for cls in (
         Join, Grab, Drag, Push, Release, Ping, Ack, Freeze, Resume, Reset, SetMaterial, SetDepth,
-        ReleaseUser, RemoveUser, Welcome, Pong, Error, UserJoined, UserLeft, GrabGranted,
-        GrabRefused, GrabEnded, Lock, RoomChanged, Force, Forces, Stats,
+        SetAssessment, ReplayPlay, ReplayPause, ReplaySeek, ReplaySpeed, ReleaseUser,
+        RemoveUser, Welcome, Pong, Error, UserJoined, UserLeft, GrabGranted, GrabRefused,
+        GrabEnded, Lock, RoomChanged, Force, Forces, ForceBreach, Replay, Stats,
     )
 }  # fmt: skip
 OBJECT_CLASSES: dict[str, type] = {
-    "material": Material, "settings": Settings, "user": User, "user_force": UserForce,
-    "client_stats": ClientStats,
+    "material": Material, "force_limits": ForceLimits, "settings": Settings, "user": User,
+    "user_force": UserForce, "client_stats": ClientStats,
 }  # fmt: skip
