@@ -1,6 +1,6 @@
 // The instructor's assessment form checked before it is sent: the room's force limits
 // (warning and damage, N, each in (0, max_force_n], warning at most damage) and its task (a
-// name of rooms.exercises, "" for none), as the `set_assessment` request (SPEC §6, v4). A
+// name of rooms.exercises, "" for none), as the `set_assessment` request (SPEC §6.15). A
 // value out of range gets a message naming it instead of an encoder's exception.
 import { LIMITS } from '../../../protocol/js/wire/codes.js';
 

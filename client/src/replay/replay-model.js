@@ -1,8 +1,7 @@
-// A replay as the dashboard shows it, from the `replay` event (SPEC §7, v4: tick, span, playing,
+// A replay as the dashboard shows it, from the `replay` event (SPEC §7.12: tick, span, playing,
 // speed, checked and mismatched hash ticks, truncated) and the session's assessment: where it
-// is, the requests its controls send (replay_play, replay_pause, replay_seek, replay_speed), the
-// hash status in words (a mismatch is said, never hidden), and the timeline's tracks: each
-// trainee's grasps and breaches. No DOM.
+// is, the requests its controls send (SPEC §6.16), the hash status in words (a mismatch is
+// said, never hidden), and the timeline's tracks: each trainee's grasps and breaches. No DOM.
 
 /** The speeds offered (the server takes any in [MIN_SPEED, MAX_SPEED]). */
 export const SPEEDS = Object.freeze([0.25, 0.5, 1, 2, 4, 8]);

@@ -3,7 +3,7 @@
 // it never touches the network or the scene (they read it).
 
 const MAX_EVENTS = 200;
-/** Breaches kept (SPEC §7 `force_breach`, v4): the newest, for the log and the timeline. */
+/** Breaches kept (SPEC §7.11 `force_breach`): the newest, for the log and the timeline. */
 export const MAX_BREACHES = 1000;
 
 /** A user's colour: a hue per id, well spread (golden angle), as a CSS hsl() string and 0xRRGGBB. */
@@ -38,7 +38,7 @@ export class RoomState {
     this.events = [];
     this.lastRefusal = null; // {code, holder, holderName, node, message}
     this.breaches = []; // force_breach messages, oldest first
-    this.replay = null; // the last `replay` event (SPEC §7, v4): a replay room's position, or null
+    this.replay = null; // the last `replay` event (SPEC §7.12): a replay room's position, or null
     this.version = 0;
   }
 

@@ -35,7 +35,7 @@ export function gaugeText(level, { warningN = FORCE_WARNING_N, damageN = FORCE_D
   return '';
 }
 
-/** A `force_breach` (SPEC §7, v4) of mine, in words: which limit, how hard. */
+/** A `force_breach` (SPEC §7.11) of mine, in words: which limit, how hard. */
 export function breachText({ level, force_n: newtons }, limits = {}) {
   const { warningN = FORCE_WARNING_N, damageN = FORCE_DAMAGE_N } = limits;
   return level === 'damage'
