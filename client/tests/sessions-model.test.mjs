@@ -41,7 +41,7 @@ test('a session is complete, truncated or still recording; its reports are under
     ],
   );
   const [live, cut] = sessionRows([
-    { id: 's-live', ended_at: null, complete: false },
+    { id: 's-live', ended_at: null, complete: false, live: true, truncated: false },
     { id: 's-cut', ended_at: null, complete: false, truncated: true },
   ]);
   assert.equal(live.state, 'recording');

@@ -31,14 +31,15 @@ export function formatWhen(when) {
 }
 
 /**
- * One session's row: its id, when, how long, its state — `recording` (not ended: the room is
- * live, or the server was killed and it is truncated), `complete` or `truncated` — and its
- * trainees' names.
+ * One session's row: its id, when, how long, its state — `recording` (its room records it
+ * now), `complete` or `truncated` (never ended: its server was killed) — and its trainees' names.
  */
 export function sessionRow(s) {
   const id = s.session ?? s.id;
   const ended = s.ended_at !== null && s.ended_at !== undefined;
-  const state = s.truncated ? 'truncated' : s.complete || ended ? 'complete' : 'recording';
+  let state = s.complete || ended ? 'complete' : 'recording';
+  if (s.live) state = 'recording';
+  else if (s.truncated) state = 'truncated';
   const trainees = (s.trainees ?? []).map((t) => (typeof t === 'string' ? t : (t.name ?? `user ${t.user}`)));
   return {
     id,

@@ -35,6 +35,7 @@ const TEMPLATE = `<h2 data-k="title">Replay</h2>
   <input type="range" class="scrub" data-k="scrub" min="0" max="${SCRUB_STEPS}" step="1" value="0" aria-label="replay position">
   <svg class="timeline" data-k="timeline" width="100%" height="${TRACK_H}" role="img" aria-label="each trainee's grasps and breaches"></svg>
   <p class="hash" data-k="hash" data-status="unchecked"></p>
+  <p class="warn" data-k="warning" role="status"></p>
   <div class="replay-summary" data-k="summary"></div>
   <div class="room-actions" data-k="reports"></div>
   <p class="error" data-k="error" role="alert"></p>`;
@@ -118,6 +119,8 @@ export class ReplayPanel {
       .map((r) => `<button type="button" data-report="${r.kind}">Download ${r.label}</button>`)
       .join('');
     this.k.follow.value = '';
+    this.k.warning.textContent = '';
+    this.k.error.textContent = '';
     renderSummary(this.k.summary, null);
   }
 
@@ -142,6 +145,8 @@ export class ReplayPanel {
       this.k.error.textContent = error.message;
       return false;
     }
+    // Another engine recorded it: its hashes may not match (the hash line says where).
+    this.k.warning.textContent = answer.data.warning ?? '';
     this.hooks.watch(join, row);
     const assessment = await api.assessment(row.id);
     if (this.row !== row) return true;
