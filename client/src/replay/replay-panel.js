@@ -135,6 +135,7 @@ export class ReplayPanel {
     this.k.position.textContent = 'opening the replay…';
     const answer = await api.openReplay(row.id);
     if (!answer.ok) {
+      this.k.position.textContent = '';
       this.k.error.textContent = `the replay did not open: ${answer.problem}`;
       return false;
     }
