@@ -131,6 +131,21 @@ function updateForces(state, session) {
   state.forceCharts.update({ trainees, series: state.forces, limits: limitsOf(room.settings), cursorS, follow });
 }
 
+/** The room's sessions list and a session's replay view; `name` the name a replay is joined with. */
+function sessionPanels(state, name) {
+  state.sessions = new SessionsPanel($('sessions-panel'), {
+    api: () => state.rooms.api,
+    replay: (row) => state.replay.start(row),
+  });
+  state.replay = new ReplayPanel($('replay'), {
+    api: () => state.rooms.api,
+    send: (command) => state.emit(command),
+    download: (report) => state.sessions.download(report),
+    watch: (join, row) => watch({ ...join, name: name() }, state, row),
+    loaded: (assessment) => state.forces.load(assessment),
+  });
+}
+
 function main() {
   const state = {
     rooms: null,
@@ -177,18 +192,7 @@ function main() {
     },
     sessions: (room) => state.sessions.show(room),
   });
-  const name = () => params.name ?? `instructor-${suffix}`;
-  state.sessions = new SessionsPanel($('sessions-panel'), {
-    api: () => state.rooms.api,
-    replay: (row) => state.replay.start(row),
-  });
-  state.replay = new ReplayPanel($('replay'), {
-    api: () => state.rooms.api,
-    send: (command) => state.emit(command),
-    download: (report) => state.sessions.download(report),
-    watch: (join, row) => watch({ ...join, name: name() }, state, row),
-    loaded: (assessment) => state.forces.load(assessment),
-  });
+  sessionPanels(state, () => params.name ?? `instructor-${suffix}`);
   window.__softroom = { dashboard: state, charts: state.charts };
   state.rooms.refresh();
   setInterval(() => state.rooms.refresh(), POLL_MS);
