@@ -26,7 +26,10 @@ $(INSTALLED): $(DEV_LOCK) pyproject.toml tools/pyproject.toml
 	# anything run from the repository root (python -m cli).
 	rm -rf softroom.egg-info tools/softroom_tools.egg-info
 	$(BIN)/python -m pip install -q --require-hashes -r $(DEV_LOCK)
-	$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e . -e tools
+	# setuptools warns at every editable install that a folder may shadow the package: ours
+	# map folders to packages on purpose (pyproject.toml package-dir).
+	PYTHONWARNINGS="ignore:Editable installation" \
+		$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e . -e tools
 	$(BIN)/python -m pip check
 	touch $@
 
@@ -48,8 +51,9 @@ $(CLIENT_DEPS): client/package-lock.json
 client: $(CLIENT_DEPS)
 	cd client && npm run --silent build
 
+# make run PORT=8080 when 8000 is taken.
 run: $(INSTALLED) client
-	$(BIN)/softroom serve
+	$(BIN)/softroom serve $(if $(PORT),--port $(PORT))
 
 test: lint test-py test-js test-e2e
 

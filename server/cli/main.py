@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Mapping, Sequence
+from importlib import metadata
 
 from .tools import INSTALL_HINT, Commands, Register, discover, missing
 
@@ -17,10 +18,20 @@ def build_parser(tools: Mapping[str, Register] | None = None) -> argparse.Argume
     absent = missing(tools)
     epilog = f"not installed: {', '.join(absent)}; {INSTALL_HINT}" if absent else None
     parser = argparse.ArgumentParser(prog="softroom", description=DESCRIPTION, epilog=epilog)
+    parser.add_argument("--version", action="version", version=f"softroom {installed_version()}")
     commands = Commands(parser.add_subparsers(dest="command", required=True))
     for register in tools.values():
         register(commands)
     return parser
+
+
+def installed_version() -> str:
+    """The installed distribution's version (pyproject.toml), or "unknown" run from a tree
+    that was never installed."""
+    try:
+        return metadata.version("softroom")
+    except metadata.PackageNotFoundError:
+        return "unknown"
 
 
 def main(argv: Sequence[str] | None = None, tools: Mapping[str, Register] | None = None) -> int:

@@ -29,6 +29,7 @@ from rooms import Room, RoomRegistry
 from store.access import CLASS, PERSONAL, InvitationRecord
 
 from .access import Access, AccessError, Issued, Principal, check_name
+from .listening import link_base
 from .settings import Settings
 
 router = APIRouter(prefix="/api", tags=["access"])
@@ -208,10 +209,7 @@ def link(
     """The link a person opens: trainees the trainee view, others the dashboard; the token (and
     the invitation's name, which the page shows as its own) in the fragment, which browsers
     never send (so it stays out of logs)."""
-    base = settings.public_url.rstrip("/")
-    if not base:
-        host = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
-        base = f"http://{host}:{settings.port}"
+    base = link_base(settings.host, settings.port, settings.public_url)
     page = "/" if role == "trainee" else "/dashboard/"
     secret = f"class={token}" if kind == CLASS else f"credentials={token}"
     observer = "&role=observer" if role == "observer" else ""

@@ -8,6 +8,7 @@ and closes every room with 4010 ``server_shutdown`` when the server stops.
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import logging
 import os
 import sys
@@ -31,6 +32,7 @@ from .access_api import router as access_router
 from .api import router
 from .guard import ConnectionGuard, protocols
 from .keeper import RoomKeeper
+from .listening import PortInUseError, bind_listener, link_base
 from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
@@ -109,13 +111,14 @@ def warm_up_kernels() -> None:
 
 def create_app(
     settings: Settings | None = None, *, demo: bool = False, store: Store | None = None,
-    admin_token: str | None = None,
+    admin_token: str | None = None, announce: bool = False,
 ) -> FastAPI:  # fmt: skip
     """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``.
     ``store``: where rooms and access last (default: ``settings.data_dir``, opened here, so a
     directory another server holds fails now with StoreError); the app closes it when it stops.
     ``admin_token``: the operator's token (default SOFTROOM_ADMIN_TOKEN; neither: one is made
-    at the first start and printed once)."""
+    at the first start and printed once). ``announce``: say on stdout what the start is doing
+    (``softroom serve``)."""
     settings = settings or Settings.from_env()
     # A flood of broken connections or failing cycles logs a line per interval (web.logs).
     limit_server_logs(settings.log_interval_s)
@@ -132,7 +135,13 @@ def create_app(
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         # Compile the kernels before the first room needs them (tissue.warmup says why).
+        if announce:
+            print("softroom: compiling the engine's kernels (up to a minute the first time, "
+                  "about a second once cached)...", flush=True)  # fmt: skip
+        started = time.monotonic()
         await asyncio.to_thread(warm_up_kernels)
+        if announce:
+            print(f"softroom: kernels ready in {time.monotonic() - started:.1f} s", flush=True)
         if new_token is not None:
             print("softroom: the operator's token (shown once; SOFTROOM_ADMIN_TOKEN sets your "
                   f"own): {new_token}", flush=True)  # fmt: skip
@@ -237,9 +246,18 @@ def serve(settings: Settings, *, demo: bool = True) -> int:
     logging.getLogger("alembic").setLevel(logging.WARNING)  # its migration steps, every start
     keep_freed_heap()
     try:
-        app = create_app(settings, demo=demo)
+        listener = bind_listener(settings.host, settings.port)
+    except PortInUseError as error:
+        print(f"softroom serve: {error.strerror}", file=sys.stderr)
+        return 2
+    if settings.port == 0:  # the port the system chose is the one links must carry
+        settings = dataclasses.replace(settings, port=listener.getsockname()[1])
+    try:
+        app = create_app(settings, demo=demo, announce=True)
     except StoreError as error:  # a directory in use, a damaged or newer database: say so
+        listener.close()
         print(f"softroom serve: {error.message}", file=sys.stderr)
         return 2
-    server(app, settings).run()
+    print(f"softroom: listening on {link_base(settings.host, settings.port, '')}", flush=True)
+    server(app, settings).run(sockets=[listener])
     return 0

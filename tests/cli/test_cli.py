@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from importlib import metadata
 
 import pytest
 
@@ -68,3 +69,10 @@ def test_a_tool_whose_module_is_gone_is_absent_but_a_broken_one_raises(monkeypat
     monkeypatch.setattr(cli.tools, "entry_points", lambda group: [broken])
     with pytest.raises(ModuleNotFoundError):
         discover()
+
+
+def test_version_prints_the_installed_version(capsys):
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0
+    assert capsys.readouterr().out.strip() == f"softroom {metadata.version('softroom')}"
