@@ -2,15 +2,36 @@
 # a restart (`restart: unless-stopped`) brings every room and link back (README: data).
 # SOFTROOM_ADMIN_TOKEN: the operator's credential; unset, the server prints a new one at its
 # first start (docker compose logs server). SOFTROOM_PUBLIC_URL: the address links carry.
+# The rooms, accounts and checkpoints live in PostgreSQL (`db`, never published on a port);
+# uploaded bodies stay in the server's volume. POSTGRES_PASSWORD: set your own.
 services:
+  db:
+    image: postgres:16
+    environment:
+      POSTGRES_USER: softroom
+      POSTGRES_DB: softroom
+      POSTGRES_PASSWORD: ${POSTGRES_PASSWORD:-softroom}
+    volumes:
+      - softroom-db:/var/lib/postgresql/data
+    healthcheck:
+      test: ["CMD", "pg_isready", "-U", "softroom", "-d", "softroom"]
+      interval: 5s
+      timeout: 3s
+      retries: 10
+    restart: unless-stopped
+
   server:
     build: .
+    depends_on:
+      db:
+        condition: service_healthy
     ports:
       - "8000:8000"
     environment:
       SOFTROOM_PHYSICS_HZ: "1000"
       SOFTROOM_SEND_HZ: "30"
       SOFTROOM_DATA_DIR: /var/lib/softroom
+      SOFTROOM_DATABASE_URL: postgresql+psycopg://softroom:${POSTGRES_PASSWORD:-softroom}@db/softroom
       SOFTROOM_ADMIN_TOKEN: ${SOFTROOM_ADMIN_TOKEN:-}
       SOFTROOM_PUBLIC_URL: ${SOFTROOM_PUBLIC_URL:-http://localhost:8000}
     volumes:
@@ -29,3 +50,4 @@ services:
 
 volumes:
   softroom-data:
+  softroom-db:

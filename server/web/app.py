@@ -122,7 +122,7 @@ def create_app(
     settings = settings or Settings.from_env()
     # A flood of broken connections or failing cycles logs a line per interval (web.logs).
     limit_server_logs(settings.log_interval_s)
-    store = store or Store(settings.data_dir)
+    store = store or Store(settings.data_dir, url=settings.database_url or None)
     loops = RoomLoops(RateLimitedLog(logging.getLogger("softroom.rooms"), settings.log_interval_s))
     registry = RoomRegistry(loops, time.monotonic, settings.max_rooms)
     keeper = RoomKeeper(registry, store.database, store.writer, store.data, settings)

@@ -14,7 +14,8 @@ def _serve(args: argparse.Namespace) -> int:
     from .settings import Settings
 
     settings = Settings.from_env(
-        host=args.host, port=args.port, data_dir=args.data, public_url=args.public_url
+        host=args.host, port=args.port, data_dir=args.data, public_url=args.public_url,
+        database_url=args.database,
     )
     return serve(settings, demo=not args.no_demo)
 
@@ -27,6 +28,11 @@ def register(commands: Commands) -> None:
     serve.add_argument(
         "--data", metavar="DIR",
         help="data directory: the rooms, their checkpoints and uploads (default ./softroom-data)",
+    )  # fmt: skip
+    serve.add_argument(
+        "--database", metavar="URL",
+        help="keep the rooms and accounts in this database instead of the data directory's "
+        "SQLite file, e.g. postgresql+psycopg://softroom@db.example.org/softroom",
     )  # fmt: skip
     serve.add_argument(
         "--public-url", metavar="URL",

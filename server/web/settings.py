@@ -36,6 +36,9 @@ class Settings:
     demo_room: start with a room called ``demo_room_id`` on ``demo_phantom`` ("" for none).
     max_rooms: rooms one process holds open.
     data_dir: the data directory (store.datadir: the database and uploaded bodies).
+    database_url: a database other than the data directory's SQLite file, as an SQLAlchemy URL
+        (``postgresql+psycopg://user:password@host/db``; "" for SQLite; issue 21). The uploaded
+        bodies stay in the data directory.
     public_url: the address links carry (``https://sim.example.org``; "" for
         http://host:port).
     checkpoint_interval_s: a room that changed is checkpointed at least this often; a crash
@@ -87,6 +90,7 @@ class Settings:
     demo_phantom: str = "paper-box"
     max_rooms: int = 32
     data_dir: str = "softroom-data"
+    database_url: str = ""
     public_url: str = ""
     checkpoint_interval_s: float = 5.0
     restart_grace_s: float = 120.0

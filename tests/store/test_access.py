@@ -2,7 +2,6 @@
 
 import pytest
 
-from store import Database
 from store.access import (
     CLASS,
     INSTRUCTOR,
@@ -27,15 +26,13 @@ from store.rooms import OPEN, RoomRecord, add_room, delete_room
 
 
 @pytest.fixture
-def connection(tmp_path):
-    database = Database.sqlite(tmp_path / "softroom.db")
+def connection(database):
     with database.engine.begin() as connection:
         add_principal(connection, PrincipalRecord("op_1", OPERATOR, "operator", "a" * 64, 1.0))
         add_principal(connection, PrincipalRecord("ins_1", INSTRUCTOR, "Dr Who", "b" * 64, 2.0))
         for room_id in ("r1", "r2"):
             add_room(connection, RoomRecord(room_id, "ins_1", OPEN, {}, None, {}, 1.0, 1.0))
         yield connection
-    database.close()
 
 
 def _invitation(id_: str, room: str = "r1", **changes) -> InvitationRecord:

@@ -3,7 +3,6 @@
 import pytest
 from sqlalchemy import insert
 
-from store import Database
 from store.checkpoints import Checkpoint, room_checkpoints, save_checkpoint
 from store.rooms import (
     CLOSED,
@@ -22,15 +21,13 @@ from store.schema import principals
 
 
 @pytest.fixture
-def connection(tmp_path):
-    database = Database.sqlite(tmp_path / "softroom.db")
+def connection(database):
     with database.engine.begin() as connection:
         for owner in ("alice", "bob"):
             connection.execute(insert(principals).values(
                 id=owner, kind="instructor", name=owner, token_hash=owner * 8, created_at=0.0
             ))  # fmt: skip
         yield connection
-    database.close()
 
 
 def _room(room_id: str, owner: str = "alice", **changes) -> RoomRecord:

@@ -9,15 +9,15 @@ from store.database import head_revision
 from store.schema import metadata
 
 
-def test_a_migrated_database_matches_the_schema(tmp_path):
-    database = Database.sqlite(tmp_path / "softroom.db")
+def test_a_migrated_database_matches_the_schema(database):
     with database.engine.connect() as connection:
         differences = compare_metadata(MigrationContext.configure(connection), metadata)
     assert differences == []
     assert database.revision() == head_revision()
 
 
-def test_migrating_twice_changes_nothing(tmp_path):
-    Database.sqlite(tmp_path / "softroom.db").close()
-    again = Database.sqlite(tmp_path / "softroom.db")
+def test_migrating_twice_changes_nothing(database_url):
+    Database(database_url).close()
+    again = Database(database_url)
     assert again.revision() == head_revision()
+    again.close()

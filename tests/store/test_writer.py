@@ -6,7 +6,6 @@ import pytest
 from sqlalchemy import func, insert, select
 from sqlalchemy.exc import IntegrityError
 
-from store import Database
 from store.schema import principals
 from store.writer import Writer, WriterClosedError
 
@@ -20,13 +19,6 @@ def _principal(n: int):
 def _count(database) -> int:
     with database.engine.connect() as connection:
         return connection.execute(select(func.count()).select_from(principals)).scalar()
-
-
-@pytest.fixture
-def database(tmp_path):
-    database = Database.sqlite(tmp_path / "softroom.db")
-    yield database
-    database.close()
 
 
 def test_writes_queued_together_commit_in_one_batch(database):

@@ -42,15 +42,16 @@ ENV = {**os.environ, "SOFTROOM_ADMIN_TOKEN": ADMIN, "SOFTROOM_CHECKPOINT_INTERVA
 class ProcessServer:
     """``softroom serve`` in its own process; what tests/web/wsclient.User needs of a server."""
 
-    def __init__(self, data) -> None:
+    def __init__(self, data, database_url: str = "") -> None:
         self.data, self.port = data, _free_port()
+        self.env = {**ENV, "SOFTROOM_DATABASE_URL": database_url}
         self.base = f"http://127.0.0.1:{self.port}"
         self.ws_url = f"ws://127.0.0.1:{self.port}/ws"
         self.tokens: dict[tuple[str, str, str], str] = {}
 
     async def __aenter__(self) -> ProcessServer:
         self.process = subprocess.Popen(
-            _command(self.data, self.port), env=ENV, stdout=subprocess.DEVNULL,
+            _command(self.data, self.port), env=self.env, stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
         self.admin = httpx.AsyncClient(base_url=self.base, timeout=TIMEOUT,
@@ -153,6 +154,29 @@ async def test_rooms_links_and_users_survive_sigkill(tmp_path):
         assert "revoked" in next(e.message for e in refused.errors())
         for user in back:
             await user.close()
+
+
+async def test_rooms_on_postgresql_survive_sigkill(tmp_path, postgres):
+    url = postgres.new_database()
+    async with ProcessServer(tmp_path / "data", url) as first:
+        box = (await first.admin.post("/api/rooms", json={"lattice": {"shape": SHAPE},
+                                                          "room": "ward"})).json()  # fmt: skip
+        ana = await User(first, box, name="Ana").connect()
+        await _pull(ana, top_node(tuple(SHAPE)))
+        await ana.wait(lambda: _displaced(ana) > 2e-3, timeout=30)
+        await ana.wait_frames(45)  # 1.5 s: checkpoints every 0.5 s
+        seen = ana.frames[-1].tick
+        first.kill()
+        await ana.wait_closed()
+    assert not (tmp_path / "data" / "softroom.db").exists()  # the rooms live in PostgreSQL
+
+    async with ProcessServer(tmp_path / "data", url) as again:
+        again.tokens = first.tokens
+        (ward,) = (await again.admin.get("/api/rooms")).json()
+        assert ward["state"] == "open" and seen - 1000 <= ward["info"]["figures"]["tick"]
+        back = await User(again, box, name="Ana").connect()
+        assert back.welcome.client_id == ana.welcome.client_id
+        await back.close()
 
 
 def test_a_damaged_database_stops_the_server_with_what_to_do(tmp_path):
