@@ -14,7 +14,10 @@ def _serve(args: argparse.Namespace) -> int:
     from .settings import Settings
 
     settings = Settings.from_env(
-        host=args.host, port=args.port, data_dir=args.data, public_url=args.public_url,
+        host=args.host,
+        port=args.port,
+        data_dir=args.data,
+        public_url=args.public_url,
         database_url=args.database,
     )
     return serve(settings, demo=not args.no_demo)

@@ -42,7 +42,8 @@ VARIABLES = {
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
                "log_level": "debug", "depth_policy": "adaptive", "data_dir": "/var/lib/softroom",
                "allowed_origins": "https://school.example",
-               "public_url": "https://sim.example"}  # fmt: skip
+               "public_url": "https://sim.example",
+               "database_url": "postgresql+psycopg://softroom@db/softroom"}  # fmt: skip
 
 
 def _other_value(name, default):
