@@ -44,6 +44,12 @@ test('over the limit says so with the limit; a breach of mine in words', () => {
   assert.equal(gaugeText('over', limits), 'over the limit of 5 N: ease off');
   assert.equal(gaugeText('warning', limits), 'firm: past the warning mark of 2 N');
   assert.equal(gaugeText('ok', limits), '');
-  assert.equal(breachText({ level: 'damage', force_n: 6.04 }, limits), 'too hard: 6.0 N, over the damage limit of 5 N');
-  assert.match(breachText({ level: 'warning', force_n: 2.5 }, limits), /past the warning limit of 2 N/);
+  assert.equal(
+    breachText({ level: 'damage', force_n: 6.04 }, limits),
+    'too hard: past the damage limit of 5 N (6.04 N)',
+  );
+  assert.match(
+    breachText({ level: 'warning', force_n: 2.5 }, limits),
+    /^careful: past the warning limit of 2 N \(2\.50 N\)$/,
+  );
 });

@@ -75,6 +75,7 @@ function watch(join, state, replayRow = null) {
   if (!replayRow) state.replay.close();
   state.people?.body.replaceChildren();
   state.people = new PeopleTable($('users-table'), (action) => act(state, action));
+  state.people.readOnly = replayRow !== null;
   const emit = (command) => {
     session.send(command);
     session.room.log('command', `sent ${command.type}${command.user ? ` ${command.user}` : ''}`);

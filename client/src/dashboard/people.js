@@ -64,6 +64,7 @@ export class PeopleTable {
     this.body = body;
     this.rows = new Map(); // user → {tr, cells, line, key}
     this.history = new ForceHistory();
+    this.readOnly = false; // a replay's users: nothing to release or remove
     body.addEventListener('click', (event) => {
       const button = event.target.closest('[data-act]');
       if (!button) return;
@@ -133,7 +134,7 @@ export class PeopleTable {
     set('latency', fmt(u.latency_ms));
     set('bytes', fmt(u.bytes_per_s, 0));
     set('lag', u.frame_lag === null || u.frame_lag === undefined ? '–' : String(u.frame_lag));
-    const instructor = room.role === 'instructor' && !me;
+    const instructor = room.role === 'instructor' && !me && !this.readOnly;
     const actions = instructor ? `${u.grab === null ? '' : 'release '}remove` : '';
     if (actions !== row.actions) {
       row.actions = actions;

@@ -39,8 +39,8 @@ export function gaugeText(level, { warningN = FORCE_WARNING_N, damageN = FORCE_D
 export function breachText({ level, force_n: newtons }, limits = {}) {
   const { warningN = FORCE_WARNING_N, damageN = FORCE_DAMAGE_N } = limits;
   return level === 'damage'
-    ? `too hard: ${newtons.toFixed(1)} N, over the damage limit of ${damageN} N`
-    : `careful: ${newtons.toFixed(1)} N, past the warning limit of ${warningN} N`;
+    ? `too hard: past the damage limit of ${damageN} N (${newtons.toFixed(2)} N)`
+    : `careful: past the warning limit of ${warningN} N (${newtons.toFixed(2)} N)`;
 }
 
 export function gaugeFraction(newtons, { damageN = FORCE_DAMAGE_N } = {}) {
