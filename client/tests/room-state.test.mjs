@@ -141,6 +141,8 @@ test("breaches are kept and logged with the user's name; a replay's position is 
   assert.equal(r.events.at(-1).kind, 'force_breach');
   assert.equal(r.events.at(-1).text, 'Ana over the damage limit: 6.25 N (tick 1200)');
   assert.equal(r.replay, null);
+  r.handle({ type: 'room_changed', user: 0, seq: 0, change: 'assessment', tick: 0, settings: SETTINGS });
+  assert.equal(r.events.at(-1).text, 'the server: assessment (tick 0)');
   const replay = { type: 'replay', tick: 5, start_tick: 0, end_tick: 10, playing: true, speed: 2 };
   r.handle(replay);
   assert.equal(r.replay, replay);

@@ -12,8 +12,8 @@ const HEIGHT = 170;
 
 function cursorHook(charts) {
   return (u) => {
-    const at = charts.cursorS;
-    if (at === null || at < u.scales.x.min || at > u.scales.x.max) return;
+    if (charts.cursorS === null || u.scales.x.min === null) return;
+    const at = Math.min(Math.max(charts.cursorS, u.scales.x.min), u.scales.x.max); // the end's last tick too
     const x = u.valToPos(at, 'x', true);
     const { ctx, bbox } = u;
     ctx.save();

@@ -72,7 +72,8 @@ export class RoomState {
   }
 
   name(user) {
-    return this.users.get(user)?.name ?? `user ${user}`;
+    // User 0 is no one's: the server itself (a replay room's changes as it plays them).
+    return this.users.get(user)?.name ?? (user === 0 ? 'the server' : `user ${user}`);
   }
 
   log(kind, text) {
