@@ -50,10 +50,12 @@ test("the instructor's limits reach the trainee's gauge", async () => {
   assert.match(await teacher.textContent('#assessment [data-k=error]'), /at most the damage limit/);
   await teacher.fill(`${form} input[name=warning]`, String(WARNING_N));
   await teacher.fill(`${form} input[name=damage]`, String(DAMAGE_N));
+  await teacher.fill(`${form} input[name=task]`, 'retraction');
   await teacher.click(`${form} button[type=submit]`);
   await until(ana, (w) => document.querySelector('.gauge-mark.warning')?.title === `warning ${w} N`, WARNING_N);
   assert.equal(await ana.getAttribute('.gauge-mark.damage', 'title'), `damage ${DAMAGE_N} N`);
   assert.match(await ana.textContent('#hud [data-k=notice]'), /changed the force limits/);
+  assert.equal(await ana.textContent('#hud [data-k=task]'), 'task: retraction');
   await until(teacher, (d) => /damage 0\.4 N/.test(document.querySelector('#assessment [data-k=now]').textContent), DAMAGE_N);
 });
 
@@ -132,6 +134,14 @@ test('scrubbing seeks the replay; play, speed and pause; follow Ana; her chart h
   }, ana.user);
   assert.deepEqual(chart.levels, [WARNING_N, DAMAGE_N]);
   assert.ok(chart.peak > DAMAGE_N, `peak ${chart.peak} N in the replayed chart`);
+  // The session's assessment: Ana's peak past the damage limit, her retraction attempts counted.
+  const summary = await dash.evaluate(() => [...document.querySelectorAll('#replay .replay-summary tbody tr')]
+    .map((tr) => [...tr.cells].map((td) => td.textContent)));
+  assert.equal(summary.length, 1);
+  assert.equal(summary[0][0], 'Ana');
+  assert.ok(Number(summary[0][1]) > DAMAGE_N, `peak ${summary[0][1]} N`);
+  assert.match(summary[0][8], /^(\d+ of \d+ passed|–)$/);
+  assert.match(await dash.textContent('#replay .replay-summary .hint'), /task: /);
   assert.equal(await dash.locator('#users-table [data-act]').count(), 0); // nothing to release in a replay
   await dash.screenshot({ path: await screenshot(dash, 'replay-dashboard'), fullPage: true });
 });
