@@ -140,7 +140,7 @@ test('scrubbing seeks the replay; play, speed and pause; follow Ana; her chart h
   assert.equal(summary.length, 1);
   assert.equal(summary[0][0], 'Ana');
   assert.ok(Number(summary[0][1]) > DAMAGE_N, `peak ${summary[0][1]} N`);
-  assert.match(summary[0][8], /^(\d+ of \d+ passed|–)$/);
+  assert.match(summary[0][8], /^\d+ of [1-9]\d* passed#1 retraction (passed|failed): target_displacement_mm /);
   assert.match(await dash.textContent('#replay .replay-summary .hint'), /task: /);
   assert.equal(await dash.locator('#users-table [data-act]').count(), 0); // nothing to release in a replay
   await dash.screenshot({ path: await screenshot(dash, 'replay-dashboard'), fullPage: true });
