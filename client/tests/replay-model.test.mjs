@@ -1,7 +1,9 @@
 // replay/replay-model.js: the replay's position, controls, hash status and timeline.
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
+import { decodeBinary, encodeWelcome } from '../../protocol/js/wire/index.js';
 import {
+  followPoint,
   fractionOf,
   hashStatus,
   playCommand,
@@ -12,6 +14,9 @@ import {
   tickAt,
   timelineTracks,
 } from '../src/replay/replay-model.js';
+import { RoomState } from '../src/state/room-state.js';
+import { TissueState } from '../src/state/tissue-state.js';
+import { grid, welcomeMessage } from './fixtures.mjs';
 
 const REPLAY = {
   type: 'replay',
@@ -93,4 +98,17 @@ test("the timeline has each trainee's grasps, attempts and breaches in ticks, on
   assert.deepEqual([bo.name, bo.grasps, bo.breaches], ['Bo', [], []]);
   assert.equal(other.name, 'user 7');
   assert.deepEqual(timelineTracks(null, []), []);
+});
+
+test('following a trainee looks at the node she holds, nowhere while she holds none', () => {
+  const { rest, triangle } = grid(4, 3);
+  const tissue = new TissueState(decodeBinary(encodeWelcome(welcomeMessage(), rest, triangle)));
+  const room = new RoomState();
+  room.welcome(welcomeMessage({ role: 'instructor' }), 'Teacher');
+  assert.equal(followPoint(room, tissue, 1), null);
+  room.handle({ type: 'grab_granted', user: 1, seq: 1, node: 5, tick: 3 });
+  const [x, y, z] = followPoint(room, tissue, 1);
+  assert.deepEqual([x, y, z], Array.from(rest.subarray(15, 18)));
+  assert.equal(followPoint(room, tissue, 99), null);
+  assert.equal(followPoint(room, null, 1), null);
 });
