@@ -67,3 +67,31 @@ def test_a_welcome_with_flags_is_refused():
     with pytest.raises(wire.ProtocolError) as raised:
         wire.decode_binary(bytes(frame))
     assert raised.value.code == "bad_header"
+
+
+def test_the_welcome_json_is_the_canonical_text_of_the_whole_message():
+    from dataclasses import replace
+
+    from wire.control import _dump, check_message, to_dict
+    from wire.welcome import welcome_json
+
+    users = [wire.User(user=n, name=f"Zoë 外科 {n}", role="trainee") for n in range(40)]
+    many = replace(WELCOME, users=users)
+    for welcome in (WELCOME, many, many, replace(WELCOME, users=[])):  # kept entries, then none
+        assert welcome_json(welcome) == _dump(check_message("welcome", to_dict(welcome)))
+
+
+@pytest.mark.parametrize(
+    ("users", "code"),
+    [
+        ([wire.User(user=1, name="", role="trainee")], "bad_value"),
+        ([wire.User(user=1, name="Bo", role="surgeon")], "bad_value"),
+        ([wire.User(user=n, name="Bo", role="trainee") for n in range(257)], "too_large"),
+    ],
+)
+def test_a_welcome_with_a_bad_user_is_refused(users, code):
+    from dataclasses import replace
+
+    with pytest.raises(wire.ProtocolError) as raised:
+        wire.encode_welcome(replace(WELCOME, users=users), np.zeros((3, 3)), [[0, 1, 2]])
+    assert raised.value.code == code

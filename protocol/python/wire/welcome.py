@@ -3,20 +3,23 @@ the render surface, in one frame a client reads with typed-array views."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import cast
 
 import numpy as np
 
 from .binary import MAX_NODES, check_finite, limit_size, pad, positions
-from .codes import FRAME_KINDS, LIMITS
-from .control import _dump, check_message, from_dict, parse_json
+from .codes import FRAME_KINDS, LIMITS, OBJECTS
+from .control import _dump, check_message, from_dict, object_to_dict, parse_json
 from .control import to_dict as _to_dict
 from .errors import ProtocolError
 from .layout import COMMON, MAGIC, VERSION, WELCOME_COUNTS
-from .messages import Welcome
+from .messages import User, Welcome
+from .schema import check_object
 
 MAX_TRIANGLES = int(LIMITS["max_triangles"])
+MAX_USERS = int(LIMITS["max_users"])
 
 
 @dataclass(frozen=True, eq=False)
@@ -31,7 +34,7 @@ class WelcomeFrame:
 
 def encode_welcome(welcome: Welcome, rest_position: np.ndarray, triangle: np.ndarray) -> bytes:
     """The welcome frame: the message as JSON, rest geometry (N,3) m, surface (T,3) (SPEC §8.2)."""
-    text = _dump(check_message("welcome", _to_dict(welcome))).encode("utf-8")
+    text = welcome_json(welcome).encode("utf-8")
     rest = positions(rest_position)
     tri = np.asarray(triangle)
     if tri.size == 0:
@@ -51,6 +54,26 @@ def encode_welcome(welcome: Welcome, rest_position: np.ndarray, triangle: np.nda
     parts = [head, text, bytes(pad(len(head) + len(text)))]
     parts += [rest.astype("<f4").tobytes(), tri.astype("<u4").tobytes()]
     return limit_size(b"".join(parts))
+
+
+def welcome_json(welcome: Welcome) -> str:
+    """The welcome's canonical JSON (SPEC §4.1), checked as a decoder checks it. Each user
+    entry is checked and written once and kept: every welcome lists every user, so a class
+    joining at once wrote the same entries n² times (256 joins took 2.8 s, issue 16)."""
+    users = welcome.users
+    if len(users) > MAX_USERS:
+        raise ProtocolError("too_large", f"'users' holds more than {MAX_USERS}", welcome.seq)
+    checked = check_message("welcome", _to_dict(replace(welcome, users=[])))
+    listed = "[" + ",".join(_user_json(user) for user in users) + "]"
+    return "{" + ",".join(
+        f"{_dump(key)}:{listed if key == 'users' else _dump(value)}"
+        for key, value in checked.items()
+    ) + "}"  # fmt: skip
+
+
+@lru_cache(maxsize=4 * MAX_USERS)
+def _user_json(user: User) -> str:
+    return _dump(check_object(object_to_dict(user, "user"), OBJECTS["user"], None, "users[]."))
 
 
 # Welcome (SPEC §8.2).
