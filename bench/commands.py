@@ -1,8 +1,10 @@
-"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server|restart``: the benches."""
+"""``softroom demo`` and ``softroom bench ...``: the benches (engine, protocol, recovery, pulls,
+server, restart)."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -58,6 +60,14 @@ def _restart(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pulls(args: argparse.Namespace) -> int:
+    from .pulls import run_pulls_benchmark
+
+    run_pulls_benchmark(args.out, nodes=args.nodes)
+    print(f"softroom bench pulls: wrote {args.out}/pulls.json")
+    return 0
+
+
 def _add_recovery(benches: Commands) -> None:
     recovery = benches.add_parser(
         "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
@@ -94,6 +104,13 @@ def register(commands: Commands) -> None:
     protocol.set_defaults(run=_protocol)
 
     _add_recovery(benches)
+
+    pulls = benches.add_parser(
+        "pulls", help="forces of 1-3 cm pulls on the built-in organs (bench/pulls.py)"
+    )
+    pulls.add_argument("--out", type=Path, default=Path("bench-out"), help="for pulls.json")
+    pulls.add_argument("--nodes", type=int, default=8, help="surface nodes per organ (8)")
+    pulls.set_defaults(run=_pulls)
 
     server = benches.add_parser("server", help="room server: drag latency, bytes, physics rate")
     server.add_argument("--out", default="bench-out", help="directory for server.json")

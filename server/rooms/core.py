@@ -22,12 +22,15 @@ import numpy as np
 
 import tissue
 import wire
+from tissue.report import add_report
 from tissue.simulation import Simulation
 
+from .assessment import SAMPLE_TICKS, Assessor
 from .config import RoomConfig, depth_policy
 from .errors import RequestError
 from .handlers import HANDLERS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested
+from .limits import default_limits
 from .locks import LeaseTable
 from .materials import material_to_wire
 from .outputs import Output, Send, clip, lock_messages
@@ -76,6 +79,11 @@ class RoomCore:
         #: would otherwise grow without bound; recording them is the recorder's, issue 19).
         self.log = log
         self.outputs: list[Output] = []
+        #: The room's force limits (warning_n, damage_n) and task ("" none): set_assessment.
+        self.force_limits = default_limits(source)
+        self.task = ""
+        #: Sampled at every multiple of SAMPLE_TICKS the physics reaches (rooms.assessment).
+        self.assessor: Assessor | None = None
 
     # --- inputs ---------------------------------------------------------------------------------
 
@@ -198,8 +206,21 @@ class RoomCore:
     def step_physics(self, ticks: int) -> tissue.simulation.StepReport:
         """Advance the tissue ``ticks`` ticks; :meth:`commit_ticks` then moves the clock. Apart
         so that a worker thread may run this while the shell reads the core; only the
-        simulation is touched here."""
-        return self.sim.advance_ticks(ticks, self.tick_s)
+        simulation is touched here, and the assessor, which samples at every multiple of
+        SAMPLE_TICKS: the advance is split there, which the engine's result does not depend
+        on (tissue.Simulation.advance_ticks)."""
+        assessor = self.assessor
+        if assessor is None:
+            return self.sim.advance_ticks(ticks, self.tick_s)
+        total = tissue.simulation.StepReport()
+        tick, end = self.tick, self.tick + ticks
+        while tick < end:
+            stop = min(end, (tick // SAMPLE_TICKS + 1) * SAMPLE_TICKS)
+            add_report(total, self.sim.advance_ticks(stop - tick, self.tick_s))
+            tick = stop
+            if tick % SAMPLE_TICKS == 0:
+                assessor.sample(self, tick)
+        return total
 
     def commit_ticks(self, ticks: int, report: tissue.simulation.StepReport) -> None:
         self.tick += ticks

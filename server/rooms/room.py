@@ -28,6 +28,7 @@ from tissue.simulation import Simulation, StepReport
 from wire import CLOSE_CODES
 
 from .admission import Admission
+from .assessment import Assessor
 from .broadcast import Broadcast
 from .clients import Client
 from .config import RoomConfig
@@ -86,6 +87,8 @@ class Room:
         self.clock = clock
         #: ``core``: a core restored from a checkpoint (rooms.checkpoint), else a new one.
         self.core = core if core is not None else RoomCore(source, config, material, log=log)
+        if self.core.assessor is None:  # a session starts here (docs/decisions/assessment.md)
+            self.core.assessor = Assessor(self.core)
         self.config = self.core.config
         self.node_count = self.core.node_count
         self.triangle_count = len(self.core.triangles)

@@ -1,0 +1,141 @@
+"""One grasp's measures, sampled (rooms.assessment): force, breaches, tool path, tissue
+displacement and the strain of the springs around the grasp.
+
+A sample reads only the simulation and the grab, so the physics thread may take it; what it
+keeps between samples is a fixed set of numbers and scratch arrays made when the grasp opens,
+so a held grasp allocates nothing that stays (tests/rooms/test_assessment.py; values are read
+with ``tolist``: a generator over an array's rows kept ~60 bytes a sample alive here).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tissue.simulation import Simulation
+
+from .users import Grab
+
+#: Springs with an end within this rest distance of the grabbed node are "near the grasp":
+#: their largest elongation is the damage proxy (issue 19), m.
+STRAIN_RADIUS_M = 0.01
+#: A level that was crossed counts again only once the force has fallen below this fraction
+#: of it: a force hovering at a limit is one breach, not one per sample.
+REARM_FRACTION = 0.9
+
+
+class Grasp:
+    """One user's hold from its first sample to its last (``number``: the user's n-th)."""
+
+    def __init__(self, number: int, grab: Grab, sim: Simulation, rest: np.ndarray, tick: int):
+        self.number = number
+        self.grab = grab
+        self.node = grab.node
+        self.start_tick = self.end_tick = tick
+        self.samples = 0
+        self.force = 0.0  # at the last sample, N
+        self.force_sum = self.peak = self.impulse = 0.0
+        self.over_warning = self.over_damage = self.breaches = 0
+        self.path_m = self.max_displacement_m = self.peak_strain = 0.0
+        self._armed = [True, True]  # warning, damage
+        self._tool: tuple[float, float, float] | None = None
+        self._rest = tuple(rest[self.node].tolist())
+        self._near_springs(sim, rest)
+
+    def _near_springs(self, sim: Simulation, rest: np.ndarray) -> None:
+        model = sim.model
+        near = np.linalg.norm(rest - rest[self.node], axis=1) <= STRAIN_RADIUS_M
+        ends = model.spring_node
+        chosen = np.flatnonzero(near[ends[:, 0]] | near[ends[:, 1]])
+        self._a = np.ascontiguousarray(ends[chosen, 0], dtype=np.intp)
+        self._b = np.ascontiguousarray(ends[chosen, 1], dtype=np.intp)
+        self._rest_length = np.ascontiguousarray(model.spring_rest_length[chosen])
+        self._pa = np.empty((chosen.size, 3))
+        self._pb = np.empty((chosen.size, 3))
+        self._length = np.empty(chosen.size)
+
+    def sample(self, sim: Simulation, tick: int, dt: float, limits) -> list[tuple[str, float]]:
+        """Take the sample at ``tick`` (``dt``: s since the last one); the levels of
+        ``limits`` (warning_n, damage_n) crossed upward, with the force."""
+        grab = self.grab
+        force = math.hypot(*sim.reaction_force(grab.contact).tolist())
+        self.force = force
+        self.end_tick = tick
+        self.samples += 1
+        self.force_sum += force
+        self.impulse += force * dt
+        if force > self.peak:
+            self.peak = force
+        crossed = []
+        for level, name in enumerate(("warning", "damage")):
+            limit = limits.warning_n if level == 0 else limits.damage_n
+            if force > limit:
+                if level == 0:
+                    self.over_warning += 1
+                else:
+                    self.over_damage += 1
+                if self._armed[level]:
+                    self._armed[level] = False
+                    self.breaches += 1
+                    crossed.append((name, force))
+            elif force < REARM_FRACTION * limit:
+                self._armed[level] = True
+        positions = sim.state.node_position
+        x, y, z = positions[self.node].tolist()
+        rx, ry, rz = self._rest
+        self.max_displacement_m = max(self.max_displacement_m, math.hypot(x - rx, y - ry, z - rz))
+        target = sim.contacts.get(grab.contact).target if grab.mode == "drag" else None
+        tool = (x, y, z) if target is None else tuple(target.tolist())
+        if self._tool is not None:
+            self.path_m += math.dist(self._tool, tool)
+        self._tool = tool
+        self.peak_strain = max(self.peak_strain, self._strain(positions))
+        return crossed
+
+    def _strain(self, positions: np.ndarray) -> float:
+        if not self._length.size:
+            return 0.0
+        pa, pb, length = self._pa, self._pb, self._length
+        np.take(positions, self._a, axis=0, out=pa)
+        np.take(positions, self._b, axis=0, out=pb)
+        np.subtract(pa, pb, out=pa)
+        np.multiply(pa, pa, out=pa)
+        np.sum(pa, axis=1, out=length)
+        np.sqrt(length, out=length)
+        np.subtract(length, self._rest_length, out=length)
+        np.divide(length, self._rest_length, out=length)
+        return max(0.0, float(length.max()))
+
+    def metrics(self, sample_s: float) -> dict:
+        """The grasp's measures (the assessment dict's metric names, docs/assessment.md)."""
+        return {
+            "peak_force_n": self.peak,
+            "mean_force_n": self.force_sum / self.samples if self.samples else 0.0,
+            "impulse_n_s": self.impulse,
+            "time_over_warning_s": self.over_warning * sample_s,
+            "time_over_damage_s": self.over_damage * sample_s,
+            "breaches": self.breaches,
+            "grasp_time_s": self.samples * sample_s,
+            "path_length_m": self.path_m,
+            "max_displacement_m": self.max_displacement_m,
+            "peak_strain": self.peak_strain,
+        }
+
+
+def total_metrics(grasps: list[Grasp], sample_s: float) -> dict:
+    """A user's measures over its grasps: sums, and the peaks' maxima."""
+    samples = sum(g.samples for g in grasps)
+    return {
+        "peak_force_n": max((g.peak for g in grasps), default=0.0),
+        "mean_force_n": sum(g.force_sum for g in grasps) / samples if samples else 0.0,
+        "impulse_n_s": sum(g.impulse for g in grasps),
+        "time_over_warning_s": sum(g.over_warning for g in grasps) * sample_s,
+        "time_over_damage_s": sum(g.over_damage for g in grasps) * sample_s,
+        "breaches": sum(g.breaches for g in grasps),
+        "grasps": len(grasps),
+        "grasp_time_s": samples * sample_s,
+        "path_length_m": sum(g.path_m for g in grasps),
+        "max_displacement_m": max((g.max_displacement_m for g in grasps), default=0.0),
+        "peak_strain": max((g.peak_strain for g in grasps), default=0.0),
+    }

@@ -1,0 +1,122 @@
+"""The assessment samples the core at fixed ticks without changing it: the state hash at every
+tick is the one without it, a held grasp allocates nothing that stays, and its figures are
+those of the reaction force at the sampled ticks."""
+
+import gc
+import math
+import tracemalloc
+
+import numpy as np
+import pytest
+from driver import SHAPE, top_node
+from session import CONFIG, run_session
+
+import wire
+from rooms import RoomConfig, lattice_source
+from rooms.assessment import MAX_SERIES_POINTS, SAMPLE_TICKS, Assessor, ForceSeries
+from rooms.core import RoomCore
+from rooms.inputs import Joined, Requested
+from rooms.limits import Limits
+from rooms.replay import replay
+
+
+@pytest.fixture(scope="module")
+def session():
+    return run_session()
+
+
+def _hashes(log, end_tick, ticks_per_call, assessed):
+    core = RoomCore(lattice_source(SHAPE), RoomConfig(**CONFIG))
+    if assessed:
+        core.assessor = Assessor(core)
+    hashes = {}
+    replay(core, log, end_tick, ticks_per_call=ticks_per_call,
+           on_tick=lambda c: hashes.__setitem__(c.tick, c.state_hash()))  # fmt: skip
+    return core, hashes
+
+
+@pytest.mark.parametrize("ticks_per_call", [1, 7])
+def test_sampling_splits_the_advance_without_changing_the_hash_at_any_tick(session, ticks_per_call):
+    room, live = session
+    assert room.core.assessor is not None  # the live room sampled as it ran
+    log, end = room.core.log, room.core.tick
+    _, without = _hashes(log, end, ticks_per_call, assessed=False)
+    core, sampled = _hashes(log, end, ticks_per_call, assessed=True)
+    assert without == sampled
+    assert [h for t, h in live.items() if t in sampled] == [
+        sampled[t] for t in live if t in sampled
+    ]
+    assert core.assessor.result() == room.core.assessor.result()
+    assert core.assessor.end_tick == end // SAMPLE_TICKS * SAMPLE_TICKS
+
+
+def _held_core(assessed: bool) -> tuple[RoomCore, int]:
+    core = RoomCore(lattice_source(SHAPE), RoomConfig())
+    if assessed:
+        core.assessor = Assessor(core)
+    node = top_node()
+    core.apply(Joined(0, 1, "ana", "trainee"))
+    core.apply(Requested(0, 1, wire.Grab(seq=1, node=node)))
+    target = core.source.model.node_rest_position[node] + [0.0, 0.01, 0.0]
+    core.apply(Requested(0, 1, wire.Drag(seq=2, target_m=target.tolist())))
+    return core, node
+
+
+def _growth(assessed: bool) -> int:
+    core, _ = _held_core(assessed)
+    for _ in range(1000):  # warm: every path taken, the series' arrays made
+        core.advance(4)
+    tracemalloc.start()
+    try:
+        gc.collect()  # a full collection also empties the free lists
+        before = tracemalloc.get_traced_memory()[0]
+        for _ in range(1000):
+            core.advance(4)
+        gc.collect()
+        return tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+
+
+def test_a_held_grasp_allocates_nothing_per_tick_that_stays():
+    plain, sampled = _growth(False), _growth(True)
+    # 4000 ticks, 400 samples: a float kept per sample would show as 9600 bytes more (the
+    # engine's own few kB vary from run to run)
+    assert sampled - plain < 4000, (plain, sampled)
+
+
+def test_the_figures_are_those_of_the_reaction_force_at_the_sampled_ticks():
+    core, node = _held_core(True)
+    core.force_limits = Limits(0.2, 0.5, "test")
+    contact = core.users[1].grab.contact
+    forces = []
+    for _ in range(100):  # 1 s
+        core.advance(SAMPLE_TICKS)
+        forces.append(float(np.linalg.norm(core.sim.reaction_force(contact))))
+    core.apply(Requested(core.tick, 1, wire.Release(seq=3)))
+    core.advance(SAMPLE_TICKS)
+    result = core.assessor.result()
+    (ana,) = result["trainees"]
+    metrics, (grasp,) = ana["metrics"], ana["grasps"]
+    assert metrics["grasps"] == 1 and grasp["node"] == node
+    assert math.isclose(metrics["peak_force_n"], max(forces), rel_tol=1e-12)
+    assert math.isclose(metrics["mean_force_n"], sum(forces) / 100, rel_tol=1e-12)
+    assert math.isclose(metrics["impulse_n_s"], sum(forces) * 0.01, rel_tol=1e-12)
+    over = sum(f > 0.2 for f in forces) * 0.01
+    assert math.isclose(metrics["time_over_warning_s"], over, abs_tol=1e-9)
+    assert metrics["grasp_time_s"] == pytest.approx(1.0)
+    assert metrics["path_length_m"] == 0.0  # the target moved once, before the first sample
+    assert 0.002 < metrics["max_displacement_m"] < 0.01 and metrics["peak_strain"] > 0
+    levels = [b["level"] for b in result["breaches"]]
+    assert levels == ["warning", "damage"][: len(levels)] and metrics["breaches"] == len(levels)
+    assert ana["force_series"]["force_n"][:100] == pytest.approx(forces, rel=1e-12)
+    assert ana["force_series"]["force_n"][100:] == [0.0]
+
+
+def test_the_force_series_keeps_at_most_its_points_and_every_peak():
+    series = ForceSeries()
+    for i in range(5 * MAX_SERIES_POINTS + 3):
+        series.add(i * SAMPLE_TICKS, 100.0 if i == 7777 else float(i % 3))
+    ticks, force = series.points()
+    assert len(ticks) <= MAX_SERIES_POINTS and max(force) == 100.0
+    assert ticks == sorted(ticks) and ticks[0] == 0
