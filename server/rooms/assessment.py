@@ -9,10 +9,11 @@ A sample is taken after the physics reached its tick and before that tick's inpu
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+import wire
 
 from .exercises import Exercise, task_named
 from .grasps import Grasp, total_metrics
@@ -27,18 +28,10 @@ SAMPLE_TICKS = 10
 MAX_SERIES_POINTS = 2000
 #: Most breaches the result lists (each user's count stays exact).
 MAX_BREACHES_LISTED = 10_000
+#: The largest force a breach event carries (SPEC §7.11's bound).
+MAX_BREACH_FORCE_N = float(wire.LIMITS["max_reaction_force_n"])
 #: The roles assessed: a trainee always, anyone else while grasping.
 ASSESSED_ROLES = ("trainee",)
-
-
-@dataclass(frozen=True)
-class Breach:
-    """``user``'s reaction force ``force_n`` crossed ``level`` ("warning"/"damage") upward."""
-
-    user: int
-    tick: int
-    level: str
-    force_n: float
 
 
 class ForceSeries:
@@ -105,8 +98,8 @@ class Assessor:
         self.default_limits = default_limits(core.source)
         limits = core.force_limits
         self.limit_history = [(core.tick, float(limits.warning_n), float(limits.damage_n))]
-        self.breaches: list[Breach] = []
-        self._pending: list[Breach] = []
+        self.breaches: list[wire.ForceBreach] = []
+        self._pending: list[wire.ForceBreach] = []
         self.task_name = ""
         self.exercise: Exercise | None = None
         self._source = core.source
@@ -140,7 +133,9 @@ class Assessor:
                     record.grasps.append(grasp)
                     record.open = grasp
                 for level, force in grasp.sample(sim, tick, self.sample_s, limits):
-                    self._breach(Breach(user.user, tick, level, force))
+                    force_n = min(force, MAX_BREACH_FORCE_N)
+                    self._breach(wire.ForceBreach(user=user.user, tick=tick, level=level,
+                                                  force_n=force_n))  # fmt: skip
                 if record.role in ASSESSED_ROLES:
                     holding[user.user] = grasp
             record.series.add(tick, grasp.force if grasp is not None else 0.0)
@@ -150,7 +145,7 @@ class Assessor:
         if self.exercise is not None:
             self._attempts(self.exercise.observe(tick, holding, sim, limits))
 
-    def _breach(self, breach: Breach) -> None:
+    def _breach(self, breach: wire.ForceBreach) -> None:
         self._pending.append(breach)
         if len(self.breaches) < MAX_BREACHES_LISTED:
             self.breaches.append(breach)
@@ -180,8 +175,9 @@ class Assessor:
 
     # --- what the shell takes ------------------------------------------------------------------
 
-    def take_breaches(self) -> list[Breach]:
-        """The upward crossings since the last call, in order (the shell sends them)."""
+    def take_breaches(self) -> list[wire.ForceBreach]:
+        """The upward crossings since the last call, in order (the shell sends them to
+        everyone, SPEC §7.11)."""
         pending, self._pending = self._pending, []
         return pending
 

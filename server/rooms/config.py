@@ -15,6 +15,8 @@ import wire
 from tissue.depth import AdaptiveDepth
 from tissue.materials import Material
 
+from .exercises import task_named
+
 DEPTH_POLICIES = ("fixed", "adaptive")
 
 #: The adaptive depth policy's default table, as fractions of the room's largest depth against
@@ -40,8 +42,9 @@ class RoomConfig:
         depth_policy / depth: "fixed" n, or "adaptive" (the default table above, at most depth).
         material: the springs' material.
         force_warning_n / force_damage_n: the force limits a trainee's reaction force is
-            assessed against, N (SPEC §6.15; the assessment, issue 19); task: the exercise the
-            room carries ("" for none).
+            assessed against, N (SPEC §6.15; the assessment, issue 19); None (both): the
+            organ's defaults (rooms.limits). task: the exercise the room carries ("" for none,
+            else one of rooms.exercises.TASKS).
         max_catch_up_s: how far behind (s) the loop may fall and still catch up (cycles back to
             back); past that it drops the debt (the achieved physics rate shows it).
         max_steps_per_s: engine steps per simulated second the material's stable step may need
@@ -75,8 +78,8 @@ class RoomConfig:
     depth_policy: str = "fixed"
     depth: int = 5
     material: Material = field(default_factory=Material)
-    force_warning_n: float = 2.0
-    force_damage_n: float = 5.0
+    force_warning_n: float | None = None
+    force_damage_n: float | None = None
     task: str = ""
     max_catch_up_s: float = 0.25
     max_steps_per_s: float = 50_000.0
@@ -125,7 +128,12 @@ class RoomConfig:
                     f"{name}: expected a distance in [0, box_margin_m = {self.box_margin_m}] m,"
                     f" got {value!r}"
                 )
-        check_force_limits(self.force_warning_n, self.force_damage_n)
+        if (self.force_warning_n is None) != (self.force_damage_n is None):
+            raise ValueError("force_warning_n and force_damage_n: expected both or neither")
+        if self.force_warning_n is not None:
+            check_force_limits(self.force_warning_n, self.force_damage_n)
+        if self.task:
+            task_named(self.task)
         limit = wire.LIMITS["max_users"]  # SPEC §4: the welcome lists every user
         if not 1 <= self.max_users <= limit:
             raise ValueError(f"max_users: expected 1..{limit}, got {self.max_users!r}")

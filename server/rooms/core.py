@@ -60,9 +60,7 @@ class RoomCore:
             model, depth=depth_policy(self.config.depth_policy, self.config.depth)
         )
         self.depth_policy, self.depth = self.config.depth_policy, int(self.config.depth)
-        self.force_limits = wire.ForceLimits(
-            warning_n=float(self.config.force_warning_n), damage_n=float(self.config.force_damage_n)
-        )
+        self.force_limits = configured_limits(self.config, source)
         self.task = self.config.task
         if material is not None:
             self.sim.set_material(material)
@@ -83,9 +81,6 @@ class RoomCore:
         #: would otherwise grow without bound; recording them is the recorder's, issue 19).
         self.log = log
         self.outputs: list[Output] = []
-        #: The room's force limits (warning_n, damage_n) and task ("" none): set_assessment.
-        self.force_limits = default_limits(source)
-        self.task = ""
         #: Sampled at every multiple of SAMPLE_TICKS the physics reaches (rooms.assessment).
         self.assessor: Assessor | None = None
 
@@ -283,3 +278,13 @@ def core_hash(
         digest.update(repr((user, contact, touched_s)).encode())
         digest.update(np.ascontiguousarray(nodes, dtype=np.int64).tobytes())
     return digest.hexdigest()
+
+
+def configured_limits(config: RoomConfig, source: RoomSource) -> wire.ForceLimits:
+    """The room's force limits when it is made: its config's, else its organ's."""
+    if config.force_warning_n is None or config.force_damage_n is None:
+        limits = default_limits(source)
+        return wire.ForceLimits(warning_n=limits.warning_n, damage_n=limits.damage_n)
+    return wire.ForceLimits(
+        warning_n=float(config.force_warning_n), damage_n=float(config.force_damage_n)
+    )

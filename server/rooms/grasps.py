@@ -70,7 +70,7 @@ class Grasp:
         crossed = []
         for level, name in enumerate(("warning", "damage")):
             limit = limits.warning_n if level == 0 else limits.damage_n
-            if force > limit:
+            if force >= limit:  # SPEC §6.15: at or above
                 if level == 0:
                     self.over_warning += 1
                 else:

@@ -16,6 +16,7 @@ import wire
 
 from .config import check_force_limits, depth_policy
 from .errors import RequestError
+from .exercises import TASKS, task_names
 from .materials import material_from_wire
 from .outputs import Removed, Send, SnapshotAll, lock_messages
 from .users import Grab, User
@@ -164,8 +165,9 @@ def set_assessment(core: RoomCore, user: User, msg: wire.SetAssessment) -> None:
         check_force_limits(limits.warning_n, limits.damage_n)
     except ValueError as error:
         raise RequestError("bad_value", str(error)) from None
-    if msg.task:
-        raise RequestError("bad_value", f"task {msg.task!r}: this server has no such exercise")
+    if msg.task and msg.task not in TASKS:
+        raise RequestError("bad_value", f"task: expected one of {task_names()} or \"\","
+                           f" got {msg.task!r}")  # fmt: skip
     core.force_limits = wire.ForceLimits(warning_n=float(limits.warning_n),
                                          damage_n=float(limits.damage_n))  # fmt: skip
     core.task = msg.task

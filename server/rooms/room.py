@@ -399,6 +399,8 @@ class Room:
                 u: (float(f[0]), float(f[1]), float(f[2])) for u, f in physics.forces.items()
                 if self._holds_grab(u)
             }  # fmt: skip
+            for breach in self.core.assessor.take_breaches() if self.core.assessor else ():
+                self._deliver(Send(breach))  # SPEC §7.11: to everyone
             simulated = plan.ticks / self.config.physics_hz
             self.stats.record_cycle(now, physics.compute_s, simulated, physics.report)
             if physics.shared is not None:  # right after the share's physics, late or not

@@ -16,7 +16,6 @@ from rooms import RoomConfig, lattice_source
 from rooms.assessment import MAX_SERIES_POINTS, SAMPLE_TICKS, Assessor, ForceSeries
 from rooms.core import RoomCore
 from rooms.inputs import Joined, Requested
-from rooms.limits import Limits
 from rooms.replay import replay
 
 
@@ -87,7 +86,7 @@ def test_a_held_grasp_allocates_nothing_per_tick_that_stays():
 
 def test_the_figures_are_those_of_the_reaction_force_at_the_sampled_ticks():
     core, node = _held_core(True)
-    core.force_limits = Limits(0.2, 0.5, "test")
+    core.force_limits = wire.ForceLimits(warning_n=0.2, damage_n=0.5)
     contact = core.users[1].grab.contact
     forces = []
     for _ in range(100):  # 1 s

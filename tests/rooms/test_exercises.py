@@ -10,7 +10,6 @@ from rooms.assessment import Assessor
 from rooms.core import RoomCore
 from rooms.exercises import TASKS, target_node, task_named
 from rooms.inputs import Joined, Requested
-from rooms.limits import Limits
 from rooms.sources import phantom_source
 
 
@@ -72,7 +71,7 @@ def test_a_careful_retraction_passes_and_a_rough_one_fails_on_force_alone(liver)
     core = _core(liver, "retraction")
     node = target_node(liver)
     _pull(core, {1: (node, 0.015 * _away(liver, node))}, hold_s=0.5)
-    core.force_limits = Limits(0.1, 0.3, "test: a low limit")
+    core.force_limits = wire.ForceLimits(warning_n=0.1, damage_n=0.3)
     _pull(core, {1: (node, 0.015 * _away(liver, node))}, hold_s=0.5, seq=100)
     first, second = _attempts(core)
     assert (first["number"], second["number"]) == (1, 2)
