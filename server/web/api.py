@@ -90,6 +90,14 @@ class LatticeModel(BaseModel):
     fixed: Literal["bottom", "none"] = "bottom"
 
 
+class ForceLimitsModel(BaseModel):
+    """A room's force limits, N (SPEC §6.15); warning_n <= damage_n."""
+
+    model_config = ConfigDict(extra="forbid")
+    warning_n: float = Field(gt=0, le=float(wire.LIMITS["max_force_n"]))
+    damage_n: float = Field(gt=0, le=float(wire.LIMITS["max_force_n"]))
+
+
 class RoomOptions(BaseModel):
     """What a room may choose; absent fields take the server's settings."""
 
@@ -101,6 +109,12 @@ class RoomOptions(BaseModel):
     physics_hz: float | None = Field(None, gt=0, le=1e5)
     send_hz: float | None = Field(None, gt=0, le=1000)
     lock_radius_m: float | None = Field(None, ge=0, le=1.0)
+    force_limits: ForceLimitsModel | None = Field(
+        None, description="default: the organ's (docs/decisions/assessment.md)"
+    )
+    task: str | None = Field(
+        None, pattern="^[a-z_]{0,32}$", description='an exercise (rooms.exercises); "" none'
+    )
 
 
 class RoomRequest(RoomOptions):
@@ -146,8 +160,11 @@ async def create_room(
     changes = {
         "depth_policy": options.depth_policy, "depth": options.depth,
         "physics_hz": options.physics_hz, "send_hz": options.send_hz,
-        "lock_radius_m": options.lock_radius_m,
+        "lock_radius_m": options.lock_radius_m, "task": options.task,
     }  # fmt: skip
+    if options.force_limits is not None:
+        changes["force_warning_n"] = options.force_limits.warning_n
+        changes["force_damage_n"] = options.force_limits.damage_n
     try:
         config = settings.room_config(**changes)
         material = options.material.to_tissue() if options.material else None

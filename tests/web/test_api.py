@@ -5,6 +5,8 @@ import dataclasses
 import pytest
 from wsclient import Server, User
 
+from rooms.limits import ORGAN_LIMITS
+
 TRIANGLE_OBJ = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 
 
@@ -58,11 +60,29 @@ async def test_create_list_get_close_reopen_and_delete_a_room(server):
         {"lattice": {"shape": [4, 4, 4]}, "physics_hz": -1},
         {"lattice": {"shape": [4, 4, 4]}, "material": {"stiffness_n_per_m": [0, 1, 1]}},
         {"lattice": {"shape": [4, 4, 4]}, "surprise": 1},
+        {"lattice": {"shape": [4, 4, 4]}, "force_limits": {"warning_n": 3, "damage_n": 2}},
+        {"lattice": {"shape": [4, 4, 4]}, "force_limits": {"warning_n": 0, "damage_n": 2}},
+        {"lattice": {"shape": [4, 4, 4]}, "task": "suturing"},
+        {"lattice": {"shape": [4, 4, 4]}, "task": "Retraction!"},
     ],
 )
 async def test_bad_room_requests_are_422(server, body):
     response = await server.admin.post("/api/rooms", json=body)
     assert response.status_code == 422, response.text
+
+
+async def test_a_room_takes_its_organs_force_limits_or_those_it_is_given_and_a_task(server):
+    liver = await server.create_room({"phantom": "liver", "room": "liver"})
+    settings = (await server.admin.get(f"/api/rooms/{liver['room']}")).json()["settings"]
+    limits = ORGAN_LIMITS["liver"]
+    assert settings["force_limits"] == {"warning_n": limits.warning_n, "damage_n": limits.damage_n}
+    assert settings["task"] == ""
+    given = await server.create_room({"lattice": {"shape": [4, 4, 4]}, "room": "box",
+                                      "force_limits": {"warning_n": 1.0, "damage_n": 2.5},
+                                      "task": "bimanual_lift"})  # fmt: skip
+    settings = (await server.admin.get(f"/api/rooms/{given['room']}")).json()["settings"]
+    assert settings["force_limits"] == {"warning_n": 1.0, "damage_n": 2.5}
+    assert settings["task"] == "bimanual_lift"
 
 
 async def test_phantoms_openapi_and_metrics(server):
