@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from driver import SHAPE, FakeClock, drain, join, make_room, messages, request, top_node
 
-from rooms import RoomConfig, lattice_source
+from rooms import Room, RoomConfig, lattice_source
 from rooms.assessment import Assessor
+from rooms.checkpoint import capture, decode, encode, restore
 from rooms.core import RoomCore
 from rooms.replay import replay
 
@@ -111,3 +112,26 @@ def test_the_session_run_again_from_its_log_is_assessed_exactly_the_same(session
     replay(core, room.core.log, room.core.tick, ticks_per_call=ticks_per_call)
     assert core.state_hash() == room.core.state_hash()
     assert core.assessor.result() == room.core.assessor.result()
+
+
+def test_a_restored_room_keeps_its_limits_and_task_and_assesses_from_the_restore_on(session):
+    room, _ = session
+    blob = encode(capture(room.core))
+    core = restore(room.source, room.config, decode(blob))
+    assert core.force_limits == room.core.force_limits and core.task == "stretch_and_hold"
+    restored = Room("r1", room.source, clock=FakeClock(), core=core)
+    result = restored.core.assessor.result()
+    assert result["start_tick"] == room.core.tick and result["trainees"] == []
+    assert result["limits"]["warning_n"] == LIMITS["warning_n"]
+
+
+def test_an_unknown_task_is_refused_with_the_tasks_there_are():
+    clock = FakeClock()
+    room = make_room(clock)
+    teacher = join(room, "teacher", role="instructor")
+    drain(teacher)
+    request(room, teacher, "set_assessment", force_limits=LIMITS, task="suturing")
+    room.run_cycle()
+    (error,) = messages(drain(teacher), "error")
+    assert error.code == "bad_value" and "retraction" in error.message
+    assert room.core.task == "" and room.core.force_limits.warning_n != LIMITS["warning_n"]
