@@ -1,5 +1,5 @@
 """``softroom demo`` and ``softroom bench ...``: the benches (engine, protocol, recovery, pulls,
-server, restart)."""
+assessment, server, restart)."""
 
 from __future__ import annotations
 
@@ -68,6 +68,14 @@ def _pulls(args: argparse.Namespace) -> int:
     return 0
 
 
+def _assessment(args: argparse.Namespace) -> int:
+    from .assessment import run_assessment_benchmark
+
+    run_assessment_benchmark(args.out, reps=args.reps)
+    print(f"softroom bench assessment: wrote {args.out}/assessment.json")
+    return 0
+
+
 def _add_recovery(benches: Commands) -> None:
     recovery = benches.add_parser(
         "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
@@ -111,6 +119,13 @@ def register(commands: Commands) -> None:
     pulls.add_argument("--out", type=Path, default=Path("bench-out"), help="for pulls.json")
     pulls.add_argument("--nodes", type=int, default=8, help="surface nodes per organ (8)")
     pulls.set_defaults(run=_pulls)
+
+    assessment = benches.add_parser(
+        "assessment", help="physics rate of a room with and without its assessment"
+    )
+    assessment.add_argument("--out", type=Path, default=Path("bench-out"))
+    assessment.add_argument("--reps", type=int, default=60, help="alternating rounds (60)")
+    assessment.set_defaults(run=_assessment)
 
     server = benches.add_parser("server", help="room server: drag latency, bytes, physics rate")
     server.add_argument("--out", default="bench-out", help="directory for server.json")

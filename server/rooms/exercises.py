@@ -5,7 +5,7 @@ Three tasks on any organ (docs/exercises.md describes each in a paragraph): ``re
 every criterion does (non-compensatory, as FLS and MScore score). An attempt is one grasp (one
 joint hold of the trainees for the lift); attempts are numbered per trainee by the assessor.
 The "target" is a named surface point: the free surface node farthest from the organ's
-attachment (the liver's lobe tip, the box's top corner), found the same way on any organ.
+attachment (the liver's lower front edge, the box's top corner), found the same way on any organ.
 """
 
 from __future__ import annotations

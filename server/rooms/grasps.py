@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from tissue.simulation import Simulation
@@ -23,6 +24,29 @@ STRAIN_RADIUS_M = 0.01
 #: A level that was crossed counts again only once the force has fallen below this fraction
 #: of it: a force hovering at a limit is one breach, not one per sample.
 REARM_FRACTION = 0.9
+
+
+# One call instead of eight numpy ones: the sample's largest cost (docs/decisions/assessment.md).
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def largest_elongation(positions, a, b, rest_length) -> float:
+    """max(0, the largest (|x_a - x_b| - L0) / L0 over the springs (a, b))."""
+    best = 0.0
+    for i in range(a.size):
+        dx = positions[a[i], 0] - positions[b[i], 0]
+        dy = positions[a[i], 1] - positions[b[i], 1]
+        dz = positions[a[i], 2] - positions[b[i], 2]
+        strain = (math.sqrt(dx * dx + dy * dy + dz * dz) - rest_length[i]) / rest_length[i]
+        if strain > best:
+            best = strain
+    return best
+
+
+def warm_up() -> None:
+    """Compile :func:`largest_elongation` (web.app, before the server serves)."""
+    positions = np.zeros((2, 3))
+    positions[1, 0] = 1.0
+    ends = np.array([0], dtype=np.intp)
+    largest_elongation(positions, ends, ends + 1, np.ones(1))
 
 
 class Grasp:
@@ -51,9 +75,6 @@ class Grasp:
         self._a = np.ascontiguousarray(ends[chosen, 0], dtype=np.intp)
         self._b = np.ascontiguousarray(ends[chosen, 1], dtype=np.intp)
         self._rest_length = np.ascontiguousarray(model.spring_rest_length[chosen])
-        self._pa = np.empty((chosen.size, 3))
-        self._pb = np.empty((chosen.size, 3))
-        self._length = np.empty(chosen.size)
 
     def sample(self, sim: Simulation, tick: int, dt: float, limits) -> list[tuple[str, float]]:
         """Take the sample at ``tick`` (``dt``: s since the last one); the levels of
@@ -90,22 +111,9 @@ class Grasp:
         if self._tool is not None:
             self.path_m += math.dist(self._tool, tool)
         self._tool = tool
-        self.peak_strain = max(self.peak_strain, self._strain(positions))
+        strain = largest_elongation(positions, self._a, self._b, self._rest_length)
+        self.peak_strain = max(self.peak_strain, strain)
         return crossed
-
-    def _strain(self, positions: np.ndarray) -> float:
-        if not self._length.size:
-            return 0.0
-        pa, pb, length = self._pa, self._pb, self._length
-        np.take(positions, self._a, axis=0, out=pa)
-        np.take(positions, self._b, axis=0, out=pb)
-        np.subtract(pa, pb, out=pa)
-        np.multiply(pa, pa, out=pa)
-        np.sum(pa, axis=1, out=length)
-        np.sqrt(length, out=length)
-        np.subtract(length, self._rest_length, out=length)
-        np.divide(length, self._rest_length, out=length)
-        return max(0.0, float(length.max()))
 
     def metrics(self, sample_s: float) -> dict:
         """The grasp's measures (the assessment dict's metric names, docs/assessment.md)."""

@@ -22,6 +22,7 @@ from fastapi.staticfiles import StaticFiles
 
 from rooms import Room, RoomRegistry, phantom_source
 from rooms.delta import warm_up as warm_up_deltas
+from rooms.grasps import warm_up as warm_up_grasps
 from rooms.watch import warm_up as warm_up_views
 from store import Store, StoreError
 from tissue.warmup import warm_up as warm_up_engine
@@ -107,6 +108,7 @@ def warm_up_kernels() -> None:
     warm_up_engine()
     warm_up_deltas()
     warm_up_views()
+    warm_up_grasps()
 
 
 def create_app(
