@@ -14,12 +14,17 @@ CONFIG = {"lock_radius_m": 0.006, "resume_grace_s": 5.0}
 SECONDS = 10.0
 
 
-def run_session(*, stall_at: float | None = 2.0, at_boundary=None) -> tuple[Room, dict[int, str]]:
+def run_session(
+    *, stall_at: float | None = 2.0, at_boundary=None, on_start=None
+) -> tuple[Room, dict[int, str]]:
     """The room after the session, and its state hash at every cycle boundary it passed (the
     last one of each tick, once that tick's inputs are applied). ``stall_at``: the loop stalls
-    for 30 ms there, and catches up. ``at_boundary(room, elapsed)`` after every cycle."""
+    for 30 ms there, and catches up. ``at_boundary(room, elapsed)`` after every cycle;
+    ``on_start(room)`` before anyone joins."""
     clock = FakeClock()
     room = make_room(clock, **CONFIG)
+    if on_start is not None:
+        on_start(room)
     rest = room.source.model.node_rest_position
     people = {
         "ana": join(room, "ana"), "bo": join(room, "bo"), "cy": join(room, "cy"),
