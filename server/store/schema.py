@@ -8,6 +8,7 @@ are text, secrets are stored only as their SHA-256 (store.tokens).
 from __future__ import annotations
 
 from sqlalchemy import (
+    Boolean,
     Column,
     Float,
     ForeignKey,
@@ -100,4 +101,68 @@ checkpoints = Table(
     Column("state_hash", String(64), nullable=False),
     Column("created_at", Float, nullable=False),
     Column("blob", LargeBinary, nullable=False),
+)
+
+#: A live room's sessions (issue 19): one continuous run of it in one server process. Not tied
+#: to the room's row: a session outlives its room, so it carries what rebuilds the body.
+sessions = Table(
+    "sessions",
+    metadata,
+    Column("id", String(64), primary_key=True),
+    Column("room_id", String(64), nullable=False),
+    Column("owner_id", String(32), nullable=False),  # the room's owner when it was recorded
+    Column("source", Text, nullable=False),  # JSON, as rooms.source
+    Column("material", Text),
+    Column("options", Text, nullable=False),
+    Column("engine", String(128), nullable=False),  # what recorded it (web.recordings)
+    Column("started_at", Float, nullable=False),
+    Column("ended_at", Float),  # None: running, or cut off (a server killed)
+    Column("start_tick", Integer, nullable=False),
+    Column("end_tick", Integer, nullable=False),  # whole up to here (its last chunk)
+    Column("complete", Boolean, nullable=False),
+    Column("assessment", Text),  # JSON (rooms.assessment's result), saved when it ends
+    Index("sessions_by_room", "room_id", "started_at"),
+)
+
+#: A session's input log in chunks (rooms.recording.RecordingChunk), in order from 0.
+session_chunks = Table(
+    "session_chunks",
+    metadata,
+    Column("session_id", ForeignKey("sessions.id", ondelete="CASCADE"), primary_key=True),
+    Column("number", Integer, primary_key=True),
+    Column("first_index", Integer, nullable=False),
+    Column("end_index", Integer, nullable=False),
+    Column("end_tick", Integer, nullable=False),
+    Column("inputs", LargeBinary, nullable=False),  # as web.recordings encodes them
+)
+
+#: A session's keyframes: rooms.checkpoint blobs at (tick, log index).
+session_keyframes = Table(
+    "session_keyframes",
+    metadata,
+    Column("session_id", ForeignKey("sessions.id", ondelete="CASCADE"), primary_key=True),
+    Column("tick", Integer, primary_key=True),
+    Column("log_index", Integer, primary_key=True),
+    Column("blob", LargeBinary, nullable=False),
+)
+
+#: A session's recorded state hashes (rooms.recording.StateMark).
+session_hashes = Table(
+    "session_hashes",
+    metadata,
+    Column("session_id", ForeignKey("sessions.id", ondelete="CASCADE"), primary_key=True),
+    Column("tick", Integer, primary_key=True),
+    Column("log_index", Integer, primary_key=True),
+    Column("state_hash", String(64), nullable=False),
+)
+
+#: Who took part in a session: each user that joined, with the person behind it.
+session_users = Table(
+    "session_users",
+    metadata,
+    Column("session_id", ForeignKey("sessions.id", ondelete="CASCADE"), primary_key=True),
+    Column("user", Integer, primary_key=True),
+    Column("name", String(64), nullable=False),
+    Column("role", String(16), nullable=False),
+    Column("person", String(64)),
 )
