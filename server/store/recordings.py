@@ -170,7 +170,7 @@ def list_sessions(connection: Connection, room_id: str) -> list[SessionRecord]:
     table = sessions.c
     query = (
         select(sessions).where(table.room_id == room_id)
-        .order_by(table.started_at.desc(), table.id.desc())
+        .order_by(table.started_at.desc(), table.start_tick.desc(), table.id.desc())
     )  # fmt: skip
     return [_record(row) for row in connection.execute(query)]
 

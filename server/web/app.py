@@ -36,6 +36,7 @@ from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
+from .sessions_api import router as sessions_router
 from .settings import Settings
 from .socket import Connection
 
@@ -166,6 +167,7 @@ def create_app(
     app.state.store = store
     app.include_router(router)
     app.include_router(access_router)
+    app.include_router(sessions_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)

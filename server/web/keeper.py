@@ -4,7 +4,9 @@ docs/decisions/durable-rooms.md).
 
 The checkpoint is taken at a cycle boundary on the event loop (``rooms.checkpoint.capture``:
 copies, while the physics thread is not running) and encoded and written on the store's
-writer thread, so neither the loop nor the physics waits for a disk.
+writer thread, so neither the loop nor the physics waits for a disk. Every open room's session
+is recorded the same way (web.recordings, issue 19): it starts at the room's first boundary
+and ends, with its assessment, when the room closes or the server stops.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from store import checkpoints as stored
 from store import rooms as records
 from store.writer import Writer
 
+from .recordings import SessionRecorders
 from .room_bodies import BodyError, Spec, build_source
 from .settings import Settings
 
@@ -68,6 +71,7 @@ class RoomKeeper:
         #: Rooms that are recorded open but could not be restored, with why (REST shows it).
         self.unavailable: dict[str, str] = {}
         self._empty_since: dict[str, float] = {}
+        self.sessions = SessionRecorders(writer, settings, wall)
 
     # --- reads (callers in a thread when on the event loop) -------------------------------------
 
@@ -123,11 +127,13 @@ class RoomKeeper:
         if room_id is not None and await asyncio.to_thread(self.record, room_id) is not None:
             raise KeeperError(409, "exists", f"room {room_id!r} exists")
         config = self.settings.room_config(**options)
-        room = await self._start(source, config, room_id=room_id, material=material)
-        room.owner_id = owner_id
-        now = self.wall()
         material_wire = None if material is None else wire.object_to_dict(
             material_to_wire(material), "material")  # fmt: skip
+        session = {"source": spec, "material": material_wire, "options": options}
+        room = await self._start(
+            source, config, owner_id, session, room_id=room_id, material=material
+        )
+        now = self.wall()
         record = records.RoomRecord(
             id=room.id, owner_id=owner_id, state=records.OPEN, source=spec,
             material=material_wire, options=options, created_at=now, opened_at=now,
@@ -136,6 +142,7 @@ class RoomKeeper:
             await self._write(lambda connection: records.add_room(connection, record))
         except Exception as error:
             await self.registry.close(room.id)
+            await self.end_session(room)
             message = f"the room could not be saved: {error}"
             raise KeeperError(503, "not_saved", message) from None
         self._kept[room.id] = _Kept()
@@ -178,20 +185,32 @@ class RoomKeeper:
             break
         if saved and core is None:
             log.error("room %s: no checkpoint could be read; it starts at rest", record.id)
-        room = await self._start(source, config, room_id=record.id, material=material, core=core)
-        room.owner_id = record.owner_id
-        self._restore_members(room, members)
+        session = {"source": record.source, "material": record.material, "options": record.options}
+        room = await self._start(
+            source, config, record.owner_id, session, room_id=record.id, material=material,
+            core=core, members=members,
+        )  # fmt: skip
         self._kept[room.id] = _Kept(at=room.clock())
         self.unavailable.pop(record.id, None)
         return room
 
-    async def _start(self, source, config, **room) -> Room:
+    async def _start(
+        self, source, config, owner_id: str, session: dict, members=(), **room
+    ) -> Room:
         """The room built on a thread (a large body's build must not stall the other rooms,
-        issue 16), then held and started by the registry."""
+        issue 16), its restored ``members`` back and its session recording (``session``: the
+        record's source, material and options), then held and started by the registry."""
         self._check_budget(source)
         built = await asyncio.to_thread(self.registry.build, source, config, **room)
         self._check_budget(source)  # again: rooms may have come while it was built
-        return await self.registry.adopt(built)
+        built.owner_id = owner_id
+        self._restore_members(built, list(members))
+        self.sessions.start(built, **session)  # before its loop: the whole session
+        try:
+            return await self.registry.adopt(built)
+        except BaseException:
+            await self.end_session(built)
+            raise
 
     def _check_budget(self, source) -> None:
         held = sum(room.node_count for room in self.registry.rooms.values())
@@ -234,6 +253,7 @@ class RoomKeeper:
             return False
         await self.registry.close(room_id, close)
         await self.checkpoint(room, force=True)
+        await self.end_session(room)
         await self._write(lambda c: records.set_room_state(c, room_id, records.CLOSED, self.wall()))
         self._kept.pop(room_id, None)
         self._empty_since.pop(room_id, None)
@@ -257,7 +277,10 @@ class RoomKeeper:
         """The room closed and gone from the store, with its checkpoints and invitations."""
         if await asyncio.to_thread(self.record, room_id) is None:
             return False
+        room = self.registry.get(room_id)
         await self.registry.close(room_id)
+        if room is not None:
+            await self.end_session(room)
         await self._write(lambda connection: records.delete_room(connection, room_id))
         self._kept.pop(room_id, None)
         self.unavailable.pop(room_id, None)
@@ -270,25 +293,40 @@ class RoomKeeper:
             await self.registry.close(room_id, "server_shutdown")
             if room is not None:
                 await self.checkpoint(room, force=True)
+                await self.end_session(room)
         await asyncio.to_thread(self.writer.flush)
+
+    async def end_session(self, room: Room) -> None:
+        """End ``room``'s recorded session (its loop stopped) and wait for the write."""
+        written = self.sessions.finish(room)
+        if written is None:
+            return
+        try:
+            await asyncio.wrap_future(written)
+        except Exception as error:  # logged by web.recordings; the room still closes
+            log.debug("room %s: its session's end not saved: %s", room.id, error)
 
     # --- checkpoints ----------------------------------------------------------------------------
 
     def on_boundary(self, room: Room) -> None:
         """A cycle boundary of ``room`` (web.room_loop): a checkpoint when one is due and the
-        room changed since the last; the idle-close clock."""
+        room changed since the last; its session's chunk when one is due; the idle-close
+        clock."""
         now = room.clock()
         self._note_presence(room, now)
         kept = self._kept.setdefault(room.id, _Kept())
-        if now - kept.at < self.settings.checkpoint_interval_s:
-            return
-        kept.at = now
-        self._submit_checkpoint(room, kept)
+        due = now - kept.at >= self.settings.checkpoint_interval_s
+        snapshot = checkpoints.capture(room.core) if due else None
+        if due:
+            kept.at = now
+            self._submit_checkpoint(room, kept, snapshot=snapshot)
+        self.sessions.boundary(room, snapshot)  # a keyframe due takes the checkpoint's capture
 
-    def _submit_checkpoint(self, room: Room, kept: _Kept, force: bool = False):
-        """Capture ``room`` now; on the writer's thread, hash it and write it unless neither its
-        state nor its members changed since the last (``force``: write it anyway)."""
-        snapshot = checkpoints.capture(room.core)
+    def _submit_checkpoint(self, room: Room, kept: _Kept, force: bool = False, snapshot=None):
+        """Capture ``room`` now (or take ``snapshot``, captured now); on the writer's thread,
+        hash it and write it unless neither its state nor its members changed since the last
+        (``force``: write it anyway)."""
+        snapshot = snapshot if snapshot is not None else checkpoints.capture(room.core)
         members = _signature(room)
         rows = [
             records.MemberRecord(room.id, m.user, m.name, m.role, m.person)

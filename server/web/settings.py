@@ -40,6 +40,10 @@ class Settings:
         http://host:port).
     checkpoint_interval_s: a room that changed is checkpointed at least this often; a crash
         loses at most this much (docs/decisions/durable-rooms.md).
+    record_hash_interval_s, record_keyframe_interval_s: a room's recorded session takes a state
+        hash at the first cycle boundary after each of these of room time, and a keyframe
+        (docs/decisions/recording.md); record_max_chunk_inputs: inputs after which a chunk is
+        written anyway (a frozen room's requests).
     restart_grace_s: after a restart, how long a room keeps its users for their clients to
         reconnect and resume.
     room_idle_close_s: a room with no client connected this long is closed (its state kept;
@@ -89,6 +93,9 @@ class Settings:
     data_dir: str = "softroom-data"
     public_url: str = ""
     checkpoint_interval_s: float = 5.0
+    record_hash_interval_s: float = 1.0
+    record_keyframe_interval_s: float = 10.0
+    record_max_chunk_inputs: int = 4096
     restart_grace_s: float = 120.0
     room_idle_close_s: float = 1800.0
     max_open_rooms_per_instructor: int = 4
@@ -118,6 +125,13 @@ class Settings:
     log_level: str = "info"
     log_interval_s: float = 10.0
     room: RoomConfig = field(default_factory=RoomConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("record_hash_interval_s", "record_keyframe_interval_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{_variable(name)}: expected a positive number of seconds")
+        if self.record_max_chunk_inputs < 1:
+            raise ValueError(f"{_variable('record_max_chunk_inputs')}: expected >= 1")
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: Any) -> Settings:

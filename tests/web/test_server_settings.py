@@ -15,7 +15,9 @@ from web.settings import NOT_FROM_ENVIRONMENT, Settings, room_fields, server_fie
 VARIABLES = {
     "SOFTROOM_HOST", "SOFTROOM_PORT", "SOFTROOM_DEMO_ROOM_ID", "SOFTROOM_DEMO_PHANTOM",
     "SOFTROOM_MAX_ROOMS", "SOFTROOM_DATA_DIR", "SOFTROOM_PUBLIC_URL",
-    "SOFTROOM_CHECKPOINT_INTERVAL_S", "SOFTROOM_RESTART_GRACE_S", "SOFTROOM_ROOM_IDLE_CLOSE_S",
+    "SOFTROOM_CHECKPOINT_INTERVAL_S", "SOFTROOM_RECORD_HASH_INTERVAL_S",
+    "SOFTROOM_RECORD_KEYFRAME_INTERVAL_S", "SOFTROOM_RECORD_MAX_CHUNK_INPUTS",
+    "SOFTROOM_RESTART_GRACE_S", "SOFTROOM_ROOM_IDLE_CLOSE_S",
     "SOFTROOM_MAX_OPEN_ROOMS_PER_INSTRUCTOR", "SOFTROOM_MAX_SERVER_NODES",
     "SOFTROOM_JOIN_TIMEOUT_S", "SOFTROOM_IDLE_TIMEOUT_S",
     "SOFTROOM_MAX_TEXT_BYTES", "SOFTROOM_MAX_FRAME_BYTES", "SOFTROOM_WS_COMPRESSION",
@@ -137,3 +139,13 @@ def test_docker_compose_sets_only_settings_the_server_reads():
     # The operator's token is a secret, read by web.access, never a setting.
     assert named - {"SOFTROOM_ADMIN_TOKEN"} <= VARIABLES
     assert "SOFTROOM_DATA_DIR" in named and "/api/health" in compose
+
+
+@pytest.mark.parametrize(
+    "variable, value",
+    [("SOFTROOM_RECORD_HASH_INTERVAL_S", "0"), ("SOFTROOM_RECORD_KEYFRAME_INTERVAL_S", "-1"),
+     ("SOFTROOM_RECORD_MAX_CHUNK_INPUTS", "0")],
+)  # fmt: skip
+def test_a_recording_interval_must_be_positive(variable, value):
+    with pytest.raises(ValueError, match=variable):
+        Settings.from_env({variable: value})

@@ -1,0 +1,231 @@
+"""Every open room's session recorded into the store (issue 19; docs/decisions/recording.md).
+
+:class:`SessionRecorders` holds a :class:`rooms.recording.Recorder` per open room for the keeper
+(web.keeper): a session starts when the room is built, before its loop runs (created, restored
+or reopened), takes a chunk at the cycle boundaries the recorder says, and ends when the room
+closes or the server stops, with the room's final assessment. Chunks are encoded (the inputs as
+rooms.inputs' JSON lines, zlib'd; the keyframe as a rooms.checkpoint blob) and written on the
+store's writer thread: the loop only drains the log and hashes the core (rooms.recording).
+
+This is also where the store's bytes become a :class:`rooms.recording.Recording` again
+(:func:`load_recording`): the store imports no project package.
+"""
+
+from __future__ import annotations
+
+import logging
+import secrets
+import zlib
+from concurrent.futures import Future
+from importlib.metadata import version
+from typing import Any
+
+import wire
+from rooms import Room
+from rooms import checkpoint as checkpoints
+from rooms import inputs as input_log
+from rooms.checkpoint import CoreSnapshot
+from rooms.inputs import Input, Joined
+from rooms.recording import Keyframe, Recorder, Recording, RecordingChunk, StateMark
+from store import recordings as stored
+from store.writer import Writer
+
+from .settings import Settings
+
+log = logging.getLogger("softroom.recordings")
+
+#: The first byte of an encoded chunk of inputs: its format (zlib'd JSON lines of rooms.inputs).
+INPUTS_FORMAT = b"\x01"
+#: zlib level for the inputs: level 6 takes a fifth less than level 1 on drag-heavy chunks
+#: (docs/performance/recording.md); a chunk is a second's inputs, on the writer thread.
+INPUTS_ZLIB_LEVEL = 6
+
+
+def engine_version() -> str:
+    """What records a session: the server's version, its checkpoint format and protocol."""
+    return (
+        f"softroom {version('softroom')}; checkpoint format {checkpoints.FORMAT_VERSION};"
+        f" protocol {max(wire.SUPPORTED_VERSIONS)}"
+    )
+
+
+def new_session_id() -> str:
+    return "s-" + secrets.token_urlsafe(9)  # 12 url-safe characters
+
+
+def encode_inputs(entries: tuple[Input, ...] | list[Input]) -> bytes:
+    return INPUTS_FORMAT + zlib.compress(input_log.dumps(entries).encode(), INPUTS_ZLIB_LEVEL)
+
+
+def decode_inputs(data: bytes) -> list[Input]:
+    """ValueError for bytes :func:`encode_inputs` did not write."""
+    if data[:1] != INPUTS_FORMAT:
+        raise ValueError(
+            f"a chunk of inputs in format {data[:1]!r}, this server reads {INPUTS_FORMAT!r}"
+        )
+    try:
+        text = zlib.decompress(data[1:]).decode()
+    except (zlib.error, UnicodeDecodeError) as error:
+        raise ValueError(f"a damaged chunk of inputs: {error}") from None
+    return input_log.loads(text)
+
+
+def chunk_record(
+    session_id: str, chunk: RecordingChunk, users: list[stored.SessionUser]
+) -> stored.ChunkRecord:
+    """``chunk`` as the store keeps it (encodes its keyframe: on the writer thread)."""
+    keyframe = None
+    if chunk.keyframe is not None:
+        encoded = chunk.keyframe.encode()
+        keyframe = stored.KeyframeRecord(encoded.tick, encoded.log_index, encoded.blob)
+    return stored.ChunkRecord(
+        session_id, chunk.number, chunk.first_index, chunk.end_index, chunk.end_tick,
+        encode_inputs(chunk.inputs), [(m.tick, m.log_index, m.state_hash) for m in chunk.marks],
+        keyframe, users,
+    )  # fmt: skip
+
+
+def load_recording(connection, session_id: str) -> tuple[stored.SessionRecord, Recording] | None:
+    """The session and its recording, up to its last whole chunk (store.recordings); None for
+    no such session. ValueError for a recording that cannot be read (a damaged chunk, or one
+    with no first keyframe: the server was killed before its first chunk was written)."""
+    loaded = stored.load_recording(connection, session_id)
+    if loaded is None:
+        return None
+    record, parts = loaded
+    entries: list[Input] = []
+    for data in parts.inputs:
+        entries.extend(decode_inputs(data))
+    recording = Recording(
+        entries,
+        [Keyframe(k.tick, k.log_index, k.blob) for k in parts.keyframes],
+        [StateMark(*mark) for mark in parts.marks],
+        record.start_tick,
+        parts.end_tick,
+        record.complete,
+    )
+    return record, recording
+
+
+class SessionRecorders:
+    """The sessions of a server's open rooms (module docstring); ``wall`` the records' clock."""
+
+    def __init__(self, writer: Writer, settings: Settings, wall) -> None:
+        self.writer, self.settings, self.wall = writer, settings, wall
+        self._recorders: dict[str, tuple[str, Recorder]] = {}
+        self._failed: set[str] = set()
+        self._started_users: dict[str, list[stored.SessionUser]] = {}
+
+    def start(self, room: Room, *, source: dict, material: dict | None, options: dict) -> str:
+        """Start recording ``room`` (built, its loop not started: nothing runs its physics);
+        ``source``, ``material``, ``options`` as its record holds them. The session's id."""
+        if room.id in self._recorders:
+            raise ValueError(f"room {room.id!r} is recording its session already")
+        spec = {"source": source, "material": material, "options": options}
+        session_id, recorder = self._start(room, spec)
+        first = recorder.boundary()  # the start: its keyframe
+        assert first is not None
+        self._write_chunk(room, session_id, first)
+        return session_id
+
+    def session_id(self, room_id: str) -> str | None:
+        held = self._recorders.get(room_id)
+        return None if held is None else held[0]
+
+    def boundary(self, room: Room, snapshot: CoreSnapshot | None = None) -> None:
+        """A cycle boundary of ``room`` (the physics idle): write the chunk its recorder hands
+        out, if any. ``snapshot``: a capture taken at this boundary."""
+        held = self._recorders.get(room.id)
+        if held is None:
+            return  # not a room the keeper keeps
+        session_id, recorder = held
+        chunk = recorder.boundary(snapshot)
+        if chunk is not None:
+            self._write_chunk(room, session_id, chunk)
+
+    def _start(self, room: Room, spec: dict[str, Any]) -> tuple[str, Recorder]:
+        settings = self.settings
+        recorder = Recorder(
+            room.core, hash_interval_s=settings.record_hash_interval_s,
+            keyframe_interval_s=settings.record_keyframe_interval_s,
+            max_chunk_inputs=settings.record_max_chunk_inputs,
+        )  # fmt: skip
+        session_id = new_session_id()
+        # The rates it runs at, whatever the server's defaults are when it is replayed (a
+        # keyframe restores only on a room of the same rates: rooms.checkpoint).
+        rates = {"physics_hz": room.config.physics_hz, "send_hz": room.config.send_hz}
+        spec = {**spec, "options": {**spec["options"], **rates}}
+        record = stored.SessionRecord(
+            id=session_id, room_id=room.id, owner_id=room.owner_id or "", engine=engine_version(),
+            started_at=self.wall(), start_tick=room.core.tick, end_tick=room.core.tick, **spec,
+        )  # fmt: skip
+        self._submit(room.id, lambda c: stored.start_session(c, record))
+        self._started_users[room.id] = _present(room)
+        self._recorders[room.id] = (session_id, recorder)
+        return session_id, recorder
+
+    def _write_chunk(self, room: Room, session_id: str, chunk: RecordingChunk) -> Future:
+        users = self._started_users.pop(room.id, []) if chunk.number == 0 else []
+        users += [_user(room, e) for e in chunk.inputs if isinstance(e, Joined)]
+        return self._submit(
+            room.id, lambda c: stored.add_chunk(c, chunk_record(session_id, chunk, users))
+        )
+
+    def finish(self, room: Room) -> Future | None:
+        """``room`` closed (its loop stopped): its last chunk and the session's end, with the
+        room's assessment (rooms.assessment, when the core has one). None: no session."""
+        held = self._recorders.pop(room.id, None)
+        if held is None:
+            return None
+        session_id, recorder = held
+        self._write_chunk(room, session_id, recorder.finish())
+        assessment = _assessment(room)
+        ended = self.wall()
+        return self._submit(
+            room.id, lambda c: stored.finish_session(c, session_id, ended, assessment)
+        )
+
+    def _submit(self, room_id: str, write) -> Future:
+        future = self.writer.submit(write)
+
+        def done(result: Future) -> None:
+            error = result.exception()
+            if error is not None and room_id not in self._failed:
+                log.error("room %s: its recording could not be written: %s", room_id, error)
+            (self._failed.add if error is not None else self._failed.discard)(room_id)
+
+        future.add_done_callback(done)
+        return future
+
+    def not_saved(self, room_id: str) -> bool:
+        """Whether the room's last recording write failed (REST and figures may say so)."""
+        return room_id in self._failed
+
+
+def _present(room: Room) -> list[stored.SessionUser]:
+    """The users in the core when its session starts (a restored room's)."""
+    return [
+        stored.SessionUser(u.user, u.name, u.role, _person(room, u.user))
+        for u in room.core.users.values()
+    ]
+
+
+def _user(room: Room, entry: Joined) -> stored.SessionUser:
+    return stored.SessionUser(entry.user, entry.name, entry.role, _person(room, entry.user))
+
+
+def _person(room: Room, user: int) -> str | None:
+    member = room.users.get(user)
+    return None if member is None else member.person
+
+
+def _assessment(room: Room) -> dict | None:
+    """The room's live assessment (rooms.assessment's Assessor on the core, issue 19), if any."""
+    assessor = getattr(room.core, "assessor", None)
+    if assessor is None:
+        return None
+    try:
+        return assessor.result()
+    except Exception as error:  # the session's end must still be recorded
+        log.error("room %s: its assessment failed: %s", room.id, error)
+        return None
