@@ -16,9 +16,7 @@ from web.room_bodies import build_source
 from web.settings import Settings
 
 
-async def test_a_session_cut_off_by_sigkill_replays_to_its_last_whole_chunk(
-    tmp_path, monkeypatch
-):
+async def test_a_session_cut_off_by_sigkill_replays_to_its_last_whole_chunk(tmp_path, monkeypatch):
     monkeypatch.setitem(test_restart.ENV, "SOFTROOM_RECORD_KEYFRAME_INTERVAL_S", "1.0")
     data = tmp_path / "data"
     async with ProcessServer(data) as first:
