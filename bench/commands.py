@@ -1,4 +1,5 @@
-"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server|restart``: the benches."""
+"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server|restart|recording``:
+the benches."""
 
 from __future__ import annotations
 
@@ -58,6 +59,28 @@ def _restart(args: argparse.Namespace) -> int:
     return 0
 
 
+def _recording(args: argparse.Namespace) -> int:
+    from .recording import run_recording_benchmark
+
+    run_recording_benchmark(
+        args.out, organ=args.organ, seconds=args.seconds, pairs=args.pairs, trainees=args.trainees
+    )
+    return 0
+
+
+def _add_recording(benches: Commands) -> None:
+    recording = benches.add_parser(
+        "recording", help="a recorded session's bytes per hour and its cost to the physics rate"
+    )
+    recording.add_argument("--out", default="bench-out", help="directory for recording.json")
+    recording.add_argument("--organ", default="liver", choices=("liver", "stomach", "paper-box"),
+                           help="the room's phantom (liver)")  # fmt: skip
+    recording.add_argument("--seconds", type=float, default=20.0, help="room time a run, s (20)")
+    recording.add_argument("--pairs", type=int, default=5, help="runs without and with (5)")
+    recording.add_argument("--trainees", type=int, default=5, help="trainees dragging (5)")
+    recording.set_defaults(run=_recording)
+
+
 def _add_recovery(benches: Commands) -> None:
     recovery = benches.add_parser(
         "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
@@ -109,3 +132,5 @@ def register(commands: Commands) -> None:
     restart.add_argument("--rooms", type=int, default=20, help="rooms (20)")
     restart.add_argument("--repeats", type=int, default=3, help="kills and restarts (3)")
     restart.set_defaults(run=_restart)
+
+    _add_recording(benches)

@@ -186,6 +186,7 @@ class Recorder:
         self.finished = False
         self._hash_at = core.tick  # the first boundary takes both: the session's start
         self._keyframe_at = core.tick
+        self._marked = (-1, -1)  # the place of the last mark
 
     @property
     def keyframe_due(self) -> bool:
@@ -226,9 +227,10 @@ class Recorder:
         inputs = tuple(self._log)
         self._log.clear()
         first, self.logged = self.logged, self.logged + len(inputs)
-        mark = StateMark(core.tick, self.logged, core.state_hash())
-        chunk = RecordingChunk(
-            self.chunks, first, inputs, (mark,), keyframe, core.tick, final=final
-        )
+        marks: tuple[StateMark, ...] = ()
+        if (core.tick, self.logged) != self._marked:  # else this place has its mark
+            marks = (StateMark(core.tick, self.logged, core.state_hash()),)
+            self._marked = (core.tick, self.logged)
+        chunk = RecordingChunk(self.chunks, first, inputs, marks, keyframe, core.tick, final=final)
         self.chunks += 1
         return chunk

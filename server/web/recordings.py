@@ -3,9 +3,9 @@
 :class:`SessionRecorders` holds a :class:`rooms.recording.Recorder` per open room for the keeper
 (web.keeper): a session starts when the room is built, before its loop runs (created, restored
 or reopened), takes a chunk at the cycle boundaries the recorder says, and ends when the room
-closes or the server stops, with the room's final assessment. Chunks are encoded (the inputs as
-rooms.inputs' JSON lines, zlib'd; the keyframe as a rooms.checkpoint blob) and written on the
-store's writer thread: the loop only drains the log and hashes the core (rooms.recording).
+closes or the server stops, with the room's final assessment. Chunks are encoded (the inputs by
+web.input_chunks; the keyframe as a rooms.checkpoint blob) and written on the store's writer
+thread: the loop only drains the log and hashes the core (rooms.recording).
 
 This is also where the store's bytes become a :class:`rooms.recording.Recording` again
 (:func:`load_recording`): the store imports no project package.
@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import logging
 import secrets
-import zlib
 from concurrent.futures import Future
 from importlib.metadata import version
 from typing import Any
@@ -23,22 +22,16 @@ from typing import Any
 import wire
 from rooms import Room
 from rooms import checkpoint as checkpoints
-from rooms import inputs as input_log
 from rooms.checkpoint import CoreSnapshot
 from rooms.inputs import Input, Joined
 from rooms.recording import Keyframe, Recorder, Recording, RecordingChunk, StateMark
 from store import recordings as stored
 from store.writer import Writer
 
+from . import input_chunks
 from .settings import Settings
 
 log = logging.getLogger("softroom.recordings")
-
-#: The first byte of an encoded chunk of inputs: its format (zlib'd JSON lines of rooms.inputs).
-INPUTS_FORMAT = b"\x01"
-#: zlib level for the inputs: level 6 takes a fifth less than level 1 on drag-heavy chunks
-#: (docs/performance/recording.md); a chunk is a second's inputs, on the writer thread.
-INPUTS_ZLIB_LEVEL = 6
 
 
 def engine_version() -> str:
@@ -54,20 +47,12 @@ def new_session_id() -> str:
 
 
 def encode_inputs(entries: tuple[Input, ...] | list[Input]) -> bytes:
-    return INPUTS_FORMAT + zlib.compress(input_log.dumps(entries).encode(), INPUTS_ZLIB_LEVEL)
+    return input_chunks.encode(entries)
 
 
 def decode_inputs(data: bytes) -> list[Input]:
     """ValueError for bytes :func:`encode_inputs` did not write."""
-    if data[:1] != INPUTS_FORMAT:
-        raise ValueError(
-            f"a chunk of inputs in format {data[:1]!r}, this server reads {INPUTS_FORMAT!r}"
-        )
-    try:
-        text = zlib.decompress(data[1:]).decode()
-    except (zlib.error, UnicodeDecodeError) as error:
-        raise ValueError(f"a damaged chunk of inputs: {error}") from None
-    return input_log.loads(text)
+    return input_chunks.decode(data)
 
 
 def chunk_record(

@@ -139,6 +139,9 @@ def test_a_finished_recording_takes_no_more():
     last = recorder.finish()
     assert last.final and last.number == 1 and len(last.inputs) == 1
     assert last.marks[-1].log_index == 1 and not recorder.keyframe_due
+    again = Recorder(room.core)
+    again.boundary()
+    assert again.finish().marks == ()  # nothing since its last mark: no second one there
     for call in (recorder.boundary, recorder.finish):
         with pytest.raises(ValueError, match="finished"):
             call()

@@ -10,10 +10,10 @@ import itertools
 import pytest
 from test_keeper import FakeClock, Server, _lattice_room, _principal, _pull, _run
 
-from rooms.inputs import Joined, Requested
+from rooms.inputs import Requested
 from rooms.replayer import Replayer
 from store import recordings as stored
-from web.recordings import decode_inputs, encode_inputs, engine_version, load_recording
+from web.recordings import engine_version, load_recording
 
 
 @pytest.fixture
@@ -122,13 +122,3 @@ async def test_a_deleted_rooms_sessions_remain(server):
     assert await server.keeper.delete(room.id)
     (session,) = _sessions(server, room.id)
     assert session.complete and session.source["kind"] == "lattice"
-
-
-def test_inputs_are_encoded_and_read_back_exactly():
-    entries = [Joined(0, 1, "ana", "trainee")]
-    assert decode_inputs(encode_inputs(entries)) == entries
-    assert decode_inputs(encode_inputs([])) == []
-    with pytest.raises(ValueError, match="format"):
-        decode_inputs(b"\x09" + encode_inputs(entries)[1:])
-    with pytest.raises(ValueError, match="damaged"):
-        decode_inputs(encode_inputs(entries)[:-4])
