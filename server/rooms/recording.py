@@ -10,12 +10,16 @@ is what :class:`rooms.replayer.Replayer` plays: the chunks put together (the sto
 
 A mark names the log index as well as the tick: a join is applied between boundaries at the
 tick the core is at, so "the state at tick T" depends on how many of T's inputs were applied.
+The loop pays only a capture (array copies) for a mark: its hash is taken from the snapshot
+when the chunk is written (on the paper box's 13,500 nodes the core's hash is 7 ms, its capture
+0.6 ms: docs/performance/checkpoint.md).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 from . import checkpoint
@@ -51,8 +55,9 @@ class Keyframe:
 
 
 @dataclass(frozen=True, eq=False)
-class PendingKeyframe:
-    """A keyframe captured at a boundary, not yet encoded (:meth:`encode` on any thread)."""
+class Capture:
+    """The core captured at a boundary, at ``tick`` once ``log_index`` inputs are applied: a
+    mark's state or a keyframe, not yet hashed or encoded (on any thread)."""
 
     tick: int
     log_index: int
@@ -65,21 +70,26 @@ class PendingKeyframe:
 @dataclass(frozen=True, eq=False)
 class RecordingChunk:
     """What a session added since its last chunk: ``inputs`` (log indices ``first_index`` on),
-    ``marks``, perhaps a ``keyframe``; the recording is whole up to ``end_tick`` (and
-    :attr:`end_index` inputs). ``number`` counts a session's chunks from 0; ``final``: the
-    session ended with it."""
+    its :attr:`marks` (``marked``: the captures they hash), perhaps a ``keyframe``; the
+    recording is whole up to ``end_tick`` (and :attr:`end_index` inputs). ``number`` counts a
+    session's chunks from 0; ``final``: the session ended with it."""
 
     number: int
     first_index: int
     inputs: tuple[Input, ...]
-    marks: tuple[StateMark, ...]
-    keyframe: PendingKeyframe | None
+    marked: tuple[Capture, ...]
+    keyframe: Capture | None
     end_tick: int
     final: bool = False
 
     @property
     def end_index(self) -> int:
         return self.first_index + len(self.inputs)
+
+    @cached_property
+    def marks(self) -> tuple[StateMark, ...]:
+        """The state hashes, taken from the captures (on any thread: the writer's)."""
+        return tuple(StateMark(m.tick, m.log_index, m.snapshot.state_hash) for m in self.marked)
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,40 +207,42 @@ class Recorder:
     def boundary(self, snapshot: CoreSnapshot | None = None) -> RecordingChunk | None:
         """At a cycle boundary (the physics idle): the chunk to write, when a hash is due or
         ``max_chunk_inputs`` wait, else None. ``snapshot``: a rooms.checkpoint.capture of the
-        core taken at this boundary, used for a due keyframe instead of capturing again."""
+        core taken at this boundary, used instead of capturing again."""
         if self.finished:
             raise ValueError("the session's recording is finished")
         core = self.core
         if core.tick < self._hash_at and len(self._log) < self.max_chunk_inputs:
             return None
-        keyframe = None
-        if self.keyframe_due:
-            if snapshot is None:
-                snapshot = checkpoint.capture(core)
-            elif snapshot.tick != core.tick:
-                raise ValueError(f"snapshot of tick {snapshot.tick} at tick {core.tick}")
-            keyframe = PendingKeyframe(core.tick, self.logged + len(self._log), snapshot)
+        if snapshot is not None and snapshot.tick != core.tick:
+            raise ValueError(f"snapshot of tick {snapshot.tick} at tick {core.tick}")
+        keyframe = self.keyframe_due
+        if keyframe:
             self._keyframe_at = core.tick + self.keyframe_ticks
         self._hash_at = max(self._hash_at, core.tick + self.hash_ticks)
-        return self._chunk(keyframe, final=False)
+        return self._chunk(snapshot, keyframe, final=False)
 
     def finish(self) -> RecordingChunk:
         """The session's last chunk (the room closes): what is left, and a last mark."""
         if self.finished:
             raise ValueError("the session's recording is finished")
-        chunk = self._chunk(None, final=True)
+        chunk = self._chunk(None, False, final=True)
         self.finished = True
         return chunk
 
-    def _chunk(self, keyframe: PendingKeyframe | None, final: bool) -> RecordingChunk:
+    def _chunk(self, snapshot: CoreSnapshot | None, keyframe: bool, final: bool) -> RecordingChunk:
         core = self.core
         inputs = tuple(self._log)
         self._log.clear()
         first, self.logged = self.logged, self.logged + len(inputs)
-        marks: tuple[StateMark, ...] = ()
-        if (core.tick, self.logged) != self._marked:  # else this place has its mark
-            marks = (StateMark(core.tick, self.logged, core.state_hash()),)
-            self._marked = (core.tick, self.logged)
-        chunk = RecordingChunk(self.chunks, first, inputs, marks, keyframe, core.tick, final=final)
+        place = (core.tick, self.logged)
+        marked: tuple[Capture, ...] = ()
+        if keyframe or place != self._marked:  # else this place has its mark
+            snapshot = snapshot if snapshot is not None else checkpoint.capture(core)
+            marked = (Capture(core.tick, self.logged, snapshot),)
+            self._marked = place
+        chunk = RecordingChunk(
+            self.chunks, first, inputs, marked, marked[0] if keyframe else None, core.tick,
+            final=final,
+        )  # fmt: skip
         self.chunks += 1
         return chunk
