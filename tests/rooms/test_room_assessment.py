@@ -1,6 +1,7 @@
-"""A scripted 20-second session of three trainees, run live (rooms.room.Room on a fake clock),
-is assessed as it runs; re-run from its input log it gives exactly the same assessment. The
-breaches the live room sent are the assessment's, and every client got them."""
+"""A scripted 20-second session of three trainees, run live (rooms.room.Room on a fake clock)
+and recorded, is assessed as it runs; re-run from its input log (rooms.replay) and played again
+from its recording (rooms.replayer) it gives exactly the same assessment. The breaches the live
+room sent are the assessment's, and every client got them."""
 
 import math
 
@@ -12,7 +13,9 @@ from rooms import Room, RoomConfig, lattice_source
 from rooms.assessment import Assessor
 from rooms.checkpoint import capture, decode, encode, restore
 from rooms.core import RoomCore
+from rooms.recording import Recorder, Recording
 from rooms.replay import replay
+from rooms.replayer import Replayer
 
 CONFIG = {"lock_radius_m": 0.006, "resume_grace_s": 5.0}
 SECONDS = 20.0
@@ -22,6 +25,8 @@ LIMITS = {"warning_n": 0.3, "damage_n": 0.6}  # a lattice's 1-2 cm pulls cross b
 def _session():
     clock = FakeClock()
     room = make_room(clock, **CONFIG)
+    recorder = Recorder(room.core)
+    chunks = [recorder.boundary()]
     rest = room.source.model.node_rest_position
     people = {name: join(room, name) for name in ("ana", "bo", "cy")}
     people["teacher"] = join(room, "teacher", role="instructor")
@@ -72,9 +77,11 @@ def _session():
                 request(room, people[name], "drag", seq=1000 + int(elapsed * 50),
                         target_m=(rest[nodes[name]] + np.array(offset)).tolist())  # fmt: skip
         clock.now += room.run_cycle()
+        chunks.append(recorder.boundary())
         for name, client in people.items():
             seen[name] += messages(drain(client), "force_breach")
-    return room, seen
+    chunks.append(recorder.finish())
+    return room, seen, Recording.from_chunks([c for c in chunks if c is not None])
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +90,7 @@ def session():
 
 
 def test_the_session_assesses_what_it_claims(session):
-    room, _ = session
+    room, *_ = session
     result = room.core.assessor.result()
     assert 19_900 <= result["end_tick"] <= 20_000 and result["sample_hz"] == 100.0
     assert result["limits"]["warning_n"] == 0.3 and result["task"]["name"] == "stretch_and_hold"
@@ -98,7 +105,7 @@ def test_the_session_assesses_what_it_claims(session):
 
 
 def test_every_client_got_the_breaches_the_assessment_counts(session):
-    room, seen = session
+    room, seen, _ = session
     listed = [(b["user"], b["tick"], b["level"]) for b in room.core.assessor.result()["breaches"]]
     for name, breaches in seen.items():
         assert [(b.user, b.tick, b.level) for b in breaches] == listed, name
@@ -106,16 +113,32 @@ def test_every_client_got_the_breaches_the_assessment_counts(session):
 
 @pytest.mark.parametrize("ticks_per_call", [1, 7])
 def test_the_session_run_again_from_its_log_is_assessed_exactly_the_same(session, ticks_per_call):
-    room, _ = session
+    room, _, recording = session
     core = RoomCore(lattice_source(SHAPE), RoomConfig(**CONFIG))
     core.assessor = Assessor(core)
-    replay(core, room.core.log, room.core.tick, ticks_per_call=ticks_per_call)
+    replay(core, recording.inputs, room.core.tick, ticks_per_call=ticks_per_call)
     assert core.state_hash() == room.core.state_hash()
     assert core.assessor.result() == room.core.assessor.result()
 
 
+def test_the_recorded_session_played_again_is_assessed_exactly_the_same(session):
+    room, _, recording = session
+    assessors = []
+
+    def assess(core):
+        core.assessor = Assessor(core)
+        assessors.append(core.assessor)
+
+    replayer = Replayer(room.source, recording, room.config, on_core=assess)
+    while not replayer.at_end:
+        replayer.advance(1234)
+    assert replayer.mismatch_tick is None and replayer.tick == room.core.tick
+    (assessor,) = assessors  # played from its start: one core
+    assert assessor.result() == room.core.assessor.result()
+
+
 def test_a_restored_room_keeps_its_limits_and_task_and_assesses_from_the_restore_on(session):
-    room, _ = session
+    room, *_ = session
     blob = encode(capture(room.core))
     core = restore(room.source, room.config, decode(blob))
     assert core.force_limits == room.core.force_limits and core.task == "stretch_and_hold"
