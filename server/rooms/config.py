@@ -128,10 +128,11 @@ class RoomConfig:
                     f"{name}: expected a distance in [0, box_margin_m = {self.box_margin_m}] m,"
                     f" got {value!r}"
                 )
-        if (self.force_warning_n is None) != (self.force_damage_n is None):
+        warning_n, damage_n = self.force_warning_n, self.force_damage_n
+        if warning_n is not None and damage_n is not None:
+            check_force_limits(warning_n, damage_n)
+        elif warning_n is not None or damage_n is not None:
             raise ValueError("force_warning_n and force_damage_n: expected both or neither")
-        if self.force_warning_n is not None:
-            check_force_limits(self.force_warning_n, self.force_damage_n)
         if self.task:
             task_named(self.task)
         limit = wire.LIMITS["max_users"]  # SPEC §4: the welcome lists every user

@@ -233,11 +233,14 @@ class Exercise:
 class _Single(Exercise):
     """retraction (the target's displacement) and stretch_and_hold (the grasped node's)."""
 
+    def _goal_name(self) -> str:
+        return "target_displacement_mm" if self.task.name == "retraction" else "stretch_mm"
+
     def _goal(self) -> float:
-        return self.criteria.get("target_displacement_mm", self.criteria.get("stretch_mm"))
+        return float(self.criteria[self._goal_name()])
 
     def _goal_criterion(self, attempt: _Attempt) -> dict:
-        name = "target_displacement_mm" if self.task.name == "retraction" else "stretch_mm"
+        name = self._goal_name()
         return _criterion(name, attempt.best, self._goal(), attempt.best >= self._goal())
 
     def _measure(self, attempt: _Attempt, positions: np.ndarray) -> float:

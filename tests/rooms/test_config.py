@@ -16,6 +16,9 @@ from rooms.config import RoomConfig
         ({"delta_threshold_m": -1e-6}, "delta_threshold_m"),
         ({"observer_threshold_m": float("nan")}, "observer_threshold_m"),
         ({"observer_threshold_m": 1.0}, "observer_threshold_m"),  # past the quantisation box
+        ({"force_warning_n": 1.0}, "both or neither"),
+        ({"force_warning_n": 3.0, "force_damage_n": 2.0}, "warning_n <= damage_n"),
+        ({"task": "suturing"}, "task"),
     ],
 )
 def test_a_bad_setting_is_refused_by_name(changes, name):
