@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 SAMPLE_TICKS = 10
 #: Most points of a user's force series; past it, neighbouring points merge (their maximum).
 MAX_SERIES_POINTS = 2000
-#: Most breaches the result lists (each user's count stays exact).
+#: Most breaches the result lists, and most waiting to be taken (each user's count stays exact).
 MAX_BREACHES_LISTED = 10_000
 #: The largest force a breach event carries (SPEC §7.11's bound).
 MAX_BREACH_FORCE_N = float(wire.LIMITS["max_reaction_force_n"])
@@ -146,7 +146,8 @@ class Assessor:
             self._attempts(self.exercise.observe(tick, holding, sim, limits))
 
     def _breach(self, breach: wire.ForceBreach) -> None:
-        self._pending.append(breach)
+        if len(self._pending) < MAX_BREACHES_LISTED:  # bounded when no one takes them (a re-score)
+            self._pending.append(breach)
         if len(self.breaches) < MAX_BREACHES_LISTED:
             self.breaches.append(breach)
 
