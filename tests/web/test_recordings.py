@@ -10,6 +10,7 @@ import itertools
 import pytest
 from test_keeper import FakeClock, Server, _lattice_room, _principal, _pull, _run
 
+from rooms.assessment import SAMPLE_TICKS
 from rooms.inputs import Requested
 from rooms.replayer import Replayer
 from store import recordings as stored
@@ -113,7 +114,11 @@ async def test_a_stopping_server_ends_every_session_and_a_reopen_starts_another(
     await server.keeper.shutdown()
     second, first = _sessions(server, room.id)
     assert first.complete and second.complete and second.start_tick == first.end_tick
-    assert second.started_at >= first.started_at and first.assessment is None
+    assert second.started_at >= first.started_at
+    # each session is assessed from its own start (docs/decisions/assessment.md)
+    assert first.assessment["start_tick"] == 0
+    assert first.assessment["end_tick"] == first.end_tick // SAMPLE_TICKS * SAMPLE_TICKS
+    assert second.assessment["start_tick"] == second.start_tick
 
 
 async def test_a_deleted_rooms_sessions_remain(server):
