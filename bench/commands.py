@@ -1,8 +1,10 @@
-"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server|restart``: the benches."""
+"""``softroom demo`` and ``softroom bench ...``: the benches (engine, protocol, recovery, pulls,
+assessment, server, restart, recording)."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -58,6 +60,44 @@ def _restart(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pulls(args: argparse.Namespace) -> int:
+    from .pulls import run_pulls_benchmark
+
+    run_pulls_benchmark(args.out, nodes=args.nodes)
+    print(f"softroom bench pulls: wrote {args.out}/pulls.json")
+    return 0
+
+
+def _assessment(args: argparse.Namespace) -> int:
+    from .assessment import run_assessment_benchmark
+
+    run_assessment_benchmark(args.out, reps=args.reps)
+    print(f"softroom bench assessment: wrote {args.out}/assessment.json")
+    return 0
+
+
+def _recording(args: argparse.Namespace) -> int:
+    from .recording import run_recording_benchmark
+
+    run_recording_benchmark(
+        args.out, organ=args.organ, seconds=args.seconds, pairs=args.pairs, trainees=args.trainees
+    )
+    return 0
+
+
+def _add_recording(benches: Commands) -> None:
+    recording = benches.add_parser(
+        "recording", help="a recorded session's bytes per hour and its cost to the physics rate"
+    )
+    recording.add_argument("--out", default="bench-out", help="directory for recording.json")
+    recording.add_argument("--organ", default="liver", choices=("liver", "stomach", "paper-box"),
+                           help="the room's phantom (liver)")  # fmt: skip
+    recording.add_argument("--seconds", type=float, default=20.0, help="room time a run, s (20)")
+    recording.add_argument("--pairs", type=int, default=5, help="runs without and with (5)")
+    recording.add_argument("--trainees", type=int, default=5, help="trainees dragging (5)")
+    recording.set_defaults(run=_recording)
+
+
 def _add_recovery(benches: Commands) -> None:
     recovery = benches.add_parser(
         "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
@@ -95,6 +135,20 @@ def register(commands: Commands) -> None:
 
     _add_recovery(benches)
 
+    pulls = benches.add_parser(
+        "pulls", help="forces of 1-3 cm pulls on the built-in organs (bench/pulls.py)"
+    )
+    pulls.add_argument("--out", type=Path, default=Path("bench-out"), help="for pulls.json")
+    pulls.add_argument("--nodes", type=int, default=8, help="surface nodes per organ (8)")
+    pulls.set_defaults(run=_pulls)
+
+    assessment = benches.add_parser(
+        "assessment", help="physics rate of a room with and without its assessment"
+    )
+    assessment.add_argument("--out", type=Path, default=Path("bench-out"))
+    assessment.add_argument("--reps", type=int, default=60, help="alternating rounds (60)")
+    assessment.set_defaults(run=_assessment)
+
     server = benches.add_parser("server", help="room server: drag latency, bytes, physics rate")
     server.add_argument("--out", default="bench-out", help="directory for server.json")
     server.add_argument("--quick", action="store_true", help="short runs (a smoke run)")
@@ -109,3 +163,5 @@ def register(commands: Commands) -> None:
     restart.add_argument("--rooms", type=int, default=20, help="rooms (20)")
     restart.add_argument("--repeats", type=int, default=3, help="kills and restarts (3)")
     restart.set_defaults(run=_restart)
+
+    _add_recording(benches)

@@ -22,6 +22,7 @@ from fastapi.staticfiles import StaticFiles
 
 from rooms import Room, RoomRegistry, phantom_source
 from rooms.delta import warm_up as warm_up_deltas
+from rooms.grasps import warm_up as warm_up_grasps
 from rooms.watch import warm_up as warm_up_views
 from store import Store, StoreError
 from tissue.warmup import warm_up as warm_up_engine
@@ -38,6 +39,7 @@ from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
+from .sessions_api import router as sessions_router
 from .settings import Settings
 from .socket import Connection
 
@@ -107,6 +109,7 @@ def warm_up_kernels() -> None:
     warm_up_engine()
     warm_up_deltas()
     warm_up_views()
+    warm_up_grasps()
 
 
 def create_app(
@@ -175,6 +178,7 @@ def create_app(
     app.state.store = store
     app.include_router(router)
     app.include_router(access_router)
+    app.include_router(sessions_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)
