@@ -7,9 +7,15 @@ with recording (web.recordings' SessionRecorders on a real store in a temporary 
 recorder at every cycle boundary, the chunks encoded and written on the store's writer thread,
 as the server does), ``pairs`` pairs, the order flipped every other pair. Reported:
 * the physics rate of each run (room seconds per wall second) and the ratio with/without per
-  pair: median and range;
-* the recording's bytes per hour of room time: inputs, keyframes, hashes apart, and the inputs
-  again with the drag targets rounded to 1 µm (what a client that rounds would send);
+  pair: median and range (on a machine other processes load, wall time drifts by more than
+  what is measured: hence also)
+* the CPU time of each recorded run's threads (time.thread_time): the loop's on the recorder
+  (drain, captures) and the writer's (hashes, encoding, SQLite), as shares of the loop's CPU
+  time on the cycles themselves (the physics: the room's physics rate falls by the loop's
+  share when the loop's thread is the bottleneck);
+* the recording's bytes per hour of room time: inputs, keyframes (their mean after the first,
+  at rest, per keyframe interval), hashes apart, and the inputs again with the drag targets
+  rounded to 1 µm (what a client that rounds would send);
 * the time a seek takes at its worst (just before a keyframe: the one before restored, a whole
   keyframe interval replayed) and the replay's rate.
 Writes ``DIR/recording.json``. Figures and what they mean: docs/performance/recording.md.
@@ -94,6 +100,8 @@ def _run(organ: str, seconds: float, trainees: int, sessions: SessionRecorders |
     every = max(1, round(room.config.cycle_hz / DRAG_HZ))
     cycles, seq = 0, 100
     end_tick = round(seconds * room.config.physics_hz)
+    cycles_cpu = recorder_cpu = 0.0
+    writer_start = sessions.writer.submit(lambda _c: time.thread_time()) if sessions else None
     started = time.perf_counter()
     while room.core.tick < end_tick:
         for k, (client, node) in enumerate(zip(clients, nodes, strict=True)):
@@ -103,15 +111,26 @@ def _run(organ: str, seconds: float, trainees: int, sessions: SessionRecorders |
                 seq += 1
                 target = tuple(float(v) for v in rest[node] + offset)
                 room.submit(client, wire.Drag(seq=seq, target_m=target))
+        before = time.thread_time()
         clock.now += room.run_cycle()
+        between = time.thread_time()
         if sessions is not None:
             sessions.boundary(room)
+        recorder_cpu += time.thread_time() - between
+        cycles_cpu += between - before
         _drain(clients)
         cycles += 1
     wall = time.perf_counter() - started
-    if sessions is not None:
+    run = {"rate": room.core.time_s / wall, "session": session, "room": room,
+           "cycles_cpu_s": cycles_cpu}  # fmt: skip
+    if sessions is not None and writer_start is not None:
+        before = time.thread_time()
         sessions.finish(room)
-    return {"rate": room.core.time_s / wall, "session": session, "room": room}
+        recorder_cpu += time.thread_time() - before
+        writer_cpu = sessions.writer.submit(lambda _c: time.thread_time()).result()
+        run["recorder_cpu_s"] = recorder_cpu
+        run["writer_cpu_s"] = writer_cpu - writer_start.result()
+    return run
 
 
 def _rounded(entry):
@@ -122,7 +141,7 @@ def _rounded(entry):
     return Requested(entry.tick, entry.user, wire.Drag(seq=entry.message.seq, target_m=target))
 
 
-def _sizes(store: Store, session_id: str, seconds: float) -> dict:
+def _sizes(store: Store, session_id: str, seconds: float, settings: Settings) -> dict:
     """Bytes per hour of room time, by part; the inputs again with 1 µm drag targets."""
     with store.database.engine.connect() as connection:
         parts = stored.recording_bytes(connection, session_id)
@@ -130,11 +149,16 @@ def _sizes(store: Store, session_id: str, seconds: float) -> dict:
     rounded = 0
     for data in recording.inputs:
         rounded += len(encode_inputs([_rounded(e) for e in decode_inputs(data)]))
-    hour = 3600.0 / seconds
-    per_hour = {name: value * hour for name, value in parts.items()}
-    per_hour["inputs_rounded_um"] = rounded * hour
-    per_hour["total"] = parts["inputs"] * hour + parts["keyframes"] * hour + parts["hashes"] * hour
-    return {"bytes_per_hour": per_hour, "keyframes": len(recording.keyframes)}
+    keyframes = [len(k.blob) for k in recording.keyframes]
+    moving = keyframes[1:] or keyframes  # the first is at rest
+    per_hour = {
+        "inputs": parts["inputs"] * 3600.0 / seconds,
+        "inputs_rounded_um": rounded * 3600.0 / seconds,
+        "keyframes": statistics.mean(moving) * 3600.0 / settings.record_keyframe_interval_s,
+        "hashes": parts["hashes"] / len(recording.marks) * 3600.0 / settings.record_hash_interval_s,
+    }
+    per_hour["total"] = per_hour["inputs"] + per_hour["keyframes"] + per_hour["hashes"]
+    return {"bytes_per_hour": per_hour, "keyframe_bytes": keyframes}
 
 
 def _seek(store: Store, session_id: str, room: Room) -> dict:
@@ -161,6 +185,7 @@ def run_recording_benchmark(
 ) -> dict:
     settings = Settings(demo_room_id="")
     rates: dict[str, list[float]] = {"without": [], "with": []}
+    shares: dict[str, list[float]] = {"loop": [], "writer": []}
     sizes, seek = {}, {}
     with tempfile.TemporaryDirectory(prefix="softroom-bench-recording-") as data:
         store = Store(Path(data))
@@ -173,9 +198,10 @@ def run_recording_benchmark(
                     run = _run(organ, seconds, trainees, sessions if mode == "with" else None)
                     rates[mode].append(run["rate"])
                     if mode == "with":
-                        store.writer.flush()
+                        shares["loop"].append(run["recorder_cpu_s"] / run["cycles_cpu_s"])
+                        shares["writer"].append(run["writer_cpu_s"] / run["cycles_cpu_s"])
                         last = run
-            sizes = _sizes(store, last["session"], seconds)
+            sizes = _sizes(store, last["session"], seconds, settings)
             seek = _seek(store, last["session"], last["room"])
         finally:
             store.close()
@@ -185,6 +211,8 @@ def run_recording_benchmark(
         "seconds": seconds, "pairs": pairs, "physics_rate": rates,
         "ratio": {"median": statistics.median(ratios), "min": min(ratios), "max": max(ratios),
                   "each": ratios},
+        "cpu_share": {name: {"median": statistics.median(v), "min": min(v), "max": max(v),
+                             "each": v} for name, v in shares.items()},
         "hash_interval_s": settings.record_hash_interval_s,
         "keyframe_interval_s": settings.record_keyframe_interval_s,
         **sizes, "seek": seek,
@@ -196,7 +224,9 @@ def run_recording_benchmark(
         f"softroom bench recording: {organ}, {trainees} trainees dragging at {DRAG_HZ:g} Hz: "
         f"{mb['total']:.1f} MB/h (inputs {mb['inputs']:.1f}, at 1 µm"
         f" {mb['inputs_rounded_um']:.1f}; keyframes {mb['keyframes']:.1f}; hashes"
-        f" {mb['hashes']:.2f}); physics rate with/without recording"
+        f" {mb['hashes']:.2f}); recording's CPU per the cycles' CPU: loop"
+        f" {100 * statistics.median(shares['loop']):.2f} %, writer"
+        f" {100 * statistics.median(shares['writer']):.2f} %; physics rate with/without"
         f" {report['ratio']['median']:.3f} (range {min(ratios):.3f}-{max(ratios):.3f},"
         f" {pairs} pairs); worst seek {seek.get('seek_s', float('nan')):.2f} s;"
         f" wrote {out}/recording.json"
