@@ -18,6 +18,11 @@ from .core import RoomCore
 from .recording import Keyframe, Recording
 from .sources import RoomSource
 
+#: Most ticks one call of the core's advance takes: the engine refuses a call of more than
+#: tissue.simulation.MAX_STEPS_PER_CALL steps (a stiff material's ticks take many), and the
+#: state does not depend on how ticks are grouped (docs/decisions/room-core.md).
+TICKS_PER_CALL = 100
+
 
 def _nothing(_core: RoomCore) -> None:
     pass
@@ -129,7 +134,7 @@ class Replayer:
                     raise ValueError(f"input {self._applied} comes after a freeze no input lifts")
                 self._stuck = True
                 return
-            stop = target
+            stop = min(target, core.tick + TICKS_PER_CALL)
             if self._applied < len(inputs):
                 stop = min(stop, inputs[self._applied].tick)
             if self._mark < len(self.recording.hashes):

@@ -11,6 +11,7 @@ from session import run_session
 
 from rooms import RoomConfig, lattice_source
 from rooms.checkpoint import CheckpointError
+from rooms.core import RoomCore
 from rooms.recording import Recorder, Recording, StateMark
 from rooms.replayer import Replayer
 
@@ -133,3 +134,15 @@ def test_a_recording_of_another_body_does_not_restore(recording):
     with pytest.raises(CheckpointError) as refused:
         Replayer(other, recording, RoomConfig())
     assert refused.value.code == "checkpoint_model"
+
+
+def test_a_long_stretch_without_inputs_or_marks_plays_in_calls_the_engine_takes():
+    core = RoomCore(lattice_source(SHAPE), RoomConfig())
+    recorder = Recorder(core, hash_interval_s=100.0, keyframe_interval_s=100.0)
+    chunks = [recorder.boundary()]
+    for _ in range(3):
+        core.advance(4000)  # 12,000 ticks: past what one engine call may step (10,000)
+    chunks.append(recorder.finish())
+    replayer = Replayer(core.source, Recording.from_chunks(chunks), core.config)
+    replayer.seek(12_000)
+    assert replayer.mismatch_tick is None and replayer.checked_tick == 12_000
