@@ -1,11 +1,12 @@
 """Recorded sessions round-trip: a session with its chunks, keyframes, hashes and users reads
 back whole; one cut off reads up to its last whole chunk; sessions list newest first, end with
-their assessment, outlive their room, and are dropped with nothing left behind."""
+their assessment, outlive their room, and are dropped with nothing left behind. On SQLite and
+PostgreSQL (tests/store/conftest.py)."""
 
 import pytest
 from sqlalchemy import delete, select
+from sqlalchemy.exc import IntegrityError
 
-from store import Database
 from store.recordings import (
     ChunkRecord,
     KeyframeRecord,
@@ -25,11 +26,9 @@ from store.schema import session_chunks, session_hashes, sessions
 
 
 @pytest.fixture
-def connection(tmp_path):
-    database = Database.sqlite(tmp_path / "softroom.db")
+def connection(database):
     with database.engine.begin() as connection:
         yield connection
-    database.close()
 
 
 def _session(session_id: str = "s-1", room: str = "r1", **changes) -> SessionRecord:
@@ -115,12 +114,14 @@ def test_a_sessions_size_is_counted_by_part(connection):
     assert recording_bytes(connection, "s-1") == {"inputs": 9, "keyframes": 8, "hashes": 4 * 48}
 
 
-def test_a_chunk_twice_is_refused_and_a_dropped_session_leaves_nothing(connection):
-    start_session(connection, _session())
-    chunk = _chunks()[0]
-    add_chunk(connection, chunk)
-    with pytest.raises(Exception, match="UNIQUE"):
-        add_chunk(connection, chunk)
-    connection.execute(delete(sessions).where(sessions.c.id == "s-1"))
-    for table in (session_chunks, session_hashes):
-        assert connection.execute(select(table)).first() is None
+def test_a_chunk_twice_is_refused_and_a_dropped_session_leaves_nothing(database):
+    with database.engine.begin() as connection:
+        start_session(connection, _session())
+        add_chunk(connection, _chunks()[0])
+    with pytest.raises(IntegrityError), database.engine.begin() as connection:
+        add_chunk(connection, _chunks()[0])
+    with database.engine.begin() as connection:
+        assert len(load_recording(connection, "s-1")[1].inputs) == 1
+        connection.execute(delete(sessions).where(sessions.c.id == "s-1"))
+        for table in (session_chunks, session_hashes):
+            assert connection.execute(select(table)).first() is None
