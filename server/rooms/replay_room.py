@@ -1,0 +1,407 @@
+"""A replay room: a recorded session streamed to its watchers over the live protocol (issue 19
+item 2; docs/decisions/replay-room.md).
+
+The live room's shell (:class:`rooms.room.Room`: connections, welcome, snapshots, deltas, the
+watchers' views, figures) with its physics replaced by a replayer (h-rec's
+:class:`rooms.replayer.Replayer`) driven by a pure playback clock (:mod:`rooms.playback`).
+Its watchers are not users of the replayed core: nothing they send reaches it, so its state
+and hashes stay the recording's. The replay controls (SPEC §6: ``replay_play``,
+``replay_pause``, ``replay_seek``, ``replay_speed``) are taken at the next cycle boundary; every
+live request is answered ``read_only``. No clock of its own, no thread: the web runner runs
+its cycles as a live room's, the physics (a seek or an advance) in the room's worker thread.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+import wire
+from tissue.simulation import StepReport
+
+from .admission import Admission
+from .clients import Client
+from .core import RoomCore
+from .errors import JoinError
+from .figures import send_stats
+from .handlers import INSTRUCTOR_REQUESTS
+from .members import Member, returning
+from .playback import ENDED, Playback
+from .room import Physics, Room
+from .schedule import Plan
+from .told import Told, changes
+
+log = logging.getLogger("softroom.rooms")
+
+#: The first user id of a replay's watchers: a recording's users count from 1 (RoomCore
+#: next_user), so these never name one of them.
+WATCHER_IDS = 2**31
+
+REPLAY_REQUESTS = frozenset({"replay_play", "replay_pause", "replay_seek", "replay_speed"})
+#: What a live room's users send: refused in a replay (SPEC §9.1 ``read_only``).
+LIVE_REQUESTS = INSTRUCTOR_REQUESTS | {"set_assessment"}
+#: The roles that control a replay's playback (an observer only watches it).
+CONTROLLERS = frozenset({"instructor"})
+
+
+class Replayer(Protocol):
+    """What the room uses of h-rec's rooms.replayer.Replayer (docs/decisions/replay-room.md)."""
+
+    core: RoomCore
+    tick: int
+    start_tick: int
+    end_tick: int
+    checked_tick: int
+    mismatch_tick: int | None
+    truncated: bool
+
+    def seek(self, tick: int) -> object: ...
+
+    def advance(self, ticks: int) -> object: ...
+
+
+@dataclass(frozen=True)
+class ReplayPlan(Plan):
+    """A cycle of a replay: ``seek`` a tick (then nothing else moves), or advance ``ticks``."""
+
+    seek: int | None = None
+
+
+def _ignore(_room: ReplayRoom) -> None:
+    pass
+
+
+class ReplayRoom(Room):
+    """The replay of ``replayer`` as a room ``room_id``; see the module docstring.
+
+    ``linger_s``: how long it stays open with no watcher (then :attr:`on_abandoned` is called
+    once; the web layer closes it); ``max_lag_s``: how far behind the replayer may fall before
+    playing drops the debt (rooms.playback).
+    """
+
+    def __init__(
+        self,
+        room_id: str,
+        replayer: Replayer,
+        *,
+        clock: Callable[[], float],
+        session_id: str = "",
+        linger_s: float = 60.0,
+        max_lag_s: float = 0.25,
+    ) -> None:
+        core = replayer.core
+        super().__init__(room_id, core.source, core.config, clock=clock, core=core)
+        self.replayer = replayer
+        self.session_id = session_id
+        self.linger_s = linger_s
+        now = clock()
+        self.playback = Playback(
+            replayer.start_tick, replayer.end_tick, physics_hz=self.config.physics_hz,
+            cycle_ticks=self.config.ticks_per_cycle, now=now, max_lag_s=max_lag_s,
+        )  # fmt: skip
+        self.playback.reached(replayer.tick, now)
+        #: What the watchers were told of the replayed core (rooms.told).
+        self.told = Told.of(core)
+        self.checked_tick, self.mismatch_tick = replayer.checked_tick, replayer.mismatch_tick
+        self.truncated = replayer.truncated
+        #: Why the last seek or advance failed (None: it did not); REST shows it.
+        self.failure: str | None = None
+        self.next_watcher = WATCHER_IDS
+        self.empty_since: float | None = now
+        #: Called once when the room had no watcher for ``linger_s`` (web.replays closes it).
+        self.on_abandoned: Callable[[ReplayRoom], None] = _ignore
+        self._abandoned = False
+        self._announce = False  # a control changed the playback: tell everyone at the boundary
+
+    # --- watchers --------------------------------------------------------------------------------
+
+    def join(self, join: wire.Join, admission: Admission) -> Client:
+        """A watcher joins: the welcome lists the recording's users at the tick shown (the
+        watcher is none of them), then a snapshot, the grabs and locks in force and a
+        ``replay`` event. JoinError as a live room's."""
+        if self.closed:
+            raise JoinError("unauthorised", "the replay is closed", "room_closed")
+        if join.protocol not in wire.SUPPORTED_VERSIONS:
+            raise JoinError(
+                "unsupported_version", f"protocol {join.protocol} is not supported",
+                "unsupported_version",
+            )  # fmt: skip
+        member = returning(self.users, admission)
+        if member is not None and member.client is not None and not member.client.closed:
+            member.client.close("replaced", "this identity joined again on another connection")
+        if member is None:
+            if len(self.users) >= self.config.max_users:
+                raise JoinError("room_full", f"the replay has {len(self.users)} watchers",
+                                "room_full")  # fmt: skip
+            member = Member(self.next_watcher, admission.name, admission.role, None,
+                            person=admission.person)  # fmt: skip
+            self.next_watcher += 1
+            self.users[member.user] = member
+        member.dropped_at = None
+        client = Client(member.user, member.name, member.role, self.config, self.node_count,
+                        self.broadcast.threshold, clock=self.clock)  # fmt: skip
+        member.client = client
+        self._welcome(client, join, member)
+        self.broadcast.quiet_sends = 0
+        self.empty_since = None
+        self.on_input()
+        return client
+
+    def _welcome(self, client: Client, join: wire.Join, member: Member) -> None:
+        # From what the watchers were told, not the core: its physics may be running.
+        welcome = wire.Welcome(
+            seq=join.seq, client_id=member.user, room=self.id, role=member.role,
+            protocol=join.protocol, tick=self.latest.tick, settings=self.told.settings,
+            users=self.told.wire_users(), resume_token=member.resume_token,
+        )  # fmt: skip
+        client.send_frame(wire.encode_welcome(welcome, self.rest32, self.core.triangles),
+                          state=False)  # fmt: skip
+        self.broadcast.snapshot(client)
+        for message in self.told.in_force(self.latest.tick):
+            client.send_message(message)
+        client.send_message(self.replay_event())
+
+    def _leave_now(self, member: Member, reason: str, now: float) -> None:
+        self._departed_bytes += member.client.bytes_sent if member.client is not None else 0
+        member.client = None
+        if reason == "dropped" and self.config.resume_grace_s > 0:
+            member.dropped_at = now
+        else:
+            del self.users[member.user]
+
+    def _expel_now(self, member: Member, reason: str) -> None:
+        if member.client is not None:
+            self._departed_bytes += member.client.bytes_sent
+            member.client.close("removed", reason)
+        del self.users[member.user]
+
+    def _expire(self, now: float) -> None:
+        """The watchers' grace (a replay has no leases of its own: the recording's expire as
+        recorded), and the linger of a replay no one watches."""
+        grace = self.config.resume_grace_s
+        for member in list(self.users.values()):
+            if member.dropped_at is not None and now - member.dropped_at > grace:
+                del self.users[member.user]
+        if any(m.client is not None for m in self.users.values()):
+            self.empty_since = None
+        elif self.empty_since is None:
+            self.empty_since = now
+        elif now - self.empty_since >= self.linger_s and not self._abandoned:
+            self._abandoned = True
+            self.on_abandoned(self)
+
+    # --- requests --------------------------------------------------------------------------------
+
+    def submit(self, client: Client, message: wire.Message) -> None:
+        """A replay control is queued to the next boundary, a live request refused
+        ``read_only``; ping, ack and join as in a live room."""
+        kind = message.type
+        if kind not in REPLAY_REQUESTS and kind not in LIVE_REQUESTS:
+            super().submit(client, message)
+            return
+        seq = getattr(message, "seq", None)
+        if client.closed or not self._within_rate(client, kind, seq):
+            return
+        if kind in LIVE_REQUESTS:
+            self._error(client, seq, "read_only", f"this is a replay: {kind} changes nothing")
+        elif client.role not in CONTROLLERS:
+            self._error(client, seq, "forbidden", f"a {client.role} may not send {kind}")
+        else:
+            self.inbox.append((client.user, client, message))
+            self.on_input()
+
+    def _within_rate(self, client: Client, kind: str, seq: int | None) -> bool:
+        over = client.allowed(kind, self.clock())  # SPEC §6.14, as a live room's
+        if over is None:
+            client.rate_strikes = 0
+            return True
+        client.rate_strikes += 1
+        if client.rate_strikes > self.config.rate_strikes:
+            self.stats.errors["rate_limited"] += 1
+            client.close("protocol_error", "rate limit exceeded")
+        else:
+            self._error(client, seq, "rate_limited", over)
+        return False
+
+    def _apply_inbox(self, now: float) -> None:
+        for _ in range(len(self.inbox)):
+            user_id, client, message = self.inbox.popleft()
+            member = self.users.get(user_id)
+            if member is not None and isinstance(message, tuple) and message[0] == "expel":
+                self._expel_now(member, message[1])
+            elif member is None or member.client is not client:
+                continue
+            elif isinstance(message, tuple):
+                self._leave_now(member, message[1], now)
+            elif client is not None and not client.closed:
+                self._control(client, message, now)
+
+    def _control(self, client: Client, message: wire.Message, now: float) -> None:
+        playback = self.playback
+        try:
+            if message.type == "replay_play":
+                playback.play(now)
+            elif message.type == "replay_pause":
+                playback.pause(now)
+            elif message.type == "replay_seek":
+                playback.seek(message.tick, now)
+                return  # announced when the seek is done
+            else:
+                playback.set_speed(message.speed, now)
+        except ValueError as error:
+            self._error(client, message.seq, "bad_value", str(error))
+            return
+        self._announce = True
+
+    # --- the cycle -------------------------------------------------------------------------------
+
+    def plan_cycle(self, now: float) -> ReplayPlan:
+        """A cycle boundary: apply what came, then take the playback's step for this cycle."""
+        self._apply_inbox(now)
+        self._expire(now)
+        step = self.playback.step(now)
+        plan = self.schedule.plan(now, frozen=True)  # its clocks of sends and stats
+        send_now = plan.send_now and step.seek is None  # a seek's cycle sends snapshots after
+        cycle_s = self.config.ticks_per_cycle / self.config.physics_hz
+        soon = self.schedule.next_send <= now + 2 * cycle_s  # the next send is this state's
+        share = step.seek is not None or (step.ticks > 0 and not send_now and soon)
+        if self._announce:
+            self._announce = False
+            self._tell_all(self.replay_event())
+        return ReplayPlan(plan.span, step.ticks, share, send_now, plan.stats_now, seek=step.seek)
+
+    def physics(self, plan: Plan) -> Physics:
+        """The replayer's seek or advance (a worker thread may run this), then the forces and,
+        when ``plan.share``, the state quantised for the next send."""
+        seek = plan.seek if isinstance(plan, ReplayPlan) else None
+        if seek is None and not plan.ticks:
+            return Physics(StepReport(), None, {}, 0.0)
+        start = self.clock()
+        try:
+            replayer = self.replayer
+            done = replayer.seek(seek) if seek is not None else replayer.advance(plan.ticks)
+            core = self.replayer.core
+            forces = forces_of(core)
+            shared = None
+            if plan.share:
+                shared = self.broadcast.share(core.tick, core.time_s, core.sim.state.node_position)
+        except Exception as error:  # a failing replay must not take the loop with it
+            return Physics(StepReport(), None, {}, self.clock() - start, failed=True, error=error)
+        report = done if isinstance(done, StepReport) else StepReport()
+        return Physics(report, shared, forces, self.clock() - start)
+
+    def send_due(self, plan: Plan, now: float) -> None:
+        if plan.send_now:
+            self._send(now)
+        if plan.stats_now:
+            send_stats(self, now)
+            if self.playback.playing:
+                self._tell_all(self.replay_event())
+
+    def finish_cycle(self, plan: Plan, physics: Physics, now: float) -> float:
+        """The seek or advance is done at ``now``: tell the watchers what it changed."""
+        seek = plan.seek if isinstance(plan, ReplayPlan) else None
+        if physics.failed:
+            self.stats.engine_failures += 1
+            self.failure = f"{type(physics.error).__name__}: {physics.error}"
+            self.playback.pause(now)
+            self._tell_all(self.replay_event())
+        elif seek is not None or plan.ticks:
+            self._commit(plan, physics, now, seek)
+        delay, dropped = self.schedule.finish(plan, self.clock())
+        self.stats.dropped_debt += dropped
+        return delay
+
+    def _commit(self, plan: Plan, physics: Physics, now: float, seek: int | None) -> None:
+        replayer = self.replayer
+        self.core = replayer.core
+        was_ended = self.playback.state == ENDED
+        self.playback.reached(replayer.tick, now, seeked=seek is not None)
+        if physics.shared is not None:
+            self.broadcast.latest = physics.shared
+        self.broadcast.forces = {
+            u: (float(f[0]), float(f[1]), float(f[2])) for u, f in physics.forces.items()
+        }
+        told = Told.of(self.core)
+        for message in changes(self.told, told, self.core.tick):
+            self._tell_all(message)
+        self.told = told
+        self._breaches(dropped=seek is not None)
+        if plan.ticks:
+            self.stats.record_cycle(now, physics.compute_s, plan.ticks / self.config.physics_hz,
+                                    physics.report)  # fmt: skip
+        status_changed = self._check_status()
+        if seek is not None:
+            for client in self._clients():
+                self.broadcast.snapshot(client)
+        if seek is not None or status_changed or (self.playback.state == ENDED) != was_ended:
+            self._tell_all(self.replay_event())
+
+    def _breaches(self, dropped: bool) -> None:
+        """The assessor's breaches (h-assess, attached to the replayer's core) as
+        ``force_breach`` events; those of a seek's re-simulation came before the tick shown."""
+        assessor = getattr(self.core, "assessor", None)
+        if assessor is None:
+            return
+        breaches = assessor.take_breaches()
+        if not dropped:
+            for breach in breaches:
+                self._tell_all(breach)
+
+    def _check_status(self) -> bool:
+        """Take the replayer's hash status; a first mismatch is logged (never hidden)."""
+        replayer = self.replayer
+        status = (replayer.checked_tick, replayer.mismatch_tick, replayer.truncated)
+        changed = status != (self.checked_tick, self.mismatch_tick, self.truncated)
+        if replayer.mismatch_tick is not None and self.mismatch_tick is None:
+            log.warning("replay %s of session %s: the recorded state hash at tick %d does not "
+                        "match the replay (another engine version?)", self.id, self.session_id,
+                        replayer.mismatch_tick)  # fmt: skip
+        self.checked_tick, self.mismatch_tick, self.truncated = status
+        return changed and (self.mismatch_tick is not None or self.truncated)
+
+    @property
+    def idle(self) -> bool:
+        """Paused (or ended), no seek waiting, no request waiting, every watcher up to date."""
+        playback = self.playback
+        waiting = playback.playing or playback.pending_seek is not None
+        return not waiting and not self.inbox and self.broadcast.quiet
+
+    # --- what it says ----------------------------------------------------------------------------
+
+    def replay_event(self) -> wire.Message:
+        """The ``replay`` event (SPEC §7): where the playback is and what the hashes say."""
+        playback = self.playback
+        return wire.Replay(
+            tick=playback.tick, start_tick=playback.start_tick, end_tick=playback.end_tick,
+            playing=playback.playing, speed=playback.speed, checked_tick=self.checked_tick,
+            mismatch_tick=self.mismatch_tick, truncated=self.truncated,
+        )  # fmt: skip
+
+    def _tell_all(self, message: wire.Message) -> None:
+        text = wire.encode_control(message)
+        for client in self._clients():
+            client.send_text(text)
+
+    def describe(self) -> dict:
+        """The room as REST shows it, with its replay's state."""
+        playback = self.playback
+        return {
+            **super().describe(),
+            "replay": {
+                "session": self.session_id, "state": playback.state, "tick": playback.tick,
+                "start_tick": playback.start_tick, "end_tick": playback.end_tick,
+                "speed": playback.speed, "checked_tick": self.checked_tick,
+                "mismatch_tick": self.mismatch_tick, "truncated": self.truncated,
+                "dropped_ticks": playback.dropped_ticks, "failure": self.failure,
+            },
+        }  # fmt: skip
+
+
+def forces_of(core: RoomCore) -> dict[int, np.ndarray]:
+    """Each grab's reaction force on ``core`` (what the watchers' ``forces`` carry)."""
+    return {user: core.sim.reaction_force(c) for user, c in core.contacts()}
