@@ -137,13 +137,14 @@ class Playback:
             due = self.max_ticks
         return Step(ticks=max(due, 0))
 
-    def reached(self, tick: int, now: float, *, seeked: bool = False) -> None:
+    def reached(self, tick: int, now: float, *, seeked: bool = False, stuck: bool = False) -> None:
         """The replayer is at ``tick`` at ``now``; after a seek, playing goes on from now (the
-        time the seek took is not owed)."""
+        time the seek took is not owed). ``stuck``: it can go no further (a recording that
+        ends frozen short of its end tick): the playback has ended there."""
         self.tick = tick
         if seeked and self.pending_seek is None:
             self._anchor = (now, tick)
-        if tick >= self.end_tick and self.pending_seek is None:
+        if (tick >= self.end_tick or stuck) and self.pending_seek is None:
             self.state = ENDED
 
     def _target(self, now: float) -> int:

@@ -2,8 +2,8 @@
 item 2; docs/decisions/replay-room.md).
 
 The live room's shell (:class:`rooms.room.Room`: connections, welcome, snapshots, deltas, the
-watchers' views, figures) with its physics replaced by a replayer (h-rec's
-:class:`rooms.replayer.Replayer`) driven by a pure playback clock (:mod:`rooms.playback`).
+watchers' views, figures) with its physics replaced by a :class:`rooms.replayer.Replayer`
+driven by a pure playback clock (:mod:`rooms.playback`).
 Its watchers are not users of the replayed core: nothing they send reaches it, so its state
 and hashes stay the recording's. The replay controls (SPEC §6: ``replay_play``,
 ``replay_pause``, ``replay_seek``, ``replay_speed``) are taken at the next cycle boundary; every
@@ -16,7 +16,6 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
@@ -30,7 +29,9 @@ from .errors import JoinError
 from .figures import send_stats
 from .handlers import INSTRUCTOR_REQUESTS
 from .members import Member, returning
+from .outputs import Send
 from .playback import ENDED, Playback
+from .replayer import Replayer
 from .room import Physics, Room
 from .schedule import Plan
 from .told import Told, changes
@@ -46,22 +47,6 @@ REPLAY_REQUESTS = frozenset({"replay_play", "replay_pause", "replay_seek", "repl
 LIVE_REQUESTS = INSTRUCTOR_REQUESTS | {"set_assessment"}
 #: The roles that control a replay's playback (an observer only watches it).
 CONTROLLERS = frozenset({"instructor"})
-
-
-class Replayer(Protocol):
-    """What the room uses of h-rec's rooms.replayer.Replayer (docs/decisions/replay-room.md)."""
-
-    core: RoomCore
-    tick: int
-    start_tick: int
-    end_tick: int
-    checked_tick: int
-    mismatch_tick: int | None
-    truncated: bool
-
-    def seek(self, tick: int) -> object: ...
-
-    def advance(self, ticks: int) -> object: ...
 
 
 @dataclass(frozen=True)
@@ -320,16 +305,14 @@ class ReplayRoom(Room):
         replayer = self.replayer
         self.core = replayer.core
         was_ended = self.playback.state == ENDED
-        self.playback.reached(replayer.tick, now, seeked=seek is not None)
+        self.playback.reached(replayer.tick, now, seeked=seek is not None,
+                              stuck=replayer.at_end)  # fmt: skip
         if physics.shared is not None:
             self.broadcast.latest = physics.shared
         self.broadcast.forces = {
             u: (float(f[0]), float(f[1]), float(f[2])) for u, f in physics.forces.items()
         }
-        told = Told.of(self.core)
-        for message in changes(self.told, told, self.core.tick):
-            self._tell_all(message)
-        self.told = told
+        self._tell_what_changed(seek is not None)
         self._breaches(dropped=seek is not None)
         if plan.ticks:
             self.stats.record_cycle(now, physics.compute_s, plan.ticks / self.config.physics_hz,
@@ -340,6 +323,19 @@ class ReplayRoom(Room):
                 self.broadcast.snapshot(client)
         if seek is not None or status_changed or (self.playback.state == ENDED) != was_ended:
             self._tell_all(self.replay_event())
+
+    def _tell_what_changed(self, seeked: bool) -> None:
+        """What the replayed core did: after an advance, its own events (those to one
+        recorded user, its errors, are no watcher's; a reset's snapshot is the next delta);
+        after a seek, the difference from what the watchers were told (rooms.told)."""
+        told = Told.of(self.core)
+        if seeked:
+            for message in changes(self.told, told, self.core.tick):
+                self._tell_all(message)
+        for output in self.core.take_outputs():
+            if isinstance(output, Send) and output.to is None:
+                self._tell_all(output.message)
+        self.told = told
 
     def _breaches(self, dropped: bool) -> None:
         """The assessor's breaches (h-assess, attached to the replayer's core) as

@@ -111,6 +111,9 @@ class Access:
         self.database, self.writer, self.clock = database, writer, clock
         #: Ids revoked by this process, refused at once, before the writer has committed them.
         self._revoked: set[str] = set()
+        #: Who admits to rooms with rules of their own, asked first: (room, role, token) →
+        #: an Admission, None (not theirs to say), or JoinError (web.replays: replay rooms).
+        self.admitters: list[Callable[[str, str, str], Admission | None]] = []
 
     def _read(self, read: Callable[[Any], Any]) -> Any:
         with self.database.engine.connect() as connection:
@@ -255,6 +258,10 @@ class Access:
         """Who a join of ``room_id`` as ``role`` with ``token`` admits: the person of a personal
         invitation, or a principal who may manage the room (as its instructor). Raises
         JoinError ``unauthorised`` (close 4003) with the reason in its message."""
+        for admitter in self.admitters:
+            admission = admitter(room_id, role, token)
+            if admission is not None:
+                return admission
         principal = self.principal(token)
         if principal is not None:
             return self._admit_principal(room_id, role, principal)

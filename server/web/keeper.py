@@ -20,6 +20,7 @@ from rooms import RequestError, Room, RoomRegistry
 from rooms import checkpoint as checkpoints
 from rooms.materials import material_from_wire, material_to_wire
 from rooms.members import Member
+from rooms.replay_room import ReplayRoom
 from store import Database, DataDirectory, access
 from store import checkpoints as stored
 from store import rooms as records
@@ -97,7 +98,8 @@ class RoomKeeper:
                 "(max_rooms): close one first",
             )  # fmt: skip
         limit = self.settings.max_open_rooms_per_instructor
-        owned = sum(1 for room in self.registry.rooms.values() if room.owner_id == owner_id)
+        owned = sum(1 for room in self.registry.rooms.values()
+                    if room.owner_id == owner_id and not isinstance(room, ReplayRoom))  # fmt: skip
         if not owner_is_operator and owned >= limit:
             raise KeeperError(
                 409, "too_many_rooms", f"you have {owned} rooms open, the limit per instructor "
@@ -268,7 +270,7 @@ class RoomKeeper:
         for room_id in list(self.registry.rooms):
             room = self.registry.get(room_id)
             await self.registry.close(room_id, "server_shutdown")
-            if room is not None:
+            if room is not None and not isinstance(room, ReplayRoom):
                 await self.checkpoint(room, force=True)
         await asyncio.to_thread(self.writer.flush)
 
@@ -276,7 +278,10 @@ class RoomKeeper:
 
     def on_boundary(self, room: Room) -> None:
         """A cycle boundary of ``room`` (web.room_loop): a checkpoint when one is due and the
-        room changed since the last; the idle-close clock."""
+        room changed since the last; the idle-close clock. A replay room is neither
+        checkpointed nor recorded (docs/decisions/replay-room.md)."""
+        if isinstance(room, ReplayRoom):
+            return
         now = room.clock()
         self._note_presence(room, now)
         kept = self._kept.setdefault(room.id, _Kept())

@@ -47,6 +47,9 @@ class Settings:
     max_open_rooms_per_instructor: rooms one instructor may have open at once.
     max_server_nodes: the nodes every open room's body holds together; a room past it is
         refused (what a node costs in memory: docs/decisions/durable-rooms.md).
+    replay_linger_s: a replay room closes this long after its last watcher left (or after it
+        was opened, if no one joins); replay_max_lag_s: how far behind a replay that cannot
+        keep up with its speed falls before it drops the debt (docs/decisions/replay-room.md).
     join_timeout_s, idle_timeout_s: SPEC §1.5 (close 4002, 4008).
     max_text_bytes: a text frame's limit (SPEC §1.3; larger → error too_large, close 4009).
     max_frame_bytes: any frame the WebSocket layer accepts at all (beyond → close 1009).
@@ -93,6 +96,8 @@ class Settings:
     room_idle_close_s: float = 1800.0
     max_open_rooms_per_instructor: int = 4
     max_server_nodes: int = 1_000_000
+    replay_linger_s: float = 60.0
+    replay_max_lag_s: float = 0.25
     join_timeout_s: float = 10.0
     idle_timeout_s: float = 30.0
     max_text_bytes: int = 16384

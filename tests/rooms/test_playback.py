@@ -139,6 +139,14 @@ def test_a_seek_back_from_the_end_pauses_there_and_a_seek_to_the_end_ends():
     assert p.state == ENDED
 
 
+def test_a_replayer_that_can_go_no_further_ends_the_playback_where_it_is():
+    p = playback(end=100)
+    p.play(0.0)
+    p.step(0.004)
+    p.reached(4, 0.004, stuck=True)
+    assert p.state == ENDED and p.tick == 4
+
+
 def test_an_empty_recording_has_ended_and_play_does_nothing():
     p = playback(start=7, end=7)
     p.play(0.0)
