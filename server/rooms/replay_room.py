@@ -27,7 +27,7 @@ from .clients import Client
 from .core import RoomCore
 from .errors import JoinError
 from .figures import send_stats
-from .handlers import INSTRUCTOR_REQUESTS
+from .handlers import INSTRUCTOR_REQUESTS, REPLAY_REQUESTS
 from .members import Member, returning
 from .outputs import Send
 from .playback import ENDED, Playback
@@ -42,9 +42,8 @@ log = logging.getLogger("softroom.rooms")
 #: next_user), so these never name one of them.
 WATCHER_IDS = 2**31
 
-REPLAY_REQUESTS = frozenset({"replay_play", "replay_pause", "replay_seek", "replay_speed"})
-#: What a live room's users send: refused in a replay (SPEC §9.1 ``read_only``).
-LIVE_REQUESTS = INSTRUCTOR_REQUESTS | {"set_assessment"}
+#: What a live room's users send: refused in a replay (SPEC §6.16 ``read_only``).
+LIVE_REQUESTS = INSTRUCTOR_REQUESTS
 #: The roles that control a replay's playback (an observer only watches it).
 CONTROLLERS = frozenset({"instructor"})
 
