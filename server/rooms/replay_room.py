@@ -227,17 +227,17 @@ class ReplayRoom(Room):
     def _control(self, client: Client, message: wire.Message, now: float) -> None:
         playback = self.playback
         try:
-            if message.type == "replay_play":
+            if isinstance(message, wire.ReplayPlay):
                 playback.play(now)
-            elif message.type == "replay_pause":
+            elif isinstance(message, wire.ReplayPause):
                 playback.pause(now)
-            elif message.type == "replay_seek":
+            elif isinstance(message, wire.ReplaySeek):
                 playback.seek(message.tick, now)
                 return  # announced when the seek is done
-            else:
+            elif isinstance(message, wire.ReplaySpeed):
                 playback.set_speed(message.speed, now)
         except ValueError as error:
-            self._error(client, message.seq, "bad_value", str(error))
+            self._error(client, getattr(message, "seq", None), "bad_value", str(error))
             return
         self._announce = True
 
@@ -266,8 +266,10 @@ class ReplayRoom(Room):
             return Physics(StepReport(), None, {}, 0.0)
         start = self.clock()
         try:
-            replayer = self.replayer
-            done = replayer.seek(seek) if seek is not None else replayer.advance(plan.ticks)
+            if seek is not None:
+                self.replayer.seek(seek)
+            else:
+                self.replayer.advance(plan.ticks)
             core = self.replayer.core
             forces = forces_of(core)
             shared = None
@@ -275,7 +277,7 @@ class ReplayRoom(Room):
                 shared = self.broadcast.share(core.tick, core.time_s, core.sim.state.node_position)
         except Exception as error:  # a failing replay must not take the loop with it
             return Physics(StepReport(), None, {}, self.clock() - start, failed=True, error=error)
-        report = done if isinstance(done, StepReport) else StepReport()
+        report = StepReport(active_nodes=self.replayer.core.active_nodes)  # for the stats
         return Physics(report, shared, forces, self.clock() - start)
 
     def send_due(self, plan: Plan, now: float) -> None:
