@@ -62,9 +62,10 @@ def _ignore(_room: ReplayRoom) -> None:
 class ReplayRoom(Room):
     """The replay of ``replayer`` as a room ``room_id``; see the module docstring.
 
-    ``linger_s``: how long it stays open with no watcher (then :attr:`on_abandoned` is called
-    once; the web layer closes it); ``max_lag_s``: how far behind the replayer may fall before
-    playing drops the debt (rooms.playback).
+    ``live``: the session is still being recorded (its recording is not cut off, only not
+    finished); ``linger_s``: how long it stays open with no watcher (then
+    :attr:`on_abandoned` is called once; the web layer closes it); ``max_lag_s``: how far
+    behind the replayer may fall before playing drops the debt (rooms.playback).
     """
 
     def __init__(
@@ -74,6 +75,7 @@ class ReplayRoom(Room):
         *,
         clock: Callable[[], float],
         session_id: str = "",
+        live: bool = False,
         linger_s: float = 60.0,
         max_lag_s: float = 0.25,
     ) -> None:
@@ -91,7 +93,9 @@ class ReplayRoom(Room):
         #: What the watchers were told of the replayed core (rooms.told).
         self.told = Told.of(core)
         self.checked_tick, self.mismatch_tick = replayer.checked_tick, replayer.mismatch_tick
-        self.truncated = replayer.truncated
+        #: A session still recording (``live``) is not cut off: it plays to its last chunk.
+        self.live = live
+        self.truncated = replayer.truncated and not live
         #: Why the last seek or advance failed (None: it did not); REST shows it.
         self.failure: str | None = None
         self.next_watcher = WATCHER_IDS
@@ -253,6 +257,9 @@ class ReplayRoom(Room):
         cycle_s = self.config.ticks_per_cycle / self.config.physics_hz
         soon = self.schedule.next_send <= now + 2 * cycle_s  # the next send is this state's
         share = step.seek is not None or (step.ticks > 0 and not send_now and soon)
+        if send_now and self.latest.tick != self.core.tick:
+            # Paused, ended or late: the state the playback stopped at (the engine is idle here).
+            self.broadcast.latest = self._share()
         if self._announce:
             self._announce = False
             self._tell_all(self.replay_event())
@@ -352,7 +359,11 @@ class ReplayRoom(Room):
     def _check_status(self) -> bool:
         """Take the replayer's hash status; a first mismatch is logged (never hidden)."""
         replayer = self.replayer
-        status = (replayer.checked_tick, replayer.mismatch_tick, replayer.truncated)
+        status = (
+            replayer.checked_tick,
+            replayer.mismatch_tick,
+            replayer.truncated and not self.live,
+        )
         changed = status != (self.checked_tick, self.mismatch_tick, self.truncated)
         if replayer.mismatch_tick is not None and self.mismatch_tick is None:
             log.warning("replay %s of session %s: the recorded state hash at tick %d does not "

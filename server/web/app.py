@@ -34,6 +34,8 @@ from .keeper import RoomKeeper
 from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
+from .replay_api import router as replay_router
+from .replays import ReplayRooms
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
 from .sessions_api import router as sessions_router
@@ -127,6 +129,8 @@ def create_app(
     loops.on_boundary = keeper.on_boundary
     metrics = Metrics(registry)
     access = Access(store.database, store.writer)
+    replays = ReplayRooms(registry, access, store.data, settings)
+    access.admitters.append(replays.admit)  # a replay room's pass (web.replays)
     admin_token = admin_token or os.environ.get("SOFTROOM_ADMIN_TOKEN")
     new_token = access.ensure_operator(admin_token)
 
@@ -165,9 +169,11 @@ def create_app(
     app.state.access = access
     app.state.keeper = keeper
     app.state.store = store
+    app.state.replays = replays
     app.include_router(router)
     app.include_router(access_router)
     app.include_router(sessions_router)
+    app.include_router(replay_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import asyncio
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 
-from rooms import Admission, JoinError, RequestError, RoomRegistry
+from rooms import Admission, JoinError, RequestError, RoomConfig, RoomRegistry, RoomSource
+from rooms.recording import Recording
 from rooms.replay_room import ReplayRoom
+from rooms.replayer import Replayer
 from store import DataDirectory
 from store.tokens import new_token, token_hash
 
@@ -48,8 +51,10 @@ class Session:
     owner_id: str
     spec: Spec
     options: dict
-    recording: object
+    recording: Recording
     engine: str = ""
+    #: Its room is recording it now: it plays to its last chunk (and is not truncated).
+    live: bool = False
 
 
 @dataclass(frozen=True)
@@ -65,13 +70,18 @@ def replay_room_id(session_id: str) -> str:
     return ROOM_PREFIX + session_id
 
 
+def build_replayer(source: RoomSource, recording: Recording, config: RoomConfig) -> Replayer:
+    """The replayer of a recording (on a thread: it restores the first keyframe)."""
+    return Replayer(source, recording, config)
+
+
 class ReplayRooms:
     """The replay rooms of ``registry``; ``make_replayer(source, recording, config)`` builds
-    the replayer (h-rec's rooms.replayer.Replayer, with the assessor attached)."""
+    each one's replayer (:func:`build_replayer`)."""
 
     def __init__(
         self, registry: RoomRegistry, access: Access, data: DataDirectory, settings: Settings,
-        make_replayer,
+        make_replayer: Callable[[RoomSource, Recording, RoomConfig], Replayer] = build_replayer,
     ) -> None:  # fmt: skip
         self.registry, self.access, self.data, self.settings = registry, access, data, settings
         self.make_replayer = make_replayer
@@ -113,7 +123,7 @@ class ReplayRooms:
         except Exception as error:  # a keyframe that does not restore: say why
             raise ReplayError(409, "not_replayable", _not_replayable(session, error)) from None
         room = ReplayRoom(
-            room_id, replayer, clock=self.registry.clock, session_id=session.id,
+            room_id, replayer, clock=self.registry.clock, session_id=session.id, live=session.live,
             linger_s=self.settings.replay_linger_s, max_lag_s=self.settings.replay_max_lag_s,
         )  # fmt: skip
         room.owner_id = session.owner_id

@@ -82,7 +82,9 @@ async def _run(
         plan = None
         try:
             plan = room.plan_cycle(room.clock())
-            running = loop.run_in_executor(executor, room.physics, plan) if plan.ticks else None
+            # A replay's seek (rooms.replay_room.ReplayPlan) runs in the worker too.
+            working = plan.ticks or getattr(plan, "seek", None) is not None
+            running = loop.run_in_executor(executor, room.physics, plan) if working else None
             room.send_due(plan, room.clock())
             physics = await running if running is not None else Physics(StepReport(), None, {}, 0.0)
             if physics.error is not None:
