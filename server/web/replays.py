@@ -17,6 +17,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from rooms import Admission, JoinError, RequestError, RoomConfig, RoomRegistry, RoomSource
+from rooms.assessment import Assessor
+from rooms.core import RoomCore
 from rooms.recording import Recording
 from rooms.replay_room import ReplayRoom
 from rooms.replayer import Replayer
@@ -71,8 +73,14 @@ def replay_room_id(session_id: str) -> str:
 
 
 def build_replayer(source: RoomSource, recording: Recording, config: RoomConfig) -> Replayer:
-    """The replayer of a recording (on a thread: it restores the first keyframe)."""
-    return Replayer(source, recording, config)
+    """The replayer of a recording (on a thread: it restores the first keyframe), each core it
+    builds assessed as the live one was, so its ``force_breach`` events replay
+    (rooms.assessment)."""
+    return Replayer(source, recording, config, on_core=_assess)
+
+
+def _assess(core: RoomCore) -> None:
+    core.assessor = Assessor(core)
 
 
 class ReplayRooms:

@@ -28,11 +28,13 @@ def sessions(server: Server, room_id: str) -> list[stored.SessionRecord]:
 
 
 async def record_session(server: Server, owner: httpx.AsyncClient | None = None,
-                         frames: int = 45, close: bool = True) -> tuple[dict, str]:  # fmt: skip
-    """A room of ``owner`` (default the operator) where a trainee grabs and drags for about
-    ``frames`` frames, then closed (its session ends); (the room, its session id)."""
+                         frames: int = 45, close: bool = True, body: dict | None = None,
+                         seen: list | None = None) -> tuple[dict, str]:  # fmt: skip
+    """A room of ``owner`` (default the operator; ``body``: its request, default a small box)
+    where a trainee grabs and drags for about ``frames`` frames, then closed (its session
+    ends); (the room, its session id). ``seen``: gets the messages the trainee got."""
     owner = owner or server.admin
-    response = await owner.post("/api/rooms", json=SMALL)
+    response = await owner.post("/api/rooms", json=body or SMALL)
     assert response.status_code == 201, response.text
     room = response.json()
     trainee = await User(server, room, name="ana").connect()
@@ -44,6 +46,8 @@ async def record_session(server: Server, owner: httpx.AsyncClient | None = None,
         await trainee.request("drag", target_m=target.tolist())
         await trainee.wait_frames(3)
     await trainee.close()
+    if seen is not None:
+        seen.extend(trainee.messages)
     if close:
         assert (await owner.post(f"/api/rooms/{room['room']}/close")).status_code == 200
     await asyncio.to_thread(server.app.state.store.writer.flush)

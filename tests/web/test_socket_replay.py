@@ -4,7 +4,7 @@ refuses (seek past the end, speeds out of range, every live request)."""
 
 import numpy as np
 from replayed import instructor, open_replay, record_session, replay_event, watcher
-from wsclient import top_node
+from wsclient import SMALL, top_node
 
 REPLACED = 4011
 
@@ -47,6 +47,22 @@ async def test_a_seek_brings_the_state_there_and_a_seek_back_the_rest_position(s
     await replay_event(user, tick=opened["start_tick"])
     await user.wait(lambda: user.frames[-1].tick == opened["start_tick"])
     assert np.allclose(user.position[node], user.rest[node], atol=1e-5)
+    await user.close()
+
+
+async def test_the_sessions_force_breaches_replay_as_they_happened(server):
+    live = []
+    body = {**SMALL, "force_limits": {"warning_n": 0.002, "damage_n": 0.004}}
+    _, session_id = await record_session(server, body=body, seen=live)
+    breached = [(m.user, m.tick, m.level) for m in live if m.type == "force_breach"]
+    assert {level for _, _, level in breached} == {"warning", "damage"}
+    opened = (await open_replay(server, session_id)).json()
+    user = await watcher(server, opened)
+    await user.request("replay_speed", speed=8.0)
+    await user.request("replay_play")
+    await replay_event(user, tick=opened["end_tick"], playing=False)
+    replayed = [(m.user, m.tick, m.level) for m in user.messages if m.type == "force_breach"]
+    assert replayed == breached
     await user.close()
 
 
