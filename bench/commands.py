@@ -1,5 +1,5 @@
 """``softroom demo`` and ``softroom bench ...``: the benches (engine, protocol, recovery, pulls,
-server, restart)."""
+replay, server, restart)."""
 
 from __future__ import annotations
 
@@ -68,6 +68,14 @@ def _pulls(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from .replay import run_replay_benchmark
+
+    run_replay_benchmark(args.out, quick=args.quick)
+    print(f"softroom bench replay: wrote {args.out}/replay.json")
+    return 0
+
+
 def _add_recovery(benches: Commands) -> None:
     recovery = benches.add_parser(
         "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
@@ -111,6 +119,11 @@ def register(commands: Commands) -> None:
     pulls.add_argument("--out", type=Path, default=Path("bench-out"), help="for pulls.json")
     pulls.add_argument("--nodes", type=int, default=8, help="surface nodes per organ (8)")
     pulls.set_defaults(run=_pulls)
+
+    replay = benches.add_parser("replay", help="a recorded session's replay rate and seek times")
+    replay.add_argument("--out", type=Path, default=Path("bench-out"), help="for replay.json")
+    replay.add_argument("--quick", action="store_true", help="a shorter session, one round")
+    replay.set_defaults(run=_replay)
 
     server = benches.add_parser("server", help="room server: drag latency, bytes, physics rate")
     server.add_argument("--out", default="bench-out", help="directory for server.json")

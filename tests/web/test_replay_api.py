@@ -5,6 +5,7 @@ watches)."""
 
 import asyncio
 import dataclasses
+import json
 
 import pytest
 from replayed import (
@@ -79,6 +80,20 @@ async def test_a_replay_of_a_room_deleted_since_still_plays(server):
     await user.request("replay_seek", tick=opened.json()["end_tick"])
     assert (await replay_event(user, tick=opened.json()["end_tick"])).mismatch_tick is None
     await user.close()
+
+
+async def test_a_session_whose_body_cannot_be_rebuilt_is_refused_saying_why(server):
+    _, session_id = await record_session(server, frames=9)
+    gone = {"kind": "upload", "body": "0" * 64, "filename": "liver.obj", "units": "mm",
+            "build": "auto", "fixed": "bottom"}  # fmt: skip
+    await asyncio.to_thread(
+        _tamper, server,
+        update(sessions).where(sessions.c.id == session_id).values(source=json.dumps(gone)),
+    )  # fmt: skip
+    refused = await open_replay(server, session_id)
+    assert refused.status_code == 409, refused.text
+    assert refused.json()["detail"]["code"] == "unavailable"
+    assert "the session's body" in refused.json()["detail"]["message"]
 
 
 def _tamper(server, statement) -> None:
