@@ -14,7 +14,7 @@ from web.settings import NOT_FROM_ENVIRONMENT, Settings, room_fields, server_fie
 #: renames its variable, so the list is spelled out.
 VARIABLES = {
     "SOFTROOM_HOST", "SOFTROOM_PORT", "SOFTROOM_DEMO_ROOM_ID", "SOFTROOM_DEMO_PHANTOM",
-    "SOFTROOM_MAX_ROOMS", "SOFTROOM_DATA_DIR", "SOFTROOM_PUBLIC_URL",
+    "SOFTROOM_MAX_ROOMS", "SOFTROOM_DATA_DIR", "SOFTROOM_DATABASE_URL", "SOFTROOM_PUBLIC_URL",
     "SOFTROOM_CHECKPOINT_INTERVAL_S", "SOFTROOM_RECORD_HASH_INTERVAL_S",
     "SOFTROOM_RECORD_KEYFRAME_INTERVAL_S", "SOFTROOM_RECORD_MAX_CHUNK_INPUTS",
     "SOFTROOM_RESTART_GRACE_S", "SOFTROOM_ROOM_IDLE_CLOSE_S",
@@ -44,7 +44,8 @@ VARIABLES = {
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
                "log_level": "debug", "depth_policy": "adaptive", "data_dir": "/var/lib/softroom",
                "allowed_origins": "https://school.example",
-               "public_url": "https://sim.example"}  # fmt: skip
+               "public_url": "https://sim.example",
+               "database_url": "postgresql+psycopg://softroom@db/softroom"}  # fmt: skip
 
 
 def _other_value(name, default):
