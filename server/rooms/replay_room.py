@@ -102,7 +102,8 @@ class ReplayRoom(Room):
         self.empty_since: float | None = now
         #: Called once when the room had no watcher for ``linger_s`` (web.replays closes it).
         self.on_abandoned: Callable[[ReplayRoom], None] = _ignore
-        self._abandoned = False
+        #: No one watched it for ``linger_s``: it is closing (a new replay takes its place).
+        self.abandoned = False
         self._announce = False  # a control changed the playback: tell everyone at the boundary
 
     # --- watchers --------------------------------------------------------------------------------
@@ -178,8 +179,8 @@ class ReplayRoom(Room):
             self.empty_since = None
         elif self.empty_since is None:
             self.empty_since = now
-        elif now - self.empty_since >= self.linger_s and not self._abandoned:
-            self._abandoned = True
+        elif now - self.empty_since >= self.linger_s and not self.abandoned:
+            self.abandoned = True
             self.on_abandoned(self)
 
     # --- requests --------------------------------------------------------------------------------

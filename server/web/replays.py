@@ -93,8 +93,9 @@ class ReplayRooms:
     ) -> None:  # fmt: skip
         self.registry, self.access, self.data, self.settings = registry, access, data, settings
         self.make_replayer = make_replayer
-        #: Passes by their hash: (room id, principal).
-        self.passes: dict[str, tuple[str, Principal]] = {}
+        #: Passes by their hash: (the room, principal); a pass of a room closed since joins
+        #: no later replay of the session.
+        self.passes: dict[str, tuple[ReplayRoom, Principal]] = {}
         self._opening: dict[str, asyncio.Lock] = {}
 
     async def open(self, session: Session, principal: Principal) -> Opened:
@@ -107,14 +108,17 @@ class ReplayRooms:
         lock = self._opening.setdefault(session.id, asyncio.Lock())
         async with lock:  # two callers at once open one room
             room = self.registry.get(room_id)
-            reused = isinstance(room, ReplayRoom) and not room.closed
+            if isinstance(room, ReplayRoom) and (room.abandoned or room.closed):
+                await self.close(room_id)  # it lingered out: a new one takes its place
+                room = None
+            reused = isinstance(room, ReplayRoom)
             if room is not None and not reused:
                 raise ReplayError(409, "exists", f"room {room_id!r} is a live room")
             if not reused:
                 room = await self._start(session, room_id)
         assert isinstance(room, ReplayRoom)
         token = new_token()
-        self.passes[token_hash(token)] = (room.id, principal)
+        self.passes[token_hash(token)] = (room, principal)
         return Opened(room, token, reused)
 
     async def _start(self, session: Session, room_id: str) -> ReplayRoom:
@@ -157,15 +161,19 @@ class ReplayRooms:
         """No one watched ``room`` for ``replay_linger_s``: close it (from its loop, so on the
         event loop; the close waits for that loop to end, hence a task)."""
         log.info("replay %s closed: no one watched it for %gs", room.id, room.linger_s)
-        asyncio.get_running_loop().create_task(self.close(room.id))
+        asyncio.get_running_loop().create_task(self.close(room.id, room))
 
-    async def close(self, room_id: str) -> bool:
+    async def close(self, room_id: str, which: ReplayRoom | None = None) -> bool:
+        """Close replay room ``room_id`` (if ``which``, only if it is still that one: a new
+        replay of the session may have taken its id); False if there is none."""
         room = self.registry.get(room_id)
-        if not isinstance(room, ReplayRoom):
+        if not isinstance(room, ReplayRoom) or (which is not None and room is not which):
             return False
+        self.passes = {k: v for k, v in self.passes.items() if v[0] is not room}
         await self.registry.close(room_id)
-        self.passes = {k: v for k, v in self.passes.items() if v[0] != room_id}
-        self._opening.pop(room.session_id, None)
+        lock = self._opening.get(room.session_id)
+        if lock is not None and not lock.locked():  # else an open() holds it, to reopen
+            del self._opening[room.session_id]
         return True
 
     # --- joins (web.access.Access.admitters; called on a thread) --------------------------------
@@ -177,7 +185,7 @@ class ReplayRooms:
         if not isinstance(room, ReplayRoom):
             return None
         held = self.passes.get(token_hash(token or ""))
-        principal = held[1] if held is not None and held[0] == room_id else None
+        principal = held[1] if held is not None and held[0] is room else None
         if principal is None:
             principal = self.access.principal(token)
             if principal is not None and not self.access.may_manage(principal, room):

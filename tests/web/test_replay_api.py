@@ -184,6 +184,9 @@ async def test_a_replay_counts_against_no_instructors_limit_and_closes_once_unwa
             await asyncio.sleep(0.05)
         assert server.registry.get(opened["room"]) is None
         assert server.registry.get(room["room"]) is not None  # the live room is not touched
+        again = (await open_replay(server, session_id, as_alice)).json()
+        assert again["room"] == opened["room"] and not again["reused"]
+        assert isinstance(server.registry.get(again["room"]), ReplayRoom)
 
 
 @pytest.fixture
