@@ -141,6 +141,9 @@ class Settings:
                 raise ValueError(f"{_variable(name)}: expected a positive number of seconds")
         if self.record_max_chunk_inputs < 1:
             raise ValueError(f"{_variable('record_max_chunk_inputs')}: expected >= 1")
+        for name in ("replay_linger_s", "replay_max_lag_s"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{_variable(name)}: expected a number of seconds >= 0")
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: Any) -> Settings:

@@ -19,6 +19,7 @@ VARIABLES = {
     "SOFTROOM_RECORD_KEYFRAME_INTERVAL_S", "SOFTROOM_RECORD_MAX_CHUNK_INPUTS",
     "SOFTROOM_RESTART_GRACE_S", "SOFTROOM_ROOM_IDLE_CLOSE_S",
     "SOFTROOM_MAX_OPEN_ROOMS_PER_INSTRUCTOR", "SOFTROOM_MAX_SERVER_NODES",
+    "SOFTROOM_REPLAY_LINGER_S", "SOFTROOM_REPLAY_MAX_LAG_S",
     "SOFTROOM_JOIN_TIMEOUT_S", "SOFTROOM_IDLE_TIMEOUT_S",
     "SOFTROOM_MAX_TEXT_BYTES", "SOFTROOM_MAX_FRAME_BYTES", "SOFTROOM_WS_COMPRESSION",
     "SOFTROOM_MAX_UPLOAD_BYTES", "SOFTROOM_UPLOAD_TIMEOUT_S", "SOFTROOM_UPLOAD_MEMORY_BYTES",
@@ -151,3 +152,9 @@ def test_docker_compose_sets_only_settings_the_server_reads():
 def test_a_recording_interval_must_be_positive(variable, value):
     with pytest.raises(ValueError, match=variable):
         Settings.from_env({variable: value})
+
+
+@pytest.mark.parametrize("variable", ["SOFTROOM_REPLAY_LINGER_S", "SOFTROOM_REPLAY_MAX_LAG_S"])
+def test_a_replay_setting_must_not_be_negative(variable):
+    with pytest.raises(ValueError, match=variable):
+        Settings.from_env({variable: "-0.5"})
