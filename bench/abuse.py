@@ -1,0 +1,224 @@
+"""``softroom bench abuse``: a normal room's service while someone abuses the server (issue 16).
+
+A ``softroom serve`` process with its default limits holds a normal room: 5 trainees (the load
+tool's scripted trainees, loadtest.client.Trainee) grabbing and dragging on a 12x6x12 box. The
+bench measures it quiet, then during each abuse of bench.abusers (run in a process of its own
+against other rooms or none), then quiet again, alternating: Q A1 Q A2 … Q, ``rounds`` times.
+Per phase:
+* frame rate: state frames (snapshots and deltas) a trainee receives per second, their mean;
+* drag→delta p99: from a drag sent until the first state frame reflecting it (the load tool's
+  latency, loadtest), over every trainee's drags sent in the phase.
+Each abuse phase is compared with the mean of the quiet phases either side of it (the machine
+is shared, so only a ratio within a run means anything); over the rounds the ratios' median
+and range are reported. Target (issue 16's done-when): frame rate ≥ 90 % and p99 ≤ 1.5x quiet.
+Writes ``DIR/abuse.json``; figures: docs/performance/abuse.md.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import multiprocessing
+import secrets
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from loadtest.client import Trainee
+from loadtest.run import start_clients
+from loadtest.script import Script
+
+from .abusers import ABUSES, SMALL_ROOM, run_abuse
+from .machine import machine_info
+from .restart import Served
+
+TRAINEES = 5
+TARGET_RATE = 0.90
+TARGET_P99 = 1.5
+SETTLE_S = 2.0  # after an abuse has stopped and cleaned up, before the next quiet phase
+READY_TIMEOUT_S = 120.0
+#: The server's defaults, but for the operator's token (restart.Served's checkpoint interval
+#: and room cap are the restart bench's).
+SERVER_ENV = {"SOFTROOM_LOG_LEVEL": "warning"}
+
+
+class NormalRoom:
+    """The measured room: its trainees, connected for the whole run, and the run clock."""
+
+    def __init__(self, served: Served) -> None:
+        self.served = served
+        self.clock0 = time.perf_counter()
+        self.stop, self.go = asyncio.Event(), asyncio.Event()
+        self.trainees: list[Trainee] = []
+        self.tasks: list[asyncio.Task] = []
+
+    def now(self) -> float:
+        return time.perf_counter() - self.clock0
+
+    async def start(self) -> None:
+        http = self.served.http
+        room = (await http.post("/api/rooms", json=SMALL_ROOM)).json()["room"]
+        names = [f"trainee{k}" for k in range(TRAINEES)]
+        made = await http.post(f"/api/rooms/{room}/invitations/batch", json={"names": names})
+        tokens = {one["name"]: one["token"] for one in made.json()}
+        url = self.served.base.replace("http", "ws") + "/ws"
+        self.trainees = [
+            Trainee(url, room, tokens[name], name, self.clock0, compression=None,
+                    script=Script(), rng=np.random.default_rng([16, k]))
+            for k, name in enumerate(names)
+        ]  # fmt: skip
+        for trainee in self.trainees:
+            trainee.deadline = float("inf")
+        self.tasks, joined = start_clients(self.trainees, self.stop, self.go)
+        await asyncio.wait_for(asyncio.gather(*(e.wait() for e in joined)), READY_TIMEOUT_S)
+        if not all(t.connected for t in self.trainees):
+            raise RuntimeError("a trainee of the normal room could not join")
+        self.go.set()
+
+    def frames(self) -> list[int]:
+        return [t.counters.snapshots + t.counters.deltas for t in self.trainees]
+
+    async def measure(self, seconds: float) -> dict:
+        """This room's figures over the next ``seconds``."""
+        t0, frames0 = self.now(), self.frames()
+        await asyncio.sleep(seconds)
+        t1, frames1 = self.now(), self.frames()
+        latencies = [s.latency_s for t in self.trainees for s in t.samples if t0 <= s.t_s < t1]
+        rates = [(b - a) / (t1 - t0) for a, b in zip(frames0, frames1, strict=True)]
+        return {
+            "seconds": t1 - t0,
+            "frames_per_s": float(np.mean(rates)),
+            "frames_per_s_min": float(np.min(rates)),
+            "p99_s": float(np.percentile(latencies, 99)) if latencies else None,
+            "p50_s": float(np.percentile(latencies, 50)) if latencies else None,
+            "drags": len(latencies),
+            "trainees_connected": sum(t.connected for t in self.trainees),
+        }
+
+    async def close(self) -> None:
+        self.stop.set()
+        await asyncio.gather(*self.tasks, return_exceptions=True)
+
+
+async def _abused(room: NormalRoom, name: str, seconds: float) -> dict:
+    """Run abuse ``name`` in a child process; this room's figures while it runs."""
+    context = multiprocessing.get_context("spawn")
+    ready, stop, tallies = context.Event(), context.Event(), context.Queue()
+    served = room.served
+    args = (name, served.base, served.admin, ready, stop, tallies)
+    child = context.Process(target=run_abuse, args=args, daemon=True)
+    child.start()
+    started = time.monotonic()
+    try:
+        while not ready.is_set():
+            if time.monotonic() - started > READY_TIMEOUT_S or not child.is_alive():
+                raise RuntimeError(f"abuse {name!r} did not get ready")
+            await asyncio.sleep(0.05)
+        figures = await room.measure(seconds)
+    finally:
+        stop.set()
+    tally: dict = {}
+    with contextlib.suppress(Exception):
+        tally = await asyncio.to_thread(tallies.get, True, 120)
+    await asyncio.to_thread(child.join, 30)
+    if child.is_alive():
+        child.kill()
+    return {**figures, "tally": tally}
+
+
+def _ratios(abused: dict, before: dict, after: dict) -> dict:
+    rate = statistics.mean([before["frames_per_s"], after["frames_per_s"]])
+    p99s = [q["p99_s"] for q in (before, after) if q["p99_s"] is not None]
+    p99 = statistics.mean(p99s) if p99s else None
+    return {
+        "frame_rate_ratio": abused["frames_per_s"] / rate if rate else None,
+        "p99_ratio": abused["p99_s"] / p99 if p99 and abused["p99_s"] is not None else None,
+    }
+
+
+def summarise(phases: list[dict], names: list[str]) -> dict:
+    """Per abuse: the ratios to quiet of every round, their median and range, and the verdict.
+
+    ``phases``: the run's phases in order (``{"phase": "quiet" | name, ...figures}``), each
+    abuse between two quiet ones."""
+    out = {}
+    for name in names:
+        ratios = [_ratios(p, phases[k - 1], phases[k + 1])
+                  for k, p in enumerate(phases) if p["phase"] == name]  # fmt: skip
+        row: dict = {"rounds": ratios}
+        for key in ("frame_rate_ratio", "p99_ratio"):
+            values = [r[key] for r in ratios if r[key] is not None]
+            row[key] = {"median": statistics.median(values), "min": min(values),
+                        "max": max(values)} if values else None  # fmt: skip
+        rate, p99 = row["frame_rate_ratio"], row["p99_ratio"]
+        row["meets_target"] = bool(rate and p99 and rate["median"] >= TARGET_RATE
+                                   and p99["median"] <= TARGET_P99)  # fmt: skip
+        out[name] = row
+    return out
+
+
+async def _session(names: list[str], seconds: float, rounds: int, warmup_s: float) -> dict:
+    admin = secrets.token_urlsafe(24)
+    with tempfile.TemporaryDirectory(prefix="softroom-abuse-") as data:
+        served = Served(data, admin, env=SERVER_ENV)
+        try:
+            await served.serving(0)
+            room = NormalRoom(served)
+            await room.start()
+            await room.measure(warmup_s)
+            phases = [{"phase": "quiet", **await room.measure(seconds)}]
+            for r in range(rounds):
+                for name in names:
+                    phases.append({"phase": name, "round": r,
+                                   **await _abused(room, name, seconds)})  # fmt: skip
+                    await asyncio.sleep(SETTLE_S)
+                    phases.append({"phase": "quiet", **await room.measure(seconds)})
+                    _print_phase(phases[-2], phases[-3], phases[-1])
+            await room.close()
+        finally:
+            await served.close()
+    return {"phases": phases, "abuses": summarise(phases, names)}
+
+
+def _print_phase(abused: dict, before: dict, after: dict) -> None:
+    ratios = _ratios(abused, before, after)
+    p99 = ratios["p99_ratio"]
+    print(f"  {abused['phase']:8s} round {abused['round']}: {abused['frames_per_s']:5.1f} "
+          f"frames/s ({ratios['frame_rate_ratio']:.0%} of quiet), p99 "
+          f"{_ms(abused['p99_s'])} ({'n/a' if p99 is None else f'{p99:.2f}x'} quiet)",
+          flush=True)  # fmt: skip
+
+
+def _ms(value) -> str:
+    return "n/a" if value is None else f"{value * 1e3:.0f} ms"
+
+
+def run_abuse_benchmark(out: str, *, abuses: list[str] | None = None, seconds: float = 10.0,
+                        rounds: int = 3, warmup_s: float = 5.0) -> dict:  # fmt: skip
+    names = abuses or list(ABUSES)
+    unknown = [n for n in names if n not in ABUSES]
+    if unknown:
+        raise ValueError(f"unknown abuses {unknown}: expected some of {list(ABUSES)}")
+    result = asyncio.run(_session(names, seconds, rounds, warmup_s))
+    report = {"benchmark": "abuse", "trainees": TRAINEES, "room": SMALL_ROOM,
+              "seconds": seconds, "rounds": rounds, "machine": machine_info(),
+              "targets": {"frame_rate_ratio": TARGET_RATE, "p99_ratio": TARGET_P99},
+              **result}  # fmt: skip
+    Path(out).mkdir(parents=True, exist_ok=True)
+    (Path(out) / "abuse.json").write_text(json.dumps(report, indent=2))
+    for name, row in report["abuses"].items():
+        rate, p99 = row["frame_rate_ratio"], row["p99_ratio"]
+        print(f"abuse {name:8s}: frame rate {_range(rate, '{:.0%}')} of quiet, p99 "
+              f"{_range(p99, '{:.2f}x')} quiet: {'meets' if row['meets_target'] else 'misses'} "
+              f"the target (≥ {TARGET_RATE:.0%}, ≤ {TARGET_P99}x)")  # fmt: skip
+    return report
+
+
+def _range(row: dict | None, form: str) -> str:
+    if row is None:
+        return "n/a"
+    return f"{form.format(row['median'])} ({form.format(row['min'])}-{form.format(row['max'])})"
