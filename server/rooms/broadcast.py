@@ -3,8 +3,9 @@
 At send_hz each trainee gets a delta against what it holds (:mod:`rooms.delta`), each role of
 watchers the frames of its view (:mod:`rooms.watch`), each grabbing trainee its reaction force
 and the watchers everyone's in one ``forces`` (SPEC §7.9). A client whose last state frame is
-still waiting for its socket is skipped (the next delta coalesces), and one that waited past
-``too_slow_s`` is closed (SPEC §9.2).
+still waiting for its socket is skipped (the next delta coalesces); one that waited past
+``stale_frame_s`` gets a fresh snapshot in its place, and one whose frame, that snapshot
+included, waited past ``too_slow_s`` is closed (SPEC §1.6, §9.2; rooms.clients).
 """
 
 from __future__ import annotations
@@ -60,12 +61,14 @@ class Broadcast:
 
     def snapshot(self, client: Client) -> None:
         """A snapshot of the latest state: a watcher's of its role's view, brought up to it."""
+        client.send_frame(self._snapshot_frame(client))
+
+    def _snapshot_frame(self, client: Client) -> bytes:
         view = self.views.get(client.role)
         if view is None:
-            client.send_frame(client.send_state.snapshot(self.latest))
-        else:
-            view.advance(self.latest)
-            client.send_frame(view.snapshot(client))
+            return client.send_state.snapshot(self.latest)
+        view.advance(self.latest)
+        return view.snapshot(client)
 
     def send_states(self, clients: list[Client], now: float, stats: RoomStats) -> None:
         """Each client its frame of ``latest`` (the engine may be running: this reads only the
@@ -79,6 +82,11 @@ class Broadcast:
                 waited = self.config.too_slow_s
                 client.close("too_slow", f"too slow: no frame written for {waited:g} s")
                 stats.closes[CLOSE_CODES["too_slow"]] += 1
+                continue
+            if client.stale(now):
+                client.refresh(self._snapshot_frame(client))
+                stats.refreshes += 1
+                reached_all = False
                 continue
             if client.state_pending:
                 client.frames_skipped += 1  # coalesced into the next delta

@@ -10,8 +10,11 @@ room's clock is injected. Backpressure:
 * control messages: at most ``max_queue_messages`` wait; one sent with a ``key`` (a reaction
   force, the figures) replaces the one of that key still waiting, so what is sent every send or
   stats period holds one place in a slow watcher's queue, not one per period;
-* a state frame waiting longer than ``too_slow_s``, or a full control queue, closes the client
-  with 4007 ``too_slow`` and says why. The others never wait for it.
+* a state frame waiting longer than ``stale_frame_s`` is replaced, with any other state frame
+  behind the head, by one fresh snapshot after the control messages waiting (SPEC §1.6: "the
+  server MAY send a fresh snapshot"); only if that snapshot too waits past ``too_slow_s``, or
+  the control queue fills, is the client closed with 4007 ``too_slow``, saying why. The others
+  never wait for it.
 """
 
 from __future__ import annotations
@@ -40,6 +43,10 @@ Clock = Callable[[], float]
 
 def _nothing() -> None:
     pass
+
+
+def _is_state_frame(item: str | bytes | Close) -> bool:
+    return isinstance(item, bytes) and isinstance(wire.read_frame_header(item), wire.StateHeader)
 
 
 class TokenBucket:
@@ -92,6 +99,9 @@ class Client:
         self.send_state = SendState(node_count, threshold, clock=clock)
         self.outbox: deque[str | bytes | Close] = deque()
         self.state_waiting_since: float | None = None
+        #: Its waiting frames were replaced by a fresh snapshot (:meth:`refresh`), which has not
+        #: been written yet: the next wait past a limit is the last.
+        self.refreshed = False
         self.bucket = TokenBucket(config.rate_limit_per_s, config.rate_burst, clock())
         self.kind_buckets = kind_buckets(config, clock())
         self._keyed: dict[object, str] = {}  # the keyed text still waiting, by key
@@ -170,6 +180,27 @@ class Client:
         since = self.state_waiting_since
         return since is not None and now - since > self.config.too_slow_s
 
+    def stale(self, now: float) -> bool:
+        """Whether a state frame has waited past ``stale_frame_s`` and no fresh snapshot has
+        replaced it yet (:meth:`refresh`)."""
+        since = self.state_waiting_since
+        return since is not None and not self.refreshed and now - since > self.config.stale_frame_s
+
+    def refresh(self, snapshot: bytes) -> None:
+        """Drop the state frames waiting behind the head (it may be being written) and queue
+        ``snapshot`` after the control messages, which stay in their order; its wait starts
+        now."""
+        if self.closed:
+            return
+        head = self.outbox[0] if self.outbox else None
+        self.outbox = deque(
+            item for item in self.outbox if item is head or not _is_state_frame(item)
+        )
+        self.outbox.append(snapshot)
+        self.state_waiting_since = self.clock()
+        self.refreshed = True
+        self.on_ready()
+
     def close(self, name: str, reason: str = "") -> None:
         """Close with the close code ``name`` (SPEC §9.2) once the messages before it are out;
         ``too_slow`` drops what waits (the client would never read it)."""
@@ -206,6 +237,7 @@ class Client:
                 isinstance(i, bytes) for i in self.outbox
             ):
                 self.state_waiting_since = None
+                self.refreshed = False
             self.frames_sent += 1
         elif isinstance(item, str):
             self.bytes_sent += len(item.encode("utf-8"))

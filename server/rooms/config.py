@@ -56,7 +56,10 @@ class RoomConfig:
         box_margin_m (quantisation box of displacements, ± this), quantised (send the quantised
         form).
     Clients: max_users, max_queue_messages (control messages waiting for a client's socket),
-        too_slow_s (a client whose state frame has waited this long is closed with 4007),
+        stale_frame_s (a client whose state frame has waited this long gets one fresh snapshot
+        in place of its waiting frames, rooms.clients; at or above too_slow_s: never),
+        too_slow_s (a client whose state frame, that snapshot included, has waited this long is
+        closed with 4007),
         resume_grace_s (a dropped client may rejoin as itself this long), rate_limit_per_s and
         rate_burst (token bucket of requests), rate_strikes (requests refused for rate in a row
         before close 4000), bad_frame_strikes (undecodable frames before close 4000).
@@ -89,6 +92,7 @@ class RoomConfig:
     # SPEC §3: a room takes up to the protocol's max_users (a server may set fewer).
     max_users: int = int(wire.LIMITS["max_users"])
     max_queue_messages: int = 512
+    stale_frame_s: float = 1.0
     too_slow_s: float = 3.0
     resume_grace_s: float = 10.0
     rate_limit_per_s: float = 200.0

@@ -31,6 +31,7 @@ class RoomStats:
         self.regions = 0
         self.errors: Counter[str] = Counter()
         self.closes: Counter[int] = Counter()
+        self.refreshes = 0  # slow clients' waiting frames replaced by a snapshot (rooms.clients)
         self.engine_failures = 0
         self._last_wall: float | None = None
 

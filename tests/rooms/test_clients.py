@@ -1,5 +1,10 @@
-"""rooms.clients: keyed messages hold one place in a slow client's queue; per-kind limits."""
+"""rooms.clients: keyed messages hold one place in a slow client's queue; per-kind limits; a
+stale frame replaced by a fresh snapshot once before too_slow."""
 
+import numpy as np
+from driver import FakeClock
+
+import wire
 from rooms import RoomConfig
 from rooms.clients import Client
 
@@ -36,3 +41,46 @@ def test_each_kind_has_its_own_bucket_on_top_of_the_clients():
     assert client.allowed("release", 0.0) == "more than 1 grab requests per second"
     assert client.allowed("drag", 0.0) is None  # another kind's bucket
     assert client.allowed("grab", 1.0) is None  # refilled
+
+
+def _frame(seq: int) -> bytes:
+    return wire.encode_snapshot(seq, seq, seq / 1000, np.zeros((8, 3), np.float32),
+                                displacement=True)  # fmt: skip
+
+
+def test_a_stale_frame_is_replaced_by_a_fresh_snapshot_after_the_waiting_events():
+    clock = FakeClock(0.0)
+    client = Client(1, "w", "observer", RoomConfig(stale_frame_s=1.0, too_slow_s=3.0),
+                    node_count=8, threshold=1e-6, clock=clock)  # fmt: skip
+    head = _frame(1)
+    client.send_frame(head)  # being written, perhaps: it stays
+    client.send_text("event a")
+    client.send_frame(_frame(2))
+    client.send_text("event b")
+    clock.now = 1.0
+    assert not client.stale(clock.now)  # at the limit, not past it
+    clock.now = 1.5
+    assert client.stale(clock.now) and not client.too_slow(clock.now)
+    fresh = _frame(3)
+    client.refresh(fresh)
+    assert list(client.outbox) == [head, "event a", "event b", fresh]
+    assert not client.stale(clock.now)  # once: the snapshot's wait is the last
+    clock.now = 1.5 + 3.0
+    assert not client.too_slow(clock.now)  # too_slow_s counts from the snapshot
+    clock.now = 1.5 + 3.1
+    assert client.too_slow(clock.now)
+
+
+def test_a_client_that_reads_its_snapshot_may_be_refreshed_again_later():
+    clock = FakeClock(0.0)
+    client = _client(stale_frame_s=1.0)
+    client.clock = clock
+    client.send_frame(_frame(1))
+    clock.now = 2.0
+    client.refresh(_frame(2))
+    while (item := client.next_item()) is not None:
+        client.written(item)
+    assert not client.refreshed and not client.state_pending
+    client.send_frame(_frame(3))
+    clock.now = 3.5
+    assert client.stale(clock.now)

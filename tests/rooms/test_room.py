@@ -106,6 +106,28 @@ def test_a_client_that_reads_nothing_is_closed_as_too_slow_and_the_others_go_on(
     assert fine.frames_sent > frames_before and not fine.closed
 
 
+def test_a_slow_watcher_gets_one_fresh_snapshot_before_it_is_closed_as_too_slow():
+    clock = FakeClock()
+    room = make_room(clock, stale_frame_s=0.5, too_slow_s=1.0)
+    ana = join(room, "ana")
+    late, gone = join(room, "late", "observer"), join(room, "gone", "observer")
+    rest = drain(ana)[0].rest_position
+    request(room, ana, "grab", node=top_node())
+    request(room, ana, "drag", seq=8, target_m=(rest[top_node()] + [0, 0.005, 0]).tolist())
+    run(room, clock, 0.7, each_cycle=lambda _: drain(ana))  # the watchers read nothing
+    assert room.stats.refreshes == 2 and not late.closed and not gone.closed
+    items = drain(late)
+    frames = [i for i in items if isinstance(i, StateFrame)]
+    assert isinstance(items[0], WelcomeFrame) and [f.kind for f in frames] == ["snapshot"]
+    assert items[-1] is frames[0] and frames[0].tick > 0  # fresh, after the events waiting
+    assert messages(items, "user_joined") and messages(items, "lock")
+    run(room, clock, 0.7, each_cycle=lambda _: (drain(ana), drain(late)))
+    assert not late.closed and not gone.closed  # the snapshot's own wait: 1 s from 0.5 s
+    run(room, clock, 0.2, each_cycle=lambda _: (drain(ana), drain(late)))
+    assert gone.closed and gone.closed.code == CLOSE_CODES["too_slow"]
+    assert not late.closed and late.frames_sent > 2
+
+
 def test_a_stalled_loop_catches_up_four_cycles_a_call_then_drops_the_debt():
     clock = FakeClock()
     room = make_room(clock)
