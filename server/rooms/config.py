@@ -66,6 +66,8 @@ class RoomConfig:
         Per kind, on top (SPEC §6.14; one client's grab storm reached every watcher's queue,
         issue 16): grab_rate_per_s / grab_burst (grab and release), drag_rate_per_s /
         drag_burst (drag and push), ping_rate_per_s / ping_burst.
+    Failures: max_engine_failures (cycles in a row whose engine fails before the room freezes
+        itself and tells everyone why, rooms.failures).
     Idle: idle_poll_s (an idle room, rooms.room.Room.idle, wakes on its next input, and at
         least this often for its wall-time deadlines: a dropped user's grace, the stats).
     """
@@ -106,6 +108,7 @@ class RoomConfig:
     ping_rate_per_s: float = 125.0
     ping_burst: float = 125.0
     idle_poll_s: float = 1.0
+    max_engine_failures: int = 10
 
     def __post_init__(self) -> None:
         for name in ("physics_hz", "cycle_hz", "send_hz", "stats_hz"):
@@ -130,6 +133,9 @@ class RoomConfig:
                     f" got {value!r}"
                 )
         check_force_limits(self.force_warning_n, self.force_damage_n)
+        failures = self.max_engine_failures
+        if int(failures) != failures or failures < 1:
+            raise ValueError(f"max_engine_failures: expected an integer ≥ 1, got {failures!r}")
         limit = wire.LIMITS["max_users"]  # SPEC §4: the welcome lists every user
         if not 1 <= self.max_users <= limit:
             raise ValueError(f"max_users: expected 1..{limit}, got {self.max_users!r}")

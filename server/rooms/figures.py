@@ -86,7 +86,7 @@ def room_figures(room: Room) -> dict:
         "active_nodes": stats.active_nodes, "regions": stats.regions,
         "cycles": stats.cycles, "dropped_debt": stats.dropped_debt,
         "engine_failures": stats.engine_failures, "errors": dict(stats.errors),
-        "refreshes": stats.refreshes, "clients": clients,
+        "engine_failed": room.failures.reason, "refreshes": stats.refreshes, "clients": clients,
     }  # fmt: skip
 
 

@@ -34,6 +34,7 @@ from .config import RoomConfig
 from .core import RoomCore
 from .delta import Shared
 from .errors import JoinError
+from .failures import EngineFailures, engine_failed
 from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested
@@ -98,6 +99,7 @@ class Room:
         self.inbox: deque[tuple[int, Client | None, Any]] = deque()
         now = clock()
         self.stats = RoomStats(self.config.physics_hz, now)
+        self.failures = EngineFailures(self.config.max_engine_failures)
         self.schedule = Schedule(self.config, now)
         self.client_figures = ClientFigures(now)
         self._departed_bytes = 0
@@ -387,8 +389,9 @@ class Room:
         """The physics is done at ``now``: commit it, send the share it made; returns the
         seconds to wait before the next cycle."""
         if physics.failed:
-            self.stats.engine_failures += 1
+            engine_failed(self, physics.error)
         elif plan.ticks:
+            self.failures.succeeded()
             self.core.commit_ticks(plan.ticks, physics.report)
             if physics.shared is not None:
                 self.broadcast.latest = physics.shared

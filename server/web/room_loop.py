@@ -13,6 +13,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 from rooms import Room
+from rooms.failures import engine_failed
 from rooms.room import Physics
 from tissue.simulation import StepReport
 
@@ -92,10 +93,12 @@ async def _run(
         except asyncio.CancelledError:
             raise
         except Exception as error:  # a bug in one cycle must not stop the room
-            room.stats.engine_failures += 1
+            engine_failed(room, error)  # ... but freezes it after a few in a row
             failures.log(logging.ERROR, f"cycle {room.id}", "room %s: cycle failed", room.id,
                          error=error)  # fmt: skip
-            delay = room.schedule.finish(plan, room.clock())[0] if plan is not None else 0.0
+            # Not 0 when the plan failed: a cycle failing at once must not spin the event loop.
+            cycle_s = 1.0 / room.config.cycle_hz
+            delay = room.schedule.finish(plan, room.clock())[0] if plan is not None else cycle_s
         boundary(room)
         if room.idle:  # it costs nothing until something comes (issue 18)
             await _wait_for_input(room, woken, boundary)

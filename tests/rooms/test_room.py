@@ -128,6 +128,40 @@ def test_a_slow_watcher_gets_one_fresh_snapshot_before_it_is_closed_as_too_slow(
     assert not late.closed and late.frames_sent > 2
 
 
+def test_a_room_whose_engine_keeps_failing_freezes_itself_and_tells_everyone(monkeypatch):
+    clock = FakeClock()
+    room = make_room(clock, max_engine_failures=3)
+    teacher, ana = join(room, "t", role="instructor"), join(room, "ana")
+    request(room, ana, "grab", node=top_node())
+    run(room, clock, 0.1)
+    working = room.core.step_physics
+
+    def broken(ticks):
+        raise FloatingPointError("overflow in /srv/softroom/springs")
+
+    monkeypatch.setattr(room.core, "step_physics", broken)
+    run(room, clock, 0.2)  # 50 cycles: the first 3 fail, then the room is frozen
+    assert room.frozen and room.stats.engine_failures == 3
+    for client in (teacher, ana):
+        items = drain(client)
+        [changed] = messages(items, "room_changed")
+        assert (changed.change, changed.user, changed.seq) == ("freeze", 0, 0)
+        assert changed.settings.frozen
+        [error] = messages(items, "error")
+        assert error.code == "internal"
+        assert "3 cycles in a row (FloatingPointError)" in error.message
+        assert "/srv" not in error.message
+    assert room.figures()["engine_failed"] == error.message and room.figures()["frozen"]
+    request(room, teacher, "resume", seq=5)
+    run(room, clock, 0.1)  # still broken: frozen again at its next failure
+    assert room.frozen and room.stats.engine_failures == 4
+    monkeypatch.setattr(room.core, "step_physics", working)
+    request(room, teacher, "resume", seq=6)
+    run(room, clock, 0.1)
+    assert not room.frozen and room.figures()["engine_failed"] is None
+    assert room.stats.engine_failures == 4
+
+
 def test_a_stalled_loop_catches_up_four_cycles_a_call_then_drops_the_debt():
     clock = FakeClock()
     room = make_room(clock)

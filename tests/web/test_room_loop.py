@@ -57,3 +57,24 @@ async def test_closing_an_idle_room_wakes_and_stops_its_loop():
     # A loop left to its 60 s poll would make the registry wait its 5 s stop timeout.
     await asyncio.wait_for(registry.close(room.id), timeout=2.0)
     assert room.id not in registry.rooms and room.closed
+
+
+async def test_a_room_whose_cycle_keeps_failing_freezes_itself_and_does_not_spin():
+    registry = RoomRegistry(RoomLoops(), time.monotonic)
+    room = await registry.create(lattice_source((10, 6, 10)), RoomConfig(max_engine_failures=5))
+    try:
+        client = _join(room)
+        room.submit(client, wire.decode_control('{"type":"grab","seq":2,"node":59}', "client"))
+        await _until(lambda: room.core.users[client.user].grab is not None)
+
+        def broken(plan, now):
+            raise RuntimeError("a bug in the sends")
+
+        room.send_due = broken
+        await _until(lambda: room.frozen)
+        assert room.stats.engine_failures >= 5 and "5 cycles in a row" in room.failures.reason
+        failures = room.stats.engine_failures
+        await asyncio.sleep(0.2)  # its failing cycles wait a cycle each, not 0 s
+        assert room.stats.engine_failures - failures <= 0.2 * room.config.cycle_hz + 5
+    finally:
+        await registry.close(room.id)

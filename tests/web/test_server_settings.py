@@ -37,6 +37,7 @@ VARIABLES = {
     "SOFTROOM_GRAB_RATE_PER_S", "SOFTROOM_GRAB_BURST", "SOFTROOM_DRAG_RATE_PER_S",
     "SOFTROOM_DRAG_BURST", "SOFTROOM_PING_RATE_PER_S", "SOFTROOM_PING_BURST",
     "SOFTROOM_ALLOWED_ORIGINS", "SOFTROOM_LOG_INTERVAL_S",
+    "SOFTROOM_STALE_FRAME_S", "SOFTROOM_MAX_ENGINE_FAILURES",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
