@@ -1,9 +1,14 @@
 """Mesh uploads: the loader behind ``softroom mesh check``, in a child process with limits.
 
 A file a user brings must not make the server exit, hang or leak memory. So the loader runs in a
-fresh (spawned) process with an address-space limit; past ``timeout_s`` it is killed. What comes
-back is the built organ (pickled) or the loader's message. This module imports only the
-standard library at the top: the child imports the organ loader itself.
+child process with an address-space limit; past ``timeout_s`` it is killed. What comes back is
+the built organ (pickled) or the loader's message. This module imports only the standard
+library at the top: the child imports the organ loader itself.
+
+The child is forked from a fork server that has imported the loader once (not spawned afresh:
+each spawned child spent about 2 s of a core importing it, which a stream of bad uploads took
+from the rooms' cycles, docs/performance/abuse.md), and runs at a lower priority than the
+server, whose rooms' cycles come first.
 """
 
 from __future__ import annotations
@@ -15,6 +20,10 @@ import os
 import re
 import tempfile
 
+#: The loader's priority below the server's (os.nice): on a busy machine the rooms go first.
+LOADER_NICE = 10
+#: What the loader imports, some of it on its first file (the fork server imports them once).
+LOADER_MODULES = ["organs", "meshio", "trimesh", "scipy.ndimage", "scipy.optimize", "web.uploads"]
 _SUFFIX = re.compile(r"\.[A-Za-z0-9]{1,8}$")
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 #: Longest stem kept of an uploaded file's name (the name is shown in rooms and messages).
@@ -42,6 +51,8 @@ class UploadError(Exception):
 
 def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_bytes: int,
            conn) -> None:  # fmt: skip
+    with contextlib.suppress(OSError):
+        os.nice(LOADER_NICE)
     try:
         import resource
 
@@ -61,8 +72,17 @@ def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_
         conn.close()
 
 
+def _loader_context() -> multiprocessing.context.BaseContext:
+    """The fork server's context, the loader imported in it (spawn where there is none)."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(LOADER_MODULES)
+    return context
+
+
 def _run(path: str, units, build: str, fixed: str, limits, timeout_s: float, memory_bytes: int):
-    context = multiprocessing.get_context("spawn")
+    context = _loader_context()
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(
         target=_child, args=(path, units, build, fixed, limits, memory_bytes, sender), daemon=True
