@@ -246,7 +246,9 @@ def _cube_obj(scale: float) -> bytes:
 
 
 def _many_triangles_obj(count: int) -> bytes:
-    """A flat grid of ``count`` triangles or more, 10 cm wide: past the protocol's limit."""
+    """A flat grid of ``count`` triangles or more, 10 cm wide. Past the protocol's
+    max_triangles it is also past max_upload_bytes (23 MB): refused at the door, 413, after the
+    server has read 16 MiB of it."""
     side = int(np.ceil(np.sqrt(count / 2))) + 1
     lines = [f"v {i * 0.1 / side} 0 {j * 0.1 / side}" for i in range(side + 1)
              for j in range(side + 1)]  # fmt: skip
@@ -262,7 +264,7 @@ def bad_files() -> list[tuple[str, bytes]]:
     return [
         ("absurd.obj", _cube_obj(1e30)),  # finite but absurd coordinates
         ("garbage.stl", rng.bytes(4096)),
-        ("many.obj", _many_triangles_obj(int(wire.LIMITS["max_triangles"]) + 1)),
+        ("huge.obj", _many_triangles_obj(int(wire.LIMITS["max_triangles"]) + 1)),
         ("millimetres.obj", _cube_obj(80.0)),  # 80 mm, no units: accepted, its units guessed
     ]
 

@@ -42,7 +42,7 @@ def test_a_phase_without_drags_has_no_p99_and_misses_the_target() -> None:
 
 def test_the_bad_files_are_what_their_names_say() -> None:
     files = dict(bad_files())
-    faces = files["many.obj"].count(b"\nf ")
+    faces = files["huge.obj"].count(b"\nf ")
     assert faces > int(wire.LIMITS["max_triangles"])
     assert b"1e+30" in files["absurd.obj"]
     assert not files["garbage.stl"].startswith(b"solid")
