@@ -1,4 +1,4 @@
-"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server|restart|abuse``."""
+"""``softroom demo`` and ``softroom bench engine|protocol|recovery|server|restart``: the benches."""
 
 from __future__ import annotations
 
@@ -58,28 +58,6 @@ def _restart(args: argparse.Namespace) -> int:
     return 0
 
 
-def _abuse(args: argparse.Namespace) -> int:
-    from .abuse import run_abuse_benchmark
-
-    abuses = args.only.split(",") if args.only else None
-    report = run_abuse_benchmark(args.out, abuses=abuses, seconds=args.seconds,
-                                 rounds=args.rounds)  # fmt: skip
-    return 0 if all(row["meets_target"] for row in report["abuses"].values()) else 1
-
-
-def _add_abuse(benches: Commands) -> None:
-    abuse = benches.add_parser(
-        "abuse", help="a normal room's frame rate and p99 while each abuse runs (issue 16)"
-    )
-    abuse.add_argument("--out", default="bench-out", help="directory for abuse.json")
-    abuse.add_argument(
-        "--only", help="comma-separated abuses (all: rooms,heads,grabs,flood,uploads,joins)"
-    )
-    abuse.add_argument("--seconds", type=float, default=10.0, help="seconds a phase (10)")
-    abuse.add_argument("--rounds", type=int, default=3, help="rounds of every abuse (3)")
-    abuse.set_defaults(run=_abuse)
-
-
 def _add_recovery(benches: Commands) -> None:
     recovery = benches.add_parser(
         "recovery", help="pull organs and let go: how many come back to rest (bench/recovery.py)"
@@ -131,5 +109,3 @@ def register(commands: Commands) -> None:
     restart.add_argument("--rooms", type=int, default=20, help="rooms (20)")
     restart.add_argument("--repeats", type=int, default=3, help="kills and restarts (3)")
     restart.set_defaults(run=_restart)
-
-    _add_abuse(benches)

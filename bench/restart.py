@@ -43,8 +43,6 @@ from .machine import machine_info
 
 CHECKPOINT_INTERVAL_S = 1.0
 PULL_S = 3.0
-RESTART_ENV = {"SOFTROOM_LOG_LEVEL": "warning", "SOFTROOM_MAX_ROOMS": "64",
-               "SOFTROOM_CHECKPOINT_INTERVAL_S": str(CHECKPOINT_INTERVAL_S)}  # fmt: skip
 
 
 def _free_port() -> int:
@@ -54,15 +52,14 @@ def _free_port() -> int:
 
 
 class Served:
-    """One ``softroom serve`` process on ``data`` with the settings ``env`` (default
-    RESTART_ENV) and the operator's token ``admin``."""
+    """One ``softroom serve`` process on ``data``."""
 
-    def __init__(self, data: str, admin: str, env: dict[str, str] | None = None) -> None:
+    def __init__(self, data: str, admin: str) -> None:
         self.port = _free_port()
         self.base = f"http://127.0.0.1:{self.port}"
-        self.admin = admin
-        settings = RESTART_ENV if env is None else env
-        env = {**os.environ, **settings, "SOFTROOM_ADMIN_TOKEN": admin}
+        env = {**os.environ, "SOFTROOM_ADMIN_TOKEN": admin, "SOFTROOM_LOG_LEVEL": "warning",
+               "SOFTROOM_CHECKPOINT_INTERVAL_S": str(CHECKPOINT_INTERVAL_S),
+               "SOFTROOM_MAX_ROOMS": "64"}  # fmt: skip
         self.started = time.monotonic()
         self.process = subprocess.Popen(
             [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",

@@ -1,4 +1,4 @@
-"""``softroom loadtest`` and ``softroom bench capacity``: their parsers, a run, a report.
+"""``softroom loadtest``, ``softroom bench capacity`` and ``bench abuse``: parsers, runs, reports.
 
 :func:`register` is this tool's entry in the ``softroom`` command line (see :mod:`cli`).
 """
@@ -161,6 +161,31 @@ def _add_loadtest(commands: Commands) -> None:
     load.set_defaults(run=loadtest_command)
 
 
+def abuse_command(args) -> int:
+    """``softroom bench abuse``: see :mod:`loadtest.abuse`; 1 when an abuse misses the target."""
+    from .abuse import run_abuse_benchmark
+
+    abuses = args.only.split(",") if args.only else None
+    report = run_abuse_benchmark(args.out, abuses=abuses, seconds=args.seconds,
+                                 rounds=args.rounds)  # fmt: skip
+    return 0 if all(row["meets_target"] for row in report["abuses"].values()) else 1
+
+
+def _add_abuse(benches: Commands) -> None:
+    abuse = benches.add_parser(
+        "abuse", help="a normal room's frame rate and p99 while each abuse runs (issue 16)"
+    )
+    abuse.add_argument("--out", default="bench-out", help="directory for abuse.json")
+    abuse.add_argument(
+        "--only", help="comma-separated abuses (all: rooms,heads,grabs,flood,uploads,joins)"
+    )
+    abuse.add_argument("--seconds", type=float, default=10.0, help="seconds a phase (10)")
+    abuse.add_argument("--rounds", type=int, default=3, help="rounds of every abuse (3)")
+    abuse.set_defaults(run=abuse_command)
+
+
 def register(commands: Commands) -> None:
-    _add_capacity(commands.group("bench", help="benchmarks that write JSON and PNG charts"))
+    benches = commands.group("bench", help="benchmarks that write JSON and PNG charts")
+    _add_capacity(benches)
+    _add_abuse(benches)
     _add_loadtest(commands)

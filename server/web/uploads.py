@@ -72,7 +72,9 @@ def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_
         conn.close()
 
 
-def _loader_context() -> multiprocessing.context.BaseContext:
+def _loader_context() -> (
+    multiprocessing.context.ForkServerContext | multiprocessing.context.SpawnContext
+):
     """The fork server's context, the loader imported in it (spawn where there is none)."""
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")

@@ -23,8 +23,9 @@ import numpy as np
 import websockets
 
 import wire
-from loadtest.client import ScriptedClient
-from loadtest.script import grabbable_nodes
+
+from .client import ScriptedClient
+from .script import grabbable_nodes
 
 #: Loopback sources besides 127.0.0.1, so that many connections stay under the server's
 #: per-address cap (max_connections_per_ip): the abuser could be a class behind a NAT, or many.

@@ -2,7 +2,7 @@
 
 A ``softroom serve`` process with its default limits holds a normal room: 5 trainees (the load
 tool's scripted trainees, loadtest.client.Trainee) grabbing and dragging on a 12x6x12 box. The
-bench measures it quiet, then during each abuse of bench.abusers (run in a process of its own
+bench measures it quiet, then during each abuse of loadtest.abusers (run in a process of its own
 against other rooms or none), then quiet again, alternating: Q A1 Q A2 … Q, ``rounds`` times.
 Per phase:
 * frame rate: state frames (snapshots and deltas) a trainee receives per second, their mean;
@@ -20,30 +20,36 @@ import asyncio
 import contextlib
 import json
 import multiprocessing
-import secrets
+import os
+import platform
 import statistics
-import tempfile
 import time
 from pathlib import Path
 
+import httpx
 import numpy as np
 
-from loadtest.client import Trainee
-from loadtest.run import start_clients
-from loadtest.script import Script
-
 from .abusers import ABUSES, SMALL_ROOM, run_abuse
-from .machine import machine_info
-from .restart import Served
+from .capacity import ServerProcess
+from .client import Trainee
+from .run import start_clients
+from .script import Script
 
 TRAINEES = 5
 TARGET_RATE = 0.90
 TARGET_P99 = 1.5
 SETTLE_S = 2.0  # after an abuse has stopped and cleaned up, before the next quiet phase
 READY_TIMEOUT_S = 120.0
-#: The server's defaults, but for the operator's token (restart.Served's checkpoint interval
-#: and room cap are the restart bench's).
-SERVER_ENV = {"SOFTROOM_LOG_LEVEL": "warning"}
+MAX_ROOMS = 32  # the server's default (capacity.ServerProcess's is 64)
+
+
+class Served:
+    """The served process and an HTTP client with its operator's token."""
+
+    def __init__(self, server: ServerProcess) -> None:
+        self.server, self.base, self.admin = server, server.base, server.admin_token
+        headers = {"Authorization": f"Bearer {self.admin}"}
+        self.http = httpx.AsyncClient(base_url=self.base, timeout=60, headers=headers)
 
 
 class NormalRoom:
@@ -162,11 +168,11 @@ def summarise(phases: list[dict], names: list[str]) -> dict:
 
 
 async def _session(names: list[str], seconds: float, rounds: int, warmup_s: float) -> dict:
-    admin = secrets.token_urlsafe(24)
-    with tempfile.TemporaryDirectory(prefix="softroom-abuse-") as data:
-        served = Served(data, admin, env=SERVER_ENV)
+    server = ServerProcess(max_rooms=MAX_ROOMS)
+    try:
+        await asyncio.to_thread(server.wait_ready)
+        served = Served(server)
         try:
-            await served.serving(0)
             room = NormalRoom(served)
             await room.start()
             await room.measure(warmup_s)
@@ -180,7 +186,9 @@ async def _session(names: list[str], seconds: float, rounds: int, warmup_s: floa
                     _print_phase(phases[-2], phases[-3], phases[-1])
             await room.close()
         finally:
-            await served.close()
+            await served.http.aclose()
+    finally:
+        server.close()
     return {"phases": phases, "abuses": summarise(phases, names)}
 
 
@@ -205,7 +213,7 @@ def run_abuse_benchmark(out: str, *, abuses: list[str] | None = None, seconds: f
         raise ValueError(f"unknown abuses {unknown}: expected some of {list(ABUSES)}")
     result = asyncio.run(_session(names, seconds, rounds, warmup_s))
     report = {"benchmark": "abuse", "trainees": TRAINEES, "room": SMALL_ROOM,
-              "seconds": seconds, "rounds": rounds, "machine": machine_info(),
+              "seconds": seconds, "rounds": rounds, "machine": _machine(),
               "targets": {"frame_rate_ratio": TARGET_RATE, "p99_ratio": TARGET_P99},
               **result}  # fmt: skip
     Path(out).mkdir(parents=True, exist_ok=True)
@@ -216,6 +224,11 @@ def run_abuse_benchmark(out: str, *, abuses: list[str] | None = None, seconds: f
               f"{_range(p99, '{:.2f}x')} quiet: {'meets' if row['meets_target'] else 'misses'} "
               f"the target (≥ {TARGET_RATE:.0%}, ≤ {TARGET_P99}x)")  # fmt: skip
     return report
+
+
+def _machine() -> dict:
+    return {"cpus": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "load_average": os.getloadavg()}  # fmt: skip
 
 
 def _range(row: dict | None, form: str) -> str:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 import wire
-from bench.abuse import summarise
-from bench.abusers import bad_files
+from loadtest.abuse import summarise
+from loadtest.abusers import bad_files
 
 
 def _quiet(rate: float, p99: float) -> dict:
