@@ -28,12 +28,14 @@ from tissue.simulation import Simulation, StepReport
 from wire import CLOSE_CODES
 
 from .admission import Admission
+from .assessment import Assessor
 from .broadcast import Broadcast
 from .clients import Client
 from .config import RoomConfig
 from .core import RoomCore
 from .delta import Shared
 from .errors import JoinError
+from .failures import EngineFailures, engine_failed
 from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested
@@ -86,6 +88,8 @@ class Room:
         self.clock = clock
         #: ``core``: a core restored from a checkpoint (rooms.checkpoint), else a new one.
         self.core = core if core is not None else RoomCore(source, config, material, log=log)
+        if self.core.assessor is None:  # a session starts here (docs/decisions/assessment.md)
+            self.core.assessor = Assessor(self.core)
         self.config = self.core.config
         self.node_count = self.core.node_count
         self.triangle_count = len(self.core.triangles)
@@ -98,6 +102,7 @@ class Room:
         self.inbox: deque[tuple[int, Client | None, Any]] = deque()
         now = clock()
         self.stats = RoomStats(self.config.physics_hz, now)
+        self.failures = EngineFailures(self.config.max_engine_failures)
         self.schedule = Schedule(self.config, now)
         self.client_figures = ClientFigures(now)
         self._departed_bytes = 0
@@ -387,8 +392,9 @@ class Room:
         """The physics is done at ``now``: commit it, send the share it made; returns the
         seconds to wait before the next cycle."""
         if physics.failed:
-            self.stats.engine_failures += 1
+            engine_failed(self, physics.error)
         elif plan.ticks:
+            self.failures.succeeded()
             self.core.commit_ticks(plan.ticks, physics.report)
             if physics.shared is not None:
                 self.broadcast.latest = physics.shared
@@ -396,6 +402,8 @@ class Room:
                 u: (float(f[0]), float(f[1]), float(f[2])) for u, f in physics.forces.items()
                 if self._holds_grab(u)
             }  # fmt: skip
+            for breach in self.core.assessor.take_breaches() if self.core.assessor else ():
+                self._deliver(Send(breach))  # SPEC §7.11: to everyone
             simulated = plan.ticks / self.config.physics_hz
             self.stats.record_cycle(now, physics.compute_s, simulated, physics.report)
             if physics.shared is not None:  # right after the share's physics, late or not

@@ -22,6 +22,7 @@ from fastapi.staticfiles import StaticFiles
 
 from rooms import Room, RoomRegistry, phantom_source
 from rooms.delta import warm_up as warm_up_deltas
+from rooms.grasps import warm_up as warm_up_grasps
 from rooms.watch import warm_up as warm_up_views
 from store import Store, StoreError
 from tissue.warmup import warm_up as warm_up_engine
@@ -36,8 +37,11 @@ from .listening import PortInUseError, bind_listener, link_base
 from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
+from .replay_api import router as replay_router
+from .replays import ReplayRooms
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
+from .sessions_api import router as sessions_router
 from .settings import Settings
 from .socket import Connection
 
@@ -107,6 +111,7 @@ def warm_up_kernels() -> None:
     warm_up_engine()
     warm_up_deltas()
     warm_up_views()
+    warm_up_grasps()
 
 
 def create_app(
@@ -129,6 +134,8 @@ def create_app(
     loops.on_boundary = keeper.on_boundary
     metrics = Metrics(registry)
     access = Access(store.database, store.writer)
+    replays = ReplayRooms(registry, access, store.data, settings)
+    access.admitters.append(replays.admit)  # a replay room's pass (web.replays)
     admin_token = admin_token or os.environ.get("SOFTROOM_ADMIN_TOKEN")
     new_token = access.ensure_operator(admin_token)
 
@@ -173,8 +180,11 @@ def create_app(
     app.state.access = access
     app.state.keeper = keeper
     app.state.store = store
+    app.state.replays = replays
     app.include_router(router)
     app.include_router(access_router)
+    app.include_router(sessions_router)
+    app.include_router(replay_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)

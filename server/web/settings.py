@@ -43,6 +43,10 @@ class Settings:
         http://host:port).
     checkpoint_interval_s: a room that changed is checkpointed at least this often; a crash
         loses at most this much (docs/decisions/durable-rooms.md).
+    record_hash_interval_s, record_keyframe_interval_s: a room's recorded session takes a state
+        hash at the first cycle boundary after each of these of room time, and a keyframe
+        (docs/decisions/recording.md); record_max_chunk_inputs: inputs after which a chunk is
+        written anyway (a frozen room's requests).
     restart_grace_s: after a restart, how long a room keeps its users for their clients to
         reconnect and resume.
     room_idle_close_s: a room with no client connected this long is closed (its state kept;
@@ -50,6 +54,9 @@ class Settings:
     max_open_rooms_per_instructor: rooms one instructor may have open at once.
     max_server_nodes: the nodes every open room's body holds together; a room past it is
         refused (what a node costs in memory: docs/decisions/durable-rooms.md).
+    replay_linger_s: a replay room closes this long after its last watcher left (or after it
+        was opened, if no one joins); replay_max_lag_s: how far behind a replay that cannot
+        keep up with its speed falls before it drops the debt (docs/decisions/replay-room.md).
     join_timeout_s, idle_timeout_s: SPEC §1.5 (close 4002, 4008).
     max_text_bytes: a text frame's limit (SPEC §1.3; larger → error too_large, close 4009).
     max_frame_bytes: any frame the WebSocket layer accepts at all (beyond → close 1009).
@@ -93,10 +100,15 @@ class Settings:
     database_url: str = ""
     public_url: str = ""
     checkpoint_interval_s: float = 5.0
+    record_hash_interval_s: float = 1.0
+    record_keyframe_interval_s: float = 10.0
+    record_max_chunk_inputs: int = 4096
     restart_grace_s: float = 120.0
     room_idle_close_s: float = 1800.0
     max_open_rooms_per_instructor: int = 4
     max_server_nodes: int = 1_000_000
+    replay_linger_s: float = 60.0
+    replay_max_lag_s: float = 0.25
     join_timeout_s: float = 10.0
     idle_timeout_s: float = 30.0
     max_text_bytes: int = 16384
@@ -122,6 +134,16 @@ class Settings:
     log_level: str = "info"
     log_interval_s: float = 10.0
     room: RoomConfig = field(default_factory=RoomConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("record_hash_interval_s", "record_keyframe_interval_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{_variable(name)}: expected a positive number of seconds")
+        if self.record_max_chunk_inputs < 1:
+            raise ValueError(f"{_variable('record_max_chunk_inputs')}: expected >= 1")
+        for name in ("replay_linger_s", "replay_max_lag_s"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{_variable(name)}: expected a number of seconds >= 0")
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: Any) -> Settings:

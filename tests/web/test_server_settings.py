@@ -15,8 +15,11 @@ from web.settings import NOT_FROM_ENVIRONMENT, Settings, room_fields, server_fie
 VARIABLES = {
     "SOFTROOM_HOST", "SOFTROOM_PORT", "SOFTROOM_DEMO_ROOM_ID", "SOFTROOM_DEMO_PHANTOM",
     "SOFTROOM_MAX_ROOMS", "SOFTROOM_DATA_DIR", "SOFTROOM_DATABASE_URL", "SOFTROOM_PUBLIC_URL",
-    "SOFTROOM_CHECKPOINT_INTERVAL_S", "SOFTROOM_RESTART_GRACE_S", "SOFTROOM_ROOM_IDLE_CLOSE_S",
+    "SOFTROOM_CHECKPOINT_INTERVAL_S", "SOFTROOM_RECORD_HASH_INTERVAL_S",
+    "SOFTROOM_RECORD_KEYFRAME_INTERVAL_S", "SOFTROOM_RECORD_MAX_CHUNK_INPUTS",
+    "SOFTROOM_RESTART_GRACE_S", "SOFTROOM_ROOM_IDLE_CLOSE_S",
     "SOFTROOM_MAX_OPEN_ROOMS_PER_INSTRUCTOR", "SOFTROOM_MAX_SERVER_NODES",
+    "SOFTROOM_REPLAY_LINGER_S", "SOFTROOM_REPLAY_MAX_LAG_S",
     "SOFTROOM_JOIN_TIMEOUT_S", "SOFTROOM_IDLE_TIMEOUT_S",
     "SOFTROOM_MAX_TEXT_BYTES", "SOFTROOM_MAX_FRAME_BYTES", "SOFTROOM_WS_COMPRESSION",
     "SOFTROOM_MAX_UPLOAD_BYTES", "SOFTROOM_UPLOAD_TIMEOUT_S", "SOFTROOM_UPLOAD_MEMORY_BYTES",
@@ -37,6 +40,7 @@ VARIABLES = {
     "SOFTROOM_GRAB_RATE_PER_S", "SOFTROOM_GRAB_BURST", "SOFTROOM_DRAG_RATE_PER_S",
     "SOFTROOM_DRAG_BURST", "SOFTROOM_PING_RATE_PER_S", "SOFTROOM_PING_BURST",
     "SOFTROOM_ALLOWED_ORIGINS", "SOFTROOM_LOG_INTERVAL_S",
+    "SOFTROOM_STALE_FRAME_S", "SOFTROOM_MAX_ENGINE_FAILURES",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
@@ -139,3 +143,19 @@ def test_docker_compose_sets_only_settings_the_server_reads():
     # The operator's token is a secret, read by web.access, never a setting.
     assert named - {"SOFTROOM_ADMIN_TOKEN"} <= VARIABLES
     assert "SOFTROOM_DATA_DIR" in named and "/api/health" in compose
+
+
+@pytest.mark.parametrize(
+    "variable, value",
+    [("SOFTROOM_RECORD_HASH_INTERVAL_S", "0"), ("SOFTROOM_RECORD_KEYFRAME_INTERVAL_S", "-1"),
+     ("SOFTROOM_RECORD_MAX_CHUNK_INPUTS", "0")],
+)  # fmt: skip
+def test_a_recording_interval_must_be_positive(variable, value):
+    with pytest.raises(ValueError, match=variable):
+        Settings.from_env({variable: value})
+
+
+@pytest.mark.parametrize("variable", ["SOFTROOM_REPLAY_LINGER_S", "SOFTROOM_REPLAY_MAX_LAG_S"])
+def test_a_replay_setting_must_not_be_negative(variable):
+    with pytest.raises(ValueError, match=variable):
+        Settings.from_env({variable: "-0.5"})
