@@ -24,6 +24,7 @@ def _pins(requirements: list[str]) -> dict[str, str]:
     pins = {}
     for line in requirements:
         name, _, version = line.partition("==")
+        name = name.split("[")[0]  # psycopg[binary]: the lock pins the distribution, psycopg
         pins[name.strip().lower()] = version.strip()
     return pins
 
