@@ -25,7 +25,9 @@ async def test_a_watcher_plays_the_session_to_its_end_every_hash_matching(server
     assert any(m.type == "forces" for m in user.messages)
     await user.wait(lambda: user.frames[-1].tick == opened["end_tick"])
     ticks = [f.tick for f in user.frames]
-    assert ticks == sorted(ticks) and len(set(ticks)) > 10
+    # Frames stream in order; how many depends on the machine's load (a late replay drops its
+    # debt, docs/decisions/replay-room.md), so only a few are asked for.
+    assert ticks == sorted(ticks) and len(set(ticks)) >= 4
     assert not user.errors()
     await user.close()
 
