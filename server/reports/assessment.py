@@ -92,11 +92,11 @@ def _need(container: dict[str, Any], key: str, where: str, kind: type | tuple, w
     return value
 
 
-def _check_numbers(values: dict[str, Any], where: str) -> None:
-    for key, value in values.items():
-        if value is None or isinstance(value, str | list | dict):
-            continue
-        if not _is_number(value) or not math.isfinite(value):
+def _check_numbers(values: dict[str, Any], where: str, keys: Any = None) -> None:
+    """Each of ``keys`` (default all) that ``values`` has is a finite number or None."""
+    for key in values if keys is None else (k for k in keys if k in values):
+        value = values[key]
+        if value is not None and not (_is_number(value) and math.isfinite(value)):
             raise _fail(f"{where}.{key}", "a finite number or null", value)
 
 
@@ -127,7 +127,7 @@ def _check_trainee(trainee: Any, where: str) -> None:
         if not isinstance(grasp, dict):
             raise _fail(f"{where}.grasps[{i}]", "an object", grasp)
         _need(grasp, "number", f"{where}.grasps[{i}]", int, "a grasp number")
-        _check_numbers(grasp, f"{where}.grasps[{i}]")
+        _check_numbers(grasp, f"{where}.grasps[{i}]", [*_KNOWN, "start_s", "end_s"])
     for i, attempt in enumerate(trainee.get("attempts") or []):
         at = f"{where}.attempts[{i}]"
         if not isinstance(attempt, dict):

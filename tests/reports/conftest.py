@@ -1,0 +1,7 @@
+import pytest
+from report_sample import assessment as sample_assessment
+
+
+@pytest.fixture
+def assessment() -> dict:
+    return sample_assessment()
