@@ -95,9 +95,9 @@ def force_plot(
     else:
         parts.append(tag("text", "no force applied", class_="empty", x=size.left + width / 2,
                          y=middle, text_anchor="middle"))  # fmt: skip
-    for at_s, peak_n, level in breaches:
-        note = tag("title", escape(f"{level} at {at_s:.2f} s, {peak_n:.2f} N"))
-        parts.append(tag("circle", note, class_=f"breach {level}", cx=x(at_s), cy=y(peak_n),
+    for at_s, peak_n, crossed in breaches:
+        note = tag("title", escape(f"{crossed} at {at_s:.2f} s, {peak_n:.2f} N"))
+        parts.append(tag("circle", note, class_=f"breach {crossed}", cx=x(at_s), cy=y(peak_n),
                          r=3.5))  # fmt: skip
     parts.append(tag("rect", class_="frame", x=size.left, y=size.top, width=width, height=height))
     box = f"0 0 {size.width:g} {size.height:g}"
