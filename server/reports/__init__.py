@@ -8,7 +8,7 @@ import-linter contract), so the web layer decides where an assessment comes from
 from .assessment import METRICS, ReportError, check_assessment, json_text
 from .html import report_html
 from .tables import report_csv
-from .xapi import statements
+from .xapi import statements, statements_json
 
 __all__ = [
     "METRICS",
@@ -18,4 +18,5 @@ __all__ = [
     "report_csv",
     "report_html",
     "statements",
+    "statements_json",
 ]

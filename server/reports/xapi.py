@@ -10,6 +10,7 @@ session is the same statements and a store that has them ignores them (docs/deci
 
 from __future__ import annotations
 
+import json
 import uuid
 from datetime import timedelta
 from typing import Any
@@ -195,3 +196,9 @@ def statements(assessment: dict[str, Any], *, base: str, homepage: str) -> list[
                                   context, started_at, attempt["end_s"],
                                   _attempt_result(attempt, words)))  # fmt: skip
     return out
+
+
+def statements_json(assessment: dict[str, Any], *, base: str, homepage: str) -> str:
+    """The xAPI download: :func:`statements` as a JSON list (what an LRS's POST takes)."""
+    made = statements(assessment, base=base, homepage=homepage)
+    return json.dumps(made, indent=1, ensure_ascii=False, allow_nan=False)

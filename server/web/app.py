@@ -34,6 +34,7 @@ from .keeper import RoomKeeper
 from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
+from .reports_api import router as reports_router
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
 from .settings import Settings
@@ -164,8 +165,11 @@ def create_app(
     app.state.access = access
     app.state.keeper = keeper
     app.state.store = store
+    #: Where web.reports_api finds sessions and their assessments (None: none known yet).
+    app.state.session_source = None
     app.include_router(router)
     app.include_router(access_router)
+    app.include_router(reports_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)

@@ -38,6 +38,9 @@ class Settings:
     data_dir: the data directory (store.datadir: the database and uploaded bodies).
     public_url: the address links carry (``https://sim.example.org``; "" for
         http://host:port).
+    xapi_base: the IRI our xAPI activities and extensions are named under ("" for
+        public_url's ``/xapi``; web.reports_api, docs/decisions/reports.md).
+    xapi_homepage: the homePage of the xAPI actors' accounts ("" for public_url).
     checkpoint_interval_s: a room that changed is checkpointed at least this often; a crash
         loses at most this much (docs/decisions/durable-rooms.md).
     restart_grace_s: after a restart, how long a room keeps its users for their clients to
@@ -88,6 +91,8 @@ class Settings:
     max_rooms: int = 32
     data_dir: str = "softroom-data"
     public_url: str = ""
+    xapi_base: str = ""
+    xapi_homepage: str = ""
     checkpoint_interval_s: float = 5.0
     restart_grace_s: float = 120.0
     room_idle_close_s: float = 1800.0

@@ -37,12 +37,15 @@ VARIABLES = {
     "SOFTROOM_GRAB_RATE_PER_S", "SOFTROOM_GRAB_BURST", "SOFTROOM_DRAG_RATE_PER_S",
     "SOFTROOM_DRAG_BURST", "SOFTROOM_PING_RATE_PER_S", "SOFTROOM_PING_BURST",
     "SOFTROOM_ALLOWED_ORIGINS", "SOFTROOM_LOG_INTERVAL_S",
+    # reports (issue 19)
+    "SOFTROOM_XAPI_BASE", "SOFTROOM_XAPI_HOMEPAGE",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
                "log_level": "debug", "depth_policy": "adaptive", "data_dir": "/var/lib/softroom",
                "allowed_origins": "https://school.example",
-               "public_url": "https://sim.example"}  # fmt: skip
+               "public_url": "https://sim.example", "xapi_base": "https://sim.example/xapi",
+               "xapi_homepage": "https://people.example"}  # fmt: skip
 
 
 def _other_value(name, default):

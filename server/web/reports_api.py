@@ -1,0 +1,139 @@
+"""The downloads of a recorded session's assessment (issue 19 item 5; docs/decisions/reports.md).
+
+* ``GET /api/sessions/{session}/report`` — the printable report page (text/html, shown in the
+  browser; ``?download=true`` saves it instead).
+* ``GET /api/sessions/{session}/report.csv`` — a row per trainee grasp and per trainee.
+* ``GET /api/sessions/{session}/report.json`` — the assessment dict itself.
+* ``GET /api/sessions/{session}/xapi.json`` — xAPI statements for a learning record store.
+
+Who may: the owner of the session's room and the operator (``Authorization: Bearer``), as for
+the room itself (web.access_api). Errors are ``{"detail": {"code", "message"}}``: 401, 403 not
+yours, 404 ``no_such_session`` or ``no_assessment`` (a session that has none to report).
+
+Where sessions and their assessments come from is a :class:`SessionSource` on
+``app.state.session_source`` (the recordings store; None: no session is known).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import functools
+import logging
+import re
+from collections.abc import Callable
+from typing import Annotated, Any, Protocol
+
+from fastapi import APIRouter, Depends, Request, Response
+
+import reports
+from store.rooms import get_room
+
+from .access import Access, Principal
+from .access_api import caller, fail
+from .settings import Settings
+
+router = APIRouter(prefix="/api", tags=["reports"])
+log = logging.getLogger("softroom.web")
+SESSION_ID = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+
+
+class SessionSource(Protocol):
+    """Where the routes find a session: its room, and its assessment (the dict of
+    docs/decisions/reports.md with the session, room, organ, times and persons added; the
+    stored one for a complete session, else re-scored by replay; None: it has none)."""
+
+    def room_of(self, session_id: str) -> str | None:
+        """The id of the room ``session_id`` was a session of; None: no such session."""
+        ...
+
+    def load_assessment(self, session_id: str) -> dict[str, Any] | None: ...
+
+
+def _source(request: Request) -> SessionSource | None:
+    return getattr(request.app.state, "session_source", None)
+
+
+def xapi_iris(settings: Settings) -> tuple[str, str]:
+    """(the base of our xAPI IRIs, the actors' homepage): the settings', else the server's
+    public address (``public_url``, else http://host:port) and its ``/xapi``."""
+    site = settings.public_url.rstrip("/")
+    if not site:
+        host = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
+        site = f"http://{host}:{settings.port}"
+    return settings.xapi_base or f"{site}/xapi", settings.xapi_homepage or site
+
+
+async def readable_session(
+    session: str, request: Request, principal: Annotated[Principal, Depends(caller)]
+) -> str:
+    """``session`` if the caller may read it: the operator any, an instructor its rooms'."""
+    source = _source(request)
+    room_id = None
+    if source is not None and SESSION_ID.match(session):
+        room_id = await asyncio.to_thread(source.room_of, session)
+    if room_id is None:
+        raise fail(404, "no_such_session", f"no session {session!r}")
+    if principal.is_operator:
+        return session
+    database = request.app.state.store.database
+
+    def owner() -> Any:
+        with database.engine.connect() as connection:
+            return get_room(connection, room_id)
+
+    if not Access.may_manage(principal, await asyncio.to_thread(owner)):
+        raise fail(403, "forbidden", f"session {session!r} is of a room that is not yours")
+    return session
+
+
+def _render(request: Request, session: str, render: Callable[[dict[str, Any]], str]) -> str:
+    source = _source(request)
+    assessment = None if source is None else source.load_assessment(session)
+    if assessment is None:
+        raise fail(404, "no_assessment", f"session {session!r} has no assessment to report")
+    assessment = {"session": session, **assessment}
+    try:
+        return render(assessment)
+    except (reports.ReportError, ValueError) as error:
+        log.error("session %s: its assessment cannot be reported: %s", session, error)
+        raise fail(500, "bad_assessment", f"session {session!r}: {error}") from None
+
+
+async def _download(
+    request: Request, session: str, render: Callable[[dict[str, Any]], str], media_type: str,
+    filename: str, disposition: str = "attachment",
+) -> Response:  # fmt: skip
+    # Off the loop: a session without a stored assessment is re-scored by replaying it.
+    text = await asyncio.to_thread(_render, request, session, render)
+    headers = {"Content-Disposition": f'{disposition}; filename="{filename}"'}
+    return Response(text, media_type=media_type, headers=headers)
+
+
+Readable = Annotated[str, Depends(readable_session)]
+
+
+@router.get("/sessions/{session}/report", summary="the printable report of a session (HTML)")
+async def get_report(session: Readable, request: Request, download: bool = False) -> Response:
+    disposition = "attachment" if download else "inline"
+    return await _download(request, session, reports.report_html, "text/html; charset=utf-8",
+                           f"softroom-{session}-report.html", disposition)  # fmt: skip
+
+
+@router.get("/sessions/{session}/report.csv", summary="a session's metrics as CSV")
+async def get_report_csv(session: Readable, request: Request) -> Response:
+    return await _download(request, session, reports.report_csv, "text/csv; charset=utf-8",
+                           f"softroom-{session}.csv")  # fmt: skip
+
+
+@router.get("/sessions/{session}/report.json", summary="a session's assessment as JSON")
+async def get_report_json(session: Readable, request: Request) -> Response:
+    return await _download(request, session, reports.json_text, "application/json",
+                           f"softroom-{session}.json")  # fmt: skip
+
+
+@router.get("/sessions/{session}/xapi.json", summary="a session's xAPI statements")
+async def get_xapi(session: Readable, request: Request) -> Response:
+    base, homepage = xapi_iris(request.app.state.settings)
+    render = functools.partial(reports.statements_json, base=base, homepage=homepage)
+    return await _download(request, session, render, "application/json",
+                           f"softroom-{session}-xapi.json")  # fmt: skip
