@@ -142,17 +142,47 @@ def _check_trainee(trainee: Any, where: str) -> None:
     _check_series(trainee, where)
 
 
+def limit_steps(assessment: dict[str, Any]) -> list[tuple[float, float, float]]:
+    """The limits over the session as (time s, warning N, damage N), each held until the next:
+    its ``limit_changes`` (the instructor may change them), else ``limits`` throughout."""
+    changes = assessment.get("limit_changes") or []
+    if changes:
+        return [(c["time_s"], c["warning_n"], c["damage_n"]) for c in changes]
+    limits = assessment["limits"]
+    return [(0.0, limits["warning_n"], limits["damage_n"])]
+
+
+def finished(attempt: dict[str, Any]) -> bool:
+    """Whether ``attempt`` ended within the session: one still going when the session ended
+    (``open``, or without an end or verdict) has no pass or fail."""
+    return not attempt.get("open") and attempt.get("end_s") is not None and (
+        attempt.get("passed") is not None)  # fmt: skip
+
+
+def _check_limits(assessment: dict[str, Any]) -> None:
+    limits = _need(assessment, "limits", "", dict, "an object")
+    changes = assessment.get("limit_changes") or []
+    if not isinstance(changes, list):
+        raise _fail("limit_changes", "a list", changes)
+    for where, entry in [("limits", limits)] + [
+            (f"limit_changes[{i}]", c) for i, c in enumerate(changes)]:  # fmt: skip
+        if not isinstance(entry, dict):
+            raise _fail(where, "an object", entry)
+        warning = _need(entry, "warning_n", where, (int, float), "newtons")
+        damage = _need(entry, "damage_n", where, (int, float), "newtons")
+        if not 0 < warning <= damage:
+            raise _fail(where, "0 < warning_n <= damage_n", (warning, damage))
+        if where != "limits":
+            _need(entry, "time_s", where, (int, float), "seconds")
+
+
 def check_assessment(assessment: Any) -> dict[str, Any]:
     """``assessment`` if a report can be made from it; ReportError naming the first bad field."""
     if not isinstance(assessment, dict):
         raise _fail("", "an object", assessment)
     for key in ("physics_hz", "sample_hz", "duration_s"):
         _need(assessment, key, "", (int, float), "a number")
-    limits = _need(assessment, "limits", "", dict, "an object")
-    warning = _need(limits, "warning_n", "limits", (int, float), "newtons")
-    damage = _need(limits, "damage_n", "limits", (int, float), "newtons")
-    if not 0 < warning <= damage:
-        raise _fail("limits", "0 < warning_n <= damage_n", (warning, damage))
+    _check_limits(assessment)
     task = assessment.get("task")
     if task is not None and not (isinstance(task, dict) and isinstance(task.get("name"), str)):
         raise _fail("task", "null or an object with a name", task)

@@ -12,8 +12,10 @@ from .assessment import (
     GRASP_METRICS,
     Metric,
     check_assessment,
+    finished,
     format_value,
     instant,
+    limit_steps,
     metrics_of,
 )
 from .plot import force_plot
@@ -32,7 +34,7 @@ dl.facts dt { font-weight: 600; } dl.facts dd { margin: 0; }
 svg.plot { width: 100%; height: auto; max-width: 48em; }
 svg .grid { stroke: #e4e4e4; } svg .frame { fill: none; stroke: #888; }
 svg .force { fill: none; stroke: #1f4e9c; stroke-width: 1.2; }
-svg .limit { stroke-width: 1.2; stroke-dasharray: 6 4; }
+svg .limit { fill: none; stroke-width: 1.2; stroke-dasharray: 6 4; }
 svg .limit.warning { stroke: #c77700; } svg .limit.damage { stroke: #b00020; }
 svg .limit-label { font-size: 11px; } svg .limit-label.warning { fill: #c77700; }
 svg .limit-label.damage { fill: #b00020; }
@@ -59,7 +61,7 @@ def _heading(metric: Metric) -> str:
 
 def _verdict(passed: bool | None) -> str:
     if passed is None:
-        return '<span class="unfinished">not finished</span>'
+        return '<span class="unfinished">unfinished</span>'
     return '<span class="pass">pass</span>' if passed else '<span class="fail">fail</span>'
 
 
@@ -75,6 +77,11 @@ def _facts(assessment: dict[str, Any]) -> str:
         ("Force limits", f"warning {limits['warning_n']:g} N, damage {limits['damage_n']:g} N"),
         ("Source of the limits", limits.get("source") or "—"),
     ]  # fmt: skip
+    steps = limit_steps(assessment)
+    if len(steps) > 1:
+        rows[7] = ("Force limits at the end", rows[7][1])
+        changes = "; ".join(f"from {t:.1f} s: {w:g} N, {d:g} N" for t, w, d in steps)
+        rows.append(("Limits over the session", changes))
     items = "".join(
         f"<dt>{escape(name)}</dt><dd>{escape(str(value if value is not None else '—'))}</dd>"
         for name, value in rows
@@ -99,7 +106,7 @@ def _attempt_counts(trainee: dict[str, Any]) -> str:
     attempts = trainee.get("attempts") or []
     if not attempts:
         return "—"
-    passed = sum(1 for attempt in attempts if attempt.get("passed") is True)
+    passed = sum(1 for attempt in attempts if finished(attempt) and attempt["passed"])
     return f"{passed} of {len(attempts)}"
 
 
@@ -134,6 +141,10 @@ def _grasps(grasps: list[dict[str, Any]]) -> str:
     return f'<h3>Grasps</h3><table class="grasps"><tr>{head}</tr>{rows}</table>'
 
 
+def _plain(value: Any) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
 def _attempts(attempts: list[dict[str, Any]]) -> str:
     if not attempts:
         return ""
@@ -141,23 +152,23 @@ def _attempts(attempts: list[dict[str, Any]]) -> str:
     for attempt in attempts:
         criteria = attempt.get("criteria") or []
         detail = "; ".join(
-            f"{escape(str(c['name']))} {escape(str(c.get('value')))} "
-            f"(limit {escape(str(c.get('limit')))}) {_verdict(c.get('passed'))}"
+            f"{escape(str(c['name']))} {escape(_plain(c.get('value')))} "
+            f"(limit {escape(_plain(c.get('limit')))}) {_verdict(c.get('passed'))}"
             for c in criteria
         )
         span = f"{attempt['start_s']:.1f}\N{EN DASH}" + (
-            f"{attempt['end_s']:.1f}" if attempt.get("end_s") is not None else ""
+            f"{attempt['end_s']:.1f}" if finished(attempt) else ""
         )
+        verdict = attempt["passed"] if finished(attempt) else None
         rows.append(
             f"<tr><td>{attempt['number']}</td><td>{escape(str(attempt.get('task') or ''))}</td>"
-            f"<td>{span} s</td><td>{_verdict(attempt.get('passed'))}</td><td>{detail}</td></tr>"
+            f"<td>{span} s</td><td>{_verdict(verdict)}</td><td>{detail}</td></tr>"
         )
     head = "<th>#</th><th>Task</th><th>Time</th><th>Result</th><th>Criteria</th>"
     return f'<h3>Attempts</h3><table class="attempts"><tr>{head}</tr>{"".join(rows)}</table>'
 
 
 def _trainee(trainee: dict[str, Any], assessment: dict[str, Any]) -> str:
-    limits = assessment["limits"]
     series = trainee.get("force_series") or {"t_s": [], "force_n": []}
     name = escape(trainee["name"])
     metrics = "".join(
@@ -166,8 +177,8 @@ def _trainee(trainee: dict[str, Any], assessment: dict[str, Any]) -> str:
         for m in metrics_of(trainee["metrics"])
     )
     plot = force_plot(
-        series["t_s"], series["force_n"], limits["warning_n"], limits["damage_n"],
-        assessment["duration_s"], f"force applied by {trainee['name']} over time",
+        series["t_s"], series["force_n"], limit_steps(assessment), assessment["duration_s"],
+        f"force applied by {trainee['name']} over time",
         [(b["time_s"], b["force_n"], b["level"]) for b in assessment.get("breaches") or []
          if b.get("user") == trainee["user"] and "time_s" in b and "force_n" in b],
     )  # fmt: skip

@@ -7,7 +7,7 @@ import csv
 import io
 from typing import Any
 
-from .assessment import GRASP_METRICS, METRICS, check_assessment
+from .assessment import GRASP_METRICS, METRICS, check_assessment, finished
 
 SESSION_COLUMNS = ("session", "room", "organ", "task", "warning_n", "damage_n")
 ROW_COLUMNS = ("user", "name", "person", "row", "grasp", "start_s", "end_s", "node")
@@ -55,7 +55,7 @@ def rows(assessment: dict[str, Any]) -> list[dict[str, Any]]:
                    "end_s": assessment["duration_s"]}  # fmt: skip
         summary.update({m.key: trainee["metrics"].get(m.key) for m in METRICS})
         summary["attempts"] = len(attempts)
-        summary["attempts_passed"] = sum(1 for a in attempts if a.get("passed") is True)
+        summary["attempts_passed"] = sum(1 for a in attempts if finished(a) and a["passed"])
         out.append(summary)
     return out
 

@@ -15,7 +15,7 @@ import uuid
 from datetime import timedelta
 from typing import Any
 
-from .assessment import METRICS, check_assessment, instant, metrics_of
+from .assessment import METRICS, check_assessment, finished, instant, metrics_of
 
 VERBS = {
     name: {"id": f"http://adlnet.gov/expapi/verbs/{name}", "display": {"en-US": name}}
@@ -189,8 +189,8 @@ def statements(assessment: dict[str, Any], *, base: str, homepage: str) -> list[
             key = (session, trainee["user"], "attempt", number)
             out.append(_statement(words.statement_id(*key, "attempted"), actor, "attempted",
                                   activity, context, started_at, attempt["start_s"]))  # fmt: skip
-            if attempt.get("passed") is None or attempt.get("end_s") is None:
-                continue  # not finished when the session ended: attempted only
+            if not finished(attempt):
+                continue  # still going when the session ended: attempted only
             verb = "passed" if attempt["passed"] else "failed"
             out.append(_statement(words.statement_id(*key, verb), actor, verb, activity,
                                   context, started_at, attempt["end_s"],

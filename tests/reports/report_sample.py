@@ -76,21 +76,24 @@ def trainee(user: int, name: str, person: str, pulls) -> tuple[dict, list[dict]]
         max_displacement_m=max((g["max_displacement_m"] for g in grasps), default=0.0),
         peak_strain=max((g["peak_strain"] for g in grasps), default=None),
     )
-    return {"user": user, "name": name, "person": person, "metrics": totals, "grasps": grasps,
-            "attempts": [], "force_series": {"t_s": times, "force_n": forces}}, _breaches(
-                user, times, forces)  # fmt: skip
+    record = {"user": user, "name": name, "role": "trainee", "person": person, "metrics": totals,
+              "grasps": grasps, "attempts": [],
+              "force_series": {"t_s": times, "force_n": forces}}  # fmt: skip
+    return record, _breaches(user, times, forces)
 
 
-def _attempt(number: int, start: float, end: float | None, shown: float, held: float) -> dict:
+def _attempt(number: int, start: float, end: float, shown: float, held: float,
+             still_open: bool = False) -> dict:  # fmt: skip
+    """An attempt as rooms.assessment gives it: one still going when the session ended is
+    evaluated as if it ended then, and marked open."""
     criteria = [
         {"name": "displacement_mm", "value": shown, "limit": 8.0, "passed": shown >= 8.0},
-        {"name": "time_s", "value": (end or DURATION_S) - start, "limit": 10.0,
-         "passed": (end or DURATION_S) - start <= 10.0},
+        {"name": "time_s", "value": end - start, "limit": 10.0, "passed": end - start <= 10.0},
         {"name": "peak_force_n", "value": held, "limit": DAMAGE_N, "passed": held <= DAMAGE_N},
-    ]  # fmt: skip
-    passed = None if end is None else all(c["passed"] for c in criteria)
+    ]
     return {"number": number, "task": "retraction", "start_s": start, "end_s": end,
-            "passed": passed, "criteria": criteria}  # fmt: skip
+            "passed": all(c["passed"] for c in criteria), "open": still_open,
+            "criteria": criteria}  # fmt: skip
 
 
 def assessment() -> dict:
@@ -102,7 +105,7 @@ def assessment() -> dict:
         breaches.extend(crossed)
     trainees[0]["attempts"] = [_attempt(1, 1.0, 6.0, 5.2, 1.6), _attempt(2, 9.0, 15.5, 9.1, 2.6)]
     trainees[1]["attempts"] = [_attempt(1, 2.0, 12.0, 12.5, 5.8)]
-    trainees[2]["attempts"] = [_attempt(1, 14.0, None, 0.0, 0.0)]
+    trainees[2]["attempts"] = [_attempt(1, 14.0, DURATION_S, 0.0, 0.0, still_open=True)]
     breaches.sort(key=lambda b: (b["tick"], b["user"]))
     return {
         "physics_hz": 1000.0, "sample_hz": SAMPLE_HZ, "start_tick": 0, "end_tick": 20000,
@@ -110,6 +113,7 @@ def assessment() -> dict:
         "limits": {"warning_n": WARNING_N, "damage_n": DAMAGE_N,
                    "source": "liver: blunt rupture about 34 N; warning and damage well below "
                              "(docs/decisions/assessment.md)"},
+        "limit_changes": [{"time_s": 0.0, "warning_n": WARNING_N, "damage_n": DAMAGE_N}],
         "task": {"name": "retraction", "title": "Retract the liver lobe",
                  "description": "Retract the lobe until the target marker is exposed (displaced "
                                 "by at least 8 mm) within 10 s without exceeding the limit.",

@@ -5,7 +5,7 @@ from datetime import UTC, datetime
 import pytest
 
 from reports import METRICS, ReportError, check_assessment, json_text
-from reports.assessment import format_value, instant, metrics_of
+from reports.assessment import finished, format_value, instant, limit_steps, metrics_of
 
 
 def test_the_sample_is_a_report_and_its_json_is_itself(assessment):
@@ -36,6 +36,14 @@ def _broken(assessment, change):
         (lambda a: a.update(started_at="17/12/2026 14:00"), "started_at"),
         (lambda a: a.update(started_at="2026-12-17T14:00:00"), "with a time zone"),
         (lambda a: a.update(trainees={}), "trainees"),
+        (
+            lambda a: a["limit_changes"].append({"time_s": 3.0, "warning_n": 0.0, "damage_n": 1.0}),
+            "limit_changes[1]",
+        ),
+        (
+            lambda a: a["limit_changes"].append({"warning_n": 1.0, "damage_n": 1.0}),
+            "limit_changes[1]: the field 'time_s' is missing",
+        ),
     ],
 )
 def test_a_broken_assessment_is_refused_naming_the_field(assessment, change, named):
@@ -73,3 +81,17 @@ def test_values_are_shown_to_their_metrics_decimals():
     assert format_value(2.345, peak) == "2.35"
     assert format_value(3, breaches) == "3"
     assert format_value(None, peak) == "—"
+
+
+def test_an_attempt_still_going_at_the_end_is_not_finished():
+    ended = {"number": 1, "start_s": 1.0, "end_s": 4.0, "passed": False, "open": False}
+    assert finished(ended)
+    assert not finished({**ended, "open": True})  # rooms.assessment's: evaluated as if ended
+    assert not finished({**ended, "end_s": None, "passed": None})
+
+
+def test_the_limits_over_time_are_the_changes_else_the_limits(assessment):
+    assert limit_steps(assessment) == [(0.0, 2.0, 5.0)]
+    del assessment["limit_changes"]
+    assessment["limits"].update(warning_n=1.5)
+    assert limit_steps(assessment) == [(0.0, 1.5, 5.0)]

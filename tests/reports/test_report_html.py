@@ -52,9 +52,9 @@ def test_the_report_shows_every_trainee_with_a_plot_grasps_and_attempts(assessme
     assert page.classes.count("limit warning") == 3 and page.classes.count("limit damage") == 3
     assert page.classes.count("grasps") == 2  # the third trainee never grasped
     # Ana fails her first attempt and passes her second; Bo fails; Chidi's is unfinished.
-    verdicts = [t for t in page.texts["span"] if t in ("pass", "fail", "not finished")]
+    verdicts = [t for t in page.texts["span"] if t in ("pass", "fail", "unfinished")]
     assert verdicts[:2] == ["fail", "fail"]  # attempt 1: the verdict, then its failed criterion
-    assert page.texts["span"].count("not finished") == 1
+    assert page.texts["span"].count("unfinished") == 1
     assert page.classes.count("breach warning") == 2 and page.classes.count("breach damage") == 1
 
 
@@ -62,6 +62,14 @@ def test_the_limits_and_their_source_are_printed(assessment):
     page = report_html(assessment)
     assert "warning 2 N, damage 5 N" in page
     assert assessment["limits"]["source"] in page
+
+
+def test_limits_changed_during_the_session_are_listed(assessment):
+    assert "Limits over the session" not in report_html(assessment)
+    assessment["limit_changes"].append({"time_s": 8.0, "warning_n": 3.0, "damage_n": 6.0})
+    page = report_html(assessment)
+    assert "from 0.0 s: 2 N, 5 N; from 8.0 s: 3 N, 6 N" in page
+    assert page.count("warning 3 N") == 3  # each plot's line ends at the last warning limit
 
 
 def test_names_are_text_not_markup(assessment):
