@@ -67,6 +67,8 @@ def _verdict(passed: bool | None) -> str:
 
 def _facts(assessment: dict[str, Any]) -> str:
     limits = assessment["limits"]
+    steps = limit_steps(assessment)
+    limits_label = "Force limits at the end" if len(steps) > 1 else "Force limits"
     rows = [
         ("Session", assessment.get("session")), ("Room", assessment.get("room")),
         ("Organ", assessment.get("organ")), ("Started", _when(assessment.get("started_at"))),
@@ -74,12 +76,10 @@ def _facts(assessment: dict[str, Any]) -> str:
         ("Duration", f"{assessment['duration_s']:.1f} s"),
         ("Rates", f"physics {assessment['physics_hz']:g} Hz, "
                   f"sampled {assessment['sample_hz']:g} Hz"),
-        ("Force limits", f"warning {limits['warning_n']:g} N, damage {limits['damage_n']:g} N"),
+        (limits_label, f"warning {limits['warning_n']:g} N, damage {limits['damage_n']:g} N"),
         ("Source of the limits", limits.get("source") or "—"),
     ]  # fmt: skip
-    steps = limit_steps(assessment)
     if len(steps) > 1:
-        rows[7] = ("Force limits at the end", rows[7][1])
         changes = "; ".join(f"from {t:.1f} s: {w:g} N, {d:g} N" for t, w, d in steps)
         rows.append(("Limits over the session", changes))
     items = "".join(
