@@ -170,7 +170,8 @@ def _attempts(attempts: list[dict[str, Any]]) -> str:
 
 def _trainee(trainee: dict[str, Any], assessment: dict[str, Any]) -> str:
     series = trainee.get("force_series") or {"t_s": [], "force_n": []}
-    name = escape(trainee["name"])
+    role = trainee.get("role")
+    name = escape(trainee["name"] + (f" ({role})" if role and role != "trainee" else ""))
     metrics = "".join(
         f"<tr><th>{escape(m.label)}{' (' + escape(m.unit) + ')' if m.unit else ''}</th>"
         f"{_cell(trainee['metrics'].get(m.key), m)}</tr>"

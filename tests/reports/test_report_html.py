@@ -58,6 +58,11 @@ def test_the_report_shows_every_trainee_with_a_plot_grasps_and_attempts(assessme
     assert page.classes.count("breach warning") == 2 and page.classes.count("breach damage") == 1
 
 
+def test_someone_not_a_trainee_who_pulled_is_named_with_their_role(assessment):
+    assessment["trainees"][2]["role"] = "instructor"
+    assert "Chidi Okafor (instructor)" in outline(report_html(assessment)).texts["h2"]
+
+
 def test_the_limits_and_their_source_are_printed(assessment):
     page = report_html(assessment)
     assert "warning 2 N, damage 5 N" in page
