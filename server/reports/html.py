@@ -142,6 +142,8 @@ def _grasps(grasps: list[dict[str, Any]]) -> str:
 
 
 def _plain(value: Any) -> str:
+    if value is None:
+        return "—"
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
