@@ -29,6 +29,7 @@ from .access import Access, Principal
 from .access_api import link
 from .access_api import router as access_router
 from .api import router
+from .assessments import StoredAssessments
 from .guard import ConnectionGuard, protocols
 from .keeper import RoomKeeper
 from .logs import RateLimitedLog, limit_server_logs
@@ -165,8 +166,8 @@ def create_app(
     app.state.access = access
     app.state.keeper = keeper
     app.state.store = store
-    #: Where web.reports_api finds sessions and their assessments (None: none known yet).
-    app.state.session_source = None
+    #: Where web.reports_api finds a session's assessment (a callable: session id → dict/None).
+    app.state.load_assessment = StoredAssessments(store.database)
     app.include_router(router)
     app.include_router(access_router)
     app.include_router(reports_router)

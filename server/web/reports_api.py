@@ -6,12 +6,13 @@
 * ``GET /api/sessions/{session}/report.json`` — the assessment dict itself.
 * ``GET /api/sessions/{session}/xapi.json`` — xAPI statements for a learning record store.
 
-Who may: the owner of the session's room and the operator (``Authorization: Bearer``), as for
-the room itself (web.access_api). Errors are ``{"detail": {"code", "message"}}``: 401, 403 not
-yours, 404 ``no_such_session`` or ``no_assessment`` (a session that has none to report).
+Who may: the owner of the session's room (as recorded with the session) and the operator
+(``Authorization: Bearer``), as for the session itself. Errors are ``{"detail": {"code",
+"message"}}``: 401, 403 not yours, 404 ``no_such_session`` or ``no_assessment`` (a session
+that has none to report), 500 ``bad_assessment``.
 
-Where sessions and their assessments come from is a :class:`SessionSource` on
-``app.state.session_source`` (the recordings store; None: no session is known).
+The assessment comes from ``app.state.load_assessment(session_id) -> dict | None`` (web.app
+sets web.assessments.StoredAssessments: the one kept with the session); it runs on a thread.
 """
 
 from __future__ import annotations
@@ -19,14 +20,13 @@ from __future__ import annotations
 import asyncio
 import functools
 import logging
-import re
 from collections.abc import Callable
-from typing import Annotated, Any, Protocol
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Request, Response
 
 import reports
-from store.rooms import get_room
+from store import recordings as stored
 
 from .access import Access, Principal
 from .access_api import caller, fail
@@ -34,23 +34,6 @@ from .settings import Settings
 
 router = APIRouter(prefix="/api", tags=["reports"])
 log = logging.getLogger("softroom.web")
-SESSION_ID = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
-
-
-class SessionSource(Protocol):
-    """Where the routes find a session: its room, and its assessment (the dict of
-    docs/decisions/reports.md with the session, room, organ, times and persons added; the
-    stored one for a complete session, else re-scored by replay; None: it has none)."""
-
-    def room_of(self, session_id: str) -> str | None:
-        """The id of the room ``session_id`` was a session of; None: no such session."""
-        ...
-
-    def load_assessment(self, session_id: str) -> dict[str, Any] | None: ...
-
-
-def _source(request: Request) -> SessionSource | None:
-    return getattr(request.app.state, "session_source", None)
 
 
 def xapi_iris(settings: Settings) -> tuple[str, str]:
@@ -64,31 +47,26 @@ def xapi_iris(settings: Settings) -> tuple[str, str]:
 
 
 async def readable_session(
-    session: str, request: Request, principal: Annotated[Principal, Depends(caller)]
+    session_id: str, request: Request, principal: Annotated[Principal, Depends(caller)]
 ) -> str:
-    """``session`` if the caller may read it: the operator any, an instructor its rooms'."""
-    source = _source(request)
-    room_id = None
-    if source is not None and SESSION_ID.match(session):
-        room_id = await asyncio.to_thread(source.room_of, session)
-    if room_id is None:
-        raise fail(404, "no_such_session", f"no session {session!r}")
-    if principal.is_operator:
-        return session
+    """``session_id`` if the caller may read it: the operator any, an instructor its rooms'."""
     database = request.app.state.store.database
 
-    def owner() -> Any:
+    def read() -> stored.SessionRecord | None:
         with database.engine.connect() as connection:
-            return get_room(connection, room_id)
+            return stored.get_session(connection, session_id)
 
-    if not Access.may_manage(principal, await asyncio.to_thread(owner)):
-        raise fail(403, "forbidden", f"session {session!r} is of a room that is not yours")
-    return session
+    record = await asyncio.to_thread(read)
+    if record is None:
+        raise fail(404, "no_such_session", f"no session {session_id!r}")
+    if not Access.may_manage(principal, record):
+        raise fail(403, "forbidden", f"session {session_id!r} is not of your room")
+    return session_id
 
 
 def _render(request: Request, session: str, render: Callable[[dict[str, Any]], str]) -> str:
-    source = _source(request)
-    assessment = None if source is None else source.load_assessment(session)
+    load: Callable[[str], dict[str, Any] | None] = request.app.state.load_assessment
+    assessment = load(session)
     if assessment is None:
         raise fail(404, "no_assessment", f"session {session!r} has no assessment to report")
     assessment = {"session": session, **assessment}
@@ -112,26 +90,26 @@ async def _download(
 Readable = Annotated[str, Depends(readable_session)]
 
 
-@router.get("/sessions/{session}/report", summary="the printable report of a session (HTML)")
+@router.get("/sessions/{session_id}/report", summary="the printable report of a session (HTML)")
 async def get_report(session: Readable, request: Request, download: bool = False) -> Response:
     disposition = "attachment" if download else "inline"
     return await _download(request, session, reports.report_html, "text/html; charset=utf-8",
                            f"softroom-{session}-report.html", disposition)  # fmt: skip
 
 
-@router.get("/sessions/{session}/report.csv", summary="a session's metrics as CSV")
+@router.get("/sessions/{session_id}/report.csv", summary="a session's metrics as CSV")
 async def get_report_csv(session: Readable, request: Request) -> Response:
     return await _download(request, session, reports.report_csv, "text/csv; charset=utf-8",
                            f"softroom-{session}.csv")  # fmt: skip
 
 
-@router.get("/sessions/{session}/report.json", summary="a session's assessment as JSON")
+@router.get("/sessions/{session_id}/report.json", summary="a session's assessment as JSON")
 async def get_report_json(session: Readable, request: Request) -> Response:
     return await _download(request, session, reports.json_text, "application/json",
                            f"softroom-{session}.json")  # fmt: skip
 
 
-@router.get("/sessions/{session}/xapi.json", summary="a session's xAPI statements")
+@router.get("/sessions/{session_id}/xapi.json", summary="a session's xAPI statements")
 async def get_xapi(session: Readable, request: Request) -> Response:
     base, homepage = xapi_iris(request.app.state.settings)
     render = functools.partial(reports.statements_json, base=base, homepage=homepage)

@@ -1,4 +1,5 @@
-"""The report downloads of a session (issue 19 item 5): who may, what comes, and the errors."""
+"""The report downloads of a recorded session (issue 19 item 5): who may, what comes, and the
+errors; the sessions are kept in the server's store as the recorder keeps them."""
 
 import csv
 import io
@@ -9,14 +10,17 @@ import pytest
 from wsclient import Server
 
 import reports
+from store import recordings as stored
 from web.reports_api import xapi_iris
 from web.settings import Settings
 
 SESSION = "s-Ab12_cd.ef-34"
 ROUTES = ("report", "report.csv", "report.json", "xapi.json")
+STARTED = 1797516000.0
 
 
-def _assessment(room: str) -> dict:
+def _assessment() -> dict:
+    """rooms.assessment's result for a 3-second session with one trainee."""
     t_s = [i / 100 for i in range(300)]
     force = [round(3.0 * min(t, 3.0 - t), 4) for t in t_s]
     metrics = {"peak_force_n": max(force), "mean_force_n": 2.0, "impulse_n_s": 6.7,
@@ -28,49 +32,53 @@ def _assessment(room: str) -> dict:
     return {
         "physics_hz": 1000.0, "sample_hz": 100.0, "start_tick": 0, "end_tick": 3000,
         "duration_s": 3.0, "limits": {"warning_n": 2.0, "damage_n": 5.0, "source": "lattice"},
-        "task": None,
-        "trainees": [{"user": 2, "name": "Ana", "person": "inv_x", "metrics": metrics,
+        "limit_changes": [{"time_s": 0.0, "warning_n": 2.0, "damage_n": 5.0}], "task": None,
+        "trainees": [{"user": 2, "name": "Ana", "role": "trainee", "metrics": metrics,
                       "grasps": [grasp], "attempts": [],
                       "force_series": {"t_s": t_s, "force_n": force}}],
         "breaches": [{"user": 2, "tick": 670, "time_s": 0.67, "level": "warning",
                       "force_n": 2.01}],
-        "room": room, "organ": "lattice", "started_at": 1797516000.0, "ended_at": 1797516003.0,
     }  # fmt: skip
 
 
-class Sessions:
-    """A session source of fixed sessions: id → (room id, assessment or None)."""
+def _record(server: Server, room: str, owner: str, assessment: dict | None) -> None:
+    """A session of ``room`` kept in the server's store as the recorder keeps one: started,
+    a chunk with its users, and ended with ``assessment`` (None: cut off, none kept)."""
+    record = stored.SessionRecord(
+        id=SESSION, room_id=room, owner_id=owner,
+        source={"kind": "lattice", "shape": [4, 4, 4], "neighbours": 18, "spacing_m": 0.004,
+                "fixed": "bottom"},
+        material=None, options={}, engine="test", started_at=STARTED, start_tick=0, end_tick=0,
+    )  # fmt: skip
+    users = [stored.SessionUser(2, "Ana", "trainee", "inv_x")]
+    chunk = stored.ChunkRecord(SESSION, 0, 0, 1, 3000, b"", users=users)
 
-    def __init__(self, sessions: dict[str, tuple[str, dict | None]]) -> None:
-        self.sessions = sessions
-        self.loaded: list[str] = []
+    def write(connection) -> None:
+        stored.start_session(connection, record)
+        stored.add_chunk(connection, chunk)
+        if assessment is not None:
+            stored.finish_session(connection, SESSION, STARTED + 3.0, assessment)
 
-    def room_of(self, session_id: str) -> str | None:
-        return self.sessions[session_id][0] if session_id in self.sessions else None
-
-    def load_assessment(self, session_id: str) -> dict | None:
-        self.loaded.append(session_id)
-        return self.sessions[session_id][1]
+    server.app.state.store.writer.submit(write).result()
 
 
 def _as(server: Server, token: str) -> httpx.AsyncClient:
     return httpx.AsyncClient(base_url=server.base, headers={"Authorization": f"Bearer {token}"})
 
 
-async def _owned_room(server: Server, name: str) -> tuple[str, str]:
-    """A room of a new instructor ``name``, and that instructor's token."""
-    token = (await server.admin.post("/api/instructors", json={"name": name})).json()["token"]
-    async with _as(server, token) as client:
+async def _owned_room(server: Server, name: str) -> tuple[str, str, str]:
+    """A room of a new instructor ``name``: the room, the instructor's id and token."""
+    made = (await server.admin.post("/api/instructors", json={"name": name})).json()
+    async with _as(server, made["token"]) as client:
         created = await client.post("/api/rooms", json={"lattice": {"shape": [4, 4, 4]}})
     assert created.status_code == 201, created.text
-    return created.json()["room"], token
+    return created.json()["room"], made["id"], made["token"]
 
 
 async def test_the_rooms_owner_downloads_the_report_csv_json_and_xapi(server):
-    room, owner = await _owned_room(server, "Alice")
-    assessment = _assessment(room)
-    server.app.state.session_source = Sessions({SESSION: (room, assessment)})
-    async with _as(server, owner) as as_owner:
+    room, owner, token = await _owned_room(server, "Alice")
+    _record(server, room, owner, _assessment())
+    async with _as(server, token) as as_owner:
         page = await as_owner.get(f"/api/sessions/{SESSION}/report")
         table = await as_owner.get(f"/api/sessions/{SESSION}/report.csv")
         data = await as_owner.get(f"/api/sessions/{SESSION}/report.json")
@@ -81,27 +89,41 @@ async def test_the_rooms_owner_downloads_the_report_csv_json_and_xapi(server):
         page.headers["content-disposition"] == f'inline; filename="softroom-{SESSION}-report.html"'
     )
     assert saved.headers["content-disposition"].startswith("attachment;")
-    assert "<svg" in page.text and "Ana" in page.text
+    assert (
+        "<svg" in page.text
+        and "Ana" in page.text
+        and "lattice 4\N{MULTIPLICATION SIGN}4\N{MULTIPLICATION SIGN}4" in page.text
+    )
     assert table.headers["content-disposition"] == f'attachment; filename="softroom-{SESSION}.csv"'
     rows = list(csv.DictReader(io.StringIO(table.text, newline="")))
-    assert [(r["row"], r["session"]) for r in rows] == [("grasp", SESSION), ("summary", SESSION)]
-    assert data.json() == {"session": SESSION, **assessment}
+    assert [(r["row"], r["session"], r["room"]) for r in rows] == [
+        ("grasp", SESSION, room), ("summary", SESSION, room)]  # fmt: skip
     assert data.headers["content-disposition"] == f'attachment; filename="softroom-{SESSION}.json"'
+    kept = data.json()
+    assert {k: kept[k] for k in ("session", "room", "started_at", "ended_at")} == {
+        "session": SESSION,
+        "room": room,
+        "started_at": STARTED,
+        "ended_at": STARTED + 3.0,
+    }
+    assert kept["trainees"][0]["person"] == "inv_x"  # from the session's users
+    assert {k: kept[k] for k in _assessment() if k != "trainees"} == {
+        k: v for k, v in _assessment().items() if k != "trainees"}  # fmt: skip
     statements = xapi.json()
     assert xapi.headers["content-disposition"].endswith(f'filename="softroom-{SESSION}-xapi.json"')
     base, homepage = xapi_iris(server.settings)
     assert statements[0]["object"]["id"] == f"{base}/sessions/{SESSION}"
     assert statements[0]["actor"]["account"] == {"homePage": homepage, "name": "inv_x"}
+    assert statements[0]["timestamp"] == "2026-12-17T14:00:00.000Z"
 
 
 async def test_only_the_rooms_owner_and_the_operator_may(server):
-    room, owner = await _owned_room(server, "Alice")
-    _, other = await _owned_room(server, "Bob")
-    sessions = Sessions({SESSION: (room, _assessment(room)), "s-gone": ("deleted", None)})
-    server.app.state.session_source = sessions
+    room, owner, token = await _owned_room(server, "Alice")
+    _, _, other = await _owned_room(server, "Bob")
+    _record(server, room, owner, _assessment())
     trainee = (await server.invite(room, "trainee", "Ana"))["token"]
     async with (
-        _as(server, owner) as as_owner,
+        _as(server, token) as as_owner,
         _as(server, other) as as_other,
         _as(server, trainee) as as_trainee,
     ):
@@ -112,17 +134,14 @@ async def test_only_the_rooms_owner_and_the_operator_may(server):
             refused = await as_other.get(path)
             assert refused.status_code == 403 and refused.json()["detail"]["code"] == "forbidden"
             assert (await server.admin.get(path)).status_code == 200
-        # A session of a room deleted since: only the operator's.
-        assert (await as_owner.get("/api/sessions/s-gone/report")).status_code == 403
-    assert sessions.loaded == [SESSION] * len(ROUTES)  # nothing loaded for a refused caller
+        # The room deleted: its sessions stay its owner's.
+        assert (await as_owner.delete(f"/api/rooms/{room}")).status_code in (200, 204)
+        assert (await as_owner.get(f"/api/sessions/{SESSION}/report")).status_code == 200
 
 
 async def test_unknown_sessions_and_sessions_without_an_assessment_are_404(server):
-    room = (await server.create_room())["room"]
-    for path in ("/api/sessions/s-none/report", "/api/sessions/s-none/xapi.json"):
-        missing = await server.admin.get(path)  # no source wired: no session is known
-        assert missing.status_code == 404 and missing.json()["detail"]["code"] == "no_such_session"
-    server.app.state.session_source = Sessions({SESSION: (room, None)})
+    room, owner, _ = await _owned_room(server, "Alice")
+    _record(server, room, owner, None)  # cut off: no assessment kept
     for session, code in (("s-none", "no_such_session"), ("bad id!", "no_such_session"),
                           (SESSION, "no_assessment")):  # fmt: skip
         answer = await server.admin.get(f"/api/sessions/{session}/report.csv")
@@ -130,14 +149,23 @@ async def test_unknown_sessions_and_sessions_without_an_assessment_are_404(serve
 
 
 async def test_an_assessment_that_cannot_be_reported_says_why(server):
-    room = (await server.create_room())["room"]
-    broken = _assessment(room)
+    room, owner, _ = await _owned_room(server, "Alice")
+    broken = _assessment()
     broken["limits"]["warning_n"] = 9.0
-    server.app.state.session_source = Sessions({SESSION: (room, broken)})
+    _record(server, room, owner, broken)
     answer = await server.admin.get(f"/api/sessions/{SESSION}/report")
     assert answer.status_code == 500
     assert answer.json()["detail"]["code"] == "bad_assessment"
     assert "warning_n <= damage_n" in answer.json()["detail"]["message"]
+
+
+async def test_the_loader_is_the_apps_to_choose(server):
+    room, owner, _ = await _owned_room(server, "Alice")
+    _record(server, room, owner, None)
+    rescored = {**_assessment(), "session": SESSION, "room": room}
+    server.app.state.load_assessment = {SESSION: rescored}.get  # e.g. a re-scoring by replay
+    answer = await server.admin.get(f"/api/sessions/{SESSION}/report.json")
+    assert answer.status_code == 200 and answer.json() == rescored
 
 
 @pytest.mark.parametrize(
@@ -155,7 +183,7 @@ def test_xapi_iris_follow_the_settings(changes, iris):
 
 
 def test_the_xapi_download_is_the_statements_as_json():
-    made = reports.statements_json(_assessment("r") | {"session": SESSION}, base="https://a.example",
+    made = reports.statements_json(_assessment() | {"session": SESSION}, base="https://a.example",
                                    homepage="https://a.example")  # fmt: skip
     assert [s["verb"]["id"] for s in json.loads(made)] == [
         "http://adlnet.gov/expapi/verbs/attempted"
