@@ -129,3 +129,10 @@ def test_the_validator_script_refuses_input_that_is_not_statements():
         run = subprocess.run(["node", str(SCRIPT)], input=given, capture_output=True, text=True,
                              timeout=60, check=False)  # fmt: skip
         assert run.returncode == 2 and "validate_xapi:" in run.stderr
+
+
+def test_an_attempt_at_a_task_changed_since_names_its_own_task(assessment):
+    assessment["trainees"][1]["attempts"][0]["task"] = "stretch_and_hold"
+    bo = [s for s in _statements(assessment) if s["actor"]["name"] == "Bo Chen"]
+    assert [s["object"]["id"] for s in bo[1:]] == [f"{BASE}/tasks/stretch_and_hold"] * 2
+    assert bo[1]["object"]["definition"]["name"] == {"en-US": "stretch_and_hold"}
