@@ -22,9 +22,9 @@ from organs.settings import DEFAULT_MAX_EXTENT_M, DEFAULT_MIN_EXTENT_M, MeshLimi
 from rooms import RoomConfig
 
 PREFIX = "SOFTROOM_"
-#: RoomConfig fields not read from the environment: a room's material is its organ's own
-#: unless a request sets one (POST /api/rooms, SPEC §6.10).
-NOT_FROM_ENVIRONMENT = frozenset({"material"})
+#: RoomConfig fields not read from the environment: a room's material, force limits and
+#: exercise are its organ's and its creator's (POST /api/rooms, SPEC §6.10, §6.15).
+NOT_FROM_ENVIRONMENT = frozenset({"material", "force_warning_n", "force_damage_n", "task"})
 _TRUE, _FALSE = ("1", "true", "yes"), ("0", "false", "no")
 
 
@@ -36,6 +36,9 @@ class Settings:
     demo_room: start with a room called ``demo_room_id`` on ``demo_phantom`` ("" for none).
     max_rooms: rooms one process holds open.
     data_dir: the data directory (store.datadir: the database and uploaded bodies).
+    database_url: a database other than the data directory's SQLite file, as an SQLAlchemy URL
+        (``postgresql+psycopg://user:password@host/db``; "" for SQLite; issue 21). The uploaded
+        bodies stay in the data directory.
     public_url: the address links carry (``https://sim.example.org``; "" for
         http://host:port).
     xapi_base: the IRI our xAPI activities and extensions are named under ("" for
@@ -90,6 +93,7 @@ class Settings:
     demo_phantom: str = "paper-box"
     max_rooms: int = 32
     data_dir: str = "softroom-data"
+    database_url: str = ""
     public_url: str = ""
     xapi_base: str = ""
     xapi_homepage: str = ""

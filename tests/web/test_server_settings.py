@@ -14,7 +14,7 @@ from web.settings import NOT_FROM_ENVIRONMENT, Settings, room_fields, server_fie
 #: renames its variable, so the list is spelled out.
 VARIABLES = {
     "SOFTROOM_HOST", "SOFTROOM_PORT", "SOFTROOM_DEMO_ROOM_ID", "SOFTROOM_DEMO_PHANTOM",
-    "SOFTROOM_MAX_ROOMS", "SOFTROOM_DATA_DIR", "SOFTROOM_PUBLIC_URL",
+    "SOFTROOM_MAX_ROOMS", "SOFTROOM_DATA_DIR", "SOFTROOM_DATABASE_URL", "SOFTROOM_PUBLIC_URL",
     "SOFTROOM_CHECKPOINT_INTERVAL_S", "SOFTROOM_RESTART_GRACE_S", "SOFTROOM_ROOM_IDLE_CLOSE_S",
     "SOFTROOM_MAX_OPEN_ROOMS_PER_INSTRUCTOR", "SOFTROOM_MAX_SERVER_NODES",
     "SOFTROOM_JOIN_TIMEOUT_S", "SOFTROOM_IDLE_TIMEOUT_S",
@@ -45,7 +45,8 @@ TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver
                "log_level": "debug", "depth_policy": "adaptive", "data_dir": "/var/lib/softroom",
                "allowed_origins": "https://school.example",
                "public_url": "https://sim.example", "xapi_base": "https://sim.example/xapi",
-               "xapi_homepage": "https://people.example"}  # fmt: skip
+               "xapi_homepage": "https://people.example",
+               "database_url": "postgresql+psycopg://softroom@db/softroom"}  # fmt: skip
 
 
 def _other_value(name, default):
@@ -66,10 +67,11 @@ def test_the_variables_are_the_field_names():
     assert {"SOFTROOM_" + name.upper() for name in names} == VARIABLES
 
 
-def test_every_room_field_but_the_material_comes_from_the_environment():
+def test_every_room_field_but_the_organs_and_the_creators_comes_from_the_environment():
     every = {f.name for f in dataclasses.fields(RoomConfig)}
-    assert set(room_fields()) == every - {"material"}
-    assert set(NOT_FROM_ENVIRONMENT) == {"material"}
+    per_room = {"material", "force_warning_n", "force_damage_n", "task"}
+    assert set(room_fields()) == every - per_room
+    assert set(NOT_FROM_ENVIRONMENT) == per_room
 
 
 @pytest.mark.parametrize("name", sorted(room_fields()))
