@@ -40,6 +40,7 @@ from .origins import OriginCheck
 from .reports_api import router as reports_router
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
+from .sessions_api import router as sessions_router
 from .settings import Settings
 from .socket import Connection
 
@@ -179,6 +180,7 @@ def create_app(
     app.state.load_assessment = StoredAssessments(store.database)
     app.include_router(router)
     app.include_router(access_router)
+    app.include_router(sessions_router)
     app.include_router(reports_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
