@@ -28,8 +28,8 @@ from fastapi import APIRouter, Depends, Request, Response
 import reports
 from store import recordings as stored
 
-from .access import Access, Principal
-from .access_api import caller, fail
+from .access_api import fail
+from .sessions_api import session_of
 from .settings import Settings
 
 router = APIRouter(prefix="/api", tags=["reports"])
@@ -44,24 +44,6 @@ def xapi_iris(settings: Settings) -> tuple[str, str]:
         host = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
         site = f"http://{host}:{settings.port}"
     return settings.xapi_base or f"{site}/xapi", settings.xapi_homepage or site
-
-
-async def readable_session(
-    session_id: str, request: Request, principal: Annotated[Principal, Depends(caller)]
-) -> str:
-    """``session_id`` if the caller may read it: the operator any, an instructor its rooms'."""
-    database = request.app.state.store.database
-
-    def read() -> stored.SessionRecord | None:
-        with database.engine.connect() as connection:
-            return stored.get_session(connection, session_id)
-
-    record = await asyncio.to_thread(read)
-    if record is None:
-        raise fail(404, "no_such_session", f"no session {session_id!r}")
-    if not Access.may_manage(principal, record):
-        raise fail(403, "forbidden", f"session {session_id!r} is not of your room")
-    return session_id
 
 
 def _render(request: Request, session: str, render: Callable[[dict[str, Any]], str]) -> str:
@@ -81,37 +63,38 @@ async def _download(
     request: Request, session: str, render: Callable[[dict[str, Any]], str], media_type: str,
     filename: str, disposition: str = "attachment",
 ) -> Response:  # fmt: skip
-    # Off the loop: a session without a stored assessment is re-scored by replaying it.
+    # Off the loop: the loader reads the store, or may re-score the session by replaying it.
     text = await asyncio.to_thread(_render, request, session, render)
     headers = {"Content-Disposition": f'{disposition}; filename="{filename}"'}
     return Response(text, media_type=media_type, headers=headers)
 
 
-Readable = Annotated[str, Depends(readable_session)]
+#: A session the caller may read (web.sessions_api: its room's owner, the operator).
+Readable = Annotated[stored.SessionRecord, Depends(session_of)]
 
 
 @router.get("/sessions/{session_id}/report", summary="the printable report of a session (HTML)")
-async def get_report(session: Readable, request: Request, download: bool = False) -> Response:
+async def get_report(record: Readable, request: Request, download: bool = False) -> Response:
     disposition = "attachment" if download else "inline"
-    return await _download(request, session, reports.report_html, "text/html; charset=utf-8",
-                           f"softroom-{session}-report.html", disposition)  # fmt: skip
+    return await _download(request, record.id, reports.report_html, "text/html; charset=utf-8",
+                           f"softroom-{record.id}-report.html", disposition)  # fmt: skip
 
 
 @router.get("/sessions/{session_id}/report.csv", summary="a session's metrics as CSV")
-async def get_report_csv(session: Readable, request: Request) -> Response:
-    return await _download(request, session, reports.report_csv, "text/csv; charset=utf-8",
-                           f"softroom-{session}.csv")  # fmt: skip
+async def get_report_csv(record: Readable, request: Request) -> Response:
+    return await _download(request, record.id, reports.report_csv, "text/csv; charset=utf-8",
+                           f"softroom-{record.id}.csv")  # fmt: skip
 
 
 @router.get("/sessions/{session_id}/report.json", summary="a session's assessment as JSON")
-async def get_report_json(session: Readable, request: Request) -> Response:
-    return await _download(request, session, reports.json_text, "application/json",
-                           f"softroom-{session}.json")  # fmt: skip
+async def get_report_json(record: Readable, request: Request) -> Response:
+    return await _download(request, record.id, reports.json_text, "application/json",
+                           f"softroom-{record.id}.json")  # fmt: skip
 
 
 @router.get("/sessions/{session_id}/xapi.json", summary="a session's xAPI statements")
-async def get_xapi(session: Readable, request: Request) -> Response:
+async def get_xapi(record: Readable, request: Request) -> Response:
     base, homepage = xapi_iris(request.app.state.settings)
     render = functools.partial(reports.statements_json, base=base, homepage=homepage)
-    return await _download(request, session, render, "application/json",
-                           f"softroom-{session}-xapi.json")  # fmt: skip
+    return await _download(request, record.id, render, "application/json",
+                           f"softroom-{record.id}-xapi.json")  # fmt: skip
