@@ -113,7 +113,10 @@ async def test_a_stopping_server_ends_every_session_and_a_reopen_starts_another(
     await server.keeper.shutdown()
     second, first = _sessions(server, room.id)
     assert first.complete and second.complete and second.start_tick == first.end_tick
-    assert second.started_at >= first.started_at and first.assessment is None
+    assert second.started_at >= first.started_at
+    # Each ends with its own room's assessment (rooms.room gives every live core an Assessor).
+    assert first.assessment["end_tick"] == first.end_tick // 10 * 10
+    assert second.assessment["start_tick"] == first.end_tick
 
 
 async def test_a_deleted_rooms_sessions_remain(server):

@@ -4,10 +4,15 @@ errors; the sessions are kept in the server's store as the recorder keeps them."
 import csv
 import io
 import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
 
 import httpx
+import numpy as np
 import pytest
-from wsclient import Server
+from wsclient import Server, User, top_node
 
 import reports
 from store import recordings as stored
@@ -17,6 +22,8 @@ from web.settings import Settings
 SESSION = "s-Ab12_cd.ef-34"
 ROUTES = ("report", "report.csv", "report.json", "xapi.json")
 STARTED = 1797516000.0
+ROOT = Path(__file__).resolve().parents[2]
+VALIDATOR_PACKAGE = ROOT / "client" / "node_modules" / "@learninglocker" / "xapi-validation"
 
 
 def _assessment() -> dict:
@@ -188,3 +195,52 @@ def test_the_xapi_download_is_the_statements_as_json():
     assert [s["verb"]["id"] for s in json.loads(made)] == [
         "http://adlnet.gov/expapi/verbs/attempted"
     ]
+
+
+def _validate_xapi(statements: list) -> subprocess.CompletedProcess:
+    """Learning Locker's validator on ``statements`` (server/reports/validate_xapi.mjs)."""
+    if shutil.which("node") is None or not VALIDATOR_PACKAGE.is_dir():
+        message = "the xAPI validator needs node and client/node_modules (cd client && npm ci)"
+        if os.environ.get("CI"):
+            pytest.fail(message)
+        pytest.skip(message)
+    return subprocess.run(["node", str(ROOT / "server" / "reports" / "validate_xapi.mjs")],
+                          input=json.dumps(statements), capture_output=True, text=True,
+                          timeout=60, check=False)  # fmt: skip
+
+
+async def test_a_recorded_session_closed_reports_what_the_trainee_did(server):
+    created = await server.create_room(
+        {"lattice": {"shape": [10, 6, 10]}, "room": "ward-9", "task": "retraction"})  # fmt: skip
+    room = server.registry.get("ward-9")
+    node = top_node()
+    rest = room.source.model.node_rest_position[node]
+    ana = await User(server, created, name="Ana").connect()
+    await ana.request("grab", node=node)
+    for step in range(1, 11):
+        await ana.request("drag", target_m=(rest + np.array([0.0, 0.001 * step, 0.0])).tolist())
+        await ana.wait_frames(4)
+    await ana.request("release")
+    await ana.wait_frames(4)
+    await ana.close()
+    assert (await server.admin.post("/api/rooms/ward-9/close")).status_code == 200
+    server.app.state.store.writer.flush()
+    (session,) = (await server.admin.get("/api/rooms/ward-9/sessions")).json()
+    assert session["complete"] and session["assessed"]
+    base = f"/api/sessions/{session['session']}"
+    kept = (await server.admin.get(f"{base}/report.json")).json()
+    (trainee,) = kept["trainees"]
+    assert trainee["name"] == "Ana" and trainee["person"].startswith("inv_")
+    assert trainee["metrics"]["grasps"] == 1 and trainee["metrics"]["peak_force_n"] > 0
+    assert (
+        kept["task"]["name"] == "retraction"
+        and kept["organ"] == "lattice 10\N{MULTIPLICATION SIGN}6\N{MULTIPLICATION SIGN}10"
+    )
+    page = await server.admin.get(f"{base}/report")
+    assert page.status_code == 200 and page.text.count('<svg class="plot"') == 1
+    rows = (await server.admin.get(f"{base}/report.csv")).text.splitlines()
+    assert len(rows) == 1 + 2  # the header, Ana's grasp, Ana's summary
+    statements = (await server.admin.get(f"{base}/xapi.json")).json()
+    checked = _validate_xapi(statements)
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+    assert [s["verb"]["id"].rsplit("/", 1)[1] for s in statements][:2] == ["attempted"] * 2
