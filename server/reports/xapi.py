@@ -27,7 +27,7 @@ PLATFORM = "softroom"
 
 
 def duration(seconds: float) -> str:
-    """``seconds`` as an ISO 8601 duration to the hundredth (xAPI 2.0 §4.2.2.4's precision)."""
+    """``seconds`` as an ISO 8601 duration, to the hundredth (what an LRS keeps of one)."""
     if seconds < 0:
         raise ValueError(f"duration: expected seconds >= 0, got {seconds}")
     hundredths = round(seconds * 100)
