@@ -191,6 +191,8 @@ def check_assessment(assessment: Any) -> dict[str, Any]:
     for i, breach in enumerate(assessment.get("breaches") or []):
         if not isinstance(breach, dict) or breach.get("level") not in ("warning", "damage"):
             raise _fail(f"breaches[{i}]", "an object with level warning or damage", breach)
+    if assessment.get("replay") is not None and not isinstance(assessment["replay"], dict):
+        raise _fail("replay", "null or an object", assessment["replay"])
     for key in ("started_at", "ended_at"):
         if assessment.get(key) is not None:
             instant(assessment[key], key)

@@ -79,6 +79,11 @@ def _facts(assessment: dict[str, Any]) -> str:
         (limits_label, f"warning {limits['warning_n']:g} N, damage {limits['damage_n']:g} N"),
         ("Source of the limits", limits.get("source") or "—"),
     ]  # fmt: skip
+    replay = assessment.get("replay")
+    if replay:
+        cut = "cut off; " if replay.get("truncated") else ""
+        rows.append(("Scored", f"by replaying its recording ({cut}hashes checked to tick "
+                               f"{replay.get('checked_tick')})"))  # fmt: skip
     if len(steps) > 1:
         changes = "; ".join(f"from {t:.1f} s: {w:g} N, {d:g} N" for t, w, d in steps)
         rows.append(("Limits over the session", changes))
@@ -86,7 +91,12 @@ def _facts(assessment: dict[str, Any]) -> str:
         f"<dt>{escape(name)}</dt><dd>{escape(str(value if value is not None else '—'))}</dd>"
         for name, value in rows
     )
-    return f'<dl class="facts">{items}</dl>'
+    warning = ""
+    if replay and replay.get("mismatch_tick") is not None:
+        warning = (f'<p class="fail">The replay no longer matched the recording from tick '
+                   f"{replay['mismatch_tick']} (another engine version recorded it): the figures "
+                   "after it are not the session's.</p>")  # fmt: skip
+    return f'<dl class="facts">{items}</dl>{warning}'
 
 
 def _task(task: dict[str, Any] | None) -> str:

@@ -30,7 +30,7 @@ from .access import Access, Principal
 from .access_api import link
 from .access_api import router as access_router
 from .api import router
-from .assessments import StoredAssessments
+from .assessments import Assessments
 from .guard import ConnectionGuard, protocols
 from .keeper import RoomKeeper
 from .listening import PortInUseError, bind_listener, link_base
@@ -177,7 +177,9 @@ def create_app(
     app.state.keeper = keeper
     app.state.store = store
     #: Where web.reports_api finds a session's assessment (a callable: session id → dict/None).
-    app.state.load_assessment = StoredAssessments(store.database)
+    app.state.load_assessment = Assessments(
+        store, settings, is_live=lambda s: keeper.sessions.session_id(s.room_id) == s.id
+    )
     app.include_router(router)
     app.include_router(access_router)
     app.include_router(sessions_router)

@@ -1,15 +1,31 @@
 """A recorded session's assessment as the reports read it (web.reports_api): the one kept with
-the session (store.recordings; the room's final assessment, saved when the session ended, or a
-re-scoring by replay), with the session's facts added: its id, room, body, start and end, and
-each user's person (docs/decisions/reports.md has the dict).
+the session (store.recordings: the room's final assessment, saved when the session ended), else
+a re-scoring of its recording by replay (rooms.replayer with rooms.assessment on each core it
+builds: the same samples at the same ticks give the same figures), kept once the session no
+longer runs; with the session's facts added: its id, room, body, start and end, and each user's
+person (docs/decisions/reports.md has the dict).
 """
 
 from __future__ import annotations
 
+import asyncio
+import logging
+import threading
+from collections.abc import Callable
 from typing import Any
 
-from store import Database
+from rooms.assessment import Assessor
+from rooms.checkpoint import CheckpointError
+from rooms.core import RoomCore
+from rooms.replayer import Replayer
+from store import Store
 from store import recordings as stored
+
+from .recordings import load_recording
+from .room_bodies import BodyError, build_source
+from .settings import Settings
+
+log = logging.getLogger("softroom.web")
 
 
 def body_name(source: dict[str, Any]) -> str:
@@ -40,17 +56,62 @@ def with_session_facts(
     }  # fmt: skip
 
 
-class StoredAssessments:
-    """``load_assessment(session_id)`` from the store: the kept assessment with its facts;
-    None for a session that has none kept (cut off, or still running)."""
+def replayed_facts(replayer: Replayer) -> dict[str, Any]:
+    """How a re-scoring's replay went: the recorded hashes it checked, the first that did not
+    match (then the figures are not the session's: the report says so), a cut-off recording."""
+    return {"by": "replay", "checked_tick": replayer.checked_tick,
+            "mismatch_tick": replayer.mismatch_tick, "truncated": replayer.truncated}  # fmt: skip
 
-    def __init__(self, database: Database) -> None:
-        self.database = database
+
+class Assessments:
+    """``load_assessment(session_id)`` for web.reports_api over ``store``: the kept assessment,
+    else one re-scored by replay (kept unless ``is_live(record)``: a session still recording
+    goes on). None: no such session, or its recording cannot be replayed (logged).
+    One re-scoring at a time: each is a whole replay of the session."""
+
+    def __init__(self, store: Store, settings: Settings,
+                 is_live: Callable[[stored.SessionRecord], bool] = lambda _: False,
+                 ) -> None:  # fmt: skip
+        self.store, self.settings, self.is_live = store, settings, is_live
+        self._replaying = threading.Lock()
 
     def __call__(self, session_id: str) -> dict[str, Any] | None:
-        with self.database.engine.connect() as connection:
+        with self.store.database.engine.connect() as connection:
             record = stored.get_session(connection, session_id)
-            if record is None or record.assessment is None:
-                return None
             users = stored.list_session_users(connection, session_id)
-        return with_session_facts(record.assessment, record, users)
+        if record is None:
+            return None
+        assessment = record.assessment
+        if assessment is None:
+            with self._replaying:
+                assessment = self.rescore(session_id)
+            if assessment is None:
+                return None
+            if not self.is_live(record):
+                kept = assessment
+                self.store.writer.submit(lambda c: stored.save_assessment(c, session_id, kept))
+        return with_session_facts(assessment, record, users)
+
+    def rescore(self, session_id: str) -> dict[str, Any] | None:
+        """The assessment of ``session_id``'s recording replayed from its start to its end."""
+        try:
+            with self.store.database.engine.connect() as connection:
+                loaded = load_recording(connection, session_id)
+            if loaded is None:
+                return None
+            record, recording = loaded
+            # A fresh loop on this worker thread: an upload's body is rebuilt in a child process.
+            source = asyncio.run(build_source(record.source, self.store.data, self.settings))
+            assessors: list[Assessor] = []
+
+            def assess(core: RoomCore) -> None:
+                core.assessor = Assessor(core)
+                assessors.append(core.assessor)
+
+            config = self.settings.room_config(**record.options)
+            replayer = Replayer(source, recording, config, on_core=assess)
+            replayer.advance(recording.end_tick - recording.start_tick)
+        except (BodyError, CheckpointError, ValueError) as error:
+            log.error("session %s cannot be re-scored: %s", session_id, error)
+            return None
+        return {**assessors[-1].result(), "replay": replayed_facts(replayer)}

@@ -77,6 +77,16 @@ def test_limits_changed_during_the_session_are_listed(assessment):
     assert page.count("warning 3 N") == 3  # each plot's line ends at the last warning limit
 
 
+def test_a_rescored_session_says_so_and_a_replay_that_did_not_match_is_not_hidden(assessment):
+    assessment["replay"] = {"by": "replay", "checked_tick": 20000, "mismatch_tick": None,
+                            "truncated": True}  # fmt: skip
+    page = report_html(assessment)
+    assert "by replaying its recording (cut off; hashes checked to tick 20000)" in page
+    assert "no longer matched" not in page
+    assessment["replay"].update(mismatch_tick=3000, checked_tick=2000)
+    assert "no longer matched the recording from tick 3000" in report_html(assessment)
+
+
 def test_names_are_text_not_markup(assessment):
     assessment["trainees"][0]["name"] = '<script>alert("x")</script> & Ana'
     assessment["task"]["description"] = "<img src=x onerror=alert(1)>"
