@@ -1,5 +1,5 @@
 """``softroom demo`` and ``softroom bench ...``: the benches (engine, protocol, recovery, pulls,
-assessment, server, restart, recording)."""
+assessment, replay, server, restart, recording)."""
 
 from __future__ import annotations
 
@@ -76,6 +76,14 @@ def _assessment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from .replay import run_replay_benchmark
+
+    run_replay_benchmark(args.out, quick=args.quick)
+    print(f"softroom bench replay: wrote {args.out}/replay.json")
+    return 0
+
+
 def _recording(args: argparse.Namespace) -> int:
     from .recording import run_recording_benchmark
 
@@ -148,6 +156,11 @@ def register(commands: Commands) -> None:
     assessment.add_argument("--out", type=Path, default=Path("bench-out"))
     assessment.add_argument("--reps", type=int, default=60, help="alternating rounds (60)")
     assessment.set_defaults(run=_assessment)
+
+    replay = benches.add_parser("replay", help="a recorded session's replay rate and seek times")
+    replay.add_argument("--out", type=Path, default=Path("bench-out"), help="for replay.json")
+    replay.add_argument("--quick", action="store_true", help="a shorter session, one round")
+    replay.set_defaults(run=_replay)
 
     server = benches.add_parser("server", help="room server: drag latency, bytes, physics rate")
     server.add_argument("--out", default="bench-out", help="directory for server.json")

@@ -59,13 +59,18 @@ class RoomConfig:
         box_margin_m (quantisation box of displacements, ± this), quantised (send the quantised
         form).
     Clients: max_users, max_queue_messages (control messages waiting for a client's socket),
-        too_slow_s (a client whose state frame has waited this long is closed with 4007),
+        stale_frame_s (a client whose state frame has waited this long gets one fresh snapshot
+        in place of its waiting frames, rooms.clients; at or above too_slow_s: never),
+        too_slow_s (a client whose state frame, that snapshot included, has waited this long is
+        closed with 4007),
         resume_grace_s (a dropped client may rejoin as itself this long), rate_limit_per_s and
         rate_burst (token bucket of requests), rate_strikes (requests refused for rate in a row
         before close 4000), bad_frame_strikes (undecodable frames before close 4000).
         Per kind, on top (SPEC §6.14; one client's grab storm reached every watcher's queue,
         issue 16): grab_rate_per_s / grab_burst (grab and release), drag_rate_per_s /
         drag_burst (drag and push), ping_rate_per_s / ping_burst.
+    Failures: max_engine_failures (cycles in a row whose engine fails before the room freezes
+        itself and tells everyone why, rooms.failures).
     Idle: idle_poll_s (an idle room, rooms.room.Room.idle, wakes on its next input, and at
         least this often for its wall-time deadlines: a dropped user's grace, the stats).
     """
@@ -92,6 +97,7 @@ class RoomConfig:
     # SPEC §3: a room takes up to the protocol's max_users (a server may set fewer).
     max_users: int = int(wire.LIMITS["max_users"])
     max_queue_messages: int = 512
+    stale_frame_s: float = 1.0
     too_slow_s: float = 3.0
     resume_grace_s: float = 10.0
     rate_limit_per_s: float = 200.0
@@ -105,6 +111,7 @@ class RoomConfig:
     ping_rate_per_s: float = 125.0
     ping_burst: float = 125.0
     idle_poll_s: float = 1.0
+    max_engine_failures: int = 10
 
     def __post_init__(self) -> None:
         for name in ("physics_hz", "cycle_hz", "send_hz", "stats_hz"):
@@ -135,6 +142,9 @@ class RoomConfig:
             raise ValueError("force_warning_n and force_damage_n: expected both or neither")
         if self.task:
             task_named(self.task)
+        failures = self.max_engine_failures
+        if int(failures) != failures or failures < 1:
+            raise ValueError(f"max_engine_failures: expected an integer ≥ 1, got {failures!r}")
         limit = wire.LIMITS["max_users"]  # SPEC §4: the welcome lists every user
         if not 1 <= self.max_users <= limit:
             raise ValueError(f"max_users: expected 1..{limit}, got {self.max_users!r}")

@@ -38,6 +38,8 @@ from .listening import PortInUseError, bind_listener, link_base
 from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
+from .replay_api import router as replay_router
+from .replays import ReplayRooms
 from .reports_api import router as reports_router
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
@@ -134,6 +136,8 @@ def create_app(
     loops.on_boundary = keeper.on_boundary
     metrics = Metrics(registry)
     access = Access(store.database, store.writer)
+    replays = ReplayRooms(registry, access, store.data, settings)
+    access.admitters.append(replays.admit)  # a replay room's pass (web.replays)
     admin_token = admin_token or os.environ.get("SOFTROOM_ADMIN_TOKEN")
     new_token = access.ensure_operator(admin_token)
 
@@ -178,6 +182,7 @@ def create_app(
     app.state.access = access
     app.state.keeper = keeper
     app.state.store = store
+    app.state.replays = replays
     #: Where web.reports_api finds a session's assessment (a callable: session id → dict/None).
     app.state.load_assessment = Assessments(
         store, settings, is_live=lambda s: keeper.sessions.session_id(s.room_id) == s.id
@@ -185,6 +190,7 @@ def create_app(
     app.include_router(router)
     app.include_router(access_router)
     app.include_router(sessions_router)
+    app.include_router(replay_router)
     app.include_router(reports_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
