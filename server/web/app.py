@@ -31,6 +31,7 @@ from .access import Access, Principal
 from .access_api import link
 from .access_api import router as access_router
 from .api import router
+from .assessments import Assessments
 from .guard import ConnectionGuard, protocols
 from .keeper import RoomKeeper
 from .listening import PortInUseError, bind_listener, link_base
@@ -39,6 +40,7 @@ from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
 from .replay_api import router as replay_router
 from .replays import ReplayRooms
+from .reports_api import router as reports_router
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
 from .sessions_api import router as sessions_router
@@ -181,10 +183,15 @@ def create_app(
     app.state.keeper = keeper
     app.state.store = store
     app.state.replays = replays
+    #: Where web.reports_api finds a session's assessment (a callable: session id → dict/None).
+    app.state.load_assessment = Assessments(
+        store, settings, is_live=lambda s: keeper.sessions.session_id(s.room_id) == s.id
+    )
     app.include_router(router)
     app.include_router(access_router)
     app.include_router(sessions_router)
     app.include_router(replay_router)
+    app.include_router(reports_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)

@@ -41,6 +41,9 @@ class Settings:
         bodies stay in the data directory.
     public_url: the address links carry (``https://sim.example.org``; "" for
         http://host:port).
+    xapi_base: the IRI our xAPI activities and extensions are named under ("" for
+        public_url's ``/xapi``; web.reports_api, docs/decisions/reports.md).
+    xapi_homepage: the homePage of the xAPI actors' accounts ("" for public_url).
     checkpoint_interval_s: a room that changed is checkpointed at least this often; a crash
         loses at most this much (docs/decisions/durable-rooms.md).
     record_hash_interval_s, record_keyframe_interval_s: a room's recorded session takes a state
@@ -99,6 +102,8 @@ class Settings:
     data_dir: str = "softroom-data"
     database_url: str = ""
     public_url: str = ""
+    xapi_base: str = ""
+    xapi_homepage: str = ""
     checkpoint_interval_s: float = 5.0
     record_hash_interval_s: float = 1.0
     record_keyframe_interval_s: float = 10.0
