@@ -13,9 +13,9 @@ as the server does), ``pairs`` pairs, the order flipped every other pair. Report
   (drain, captures) and the writer's (hashes, encoding, SQLite), as shares of the loop's CPU
   time on the cycles themselves (the physics: the room's physics rate falls by the loop's
   share when the loop's thread is the bottleneck);
-* the recording's bytes per hour of room time: inputs, keyframes (their mean after the first,
-  at rest, per keyframe interval), hashes apart, and the inputs again with the drag targets
-  rounded to 1 µm (what a client that rounds would send);
+* the recording's bytes per hour of room time: inputs (their drag targets on the room's 1 µm
+  grid, rooms.inputs.on_micrometre_grid), keyframes (their mean after the first, at rest, per
+  keyframe interval), hashes apart;
 * the time a seek takes at its worst (just before a keyframe: the one before restored, a whole
   keyframe interval replayed) and the replay's rate.
 Writes ``DIR/recording.json``. Figures and what they mean: docs/performance/recording.md.
@@ -35,11 +35,10 @@ import numpy as np
 import wire
 from rooms import Admission, Room, RoomConfig, phantom_source
 from rooms.clients import Client
-from rooms.inputs import Requested
 from rooms.replayer import Replayer
 from store import Store
 from store import recordings as stored
-from web.recordings import SessionRecorders, decode_inputs, encode_inputs, load_recording
+from web.recordings import SessionRecorders, load_recording
 from web.room_bodies import phantom_spec
 from web.settings import Settings
 
@@ -133,27 +132,15 @@ def _run(organ: str, seconds: float, trainees: int, sessions: SessionRecorders |
     return run
 
 
-def _rounded(entry):
-    """``entry`` with a drag's target rounded to 1 µm."""
-    if not (isinstance(entry, Requested) and isinstance(entry.message, wire.Drag)):
-        return entry
-    target = tuple(round(v, 6) for v in entry.message.target_m)
-    return Requested(entry.tick, entry.user, wire.Drag(seq=entry.message.seq, target_m=target))
-
-
 def _sizes(store: Store, session_id: str, seconds: float, settings: Settings) -> dict:
-    """Bytes per hour of room time, by part; the inputs again with 1 µm drag targets."""
+    """Bytes per hour of room time, by part."""
     with store.database.engine.connect() as connection:
         parts = stored.recording_bytes(connection, session_id)
         _, recording = stored.load_recording(connection, session_id)
-    rounded = 0
-    for data in recording.inputs:
-        rounded += len(encode_inputs([_rounded(e) for e in decode_inputs(data)]))
     keyframes = [len(k.blob) for k in recording.keyframes]
     moving = keyframes[1:] or keyframes  # the first is at rest
     per_hour = {
         "inputs": parts["inputs"] * 3600.0 / seconds,
-        "inputs_rounded_um": rounded * 3600.0 / seconds,
         "keyframes": statistics.mean(moving) * 3600.0 / settings.record_keyframe_interval_s,
         "hashes": parts["hashes"] / len(recording.marks) * 3600.0 / settings.record_hash_interval_s,
     }
@@ -222,8 +209,8 @@ def run_recording_benchmark(
     mb = {k: v / 1e6 for k, v in sizes["bytes_per_hour"].items()}
     print(
         f"softroom bench recording: {organ}, {trainees} trainees dragging at {DRAG_HZ:g} Hz: "
-        f"{mb['total']:.1f} MB/h (inputs {mb['inputs']:.1f}, at 1 µm"
-        f" {mb['inputs_rounded_um']:.1f}; keyframes {mb['keyframes']:.1f}; hashes"
+        f"{mb['total']:.1f} MB/h (inputs {mb['inputs']:.1f}; keyframes {mb['keyframes']:.1f};"
+        f" hashes"
         f" {mb['hashes']:.2f}); recording's CPU per the cycles' CPU: loop"
         f" {100 * statistics.median(shares['loop']):.2f} %, writer"
         f" {100 * statistics.median(shares['writer']):.2f} %; physics rate with/without"

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import wire
 
@@ -59,6 +59,16 @@ class LeaseExpired:
 
 
 Input = Joined | Left | Requested | LeaseExpired
+
+
+def on_micrometre_grid(message: wire.Message) -> wire.Message:
+    """``message`` with a drag's target on the 1 µm grid (SPEC §6.3): far finer than a hand or
+    the wire's position quanta, and the grid a recording stores as whole micrometres, a fifth
+    of a target's full doubles (docs/decisions/recording.md)."""
+    if not isinstance(message, wire.Drag):
+        return message
+    x, y, z = (round(value * 1e6) / 1e6 for value in message.target_m)
+    return replace(message, target_m=(x, y, z))
 
 
 def dumps(entries: Iterable[Input]) -> str:

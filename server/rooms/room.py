@@ -38,7 +38,7 @@ from .errors import JoinError
 from .failures import EngineFailures, engine_failed
 from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
-from .inputs import Input, Joined, LeaseExpired, Left, Requested
+from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
 from .members import Member, returning, send_welcome
 from .outputs import Removed, Send, SnapshotAll, clip
 from .schedule import Plan, Schedule
@@ -252,7 +252,7 @@ class Room:
             elif isinstance(message, tuple):
                 self._leave_now(member, message[1], now)
             elif client is not None and not client.closed:  # else it left before it came up
-                self._apply(Requested(self.core.tick, user_id, message))
+                self._apply(Requested(self.core.tick, user_id, on_micrometre_grid(message)))
 
     def _leave_now(self, member: Member, reason: str, now: float) -> None:
         self._departed_bytes += member.client.bytes_sent if member.client is not None else 0

@@ -11,9 +11,9 @@ def test_recording_reports_bytes_by_part_and_the_rate_ratio(tmp_path, capsys):
     document = json.loads((out / "recording.json").read_text())
     assert (document["trainees"], document["pairs"], document["organ"]) == (2, 1, "liver")
     sizes = document["bytes_per_hour"]
-    assert {"inputs", "inputs_rounded_um", "keyframes", "hashes", "total"} <= set(sizes)
+    assert {"inputs", "keyframes", "hashes", "total"} <= set(sizes)
     assert sizes["total"] == sizes["inputs"] + sizes["keyframes"] + sizes["hashes"]
-    assert 0 < sizes["inputs_rounded_um"] < sizes["inputs"]
+    assert 0 < sizes["inputs"] < sizes["keyframes"]  # drags on the 1 µm grid: 4 bytes each
     assert sizes["hashes"] == 48 * 3600  # 48 bytes a mark, one a second
     assert len(document["keyframe_bytes"]) == 1  # the start's: a keyframe each 10 s
     for share in document["cpu_share"].values():
