@@ -3,7 +3,7 @@
 import pytest
 
 import wire
-from rooms.inputs import Joined, LeaseExpired, Left, Requested, dumps, loads
+from rooms.inputs import Joined, LeaseExpired, Left, Requested, dumps, loads, on_micrometre_grid
 
 
 def test_every_kind_of_entry_reads_back_as_written():
@@ -29,3 +29,12 @@ def test_a_bad_line_is_refused_naming_it(line, says):
     text = '{"tick": 0, "joined": 1, "name": "a", "role": "trainee"}\n' + line + "\n"
     with pytest.raises(ValueError, match=says):
         loads(text)
+
+
+def test_a_drag_target_is_applied_on_the_micrometre_grid():
+    drag = wire.Drag(seq=4, target_m=(0.1234567891, -0.0000004, 0.02))
+    snapped = on_micrometre_grid(drag)
+    assert snapped == wire.Drag(seq=4, target_m=(0.123457, -0.0, 0.02))
+    assert on_micrometre_grid(snapped) == snapped  # already on it
+    push = wire.Push(seq=5, force_n=(0.1234567891, 0.0, 0.0))
+    assert on_micrometre_grid(push) is push
