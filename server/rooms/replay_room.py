@@ -28,7 +28,7 @@ from .core import RoomCore
 from .errors import JoinError
 from .figures import send_stats
 from .handlers import INSTRUCTOR_REQUESTS, REPLAY_REQUESTS
-from .members import Member, returning
+from .members import Member
 from .outputs import Send
 from .playback import ENDED, Playback
 from .replayer import Replayer
@@ -112,16 +112,7 @@ class ReplayRoom(Room):
         """A watcher joins: the welcome lists the recording's users at the tick shown (the
         watcher is none of them), then a snapshot, the grabs and locks in force and a
         ``replay`` event. JoinError as a live room's."""
-        if self.closed:
-            raise JoinError("unauthorised", "the replay is closed", "room_closed")
-        if join.protocol not in wire.SUPPORTED_VERSIONS:
-            raise JoinError(
-                "unsupported_version", f"protocol {join.protocol} is not supported",
-                "unsupported_version",
-            )  # fmt: skip
-        member = returning(self.users, admission)
-        if member is not None and member.client is not None and not member.client.closed:
-            member.client.close("replaced", "this identity joined again on another connection")
+        member = self.returning_member(join, admission)
         if member is None:
             if len(self.users) >= self.config.max_users:
                 raise JoinError("room_full", f"the replay has {len(self.users)} watchers",
