@@ -156,6 +156,14 @@ class Access:
             return None
         return _principal(record)
 
+    def revoked(self, principal_id: str) -> bool:
+        """Whether the principal ``principal_id`` was revoked (or is none), by this process or
+        in the store."""
+        if principal_id in self._revoked:
+            return True
+        record = self._read(lambda c: get_principal(c, principal_id))
+        return record is None or record.revoked_at is not None
+
     def add_instructor(self, name: str) -> Future:
         """A new instructor named ``name``: a Future of (Principal, its token, shown once)."""
         token = new_token()

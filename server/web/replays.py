@@ -186,6 +186,8 @@ class ReplayRooms:
             return None
         held = self.passes.get(token_hash(token or ""))
         principal = held[1] if held is not None and held[0] is room else None
+        if principal is not None and self.access.revoked(principal.id):
+            principal = None  # a pass is worth no more than the token it was opened with
         if principal is None:
             principal = self.access.principal(token)
             if principal is not None and not self.access.may_manage(principal, room):

@@ -71,6 +71,19 @@ async def test_a_pass_joins_its_replay_as_instructor_only_and_the_owners_token_d
         await own.close()
 
 
+async def test_a_pass_of_an_instructor_revoked_since_joins_no_more(server):
+    alice, as_alice = await instructor(server, "Alice")
+    async with as_alice:
+        _, session_id = await record_session(server, as_alice, frames=9)
+        opened = (await open_replay(server, session_id, as_alice)).json()
+        revoked = await server.admin.delete(f"/api/instructors/{alice['id']}")
+        assert revoked.status_code == 204, revoked.text
+        user = await User(server, {"room": opened["room"]}, role="instructor").connect(
+            credentials=opened["credentials"]
+        )
+        assert await user.wait_closed() == UNAUTHORISED
+
+
 async def test_a_replay_of_a_room_deleted_since_still_plays(server):
     room, session_id = await record_session(server, frames=9)
     assert (await server.admin.delete(f"/api/rooms/{room['room']}")).status_code == 204
