@@ -52,6 +52,8 @@ class Broadcast:
         #: Sends in a row that changed nothing and reached every client (see :attr:`quiet`).
         self.quiet_sends = 0
         self._previous_serial = 0
+        #: The last snapshot made for a trainee, and of which state (_snapshot_frame).
+        self._snapshot_made: tuple[Shared | None, bytes] = (None, b"")
         self.forces: dict[int, Force] = {}
 
     def share(self, tick: int, time_s: float, position: np.ndarray) -> Shared:
@@ -66,7 +68,13 @@ class Broadcast:
     def _snapshot_frame(self, client: Client) -> bytes:
         view = self.views.get(client.role)
         if view is None:
-            return client.send_state.snapshot(self.latest)
+            # A class joining at once: one snapshot of the latest state, numbered for each.
+            shared, made = self._snapshot_made
+            if shared is not self.latest:
+                made = client.send_state.snapshot(self.latest)
+                self._snapshot_made = (self.latest, made)
+                return made
+            return client.send_state.snapshot(shared, encoded=made)
         view.advance(self.latest)
         return view.snapshot(client)
 

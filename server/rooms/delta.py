@@ -166,9 +166,13 @@ class SendState:
         """Frames sent but not acked."""
         return self.frame_seq - self.acked
 
-    def snapshot(self, shared: Shared) -> bytes:
+    def snapshot(self, shared: Shared, encoded: bytes | None = None) -> bytes:
+        """A snapshot of ``shared`` for this client; ``encoded``: one already made of it, to
+        number for this client (the joins of one cycle share it: wire.renumber_frame)."""
         self.restart(shared.serial)
         self.held = shared.held.copy()
+        if encoded is not None:
+            return wire.renumber_frame(encoded, self.frame_seq, 0)
         return wire.encode_snapshot(
             self.frame_seq, shared.tick, shared.time_s, shared.value, box=shared.box,
             displacement=True,
