@@ -338,7 +338,7 @@ class ReplayRoom(Room):
         self.told = told
 
     def _breaches(self, dropped: bool) -> None:
-        """The assessor's breaches (h-assess, attached to the replayer's core) as
+        """The assessor's breaches (rooms.assessment, attached to the replayer's core) as
         ``force_breach`` events; those of a seek's re-simulation came before the tick shown."""
         assessor = getattr(self.core, "assessor", None)
         if assessor is None:
