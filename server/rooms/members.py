@@ -11,6 +11,7 @@ import wire
 
 from .admission import Admission
 from .clients import Client
+from .errors import JoinError
 from .outputs import lock_messages
 
 if TYPE_CHECKING:
@@ -47,6 +48,25 @@ def returning(members: dict[int, Member], admission: Admission) -> Member | None
         if member.person == admission.person:
             return member
     return None
+
+
+def take_back(room: Room, join: wire.Join, admission: Admission) -> Member | None:
+    """The member of ``room`` that ``admission``'s person already is, its old connection closed
+    (the new one takes the identity, and its grab if any; the old one's leave, queued when its
+    socket closes, finds another client on the user and does nothing); None for a newcomer.
+    JoinError for a closed room or a protocol it does not speak."""
+    if room.closed:
+        raise JoinError("unauthorised", "the room is closed", "room_closed")
+    if join.protocol not in wire.SUPPORTED_VERSIONS:
+        raise JoinError(
+            "unsupported_version", f"protocol {join.protocol} is not supported",
+            "unsupported_version",
+        )  # fmt: skip
+    member = returning(room.users, admission)
+    if member is not None and member.client is not None and not member.client.closed:
+        member.client.close("replaced", "this identity joined again on another connection")
+        room.stats.closes[wire.CLOSE_CODES["replaced"]] += 1
+    return member
 
 
 def send_welcome(room: Room, client: Client, join: wire.Join, member: Member) -> None:

@@ -28,7 +28,7 @@ from .core import RoomCore
 from .errors import JoinError
 from .figures import send_stats
 from .handlers import INSTRUCTOR_REQUESTS, REPLAY_REQUESTS
-from .members import Member
+from .members import Member, take_back
 from .outputs import Send
 from .playback import ENDED, Playback
 from .replayer import Replayer
@@ -112,7 +112,7 @@ class ReplayRoom(Room):
         """A watcher joins: the welcome lists the recording's users at the tick shown (the
         watcher is none of them), then a snapshot, the grabs and locks in force and a
         ``replay`` event. JoinError as a live room's."""
-        member = self.returning_member(join, admission)
+        member = take_back(self, join, admission)
         if member is None:
             if len(self.users) >= self.config.max_users:
                 raise JoinError("room_full", f"the replay has {len(self.users)} watchers",

@@ -25,7 +25,6 @@ import numpy as np
 import tissue
 import wire
 from tissue.simulation import Simulation, StepReport
-from wire import CLOSE_CODES
 
 from .admission import Admission
 from .assessment import Assessor
@@ -39,7 +38,7 @@ from .failures import EngineFailures, engine_failed
 from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
-from .members import Member, returning, send_welcome
+from .members import Member, send_welcome, take_back
 from .outputs import Removed, Send, SnapshotAll, clip
 from .schedule import Plan, Schedule
 from .sources import RoomSource
@@ -154,7 +153,7 @@ class Room:
 
         Raises JoinError (unsupported_version, room_full, unauthorised for a closed room).
         """
-        member = self.returning_member(join, admission)
+        member = take_back(self, join, admission)
         if member is None:
             if len(self.users) >= self.config.max_users:
                 raise JoinError("room_full", f"the room has {len(self.users)} users", "room_full")
@@ -172,24 +171,6 @@ class Room:
         self.broadcast.quiet_sends = 0  # a newcomer gets a few deltas after its snapshot
         self.on_input()
         return client
-
-    def returning_member(self, join: wire.Join, admission: Admission) -> Member | None:
-        """The member ``admission``'s person already is, its old connection closed; None for
-        a newcomer. JoinError for a closed room or a protocol it does not speak."""
-        if self.closed:
-            raise JoinError("unauthorised", "the room is closed", "room_closed")
-        if join.protocol not in wire.SUPPORTED_VERSIONS:
-            raise JoinError(
-                "unsupported_version", f"protocol {join.protocol} is not supported",
-                "unsupported_version",
-            )  # fmt: skip
-        member = returning(self.users, admission)
-        if member is not None and member.client is not None and not member.client.closed:
-            # The new connection takes the identity, and its grab if any; the old one's leave,
-            # queued when its socket closes, finds another client on the user and does nothing.
-            member.client.close("replaced", "this identity joined again on another connection")
-            self.stats.closes[CLOSE_CODES["replaced"]] += 1
-        return member
 
     def leave(self, client: Client, reason: str = "left") -> None:
         """on_leave: ``reason`` "left" (a clean close) or "dropped" (resumable for a while).

@@ -9,7 +9,8 @@ import pytest
 import wire
 from wire.codes import OBJECTS
 from wire.control import message_fields
-from wire.messages import MESSAGE_CLASSES, OBJECT_CLASSES
+from wire.messages import MESSAGE_CLASSES
+from wire.objects import OBJECT_CLASSES
 
 
 @pytest.mark.parametrize("type_name", sorted(MESSAGE_CLASSES))

@@ -2,8 +2,9 @@
 messages out. It imports nothing from the server (docs/design.md §3).
 
 Text frames (SPEC §4–7): :func:`encode_control` / :func:`decode_control` with the dataclasses of
-:mod:`wire.messages`. Binary frames (SPEC §8): :func:`encode_welcome`, :func:`encode_snapshot`,
-:func:`encode_delta` and :func:`decode_binary`; without a full decode, :func:`read_frame_header`,
+:mod:`wire.messages` (the objects they carry: :mod:`wire.objects`). Binary frames (SPEC §8):
+:func:`encode_welcome`, :func:`encode_snapshot`, :func:`encode_delta` and
+:func:`decode_binary`; without a full decode, :func:`read_frame_header`,
 :func:`read_node` and :func:`renumber_frame` (:mod:`wire.layout`). Every rejected input raises
 :class:`ProtocolError`, whose ``code`` names an error of ``codes.json`` (SPEC §9).
 """
@@ -29,6 +30,7 @@ from .frames import (
 from .layout import StateHeader, WelcomeHeader, read_frame_header, read_node, renumber_frame
 from .messages import *  # noqa: F403  (the message classes)
 from .messages import MESSAGE_CLASSES
+from .objects import *  # noqa: F403  (the objects they carry)
 from .schema import Bounds, field_bounds
 from .welcome import WelcomeFrame, encode_welcome
 

@@ -15,7 +15,8 @@ from typing import Any
 from .codes import LIMITS, MESSAGES, OBJECTS
 from .errors import ProtocolError
 from .jsonnum import format_number
-from .messages import MESSAGE_CLASSES, OBJECT_CLASSES, Message
+from .messages import MESSAGE_CLASSES, Message
+from .objects import OBJECT_CLASSES
 from .schema import check_object, read_seq
 
 _SEQ_FIELD = {"name": "seq", "type": "uint", "max": "max_seq"}

@@ -12,73 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-Vec3 = tuple[float, float, float]
-
-
-@dataclass(frozen=True, kw_only=True)
-class Material:
-    """Spring material (SPEC §6.10), the wire form of ``tissue.materials.Material``.
-
-    stiffness_n_per_m: (kx, ky, kz), N/m, each > 0. retardation_time_s: Kelvin–Voigt, s, ≥ 0.
-    relaxation_ratio: Maxwell arm k1/k, ≥ 0. relaxation_time_s: s, > 0. stiffening: β, ≥ 0.
-    """
-
-    stiffness_n_per_m: Vec3
-    retardation_time_s: float
-    relaxation_ratio: float
-    relaxation_time_s: float
-    stiffening: float
-
-
-@dataclass(frozen=True, kw_only=True)
-class ForceLimits:
-    """A room's force limits (SPEC §6.15), N: a trainee's reaction force at or above
-    ``warning_n`` is a warning, at or above ``damage_n`` damage; warning_n <= damage_n."""
-
-    warning_n: float
-    damage_n: float
-
-
-@dataclass(frozen=True, kw_only=True)
-class Settings:
-    """A room's settings (SPEC §7.1): rates in Hz, depth policy, the material, the force
-    limits and the exercise (``task``, "" for none)."""
-
-    physics_hz: float
-    send_hz: float
-    frozen: bool
-    depth_policy: str
-    depth: int
-    material: Material
-    force_limits: ForceLimits
-    task: str
-
-
-@dataclass(frozen=True, kw_only=True)
-class User:
-    """One user of a room (SPEC §7.1): id, display name, role."""
-
-    user: int
-    name: str
-    role: str
-
-
-@dataclass(frozen=True, kw_only=True)
-class UserForce:
-    """One user's reaction force in ``forces`` (SPEC §7.9): ``force_n`` (N) on ``user``'s tool."""
-
-    user: int
-    force_n: Vec3
-
-
-@dataclass(frozen=True, kw_only=True)
-class ClientStats:
-    """One client's figures in ``stats`` (SPEC §7.11): latency ms, bytes/s, frames behind."""
-
-    user: int
-    latency_ms: float
-    bytes_per_s: float
-    frame_lag: int
+from .objects import ClientStats, ForceLimits, Material, Settings, User, UserForce, Vec3
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -450,8 +384,4 @@ MESSAGE_CLASSES: dict[str, type[Message]] = {
         RemoveUser, Welcome, Pong, Error, UserJoined, UserLeft, GrabGranted, GrabRefused,
         GrabEnded, Lock, RoomChanged, Force, Forces, ForceBreach, Replay, Stats,
     )
-}  # fmt: skip
-OBJECT_CLASSES: dict[str, type] = {
-    "material": Material, "force_limits": ForceLimits, "settings": Settings, "user": User,
-    "user_force": UserForce, "client_stats": ClientStats,
 }  # fmt: skip

@@ -15,7 +15,8 @@ from .control import _dump, check_message, from_dict, object_to_dict, parse_json
 from .control import to_dict as _to_dict
 from .errors import ProtocolError
 from .layout import COMMON, MAGIC, VERSION, WELCOME_COUNTS
-from .messages import User, Welcome
+from .messages import Welcome
+from .objects import User
 from .schema import check_object
 
 MAX_TRIANGLES = int(LIMITS["max_triangles"])
@@ -59,7 +60,7 @@ def encode_welcome(welcome: Welcome, rest_position: np.ndarray, triangle: np.nda
 def welcome_json(welcome: Welcome) -> str:
     """The welcome's canonical JSON (SPEC §4.1), checked as a decoder checks it. Each user
     entry is checked and written once and kept: every welcome lists every user, so a class
-    joining at once wrote the same entries n² times (256 joins took 2.8 s, issue 16)."""
+    joining at once would write n² entries (docs/performance/wire.md)."""
     users = welcome.users
     if len(users) > MAX_USERS:
         raise ProtocolError("too_large", f"'users' holds more than {MAX_USERS}", welcome.seq)
