@@ -14,14 +14,13 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from rooms.assessment import Assessor
 from rooms.checkpoint import CheckpointError
-from rooms.core import RoomCore
 from rooms.replayer import Replayer
 from store import Store
 from store import recordings as stored
 
 from .recordings import load_recording
+from .replays import build_replayer
 from .room_bodies import BodyError, build_source
 from .settings import Settings
 
@@ -102,16 +101,12 @@ class Assessments:
             record, recording = loaded
             # A fresh loop on this worker thread: an upload's body is rebuilt in a child process.
             source = asyncio.run(build_source(record.source, self.store.data, self.settings))
-            assessors: list[Assessor] = []
-
-            def assess(core: RoomCore) -> None:
-                core.assessor = Assessor(core)
-                assessors.append(core.assessor)
-
             config = self.settings.room_config(**record.options)
-            replayer = Replayer(source, recording, config, on_core=assess)
+            replayer = build_replayer(source, recording, config)
             replayer.advance(recording.end_tick - recording.start_tick)
+            assessor = replayer.core.assessor
+            assert assessor is not None  # build_replayer assesses every core it builds
         except (BodyError, CheckpointError, ValueError) as error:
             log.error("session %s cannot be re-scored: %s", session_id, error)
             return None
-        return {**assessors[-1].result(), "replay": replayed_facts(replayer)}
+        return {**assessor.result(), "replay": replayed_facts(replayer)}
