@@ -73,7 +73,7 @@ format: $(INSTALLED) $(CLIENT_DEPS)
 
 # The type checker on wire (pyproject's [tool.mypy]); rooms and web join once their errors are fixed.
 typecheck: $(INSTALLED)
-	$(BIN)/mypy protocol/python/wire server/rooms server/store server/reports server/web
+	$(BIN)/mypy protocol/python/wire server/rooms server/store server/directory server/reports server/web
 
 test-py: $(INSTALLED)
 	$(BIN)/pytest

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from sqlalchemy import Connection, delete, insert, select
 
+from .fencing import hold_fence
 from .schema import checkpoints
 
 #: Checkpoints kept per room: the newest, and older ones to fall back on if it is unreadable.
@@ -27,9 +28,12 @@ class Checkpoint:
     blob: bytes
 
 
-def save_checkpoint(connection: Connection, checkpoint: Checkpoint, keep: int = KEEP) -> None:
+def save_checkpoint(
+    connection: Connection, checkpoint: Checkpoint, keep: int = KEEP, fence: int | None = None
+) -> None:
     """Store ``checkpoint`` (replacing one of the same tick) and drop all but the newest
-    ``keep``."""
+    ``keep``. ``fence``: the room's lease's (store.fencing; FencedOut when it was taken over)."""
+    hold_fence(connection, checkpoint.room_id, fence)
     table = checkpoints.c
     connection.execute(delete(checkpoints).where(
         (table.room_id == checkpoint.room_id) & (table.tick == checkpoint.tick)

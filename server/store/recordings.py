@@ -15,6 +15,7 @@ from typing import Any
 
 from sqlalchemy import Connection, func, insert, select, update
 
+from .fencing import hold_fence
 from .schema import session_chunks, session_hashes, session_keyframes, session_users, sessions
 
 
@@ -97,9 +98,22 @@ def _record(row) -> SessionRecord:
 
 
 # --- writes (the writer thread) -----------------------------------------------------------------
+# ``fence``: the room's lease's, when a directory leases it (store.fencing: FencedOut when the
+# lease was taken over); None for an unleased room.
 
 
-def start_session(connection: Connection, record: SessionRecord) -> None:
+def _hold_session(connection: Connection, session_id: str, fence: int | None) -> None:
+    if fence is None:
+        return
+    room_id = connection.execute(
+        select(sessions.c.room_id).where(sessions.c.id == session_id)
+    ).scalar()  # fmt: skip
+    if room_id is not None:
+        hold_fence(connection, room_id, fence)
+
+
+def start_session(connection: Connection, record: SessionRecord, fence: int | None = None) -> None:
+    hold_fence(connection, record.room_id, fence)
     connection.execute(insert(sessions).values(
         id=record.id, room_id=record.room_id, owner_id=record.owner_id,
         source=json.dumps(record.source), options=json.dumps(record.options),
@@ -110,8 +124,9 @@ def start_session(connection: Connection, record: SessionRecord) -> None:
     ))  # fmt: skip
 
 
-def add_chunk(connection: Connection, chunk: ChunkRecord) -> None:
+def add_chunk(connection: Connection, chunk: ChunkRecord, fence: int | None = None) -> None:
     """``chunk`` with its hashes, keyframe and users; the session is whole up to its end."""
+    _hold_session(connection, chunk.session_id, fence)
     connection.execute(insert(session_chunks).values(
         session_id=chunk.session_id, number=chunk.number, first_index=chunk.first_index,
         end_index=chunk.end_index, end_tick=chunk.end_tick, inputs=chunk.inputs,
@@ -139,10 +154,15 @@ def add_chunk(connection: Connection, chunk: ChunkRecord) -> None:
 
 
 def finish_session(
-    connection: Connection, session_id: str, ended_at: float, assessment: dict | None
+    connection: Connection,
+    session_id: str,
+    ended_at: float,
+    assessment: dict | None,
+    fence: int | None = None,
 ) -> None:
     """The session ended cleanly at ``ended_at`` (its last chunk written before), with the
     room's final ``assessment`` (None: none was made)."""
+    _hold_session(connection, session_id, fence)
     connection.execute(update(sessions).where(sessions.c.id == session_id).values(
         ended_at=ended_at, complete=True,
         assessment=None if assessment is None else json.dumps(assessment),

@@ -8,6 +8,7 @@ are text, secrets are stored only as their SHA-256 (store.tokens).
 from __future__ import annotations
 
 from sqlalchemy import (
+    BigInteger,
     Boolean,
     Column,
     Float,
@@ -59,6 +60,8 @@ rooms = Table(
     Column("created_at", Float, nullable=False),
     Column("opened_at", Float, nullable=False),
     Column("closed_at", Float),
+    #: The newest lease fence a write of this room carried (store.fencing); None: never leased.
+    Column("fence", BigInteger),
     Index("rooms_by_owner", "owner_id"),
 )
 
@@ -165,4 +168,45 @@ session_users = Table(
     Column("name", String(64), nullable=False),
     Column("role", String(16), nullable=False),
     Column("person", String(64)),
+)
+
+
+# --- the room directory (package directory's DatabaseDirectory, issue 21) ------------------------
+
+#: One row per room ever leased: its newest fence, and who holds it until when (``worker_id``
+#: None: released). The row stays after a release so a fence is never issued twice.
+directory_leases = Table(
+    "directory_leases",
+    metadata,
+    Column("room_id", String(64), primary_key=True),
+    Column("fence", BigInteger, nullable=False),
+    Column("worker_id", String(64)),
+    Column("expires_at", Float, nullable=False),
+)
+
+#: The live workers' heartbeats: where clients and other workers reach each, and its load.
+directory_workers = Table(
+    "directory_workers",
+    metadata,
+    Column("worker_id", String(64), primary_key=True),
+    Column("public_url", Text, nullable=False),
+    Column("internal_url", Text, nullable=False),
+    Column("load", Float, nullable=False),
+    Column("rooms", Integer, nullable=False),
+    Column("seen_at", Float, nullable=False),
+    Column("expires_at", Float, nullable=False),
+)
+
+#: The lease history (claims, renewals, releases, leases lost to a takeover), newest kept.
+directory_events = Table(
+    "directory_events",
+    metadata,
+    Column("id", Integer, primary_key=True, autoincrement=True),
+    Column("room_id", String(64), nullable=False),
+    Column("worker_id", String(64), nullable=False),
+    Column("fence", BigInteger, nullable=False),
+    Column("kind", String(16), nullable=False),  # "claim" | "renew" | "release" | "lost"
+    Column("at", Float, nullable=False),
+    Column("expires_at", Float, nullable=False),
+    Index("directory_events_by_room", "room_id", "id"),
 )

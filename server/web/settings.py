@@ -39,6 +39,12 @@ class Settings:
     database_url: a database other than the data directory's SQLite file, as an SQLAlchemy URL
         (``postgresql+psycopg://user:password@host/db``; "" for SQLite; issue 21). The uploaded
         bodies stay in the data directory.
+    redis_url: the room directory and worker presence in this Redis (``redis://host:6379/0``,
+        shared by several machines; "" for the database's own tables; issue 21, package
+        directory, docs/decisions/room-directory.md).
+    lease_ttl_s: a worker owns a room for this long past its last renewal; lease_renew_s: how
+        often it renews (several renewals fit in a lease, so one missed heartbeat keeps the room).
+    worker_presence_ttl_s: a worker counts as alive this long past its last heartbeat.
     public_url: the address links carry (``https://sim.example.org``; "" for
         http://host:port).
     xapi_base: the IRI our xAPI activities and extensions are named under ("" for
@@ -101,6 +107,10 @@ class Settings:
     max_rooms: int = 32
     data_dir: str = "softroom-data"
     database_url: str = ""
+    redis_url: str = ""
+    lease_ttl_s: float = 5.0
+    lease_renew_s: float = 1.0
+    worker_presence_ttl_s: float = 5.0
     public_url: str = ""
     xapi_base: str = ""
     xapi_homepage: str = ""
@@ -149,6 +159,15 @@ class Settings:
         for name in ("replay_linger_s", "replay_max_lag_s"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{_variable(name)}: expected a number of seconds >= 0")
+        for name in ("lease_ttl_s", "lease_renew_s", "worker_presence_ttl_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{_variable(name)}: expected a positive number of seconds")
+        if not self.lease_renew_s < self.lease_ttl_s:
+            raise ValueError(
+                f"{_variable('lease_renew_s')}: expected less than "
+                f"{_variable('lease_ttl_s')} ({self.lease_ttl_s}), or one late renewal loses "
+                "the room"
+            )
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: Any) -> Settings:

@@ -43,6 +43,9 @@ VARIABLES = {
     "SOFTROOM_STALE_FRAME_S", "SOFTROOM_MAX_ENGINE_FAILURES",
     # reports (issue 19)
     "SOFTROOM_XAPI_BASE", "SOFTROOM_XAPI_HOMEPAGE",
+    # the room directory (issue 21)
+    "SOFTROOM_REDIS_URL", "SOFTROOM_LEASE_TTL_S", "SOFTROOM_LEASE_RENEW_S",
+    "SOFTROOM_WORKER_PRESENCE_TTL_S",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
@@ -50,7 +53,8 @@ TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver
                "allowed_origins": "https://school.example",
                "public_url": "https://sim.example", "xapi_base": "https://sim.example/xapi",
                "xapi_homepage": "https://people.example",
-               "database_url": "postgresql+psycopg://softroom@db/softroom"}  # fmt: skip
+               "database_url": "postgresql+psycopg://softroom@db/softroom",
+               "redis_url": "redis://redis:6379/0"}  # fmt: skip
 
 
 def _other_value(name, default):
@@ -115,6 +119,8 @@ def test_none_and_flags_read_as_people_write_them():
         ("SOFTROOM_DEPTH", "0", "depth: expected an integer in 1..64"),  # RoomConfig's check
         ("SOFTROOM_DEPTH_POLICY", "deep", "depth_policy: expected one of"),
         ("SOFTROOM_PHYSICS_HZ", "-1", "physics_hz: expected a rate"),
+        ("SOFTROOM_LEASE_TTL_S", "0", "expected a positive number"),
+        ("SOFTROOM_LEASE_RENEW_S", "5", "expected less than SOFTROOM_LEASE_TTL_S"),
     ],
 )
 def test_a_bad_value_is_refused_naming_its_variable(variable, raw, says):
