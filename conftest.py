@@ -1,9 +1,9 @@
-"""Fixtures every package's tests may use: a real PostgreSQL server (issue 21: no mock where
-the real component runs): Debian's binaries, a cluster in a temporary directory, listening on a
-free loopback port, stopped at the end. Without the binaries the PostgreSQL cases are skipped,
-saying so, except in CI (``CI`` set), where they must run (.ci/run installs them). Here at the
-repository's root, not in tests/, so that tests/ is not put on the path (tests/store would
-shadow the store package)."""
+"""Fixtures every package's tests may use: a real PostgreSQL server and a real Redis server
+(issue 21: no mock where the real component runs): Debian's binaries, in a temporary
+directory, listening on a free loopback port, stopped at the end. Without the binaries their
+cases are skipped, saying so, except in CI (``CI`` set), where they must run (.ci/run installs
+them). Here at the repository's root, not in tests/, so that tests/ is not put on the path
+(tests/store would shadow the store package)."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import shutil
 import socket
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import pytest
@@ -101,3 +102,104 @@ def postgres():
     server.start()
     yield server
     server.stop()
+
+
+# --- Redis ---------------------------------------------------------------------------------------
+
+#: Databases a Redis server has (its default ``databases 16``): tests take them in turn.
+REDIS_DATABASES = 16
+#: How long a starting redis-server may take to answer.
+REDIS_START_S = 30.0
+
+
+def redis_binary() -> Path | None:
+    found = shutil.which("redis-server") or "/usr/sbin/redis-server"
+    return Path(found) if Path(found).exists() else None
+
+
+class RedisServer:
+    """``start()`` a redis-server with nothing on disk; ``new_url()`` for each test (the next
+    database, emptied); ``stop()`` and ``start()`` again keep the port (a restart)."""
+
+    def __init__(self, binary: Path) -> None:
+        self.binary = binary
+        self.root = Path(tempfile.mkdtemp(prefix="softroom-redis-"))
+        self.port = _free_port()
+        self.count = 0
+        self.process: subprocess.Popen | None = None
+
+    def start(self) -> None:
+        command = [str(self.binary), "--port", str(self.port), "--bind", "127.0.0.1",
+                   "--save", "", "--appendonly", "no", "--dir", str(self.root)]  # fmt: skip
+        log = open(self.root / "server.log", "ab")  # noqa: SIM115 (the server writes it)
+        self.process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
+        log.close()
+        deadline = time.monotonic() + REDIS_START_S
+        while not self._answers():
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                self.stop()
+                raise RuntimeError(f"redis-server did not start: {self._log()}")
+            time.sleep(0.05)
+
+    def _answers(self) -> bool:
+        try:
+            with socket.create_connection(("127.0.0.1", self.port), timeout=1.0) as probe:
+                probe.sendall(b"PING\r\n")
+                return probe.recv(16).startswith(b"+PONG")
+        except OSError:
+            return False
+
+    def _log(self) -> str:
+        path = self.root / "server.log"
+        return path.read_text(errors="replace")[-2000:] if path.exists() else ""
+
+    def url(self, database: int = 0) -> str:
+        return f"redis://127.0.0.1:{self.port}/{database}"
+
+    def new_url(self) -> str:
+        """The URL of an empty database of this server."""
+        import redis
+
+        database = self.count % REDIS_DATABASES
+        self.count += 1
+        with redis.Redis.from_url(self.url(database)) as client:
+            client.flushdb()
+        return self.url(database)
+
+    def stop(self) -> None:
+        """Stop the server (its data is lost: nothing is saved)."""
+        if self.process is not None and self.process.poll() is None:
+            self.process.terminate()
+            self.process.wait(timeout=30)
+        self.process = None
+
+    def remove(self) -> None:
+        self.stop()
+        shutil.rmtree(self.root, ignore_errors=True)
+
+
+def _redis_server() -> RedisServer:
+    found = redis_binary()
+    if found is None:
+        if os.environ.get("CI"):
+            pytest.fail("redis-server is missing: .ci/run installs it")
+        pytest.skip("Redis is not installed (Debian: apt-get install redis-server)")
+    return RedisServer(found)
+
+
+@pytest.fixture(scope="session")
+def redis():
+    """One redis-server for the session; each test takes ``redis.new_url()``."""
+    server = _redis_server()
+    server.start()
+    yield server
+    server.remove()
+
+
+@pytest.fixture
+def own_redis():
+    """A redis-server of the test's own, which it may stop and start again."""
+    server = _redis_server()
+    server.start()
+    yield server
+    server.remove()

@@ -4,7 +4,19 @@
 # first start (docker compose logs server). SOFTROOM_PUBLIC_URL: the address links carry.
 # The rooms, accounts and checkpoints live in PostgreSQL (`db`, never published on a port);
 # uploaded bodies stay in the server's volume. POSTGRES_PASSWORD: set your own.
+# Which server owns which room, and the servers' heartbeats, live in Redis (`redis`, never
+# published on a port; docs/decisions/room-directory.md): nothing there needs keeping.
 services:
+  redis:
+    image: redis:7
+    command: ["redis-server", "--save", "", "--appendonly", "no"]
+    healthcheck:
+      test: ["CMD", "redis-cli", "ping"]
+      interval: 5s
+      timeout: 3s
+      retries: 10
+    restart: unless-stopped
+
   db:
     image: postgres:16
     environment:
@@ -25,6 +37,8 @@ services:
     depends_on:
       db:
         condition: service_healthy
+      redis:
+        condition: service_healthy
     ports:
       - "8000:8000"
     environment:
@@ -32,6 +46,7 @@ services:
       SOFTROOM_SEND_HZ: "30"
       SOFTROOM_DATA_DIR: /var/lib/softroom
       SOFTROOM_DATABASE_URL: postgresql+psycopg://softroom:${POSTGRES_PASSWORD:-softroom}@db/softroom
+      SOFTROOM_REDIS_URL: redis://redis:6379/0
       SOFTROOM_ADMIN_TOKEN: ${SOFTROOM_ADMIN_TOKEN:-}
       SOFTROOM_PUBLIC_URL: ${SOFTROOM_PUBLIC_URL:-http://localhost:8000}
     volumes:

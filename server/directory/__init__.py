@@ -28,7 +28,9 @@ def open_directory(
     if url is None:
         return DatabaseDirectory(database, clock)
     if url.startswith(REDIS_SCHEMES):
-        raise ValueError("the Redis directory comes in the next commit of branch h-directory")
+        from .in_redis import RedisDirectory
+
+        return RedisDirectory(url)
     raise ValueError(
         "the room directory is the database (no URL) or Redis (redis://host:port/db), not "
         f"{shown(url)!r}"
