@@ -15,7 +15,7 @@ from typing import TypeVar
 
 from sqlalchemy import Connection, delete, insert, select, update
 from sqlalchemy.dialects import postgresql, sqlite
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import InterfaceError, OperationalError
 
 from store import Database
 from store.schema import directory_events, directory_leases, directory_workers, rooms
@@ -61,7 +61,7 @@ class DatabaseDirectory:
         try:
             with self.database.engine.begin() as connection:
                 return work(connection)
-        except OperationalError as error:
+        except (OperationalError, InterfaceError) as error:
             raise DirectoryUnavailable(self._where, str(error.orig)) from None
 
     def now(self) -> float:

@@ -8,8 +8,8 @@ import threading
 import pytest
 from sqlalchemy import insert
 
-from directory import DatabaseDirectory, Lease, WorkerPresence, owned_twice
-from store import FencedOut
+from directory import DatabaseDirectory, DirectoryUnavailable, Lease, WorkerPresence, owned_twice
+from store import Database, FencedOut
 from store.checkpoints import Checkpoint, room_checkpoints, save_checkpoint
 from store.fencing import room_fence, set_fence
 from store.rooms import OPEN, RoomRecord, add_room
@@ -217,3 +217,27 @@ def test_racing_claimants_never_hold_the_room_together(database):
     assert owned_twice(history) == []
     claims = [e.fence for e in history if e.kind == "claim"]
     assert claims == sorted(set(claims)) and len(claims) == granted[0]
+
+
+def test_racing_processes_never_hold_the_room_together(database, race_in_processes):
+    """Three processes on one database, as ``softroom serve --workers 3`` has them."""
+    assert race_in_processes("database", database.url, "r1", processes=3, times=5) == 15
+    history = DatabaseDirectory(database).history("r1")
+    assert owned_twice(history) == []
+    assert len([e for e in history if e.kind == "claim"]) == 15
+
+
+def test_a_database_gone_is_a_clear_error(postgres, clock):
+    import psycopg
+
+    url = postgres.new_database()
+    database = Database(url)
+    directory = DatabaseDirectory(database, clock)
+    lease = directory.claim("r1", "w1", TTL)
+    name = url.rpartition("/")[2]
+    with psycopg.connect(postgres.url().replace("+psycopg", ""), autocommit=True) as admin:
+        admin.execute(f'DROP DATABASE "{name}" WITH (FORCE)')
+    for call in (lambda: directory.renew(lease, TTL), directory.leases, directory.workers):
+        with pytest.raises(DirectoryUnavailable, match=f"127.0.0.1:{postgres.port}/{name}"):
+            call()
+    database.close()

@@ -189,3 +189,13 @@ def test_redis_down_mid_run_then_back_empty(own_redis):
     assert taken.fence > other.fence and directory.renew(other, TTL) is None
     assert owned_twice(directory.history()) == []
     directory.close()
+
+
+def test_racing_processes_never_hold_the_room_together(redis, race_in_processes):
+    url = redis.new_url()
+    assert race_in_processes("redis", url, "r1", processes=3, times=5) == 15
+    directory = RedisDirectory(url)
+    history = directory.history("r1")
+    directory.close()
+    assert owned_twice(history) == []
+    assert len([e for e in history if e.kind == "claim"]) == 15
