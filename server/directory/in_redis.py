@@ -127,6 +127,23 @@ local value = string.format('%d|%d|', now + tonumber(ARGV[2]), now) .. ARGV[3]
 redis.call('HSET', KEYS[1], ARGV[1], value)
 """
 
+# KEYS: workers. The time, and the live workers' fields and values; the dead ones' dropped
+# (in the script, so a heartbeat arriving meanwhile is never dropped with them).
+_WORKERS = """
+local t = redis.call('TIME')
+local now = tonumber(t[1]) * 1000000 + tonumber(t[2])
+local all, live = redis.call('HGETALL', KEYS[1]), {string.format('%d', now)}
+for i = 1, #all, 2 do
+  if tonumber(string.match(all[i + 1], '^(%d+)|')) > now then
+    table.insert(live, all[i])
+    table.insert(live, all[i + 1])
+  else
+    redis.call('HDEL', KEYS[1], all[i])
+  end
+end
+return live
+"""
+
 # KEYS: a hash; ARGV: one field, or none for all. The time, and the fields and values.
 _READ = """
 local t = redis.call('TIME')
@@ -162,6 +179,7 @@ class RedisDirectory:
         self._release = self.client.register_script(_RELEASE)
         self._announce = self.client.register_script(_ANNOUNCE)
         self._read = self.client.register_script(_READ)
+        self._workers = self.client.register_script(_WORKERS)
         self._call(self.client.ping)
 
     def _call(self, work: Callable[[], T]) -> T:
@@ -193,23 +211,16 @@ class RedisDirectory:
         self._call(lambda: self.client.hdel(self.prefix + "workers", worker_id))
 
     def workers(self) -> list[WorkerPresence]:
-        now, entries = self._entries(self.prefix + "workers")
-        found, gone = [], []
+        _now, entries = self._pairs(self._workers, self.prefix + "workers", [])
+        found = []
         for worker_id, value in entries:
-            expires, seen, about = value.split("|", 2)
-            if int(expires) <= now:
-                gone.append(worker_id)
-                continue
-            fields = json.loads(about)
-            found.append(WorkerPresence(worker_id, seen_at=_seconds(seen), **fields))
-        if gone:  # dead workers' heartbeats: dropped so the hash does not grow
-            self._call(lambda: self.client.hdel(self.prefix + "workers", *gone))
+            _expires, seen, about = value.split("|", 2)
+            found.append(WorkerPresence(worker_id, seen_at=_seconds(seen), **json.loads(about)))
         return sorted(found, key=lambda w: w.worker_id)
 
-    def _entries(self, key: str, field: str | None = None) -> tuple[int, list[tuple[str, str]]]:
-        """Redis's time (µs) and the hash's fields with their values (``field``'s only)."""
-        args: list[str] = [] if field is None else [field]
-        reply: list[Any] = self._call(lambda: self._read(keys=[key], args=args))
+    def _pairs(self, script, key: str, args: list[str]) -> tuple[int, list[tuple[str, str]]]:
+        """Redis's time (µs), and the fields and values ``script`` answered for the hash."""
+        reply: list[Any] = self._call(lambda: script(keys=[key], args=args))
         now, rest = int(reply[0]), reply[1:]
         pairs = [(rest[i].decode(), rest[i + 1].decode())
                  for i in range(0, len(rest) - 1, 2) if rest[i + 1] is not None]  # fmt: skip
@@ -249,7 +260,8 @@ class RedisDirectory:
         return self._live(None)
 
     def _live(self, room_id: str | None) -> list[Lease]:
-        now, entries = self._entries(self.prefix + "leases", room_id)
+        args = [] if room_id is None else [room_id]
+        now, entries = self._pairs(self._read, self.prefix + "leases", args)
         found = []
         for room, value in entries:
             worker, fence, expires = value.rsplit("|", 2)
