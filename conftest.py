@@ -113,8 +113,8 @@ REDIS_START_S = 30.0
 
 
 def redis_binary() -> Path | None:
-    found = shutil.which("redis-server") or "/usr/sbin/redis-server"
-    return Path(found) if Path(found).exists() else None
+    found = shutil.which("redis-server")
+    return Path(found) if found else None
 
 
 class RedisServer:
