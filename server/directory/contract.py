@@ -15,8 +15,9 @@ CLAIM, RENEW, RELEASE, LOST = "claim", "renew", "release", "lost"
 KINDS = (CLAIM, RENEW, RELEASE, LOST)
 #: Lease events kept in the history (the oldest are dropped beyond it).
 HISTORY_LIMIT = 100_000
-#: Longest id of a room or a worker the directory keeps.
-MAX_ID_LENGTH = 64
+#: Longest ids the directory keeps: a room's is the store's (rooms.id); a worker's may carry a
+#: host name, a port and a process id.
+MAX_ID_LENGTHS = {"room": 64, "worker": 255}
 
 
 class DirectoryUnavailable(Exception):  # noqa: N818 (the name the interface gives)
@@ -123,8 +124,11 @@ def shown(url: str) -> str:
 
 
 def check_id(kind: str, value: str) -> str:
-    if not isinstance(value, str) or not value or len(value) > MAX_ID_LENGTH:
-        raise ValueError(f"a {kind} id is 1 to {MAX_ID_LENGTH} characters, not {value!r}")
+    """``value`` if it is a valid id of a ``kind`` ("room" or "worker")."""
+    longest = MAX_ID_LENGTHS[kind]
+    if not isinstance(value, str) or not value or len(value) > longest:
+        shown_value = value[:300] if isinstance(value, str) else value
+        raise ValueError(f"a {kind} id is 1 to {longest} characters, not {shown_value!r}")
     return value
 
 

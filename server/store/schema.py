@@ -180,7 +180,7 @@ directory_leases = Table(
     metadata,
     Column("room_id", String(64), primary_key=True),
     Column("fence", BigInteger, nullable=False),
-    Column("worker_id", String(64)),
+    Column("worker_id", String(255)),
     Column("expires_at", Float, nullable=False),
 )
 
@@ -188,7 +188,7 @@ directory_leases = Table(
 directory_workers = Table(
     "directory_workers",
     metadata,
-    Column("worker_id", String(64), primary_key=True),
+    Column("worker_id", String(255), primary_key=True),
     Column("public_url", Text, nullable=False),
     Column("internal_url", Text, nullable=False),
     Column("load", Float, nullable=False),
@@ -203,7 +203,7 @@ directory_events = Table(
     metadata,
     Column("id", Integer, primary_key=True, autoincrement=True),
     Column("room_id", String(64), nullable=False),
-    Column("worker_id", String(64), nullable=False),
+    Column("worker_id", String(255), nullable=False),
     Column("fence", BigInteger, nullable=False),
     Column("kind", String(16), nullable=False),  # "claim" | "renew" | "release" | "lost"
     Column("at", Float, nullable=False),

@@ -134,6 +134,14 @@ def test_a_stalled_workers_checkpoint_is_refused_after_a_takeover(database, dire
         assert room_fence(connection, "r1") == taken.fence
 
 
+def test_the_longest_ids_are_kept(directory):
+    worker = "w" * 255
+    lease = directory.claim("r" * 64, worker, TTL)
+    assert directory.owner("r" * 64) == lease and lease.worker_id == worker
+    directory.announce(WorkerPresence(worker, "http://a", "http://a", 0.0, 1), TTL)
+    assert directory.workers()[0].worker_id == worker
+
+
 def test_workers_announce_and_drop_out_when_their_heartbeat_stops(directory, clock):
     directory.announce(WorkerPresence("w2", "http://b:8001", "http://b:9001", 0.5, 2), TTL)
     clock.advance(1.0)
@@ -166,6 +174,7 @@ def test_the_history_keeps_the_newest_events(database, clock):
         (lambda d: d.claim("", "w1", TTL), "room id"),
         (lambda d: d.claim("r" * 65, "w1", TTL), "room id"),
         (lambda d: d.claim("r1", "", TTL), "worker id"),
+        (lambda d: d.claim("r1", "w" * 256, TTL), "worker id is 1 to 255"),
         (lambda d: d.claim("r1", "w1", 0), "time to live"),
         (lambda d: d.claim("r1", "w1", float("nan")), "time to live"),
         (lambda d: d.renew(Lease("r1", "w1", 1, 0.0), -1.0), "time to live"),

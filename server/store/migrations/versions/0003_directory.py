@@ -19,12 +19,12 @@ def upgrade() -> None:
         "directory_leases",
         sa.Column("room_id", sa.String(64), primary_key=True),
         sa.Column("fence", sa.BigInteger, nullable=False),
-        sa.Column("worker_id", sa.String(64)),
+        sa.Column("worker_id", sa.String(255)),
         sa.Column("expires_at", sa.Float, nullable=False),
     )
     op.create_table(
         "directory_workers",
-        sa.Column("worker_id", sa.String(64), primary_key=True),
+        sa.Column("worker_id", sa.String(255), primary_key=True),
         sa.Column("public_url", sa.Text, nullable=False),
         sa.Column("internal_url", sa.Text, nullable=False),
         sa.Column("load", sa.Float, nullable=False),
@@ -36,7 +36,7 @@ def upgrade() -> None:
         "directory_events",
         sa.Column("id", sa.Integer, primary_key=True, autoincrement=True),
         sa.Column("room_id", sa.String(64), nullable=False),
-        sa.Column("worker_id", sa.String(64), nullable=False),
+        sa.Column("worker_id", sa.String(255), nullable=False),
         sa.Column("fence", sa.BigInteger, nullable=False),
         sa.Column("kind", sa.String(16), nullable=False),
         sa.Column("at", sa.Float, nullable=False),
