@@ -3,6 +3,7 @@ released and expired; fences that only grow; worker heartbeats; the history; bad
 
 from __future__ import annotations
 
+import re
 import threading
 
 import pytest
@@ -247,6 +248,8 @@ def test_a_database_gone_is_a_clear_error(postgres, clock):
     with psycopg.connect(postgres.url().replace("+psycopg", ""), autocommit=True) as admin:
         admin.execute(f'DROP DATABASE "{name}" WITH (FORCE)')
     for call in (lambda: directory.renew(lease, TTL), directory.leases, directory.workers):
-        with pytest.raises(DirectoryUnavailable, match=f"127.0.0.1:{postgres.port}/{name}"):
+        with pytest.raises(
+            DirectoryUnavailable, match=re.escape(f"127.0.0.1:{postgres.port}/{name}")
+        ):
             call()
     database.close()

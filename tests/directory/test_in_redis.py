@@ -4,6 +4,7 @@ at the start and mid-run (DirectoryUnavailable naming it), and back again, empty
 
 from __future__ import annotations
 
+import re
 import threading
 import time
 
@@ -164,7 +165,7 @@ def test_racing_claimants_never_hold_the_room_together(redis):
 def test_redis_unreachable_at_the_start_is_a_clear_error(own_redis):
     url = f"redis://:secret@127.0.0.1:{own_redis.port}/0"
     own_redis.stop()
-    with pytest.raises(DirectoryUnavailable, match=f"127.0.0.1:{own_redis.port}/0") as refused:
+    with pytest.raises(DirectoryUnavailable, match=re.escape(own_redis.url())) as refused:
         RedisDirectory(url)
     assert "secret" not in str(refused.value)
 
@@ -176,7 +177,7 @@ def test_redis_down_mid_run_then_back_empty(own_redis):
     own_redis.stop()
     for call in (lambda: directory.claim("r3", "w2", TTL), lambda: directory.renew(held, TTL),
                  directory.leases, directory.workers, directory.now):  # fmt: skip
-        with pytest.raises(DirectoryUnavailable, match=own_redis.url()):
+        with pytest.raises(DirectoryUnavailable, match=re.escape(own_redis.url())):
             call()
     own_redis.start()  # the same port, nothing kept
     assert directory.leases() == []
@@ -199,3 +200,18 @@ def test_racing_processes_never_hold_the_room_together(redis, race_in_processes)
     directory.close()
     assert owned_twice(history) == []
     assert len([e for e in history if e.kind == "claim"]) == 15
+
+
+def test_a_malformed_url_is_refused_clearly():
+    with pytest.raises(ValueError, match=re.escape("URL redis://127.0.0.1:notaport/0: Port")):
+        RedisDirectory("redis://127.0.0.1:notaport/0")
+
+
+def test_deployments_sharing_one_redis_are_apart_by_their_prefix(redis):
+    url = redis.new_url()
+    ward, theatre = RedisDirectory(url, prefix="ward:"), RedisDirectory(url, prefix="theatre:")
+    lease = ward.claim("r1", "w1", TTL)
+    assert theatre.owner("r1") is None and theatre.history() == []
+    assert theatre.claim("r1", "w2", TTL) is not None and ward.owner("r1") == lease
+    ward.close()
+    theatre.close()
