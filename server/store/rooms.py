@@ -14,6 +14,7 @@ from typing import Any
 
 from sqlalchemy import Connection, delete, insert, select, update
 
+from .fencing import hold_fence
 from .schema import bodies, members, rooms
 
 OPEN, CLOSED = "open", "closed"
@@ -50,12 +51,14 @@ def _record(row) -> RoomRecord:
     )  # fmt: skip
 
 
-def add_room(connection: Connection, record: RoomRecord) -> None:
+def add_room(connection: Connection, record: RoomRecord, fence: int | None = None) -> None:
+    """``fence``: the lease of the worker creating the room (store.fencing), recorded with it."""
     connection.execute(insert(rooms).values(
         id=record.id, owner_id=record.owner_id, state=record.state,
         source=json.dumps(record.source), options=json.dumps(record.options),
         material=None if record.material is None else json.dumps(record.material),
         created_at=record.created_at, opened_at=record.opened_at, closed_at=record.closed_at,
+        fence=fence,
     ))  # fmt: skip
 
 
@@ -75,7 +78,12 @@ def list_rooms(
     return [_record(row) for row in connection.execute(query)]
 
 
-def set_room_state(connection: Connection, room_id: str, state: str, at: float) -> None:
+def set_room_state(
+    connection: Connection, room_id: str, state: str, at: float, fence: int | None = None
+) -> None:
+    """``fence``: the lease of the worker closing or reopening it (store.fencing): a worker
+    whose lease was taken over cannot close the room under its new owner."""
+    hold_fence(connection, room_id, fence)
     values = {"state": state, "opened_at": at, "closed_at": None} if state == OPEN else {
         "state": state, "closed_at": at}  # fmt: skip
     connection.execute(update(rooms).where(rooms.c.id == room_id).values(**values))

@@ -1,6 +1,7 @@
 """A leased room's writes carry its fence: an older fence than the room's is refused with
 FencedOut in its own transaction (nothing of it lands), a newer one becomes the room's, and an
-unleased write (no fence) is never checked."""
+unleased write (no fence) is never checked; a room's creation records its fence, and an older
+lease cannot close it."""
 
 import pytest
 from sqlalchemy import insert
@@ -17,7 +18,7 @@ from store.recordings import (
     load_recording,
     start_session,
 )
-from store.rooms import OPEN, RoomRecord, add_room
+from store.rooms import CLOSED, OPEN, RoomRecord, add_room, get_room, set_room_state
 from store.schema import principals
 
 
@@ -108,3 +109,23 @@ def test_recording_writes_of_an_older_lease_are_refused(engine):
         add_chunk(connection, _chunk(1), fence=3)
         finish_session(connection, "s-1", 9.0, None, fence=3)
         assert get_session(connection, "s-1").complete
+
+
+def test_a_room_created_under_a_lease_records_its_fence(engine):
+    with engine.begin() as connection:
+        add_room(connection, RoomRecord(
+            id="r2", owner_id="alice", state=OPEN, source={"kind": "phantom"}, material=None,
+            options={}, created_at=1.0, opened_at=1.0,
+        ), fence=7)  # fmt: skip
+        assert room_fence(connection, "r2") == 7
+
+
+def test_an_older_lease_cannot_close_the_room(engine):
+    with engine.begin() as connection:
+        set_fence(connection, "r1", 5)
+    with pytest.raises(FencedOut), engine.begin() as connection:
+        set_room_state(connection, "r1", CLOSED, 9.0, fence=4)
+    with engine.begin() as connection:
+        assert get_room(connection, "r1").state == OPEN
+        set_room_state(connection, "r1", CLOSED, 9.0, fence=5)
+        assert get_room(connection, "r1").state == CLOSED
