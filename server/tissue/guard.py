@@ -32,6 +32,9 @@ class GuardedRun:
     and stepper)."""
 
     _budget: EnergyBudget
+    #: The contacts' scale terms of a budget the next packed batch resets, or None.
+    _pending_budget: np.ndarray | None
+    _energies: np.ndarray
     _substep_factor: int
     _raised_ticks: int
 
@@ -44,7 +47,8 @@ class GuardedRun:
             factor = self._substep_factor
             span = ticks if factor == 1 else min(ticks, RELAX_TICKS - self._raised_ticks)
             per_tick = steps * factor
-            backup = self._backup()
+            # A transactional stepper leaves the state as it was when it stops: no copy.
+            backup = None if getattr(self._stepper, "transactional", False) else self._backup()
             energy, done = self._run_batch(span * per_tick, dt / factor)
             report.batches += 1
             if done == span * per_tick:
@@ -52,7 +56,8 @@ class GuardedRun:
                 self._count_raised_ticks(span)
                 ticks -= span
                 continue
-            self._restore(backup)
+            if backup is not None:
+                self._restore(backup)
             good = done // per_tick
             if good:  # the same steps from the same state: accepted again
                 report.energy, _ = self._run_batch(good * per_tick, dt / factor)
@@ -103,9 +108,19 @@ class GuardedRun:
     def _run_batch(self, steps: int, dt: float) -> tuple[float, int]:
         """``steps`` steps of dt on the active set by the chosen stepper; returns the last
         step's energy and the steps done before the guard's limit stopped it."""
-        limit = self._budget.limit() if self.guard else math.inf
-        energies = np.empty(steps)
-        done = self._stepper.run(self.state, self.contacts.kernel(), dt, steps, limit, energies)
+        energies = self._energies
+        if energies.size < steps:
+            energies = self._energies = np.empty(steps)
+        terms, self._pending_budget = self._pending_budget, None
+        contacts = self.contacts.kernel()
+        if terms is not None:  # the budget reset from this batch's start, in the same call
+            stepper = self._stepper
+            done = stepper.run_resetting(
+                self.state, contacts, dt, steps, self._budget, terms, self.guard, energies
+            )
+        else:
+            limit = self._budget.limit() if self.guard else math.inf
+            done = self._stepper.run(self.state, contacts, dt, steps, limit, energies)
         return (float(energies[done - 1]) if done else math.nan), done
 
     def _run_implicit(self, steps: int, dt: float) -> float:
@@ -144,6 +159,11 @@ class GuardedRun:
         if not self._order.size:
             self._budget.reset(None)
             return
+        if getattr(self._stepper, "transactional", False) and self._body_force is None:
+            # The packed batch sums the energy itself (tissue.packed_batch): only the contacts'
+            # terms here, the budget set by the next batch.
+            self._pending_budget = np.array(self._contact_scale_terms())
+            return
         nodes = self._order
         contacts = self.contacts.kernel()
         kinetic = kinetic_energy(nodes, self.state.node_velocity, self._kernel)
@@ -168,16 +188,24 @@ class GuardedRun:
             )
             energy = float(potential + kinetic)
         scale = abs(energy) + float(kinetic)
+        for term in self._contact_scale_terms():
+            scale += term
+        if self._body_force is not None:
+            load = self.contacts.node_load[nodes]
+            local_stiffness = np.maximum(self._rows[0][nodes] / 2.0, 1e-12)
+            scale += 10.0 * float(np.sum(np.sum(load * load, axis=1) / local_stiffness))
+        self._budget.reset(energy, scale)
+
+    def _contact_scale_terms(self) -> list[float]:
+        """Each contact's share of the budget's energy scale, J, in the contacts' order: a
+        push's 10·|F|²/k_local, a drag's k_c·|target − x|²."""
+        terms = []
         for contact in self.contacts:
             node = contact.node
             local_stiffness = max(self._rows[0][node] / 2.0, 1e-12)
             if contact.target is None:
-                scale += 10.0 * float(contact.force @ contact.force) / local_stiffness
+                terms.append(10.0 * float(contact.force @ contact.force) / local_stiffness)
             else:
                 gap = contact.target - self.state.node_position[node]
-                scale += contact.stiffness * float(gap @ gap)
-        load = self.contacts.node_load[nodes]
-        if self._body_force is not None:
-            local_stiffness = np.maximum(self._rows[0][nodes] / 2.0, 1e-12)
-            scale += 10.0 * float(np.sum(np.sum(load * load, axis=1) / local_stiffness))
-        self._budget.reset(energy, scale)
+                terms.append(contact.stiffness * float(gap @ gap))
+        return terms

@@ -29,7 +29,15 @@ import numpy as np
 
 from .forces import _JIT, KernelContacts
 from .model import Model
+from .packed_batch import (
+    budget_limit,
+    gather_region,
+    model_kinetic_energy,
+    packed_start_energy,
+    scatter_region,
+)
 from .pressure import EnclosedVolume, _pressure_force, _volume
+from .stability import EnergyBudget
 
 
 class PackedRegion:
@@ -78,6 +86,8 @@ class PackedRegion:
         self.velocity = np.zeros((self.nodes.size, 3))
         self.load = np.zeros((order.size, 3))
         self.force = np.empty((order.size, 3))
+        self._model_mass = model.node_mass
+        self._limit = np.empty(2)  # the batch's energy limit in, a reset budget's out
 
     def pressure_plan(self, enclosed: EnclosedVolume) -> PressurePlan | None:
         """The batch form of ``enclosed`` on this region (module docstring), or None when a
@@ -109,56 +119,41 @@ class PackedRegion:
         energy_limit: float,
         energy_out: np.ndarray,
         pressure: PressurePlan | None = None,
+        *,
+        budget: EnergyBudget | None = None,
+        budget_terms: np.ndarray | None = None,
+        apply_budget: bool = True,
     ) -> int:
         """``steps`` symplectic Euler steps of dt (s) on the model's ``position``/``velocity``.
 
         Same contract as tissue.integrators.sweep_in_place (unordered): returns the steps
-        completed before the guard's early-out; the arrays passed in are updated in place.
-        With ``pressure`` (:meth:`pressure_plan`) the enclosed volume's pressure is evaluated
-        every step in place of the body force in ``contacts.node_load``.
+        completed before the guard's early-out; the arrays passed in are updated in place, and
+        only when every step was done (a stopped batch leaves them as they were). With
+        ``pressure`` (:meth:`pressure_plan`) the enclosed volume's pressure is evaluated
+        every step in place of the body force in ``contacts.node_load``. With ``budget_terms``
+        (the contacts' scale terms, tissue.guard), ``budget`` is first reset from the batch's
+        start state and its new limit used in place of ``energy_limit`` (with ``apply_budget``;
+        else only set, for a simulation without its guard). One compiled call
+        (tissue.packed_batch).
         """
-        self.position[...] = position[self.nodes]
-        self.velocity[: self.order.size] = velocity[self.order]
-        if pressure is None:
-            self.load[...] = contacts.node_load[self.order]
-            plan = _NO_PRESSURE
-            frozen_volume = 0.0
-        else:
-            self.load[...] = 0.0
-            plan = pressure
-            frozen_volume = float(_volume(pressure.frozen_triangles, position))
-        done = _packed_steps(
-            self.offset,
-            self.neighbour,
-            self.stiffness,
-            self.rest_length,
-            self.inverse_mass,
-            self.mass,
-            self.damping,
-            self.rest_position,
-            self.contact_slot,
-            self.load,
-            contacts.contact_force,
-            contacts.contact_target,
-            contacts.contact_stiffness,
-            contacts.contact_damping,
-            self.position,
-            self.velocity,
-            self.force,
-            dt,
-            steps,
-            energy_limit,
-            energy_out,
-            plan.triangles,
-            frozen_volume,
-            plan.rest_volume,
-            plan.bulk_modulus,
-            plan.skip,
-            plan.force,
-        )
-        count = self.order.size
-        position[self.order] = self.position[:count]
-        velocity[self.order] = self.velocity[:count]
+        plan = _NO_PRESSURE if pressure is None else pressure
+        reset = budget_terms is not None
+        limit = self._limit
+        limit[0] = energy_limit
+        done = _packed_batch(
+            self.nodes, self.order, self.order.size, position, velocity, self._model_mass,
+            contacts.node_load,
+            pressure is None, self.offset, self.neighbour, self.stiffness, self.rest_length,
+            self.inverse_mass, self.mass, self.damping, self.rest_position, self.contact_slot,
+            self.load, contacts.contact_force, contacts.contact_target,
+            contacts.contact_stiffness, contacts.contact_damping, self.position, self.velocity,
+            self.force, dt, steps, energy_out, plan.triangles, plan.frozen_triangles,
+            plan.rest_volume, plan.bulk_modulus, plan.skip, plan.force, limit, reset,
+            apply_budget, budget_terms if reset else _NO_TERMS,
+            budget.growth if reset else 0.0, budget.floor if reset else 0.0,
+        )  # fmt: skip
+        if reset:
+            budget.set_limit(limit[1])
         return int(done)
 
 
@@ -285,6 +280,45 @@ def _packed_steps(
 
 
 @numba.njit(**_JIT)
+def _packed_batch(
+    nodes, order, count, model_position, model_velocity, model_mass, model_load, with_load,
+    offset, neighbour,
+    stiffness, rest_length, inverse_mass, mass, damping, rest_position, contact_slot, load,
+    contact_force, contact_target, contact_stiffness, contact_damping, position, velocity,
+    force, dt, steps, energy_out, pressure_triangles, frozen_triangles, rest_volume,
+    bulk_modulus, pressure_skip, pressure_force, limit, reset, apply_budget, budget_terms, growth,
+    floor,
+):  # fmt: skip
+    """PackedRegion.run's batch (tissue.packed_batch): gather, with ``reset`` the budget's new
+    limit into ``limit[1]`` (with ``apply_budget`` used in place of ``limit[0]``), the steps,
+    and the scatter when all were done."""
+    gather_region(nodes, count, model_position, model_velocity, model_load, with_load,
+                  position, velocity, load)  # fmt: skip
+    energy_limit = limit[0]
+    if reset:
+        potential = packed_start_energy(
+            offset, neighbour, stiffness, rest_length, mass, rest_position, contact_slot,
+            contact_force, contact_target, contact_stiffness, position,
+        )  # fmt: skip
+        kinetic = model_kinetic_energy(order, model_velocity, model_mass)
+        limit[1] = budget_limit(potential, kinetic, budget_terms, growth, floor)
+        if apply_budget:
+            energy_limit = limit[1]
+    frozen_volume = 0.0
+    if pressure_triangles.shape[0]:
+        frozen_volume = _volume(frozen_triangles, model_position)
+    done = _packed_steps(
+        offset, neighbour, stiffness, rest_length, inverse_mass, mass, damping, rest_position,
+        contact_slot, load, contact_force, contact_target, contact_stiffness, contact_damping,
+        position, velocity, force, dt, steps, energy_limit, energy_out, pressure_triangles,
+        frozen_volume, rest_volume, bulk_modulus, pressure_skip, pressure_force,
+    )  # fmt: skip
+    if done == steps:
+        scatter_region(nodes, count, position, velocity, model_position, model_velocity)
+    return done
+
+
+@numba.njit(**_JIT)
 def _packed_pressure(triangles, position, frozen_volume, rest_volume, bulk_modulus, skip, out):
     """tissue.pressure's force (N) over ``triangles`` (packed indices) on the nodes ``skip``
     leaves out (the halo: frozen), the volume being theirs plus ``frozen_volume`` (m³)."""
@@ -316,6 +350,7 @@ class PressurePlan:
 
 class _NoPressure:
     triangles = np.zeros((0, 3), np.int32)
+    frozen_triangles = np.zeros((0, 3), np.int32)
     rest_volume = 1.0
     bulk_modulus = 0.0
     skip = np.zeros(0, bool)
@@ -323,3 +358,4 @@ class _NoPressure:
 
 
 _NO_PRESSURE = _NoPressure()
+_NO_TERMS = np.zeros(0)

@@ -118,6 +118,8 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
             else check_positive("whole_body_fraction", whole_body_fraction)
         )  # fmt: skip
         self._budget = EnergyBudget()
+        self._pending_budget: np.ndarray | None = None
+        self._energies = np.empty(16)  # the batches' step energies (tissue.guard)
         self._stable_dt_key: tuple | None = None
         self._stable_dt = math.inf
         self._set_model(model)
@@ -255,6 +257,7 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self._topology_seen = -1
         self._substep_factor = 1
         self._raised_ticks = 0
+        self._pending_budget = None
         self._banded = False
         self._stepper = None
         self._region_count_cache = None

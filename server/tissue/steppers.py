@@ -62,7 +62,11 @@ class BandedStepper:
 
 
 class PackedStepper:
-    """A region of an elastic body on its packed arrays (tissue.region)."""
+    """A region of an elastic body on its packed arrays (tissue.region). Transactional: a
+    stopped batch leaves the state as it was, so the guard keeps no copy (tissue.guard); and
+    :meth:`run_resetting` resets the guard's budget in the same compiled call."""
+
+    transactional = True
 
     def __init__(self, region: PackedRegion, pressure: PressurePlan | None = None) -> None:
         self.region = region
@@ -72,6 +76,14 @@ class PackedStepper:
         return self.region.run(
             state.node_position, state.node_velocity, contacts, dt, steps, limit, energies,
             pressure=self.pressure,
+        )  # fmt: skip
+
+    def run_resetting(self, state, contacts, dt, steps, budget, terms, guarded, energies) -> int:
+        """:meth:`run` after ``budget`` is reset from the start state with the contacts' scale
+        ``terms`` (tissue.guard); its new limit applies when ``guarded``."""
+        return self.region.run(
+            state.node_position, state.node_velocity, contacts, dt, steps, math.inf, energies,
+            pressure=self.pressure, budget=budget, budget_terms=terms, apply_budget=guarded,
         )  # fmt: skip
 
 

@@ -11,7 +11,7 @@ from tissue.warmup import WARM_UP_SHAPE
 PROBE = """
 from tissue import bands, region
 from tissue.warmup import warm_up
-kernels = (bands.banded_steps, region._packed_steps)  # their callees compile with them
+kernels = (bands.banded_steps, region._packed_batch)  # their callees compile with them
 assert not any(k.signatures for k in kernels), "compiled before the warm-up"
 warm_up()
 assert all(k.signatures for k in kernels), [k.__name__ for k in kernels if not k.signatures]
