@@ -46,8 +46,8 @@ class PackedRegion:
     Attributes:
         order: (K,) int32, the region's nodes (model indices), in update order.
         nodes: (K + H,) int32, the region then its halo (model indices).
-        offset: (K + 1,) int64, CSR row pointer over the region's nodes.
-        neighbour: (E,) int32, packed index of each entry's other end.
+        offset: (K + 1,) uint64, CSR row pointer over the region's nodes.
+        neighbour: (E,) uint32, packed index of each entry's other end.
         stiffness: (E,) float64, N/m. rest_length: (E,) float64, m.
         inverse_mass, mass, damping: (K,) float64: 1/kg, kg, N·s/m.
         contact_slot: (K,) int32, contact slot on each node or −1.
@@ -72,9 +72,11 @@ class PackedRegion:
         self._packed_index = packed
         self._pressure_plan: PressurePlan | None = None
         self.nodes = np.concatenate([order, halo.astype(np.int32)])
-        self.offset = np.zeros(order.size + 1, np.int64)
+        # Unsigned: numba wraps negative indices of signed ones, which kept the step's loads
+        # from being plain loads (0.65x the time per node-step: docs/performance/engine.md).
+        self.offset = np.zeros(order.size + 1, np.uint64)
         np.cumsum(counts, out=self.offset[1:])
-        self.neighbour = packed[other].astype(np.int32)
+        self.neighbour = packed[other].astype(np.uint32)
         self.stiffness = np.ascontiguousarray(model.adjacency_stiffness[entry])
         self.rest_length = np.ascontiguousarray(model.adjacency_rest_length[entry])
         self.mass = np.ascontiguousarray(model.node_mass[order])

@@ -20,7 +20,7 @@ GOLDEN = {
     "explicit_euler": "e83d8b69fb8042516733780aa3d44d53",
     "guard": "27890f779706dab98b8b83cde49d9fe2",
     "pressure": "ef7969c475fe2fca8d2e6df461d5b445",
-    "region": "44e6e9a41e75e7e260660c44426e225d",
+    "region": "99d49fb46d7a2cdebe00778920cd5f85",
     "sweep": "be69d1b5c557f40483419330fcc30770",
     "velocity_verlet": "8c2967619101d1b78d14d46c365ca288",
     "viscoelastic": "d99a621d444f548e71aff420b8f82915",
