@@ -1,0 +1,87 @@
+"""A room's steady state allocates nothing of the body's size, and nothing per tick (issue 22).
+
+Drags moved every cycle, advance_ticks of whole cycles on a packed region: after a warm-up,
+tracemalloc sees neither growth nor, at its peak, an array of the region's rows; the peak does
+not grow with the ticks a cycle holds (docs/performance/engine.md, issue 22).
+"""
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from tissue import box_lattice, lattice_node
+from tissue.simulation import Simulation
+
+SHAPE = (20, 8, 20)
+TOP = SHAPE[1] - 1
+GRABS = ((4, 4), (4, 15), (15, 4), (15, 15))
+LIFT = np.array([0.0, 0.002, 0.0])
+#: Bytes a steady-state cycle may hold above its start at any moment: its small Python objects
+#: (a report, a few (3,) vectors, the budget's terms), under a third of one (K, 3) array of
+#: the region (before issue 22 a cycle here peaked at 76-101 kB: the guard's copies, numpy's
+#: gathers).
+PEAK_BYTES = 4096
+#: Bytes the cycles may leave held (the drags' new targets, counters): none per cycle.
+HELD_BYTES = 1024
+
+
+def _room():
+    model = box_lattice(SHAPE, neighbours=18)
+    sim = Simulation(model, depth=3)
+    nodes = [lattice_node(SHAPE, x, TOP, z) for x, z in GRABS]
+    drags = [sim.add_drag(n, model.node_rest_position[n] + LIFT) for n in nodes]
+    rest = model.node_rest_position
+    cycle = [0]
+
+    def run_cycle(ticks):
+        cycle[0] += 1
+        for d, n in zip(drags, nodes, strict=True):
+            sim.move_drag(d, rest[n] + LIFT * (1.0 + 0.5 * np.sin(cycle[0] / 10)))
+        sim.advance_ticks(ticks, 1e-3)
+
+    return sim, run_cycle
+
+
+def _traced(run_cycle, ticks, cycles):
+    """(net bytes held after ``cycles`` cycles, the peak above the start), tracemalloc's, after
+    a few cycles traced first (what replaces untraced objects, e.g. the drags' targets)."""
+    tracemalloc.start()
+    try:
+        for _ in range(5):
+            run_cycle(ticks)
+        start, _ = tracemalloc.get_traced_memory()
+        tracemalloc.reset_peak()
+        for _ in range(cycles):
+            run_cycle(ticks)
+        end, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return end - start, peak - start
+
+
+@pytest.fixture(scope="module")
+def warm_room():
+    sim, run_cycle = _room()
+    for ticks in (4, 16) * 10:  # the region built, the kernels compiled, the scratch grown
+        run_cycle(ticks)
+    assert sim._packed is not None and sim._lingering_count() == 0
+    _traced(run_cycle, 4, 100)  # until the interpreter's free lists hold traced objects
+    return sim, run_cycle
+
+
+def test_a_steady_cycle_allocates_nothing_of_the_regions_size(warm_room):
+    sim, run_cycle = warm_room
+    region_rows = sim._packed.order.size * 3 * 8  # one (K, 3) float64 array, bytes
+    held, peak = _traced(run_cycle, 4, 50)
+    longer_held, _ = _traced(run_cycle, 4, 150)
+    assert region_rows > 3 * PEAK_BYTES  # the bound means something on this scene
+    assert held < HELD_BYTES and longer_held < HELD_BYTES
+    assert peak < PEAK_BYTES, f"a cycle held {peak} bytes at its peak"
+
+
+def test_a_cycles_allocations_do_not_grow_with_its_ticks(warm_room):
+    _, run_cycle = warm_room
+    _, short_peak = _traced(run_cycle, 4, 20)
+    _, long_peak = _traced(run_cycle, 16, 20)
+    assert long_peak <= short_peak + 512
