@@ -23,6 +23,8 @@ What it measures, all in one run on this machine (medians; compare figures as ra
   the other core idle and with it held by a busy-loop process, each layer in its own
   subprocess (numba fixes the layer per process).
 * the organ phantoms' region steps (bench.organs_bench, issue 3).
+* ``room_cycle``: a room of five drags' cycle on 30x15x30, the packed region step per active
+  node-step and the Python overhead per cycle (bench.room_cycle, issue 22).
 
 The cases are in bench.engine_cases and bench.threading_study, the targets in
 bench.engine_targets, the chart in bench.engine_chart. Writes ``DIR/engine.json`` and
@@ -47,6 +49,7 @@ from bench.engine_cases import (
 )
 from bench.engine_chart import write_chart
 from bench.engine_targets import targets
+from bench.room_cycle import room_cycle_case
 from bench.threading_study import threading_study
 
 
@@ -90,6 +93,7 @@ def run_engine_benchmark(out, quick: bool = False) -> dict:
         threading_shapes, repeats=10 if quick else 100, rounds=1 if quick else 3
     )
     cases += organ_cases(quick)
+    cases.append(room_cycle_case(repeats=50 if quick else 400))
     document = {
         "benchmark": "engine",
         "quick": quick,

@@ -12,6 +12,8 @@ TARGET_QUEUE_S = 100e-6
 TARGET_FULL_S = 0.3e-3
 TARGET_SPEEDUP = 20.0
 TARGET_BUSY_RATIO = 2.0
+#: Issue 22: the packed region step per active node-step (the banded whole-body step: ~24 ns).
+TARGET_REGION_NODE_STEP_S = 30e-9
 
 
 def _find(cases, **match) -> dict | None:
@@ -82,6 +84,15 @@ def targets(cases: list[dict], threading: dict | None) -> list[dict]:
                 "x",
                 case["speedup_vs_baseline"] >= TARGET_SPEEDUP,
             )
+    room = _find(cases, kind="room_cycle")
+    if room:
+        add(
+            "packed region step per active node-step (room of 5, depth 5)",
+            room["step_per_node_s"],
+            TARGET_REGION_NODE_STEP_S,
+            "s",
+            room["step_per_node_s"] <= TARGET_REGION_NODE_STEP_S,
+        )
     figures = aggregate((threading or {}).get("runs", []))
     for (layer, core, lattice), busy in figures.items():
         idle = figures.get((layer, "idle", lattice))
