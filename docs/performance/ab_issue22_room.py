@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests" / "rooms"))
-from driver import FakeClock, drain, join, request  # noqa: E402
+from driver import FakeClock, drain, join, request
 
-from rooms import Room, RoomConfig  # noqa: E402
-from rooms.sources import phantom_source  # noqa: E402
+from rooms import Room, RoomConfig
+from rooms.sources import phantom_source
 
 CYCLES = int(sys.argv[1]) if len(sys.argv) > 1 else 500
 SHAPE = (30, 15, 30)
@@ -67,9 +67,9 @@ for _ in range(CYCLES):
     start = time.thread_time()
     cycle()
     cycle_s.append(time.thread_time() - start)
-physics = float(np.median(physics_s))
+physics, physics_mean = float(np.median(physics_s)), float(np.mean(physics_s))
 print(json.dumps({
     "tree": sys.prefix, "active": int(room.core.active_nodes), "physics_us": physics * 1e6,
-    "physics_mean_us": float(np.mean(physics_s)) * 1e6, "cycle_us": float(np.median(cycle_s)) * 1e6,
-    "cycle_mean_us": float(np.mean(cycle_s)) * 1e6, "physics_cores": float(np.mean(physics_s)) * 250,
+    "physics_mean_us": physics_mean * 1e6, "cycle_us": float(np.median(cycle_s)) * 1e6,
+    "cycle_mean_us": float(np.mean(cycle_s)) * 1e6, "physics_cores": physics_mean * 250,
 }))  # fmt: skip
