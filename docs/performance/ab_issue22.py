@@ -10,6 +10,7 @@ cycle, cycles of 4 ticks of 1 ms (``advance_ticks(4, 1e-3)``). Prints one JSON l
 * ``overhead_us``: the cycle less its steps in the bare kernel: the Python and numpy around it.
 """
 
+import inspect
 import json
 import math
 import sys
@@ -59,6 +60,9 @@ plan = type(
     "P", (), {"t": np.zeros((0, 3), np.int32), "s": np.zeros(0, bool), "f": np.zeros((0, 3))}
 )
 active = region.order.size
+# This tree's kernel may take the guard's budget reset (issue 22): none here.
+takes_budget = "budget_terms" in inspect.signature(_packed_steps.py_func).parameters
+budget = (np.empty(2), False, False, 0.0, np.zeros(0), 0.0, 0.0) if takes_budget else ()
 region.position[...] = sim.state.node_position[region.nodes]
 region.velocity[:active] = sim.state.node_velocity[region.order]
 position, velocity = region.position.copy(), region.velocity.copy()
@@ -73,6 +77,7 @@ def bare():
         region.contact_slot, region.load, contacts.contact_force, contacts.contact_target,
         contacts.contact_stiffness, contacts.contact_damping, region.position, region.velocity,
         region.force, 1e-3, steps, math.inf, energies, plan.t, 0.0, 1.0, 0.0, plan.s, plan.f,
+        *budget,
     )  # fmt: skip
 
 

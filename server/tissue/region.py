@@ -29,13 +29,7 @@ import numpy as np
 
 from .forces import _JIT, KernelContacts
 from .model import Model
-from .packed_batch import (
-    budget_limit,
-    gather_region,
-    model_kinetic_energy,
-    packed_start_energy,
-    scatter_region,
-)
+from .packed_batch import budget_limit, gather_region, model_kinetic_energy, scatter_region
 from .pressure import EnclosedVolume, _pressure_force, _volume
 from .stability import EnergyBudget
 
@@ -188,6 +182,13 @@ def _packed_steps(
     bulk_modulus,
     pressure_skip,
     pressure_force,
+    limit,
+    reset,
+    apply_budget,
+    kinetic,
+    budget_terms,
+    growth,
+    floor,
 ):
     """Symplectic Euler on the packed region: forces from the step's start, then the update.
 
@@ -199,6 +200,11 @@ def _packed_steps(
     ``pressure_triangles`` (A, 3) packed indices, the pressure of tissue.pressure on a volume of
     ``frozen_volume`` (m³) plus theirs, rest ``rest_volume`` (m³), modulus ``bulk_modulus`` (Pa),
     is added each step as a body force is (no energy term, as for ``load``).
+
+    With ``reset``, the guard's new budget (tissue.packed_batch.budget_limit) is set into
+    ``limit[1]`` from the first step's potential energy and the start's ``kinetic`` (J), and
+    applied with ``apply_budget``; each node's energy is summed apart first, as
+    compute_forces sums it, so the limit is the one the model's arrays give, to the bit.
     """
     count = offset.size - 1
     for step in range(steps):
@@ -220,6 +226,7 @@ def _packed_steps(
                 fx += pressure_force[a, 0]
                 fy += pressure_force[a, 1]
                 fz += pressure_force[a, 2]
+            node_energy = 0.0
             for e in range(offset[a], offset[a + 1]):
                 b = neighbour[e]
                 dx = position[b, 0] - xa
@@ -228,7 +235,7 @@ def _packed_steps(
                 length = np.sqrt(dx * dx + dy * dy + dz * dz)
                 k = stiffness[e]
                 extension = length - rest_length[e]
-                energy += 0.25 * k * extension * extension
+                node_energy += 0.25 * k * extension * extension
                 scale = k * extension / length
                 fx += scale * dx
                 fy += scale * dy
@@ -255,14 +262,19 @@ def _packed_steps(
                     fx = scale * fx + back * velocity[a, 0]
                     fy = scale * fy + back * velocity[a, 1]
                     fz = scale * fz + back * velocity[a, 2]
-                energy += 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
+                node_energy += 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
                     px * (xa - rest_position[a, 0])
                     + py * (ya - rest_position[a, 1])
                     + pz * (za - rest_position[a, 2])
                 )
+            energy += node_energy
             force[a, 0] = fx
             force[a, 1] = fy
             force[a, 2] = fz
+        if reset and step == 0:
+            limit[1] = budget_limit(energy, kinetic, budget_terms, growth, floor)
+            if apply_budget:
+                energy_limit = limit[1]
         for a in range(count):
             h_inv_m = dt * inverse_mass[a]
             vx = velocity[a, 0] + h_inv_m * force[a, 0]
@@ -291,29 +303,21 @@ def _packed_batch(
     bulk_modulus, pressure_skip, pressure_force, limit, reset, apply_budget, budget_terms, growth,
     floor,
 ):  # fmt: skip
-    """PackedRegion.run's batch (tissue.packed_batch): gather, with ``reset`` the budget's new
-    limit into ``limit[1]`` (with ``apply_budget`` used in place of ``limit[0]``), the steps,
+    """PackedRegion.run's batch (tissue.packed_batch): gather, the steps (with ``reset`` the
+    budget's new limit into ``limit[1]``, with ``apply_budget`` used in place of ``limit[0]``),
     and the scatter when all were done."""
     gather_region(nodes, count, model_position, model_velocity, model_load, with_load,
                   position, velocity, load)  # fmt: skip
-    energy_limit = limit[0]
-    if reset:
-        potential = packed_start_energy(
-            offset, neighbour, stiffness, rest_length, mass, rest_position, contact_slot,
-            contact_force, contact_target, contact_stiffness, position,
-        )  # fmt: skip
-        kinetic = model_kinetic_energy(order, model_velocity, model_mass)
-        limit[1] = budget_limit(potential, kinetic, budget_terms, growth, floor)
-        if apply_budget:
-            energy_limit = limit[1]
+    kinetic = model_kinetic_energy(order, model_velocity, model_mass) if reset else 0.0
     frozen_volume = 0.0
     if pressure_triangles.shape[0]:
         frozen_volume = _volume(frozen_triangles, model_position)
     done = _packed_steps(
         offset, neighbour, stiffness, rest_length, inverse_mass, mass, damping, rest_position,
         contact_slot, load, contact_force, contact_target, contact_stiffness, contact_damping,
-        position, velocity, force, dt, steps, energy_limit, energy_out, pressure_triangles,
-        frozen_volume, rest_volume, bulk_modulus, pressure_skip, pressure_force,
+        position, velocity, force, dt, steps, limit[0], energy_out, pressure_triangles,
+        frozen_volume, rest_volume, bulk_modulus, pressure_skip, pressure_force, limit, reset,
+        apply_budget, kinetic, budget_terms, growth, floor,
     )  # fmt: skip
     if done == steps:
         scatter_region(nodes, count, position, velocity, model_position, model_velocity)
