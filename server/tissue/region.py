@@ -29,7 +29,9 @@ import numpy as np
 
 from .forces import _JIT, KernelContacts
 from .model import Model
+from .packed_batch import budget_limit, gather_region, model_kinetic_energy, scatter_region
 from .pressure import EnclosedVolume, _pressure_force, _volume
+from .stability import EnergyBudget
 
 
 class PackedRegion:
@@ -38,8 +40,8 @@ class PackedRegion:
     Attributes:
         order: (K,) int32, the region's nodes (model indices), in update order.
         nodes: (K + H,) int32, the region then its halo (model indices).
-        offset: (K + 1,) int64, CSR row pointer over the region's nodes.
-        neighbour: (E,) int32, packed index of each entry's other end.
+        offset: (K + 1,) uint64, CSR row pointer over the region's nodes.
+        neighbour: (E,) uint32, packed index of each entry's other end.
         stiffness: (E,) float64, N/m. rest_length: (E,) float64, m.
         inverse_mass, mass, damping: (K,) float64: 1/kg, kg, N·s/m.
         contact_slot: (K,) int32, contact slot on each node or −1.
@@ -64,9 +66,11 @@ class PackedRegion:
         self._packed_index = packed
         self._pressure_plan: PressurePlan | None = None
         self.nodes = np.concatenate([order, halo.astype(np.int32)])
-        self.offset = np.zeros(order.size + 1, np.int64)
+        # Unsigned: numba wraps negative indices of signed ones, which kept the step's loads
+        # from being plain loads (0.65x the time per node-step: docs/performance/engine.md).
+        self.offset = np.zeros(order.size + 1, np.uint64)
         np.cumsum(counts, out=self.offset[1:])
-        self.neighbour = packed[other].astype(np.int32)
+        self.neighbour = packed[other].astype(np.uint32)
         self.stiffness = np.ascontiguousarray(model.adjacency_stiffness[entry])
         self.rest_length = np.ascontiguousarray(model.adjacency_rest_length[entry])
         self.mass = np.ascontiguousarray(model.node_mass[order])
@@ -78,6 +82,8 @@ class PackedRegion:
         self.velocity = np.zeros((self.nodes.size, 3))
         self.load = np.zeros((order.size, 3))
         self.force = np.empty((order.size, 3))
+        self._model_mass = model.node_mass
+        self._limit = np.empty(2)  # the batch's energy limit in, a reset budget's out
 
     def pressure_plan(self, enclosed: EnclosedVolume) -> PressurePlan | None:
         """The batch form of ``enclosed`` on this region (module docstring), or None when a
@@ -109,56 +115,41 @@ class PackedRegion:
         energy_limit: float,
         energy_out: np.ndarray,
         pressure: PressurePlan | None = None,
+        *,
+        budget: EnergyBudget | None = None,
+        budget_terms: np.ndarray | None = None,
+        apply_budget: bool = True,
     ) -> int:
         """``steps`` symplectic Euler steps of dt (s) on the model's ``position``/``velocity``.
 
         Same contract as tissue.integrators.sweep_in_place (unordered): returns the steps
-        completed before the guard's early-out; the arrays passed in are updated in place.
-        With ``pressure`` (:meth:`pressure_plan`) the enclosed volume's pressure is evaluated
-        every step in place of the body force in ``contacts.node_load``.
+        completed before the guard's early-out; the arrays passed in are updated in place, and
+        only when every step was done (a stopped batch leaves them as they were). With
+        ``pressure`` (:meth:`pressure_plan`) the enclosed volume's pressure is evaluated
+        every step in place of the body force in ``contacts.node_load``. With ``budget_terms``
+        (the contacts' scale terms, tissue.guard), ``budget`` is first reset from the batch's
+        start state and its new limit used in place of ``energy_limit`` (with ``apply_budget``;
+        else only set, for a simulation without its guard). One compiled call
+        (tissue.packed_batch).
         """
-        self.position[...] = position[self.nodes]
-        self.velocity[: self.order.size] = velocity[self.order]
-        if pressure is None:
-            self.load[...] = contacts.node_load[self.order]
-            plan = _NO_PRESSURE
-            frozen_volume = 0.0
-        else:
-            self.load[...] = 0.0
-            plan = pressure
-            frozen_volume = float(_volume(pressure.frozen_triangles, position))
-        done = _packed_steps(
-            self.offset,
-            self.neighbour,
-            self.stiffness,
-            self.rest_length,
-            self.inverse_mass,
-            self.mass,
-            self.damping,
-            self.rest_position,
-            self.contact_slot,
-            self.load,
-            contacts.contact_force,
-            contacts.contact_target,
-            contacts.contact_stiffness,
-            contacts.contact_damping,
-            self.position,
-            self.velocity,
-            self.force,
-            dt,
-            steps,
-            energy_limit,
-            energy_out,
-            plan.triangles,
-            frozen_volume,
-            plan.rest_volume,
-            plan.bulk_modulus,
-            plan.skip,
-            plan.force,
-        )
-        count = self.order.size
-        position[self.order] = self.position[:count]
-        velocity[self.order] = self.velocity[:count]
+        plan = _NO_PRESSURE if pressure is None else pressure
+        reset = budget_terms is not None
+        limit = self._limit
+        limit[0] = energy_limit
+        done = _packed_batch(
+            self.nodes, self.order, self.order.size, position, velocity, self._model_mass,
+            contacts.node_load,
+            pressure is None, self.offset, self.neighbour, self.stiffness, self.rest_length,
+            self.inverse_mass, self.mass, self.damping, self.rest_position, self.contact_slot,
+            self.load, contacts.contact_force, contacts.contact_target,
+            contacts.contact_stiffness, contacts.contact_damping, self.position, self.velocity,
+            self.force, dt, steps, energy_out, plan.triangles, plan.frozen_triangles,
+            plan.rest_volume, plan.bulk_modulus, plan.skip, plan.force, limit, reset,
+            apply_budget, budget_terms if reset else _NO_TERMS,
+            budget.growth if reset else 0.0, budget.floor if reset else 0.0,
+        )  # fmt: skip
+        if reset:
+            budget.set_limit(limit[1])
         return int(done)
 
 
@@ -191,6 +182,13 @@ def _packed_steps(
     bulk_modulus,
     pressure_skip,
     pressure_force,
+    limit,
+    reset,
+    apply_budget,
+    kinetic,
+    budget_terms,
+    growth,
+    floor,
 ):
     """Symplectic Euler on the packed region: forces from the step's start, then the update.
 
@@ -202,6 +200,11 @@ def _packed_steps(
     ``pressure_triangles`` (A, 3) packed indices, the pressure of tissue.pressure on a volume of
     ``frozen_volume`` (m³) plus theirs, rest ``rest_volume`` (m³), modulus ``bulk_modulus`` (Pa),
     is added each step as a body force is (no energy term, as for ``load``).
+
+    With ``reset``, the guard's new budget (tissue.packed_batch.budget_limit) is set into
+    ``limit[1]`` from the first step's potential energy and the start's ``kinetic`` (J), and
+    applied with ``apply_budget``; each node's energy is summed apart first, as
+    compute_forces sums it, so the limit is the one the model's arrays give, to the bit.
     """
     count = offset.size - 1
     for step in range(steps):
@@ -223,6 +226,7 @@ def _packed_steps(
                 fx += pressure_force[a, 0]
                 fy += pressure_force[a, 1]
                 fz += pressure_force[a, 2]
+            node_energy = 0.0
             for e in range(offset[a], offset[a + 1]):
                 b = neighbour[e]
                 dx = position[b, 0] - xa
@@ -231,7 +235,7 @@ def _packed_steps(
                 length = np.sqrt(dx * dx + dy * dy + dz * dz)
                 k = stiffness[e]
                 extension = length - rest_length[e]
-                energy += 0.25 * k * extension * extension
+                node_energy += 0.25 * k * extension * extension
                 scale = k * extension / length
                 fx += scale * dx
                 fy += scale * dy
@@ -258,14 +262,19 @@ def _packed_steps(
                     fx = scale * fx + back * velocity[a, 0]
                     fy = scale * fy + back * velocity[a, 1]
                     fz = scale * fz + back * velocity[a, 2]
-                energy += 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
+                node_energy += 0.5 * kc * (gx * gx + gy * gy + gz * gz) - (
                     px * (xa - rest_position[a, 0])
                     + py * (ya - rest_position[a, 1])
                     + pz * (za - rest_position[a, 2])
                 )
+            energy += node_energy
             force[a, 0] = fx
             force[a, 1] = fy
             force[a, 2] = fz
+        if reset and step == 0:
+            limit[1] = budget_limit(energy, kinetic, budget_terms, growth, floor)
+            if apply_budget:
+                energy_limit = limit[1]
         for a in range(count):
             h_inv_m = dt * inverse_mass[a]
             vx = velocity[a, 0] + h_inv_m * force[a, 0]
@@ -282,6 +291,37 @@ def _packed_steps(
         if not energy <= energy_limit:
             return step
     return steps
+
+
+@numba.njit(**_JIT)
+def _packed_batch(
+    nodes, order, count, model_position, model_velocity, model_mass, model_load, with_load,
+    offset, neighbour,
+    stiffness, rest_length, inverse_mass, mass, damping, rest_position, contact_slot, load,
+    contact_force, contact_target, contact_stiffness, contact_damping, position, velocity,
+    force, dt, steps, energy_out, pressure_triangles, frozen_triangles, rest_volume,
+    bulk_modulus, pressure_skip, pressure_force, limit, reset, apply_budget, budget_terms, growth,
+    floor,
+):  # fmt: skip
+    """PackedRegion.run's batch (tissue.packed_batch): gather, the steps (with ``reset`` the
+    budget's new limit into ``limit[1]``, with ``apply_budget`` used in place of ``limit[0]``),
+    and the scatter when all were done."""
+    gather_region(nodes, count, model_position, model_velocity, model_load, with_load,
+                  position, velocity, load)  # fmt: skip
+    kinetic = model_kinetic_energy(order, model_velocity, model_mass) if reset else 0.0
+    frozen_volume = 0.0
+    if pressure_triangles.shape[0]:
+        frozen_volume = _volume(frozen_triangles, model_position)
+    done = _packed_steps(
+        offset, neighbour, stiffness, rest_length, inverse_mass, mass, damping, rest_position,
+        contact_slot, load, contact_force, contact_target, contact_stiffness, contact_damping,
+        position, velocity, force, dt, steps, limit[0], energy_out, pressure_triangles,
+        frozen_volume, rest_volume, bulk_modulus, pressure_skip, pressure_force, limit, reset,
+        apply_budget, kinetic, budget_terms, growth, floor,
+    )  # fmt: skip
+    if done == steps:
+        scatter_region(nodes, count, position, velocity, model_position, model_velocity)
+    return done
 
 
 @numba.njit(**_JIT)
@@ -316,6 +356,7 @@ class PressurePlan:
 
 class _NoPressure:
     triangles = np.zeros((0, 3), np.int32)
+    frozen_triangles = np.zeros((0, 3), np.int32)
     rest_volume = 1.0
     bulk_modulus = 0.0
     skip = np.zeros(0, bool)
@@ -323,3 +364,4 @@ class _NoPressure:
 
 
 _NO_PRESSURE = _NoPressure()
+_NO_TERMS = np.zeros(0)
