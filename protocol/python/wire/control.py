@@ -17,6 +17,8 @@ from .errors import ProtocolError
 from .jsonnum import format_number
 from .messages import MESSAGE_CLASSES, Message
 from .objects import OBJECT_CLASSES
+from .quick import decode as quick_decode
+from .quick import encode as quick_encode
 from .schema import check_object, read_seq
 
 _SEQ_FIELD = {"name": "seq", "type": "uint", "max": "max_seq"}
@@ -35,10 +37,17 @@ def encode_control(message: Message) -> str:
     entry = MESSAGES.get(message.type)
     if entry is None or entry.get("binary"):
         raise ProtocolError("unknown_type", f"{type(message).__name__} is not a text message")
-    text = _dump(check_message(message.type, to_dict(message)))
+    # The commonest messages skip the table walk (wire.quick: the same text).
+    text = quick_encode(message) or encode_by_tables(message)
     if len(text.encode("utf-8")) > _MAX_TEXT:
         raise ProtocolError("too_large", f"message over {_MAX_TEXT} bytes", read_seq(vars(message)))
     return text
+
+
+def encode_by_tables(message: Message) -> str:
+    """The canonical text of ``message`` by the field tables' walk (SPEC §5), without the
+    quick path; ProtocolError when a field is invalid."""
+    return _dump(check_message(message.type, to_dict(message)))
 
 
 def decode_control(text: str | bytes, sender: str | None = None) -> Message:
@@ -47,6 +56,13 @@ def decode_control(text: str | bytes, sender: str | None = None) -> Message:
     Raises ProtocolError, with ``seq`` set when the request's sequence number was readable.
     """
     obj = parse_json(text)
+    quick = quick_decode(obj, sender)  # the commonest requests (wire.quick: the same message)
+    return quick if quick is not None else decode_by_tables(obj, sender)
+
+
+def decode_by_tables(obj: dict[str, Any], sender: str | None = None) -> Message:
+    """The message of a parsed JSON object (:func:`parse_json`) by the field tables' walk
+    (SPEC §5), without the quick path; ProtocolError as :func:`decode_control`."""
     seq = read_seq(obj)
     type_name = obj.get("type")
     entry = MESSAGES.get(type_name) if isinstance(type_name, str) else None

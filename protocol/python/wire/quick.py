@@ -1,0 +1,262 @@
+"""The commonest control messages without the table walk: the same messages, the same text.
+
+:func:`wire.decode_control` and :func:`wire.encode_control` walk the field tables of
+``codes.json`` for every message (SPEC §5), which cost 10–30 times a ``json.loads`` per
+message: at a class's message rate most of the server's decoding and encoding
+(docs/performance/server.md, issue 22). Here each message type whose fields are all plain
+(unsigned integers, numbers, vectors, booleans, lists of those; no optional or nullable field,
+no ``one_of`` rule) gets its table compiled once into checks with the bounds resolved. A value
+that passes them is one the table walk accepts with the same normalised value, so the message
+(decoded) or the text (encoded) is the same; anything else (an absent, extra or out-of-range
+field, another type of value) returns None, and the caller walks the tables, which give the
+exact error (SPEC §5.2's order). The codec's tests run every vector both ways.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+from .codes import MESSAGES, OBJECTS, limit
+from .jsonnum import format_number
+from .messages import MESSAGE_CLASSES, Message
+
+#: What a compiled check returns for a value it does not vouch for.
+_NO = object()
+Check = Callable[[Any], Any]
+_SEQ_FIELD = {"name": "seq", "type": "uint", "max": "max_seq"}
+_EXACT = 2**53  # every int up to this is a double exactly
+
+
+def _in_range(spec: dict[str, Any]) -> Callable[[float], bool]:
+    """The bounds of a number field (schema._range), resolved once."""
+    low = limit(spec["min"]) if "min" in spec else -math.inf
+    high = limit(spec["max"]) if "max" in spec else math.inf
+    low_open, high_open = bool(spec.get("exclusive_min")), bool(spec.get("exclusive_max"))
+    return lambda v: (low < v if low_open else low <= v) and (v < high if high_open else v <= high)
+
+
+def _finite(value: Any) -> float | None:
+    """``value`` as the double the table walk reads (schema._number), when it is a finite
+    float or an int a double holds exactly; else None."""
+    kind = type(value)
+    if kind is float:
+        return value if math.isfinite(value) else None
+    if kind is int and -_EXACT <= value <= _EXACT:
+        return float(value)
+    return None
+
+
+def _uint_check(spec: dict[str, Any]) -> Check:
+    bounded = _in_range({"max": "max_seq", **spec})
+
+    def check(value: Any) -> Any:
+        number = _finite(value)
+        if number is None or number < 0 or not bounded(number) or number != int(number):
+            return _NO
+        return int(number)
+
+    return check
+
+
+def _number_check(spec: dict[str, Any]) -> Check:
+    bounded = _in_range(spec)
+
+    def check(value: Any) -> Any:
+        number = _finite(value)
+        return _NO if number is None or not bounded(number) else number
+
+    return check
+
+
+def _vec3_check(spec: dict[str, Any]) -> Check:
+    bounded = _in_range(spec)
+    high = limit(spec["max_norm"]) if "max_norm" in spec else math.inf
+    norm = high * high  # as schema._vec3 squares it
+
+    def check(value: Any) -> Any:
+        if (type(value) is not list and type(value) is not tuple) or len(value) != 3:
+            return _NO
+        x, y, z = (_finite(item) for item in value)
+        if x is None or y is None or z is None or not (bounded(x) and bounded(y) and bounded(z)):
+            return _NO
+        return (x, y, z) if x * x + y * y + z * z <= norm else _NO
+
+    return check
+
+
+def _bool_check(spec: dict[str, Any]) -> Check:
+    return lambda value: value if type(value) is bool else _NO
+
+
+def _uint_list_check(spec: dict[str, Any]) -> Check:
+    item_check, most = _uint_check(spec), limit(spec["max_items"])
+
+    def check(value: Any) -> Any:
+        if (type(value) is not list and type(value) is not tuple) or len(value) > most:
+            return _NO
+        out = tuple(item_check(item) for item in value)
+        return _NO if _NO in out else out
+
+    return check
+
+
+_CHECKS = {"uint": _uint_check, "number": _number_check, "vec3": _vec3_check,
+           "bool": _bool_check, "uint_list": _uint_list_check}  # fmt: skip
+
+
+def _plain(spec: dict[str, Any]) -> bool:
+    return spec["type"] in _CHECKS and not spec.get("optional") and not spec.get("nullable")
+
+
+def _fields(type_name: str) -> list[dict[str, Any]]:
+    entry = MESSAGES[type_name]
+    return ([_SEQ_FIELD] if entry["from"] == "client" else []) + entry["fields"]
+
+
+def _compiled(fields: list[dict[str, Any]]) -> list[tuple[str, Check]] | None:
+    if not all(_plain(spec) for spec in fields):
+        return None
+    return [(spec["name"], _CHECKS[spec["type"]](spec)) for spec in fields]
+
+
+def _decoders() -> dict[str, tuple[str, int, list[tuple[str, Check]]]]:
+    """For each plain type: (who sends it, its key count with ``type``, its checks)."""
+    out = {}
+    for type_name, entry in MESSAGES.items():
+        compiled = None if entry.get("binary") or entry.get("one_of") else _compiled(
+            _fields(type_name))  # fmt: skip
+        if compiled is not None:
+            out[type_name] = (entry["from"], len(compiled) + 1, compiled)
+    return out
+
+
+_DECODERS = _decoders()
+
+
+def decode(obj: dict[str, Any], sender: str | None) -> Message | None:
+    """The message of a parsed JSON object (wire.control.parse_json) when its type is plain and
+    every field passes; None for the table walk to decide."""
+    type_name = obj.get("type")
+    found = _DECODERS.get(type_name) if type(type_name) is str else None
+    if found is None or (sender and found[0] != sender) or len(obj) != found[1]:
+        return None
+    values = {}
+    for name, check in found[2]:
+        value = check(obj.get(name, _NO))
+        if value is _NO:
+            return None
+        values[name] = value
+    return MESSAGE_CLASSES[type_name](**values)
+
+
+def _number_text(value: float) -> str:
+    """format_number's text: repr's, when repr writes no exponent (1e-4 ≤ |v| < 1e16), is
+    JavaScript's but for a whole number's ".0" and negative zero (wire.jsonnum)."""
+    text = repr(value)
+    if "e" in text or "n" in text:  # an exponent, or inf / nan (refused by the checks)
+        return format_number(value)
+    if text.endswith(".0"):
+        text = text[:-2]
+        return "0" if text == "-0" else text
+    return text
+
+
+def _writer(spec: dict[str, Any]) -> Callable[[Any], str]:
+    kind = spec["type"]
+    if kind == "uint":
+        return str
+    if kind == "number":
+        return _number_text
+    if kind == "bool":
+        return lambda value: "true" if value else "false"
+    if kind == "vec3":
+        return lambda v: f"[{_number_text(v[0])},{_number_text(v[1])},{_number_text(v[2])}]"
+    return lambda items: "[" + ",".join(map(str, items)) + "]"  # uint_list
+
+
+def _object_encoder(fields: list[dict[str, Any]], head: str) -> Callable[[Any], str | None]:
+    """The canonical text of a dataclass of plain ``fields`` (wire.control._dump of its checked
+    dict), or None; ``head``: the text before the first field (the message's type)."""
+    compiled = _compiled(fields)
+    if compiled is None:
+        return lambda obj: None
+    parts = [(name, check, f'"{name}":', _writer(spec))
+             for (name, check), spec in zip(compiled, fields, strict=True)]  # fmt: skip
+
+    def encode(obj: Any) -> str | None:
+        out = [head]
+        for name, check, key, write in parts:
+            value = check(getattr(obj, name, None))
+            if value is _NO:
+                return None
+            out.append(key + write(value))
+        return "{" + ",".join(out) + "}" if head else "{" + ",".join(out[1:]) + "}"
+
+    return encode
+
+
+def _list_encoder(spec: dict[str, Any]) -> Callable[[Any], str | None] | None:
+    """A list of objects whose fields are all plain (forces' user_force), or None."""
+    fields = OBJECTS[spec["object"]]
+    if _compiled(fields) is None or spec.get("optional") or spec.get("nullable"):
+        return None
+    item, most = _object_encoder(fields, ""), limit(spec["max_items"])
+
+    def encode(items: Any) -> str | None:
+        if (type(items) is not list and type(items) is not tuple) or len(items) > most:
+            return None
+        texts = [item(obj) if type(obj) is _ITEM_CLASSES[spec["object"]] else None
+                 for obj in items]  # fmt: skip
+        return None if None in texts else "[" + ",".join(texts) + "]"
+
+    return encode
+
+
+def _encoders() -> dict[str, Callable[[Message], str | None]]:
+    out: dict[str, Callable[[Message], str | None]] = {}
+    for type_name, entry in MESSAGES.items():
+        if entry.get("binary") or entry.get("one_of"):
+            continue
+        fields = _fields(type_name)
+        head = f'"type":"{type_name}"'
+        lists = [s for s in fields if s["type"] == "list"]
+        if not lists:
+            if _compiled(fields) is not None:
+                out[type_name] = _object_encoder(fields, head)
+            continue
+        if len(lists) == 1 and fields[-1] is lists[0] and _compiled(fields[:-1]) is not None:
+            encoder = _list_encoder(lists[0])
+            if encoder is not None:
+                out[type_name] = _with_list(_object_encoder(fields[:-1], head), lists[0], encoder)
+    return out
+
+
+def _with_list(
+    encode_head: Callable[[Any], str | None], spec: dict[str, Any], encode_list: Callable
+) -> Callable[[Message], str | None]:
+    key = f',"{spec["name"]}":'
+
+    def encode(message: Message) -> str | None:
+        head, items = encode_head(message), encode_list(getattr(message, spec["name"], None))
+        return None if head is None or items is None else head[:-1] + key + items + "}"
+
+    return encode
+
+
+def _item_classes() -> dict[str, type]:
+    from .objects import OBJECT_CLASSES
+
+    return OBJECT_CLASSES
+
+
+_ITEM_CLASSES = _item_classes()
+_ENCODERS = _encoders()
+
+
+def encode(message: Message) -> str | None:
+    """The canonical text of ``message`` when its type is plain and every field passes; None
+    for the table walk (which raises the error)."""
+    encoder = _ENCODERS.get(message.type)
+    return None if encoder is None else encoder(message)
