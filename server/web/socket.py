@@ -120,11 +120,9 @@ class Connection:
 
     async def _serve(self, room: Room, client: Client) -> None:
         self.client = client
-        ready, closed = asyncio.Event(), asyncio.Event()
-        client.on_ready, client.on_close = ready.set, closed.set
-        if client.closed:
-            closed.set()
-        self._ready, self._closed = ready, closed
+        ready = asyncio.Event()
+        client.on_ready, client.on_close = ready.set, self._interrupt
+        self._ready = ready
         sender = asyncio.create_task(self._send_loop(client))
         reason = "dropped"
         try:
@@ -140,26 +138,29 @@ class Connection:
     async def _receive_loop(self, room: Room, client: Client) -> str:
         """Requests to the room until the connection ends; "left" for a clean close.
 
-        One waiter for the room closing the client lives as long as the loop, and each frame
-        costs one task (its receive) and one wait with the idle timeout: a waiter and a wait_for
-        per frame cost the loop dearly at a class's message rate (docs/performance/server.md,
-        the socket loop).
+        A frame costs one await of the socket's receive and nothing else: the room closing the
+        client (too slow, removed, idle) interrupts that await (:meth:`_interrupt`), and one
+        timer per connection keeps the idle timeout, re-armed from the last frame when it fires
+        (a task and a wait per frame had cost the loop a tenth of its time at a class's message
+        rate: docs/performance/server.md, issue 22).
         """
-        idle_s = self.settings.idle_timeout_s
-        closed = asyncio.ensure_future(self._closed.wait())
+        loop = asyncio.get_running_loop()
+        self._task, self._receiving, self._interrupted = asyncio.current_task(), False, False
+        self._last_frame = loop.time()
+        self._idle_timer = loop.call_later(self.settings.idle_timeout_s, self._idle_check)
         try:
             while not client.closed:
-                receive = asyncio.ensure_future(self.ws.receive())
-                done, _ = await asyncio.wait(
-                    (receive, closed), timeout=idle_s, return_when=asyncio.FIRST_COMPLETED
-                )
-                if receive not in done:
-                    receive.cancel()
-                    if closed in done:
-                        return "dropped"  # closed by the room (removed, too slow, …)
-                    client.close("idle_timeout", f"nothing for {idle_s:g} s")
-                    return "dropped"
-                event = receive.result()
+                self._receiving = True
+                try:
+                    event = await self.ws.receive()
+                except asyncio.CancelledError:
+                    if not self._interrupted:
+                        raise  # not ours: the server is stopping
+                    self._task.uncancel()
+                    return "dropped"  # closed by the room (removed, too slow, idle, …)
+                finally:
+                    self._receiving = False
+                self._last_frame = loop.time()
                 if event["type"] == "websocket.disconnect":
                     return "left" if event.get("code", 1000) in _NORMAL_CLOSES else "dropped"
                 message = await self._decode(event, client)
@@ -167,7 +168,23 @@ class Connection:
                     room.submit(client, message)
             return "dropped"
         finally:
-            closed.cancel()
+            self._idle_timer.cancel()
+
+    def _interrupt(self) -> None:
+        """The client was closed: stop waiting for its next frame (its close is queued)."""
+        if self._receiving and not self._interrupted:
+            self._interrupted = True
+            self._task.cancel()
+
+    def _idle_check(self) -> None:
+        idle_s = self.settings.idle_timeout_s
+        quiet_s = asyncio.get_running_loop().time() - self._last_frame
+        if quiet_s < idle_s:
+            self._idle_timer = asyncio.get_running_loop().call_later(
+                idle_s - quiet_s, self._idle_check
+            )
+        elif not self.client.closed:
+            self.client.close("idle_timeout", f"nothing for {idle_s:g} s")
 
     async def _send_loop(self, client: Client) -> None:
         try:
@@ -203,9 +220,10 @@ class Connection:
             await self._refuse(client, None, "bad_json", "binary frames are not requests")
             await self._abuse(client, "protocol_error", "binary frame from a client")
             return None
-        size = len(text.encode("utf-8", "surrogatepass"))
-        if size > self.settings.max_text_bytes:
-            limit = self.settings.max_text_bytes
+        # UTF-8 takes at most 4 bytes a character: only a long text needs counting.
+        limit = self.settings.max_text_bytes
+        size = len(text.encode("utf-8", "surrogatepass")) if 4 * len(text) > limit else 0
+        if size > limit:
             await self._refuse(client, None, "too_large", f"{size} bytes, at most {limit}")
             await self._abuse(client, "message_too_big", f"text frame over {limit} bytes")
             return None

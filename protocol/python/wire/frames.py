@@ -8,6 +8,7 @@ code the decoder would give.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -254,11 +255,27 @@ def _check_box(minimum: tuple[float, ...], step: tuple[float, ...]) -> None:
         raise ProtocolError("bad_value", "the quantisation box reaches beyond float32")
 
 
+@functools.lru_cache(maxsize=256)
+def _box_head(box: Box) -> tuple[bytes, np.ndarray, np.ndarray]:
+    """A box's header bytes and float32 corners, checked once per box: a room sends every frame
+    on one box (docs/performance/server.md, issue 22)."""
+    minimum = np.asarray(box.minimum, dtype=np.float32)
+    step = np.asarray(box.step, dtype=np.float32)
+    _check_box(tuple(minimum.tolist()), tuple(step.tolist()))
+    minimum.setflags(write=False)
+    step.setflags(write=False)
+    return BOX.pack(*minimum.tolist(), *step.tolist()), minimum, step
+
+
 def _check_indices(index: np.ndarray, node_total: int) -> None:
-    if index.size and (index.min() < 0 or index.max() >= node_total):
-        raise ProtocolError("index_out_of_range", f"node indices must be < {node_total}")
-    if index.size > 1 and not (np.diff(index.astype(np.int64)) > 0).all():
+    # Strictly increasing indices lie in range when their ends do: one comparison, not a min,
+    # max and diff (the errors as before: out of range first).
+    if index.size > 1 and not (index[1:] > index[:-1]).all():
+        if index.min() < 0 or index.max() >= node_total:
+            raise ProtocolError("index_out_of_range", f"node indices must be < {node_total}")
         raise ProtocolError("bad_order", "node indices must be strictly increasing")
+    if index.size and (index[0] < 0 or index[-1] >= node_total):
+        raise ProtocolError("index_out_of_range", f"node indices must be < {node_total}")
 
 
 # State frames (SPEC §8.3).
@@ -281,11 +298,8 @@ def _encode_state(
         flags |= INDEX_U16  # SPEC §8.3: an encoder uses u16 indices whenever N ≤ 65536
     head_box = b""
     if box is not None:
-        minimum = np.asarray(box.minimum, dtype=np.float32)
-        step = np.asarray(box.step, dtype=np.float32)
-        _check_box(tuple(minimum.tolist()), tuple(step.tolist()))
+        head_box, minimum, step = _box_head(box)
         flags |= QUANTISED
-        head_box = BOX.pack(*minimum.tolist(), *step.tolist())
     parts = [COMMON.pack(MAGIC, VERSION, kind, flags, 0)]
     parts.append(STATE.pack(frame_seq, base_seq, time_s, tick, node_total, len(position), 0))
     parts.append(head_box)
