@@ -43,6 +43,7 @@ class Counters:
 
     bytes_in: int = 0
     messages_in: int = 0
+    messages_out: int = 0
     snapshots: int = 0
     deltas: int = 0
     delta_nodes: int = 0
@@ -101,6 +102,7 @@ class ScriptedClient:
 
     async def send(self, message: wire.Message) -> None:
         await self.ws.send(wire.encode_control(message))
+        self.counters.messages_out += 1
 
     async def connect(self, timeout_s: float = 30.0) -> bool:
         """Open, join and read the welcome; False (counted as an error) if that fails."""
@@ -358,6 +360,7 @@ class Trainee(ScriptedClient):
             )
             sent = self.now()  # t0: just before the drag goes to the socket
             await self.ws.send(drag)
+            self.counters.messages_out += 1
             ping = self.next_seq()
             entry = [ping, sent, None]
             self.pending.append(entry)

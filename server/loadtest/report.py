@@ -100,6 +100,8 @@ def _totals(m: Measures) -> dict:
         "grabs_sent": _sum(final, "grabs_sent"),
         "grabs_granted": _sum(final, "grabs_granted"),
         "refused_grabs": _sum(final, "grabs_refused"),
+        "messages_sent": _sum(final, "messages_out"),  # the clients' messages, the join included
+        "messages_received": _sum(final, "messages_in"),
         "errors": sum(errors.values()),
         "errors_by_code": dict(errors),
         "disconnects": len(disconnects),

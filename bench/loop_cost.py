@@ -1,0 +1,162 @@
+"""``softroom bench loop``: what the server's event loop costs per client message, and what a
+room of 5 dragging trainees costs the server, this tree against a baseline in the same run.
+
+Each run starts ``softroom serve`` in its own process (loadtest.capacity.ServerProcess), warms
+it, then runs one :func:`loadtest.run_load` of ``rooms`` rooms of 5 trainees on a 12×6×12
+lattice (the capacity ladder's rooms, without compression) and reads the server process's CPU
+(all threads, and its main thread: the event loop) over the load, and the messages the clients
+sent and received (the join, grabs, drags, pings, releases and acks; frames, pongs, forces and
+the rest). Figures per run: ``loop_ms_per_message`` (the loop's CPU over the messages in and
+out), ``server_cores_per_room``, ``loop_cores_per_room``, the drag p99 and the physics rate.
+
+``--baseline REF``: the same runs against the tree of git revision REF (``git archive`` into a
+temporary directory, first on the server's ``PYTHONPATH``), alternating with this tree, the
+order swapped each round, since the machine is shared and noisy: the medians, ranges and
+per-round ratios are in ``DIR/loop.json`` with each run's load average
+(docs/performance/server.md, issue 22).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import os
+import statistics
+import subprocess
+import tarfile
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+LATTICE = {"lattice": {"shape": [12, 6, 12]}}
+USERS_PER_ROOM = 5
+REPO = Path(__file__).resolve().parents[1]
+
+
+@contextlib.contextmanager
+def baseline_tree(ref: str) -> Iterator[Path]:
+    """The tree of git revision ``ref`` in a temporary directory."""
+    with tempfile.TemporaryDirectory(prefix="softroom-baseline-") as where:
+        archive = subprocess.run(["git", "-C", str(REPO), "archive", ref, "server", "protocol"],
+                                 check=True, capture_output=True).stdout  # fmt: skip
+        with tarfile.open(fileobj=__import__("io").BytesIO(archive)) as tar:
+            tar.extractall(where, filter="data")
+        yield Path(where)
+
+
+@contextlib.contextmanager
+def _pythonpath(tree: Path | None) -> Iterator[None]:
+    """The server started inside imports the packages of ``tree`` (None: this tree's)."""
+    saved = os.environ.get("PYTHONPATH")
+    if tree is not None:
+        os.environ["PYTHONPATH"] = os.pathsep.join(
+            [str(tree / "server"), str(tree / "protocol" / "python")]
+        )
+    try:
+        yield
+    finally:
+        if saved is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = saved
+
+
+def measure(tree: Path | None, rooms: int, seconds: float) -> dict:
+    """One run against a fresh server of ``tree`` (None: this tree's): its figures."""
+    from loadtest.capacity import ServerProcess, cpu_seconds, main_thread_cpu_seconds
+    from loadtest.run import LoadConfig, run_load
+    from loadtest.target import Target
+
+    with _pythonpath(tree):
+        server = ServerProcess()
+    try:
+        server.wait_ready(timeout_s=300.0)  # a baseline compiles its kernels first
+        target = Target.parse(server.url)
+
+        def load(count: int, users: int, duration: float) -> dict:
+            config = LoadConfig(target=target, rooms=count, users=users, observers=0,
+                                duration_s=duration, warmup_s=2.0, seed=1, room_body=LATTICE,
+                                progress=False, compression=None,
+                                admin_token=server.admin_token)  # fmt: skip
+            return asyncio.run(run_load(config))
+
+        load(1, 1, 2.0)  # warm the server (kernels, caches)
+        pid = server.process.pid
+        cpu, loop, wall = cpu_seconds(pid), main_thread_cpu_seconds(pid), time.perf_counter()
+        report = load(rooms, USERS_PER_ROOM, seconds)
+        wall = time.perf_counter() - wall
+        cpu, loop = cpu_seconds(pid) - cpu, main_thread_cpu_seconds(pid) - loop
+    finally:
+        server.close()
+    messages = report["messages_sent"] + report["messages_received"]
+    return {
+        "rooms": rooms, "wall_s": wall, "server_cpu_s": cpu, "loop_cpu_s": loop,
+        "messages": messages, "messages_per_s": messages / wall,
+        "loop_ms_per_message": 1e3 * loop / messages if messages else None,
+        "server_cores_per_room": cpu / wall / rooms, "loop_cores_per_room": loop / wall / rooms,
+        "latency_p99_s": report["latency_p99_s"],
+        "physics_rate_ratio_min": report["physics_rate_ratio_min"],
+        "errors": report["errors"], "disconnects": report["disconnects"],
+        "load_average_1min": os.getloadavg()[0],
+    }  # fmt: skip
+
+
+FIGURES = ("loop_ms_per_message", "server_cores_per_room", "loop_cores_per_room")
+
+
+def summary(runs: list[dict]) -> dict:
+    """Median and range of each figure over ``runs``."""
+    out = {}
+    for name in FIGURES:
+        values = [r[name] for r in runs if r[name] is not None]
+        out[name] = ({"median": statistics.median(values), "min": min(values),
+                      "max": max(values)} if values else None)  # fmt: skip
+    out["load_average_1min"] = [round(r["load_average_1min"], 2) for r in runs]
+    return out
+
+
+def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: int = 3,
+                       rooms: int = 1, seconds: float = 10.0) -> dict:  # fmt: skip
+    """``rounds`` runs of this tree (and of ``baseline``, alternating); writes DIR/loop.json."""
+    if rounds < 1 or rooms < 1 or seconds <= 0:
+        raise ValueError("--rounds and --rooms must be at least 1, --seconds above 0")
+    runs: dict[str, list[dict]] = {"ours": []}
+    with contextlib.ExitStack() as stack:
+        trees: dict[str, Path | None] = {"ours": None}
+        if baseline is not None:
+            trees["baseline"] = stack.enter_context(baseline_tree(baseline))
+            runs["baseline"] = []
+        for round_ in range(rounds):
+            order = list(trees) if round_ % 2 == 0 else list(reversed(trees))
+            for name in order:
+                row = measure(trees[name], rooms, seconds)
+                runs[name].append(row)
+                print(f"round {round_ + 1} {name:8s}: loop {row['loop_ms_per_message']:.3f} ms "
+                      f"per message ({row['messages_per_s']:.0f}/s), server "
+                      f"{row['server_cores_per_room']:.3f} cores per room (loop "
+                      f"{row['loop_cores_per_room']:.3f}), p99 "
+                      f"{1e3 * (row['latency_p99_s'] or 0):.1f} ms, physics "
+                      f"{100 * (row['physics_rate_ratio_min'] or 0):.1f} %, load "
+                      f"{row['load_average_1min']:.1f}", flush=True)  # fmt: skip
+    report = {
+        "benchmark": "loop", "baseline": baseline, "rooms": rooms,
+        "users_per_room": USERS_PER_ROOM, "room": LATTICE, "seconds": seconds, "runs": runs,
+        "summary": {name: summary(rows) for name, rows in runs.items()},
+    }  # fmt: skip
+    if baseline is not None:
+        report["ratios"] = {
+            name: [o[name] / b[name] for o, b in zip(runs["ours"], runs["baseline"], strict=True)
+                   if o[name] and b[name]]
+            for name in FIGURES
+        }  # fmt: skip
+    path = Path(out)
+    path.mkdir(parents=True, exist_ok=True)
+    (path / "loop.json").write_text(json.dumps(report, indent=2) + "\n")
+    for name, figures in report.get("ratios", {}).items():
+        if figures:
+            print(f"ours / baseline, {name}: median {statistics.median(figures):.2f} "
+                  f"({min(figures):.2f}..{max(figures):.2f})")  # fmt: skip
+    print(f"softroom bench loop: wrote {path / 'loop.json'}")
+    return report
