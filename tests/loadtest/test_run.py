@@ -27,6 +27,10 @@ async def test_short_run_counts_agree_with_the_server(server, tmp_path):
     assert report["latency_samples"] > 0
     assert 0 < report["latency_p50_s"] <= report["latency_p99_s"] <= report["latency_max_s"]
     assert report["grabs_sent"] == report["grabs_granted"] + report["refused_grabs"]
+    # every join, grab, drag and its ping, and the acks; every frame and the rest
+    sent = report["clients"] + report["grabs_sent"] + 2 * report["drags_sent"]
+    assert report["messages_sent"] > sent
+    assert report["messages_received"] > report["deltas_received"] + report["snapshots_received"]
     assert report["bytes_per_s_per_client"]["mean"] > 0
     for room in report["rooms_detail"]:
         server_figures = room["server"]

@@ -80,20 +80,26 @@ def decode_by_tables(obj: dict[str, Any], sender: str | None = None) -> Message:
 
 def parse_json(text: str | bytes) -> dict[str, Any]:
     """A JSON object from a text frame: size, UTF-8 and syntax checks (SPEC §4.1, §4.2)."""
+    data: bytes | None = None
     if isinstance(text, str):
-        try:
-            data = text.encode("utf-8")
-        except UnicodeEncodeError:
-            raise ProtocolError("bad_json", "text is not valid Unicode") from None
+        if text.isascii():  # the usual frame: its length is its size, and it encodes
+            size = len(text)
+        else:
+            try:
+                size = len(text.encode("utf-8"))
+            except UnicodeEncodeError:
+                raise ProtocolError("bad_json", "text is not valid Unicode") from None
     elif isinstance(text, bytes | bytearray | memoryview):
         data = bytes(text)
+        size = len(data)
     else:
         raise ProtocolError("bad_json", f"expected str or bytes, got {type(text).__name__}")
-    if len(data) > _MAX_TEXT:
-        raise ProtocolError("too_large", f"expected at most {_MAX_TEXT} bytes, got {len(data)}")
+    if size > _MAX_TEXT:
+        raise ProtocolError("too_large", f"expected at most {_MAX_TEXT} bytes, got {size}")
     try:
+        source = text if data is None else data.decode("utf-8")
         # Every JSON number is read as a double, as JavaScript reads it (SPEC §5.1).
-        obj = json.loads(data.decode("utf-8"), parse_int=float, parse_constant=_no_constant)
+        obj = json.loads(source, parse_int=float, parse_constant=_no_constant)
     except (UnicodeDecodeError, ValueError, RecursionError) as error:
         raise ProtocolError("bad_json", f"not UTF-8 JSON: {error}") from None
     if not isinstance(obj, dict):
