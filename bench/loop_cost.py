@@ -13,7 +13,8 @@ out), ``server_cores_per_room``, ``loop_cores_per_room``, the drag p99 and the p
 temporary directory, first on the server's ``PYTHONPATH``), alternating with this tree, the
 order swapped each round, since the machine is shared and noisy: the medians, ranges and
 per-round ratios are in ``DIR/loop.json`` with each run's load average
-(docs/performance/server.md, issue 22).
+(docs/performance/server.md, issue 22). ``steady_ratios`` keeps the rounds where both runs held
+the physics rate (``STEADY_RATE``): a starved run does less of the room's work.
 """
 
 from __future__ import annotations
@@ -104,17 +105,30 @@ def measure(tree: Path | None, rooms: int, seconds: float) -> dict:
 
 
 FIGURES = ("loop_ms_per_message", "server_cores_per_room", "loop_cores_per_room")
+#: A run whose physics kept at least this share of its rate did the room's whole work: on a
+#: starved machine the room steps, sends and the clients send less, and the figures mean less.
+STEADY_RATE = 0.95
+
+
+def steady(run: dict) -> bool:
+    rate = run["physics_rate_ratio_min"]
+    return rate is not None and rate >= STEADY_RATE and not run["errors"] and not run["disconnects"]
 
 
 def summary(runs: list[dict]) -> dict:
-    """Median and range of each figure over ``runs``."""
-    out = {}
+    """Median and range of each figure over ``runs``, and how many were steady."""
+    out: dict = {"steady_runs": sum(steady(r) for r in runs)}
     for name in FIGURES:
         values = [r[name] for r in runs if r[name] is not None]
         out[name] = ({"median": statistics.median(values), "min": min(values),
                       "max": max(values)} if values else None)  # fmt: skip
     out["load_average_1min"] = [round(r["load_average_1min"], 2) for r in runs]
     return out
+
+
+def ratios(pairs: list[tuple[dict, dict]]) -> dict[str, list[float]]:
+    """Each figure of ours over the baseline's, round by round."""
+    return {name: [o[name] / b[name] for o, b in pairs if o[name] and b[name]] for name in FIGURES}
 
 
 def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: int = 3,
@@ -146,17 +160,18 @@ def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: 
         "summary": {name: summary(rows) for name, rows in runs.items()},
     }  # fmt: skip
     if baseline is not None:
-        report["ratios"] = {
-            name: [o[name] / b[name] for o, b in zip(runs["ours"], runs["baseline"], strict=True)
-                   if o[name] and b[name]]
-            for name in FIGURES
-        }  # fmt: skip
+        pairs = list(zip(runs["ours"], runs["baseline"], strict=True))
+        report["ratios"] = ratios(pairs)
+        report["steady_ratios"] = ratios([p for p in pairs if steady(p[0]) and steady(p[1])])
     path = Path(out)
     path.mkdir(parents=True, exist_ok=True)
     (path / "loop.json").write_text(json.dumps(report, indent=2) + "\n")
-    for name, figures in report.get("ratios", {}).items():
-        if figures:
-            print(f"ours / baseline, {name}: median {statistics.median(figures):.2f} "
-                  f"({min(figures):.2f}..{max(figures):.2f})")  # fmt: skip
+    for which in ("ratios", "steady_ratios"):
+        for name, figures in report.get(which, {}).items():
+            if figures:
+                print(
+                    f"ours / baseline, {name} ({which}, {len(figures)} rounds): median "
+                    f"{statistics.median(figures):.2f} ({min(figures):.2f}..{max(figures):.2f})"
+                )
     print(f"softroom bench loop: wrote {path / 'loop.json'}")
     return report

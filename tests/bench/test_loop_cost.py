@@ -6,12 +6,13 @@ import subprocess
 
 import pytest
 
-from bench.loop_cost import REPO, baseline_tree, run_loop_benchmark, summary
+from bench.loop_cost import REPO, baseline_tree, ratios, run_loop_benchmark, steady, summary
 
 
-def _row(ms: float, cores: float, load: float) -> dict:
+def _row(ms: float, cores: float, load: float, rate: float = 1.0) -> dict:
     return {"loop_ms_per_message": ms, "server_cores_per_room": cores,
-            "loop_cores_per_room": cores / 2, "load_average_1min": load}  # fmt: skip
+            "loop_cores_per_room": cores / 2, "load_average_1min": load,
+            "physics_rate_ratio_min": rate, "errors": 0, "disconnects": 0}  # fmt: skip
 
 
 def test_summary_gives_median_and_range_of_each_figure():
@@ -21,6 +22,15 @@ def test_summary_gives_median_and_range_of_each_figure():
     assert figures["server_cores_per_room"] == {"median": 0.3, "min": 0.2, "max": 0.4}
     assert figures["loop_cores_per_room"]["median"] == 0.15
     assert figures["load_average_1min"] == [1.0, 2.0, 3.0]
+    assert figures["steady_runs"] == 3
+
+
+def test_ratios_are_ours_over_the_baseline_round_by_round_and_steady_runs_are_told():
+    ours, base = [_row(0.1, 0.2, 1.0), _row(0.2, 0.2, 1.0)], [_row(0.2, 0.4, 1.0)] * 2
+    assert ratios(list(zip(ours, base, strict=True)))["loop_ms_per_message"] == [0.5, 1.0]
+    assert steady(_row(0.1, 0.1, 1.0, rate=0.95))
+    assert not steady(_row(0.1, 0.1, 1.0, rate=0.5))
+    assert not steady({**_row(0.1, 0.1, 1.0), "disconnects": 1})
 
 
 @pytest.mark.parametrize("arguments", [{"rounds": 0}, {"rooms": 0}, {"seconds": 0.0}])
