@@ -6,7 +6,8 @@ it, then runs one :func:`loadtest.run_load` of ``rooms`` rooms of 5 trainees on 
 lattice (the capacity ladder's rooms, without compression) and reads the server process's CPU
 (all threads, and its main thread: the event loop) over the load, and the messages the clients
 sent and received (the join, grabs, drags, pings, releases and acks; frames, pongs, forces and
-the rest). Figures per run: ``loop_ms_per_message`` (the loop's CPU over the messages in and
+the rest), and the codec's commonest operations (bench.codec_cost, CPU µs per call, in a process
+of their own). Figures per run: ``loop_ms_per_message`` (the loop's CPU over the messages in and
 out), ``server_cores_per_room``, ``loop_cores_per_room``, the drag p99 and the physics rate.
 
 ``--baseline REF``: the same runs against the tree of git revision REF (``git archive`` into a
@@ -62,6 +63,17 @@ def _pythonpath(tree: Path | None) -> Iterator[None]:
             os.environ.pop("PYTHONPATH", None)
         else:
             os.environ["PYTHONPATH"] = saved
+
+
+def codec_costs_of(tree: Path | None) -> dict[str, float]:
+    """bench.codec_cost's figures for the ``wire`` of ``tree`` (None: this tree's), measured in
+    a process of their own."""
+    import sys
+
+    with _pythonpath(tree):
+        done = subprocess.run([sys.executable, "-m", "bench.codec_cost"], check=True,
+                              capture_output=True, text=True, env=dict(os.environ))  # fmt: skip
+    return json.loads(done.stdout)
 
 
 def measure(tree: Path | None, rooms: int, seconds: float) -> dict:
@@ -137,14 +149,16 @@ def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: 
     if rounds < 1 or rooms < 1 or seconds <= 0:
         raise ValueError("--rounds and --rooms must be at least 1, --seconds above 0")
     runs: dict[str, list[dict]] = {"ours": []}
+    codec: dict[str, list[dict]] = {"ours": []}
     with contextlib.ExitStack() as stack:
         trees: dict[str, Path | None] = {"ours": None}
         if baseline is not None:
             trees["baseline"] = stack.enter_context(baseline_tree(baseline))
-            runs["baseline"] = []
+            runs["baseline"], codec["baseline"] = [], []
         for round_ in range(rounds):
             order = list(trees) if round_ % 2 == 0 else list(reversed(trees))
             for name in order:
+                codec[name].append(codec_costs_of(trees[name]))
                 row = measure(trees[name], rooms, seconds)
                 runs[name].append(row)
                 print(f"round {round_ + 1} {name:8s}: loop {row['loop_ms_per_message']:.3f} ms "
@@ -158,6 +172,9 @@ def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: 
         "benchmark": "loop", "baseline": baseline, "rooms": rooms,
         "users_per_room": USERS_PER_ROOM, "room": LATTICE, "seconds": seconds, "runs": runs,
         "summary": {name: summary(rows) for name, rows in runs.items()},
+        "codec_us": {name: {key: statistics.median(r[key] for r in rows) for key in rows[0]}
+                     for name, rows in codec.items()},
+        "codec_runs": codec,
     }  # fmt: skip
     if baseline is not None:
         pairs = list(zip(runs["ours"], runs["baseline"], strict=True))
@@ -173,5 +190,7 @@ def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: 
                     f"ours / baseline, {name} ({which}, {len(figures)} rounds): median "
                     f"{statistics.median(figures):.2f} ({min(figures):.2f}..{max(figures):.2f})"
                 )
+    for name, figures in report["codec_us"].items():
+        print(f"codec, {name}: " + ", ".join(f"{k} {v:.1f}" for k, v in figures.items()))
     print(f"softroom bench loop: wrote {path / 'loop.json'}")
     return report
