@@ -1,5 +1,5 @@
 """``softroom demo`` and ``softroom bench ...``: the benches (engine, protocol, recovery, pulls,
-assessment, replay, server, restart, recording, loop)."""
+assessment, replay, server, restart, recording)."""
 
 from __future__ import annotations
 
@@ -93,26 +93,6 @@ def _recording(args: argparse.Namespace) -> int:
     return 0
 
 
-def _loop(args: argparse.Namespace) -> int:
-    from .loop_cost import run_loop_benchmark
-
-    run_loop_benchmark(args.out, baseline=args.baseline, rounds=args.rounds, rooms=args.rooms,
-                       seconds=args.seconds)  # fmt: skip
-    return 0
-
-
-def _add_loop(benches: Commands) -> None:
-    loop = benches.add_parser(
-        "loop", help="event-loop CPU per client message, server CPU per room of 5 (12x6x12)"
-    )
-    loop.add_argument("--out", default="bench-out", help="directory for loop.json")
-    loop.add_argument("--baseline", metavar="REF", help="git revision to compare, alternating")
-    loop.add_argument("--rounds", type=int, default=3, help="runs of each tree (3)")
-    loop.add_argument("--rooms", type=int, default=1, help="rooms of 5 trainees (1)")
-    loop.add_argument("--seconds", type=float, default=10.0, help="measured seconds a run (10)")
-    loop.set_defaults(run=_loop)
-
-
 def _add_recording(benches: Commands) -> None:
     recording = benches.add_parser(
         "recording", help="a recorded session's bytes per hour and its cost to the physics rate"
@@ -198,4 +178,3 @@ def register(commands: Commands) -> None:
     restart.set_defaults(run=_restart)
 
     _add_recording(benches)
-    _add_loop(benches)

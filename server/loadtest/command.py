@@ -161,6 +161,28 @@ def _add_loadtest(commands: Commands) -> None:
     load.set_defaults(run=loadtest_command)
 
 
+def add_loop(benches: Commands) -> None:
+    """``softroom bench loop`` (:mod:`loadtest.loop_cost`)."""
+    loop = benches.add_parser(
+        "loop", help="event-loop CPU per client message, server CPU per room of 5 (12x6x12)"
+    )
+    loop.add_argument("--out", default="bench-out", help="directory for loop.json")
+    loop.add_argument("--baseline", metavar="REF", help="git revision to compare, alternating")
+    loop.add_argument("--rounds", type=int, default=3, help="runs of each tree (3)")
+    loop.add_argument("--rooms", type=int, default=1, help="rooms of 5 trainees (1)")
+    loop.add_argument("--seconds", type=float, default=10.0, help="measured seconds a run (10)")
+    loop.set_defaults(run=loop_command)
+
+
+def loop_command(args) -> int:
+    """``softroom bench loop``: see :mod:`loadtest.loop_cost`."""
+    from .loop_cost import run_loop_benchmark
+
+    run_loop_benchmark(args.out, baseline=args.baseline, rounds=args.rounds, rooms=args.rooms,
+                       seconds=args.seconds)  # fmt: skip
+    return 0
+
+
 def abuse_command(args) -> int:
     """``softroom bench abuse``: see :mod:`loadtest.abuse`; 1 when an abuse misses the target."""
     from .abuse import run_abuse_benchmark
@@ -188,4 +210,5 @@ def register(commands: Commands) -> None:
     benches = commands.group("bench", help="benchmarks that write JSON and PNG charts")
     _add_capacity(benches)
     _add_abuse(benches)
+    add_loop(benches)
     _add_loadtest(commands)

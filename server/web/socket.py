@@ -145,7 +145,9 @@ class Connection:
         rate: docs/performance/server.md, issue 22).
         """
         loop = asyncio.get_running_loop()
-        self._task, self._receiving, self._interrupted = asyncio.current_task(), False, False
+        task = asyncio.current_task()
+        assert task is not None  # a coroutine of the app's task
+        self._task, self._receiving, self._interrupted = task, False, False
         self._last_frame = loop.time()
         self._idle_timer = loop.call_later(self.settings.idle_timeout_s, self._idle_check)
         try:

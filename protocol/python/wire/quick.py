@@ -70,13 +70,19 @@ def _number_check(spec: dict[str, Any]) -> Check:
     return check
 
 
-def _vec3_check(spec: dict[str, Any]) -> Check:
+def _sequence(value: Any, lists_only: bool) -> bool:
+    """A JSON array as the walk takes it: a list decoded, a list or tuple encoded (to_dict
+    makes a tuple a list)."""
+    return type(value) is list or (not lists_only and type(value) is tuple)
+
+
+def _vec3_check(spec: dict[str, Any], lists_only: bool) -> Check:
     bounded = _in_range(spec)
     high = limit(spec["max_norm"]) if "max_norm" in spec else math.inf
     norm = high * high  # as schema._vec3 squares it
 
     def check(value: Any) -> Any:
-        if (type(value) is not list and type(value) is not tuple) or len(value) != 3:
+        if not _sequence(value, lists_only) or len(value) != 3:
             return _NO
         x, y, z = (_finite(item) for item in value)
         if x is None or y is None or z is None or not (bounded(x) and bounded(y) and bounded(z)):
@@ -90,11 +96,11 @@ def _bool_check(spec: dict[str, Any]) -> Check:
     return lambda value: value if type(value) is bool else _NO
 
 
-def _uint_list_check(spec: dict[str, Any]) -> Check:
+def _uint_list_check(spec: dict[str, Any], lists_only: bool) -> Check:
     item_check, most = _uint_check(spec), limit(spec["max_items"])
 
     def check(value: Any) -> Any:
-        if (type(value) is not list and type(value) is not tuple) or len(value) > most:
+        if not _sequence(value, lists_only) or len(value) > most:
             return _NO
         out = tuple(item_check(item) for item in value)
         return _NO if _NO in out else out
@@ -102,8 +108,11 @@ def _uint_list_check(spec: dict[str, Any]) -> Check:
     return check
 
 
-_CHECKS = {"uint": _uint_check, "number": _number_check, "vec3": _vec3_check,
-           "bool": _bool_check, "uint_list": _uint_list_check}  # fmt: skip
+_CHECKS: dict[str, Callable[[dict[str, Any], bool], Check]] = {
+    "uint": lambda spec, _: _uint_check(spec), "number": lambda spec, _: _number_check(spec),
+    "vec3": _vec3_check, "bool": lambda spec, _: _bool_check(spec),
+    "uint_list": _uint_list_check,
+}  # fmt: skip
 
 
 def _plain(spec: dict[str, Any]) -> bool:
@@ -112,21 +121,24 @@ def _plain(spec: dict[str, Any]) -> bool:
 
 def _fields(type_name: str) -> list[dict[str, Any]]:
     entry = MESSAGES[type_name]
-    return ([_SEQ_FIELD] if entry["from"] == "client" else []) + entry["fields"]
+    fields: list[dict[str, Any]] = entry["fields"]
+    return ([_SEQ_FIELD] if entry["from"] == "client" else []) + fields
 
 
-def _compiled(fields: list[dict[str, Any]]) -> list[tuple[str, Check]] | None:
+def _compiled(
+    fields: list[dict[str, Any]], lists_only: bool = False
+) -> list[tuple[str, Check]] | None:
     if not all(_plain(spec) for spec in fields):
         return None
-    return [(spec["name"], _CHECKS[spec["type"]](spec)) for spec in fields]
+    return [(spec["name"], _CHECKS[spec["type"]](spec, lists_only)) for spec in fields]
 
 
 def _decoders() -> dict[str, tuple[str, int, list[tuple[str, Check]]]]:
     """For each plain type: (who sends it, its key count with ``type``, its checks)."""
     out = {}
     for type_name, entry in MESSAGES.items():
-        compiled = None if entry.get("binary") or entry.get("one_of") else _compiled(
-            _fields(type_name))  # fmt: skip
+        plain = not entry.get("binary") and not entry.get("one_of")
+        compiled = _compiled(_fields(type_name), lists_only=True) if plain else None
         if compiled is not None:
             out[type_name] = (entry["from"], len(compiled) + 1, compiled)
     return out
@@ -139,7 +151,9 @@ def decode(obj: dict[str, Any], sender: str | None) -> Message | None:
     """The message of a parsed JSON object (wire.control.parse_json) when its type is plain and
     every field passes; None for the table walk to decide."""
     type_name = obj.get("type")
-    found = _DECODERS.get(type_name) if type(type_name) is str else None
+    if type(type_name) is not str:
+        return None
+    found = _DECODERS.get(type_name)
     if found is None or (sender and found[0] != sender) or len(obj) != found[1]:
         return None
     values = {}
@@ -207,9 +221,13 @@ def _list_encoder(spec: dict[str, Any]) -> Callable[[Any], str | None] | None:
     def encode(items: Any) -> str | None:
         if (type(items) is not list and type(items) is not tuple) or len(items) > most:
             return None
-        texts = [item(obj) if type(obj) is _ITEM_CLASSES[spec["object"]] else None
-                 for obj in items]  # fmt: skip
-        return None if None in texts else "[" + ",".join(texts) + "]"
+        texts = []
+        for obj in items:
+            text = item(obj) if type(obj) is _ITEM_CLASSES[spec["object"]] else None
+            if text is None:
+                return None
+            texts.append(text)
+        return "[" + ",".join(texts) + "]"
 
     return encode
 
@@ -234,7 +252,9 @@ def _encoders() -> dict[str, Callable[[Message], str | None]]:
 
 
 def _with_list(
-    encode_head: Callable[[Any], str | None], spec: dict[str, Any], encode_list: Callable
+    encode_head: Callable[[Any], str | None],
+    spec: dict[str, Any],
+    encode_list: Callable[[Any], str | None],
 ) -> Callable[[Message], str | None]:
     key = f',"{spec["name"]}":'
 

@@ -6,7 +6,7 @@ it, then runs one :func:`loadtest.run_load` of ``rooms`` rooms of 5 trainees on 
 lattice (the capacity ladder's rooms, without compression) and reads the server process's CPU
 (all threads, and its main thread: the event loop) over the load, and the messages the clients
 sent and received (the join, grabs, drags, pings, releases and acks; frames, pongs, forces and
-the rest), and the codec's commonest operations (bench.codec_cost, CPU µs per call, in a process
+the rest), and the codec's commonest operations (loadtest.codec_cost, CPU µs per call, in a process
 of their own). Figures per run: ``loop_ms_per_message`` (the loop's CPU over the messages in and
 out), ``server_cores_per_room``, ``loop_cores_per_room``, the drag p99 and the physics rate.
 
@@ -34,7 +34,7 @@ from pathlib import Path
 
 LATTICE = {"lattice": {"shape": [12, 6, 12]}}
 USERS_PER_ROOM = 5
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @contextlib.contextmanager
@@ -49,13 +49,17 @@ def baseline_tree(ref: str) -> Iterator[Path]:
 
 
 @contextlib.contextmanager
-def _pythonpath(tree: Path | None) -> Iterator[None]:
-    """The server started inside imports the packages of ``tree`` (None: this tree's)."""
+def _pythonpath(tree: Path | None, codec_only: bool = False) -> Iterator[None]:
+    """A process started inside imports the packages of ``tree`` (None: this tree's), or only
+    its ``wire``."""
     saved = os.environ.get("PYTHONPATH")
     if tree is not None:
-        os.environ["PYTHONPATH"] = os.pathsep.join(
-            [str(tree / "server"), str(tree / "protocol" / "python")]
+        paths = (
+            [tree / "protocol" / "python"]
+            if codec_only
+            else [tree / "server", tree / "protocol" / "python"]
         )
+        os.environ["PYTHONPATH"] = os.pathsep.join(str(path) for path in paths)
     try:
         yield
     finally:
@@ -66,21 +70,21 @@ def _pythonpath(tree: Path | None) -> Iterator[None]:
 
 
 def codec_costs_of(tree: Path | None) -> dict[str, float]:
-    """bench.codec_cost's figures for the ``wire`` of ``tree`` (None: this tree's), measured in
-    a process of their own."""
+    """loadtest.codec_cost's figures for the ``wire`` of ``tree`` (None: this tree's), measured
+    in a process of their own (only the codec from ``tree``: this tree's load tester times it)."""
     import sys
 
-    with _pythonpath(tree):
-        done = subprocess.run([sys.executable, "-m", "bench.codec_cost"], check=True,
+    with _pythonpath(tree, codec_only=True):
+        done = subprocess.run([sys.executable, "-m", "loadtest.codec_cost"], check=True,
                               capture_output=True, text=True, env=dict(os.environ))  # fmt: skip
     return json.loads(done.stdout)
 
 
 def measure(tree: Path | None, rooms: int, seconds: float) -> dict:
     """One run against a fresh server of ``tree`` (None: this tree's): its figures."""
-    from loadtest.capacity import ServerProcess, cpu_seconds, main_thread_cpu_seconds
-    from loadtest.run import LoadConfig, run_load
-    from loadtest.target import Target
+    from .capacity import ServerProcess, cpu_seconds, main_thread_cpu_seconds
+    from .run import LoadConfig, run_load
+    from .target import Target
 
     with _pythonpath(tree):
         server = ServerProcess()

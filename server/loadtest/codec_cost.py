@@ -1,6 +1,6 @@
 """CPU per call of the codec's commonest operations on a room's hot path (``softroom bench
 loop``): decoding a drag and a ping, encoding a pong and a reaction force, and a 700-node
-quantised delta of a 12×6×12 room. ``python -m bench.codec_cost`` prints them as JSON for the
+quantised delta of a 12×6×12 room. ``python -m loadtest.codec_cost`` prints them as JSON for the
 ``wire`` on its path (a baseline's tree, first on ``PYTHONPATH``)."""
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
-"""bench.codec_cost: a CPU time per call for each of the codec's hot operations."""
+"""loadtest.codec_cost: a CPU time per call for each of the codec's hot operations."""
 
 from __future__ import annotations
 
-from bench.codec_cost import codec_costs, cpu_us
+from loadtest.codec_cost import codec_costs, cpu_us
 
 
 def test_cpu_us_is_the_median_of_its_rounds_per_call():

@@ -1,4 +1,4 @@
-"""bench.loop_cost: its figures' summary, its arguments and the baseline tree it serves."""
+"""loadtest.loop_cost: its figures' summary, its arguments and the baseline tree it serves."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from bench.loop_cost import REPO, baseline_tree, ratios, run_loop_benchmark, steady, summary
+from loadtest.loop_cost import REPO, baseline_tree, ratios, run_loop_benchmark, steady, summary
 
 
 def _row(ms: float, cores: float, load: float, rate: float = 1.0) -> dict:
