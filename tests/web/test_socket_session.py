@@ -1,7 +1,10 @@
 """Join, welcome, snapshot, late joiner, resume (SPEC §1.5, §1.6, §2)."""
 
+import asyncio
+import dataclasses
+
 import numpy as np
-from wsclient import User, top_node
+from wsclient import Server, User, top_node
 
 CODES = {"unauthorised": 4003, "unsupported_version": 4001, "join_timeout": 4002, "replaced": 4011}
 
@@ -183,3 +186,20 @@ async def test_consistency_at_random_moments(server):
     assert server_room.stats.active_nodes > 0
     for user in users + watchers:
         await user.close()
+
+
+async def test_a_client_silent_for_the_idle_timeout_is_closed_and_one_that_talks_is_not(settings):
+    async with Server(dataclasses.replace(settings, idle_timeout_s=1.0)) as server:
+        room = await server.create_room()
+        quiet = await User(server, room, name="quiet", ack=False).connect()
+        talking = await User(server, room, name="talking").connect()
+        closed = asyncio.create_task(quiet.wait_closed(timeout=20))
+        while not closed.done():
+            await talking.request("ping", time_s=0.0)
+            await asyncio.sleep(0.2)
+        for _ in range(8):  # past its own timer, which finds a frame since and is re-armed
+            await talking.request("ping", time_s=0.0)
+            await asyncio.sleep(0.2)
+        assert closed.result() == 4008 and "nothing for 1 s" in quiet.close_reason
+        assert talking.close_code is None
+        await talking.close()
