@@ -46,6 +46,7 @@ from .room_loop import RoomLoops
 from .sessions_api import router as sessions_router
 from .settings import Settings
 from .socket import Connection
+from .upload_preview import router as upload_preview_router
 
 log = logging.getLogger("softroom.web")
 
@@ -192,6 +193,7 @@ def create_app(
     app.include_router(sessions_router)
     app.include_router(replay_router)
     app.include_router(reports_router)
+    app.include_router(upload_preview_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)

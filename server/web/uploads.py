@@ -66,8 +66,11 @@ def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_
         conn.send(("ok", organ))
     except MemoryError:
         conn.send(("memory", "the mesh needs more memory than the server allows"))
-    except BaseException as error:  # the loader's message, whatever it is
-        conn.send(("error", f"{type(error).__name__}: {error}"))
+    except (ValueError, OSError) as error:  # the loader's own message (as organs.describe)
+        conn.send(("error", str(error)))
+    except BaseException as error:  # a mesh library's failure: its type says what failed
+        name = os.path.basename(path)
+        conn.send(("error", f"{name}: cannot load the mesh: {type(error).__name__}: {error}"))
     finally:
         conn.close()
 

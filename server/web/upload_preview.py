@@ -1,0 +1,171 @@
+"""``POST /api/rooms/upload/preview``: what the server makes of a mesh file, before any room.
+
+The instructor's upload form shows it (issue 20, item 1): the unit read or guessed and how, the
+size, the node and element counts, the mass, solid or hollow, the attachment, what the loader
+did to the file's mesh (a surface filled, a volume's boundary taken, mass added on degenerate
+elements) and the hints ``softroom mesh check`` prints; or, with the status the upload would
+answer, why the file is refused. It loads the file exactly as ``POST /api/rooms/upload`` does
+(web.uploads: the same child process, size, time, memory and mesh limits, the same token), and
+keeps nothing: no body is stored and no room is made. A sample of the rest surface comes with
+it, for a thumbnail.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+import numpy as np
+from fastapi import APIRouter, Depends, File, Form, HTTPException, Request, UploadFile
+from pydantic import BaseModel, Field
+
+from organs.describe import PLAUSIBLE_SIZE
+from organs.files import SURFACE_SUFFIXES
+from tissue.stability import stable_time_step
+
+from .access import Principal
+from .access_api import caller
+from .settings import Settings
+from .uploads import UploadError, load_upload
+
+router = APIRouter(prefix="/api")
+
+#: Most triangles of the rest surface a preview carries (a thumbnail's; more are sampled).
+MAX_PREVIEW_TRIANGLES = 4000
+#: Decimals of a surface coordinate in m (0.1 mm: finer than a thumbnail's pixel).
+PREVIEW_DECIMALS = 4
+
+
+class PreviewSurface(BaseModel):
+    positions_m: list[float] = Field(description="x, y, z of each vertex, m, flat")
+    triangles: list[int] = Field(description="three vertex indices per triangle, flat")
+    sampled: bool = Field(description="true when only every k-th triangle is here")
+
+
+class UploadPreview(BaseModel):
+    file: str
+    units: str = Field(description='the unit the file was read in: "m", "cm" or "mm"')
+    units_source: str = Field(description='"argument", "file header" or "guessed from its size"')
+    size_mm: tuple[float, float, float]
+    kind: Literal["solid", "hollow"]
+    nodes: int
+    tetrahedra: int | None
+    surface_triangles: int
+    springs: int
+    mass_kg: float
+    fixed: Literal["bottom", "none"]
+    fixed_nodes: int
+    closed: bool | None = Field(description="a hollow organ's shell: closed (has a volume)")
+    stable_step_ms: float
+    substeps: int = Field(description="physics substeps per 1 ms tick the stable step needs")
+    changes: list[str] = Field(description="what was done to the file's mesh to build it")
+    hints: list[str] = Field(description="what the user may want to change")
+    surface: PreviewSurface
+
+
+def describe_upload(organ, file: str, build: str, fixed: str) -> UploadPreview:
+    """The preview of ``organ`` (organs.Organ), loaded from ``file`` with ``build``, ``fixed``."""
+    summary = organ.summary()
+    x, y, z = (round(v * 1e3, 2) for v in summary["size_m"])
+    step = stable_time_step(organ.model)
+    return UploadPreview(
+        file=organ.source, units=summary["units"], units_source=summary["units_source"],
+        size_mm=(x, y, z), kind=summary["kind"],
+        nodes=summary["nodes"], tetrahedra=summary["tetrahedra"],
+        surface_triangles=summary["surface_triangles"], springs=summary["springs"],
+        mass_kg=summary["mass_kg"], fixed=fixed, fixed_nodes=summary["fixed_nodes"],
+        closed=summary["closed"], stable_step_ms=step * 1e3,
+        substeps=math.ceil(1e-3 / step) if 0 < step < 1e-3 else 1,
+        changes=_changes(summary, file), hints=_hints(summary, build),
+        surface=_surface(organ),
+    )  # fmt: skip
+
+
+def _surface_file(file: str) -> bool:
+    return file.lower().endswith(SURFACE_SUFFIXES)
+
+
+def _changes(summary: dict, file: str) -> list[str]:
+    changes = []
+    if summary["kind"] == "solid" and _surface_file(file):
+        changes.append(
+            f"the closed surface was filled with tetrahedra (TetGen): {summary['nodes']:,} "
+            f"nodes, {summary['tetrahedra']:,} tetrahedra"
+        )
+    if summary["kind"] == "hollow" and not _surface_file(file):
+        changes.append("the volume's boundary surface was taken as a hollow wall")
+    if summary["mass_scaled_nodes"]:
+        added = 100 * summary["added_mass_kg"] / (summary["mass_kg"] - summary["added_mass_kg"])
+        changes.append(
+            f"{summary['mass_scaled_nodes']} nodes of degenerate elements were given "
+            f"{added:.2g} % more mass, so the physics keeps a stable step (organs.elastic)"
+        )
+    return changes
+
+
+def _hints(summary: dict, build: str) -> list[str]:
+    """The hints of ``softroom mesh check`` (organs.describe), worded for the form."""
+    hints = []
+    if summary["kind"] == "hollow" and summary["closed"] and build != "hollow":
+        hints.append(
+            "built as a hollow wall around contents; if this is a solid organ (a liver, a "
+            "kidney), choose solid to fill it"
+        )
+    if summary["kind"] == "hollow" and summary["closed"] is False:
+        hints.append("the surface is open: it has no volume, so it sags like a cloth")
+    extent = max(summary["size_m"])
+    low, high = PLAUSIBLE_SIZE
+    if not low <= extent <= high:
+        hints.append(
+            f"the mesh is {extent * 1e3:.4g} mm across, unlike an organ; if the file is not in "
+            f"{summary['units']}, choose its unit"
+        )
+    return hints
+
+
+def _surface(organ) -> PreviewSurface:
+    """The rest surface, at most MAX_PREVIEW_TRIANGLES triangles (every k-th), its nodes
+    renumbered from 0."""
+    triangles = organ.surface_triangles
+    stride = max(1, math.ceil(len(triangles) / MAX_PREVIEW_TRIANGLES))
+    kept = triangles[::stride]
+    used, local = np.unique(kept, return_inverse=True)
+    position = organ.model.node_rest_position[used].round(PREVIEW_DECIMALS)
+    return PreviewSurface(
+        positions_m=position.ravel().tolist(),
+        triangles=local.reshape(-1).astype(int).tolist(),
+        sampled=stride > 1,
+    )
+
+
+def _fail(status: int, code: str, message: str) -> HTTPException:
+    return HTTPException(status, detail={"code": code, "message": message})
+
+
+@router.post(
+    "/rooms/upload/preview",
+    summary="what an uploaded mesh would become (units, size, mass, kind), without a room",
+)
+async def post_upload_preview(
+    request: Request,
+    _: Annotated[Principal, Depends(caller)],
+    file: Annotated[UploadFile, File(description="a mesh: .msh .vtk .vtu .mesh .obj .stl …")],
+    units: Annotated[Literal["m", "cm", "mm"] | None, Form()] = None,
+    build: Annotated[Literal["auto", "solid", "hollow", "fill"], Form()] = "auto",
+    fixed: Annotated[Literal["bottom", "none"], Form()] = "bottom",
+) -> UploadPreview:
+    settings: Settings = request.app.state.settings
+    limit = settings.max_upload_bytes
+    data = await file.read(limit + 1)
+    if len(data) > limit:
+        raise _fail(413, "too_large", f"the file is over {limit} bytes")
+    name = file.filename or ""
+    try:
+        organ = await load_upload(
+            data, name, units=units, build=build, fixed=fixed,
+            timeout_s=settings.upload_timeout_s, memory_bytes=settings.upload_memory_bytes,
+            limits=settings.mesh_limits(),
+        )  # fmt: skip
+    except UploadError as error:
+        raise _fail(error.status, "bad_value", error.message) from None
+    return describe_upload(organ, name, build, fixed)
