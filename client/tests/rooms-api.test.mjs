@@ -93,3 +93,17 @@ test("sessions, a replay and a report's download go to their routes with the tok
   const gone = await api().download('/api/sessions/s-gone/report', 's-gone.html');
   assert.deepEqual([gone.ok, gone.status, gone.problem], [false, 404, "no session 's-gone' (not_found)"]);
 });
+
+test("a mesh's preview goes to its route as multipart: the file, the unit when chosen, build, fixed", async () => {
+  const file = new File(['v 0 0 0\n'], 'liver.obj');
+  await api().preview(file, { units: '', build: 'solid', fixed: 'none' });
+  const sent = seen.at(-1);
+  assert.deepEqual([sent.method, sent.url, sent.auth], ['POST', '/api/rooms/upload/preview', 'Bearer T']);
+  assert.match(sent.body, /name="file"; filename="liver.obj"/);
+  assert.match(sent.body, /name="build"\r\n\r\nsolid\r\n/);
+  assert.match(sent.body, /name="fixed"\r\n\r\nnone\r\n/);
+  assert.doesNotMatch(sent.body, /name="units"/); // "" reads the file
+  await api().upload(file, { units: 'cm', build: 'hollow' });
+  assert.match(seen.at(-1).body, /name="units"\r\n\r\ncm\r\n/);
+  assert.match(seen.at(-1).body, /name="options"\r\n\r\n\{\}\r\n/);
+});

@@ -9,6 +9,16 @@ import { dispositionName } from './sessions-model.js';
 const room = (id) => `/api/rooms/${encodeURIComponent(id)}`;
 const session = (id) => `/api/sessions/${encodeURIComponent(id)}`;
 
+/** The multipart fields of a mesh upload: the file, its unit ("" reads the file), build, fixed. */
+function meshForm(file, { units, build, fixed }) {
+  const form = new FormData();
+  form.append('file', file, file.name ?? 'mesh');
+  if (units) form.append('units', units);
+  form.append('build', build);
+  form.append('fixed', fixed);
+  return form;
+}
+
 export class RoomsApi {
   constructor(token, fetchImpl = globalThis.fetch.bind(globalThis)) {
     this.token = token;
@@ -58,13 +68,14 @@ export class RoomsApi {
 
   /** POST /api/rooms/upload: multipart, the file and how to read it (see ui/join.js uploadRoom). */
   upload(file, { units = '', build = 'auto', fixed = 'bottom', options = {} } = {}) {
-    const form = new FormData();
-    form.append('file', file, file.name ?? 'mesh');
-    if (units) form.append('units', units);
-    form.append('build', build);
-    form.append('fixed', fixed);
+    const form = meshForm(file, { units, build, fixed });
     form.append('options', JSON.stringify(options));
     return this.call('POST', '/api/rooms/upload', { form });
+  }
+
+  /** POST /api/rooms/upload/preview: what the upload would build (web/upload_preview.py), no room. */
+  preview(file, { units = '', build = 'auto', fixed = 'bottom' } = {}) {
+    return this.call('POST', '/api/rooms/upload/preview', { form: meshForm(file, { units, build, fixed }) });
   }
 
   /**

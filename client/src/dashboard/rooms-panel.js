@@ -3,13 +3,13 @@
 // form for personal invitations (several names: a batch) or a class link, the new links shown
 // once with copy buttons and a CSV download, the room's invitations with revoke buttons; and a
 // "New room" form (a phantom or a mesh file). A token that is no principal's (an invitation's:
-// GET /api/me answers 401) sees its one room, read-only. Server errors show in the panel.
+// GET /api/me answers 401) sees its one room, read-only. Server errors show in the panel. The
+// mesh file's fields and the server's preview of it are upload-form.js's.
 import { escapeHtml } from '../ui/users.js';
 import { confirmAction } from './confirm.js';
 import { RoomsApi } from './rooms-api.js';
+import { UploadForm } from './upload-form.js';
 import { invitationRequest, invitationRows, linksCsv, listedFromDescribe, roomRows } from './rooms-model.js';
-
-const MESH_TYPES = '.msh,.vtk,.vtu,.mesh,.inp,.obj,.stl,.ply,.off';
 
 const TEMPLATE = `
   <p class="error" data-k="error" role="alert"></p>
@@ -38,8 +38,7 @@ const TEMPLATE = `
       <label>Room id (empty: random) <input name="room" autocomplete="off" pattern="[A-Za-z0-9_.\\-]{1,64}"></label>
       <label>Phantom <select name="phantom"></select></label>
       <div class="row"><button type="submit">Create</button></div>
-      <label>Or a mesh file <input type="file" name="mesh" accept="${MESH_TYPES}"></label>
-      <label>Units <select name="units"><option value="">from the file</option><option>m</option><option>cm</option><option>mm</option></select></label>
+      <div data-k="upload"></div>
       <div class="row"><button type="button" data-act="upload">Create on file</button></div>
       <p class="error" data-k="new-error" role="alert"></p>
     </form>
@@ -73,6 +72,7 @@ export class RoomsPanel {
     element.innerHTML = TEMPLATE;
     this.k = Object.fromEntries([...element.querySelectorAll('[data-k]')].map((e) => [e.dataset.k, e]));
     this.list = element.querySelector('#rooms');
+    this.upload = new UploadForm(this.k.upload, { api: () => this.api });
     this.forms = {
       invite: element.querySelector('[data-form=invite]'),
       create: element.querySelector('[data-form=new-room]'),
@@ -298,16 +298,17 @@ export class RoomsPanel {
     const options = form.room.value.trim() ? { room: form.room.value.trim() } : {};
     let answer;
     if (upload) {
-      const file = form.mesh.files[0];
+      const file = this.upload.file;
       if (!file) {
         error.textContent = 'choose a mesh file first';
         return;
       }
-      answer = await this.api.upload(file, { units: form.units.value, options });
+      answer = await this.api.upload(file, { ...this.upload.fields(), options });
     } else answer = await this.api.create({ phantom: form.phantom.value, ...options });
     if (this._failed(answer, error)) return;
     error.textContent = '';
     form.room.value = '';
+    if (upload) this.upload.clear();
     this.hooks.select(answer.data.room);
     await this._list();
   }
