@@ -109,19 +109,23 @@ def _build(mesh, build, material, fixed, limit, name) -> Organ:
     common = {"material": material, "name": name, "units": mesh.units, "source": mesh.source}
     if tetra is not None and build in ("auto", "solid"):
         fixed = _attachment(named, position, given)
-        return solid_organ(position, tetra, fixed=fixed, node_limit=limit, **common)
-    if tetra is not None:  # "hollow" or "fill" from a volume mesh: take its boundary
+        organ = solid_organ(position, tetra, fixed=fixed, node_limit=limit, **common)
+        return replace(organ, construction="tetrahedra")
+    from_volume = tetra is not None
+    if from_volume:  # "hollow" or "fill" from a volume mesh: take its boundary
         tetra = check_tetrahedra(position, check_elements(tetra, len(position), "tetrahedron"))
         surface = boundary_faces(tetra, len(position))
         position, triangles, given = _compact(position, surface, given)
     if build in ("auto", "hollow"):
         fixed = _attachment(named, position, given)
-        return hollow_organ(position, triangles, fixed=fixed, node_limit=limit, **common)
+        organ = hollow_organ(position, triangles, fixed=fixed, node_limit=limit, **common)
+        return replace(organ, construction="boundary" if from_volume else "surface")
     filled, filled_tetra = fill_surface(position, triangles)
     check_node_limit(len(filled), limit, f"{mesh.source} (filled)")
     given = None if given is None else _mask(given, len(position), len(filled))
     fixed = _attachment(named, filled, given)
-    return solid_organ(filled, filled_tetra, fixed=fixed, node_limit=limit, **common)
+    organ = solid_organ(filled, filled_tetra, fixed=fixed, node_limit=limit, **common)
+    return replace(organ, construction="filled")
 
 
 def _attachment(named: str | None, position: np.ndarray, given):

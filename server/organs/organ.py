@@ -12,6 +12,9 @@ from .elastic import ElasticMaterial
 from .surface import RenderSurface
 
 KINDS = ("solid", "hollow")
+#: How organs.load built a file's body: its tetrahedra; its surface filled (TetGen); its
+#: surface as a wall; the boundary of its tetrahedra as a wall.
+CONSTRUCTIONS = ("tetrahedra", "filled", "surface", "boundary")
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,6 +56,8 @@ class Organ:
             None (:mod:`organs.solid`).
         mass_scaled_nodes: nodes given mass for the stable step; added_mass: kg, in all
             (selective mass scaling, :mod:`organs.elastic`).
+        construction: how a file's mesh became the body (:data:`CONSTRUCTIONS`), "" for arrays
+            and phantoms.
     """
 
     name: str
@@ -68,6 +73,7 @@ class Organ:
     face_spring_count: int | None = None
     mass_scaled_nodes: int = 0
     added_mass: float = 0.0
+    construction: str = ""
 
     @property
     def surface_triangles(self) -> np.ndarray:

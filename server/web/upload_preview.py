@@ -20,7 +20,6 @@ from fastapi import APIRouter, Depends, File, Form, HTTPException, Request, Uplo
 from pydantic import BaseModel, Field
 
 from organs.describe import PLAUSIBLE_SIZE
-from organs.files import SURFACE_SUFFIXES
 from tissue.stability import stable_time_step
 
 from .access import Principal
@@ -63,8 +62,8 @@ class UploadPreview(BaseModel):
     surface: PreviewSurface
 
 
-def describe_upload(organ, file: str, build: str, fixed: str) -> UploadPreview:
-    """The preview of ``organ`` (organs.Organ), loaded from ``file`` with ``build``, ``fixed``."""
+def describe_upload(organ, build: str, fixed: str) -> UploadPreview:
+    """The preview of ``organ`` (organs.Organ), loaded with ``build`` and ``fixed``."""
     summary = organ.summary()
     x, y, z = (round(v * 1e3, 2) for v in summary["size_m"])
     step = stable_time_step(organ.model)
@@ -76,23 +75,19 @@ def describe_upload(organ, file: str, build: str, fixed: str) -> UploadPreview:
         mass_kg=summary["mass_kg"], fixed=fixed, fixed_nodes=summary["fixed_nodes"],
         closed=summary["closed"], stable_step_ms=step * 1e3,
         substeps=math.ceil(1e-3 / step) if 0 < step < 1e-3 else 1,
-        changes=_changes(summary, file), hints=_hints(summary, build),
+        changes=_changes(summary, organ.construction), hints=_hints(summary, build),
         surface=_surface(organ),
     )  # fmt: skip
 
 
-def _surface_file(file: str) -> bool:
-    return file.lower().endswith(SURFACE_SUFFIXES)
-
-
-def _changes(summary: dict, file: str) -> list[str]:
+def _changes(summary: dict, construction: str) -> list[str]:
     changes = []
-    if summary["kind"] == "solid" and _surface_file(file):
+    if construction == "filled":
         changes.append(
             f"the closed surface was filled with tetrahedra (TetGen): {summary['nodes']:,} "
             f"nodes, {summary['tetrahedra']:,} tetrahedra"
         )
-    if summary["kind"] == "hollow" and not _surface_file(file):
+    if construction == "boundary":
         changes.append("the volume's boundary surface was taken as a hollow wall")
     if summary["mass_scaled_nodes"]:
         added = 100 * summary["added_mass_kg"] / (summary["mass_kg"] - summary["added_mass_kg"])
@@ -168,4 +163,4 @@ async def post_upload_preview(
         )  # fmt: skip
     except UploadError as error:
         raise _fail(error.status, "bad_value", error.message) from None
-    return describe_upload(organ, name, build, fixed)
+    return describe_upload(organ, build, fixed)

@@ -35,12 +35,15 @@ def test_each_build_of_a_volume_mesh(cube_file):
     assert hollow.shell.closed
     refilled = load_organ(cube_file, units="cm", build="fill")
     assert refilled.kind == "solid" and refilled.surface.triangle_count == 48
+    built = [o.construction for o in (solid, hollow, refilled)]
+    assert built == ["tetrahedra", "boundary", "filled"]
 
 
 def test_a_surface_hollow_or_solid(sphere_file):
     hollow = load_organ(sphere_file)
     solid = load_organ(sphere_file, build="solid")
     assert (hollow.kind, solid.kind) == ("hollow", "solid")
+    assert (hollow.construction, solid.construction) == ("surface", "filled")
     assert solid.model.node_count >= hollow.model.node_count
     # Same organ, same drawn surface.
     assert solid.surface.triangle_count == hollow.surface.triangle_count

@@ -14,6 +14,11 @@ PREVIEW = "/api/rooms/upload/preview"
 #: A closed tetrahedron's surface, outward, 150 units on a side (no unit in the file).
 CORNERS = b"v 0 0 0\nv 150 0 0\nv 0 150 0\nv 0 0 150\n"
 TETRA_SURFACE = CORNERS + b"f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+#: The same tetrahedron as a volume: Gmsh 2.2, one element.
+GMSH_TETRAHEDRON = (
+    b"$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n4\n1 0 0 0\n2 150 0 0\n3 0 150 0\n"
+    b"4 0 0 150\n$EndNodes\n$Elements\n1\n1 4 2 0 1 1 2 3 4\n$EndElements\n"
+)
 
 
 def _file(name: str, data: bytes) -> dict:
@@ -58,6 +63,10 @@ async def test_solid_fills_a_closed_surface_and_hollow_says_it_could(server):
     assert hollow["fixed_nodes"] == 0 and hollow["changes"] == []
     auto = await _preview(server.admin, "t.obj", TETRA_SURFACE)
     assert auto["kind"] == "hollow" and "choose solid to fill it" in auto["hints"][0]
+    volume = await _preview(server.admin, "t.msh", GMSH_TETRAHEDRON, build="hollow")
+    assert volume["changes"] == ["the volume's boundary surface was taken as a hollow wall"]
+    as_is = await _preview(server.admin, "t.msh", GMSH_TETRAHEDRON, build="solid")
+    assert (as_is["kind"], as_is["tetrahedra"], as_is["changes"]) == ("solid", 1, [])
 
 
 async def test_the_surface_sample_draws_the_organ_in_metres(server):
@@ -73,7 +82,7 @@ def test_a_large_surface_is_sampled_to_the_preview_limit(tmp_path, monkeypatch):
     path.write_bytes(TETRA_SURFACE)
     organ = load_organ(path, build="hollow")
     monkeypatch.setattr(upload_preview, "MAX_PREVIEW_TRIANGLES", 2)
-    surface = upload_preview.describe_upload(organ, "t.obj", "hollow", "bottom").surface
+    surface = upload_preview.describe_upload(organ, "hollow", "bottom").surface
     assert surface.sampled and len(surface.triangles) == 2 * 3  # every 2nd of 4 triangles
 
 
