@@ -10,7 +10,7 @@ from typing import Any
 from .assessment import GRASP_METRICS, METRICS, check_assessment, finished
 
 SESSION_COLUMNS = ("session", "room", "organ", "task", "warning_n", "damage_n")
-ROW_COLUMNS = ("user", "name", "person", "row", "grasp", "start_s", "end_s", "node")
+ROW_COLUMNS = ("user", "name", "role", "person", "row", "grasp", "start_s", "end_s", "node")
 ATTEMPT_COLUMNS = ("attempts", "attempts_passed")
 #: A spreadsheet runs a cell that starts with one of these as a formula (OWASP "CSV injection"):
 #: a trainee's name is what anyone typed.
@@ -44,7 +44,8 @@ def rows(assessment: dict[str, Any]) -> list[dict[str, Any]]:
     session = _session_cells(assessment)
     out: list[dict[str, Any]] = []
     for trainee in assessment["trainees"]:
-        who = {"user": trainee["user"], "name": trainee["name"], "person": trainee.get("person")}
+        who = {"user": trainee["user"], "name": trainee["name"],
+               "role": trainee.get("role", "trainee"), "person": trainee.get("person")}  # fmt: skip
         for grasp in trainee["grasps"]:
             cells = {**session, **who, "row": "grasp", "grasp": grasp["number"]}
             cells.update({k: grasp.get(k) for k in ("start_s", "end_s", "node")})

@@ -168,7 +168,9 @@ def _attempt_result(attempt: dict[str, Any], words: Vocabulary) -> dict[str, Any
 
 def statements(assessment: dict[str, Any], *, base: str, homepage: str) -> list[dict[str, Any]]:
     """The statements of ``assessment`` (which needs its ``session``): IRIs under ``base``,
-    each actor an account on ``homepage``. ReportError for a bad assessment."""
+    each actor an account on ``homepage``, for its trainees only (an instructor who grasped to
+    demonstrate is in the assessment under its role, docs/decisions/demonstration-grab.md).
+    ReportError for a bad assessment."""
     check_assessment(assessment)
     if not isinstance(assessment.get("session"), str) or not assessment["session"]:
         raise ValueError("xapi: the assessment has no session id (the web layer adds it)")
@@ -176,6 +178,8 @@ def statements(assessment: dict[str, Any], *, base: str, homepage: str) -> list[
     session, started_at = assessment["session"], assessment.get("started_at")
     out = []
     for trainee in assessment["trainees"]:
+        if trainee.get("role", "trainee") != "trainee":
+            continue  # an instructor's demonstration is no learning experience to record
         actor = _actor(trainee, session, homepage)
         out.append(_statement(
             words.statement_id(session, trainee["user"], "session"), actor, "attempted",

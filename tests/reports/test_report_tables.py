@@ -46,3 +46,11 @@ def test_a_broken_assessment_gets_a_clear_error(assessment):
     assessment["limits"]["warning_n"] = -1.0
     with pytest.raises(ReportError, match="warning_n"):
         report_csv(assessment)
+
+
+def test_each_row_says_its_users_role(assessment):
+    assessment["trainees"][2]["role"] = "instructor"
+    rows = _read(report_csv(assessment))
+    assert [(r["user"], r["role"]) for r in rows if r["row"] == "summary"] == [
+        ("2", "trainee"), ("3", "trainee"), ("4", "instructor"),
+    ]  # fmt: skip

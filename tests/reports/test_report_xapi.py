@@ -136,3 +136,9 @@ def test_an_attempt_at_a_task_changed_since_names_its_own_task(assessment):
     bo = [s for s in _statements(assessment) if s["actor"]["name"] == "Bo Chen"]
     assert [s["object"]["id"] for s in bo[1:]] == [f"{BASE}/tasks/stretch_and_hold"] * 2
     assert bo[1]["object"]["definition"]["name"] == {"en-US": "stretch_and_hold"}
+
+
+def test_an_instructor_who_grasped_to_demonstrate_gets_no_statement(assessment):
+    assessment["trainees"][2]["role"] = "instructor"
+    actors = {s["actor"]["name"] for s in _statements(assessment)}
+    assert actors == {"Ana Ruiz", "Bo Chen"}
