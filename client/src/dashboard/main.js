@@ -1,7 +1,8 @@
 // The instructor dashboard: the rooms the token manages (rooms-panel.js) and their recorded
 // sessions (sessions-panel.js), and in one room a live read-only 3D view, the users' table,
 // each trainee's force–time chart with the room's limits, charts of the server's figures, the
-// event log (breaches included) and the instructor's commands and assessment. Joins the room as
+// event log (breaches included) and the instructor's commands, assessment and demonstration
+// grab (demo-grab.js). Joins the room as
 // an instructor (or an observer: no commands); a session opens as a replay room, with the
 // replay's controls (replay/replay-panel.js) in place of the commands (a replay is read-only).
 import { installHooks } from '../app/hooks.js';
@@ -18,6 +19,7 @@ import { AssessmentControl } from './assessment-control.js';
 import { Charts } from './charts.js';
 import { Commands } from './commands.js';
 import { confirmAction } from './confirm.js';
+import { DemoGrab } from './demo-grab.js';
 import { ForceCharts } from './force-charts.js';
 import { ForceSeries } from './force-series.js';
 import { PeopleTable } from './people.js';
@@ -86,10 +88,12 @@ function watch(join, state, replayRow = null) {
   $('commands').hidden = join.role !== 'instructor' || replayRow !== null;
   $('assessment').hidden = $('commands').hidden;
   $('read-only').hidden = replayRow === null;
+  state.demo.attach(session, false); // offered once the welcome says this is a live instructor
   session.on((type, value) => {
     if (type === 'message') state.forces.handle(value, session.room.settings?.physics_hz);
     if (type === 'welcome') state.viewport.setTissue(value);
     if (type === 'welcome') state.commands.setOrgan(value);
+    if (type === 'welcome') state.demo.attach(session, session.room.role === 'instructor' && replayRow === null);
     if (type === 'state') state.hud.state(value);
     if (type === 'message' && value.type === 'stats') state.charts.push(value);
     if (type === 'message' && value.type === 'stats') state.commands.stats(value);
@@ -165,6 +169,7 @@ function main() {
     rates: { fps: 0, renders: 0, states: 0 },
   };
   state.hud = new Hud($('hud'), { gauge: false });
+  state.demo = new DemoGrab(state.viewport, $('demo-grab'));
   state.viewport.canvas.style.position = 'absolute';
   const params = joinParams();
   const form = $('enter');
