@@ -29,8 +29,10 @@ from .uploads import UploadError, load_upload
 
 router = APIRouter(prefix="/api")
 
-#: Most triangles of the rest surface a preview carries (a thumbnail's; more are sampled).
+#: Most triangles of the rest surface a preview carries (a thumbnail's; more are simplified).
 MAX_PREVIEW_TRIANGLES = 4000
+#: Grid cubes along the largest side of the first clustering of a surface over the limit.
+CLUSTER_CELLS = 64
 #: Decimals of a surface coordinate in m (0.1 mm: finer than a thumbnail's pixel).
 PREVIEW_DECIMALS = 4
 
@@ -38,7 +40,7 @@ PREVIEW_DECIMALS = 4
 class PreviewSurface(BaseModel):
     positions_m: list[float] = Field(description="x, y, z of each vertex, m, flat")
     triangles: list[int] = Field(description="three vertex indices per triangle, flat")
-    sampled: bool = Field(description="true when only every k-th triangle is here")
+    simplified: bool = Field(description="true when the surface was simplified to fit")
 
 
 class UploadPreview(BaseModel):
@@ -119,18 +121,51 @@ def _hints(summary: dict, build: str) -> list[str]:
 
 
 def _surface(organ) -> PreviewSurface:
-    """The rest surface, at most MAX_PREVIEW_TRIANGLES triangles (every k-th), its nodes
+    """The rest surface, simplified by vertex clustering on ever coarser grids until it has at
+    most MAX_PREVIEW_TRIANGLES triangles (every k-th triangle, the last resort), its vertices
     renumbered from 0."""
-    triangles = organ.surface_triangles
-    stride = max(1, math.ceil(len(triangles) / MAX_PREVIEW_TRIANGLES))
-    kept = triangles[::stride]
-    used, local = np.unique(kept, return_inverse=True)
-    position = organ.model.node_rest_position[used].round(PREVIEW_DECIMALS)
+    surface, position = _compact(organ.surface_triangles, organ.model.node_rest_position)
+    triangles, cells = surface, CLUSTER_CELLS  # the surface's vertices only: no interior node
+    while len(triangles) > MAX_PREVIEW_TRIANGLES and cells >= 2:
+        triangles, merged_position = _clustered(surface, position, cells)
+        cells = cells * 3 // 4
+    if triangles is not surface:
+        triangles, position = _compact(triangles, merged_position)
+    triangles = triangles[:: max(1, math.ceil(len(triangles) / MAX_PREVIEW_TRIANGLES))]
+    triangles, position = _compact(triangles, position)
     return PreviewSurface(
-        positions_m=position.ravel().tolist(),
-        triangles=local.reshape(-1).astype(int).tolist(),
-        sampled=stride > 1,
+        positions_m=position.round(PREVIEW_DECIMALS).ravel().tolist(),
+        triangles=triangles.ravel().astype(int).tolist(),
+        simplified=len(triangles) != len(surface),
     )
+
+
+def _compact(triangles: np.ndarray, position: np.ndarray):
+    """Only the vertices the triangles use, renumbered from 0 in their order."""
+    used, local = np.unique(triangles, return_inverse=True)
+    return local.reshape(-1, 3), position[used]
+
+
+def _clustered(triangles: np.ndarray, position: np.ndarray, cells: int):
+    """Vertex clustering (Rossignac and Borrel 1993): the vertices in each cube of a grid with
+    ``cells`` cubes along the largest side merged at their mean; collapsed and repeated
+    triangles dropped."""
+    low = position.min(axis=0)
+    side = max(float(np.ptp(position, axis=0).max()) / cells, 1e-12)
+    key = np.floor((position - low) / side).astype(np.int64)
+    _, cluster = np.unique(key, axis=0, return_inverse=True)
+    cluster = cluster.ravel()
+    count = np.bincount(cluster)
+    centre = np.stack([np.bincount(cluster, weights=position[:, k]) for k in range(3)], axis=1)
+    merged = cluster[triangles]
+    whole = (
+        (merged[:, 0] != merged[:, 1])
+        & (merged[:, 1] != merged[:, 2])
+        & (merged[:, 0] != merged[:, 2])
+    )
+    merged = merged[whole]
+    _, first = np.unique(np.sort(merged, axis=1), axis=0, return_index=True)
+    return merged[np.sort(first)], centre / count[:, None]
 
 
 def _fail(status: int, code: str, message: str) -> HTTPException:

@@ -4,7 +4,9 @@ import dataclasses
 import os
 
 import httpx
+import numpy as np
 import pytest
+import trimesh
 from wsclient import Server
 
 import web.upload_preview as upload_preview
@@ -72,18 +74,26 @@ async def test_solid_fills_a_closed_surface_and_hollow_says_it_could(server):
 async def test_the_surface_sample_draws_the_organ_in_metres(server):
     seen = await _preview(server.admin, "t.obj", TETRA_SURFACE, build="hollow")
     surface = seen["surface"]
-    assert len(surface["triangles"]) == 3 * seen["surface_triangles"] and not surface["sampled"]
+    assert len(surface["triangles"]) == 3 * seen["surface_triangles"]
+    assert not surface["simplified"]
     assert max(surface["positions_m"]) == pytest.approx(0.15)
     assert sorted(set(surface["triangles"])) == list(range(len(surface["positions_m"]) // 3))
 
 
-def test_a_large_surface_is_sampled_to_the_preview_limit(tmp_path, monkeypatch):
-    path = tmp_path / "t.obj"
-    path.write_bytes(TETRA_SURFACE)
-    organ = load_organ(path, build="hollow")
-    monkeypatch.setattr(upload_preview, "MAX_PREVIEW_TRIANGLES", 2)
+def test_a_large_surface_is_simplified_to_the_preview_limit(tmp_path, monkeypatch):
+    path = tmp_path / "sphere.obj"
+    trimesh.creation.icosphere(subdivisions=3, radius=50.0).export(path)  # 1280 triangles
+    organ = load_organ(path, build="hollow", units="mm")
+    monkeypatch.setattr(upload_preview, "MAX_PREVIEW_TRIANGLES", 300)
     surface = upload_preview.describe_upload(organ, "hollow", "bottom").surface
-    assert surface.sampled and len(surface.triangles) == 2 * 3  # every 2nd of 4 triangles
+    assert surface.simplified and 100 < len(surface.triangles) // 3 <= 300
+    position = np.reshape(surface.positions_m, (-1, 3))
+    assert np.allclose(np.linalg.norm(position, axis=1), 0.05, rtol=0.05)  # still the sphere
+    index = np.reshape(surface.triangles, (-1, 3))
+    assert (index[:, 0] != index[:, 1]).all() and index.max() == len(position) - 1
+    monkeypatch.setattr(upload_preview, "MAX_PREVIEW_TRIANGLES", 2)
+    few = upload_preview.describe_upload(organ, "hollow", "bottom").surface
+    assert few.simplified and 0 < len(few.triangles) <= 2 * 3
 
 
 async def test_a_bad_file_is_refused_with_what_is_wrong_and_nothing_is_kept(server):
