@@ -1,9 +1,10 @@
 """What the watchers of a room hold: one view per role, advanced once per send (SPEC §1.6).
 
 Observers never act on the organ and instructors seldom do (a demonstration grab: at their
-threshold the view is the share itself, below); they look at it, and a class has a hundred. Each role's watchers follow a :class:`WatchView`: the state every watcher in step with it
-holds, advanced once per send, and the frames that bring a watcher from any of its recent states
-to the current one. Watchers whose last frame came from the same view state (its ``serial``) are
+threshold the view is the share itself, below); they look at it, and a class has a hundred.
+Each role's watchers follow a :class:`WatchView`: the state every watcher in step with it holds,
+advanced once per send, and the frames that bring a watcher from any of its recent states to the
+current one. Watchers whose last frame came from the same view state (its ``serial``) are
 sent the same nodes, so each such group's frame is encoded once and renumbered per client
 (:func:`wire.renumber_frame`): its own frame number, based on its own previous frame (SPEC
 §1.6). A delta encoded per watcher cost a class's room its physics rate
