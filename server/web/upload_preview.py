@@ -33,6 +33,8 @@ router = APIRouter(prefix="/api")
 MAX_PREVIEW_TRIANGLES = 4000
 #: Grid cubes along the largest side of the first clustering of a surface over the limit.
 CLUSTER_CELLS = 64
+#: Where the organ is attached (organs.load.ATTACHMENTS).
+Attachment = Literal["bottom", "none"]
 #: Decimals of a surface coordinate in m (0.1 mm: finer than a thumbnail's pixel).
 PREVIEW_DECIMALS = 4
 
@@ -54,7 +56,7 @@ class UploadPreview(BaseModel):
     surface_triangles: int
     springs: int
     mass_kg: float
-    fixed: Literal["bottom", "none"]
+    fixed: Attachment
     fixed_nodes: int
     closed: bool | None = Field(description="a hollow organ's shell: closed (has a volume)")
     stable_step_ms: float
@@ -64,7 +66,7 @@ class UploadPreview(BaseModel):
     surface: PreviewSurface
 
 
-def describe_upload(organ, build: str, fixed: str) -> UploadPreview:
+def describe_upload(organ, build: str, fixed: Attachment) -> UploadPreview:
     """The preview of ``organ`` (organs.Organ), loaded with ``build`` and ``fixed``."""
     summary = organ.summary()
     x, y, z = (round(v * 1e3, 2) for v in summary["size_m"])
@@ -182,7 +184,7 @@ async def post_upload_preview(
     file: Annotated[UploadFile, File(description="a mesh: .msh .vtk .vtu .mesh .obj .stl …")],
     units: Annotated[Literal["m", "cm", "mm"] | None, Form()] = None,
     build: Annotated[Literal["auto", "solid", "hollow", "fill"], Form()] = "auto",
-    fixed: Annotated[Literal["bottom", "none"], Form()] = "bottom",
+    fixed: Annotated[Attachment, Form()] = "bottom",
 ) -> UploadPreview:
     settings: Settings = request.app.state.settings
     limit = settings.max_upload_bytes
