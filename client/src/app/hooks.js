@@ -2,6 +2,14 @@
 // frame counts, apply times, vertex positions, the room. Read-only views of the live objects.
 import { decodeBinary } from '../../../protocol/js/wire/index.js';
 
+function countMeshes(object) {
+  let count = 0;
+  object.traverse((o) => {
+    if (o.isMesh) count++;
+  });
+  return count;
+}
+
 export function installHooks({ session, viewport, controls = null, hud = null, rates = null }) {
   const hooks = {
     session,
@@ -27,6 +35,9 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
         baseScale: viewport.baseScale,
         governedScale: viewport.governor?.scale ?? viewport.baseScale,
         scaleChanges: viewport.governor?.changes ?? 0,
+        drawCalls: viewport.drawCalls,
+        finalRenders: viewport.finalRenders,
+        finalMs: viewport.finalMs,
         fps: rates?.fps ?? null,
         rendersPerS: rates?.renders ?? null,
         statesPerS: rates?.states ?? null,
@@ -39,6 +50,28 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
         nodeTotal: session.tissue?.nodeTotal ?? 0,
         triangles: (session.tissue?.triangle.length ?? 0) / 3,
         maxDisplacementM: session.tissue?.maxDisplacement() ?? 0,
+      };
+    },
+    /**
+     * The look as drawn: the look and anti-aliasing chosen, the organ's kind and colour (sRGB
+     * hex), and each tool in the scene graph ({user, kind, closure, tint}).
+     */
+    look() {
+      const tools = [];
+      viewport.marks.traverse((o) => {
+        if (o.userData.user === undefined) return;
+        const { user, closure = null, tint = null } = o.userData;
+        tools.push({ user, kind: o.name || 'sphere', closure, tint, meshes: countMeshes(o) });
+      });
+      const material = viewport.mesh?.material;
+      return {
+        look: viewport.look,
+        aa: viewport.aa,
+        organKind: viewport.organKind ?? null,
+        material: material?.type ?? null,
+        colour: material ? material.color.getHex() : null,
+        drape: viewport.scene.getObjectByName('drape') !== undefined,
+        tools,
       };
     },
     /** Node i's position in the array the mesh draws (the three.js attribute). */

@@ -1,11 +1,38 @@
-// Marks in the scene for the room's people: each grabbing user's tool (a sphere in their
-// colour at the contact node, with their name), my drag target, and my reaction force as an
-// arrow. Reads the room and the tissue every frame; says whether it changed anything.
+// Marks in the scene for the room's people: each grabbing user's tool at the contact node,
+// with their name (in the tissue look a grasper, instrument.js, in their colour, its jaws
+// closing on the tissue and tinted past the room's force limits; in the plain look a sphere),
+// my drag target, and my reaction force as an arrow. Reads the room and the tissue every
+// frame; says whether it changed anything.
 import * as THREE from 'three';
 import { userColour } from '../state/room-state.js';
+import { gaugeLevel, limitsOf } from '../ui/gauge.js';
+import { CLOSE_MS, Instrument, shaftAxis } from './instrument.js';
+import { forceTint } from './look.js';
 
 const ARROW_M_PER_N = 0.02; // arrow length per newton of reaction force
 const ARROW_MAX_M = 0.05;
+/** A grasper's jaw length as a share of the organ's size (2.5 cm jaws on a 25 cm liver: seen at the view's size). */
+const JAW_SHARE = 0.1;
+
+/** The plain look's tool: a sphere in the user's colour. */
+class Sphere {
+  constructor(colour) {
+    this.group = new THREE.Mesh(
+      new THREE.SphereGeometry(1, 20, 14),
+      new THREE.MeshStandardMaterial({ color: colour, emissive: colour, emissiveIntensity: 0.35 }),
+    );
+  }
+
+  place(tip, _axis, _jaw, radius) {
+    this.group.position.copy(tip);
+    this.group.scale.setScalar(radius);
+  }
+
+  dispose() {
+    this.group.geometry.dispose();
+    this.group.material.dispose();
+  }
+}
 
 export class Marks {
   /**
@@ -17,7 +44,7 @@ export class Marks {
     this.viewport = viewport;
     this.labels = labels;
     this.sources = sources;
-    this.tools = new Map(); // user → {sphere, label}
+    this.tools = new Map(); // user → {tool (Instrument or Sphere), label, since}
     this.arrows = new Map(); // user → THREE.ArrowHelper
     const ring = new THREE.Mesh(
       new THREE.SphereGeometry(1, 12, 8),
@@ -27,7 +54,11 @@ export class Marks {
     ring.visible = false;
     viewport.marks.add(ring);
     this._key = '';
-    viewport.onFrame(() => this.update());
+    this._tip = new THREE.Vector3();
+    this._normal = new THREE.Vector3();
+    this._toCamera = new THREE.Vector3();
+    this._axis = new THREE.Vector3();
+    viewport.onFrame((view) => this.update(view.lastFrameTime ?? performance.now()));
   }
 
   _size() {
@@ -35,46 +66,68 @@ export class Marks {
     return box ? box.getSize(new THREE.Vector3()).length() : 0.1;
   }
 
-  update() {
+  _newTool(user, time) {
+    const colour = userColour(user);
+    const tool = this.viewport.look === 'plain' ? new Sphere(colour.hex) : new Instrument(colour.hex);
+    tool.group.userData.user = user;
+    this.viewport.marks.add(tool.group);
+    const label = document.createElement('div');
+    label.className = 'tool-label';
+    label.style.borderColor = colour.css;
+    label.style.color = colour.css;
+    this.labels.appendChild(label);
+    const entry = { tool, label, since: time };
+    this.tools.set(user, entry);
+    return entry;
+  }
+
+  /** Place user's tool at their grab; true while its jaws are still closing (keep rendering). */
+  _placeTool(entry, user, tissue, size, limits) {
+    const { tool } = entry;
+    const [x, y, z] = tissue.nodePosition(user.grab);
+    const tip = this._tip.set(x, y, z);
+    const n = 3 * user.grab;
+    this._normal.set(tissue.normal[n], tissue.normal[n + 1], tissue.normal[n + 2]);
+    this._toCamera.copy(this.viewport.camera.position).sub(tip).normalize();
+    tool.place(tip, shaftAxis(this._normal, this._toCamera, this._axis), size * JAW_SHARE, size * 0.012);
+    let closing = false;
+    if (tool instanceof Instrument) {
+      const newtons = user.force ? Math.hypot(...user.force) : null;
+      tool.setTint(forceTint(gaugeLevel(newtons, limits)));
+      const closure = (this._time - entry.since) / CLOSE_MS;
+      tool.setClosure(closure);
+      closing = closure < 1;
+    }
+    return closing;
+  }
+
+  update(time = performance.now()) {
     const { room } = this.sources;
     const tissue = this.viewport.tissue;
     if (!tissue) return false;
-    const radius = this._size() * 0.012;
+    this._time = time;
+    const size = this._size();
+    const radius = size * 0.012;
+    const limits = limitsOf(room.settings);
     const seen = new Set();
     let key = `${tissue.version}|${room.version}|`;
+    let moving = false;
     for (const user of room.users.values()) {
       if (user.grab === null || user.grab >= tissue.nodeTotal) continue;
       seen.add(user.user);
-      let tool = this.tools.get(user.user);
-      if (!tool) {
-        const colour = userColour(user.user);
-        const sphere = new THREE.Mesh(
-          new THREE.SphereGeometry(1, 20, 14),
-          new THREE.MeshStandardMaterial({ color: colour.hex, emissive: colour.hex, emissiveIntensity: 0.35 }),
-        );
-        this.viewport.marks.add(sphere);
-        const label = document.createElement('div');
-        label.className = 'tool-label';
-        label.style.borderColor = colour.css;
-        label.style.color = colour.css;
-        this.labels.appendChild(label);
-        tool = { sphere, label };
-        this.tools.set(user.user, tool);
-      }
-      const [x, y, z] = tissue.nodePosition(user.grab);
-      tool.sphere.position.set(x, y, z);
-      tool.sphere.scale.setScalar(radius);
-      tool.label.textContent = user.user === room.self ? `${user.name} (you)` : user.name;
-      tool.label.dataset.user = String(user.user);
-      const at = this.viewport.project(x, y, z);
-      if (at) tool.label.style.transform = `translate(${at.x + 10}px, ${at.y - 24}px)`;
+      const entry = this.tools.get(user.user) ?? this._newTool(user.user, time);
+      if (this._placeTool(entry, user, tissue, size, limits)) moving = true;
+      entry.label.textContent = user.user === room.self ? `${user.name} (you)` : user.name;
+      entry.label.dataset.user = String(user.user);
+      const at = this.viewport.project(...tissue.nodePosition(user.grab));
+      if (at) entry.label.style.transform = `translate(${at.x + 10}px, ${at.y - 24}px)`;
       key += `${user.user}:${user.grab}:${user.force},`;
     }
-    for (const [id, tool] of this.tools) {
+    for (const [id, entry] of this.tools) {
       if (seen.has(id)) continue;
-      this.viewport.marks.remove(tool.sphere);
-      tool.sphere.geometry.dispose();
-      tool.label.remove();
+      this.viewport.marks.remove(entry.tool.group);
+      entry.tool.dispose();
+      entry.label.remove();
       this.tools.delete(id);
     }
     // Reaction forces: an arrow at the contact along the force (mine; everyone's on the dashboard).
@@ -120,7 +173,7 @@ export class Marks {
       this.targetMark.scale.setScalar(radius * 0.7);
       key += `t${target}`;
     }
-    const changed = key !== this._key;
+    const changed = key !== this._key || moving;
     this._key = key;
     return changed;
   }

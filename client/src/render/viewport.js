@@ -1,16 +1,18 @@
-// The 3D view: a three.js scene with the organ lit and shaded, an orbit camera, and marks for
-// the users' tools. It only reacts: each animation frame it looks at the tissue and the room
+// The 3D view: a three.js scene with the organ lit and shaded (the tissue look: a wet tissue
+// on a surgical field, look.js; or the plain one), an orbit camera, and marks for the users' tools. It only reacts: each animation frame it looks at the tissue and the room
 // and renders when something changed or the camera moved (three.js editor's Viewport).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { normaliseBarycentric } from '../input/commands.js';
+import { antialiasMode, FxaaRenderer, MAX_PIXEL_RATIO } from './antialias.js';
+import { SurgicalField } from './field.js';
+import { lookOf, PALETTES, paletteKind } from './look.js';
 import { ResolutionGovernor } from './resolution.js';
+import { organMaterial } from './tissue-material.js';
 
 // After this long without a change (ms), a view rendering below its base scale renders one
 // frame at the base scale: sharp at rest.
 const REFINE_AFTER_MS = 300;
-
-const TISSUE_COLOUR = 0xd9776b;
 
 /**
  * Whether WebGL runs in software (SwiftShader, llvmpipe: headless browsers, VMs). There,
@@ -30,17 +32,21 @@ export function softwareGl() {
 
 export class Viewport {
   /** @param {HTMLElement} container the element the canvas fills. */
-  constructor(container, { antialias = null, shading = null } = {}) {
+  constructor(container, { look = null, aa = null } = {}) {
     const software = softwareGl();
-    const query = new URLSearchParams(globalThis.location?.search ?? '');
-    antialias ??= query.has('aa') ? query.get('aa') === '1' : !software;
-    // Software GL: Lambert shading (per-pixel diffuse) costs about 3/4 of the physically based
-    // material's fill time; on a GPU the standard material.
-    this.shading = shading ?? query.get('shading') ?? (software ? 'lambert' : 'standard');
+    const search = globalThis.location?.search ?? '';
+    const query = new URLSearchParams(search);
+    this.search = search;
+    this.look = look ?? lookOf(search); // 'tissue', or 'plain' (`?look=plain`) for weak GPUs
     this.software = software;
     this.container = container;
+    this.aa = aa ?? antialiasMode(search, software);
+    const antialias = this.aa === 'msaa';
     this.antialias = antialias;
     this.renderer = new THREE.WebGLRenderer({ antialias });
+    // A browser may refuse the multisampled buffer: then FXAA at rest instead.
+    if (antialias && !this.renderer.getContext().getContextAttributes()?.antialias) this.aa = 'fxaa';
+    this.fxaa = this.aa === 'fxaa' ? new FxaaRenderer(this.renderer) : null;
     // Software GL is bound by fill rate: measured in headless Chromium (SwiftShader, 2 cores)
     // with two users dragging the 30×15×30 box, a render every frame held 21.5 frames/s at full
     // resolution and 53.5 at half, so there the canvas renders at half resolution and is
@@ -48,7 +54,7 @@ export class Viewport {
     // While the scene changes, a ResolutionGovernor lowers the scale when the frame rate
     // drops (resolution.js); `?scale=` fixes the scale and `?adaptive=0` keeps the base.
     const scale = Number(query.get('scale')) || (software ? 0.5 : 0);
-    this.baseScale = scale || (antialias ? Math.min(window.devicePixelRatio, 2) : 1);
+    this.baseScale = scale || (antialias ? Math.min(window.devicePixelRatio, MAX_PIXEL_RATIO) : 1);
     const adaptive = !query.has('scale') && query.get('adaptive') !== '0';
     // Under software GL the moving scale starts at 0.35, which held 57–58 frames/s where 0.5
     // held 41–49 (resolution.js); the governor raises it where there is room.
@@ -63,20 +69,9 @@ export class Viewport {
     this.canvas.className = 'viewport-canvas';
     container.appendChild(this.canvas);
     this.scene = new THREE.Scene();
-    this.scene.background = new THREE.Color(0x1d2430);
     this.camera = new THREE.PerspectiveCamera(40, 1, 0.001, 100);
-    this.scene.add(new THREE.HemisphereLight(0xfff4ee, 0x3a3030, 1.2));
-    const key = new THREE.DirectionalLight(0xffffff, 2.2);
-    key.position.set(1, 2, 1.5);
-    this.scene.add(key);
-    // Software GL pays for every light on every pixel: there, the hemisphere and the key light
-    // only (the rim and the camera's fill light cost more frame time than they add shape).
-    if (!software) {
-      const rim = new THREE.DirectionalLight(0x99bbff, 0.8);
-      rim.position.set(-1.5, 0.5, -1);
-      this.scene.add(rim);
-      this.camera.add(new THREE.PointLight(0xffffff, 0.4, 0, 0));
-    }
+    this.field = this.look === 'tissue' ? new SurgicalField(this.scene) : null;
+    if (!this.field) this._plainLights(software);
     this.scene.add(this.camera);
     this.controls = new OrbitControls(this.camera, this.canvas);
     this.controls.enableDamping = false;
@@ -90,6 +85,9 @@ export class Viewport {
     this.frames = 0; // animation frames seen
     this.renders = 0; // frames rendered
     this.renderMs = 0; // main-thread time in renderer.render, ms, in total
+    this.drawCalls = 0; // draw calls of the last render (three.js renderer.info)
+    this.finalRenders = 0; // frames rendered at rest through FXAA
+    this.finalMs = 0; // their main-thread time, ms, in total
     this.loopMs = 0; // main-thread time in the frame loop (updates + render), ms, in total
     this.raycaster = new THREE.Raycaster();
     this._resize = () => this.resize();
@@ -100,12 +98,30 @@ export class Viewport {
     requestAnimationFrame(this._loop);
   }
 
+  /** The plain look's lights (the hemisphere and a key; on a GPU a rim and the camera's fill too). */
+  _plainLights(software) {
+    this.scene.background = new THREE.Color(0x1d2430);
+    this.scene.add(new THREE.HemisphereLight(0xfff4ee, 0x3a3030, 1.2));
+    const key = new THREE.DirectionalLight(0xffffff, 2.2);
+    key.position.set(1, 2, 1.5);
+    this.scene.add(key);
+    // Software GL pays for every light on every pixel: there, the hemisphere and the key light
+    // only (the rim and the camera's fill light cost more frame time than they add shape).
+    if (!software) {
+      const rim = new THREE.DirectionalLight(0x99bbff, 0.8);
+      rim.position.set(-1.5, 0.5, -1);
+      this.scene.add(rim);
+      this.camera.add(new THREE.PointLight(0xffffff, 0.4, 0, 0));
+    }
+  }
+
   /** Show a new tissue (after a welcome): its position array becomes the mesh's attribute. */
   setTissue(tissue) {
     const first = this.tissue === null;
     if (this.mesh) {
       this.scene.remove(this.mesh);
       this.mesh.geometry.dispose();
+      this.mesh.material.dispose();
     }
     this.tissue = tissue;
     const geometry = new THREE.BufferGeometry();
@@ -115,6 +131,8 @@ export class Viewport {
     this.normalAttribute.setUsage(THREE.DynamicDrawUsage);
     geometry.setAttribute('position', this.positionAttribute);
     geometry.setAttribute('normal', this.normalAttribute);
+    // The rest position places the tissue's pattern (tissue-material.js): it moves with the nodes.
+    geometry.setAttribute('rest', new THREE.BufferAttribute(tissue.restPosition, 3));
     geometry.setIndex(new THREE.BufferAttribute(tissue.triangle, 1));
     geometry.computeBoundingBox();
     geometry.computeBoundingSphere();
@@ -122,12 +140,13 @@ export class Viewport {
     // Front faces only: the render surface is counter-clockwise seen from outside (SPEC §8.2);
     // hollow organs get both sides (their inside shows through openings).
     const side = tissue.closed ? THREE.FrontSide : THREE.DoubleSide;
-    const material =
-      this.shading === 'lambert'
-        ? new THREE.MeshLambertMaterial({ color: TISSUE_COLOUR, side })
-        : new THREE.MeshStandardMaterial({ color: TISSUE_COLOUR, roughness: 0.55, metalness: 0.0, side });
+    this.organKind = paletteKind(tissue, this.search); // 'solid', 'hollow' or 'box' (look.js)
+    const size = geometry.boundingBox.getSize(new THREE.Vector3()).length();
+    const material = organMaterial(this.look, PALETTES[this.organKind], { side, software: this.software, size });
     this.mesh = new THREE.Mesh(geometry, material);
+    this.mesh.name = 'organ';
     this.scene.add(this.mesh);
+    this.field?.place(geometry.boundingBox);
     if (first) this.frame(geometry.boundingBox);
     this.requestRender();
   }
@@ -205,21 +224,31 @@ export class Viewport {
       this.lastChangeTime = time;
       this._render(this.governor ? this.governor.scale : this.baseScale);
     } else if (!this.sharp && time - this.lastChangeTime >= REFINE_AFTER_MS) {
-      this._render(this.baseScale); // still for a moment: one sharp frame
+      this._render(this.baseScale, true); // still for a moment: one sharp frame (FXAA'd, antialias.js)
     }
     this.governor?.frame(time, changed);
     this.loopMs += performance.now() - loopStart;
   }
 
-  _render(scale) {
+  _render(scale, final = false) {
     if (scale !== this.renderScale) {
       this.renderScale = scale;
       this.renderer.setPixelRatio(scale); // resizes the drawing buffer, keeps the CSS size
     }
-    this.sharp = scale === this.baseScale;
+    // Without FXAA a frame at the base scale is final; with it, only the frame at rest.
+    const smoothed = final && this.fxaa !== null;
+    this.sharp = scale === this.baseScale && (this.fxaa === null || smoothed);
     const start = performance.now();
-    this.renderer.render(this.scene, this.camera);
-    this.renderMs += performance.now() - start;
+    if (smoothed) this.fxaa.render(this.scene, this.camera);
+    else this.renderer.render(this.scene, this.camera);
+    const took = performance.now() - start;
+    this.renderMs += took;
+    if (smoothed) {
+      this.finalRenders++;
+      this.finalMs += took;
+    } else {
+      this.drawCalls = this.renderer.info.render.calls;
+    }
     this.renders++;
   }
 

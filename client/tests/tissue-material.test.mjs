@@ -1,0 +1,46 @@
+// tissue-material.js: the organ's material in each look, and its pattern's shader edits.
+import assert from 'node:assert/strict';
+import { test } from 'node:test';
+import * as THREE from 'three';
+import { PALETTES } from '../src/render/look.js';
+import { organMaterial } from '../src/render/tissue-material.js';
+
+const options = { side: THREE.FrontSide, software: false, size: 0.25 };
+
+test('the tissue look is a wet physical material in the organ’s colour', () => {
+  const material = organMaterial('tissue', PALETTES.solid, options);
+  assert.equal(material.type, 'MeshPhysicalMaterial');
+  assert.equal(material.color.getHex(), PALETTES.solid.base);
+  assert.ok(material.clearcoat > 0 && material.clearcoatRoughness < material.roughness, 'a wet film');
+  assert.ok(material.sheen > 0);
+  assert.equal(material.userData.uniforms.restScale.value, 1 / 0.25);
+  assert.equal(material.userData.look, 'tissue');
+});
+
+test('the box has no vessels; the organs have', () => {
+  assert.equal(organMaterial('tissue', PALETTES.box, options).userData.uniforms.vesselStrength.value, 0);
+  assert.ok(organMaterial('tissue', PALETTES.hollow, options).userData.uniforms.vesselStrength.value > 0);
+});
+
+test('the pattern edits three.js’s own physical shader at each chunk it names', () => {
+  const material = organMaterial('tissue', PALETTES.hollow, options);
+  const { vertexShader, fragmentShader, uniforms } = THREE.ShaderLib.physical;
+  const shader = { vertexShader, fragmentShader, uniforms: { ...uniforms } };
+  material.onBeforeCompile(shader);
+  assert.match(shader.vertexShader, /attribute vec3 rest;/);
+  assert.match(shader.vertexShader, /vRest = rest;/);
+  assert.match(shader.fragmentShader, /float tissueNoise/);
+  assert.match(shader.fragmentShader, /mix\(diffuseColor\.rgb, vesselColour/);
+  assert.match(shader.fragmentShader, /roughnessFactor \*= /);
+  assert.ok(shader.fragmentShader.indexOf('tissueNoise(') < shader.fragmentShader.indexOf('roughnessFactor *='));
+  assert.equal(shader.uniforms.mottleColour.value.getHex(), PALETTES.hollow.mottle);
+});
+
+test('the plain look is one flat colour: Lambert in software GL, standard on a GPU', () => {
+  const soft = organMaterial('plain', PALETTES.solid, { ...options, software: true });
+  const gpu = organMaterial('plain', PALETTES.solid, options);
+  assert.equal(soft.type, 'MeshLambertMaterial');
+  assert.equal(gpu.type, 'MeshStandardMaterial');
+  assert.equal(soft.color.getHex(), gpu.color.getHex());
+  assert.equal(soft.onBeforeCompile.toString(), new THREE.MeshLambertMaterial().onBeforeCompile.toString());
+});

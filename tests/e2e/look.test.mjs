@@ -1,0 +1,173 @@
+// The look, in headless Chromium (WebGL on SwiftShader) against a real server: the liver, the
+// stomach and the paper box each in their colours on the surgical field, a trainee's grasper
+// in the scene graph with its jaws closed on the tissue and its name, the instructor's
+// dashboard showing every trainee's grasper, FXAA on the frame at rest, and the plain look of
+// `?look=plain`. Screenshots (look-*.png) and the figures (look.json: draw calls, frame rates)
+// in test-artifacts/e2e/.
+import assert from 'node:assert/strict';
+import { mkdirSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { after, before, test } from 'node:test';
+import { ARTIFACTS, createRoom, invite, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
+
+// The palettes' base colours (client/src/render/look.js PALETTES), as the page reports them.
+const LIVER = 0x7a2a22;
+const STOMACH = 0xd88a86;
+const BOX = 0xc9bfae;
+
+let server;
+let browser;
+const rooms = {};
+const figures = {};
+
+const joined = (page) => until(page, () => {
+  const f = window.__softroom?.figures?.();
+  return f && f.state === 'live' && f.framesApplied >= 1 && f.renders >= 1;
+}, undefined, 30_000);
+const look = (page) => page.evaluate(() => window.__softroom.look());
+const withQuery = (link, query) => link.replace('/#', `/?${query}#`);
+
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+  for (const phantom of ['liver', 'stomach', 'paper-box']) rooms[phantom] = await createRoom(server, { phantom });
+});
+
+after(async () => {
+  mkdirSync(ARTIFACTS, { recursive: true });
+  writeFileSync(join(ARTIFACTS, 'look.json'), `${JSON.stringify(figures, null, 2)}\n`);
+  await browser?.close();
+  await server?.stop();
+});
+
+async function trainee(phantom, name, query = '') {
+  const page = await browser.page({ width: 1000, height: 700 });
+  const { link } = await invite(server, rooms[phantom].room, 'trainee', name);
+  await page.goto(query ? withQuery(link, query) : link);
+  await joined(page);
+  return page;
+}
+
+/** The surface node nearest the viewer's side (largest z): the stomach's front, away from its attachments. */
+const frontNode = (page) => page.evaluate(() => {
+  const t = window.__softroom.session.tissue;
+  let best = 0;
+  for (let i = 0; i < t.nodeTotal; i++) if (t.restPosition[3 * i + 2] > t.restPosition[3 * best + 2]) best = i;
+  return best;
+});
+
+/** Press on a top node (or `node`) and pull up a little; the button stays down (the grab holds). */
+async function grabAndHold(page, fx = 0, node_ = null) {
+  const node = node_ ?? (await topNode(page, fx, 0));
+  const at = await page.evaluate((i) => window.__softroom.screenOf(i), node);
+  await page.mouse.move(at.x, at.y);
+  await page.mouse.down();
+  for (let s = 1; s <= 8; s++) {
+    await page.mouse.move(at.x, at.y - s * 3);
+    await page.waitForTimeout(16);
+  }
+  await until(page, () => window.__softroom.users().some((u) => u.user === window.__softroom.self && u.force));
+  return at;
+}
+
+/** Colours of a 9×9 grid over the canvas: how many distinct ones (a blank view has one or two). */
+const distinctColours = (page) => page.evaluate(() => {
+  const canvas = window.__softroom.viewport.canvas;
+  const seen = new Set();
+  for (let i = 1; i < 10; i++)
+    for (let j = 1; j < 10; j++) {
+      const px = window.__softroom.pixelAt((canvas.clientWidth * i) / 10, (canvas.clientHeight * j) / 10);
+      seen.add(px.slice(0, 3).map((c) => c >> 3).join(','));
+    }
+  return seen.size;
+});
+
+/** The rendered colour at node `node`'s screen point. */
+const colourAt = (page, node) => page.evaluate((i) => {
+  const [x, y, z] = window.__softroom.session.tissue.nodePosition(i);
+  const at = window.__softroom.viewport.project(x, y, z);
+  return window.__softroom.pixelAt(at.x, at.y);
+}, node);
+
+test('the liver is dark red-brown on the drape, and a grab shows my grasper, jaws closed, with my name', async () => {
+  const page = await trainee('liver', 'Ana');
+  const before_ = await look(page);
+  assert.deepEqual(
+    { look: before_.look, aa: before_.aa, kind: before_.organKind, material: before_.material, drape: before_.drape },
+    { look: 'tissue', aa: 'fxaa', kind: 'solid', material: 'MeshPhysicalMaterial', drape: true },
+  );
+  assert.equal(before_.colour, LIVER);
+  assert.deepEqual(before_.tools, []);
+  const [r, g, b] = await colourAt(page, await topNode(page));
+  assert.ok(r > g + 20 && r > b + 20, `the liver's top is red-brown: ${[r, g, b]}`);
+  assert.ok(await distinctColours(page) >= 6, 'the view is not blank');
+  await grabAndHold(page);
+  const self = await page.evaluate(() => window.__softroom.self);
+  const tool = await until(page, (me) => {
+    const t = window.__softroom.look().tools.find((x) => x.user === me);
+    return t && t.closure === 1 && t;
+  }, self);
+  assert.equal(tool.kind, 'instrument');
+  assert.equal(tool.meshes, 5);
+  assert.match(await page.textContent('.tool-label'), /Ana \(you\)/);
+  figures.liverTraineeGrabbing = await page.evaluate(() => window.__softroom.figures().drawCalls);
+  await screenshot(page, 'look-trainee-liver');
+  await page.mouse.up();
+  await until(page, () => window.__softroom.look().tools.length === 0);
+  // At rest the view renders one frame through FXAA (antialias.js).
+  await until(page, () => window.__softroom.figures().finalRenders >= 1);
+  const rest = await page.evaluate(() => window.__softroom.figures());
+  figures.fxaaFrameMs = rest.finalMs / rest.finalRenders;
+  await page.close();
+});
+
+test('the stomach is pink, the paper box neutral', async () => {
+  for (const [phantom, kind, colour] of [['stomach', 'hollow', STOMACH], ['paper-box', 'box', BOX]]) {
+    const page = await trainee(phantom, 'Bo');
+    const seen = await look(page);
+    assert.equal(seen.organKind, kind, phantom);
+    assert.equal(seen.colour, colour, phantom);
+    assert.ok(await distinctColours(page) >= 4, `the ${phantom} view is not blank`);
+    await grabAndHold(page, 0, phantom === 'stomach' ? await frontNode(page) : null);
+    await until(page, () => window.__softroom.look().tools.some((t) => t.closure === 1));
+    await screenshot(page, `look-trainee-${phantom}`);
+    await page.mouse.up();
+    await page.close();
+  }
+});
+
+test('the dashboard shows each trainee’s grasper in their colour with their name', async () => {
+  for (const phantom of ['liver', 'paper-box']) {
+    const ana = await trainee(phantom, 'Ana');
+    const bo = await trainee(phantom, 'Bo');
+    await grabAndHold(ana, -0.2);
+    await grabAndHold(bo, 0.2);
+    const dash = await browser.page({ width: 1280, height: 800 });
+    await dash.goto((await invite(server, rooms[phantom].room, 'instructor', 'Teacher')).link);
+    const tools = await until(dash, () => {
+      const seen = window.__softroom.look?.();
+      const labels = [...document.querySelectorAll('.tool-label')].map((l) => l.textContent).sort();
+      return seen?.tools.length === 2 && labels.join() === 'Ana,Bo' && seen.tools.every((t) => t.closure === 1) && seen;
+    }, undefined, 30_000);
+    assert.deepEqual(tools.tools.map((t) => t.kind), ['instrument', 'instrument']);
+    figures[`dashboard-${phantom}`] = await dash.evaluate(() => window.__softroom.figures().drawCalls);
+    await screenshot(dash, `look-dashboard-${phantom}`);
+    for (const page of [ana, bo]) await page.mouse.up();
+    for (const page of [ana, bo, dash]) await page.close();
+  }
+});
+
+test('?look=plain draws the plain look: one flat colour, no drape, spheres for tools', async () => {
+  const page = await trainee('liver', 'Cy', 'look=plain');
+  const seen = await look(page);
+  assert.deepEqual(
+    { look: seen.look, material: seen.material, drape: seen.drape },
+    { look: 'plain', material: 'MeshLambertMaterial', drape: false },
+  );
+  await grabAndHold(page);
+  const tools = await until(page, () => window.__softroom.look().tools.length === 1 && window.__softroom.look().tools);
+  assert.equal(tools[0].kind, 'sphere');
+  await screenshot(page, 'look-trainee-liver-plain');
+  await page.mouse.up();
+  await page.close();
+});
