@@ -3,9 +3,9 @@ import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import * as THREE from 'three';
 import { PALETTES } from '../src/render/look.js';
-import { organMaterial } from '../src/render/tissue-material.js';
+import { organMaterial, shadingOf } from '../src/render/tissue-material.js';
 
-const options = { side: THREE.FrontSide, software: false, size: 0.25 };
+const options = { side: THREE.FrontSide, shading: 'physical', size: 0.25 };
 
 test('the tissue look is a wet physical material in the organ’s colour', () => {
   const material = organMaterial('tissue', PALETTES.solid, options);
@@ -36,9 +36,29 @@ test('the pattern edits three.js’s own physical shader at each chunk it names'
   assert.equal(shader.uniforms.mottleColour.value.getHex(), PALETTES.hollow.mottle);
 });
 
+test('a GPU shades the tissue physically, software GL with Blinn-Phong; ?shading= picks within a look', () => {
+  assert.equal(shadingOf('tissue', false), 'physical');
+  assert.equal(shadingOf('tissue', true), 'phong');
+  assert.equal(shadingOf('plain', false), 'standard');
+  assert.equal(shadingOf('plain', true), 'lambert');
+  assert.equal(shadingOf('tissue', true, 'physical'), 'physical');
+  assert.throws(() => shadingOf('tissue', false, 'lambert'), /shading=lambert: for the tissue look one of physical, phong/);
+  const phong = organMaterial('tissue', PALETTES.hollow, { ...options, shading: 'phong' });
+  assert.equal(phong.type, 'MeshPhongMaterial');
+  assert.equal(phong.color.getHex(), PALETTES.hollow.base);
+  assert.ok(phong.shininess > 30, 'a tight, wet highlight');
+  assert.equal(phong.userData.uniforms.mottleColour.value.getHex(), PALETTES.hollow.mottle);
+});
+
+test('?pattern=0 leaves the pattern out (one flat tissue colour, for measuring its cost)', () => {
+  const material = organMaterial('tissue', PALETTES.solid, { ...options, pattern: false });
+  assert.equal(material.userData.uniforms, undefined);
+  assert.equal(material.onBeforeCompile.toString(), new THREE.MeshPhysicalMaterial().onBeforeCompile.toString());
+});
+
 test('the plain look is one flat colour: Lambert in software GL, standard on a GPU', () => {
-  const soft = organMaterial('plain', PALETTES.solid, { ...options, software: true });
-  const gpu = organMaterial('plain', PALETTES.solid, options);
+  const soft = organMaterial('plain', PALETTES.solid, { ...options, shading: 'lambert' });
+  const gpu = organMaterial('plain', PALETTES.solid, { ...options, shading: 'standard' });
   assert.equal(soft.type, 'MeshLambertMaterial');
   assert.equal(gpu.type, 'MeshStandardMaterial');
   assert.equal(soft.color.getHex(), gpu.color.getHex());

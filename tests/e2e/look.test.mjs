@@ -71,16 +71,16 @@ async function grabAndHold(page, fx = 0, node_ = null) {
 }
 
 /** Colours of a 9×9 grid over the canvas: how many distinct ones (a blank view has one or two). */
-const distinctColours = (page) => page.evaluate(() => {
+const distinctColours = (page, final = false) => page.evaluate((final_) => {
   const canvas = window.__softroom.viewport.canvas;
   const seen = new Set();
   for (let i = 1; i < 10; i++)
     for (let j = 1; j < 10; j++) {
-      const px = window.__softroom.pixelAt((canvas.clientWidth * i) / 10, (canvas.clientHeight * j) / 10);
+      const px = window.__softroom.pixelAt((canvas.clientWidth * i) / 10, (canvas.clientHeight * j) / 10, final_);
       seen.add(px.slice(0, 3).map((c) => c >> 3).join(','));
     }
   return seen.size;
-});
+}, final);
 
 /** The rendered colour at node `node`'s screen point. */
 const colourAt = (page, node) => page.evaluate((i) => {
@@ -118,6 +118,8 @@ test('the liver is dark red-brown on the drape, and a grab shows my grasper, jaw
   await until(page, () => window.__softroom.figures().finalRenders >= 1);
   const rest = await page.evaluate(() => window.__softroom.figures());
   figures.fxaaFrameMs = rest.finalMs / rest.finalRenders;
+  assert.ok(await distinctColours(page, true) >= 6, 'the frame through FXAA is not blank');
+  await screenshot(page, 'look-trainee-liver-rest');
   await page.close();
 });
 

@@ -3,7 +3,8 @@
 // second), renders per second, state frames per second, and the time to apply a delta
 // (positions written + normals recomputed; and with decoding; the page's clock is coarsened to
 // 0.1 ms, so the largest delta is also replayed as a timed batch). Written to
-// test-artifacts/e2e/performance.json.
+// test-artifacts/e2e/performance.json. SOFTROOM_PERF_QUERY adds a query to the pages' links
+// (e.g. `look=plain`, to compare the looks), SOFTROOM_PERF_USERS the number of users (2).
 import assert from 'node:assert/strict';
 import { mkdirSync, writeFileSync } from 'node:fs';
 import { cpus } from 'node:os';
@@ -12,6 +13,8 @@ import { after, before, test } from 'node:test';
 import { ARTIFACTS, createRoom, invite, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
 
 const SECONDS = Number(process.env.SOFTROOM_PERF_SECONDS ?? 6);
+const QUERY = process.env.SOFTROOM_PERF_QUERY ?? '';
+const NAMES = ['Ana', 'Bo', 'Cy', 'Di', 'Ed'].slice(0, Number(process.env.SOFTROOM_PERF_USERS ?? 2));
 let server;
 let browser;
 
@@ -39,16 +42,18 @@ async function circle(page, node, seconds, radius = 40) {
 
 const snapshot = (page) => page.evaluate(() => ({ t: performance.now(), ...window.__softroom.figures() }));
 
-test('two users dragging the 30×15×30 box: frame rate and delta apply time', async () => {
+test('users dragging the 30×15×30 box: frame rate and delta apply time', async () => {
   const room = await createRoom(server, { phantom: 'paper-box' });
   const pages = [];
-  for (const name of ['Ana', 'Bo']) {
+  for (const name of NAMES) {
     const page = await browser.page({ width: 1000, height: 700 });
-    await page.goto((await invite(server, room.room, 'trainee', name)).link);
+    const { link } = await invite(server, room.room, 'trainee', name);
+    await page.goto(QUERY ? link.replace('/#', `/?${QUERY}#`) : link);
     await until(page, () => window.__softroom?.figures().state === 'live' && window.__softroom.figures().renders > 0);
     pages.push(page);
   }
-  const nodes = [await topNode(pages[0], -0.25, 0), await topNode(pages[1], 0.25, 0)];
+  const nodes = [];
+  for (let i = 0; i < pages.length; i++) nodes.push(await topNode(pages[i], -0.25 + (0.5 * i) / Math.max(pages.length - 1, 1), 0));
   // Reset the page's apply figures so they cover the drags only.
   await Promise.all(pages.map((p) => p.evaluate(() => {
     const s = window.__softroom.session;
@@ -63,14 +68,15 @@ test('two users dragging the 30×15×30 box: frame rate and delta apply time', a
   await Promise.all(pages.map((p) => p.mouse.up()));
   const report = {
     model: '30×15×30 box (paper-box phantom), 13 500 nodes, 6 612 surface triangles',
-    users_dragging: 2, seconds: SECONDS, chromium: 'headless, WebGL on SwiftShader (software)', host_cpus: cpus().length,
+    users_dragging: pages.length, seconds: SECONDS, query: QUERY, chromium: 'headless, WebGL on SwiftShader (software)', host_cpus: cpus().length,
     largest_delta_replayed: replay,
     pages: pages.map((_, i) => {
       const a = before_[i];
       const b = after_[i];
       const s = (b.t - a.t) / 1000;
       return {
-        user: ['Ana', 'Bo'][i],
+        user: NAMES[i],
+        draw_calls: b.drawCalls,
         frames_per_s: (b.frames - a.frames) / s,
         renders_per_s: (b.renders - a.renders) / s,
         state_frames_per_s: (b.framesApplied - a.framesApplied) / s,

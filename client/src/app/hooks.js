@@ -74,6 +74,25 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
         tools,
       };
     },
+    /**
+     * Render `frames` frames back to back at the current scale, each waited for (a pixel read
+     * back), timed as a batch: {msPerFrame, drawCalls, pixels}. The render cost alone, for
+     * comparing looks in one page (docs/performance/client.md).
+     */
+    benchmarkRender(frames = 20) {
+      const { renderer, scene, camera, canvas } = viewport;
+      const gl = renderer.getContext();
+      const pixel = new Uint8Array(4);
+      const one = () => {
+        renderer.render(scene, camera);
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+      };
+      one(); // compiles what is new
+      const start = performance.now();
+      for (let i = 0; i < frames; i++) one();
+      const msPerFrame = (performance.now() - start) / frames;
+      return { msPerFrame, drawCalls: renderer.info.render.calls, pixels: canvas.width * canvas.height };
+    },
     /** Node i's position in the array the mesh draws (the three.js attribute). */
     vertex(i) {
       const attribute = viewport.mesh?.geometry.getAttribute('position');
@@ -86,10 +105,14 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
       const rect = viewport.canvas.getBoundingClientRect();
       return at && { x: rect.left + at.x, y: rect.top + at.y };
     },
-    /** The rendered colour [r, g, b, a] at a canvas CSS point (renders, then reads at once). */
-    pixelAt(x, y) {
+    /**
+     * The rendered colour [r, g, b, a] at a canvas CSS point (renders, then reads at once);
+     * `final`: rendered as the frame at rest is, through FXAA where the view uses it.
+     */
+    pixelAt(x, y, final = false) {
       const { renderer, scene, camera, canvas } = viewport;
-      renderer.render(scene, camera);
+      if (final && viewport.fxaa) viewport.fxaa.render(scene, camera);
+      else renderer.render(scene, camera);
       const gl = renderer.getContext();
       const scale = canvas.width / canvas.clientWidth;
       const out = new Uint8Array(4);

@@ -35,7 +35,7 @@ function drapeTexture() {
 
 export class SurgicalField {
   /** Adds the theatre's background, lights and drape to `scene`. */
-  constructor(scene) {
+  constructor(scene, { fill = true } = {}) {
     scene.background = new THREE.Color(THEATRE_COLOUR);
     this.lights = [
       new THREE.HemisphereLight(0xfff6ec, 0x3a2a26, 0.9),
@@ -44,6 +44,7 @@ export class SurgicalField {
     ];
     this.lights[1].position.set(0.6, 2.0, 1.2);
     this.lights[2].position.set(-1.5, 0.6, 0.4);
+    if (!fill) this.lights.pop();
     for (const light of this.lights) scene.add(light);
     this.drape = new THREE.Mesh(
       new THREE.PlaneGeometry(1, 1),

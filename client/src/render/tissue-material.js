@@ -51,22 +51,56 @@ const ROUGHNESS = /* glsl */ `
 roughnessFactor *= 0.75 + 0.5 * mottle;
 `;
 
+/** The shading models a look can use (`?shading=`); the first of each look's is a GPU's default. */
+export const SHADINGS = Object.freeze({ tissue: ['physical', 'phong'], plain: ['standard', 'lambert'] });
+
+/** The shading for a look: `asked` (`?shading=`) if given, else the GPU's or software GL's default. */
+export function shadingOf(look, software, asked = null) {
+  const allowed = SHADINGS[look];
+  if (asked === null || asked === '') return allowed[software ? 1 : 0];
+  if (!allowed.includes(asked))
+    throw new RangeError(`shading=${asked}: for the ${look} look one of ${allowed.join(', ')}`);
+  return asked;
+}
+
+/** The wet tissue's lighting model for software GL: Blinn-Phong with a tight highlight. */
+function phongTissue(palette, side) {
+  return new THREE.MeshPhongMaterial({
+    color: palette.base,
+    specular: 0x5a5a5a,
+    shininess: 70,
+    emissive: palette.base,
+    emissiveIntensity: 0.08,
+    side,
+  });
+}
+
 /**
  * The organ's material.
  * @param {'tissue'|'plain'} look
  * @param {{base: number, mottle: number, vessel: number, sheen: number}} palette look.js PALETTES
- * @param {{side: THREE.Side, software: boolean, size: number}} options size: the organ's
- *   bounding-box diagonal, m (the pattern's scale)
+ * @param {{side: THREE.Side, shading: string, size: number}} options shading: shadingOf's;
+ *   size: the organ's bounding-box diagonal, m (the pattern's scale)
  */
-export function organMaterial(look, palette, { side, software, size }) {
+export function organMaterial(look, palette, { side, shading, size, pattern = true }) {
   if (look === 'plain') {
-    const material = software
-      ? new THREE.MeshLambertMaterial({ color: PLAIN_COLOUR, side })
-      : new THREE.MeshStandardMaterial({ color: PLAIN_COLOUR, roughness: 0.55, metalness: 0.0, side });
+    const material =
+      shading === 'lambert'
+        ? new THREE.MeshLambertMaterial({ color: PLAIN_COLOUR, side })
+        : new THREE.MeshStandardMaterial({ color: PLAIN_COLOUR, roughness: 0.55, metalness: 0.0, side });
     material.userData.look = 'plain';
     return material;
   }
-  const material = new THREE.MeshPhysicalMaterial({
+  const material = shading === 'phong' ? phongTissue(palette, side) : physicalTissue(palette, side);
+  if (!pattern) {
+    material.userData.look = 'tissue';
+    return material;
+  }
+  return patterned(material, palette, size);
+}
+
+function physicalTissue(palette, side) {
+  return new THREE.MeshPhysicalMaterial({
     color: palette.base,
     roughness: 0.55,
     metalness: 0.0,
@@ -79,6 +113,10 @@ export function organMaterial(look, palette, { side, software, size }) {
     emissiveIntensity: 0.08,
     side,
   });
+}
+
+/** Adds the procedural mottling and vessels (and, where it has one, the roughness's variation). */
+function patterned(material, palette, size) {
   const uniforms = {
     mottleColour: { value: new THREE.Color(palette.mottle) },
     vesselColour: { value: new THREE.Color(palette.vessel) },
@@ -95,7 +133,7 @@ export function organMaterial(look, palette, { side, software, size }) {
       .replace('#include <color_fragment>', COLOUR)
       .replace('#include <roughnessmap_fragment>', ROUGHNESS);
   };
-  material.customProgramCacheKey = () => 'softroom-tissue';
+  material.customProgramCacheKey = () => `softroom-tissue-${material.type}`;
   material.userData.look = 'tissue';
   material.userData.uniforms = uniforms;
   return material;

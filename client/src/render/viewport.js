@@ -8,7 +8,7 @@ import { antialiasMode, FxaaRenderer, MAX_PIXEL_RATIO } from './antialias.js';
 import { SurgicalField } from './field.js';
 import { lookOf, PALETTES, paletteKind } from './look.js';
 import { ResolutionGovernor } from './resolution.js';
-import { organMaterial } from './tissue-material.js';
+import { organMaterial, shadingOf } from './tissue-material.js';
 
 // After this long without a change (ms), a view rendering below its base scale renders one
 // frame at the base scale: sharp at rest.
@@ -39,6 +39,7 @@ export class Viewport {
     this.search = search;
     this.look = look ?? lookOf(search); // 'tissue', or 'plain' (`?look=plain`) for weak GPUs
     this.software = software;
+    this.shading = shadingOf(this.look, software, query.get('shading'));
     this.container = container;
     this.aa = aa ?? antialiasMode(search, software);
     const antialias = this.aa === 'msaa';
@@ -70,7 +71,7 @@ export class Viewport {
     container.appendChild(this.canvas);
     this.scene = new THREE.Scene();
     this.camera = new THREE.PerspectiveCamera(40, 1, 0.001, 100);
-    this.field = this.look === 'tissue' ? new SurgicalField(this.scene) : null;
+    this.field = this.look === 'tissue' ? new SurgicalField(this.scene, { fill: query.get('fill') !== '0' }) : null;
     if (!this.field) this._plainLights(software);
     this.scene.add(this.camera);
     this.controls = new OrbitControls(this.camera, this.canvas);
@@ -142,7 +143,12 @@ export class Viewport {
     const side = tissue.closed ? THREE.FrontSide : THREE.DoubleSide;
     this.organKind = paletteKind(tissue, this.search); // 'solid', 'hollow' or 'box' (look.js)
     const size = geometry.boundingBox.getSize(new THREE.Vector3()).length();
-    const material = organMaterial(this.look, PALETTES[this.organKind], { side, software: this.software, size });
+    const material = organMaterial(this.look, PALETTES[this.organKind], {
+      side,
+      shading: this.shading,
+      size,
+      pattern: new URLSearchParams(this.search).get('pattern') !== '0',
+    });
     this.mesh = new THREE.Mesh(geometry, material);
     this.mesh.name = 'organ';
     this.scene.add(this.mesh);
