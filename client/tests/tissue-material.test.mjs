@@ -3,7 +3,7 @@ import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import * as THREE from 'three';
 import { PALETTES } from '../src/render/look.js';
-import { organMaterial, shadingOf } from '../src/render/tissue-material.js';
+import { organMaterial, patternOf, shadingOf } from '../src/render/tissue-material.js';
 
 const options = { side: THREE.FrontSide, shading: 'physical', size: 0.25 };
 
@@ -22,6 +22,18 @@ test('the box has no vessels; the organs have', () => {
   assert.ok(organMaterial('tissue', PALETTES.hollow, options).userData.uniforms.vesselStrength.value > 0);
 });
 
+test('per vertex, the noise runs in the vertex shader and the fragment shader only mixes', () => {
+  const material = organMaterial('tissue', PALETTES.solid, { ...options, shading: 'phong', pattern: 'vertex' });
+  const { vertexShader, fragmentShader, uniforms } = THREE.ShaderLib.phong;
+  const shader = { vertexShader, fragmentShader, uniforms: { ...uniforms } };
+  material.onBeforeCompile(shader);
+  assert.match(shader.vertexShader, /vTissue = tissuePattern\(rest\);/);
+  assert.match(shader.vertexShader, /float tissueNoise/);
+  assert.doesNotMatch(shader.fragmentShader, /tissueNoise/);
+  assert.match(shader.fragmentShader, /vec2 tissueMix = vTissue;/);
+  assert.match(shader.fragmentShader, /uniform vec3 mottleColour;/);
+});
+
 test('the pattern edits three.js’s own physical shader at each chunk it names', () => {
   const material = organMaterial('tissue', PALETTES.hollow, options);
   const { vertexShader, fragmentShader, uniforms } = THREE.ShaderLib.physical;
@@ -31,8 +43,9 @@ test('the pattern edits three.js’s own physical shader at each chunk it names'
   assert.match(shader.vertexShader, /vRest = rest;/);
   assert.match(shader.fragmentShader, /float tissueNoise/);
   assert.match(shader.fragmentShader, /mix\(diffuseColor\.rgb, vesselColour/);
+  assert.match(shader.fragmentShader, /vec2 tissueMix = tissuePattern\(vRest\);/);
   assert.match(shader.fragmentShader, /roughnessFactor \*= /);
-  assert.ok(shader.fragmentShader.indexOf('tissueNoise(') < shader.fragmentShader.indexOf('roughnessFactor *='));
+  assert.ok(shader.fragmentShader.indexOf('tissueMix =') < shader.fragmentShader.indexOf('roughnessFactor *='));
   assert.equal(shader.uniforms.mottleColour.value.getHex(), PALETTES.hollow.mottle);
 });
 
@@ -42,7 +55,10 @@ test('a GPU shades the tissue physically, software GL with Blinn-Phong; ?shading
   assert.equal(shadingOf('plain', false), 'standard');
   assert.equal(shadingOf('plain', true), 'lambert');
   assert.equal(shadingOf('tissue', true, 'physical'), 'physical');
-  assert.throws(() => shadingOf('tissue', false, 'lambert'), /shading=lambert: for the tissue look one of physical, phong/);
+  assert.throws(
+    () => shadingOf('tissue', false, 'lambert'),
+    /shading=lambert: for the tissue look one of physical, phong/,
+  );
   const phong = organMaterial('tissue', PALETTES.hollow, { ...options, shading: 'phong' });
   assert.equal(phong.type, 'MeshPhongMaterial');
   assert.equal(phong.color.getHex(), PALETTES.hollow.base);
@@ -50,8 +66,12 @@ test('a GPU shades the tissue physically, software GL with Blinn-Phong; ?shading
   assert.equal(phong.userData.uniforms.mottleColour.value.getHex(), PALETTES.hollow.mottle);
 });
 
-test('?pattern=0 leaves the pattern out (one flat tissue colour, for measuring its cost)', () => {
-  const material = organMaterial('tissue', PALETTES.solid, { ...options, pattern: false });
+test('the pattern per pixel on a GPU, per vertex in software GL; ?pattern= picks; none leaves it out', () => {
+  assert.equal(patternOf(false), 'pixel');
+  assert.equal(patternOf(true), 'vertex');
+  assert.equal(patternOf(true, 'pixel'), 'pixel');
+  assert.throws(() => patternOf(false, 'texture'), /pattern=texture: one of pixel, vertex, none/);
+  const material = organMaterial('tissue', PALETTES.solid, { ...options, pattern: 'none' });
   assert.equal(material.userData.uniforms, undefined);
   assert.equal(material.onBeforeCompile.toString(), new THREE.MeshPhysicalMaterial().onBeforeCompile.toString());
 });

@@ -8,7 +8,10 @@ import assert from 'node:assert/strict';
 import { mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { after, before, test } from 'node:test';
-import { ARTIFACTS, createRoom, invite, launchBrowser, screenshot, startServer, topNode, until } from './harness.mjs';
+import { ARTIFACTS, createRoom, invite, launchBrowser, screenshot, startServer, topNode, until as untilIn } from './harness.mjs';
+
+const WAIT_MS = 60_000; // a loaded machine renders SwiftShader slowly
+const until = (page, fn, arg) => untilIn(page, fn, arg, WAIT_MS);
 
 // The palettes' base colours (client/src/render/look.js PALETTES), as the page reports them.
 const LIVER = 0x7a2a22;
@@ -23,7 +26,7 @@ const figures = {};
 const joined = (page) => until(page, () => {
   const f = window.__softroom?.figures?.();
   return f && f.state === 'live' && f.framesApplied >= 1 && f.renders >= 1;
-}, undefined, 30_000);
+});
 const look = (page) => page.evaluate(() => window.__softroom.look());
 const withQuery = (link, query) => link.replace('/#', `/?${query}#`);
 
@@ -94,7 +97,7 @@ test('the liver is dark red-brown on the drape, and a grab shows my grasper, jaw
   const before_ = await look(page);
   assert.deepEqual(
     { look: before_.look, aa: before_.aa, kind: before_.organKind, material: before_.material, drape: before_.drape },
-    { look: 'tissue', aa: 'fxaa', kind: 'solid', material: 'MeshPhysicalMaterial', drape: true },
+    { look: 'tissue', aa: 'fxaa', kind: 'solid', material: 'MeshPhongMaterial', drape: true }, // software GL's shading
   );
   assert.equal(before_.colour, LIVER);
   assert.deepEqual(before_.tools, []);
@@ -139,24 +142,43 @@ test('the stomach is pink, the paper box neutral', async () => {
 });
 
 test('the dashboard shows each trainee’s grasper in their colour with their name', async () => {
-  for (const phantom of ['liver', 'paper-box']) {
+  for (const organ of ['liver', 'paper-box']) {
+    const phantom = `${organ}:dashboard`; // a room of its own: only these two trainees hold it
+    rooms[phantom] = await createRoom(server, { phantom: organ });
     const ana = await trainee(phantom, 'Ana');
     const bo = await trainee(phantom, 'Bo');
     await grabAndHold(ana, -0.2);
     await grabAndHold(bo, 0.2);
     const dash = await browser.page({ width: 1280, height: 800 });
     await dash.goto((await invite(server, rooms[phantom].room, 'instructor', 'Teacher')).link);
+    const state = () => {
+      const seen = window.__softroom.look?.();
+      const labels = [...document.querySelectorAll('.tool-label')].map((l) => l.textContent).sort();
+      return { seen, labels };
+    };
     const tools = await until(dash, () => {
       const seen = window.__softroom.look?.();
       const labels = [...document.querySelectorAll('.tool-label')].map((l) => l.textContent).sort();
       return seen?.tools.length === 2 && labels.join() === 'Ana,Bo' && seen.tools.every((t) => t.closure === 1) && seen;
-    }, undefined, 30_000);
+    }).catch(async (error) => {
+      console.log(`the dashboard saw ${JSON.stringify(await dash.evaluate(state))}`);
+      throw error;
+    });
     assert.deepEqual(tools.tools.map((t) => t.kind), ['instrument', 'instrument']);
-    figures[`dashboard-${phantom}`] = await dash.evaluate(() => window.__softroom.figures().drawCalls);
-    await screenshot(dash, `look-dashboard-${phantom}`);
+    figures[`dashboard-${organ}`] = await dash.evaluate(() => window.__softroom.figures().drawCalls);
+    await screenshot(dash, `look-dashboard-${organ}`);
     for (const page of [ana, bo]) await page.mouse.up();
     for (const page of [ana, bo, dash]) await page.close();
   }
+});
+
+test('on request software GL draws the GPU’s physical material with the pattern per pixel', async () => {
+  const page = await trainee('liver', 'Di', 'shading=physical&pattern=pixel');
+  assert.equal((await look(page)).material, 'MeshPhysicalMaterial');
+  const [r, g, b] = await colourAt(page, await topNode(page));
+  assert.ok(r > g + 20 && r > b + 20, `the liver's top is red-brown: ${[r, g, b]}`);
+  await screenshot(page, 'look-trainee-liver-physical');
+  await page.close();
 });
 
 test('?look=plain draws the plain look: one flat colour, no drape, spheres for tools', async () => {

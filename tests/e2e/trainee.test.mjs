@@ -35,7 +35,9 @@ test('the page loads, joins and renders the organ lit and shaded', async () => {
   const at = await page.evaluate((i) => window.__softroom.screenOf(i), top);
   const centre = await page.evaluate(({ x, y }) => window.__softroom.pixelAt(x, y), at);
   const background = await page.evaluate(() => window.__softroom.pixelAt(3, 3));
-  assert.ok(centre[0] > centre[2] + 30, `tissue is reddish, got ${centre}`);
+  // The paper box is drawn in its neutral beige (the organs' colours: tests/e2e/look.test.mjs).
+  assert.equal(await page.evaluate(() => window.__softroom.look().organKind), 'box');
+  assert.ok(centre[0] >= centre[2] && centre[1] >= centre[2], `the box is a warm neutral, got ${centre}`);
   assert.notDeepEqual(centre.slice(0, 3), background.slice(0, 3));
   const side = await page.evaluate(() => {
     const t = window.__softroom.session.tissue;

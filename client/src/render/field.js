@@ -1,36 +1,62 @@
 // The surgical field around the organ in the tissue look: a green drape under it with a soft
-// contact shadow painted in (a blob shadow: one unlit textured quad, where a shadow map would
+// contact shadow painted in (a blob shadow: one unlit disc, where a shadow map would
 // render the scene a second time, which software GL cannot afford), a dark theatre behind, and
 // the theatre's lights: a hemisphere (the lamp's white above, the drape's bounce below), a
-// warm key light from above like the operating lamp and a cool fill from the other side.
+// warm key light from above like the operating lamp and a cool fill from the other side (on a
+// GPU: software GL pays for every light on every pixel).
 import * as THREE from 'three';
 
 export const THEATRE_COLOUR = 0x0f1d1c;
-const DRAPE_COLOUR = '#2f6f66';
-const TEXTURE_PX = 256;
+const DRAPE_COLOUR = 0x2f6f66;
+const SEGMENTS = 48;
 
-/** The drape's texture: the drape's green fading into the theatre, the organ's shadow in its middle. */
-function drapeTexture() {
-  const canvas = document.createElement('canvas');
-  canvas.width = canvas.height = TEXTURE_PX;
-  const g = canvas.getContext('2d');
-  const half = TEXTURE_PX / 2;
-  const drape = g.createRadialGradient(half, half, 0, half, half, half);
-  drape.addColorStop(0, DRAPE_COLOUR);
-  drape.addColorStop(0.55, DRAPE_COLOUR);
-  drape.addColorStop(1, `#${THEATRE_COLOUR.toString(16).padStart(6, '0')}`);
-  g.fillStyle = drape;
-  g.fillRect(0, 0, TEXTURE_PX, TEXTURE_PX);
-  // The shadow covers the organ's footprint (the middle 40 % of the quad) and fades past it.
-  const shadow = g.createRadialGradient(half, half, 0, half, half, TEXTURE_PX * 0.28);
-  shadow.addColorStop(0, 'rgba(0, 0, 0, 0.55)');
-  shadow.addColorStop(0.6, 'rgba(0, 0, 0, 0.3)');
-  shadow.addColorStop(1, 'rgba(0, 0, 0, 0)');
-  g.fillStyle = shadow;
-  g.fillRect(0, 0, TEXTURE_PX, TEXTURE_PX);
-  const texture = new THREE.CanvasTexture(canvas);
-  texture.colorSpace = THREE.SRGBColorSpace;
-  return texture;
+// The drape's rings, from its middle (0) to its edge (1, where it meets the theatre): the share
+// of the drape's colour (the rest the theatre's) and the shadow's darkening. The organ's
+// footprint reaches 0.4 (SurgicalField.place); the shadow fades out past it.
+const RINGS = [
+  { r: 0, drape: 1, shadow: 0.55 },
+  { r: 0.34, drape: 1, shadow: 0.3 },
+  { r: 0.56, drape: 1, shadow: 0 },
+  { r: 0.75, drape: 0.55, shadow: 0 },
+  { r: 1, drape: 0, shadow: 0 },
+];
+
+/**
+ * The drape: a disc of rings whose vertex colours carry the gradient and the shadow, so a pixel
+ * costs an interpolated colour (no texture fetch: software GL fills it on every frame).
+ */
+function drapeGeometry() {
+  const drape = new THREE.Color(DRAPE_COLOUR);
+  const theatre = new THREE.Color(THEATRE_COLOUR);
+  const position = [];
+  const colour = [];
+  for (const ring of RINGS) {
+    const c = theatre
+      .clone()
+      .lerp(drape, ring.drape)
+      .multiplyScalar(1 - ring.shadow);
+    const count = ring.r === 0 ? 1 : SEGMENTS;
+    for (let k = 0; k < count; k++) {
+      const a = (2 * Math.PI * k) / SEGMENTS;
+      position.push(ring.r * Math.cos(a), 0, ring.r * Math.sin(a));
+      colour.push(c.r, c.g, c.b);
+    }
+  }
+  const index = [];
+  for (let k = 0; k < SEGMENTS; k++) index.push(0, 1 + ((k + 1) % SEGMENTS), 1 + k);
+  for (let ring = 1; ring < RINGS.length - 1; ring++) {
+    const inner = 1 + (ring - 1) * SEGMENTS;
+    const outer = inner + SEGMENTS;
+    for (let k = 0; k < SEGMENTS; k++) {
+      const k1 = (k + 1) % SEGMENTS;
+      index.push(inner + k, inner + k1, outer + k, inner + k1, outer + k1, outer + k);
+    }
+  }
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute('position', new THREE.Float32BufferAttribute(position, 3));
+  geometry.setAttribute('color', new THREE.Float32BufferAttribute(colour, 3));
+  geometry.setIndex(index);
+  return geometry;
 }
 
 export class SurgicalField {
@@ -47,11 +73,10 @@ export class SurgicalField {
     if (!fill) this.lights.pop();
     for (const light of this.lights) scene.add(light);
     this.drape = new THREE.Mesh(
-      new THREE.PlaneGeometry(1, 1),
-      new THREE.MeshBasicMaterial({ map: drapeTexture(), depthWrite: false }),
+      drapeGeometry(),
+      new THREE.MeshBasicMaterial({ vertexColors: true, depthWrite: false }),
     );
     this.drape.name = 'drape';
-    this.drape.rotation.x = -Math.PI / 2;
     this.drape.renderOrder = -1; // under everything: drawn first, never hides the organ
     scene.add(this.drape);
   }
@@ -60,9 +85,8 @@ export class SurgicalField {
   place(box) {
     const size = box.getSize(new THREE.Vector3());
     const centre = box.getCenter(new THREE.Vector3());
-    const footprint = Math.max(size.x, size.z);
-    const span = footprint / 0.4; // the shadow's 40 % of the quad is the footprint
+    // The footprint's half-extents reach 0.4 of the disc's radius (RINGS).
     this.drape.position.set(centre.x, box.min.y - 0.02 * size.length(), centre.z);
-    this.drape.scale.set(span * (size.x / footprint), span * (size.z / footprint), 1);
+    this.drape.scale.set(size.x / 2 / 0.4, 1, size.z / 2 / 0.4);
   }
 }

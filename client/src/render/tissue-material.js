@@ -13,9 +13,9 @@ const MOTTLE_CYCLES = 28;
 const VESSEL_CYCLES = 5;
 
 // 3-D value noise (a hash of the lattice corners, smoothstep blend; Inigo Quilez's form), one
-// octave for the mottling, one ridged for the vessels: three noise lookups a pixel.
+// octave for the mottling, one ridged for the vessels: three noise lookups a pixel (or, in
+// software GL, a vertex: `pattern: 'vertex'`).
 const NOISE = /* glsl */ `
-varying vec3 vRest;
 uniform vec3 mottleColour;
 uniform vec3 vesselColour;
 uniform float restScale;
@@ -35,20 +35,25 @@ float tissueNoise(vec3 x) {
     mix(mix(tissueHash(i + vec3(0, 0, 1)), tissueHash(i + vec3(1, 0, 1)), f.x),
         mix(tissueHash(i + vec3(0, 1, 1)), tissueHash(i + vec3(1, 1, 1)), f.x), f.y), f.z);
 }
+// How much of the mottling's and the vessels' colours a rest point gets.
+vec2 tissuePattern(vec3 rest) {
+  vec3 at = rest * restScale;
+  float mottle = 0.65 * tissueNoise(at * ${MOTTLE_CYCLES.toFixed(1)}) + 0.35 * tissueNoise(at * ${(MOTTLE_CYCLES * 2.7).toFixed(1)});
+  float ridge = abs(tissueNoise(at * ${VESSEL_CYCLES.toFixed(1)} + 7.3) - 0.5);
+  return vec2(smoothstep(0.3, 0.8, mottle) * 0.55, (1.0 - smoothstep(0.0, 0.025, ridge)) * vesselStrength);
+}
 `;
 
 const COLOUR = /* glsl */ `
 #include <color_fragment>
-vec3 tissueAt = vRest * restScale;
-float mottle = 0.65 * tissueNoise(tissueAt * ${MOTTLE_CYCLES.toFixed(1)}) + 0.35 * tissueNoise(tissueAt * ${(MOTTLE_CYCLES * 2.7).toFixed(1)});
-diffuseColor.rgb = mix(diffuseColor.rgb, mottleColour, smoothstep(0.3, 0.8, mottle) * 0.55);
-float ridge = abs(tissueNoise(tissueAt * ${VESSEL_CYCLES.toFixed(1)} + 7.3) - 0.5);
-diffuseColor.rgb = mix(diffuseColor.rgb, vesselColour, (1.0 - smoothstep(0.0, 0.025, ridge)) * vesselStrength);
+vec2 tissueMix = TISSUE_MIX;
+diffuseColor.rgb = mix(diffuseColor.rgb, mottleColour, tissueMix.x);
+diffuseColor.rgb = mix(diffuseColor.rgb, vesselColour, tissueMix.y);
 `;
 
 const ROUGHNESS = /* glsl */ `
 #include <roughnessmap_fragment>
-roughnessFactor *= 0.75 + 0.5 * mottle;
+roughnessFactor *= 0.75 + 0.9 * tissueMix.x;
 `;
 
 /** The shading models a look can use (`?shading=`); the first of each look's is a GPU's default. */
@@ -62,6 +67,15 @@ export function shadingOf(look, software, asked = null) {
     throw new RangeError(`shading=${asked}: for the ${look} look one of ${allowed.join(', ')}`);
   return asked;
 }
+
+/** Where the pattern is evaluated: `?pattern=` pixel, vertex or none; else per pixel on a GPU, per vertex in software GL. */
+export function patternOf(software, asked = null) {
+  if (asked === null || asked === '') return software ? 'vertex' : 'pixel';
+  if (!PATTERNS.includes(asked)) throw new RangeError(`pattern=${asked}: one of ${PATTERNS.join(', ')}`);
+  return asked;
+}
+
+export const PATTERNS = Object.freeze(['pixel', 'vertex', 'none']);
 
 /** The wet tissue's lighting model for software GL: Blinn-Phong with a tight highlight. */
 function phongTissue(palette, side) {
@@ -79,10 +93,11 @@ function phongTissue(palette, side) {
  * The organ's material.
  * @param {'tissue'|'plain'} look
  * @param {{base: number, mottle: number, vessel: number, sheen: number}} palette look.js PALETTES
- * @param {{side: THREE.Side, shading: string, size: number}} options shading: shadingOf's;
- *   size: the organ's bounding-box diagonal, m (the pattern's scale)
+ * @param {{side: THREE.Side, shading: string, size: number, pattern?: string}} options
+ *   shading: shadingOf's; size: the organ's bounding-box diagonal, m (the pattern's scale);
+ *   pattern: patternOf's
  */
-export function organMaterial(look, palette, { side, shading, size, pattern = true }) {
+export function organMaterial(look, palette, { side, shading, size, pattern = 'pixel' }) {
   if (look === 'plain') {
     const material =
       shading === 'lambert'
@@ -92,11 +107,11 @@ export function organMaterial(look, palette, { side, shading, size, pattern = tr
     return material;
   }
   const material = shading === 'phong' ? phongTissue(palette, side) : physicalTissue(palette, side);
-  if (!pattern) {
+  if (pattern === 'none') {
     material.userData.look = 'tissue';
     return material;
   }
-  return patterned(material, palette, size);
+  return patterned(material, palette, size, pattern);
 }
 
 function physicalTissue(palette, side) {
@@ -115,25 +130,41 @@ function physicalTissue(palette, side) {
   });
 }
 
-/** Adds the procedural mottling and vessels (and, where it has one, the roughness's variation). */
-function patterned(material, palette, size) {
+/**
+ * Adds the procedural mottling and vessels (and, where it has one, the roughness's variation),
+ * evaluated `where`: 'pixel' or 'vertex'.
+ */
+function patterned(material, palette, size, where) {
   const uniforms = {
     mottleColour: { value: new THREE.Color(palette.mottle) },
     vesselColour: { value: new THREE.Color(palette.vessel) },
     restScale: { value: size > 0 ? 1 / size : 1 },
     vesselStrength: { value: palette.vessel === palette.mottle ? 0 : 0.5 },
   };
+  const perVertex = where === 'vertex';
   material.onBeforeCompile = (shader) => {
     Object.assign(shader.uniforms, uniforms);
+    // Per pixel the rest position is interpolated and the noise taken in the fragment shader;
+    // per vertex the noise is taken at the nodes and its mix interpolated (cheaper, coarser).
+    const vertexHead = perVertex ? `${NOISE}\nvarying vec2 vTissue;` : 'varying vec3 vRest;';
+    const fragmentHead = perVertex
+      ? NOISE.split('float tissueHash')[0] + 'varying vec2 vTissue;'
+      : `${NOISE}\nvarying vec3 vRest;`;
     shader.vertexShader = shader.vertexShader
-      .replace('#include <common>', '#include <common>\nattribute vec3 rest;\nvarying vec3 vRest;')
-      .replace('#include <begin_vertex>', '#include <begin_vertex>\nvRest = rest;');
+      .replace('#include <common>', `#include <common>\nattribute vec3 rest;\n${vertexHead}`)
+      .replace(
+        '#include <begin_vertex>',
+        `#include <begin_vertex>\n${perVertex ? 'vTissue = tissuePattern(rest);' : 'vRest = rest;'}`,
+      );
     shader.fragmentShader = shader.fragmentShader
-      .replace('#include <common>', `#include <common>\n${NOISE}`)
-      .replace('#include <color_fragment>', COLOUR)
+      .replace('#include <common>', `#include <common>\n${fragmentHead}`)
+      .replace(
+        '#include <color_fragment>',
+        COLOUR.replace('TISSUE_MIX', perVertex ? 'vTissue' : 'tissuePattern(vRest)'),
+      )
       .replace('#include <roughnessmap_fragment>', ROUGHNESS);
   };
-  material.customProgramCacheKey = () => `softroom-tissue-${material.type}`;
+  material.customProgramCacheKey = () => `softroom-tissue-${material.type}-${where}`;
   material.userData.look = 'tissue';
   material.userData.uniforms = uniforms;
   return material;

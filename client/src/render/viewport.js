@@ -8,7 +8,7 @@ import { antialiasMode, FxaaRenderer, MAX_PIXEL_RATIO } from './antialias.js';
 import { SurgicalField } from './field.js';
 import { lookOf, PALETTES, paletteKind } from './look.js';
 import { ResolutionGovernor } from './resolution.js';
-import { organMaterial, shadingOf } from './tissue-material.js';
+import { organMaterial, patternOf, shadingOf } from './tissue-material.js';
 
 // After this long without a change (ms), a view rendering below its base scale renders one
 // frame at the base scale: sharp at rest.
@@ -30,6 +30,14 @@ export function softwareGl() {
   }
 }
 
+/**
+ * Whether the tissue look gets its fill light: not in software GL, which pays for every light
+ * on every pixel (as the plain look there: the hemisphere and the key only); `?fill=1` or `0`.
+ */
+function fillLight(query, software) {
+  return query.has('fill') ? query.get('fill') === '1' : !software;
+}
+
 export class Viewport {
   /** @param {HTMLElement} container the element the canvas fills. */
   constructor(container, { look = null, aa = null } = {}) {
@@ -40,6 +48,7 @@ export class Viewport {
     this.look = look ?? lookOf(search); // 'tissue', or 'plain' (`?look=plain`) for weak GPUs
     this.software = software;
     this.shading = shadingOf(this.look, software, query.get('shading'));
+    this.pattern = patternOf(software, query.get('pattern'));
     this.container = container;
     this.aa = aa ?? antialiasMode(search, software);
     const antialias = this.aa === 'msaa';
@@ -71,7 +80,7 @@ export class Viewport {
     container.appendChild(this.canvas);
     this.scene = new THREE.Scene();
     this.camera = new THREE.PerspectiveCamera(40, 1, 0.001, 100);
-    this.field = this.look === 'tissue' ? new SurgicalField(this.scene, { fill: query.get('fill') !== '0' }) : null;
+    this.field = this.look === 'tissue' ? new SurgicalField(this.scene, { fill: fillLight(query, software) }) : null;
     if (!this.field) this._plainLights(software);
     this.scene.add(this.camera);
     this.controls = new OrbitControls(this.camera, this.canvas);
@@ -147,7 +156,7 @@ export class Viewport {
       side,
       shading: this.shading,
       size,
-      pattern: new URLSearchParams(this.search).get('pattern') !== '0',
+      pattern: this.pattern,
     });
     this.mesh = new THREE.Mesh(geometry, material);
     this.mesh.name = 'organ';
