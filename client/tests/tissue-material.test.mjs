@@ -62,7 +62,7 @@ test('a GPU shades the tissue physically, software GL with Blinn-Phong; ?shading
   const phong = organMaterial('tissue', PALETTES.hollow, { ...options, shading: 'phong' });
   assert.equal(phong.type, 'MeshPhongMaterial');
   assert.equal(phong.color.getHex(), PALETTES.hollow.base);
-  assert.ok(phong.shininess > 30, 'a tight, wet highlight');
+  assert.ok(phong.shininess > 60, 'a tight, wet highlight');
   assert.equal(phong.userData.uniforms.mottleColour.value.getHex(), PALETTES.hollow.mottle);
 });
 

@@ -19,10 +19,19 @@ const FIXED = 'scale=0.5&adaptive=0';
 const FRAMES = 4;
 const TICK_MS = 10; // /proc's clock ticks (USER_HZ 100)
 
-/** The browser's GPU process (SwiftShader renders there). */
-function gpuProcess(browserPid) {
-  const children = execFileSync('pgrep', ['-P', String(browserPid)], { encoding: 'utf8' }).trim().split('\n');
-  const gpu = children.find((pid) => readFileSync(`/proc/${pid}/cmdline`, 'utf8').includes('--type=gpu-process'));
+const childrenOf = (pid) => {
+  try {
+    return execFileSync('pgrep', ['-P', String(pid)], { encoding: 'utf8' }).trim().split('\n');
+  } catch {
+    return []; // pgrep exits 1 when there are none
+  }
+};
+
+const descendantsOf = (pid) => childrenOf(pid).flatMap((child) => [child, ...descendantsOf(child)]);
+
+/** Our browser's GPU process (SwiftShader renders there): a descendant of this script. */
+function gpuProcess() {
+  const gpu = descendantsOf(process.pid).find((pid) => readFileSync(`/proc/${pid}/cmdline`, 'utf8').includes('--type=gpu-process'));
   if (!gpu) throw new Error('no GPU process found under the browser');
   return gpu;
 }
@@ -47,7 +56,7 @@ try {
   };
   const pages = [];
   for (const [i, variant] of VARIANTS.entries()) pages.push(await open(`V${i}`, `${FIXED}&${variant}`));
-  const gpu = gpuProcess(browser.browser.process().pid);
+  const gpu = gpuProcess();
   const times = VARIANTS.map(() => []);
   const cpu = VARIANTS.map(() => []);
   const info = [];

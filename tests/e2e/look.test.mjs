@@ -59,9 +59,28 @@ const frontNode = (page) => page.evaluate(() => {
   return best;
 });
 
-/** Press on a top node (or `node`) and pull up a little; the button stays down (the grab holds). */
-async function grabAndHold(page, fx = 0, node_ = null) {
-  const node = node_ ?? (await topNode(page, fx, 0));
+/** The highest surface node in a slice across x at `fx` of the organ's width from its middle. */
+const upperNode = (page, fx) => page.evaluate((fx_) => {
+  const t = window.__softroom.session.tissue;
+  const p = t.restPosition;
+  let lo = Infinity;
+  let hi = -Infinity;
+  for (let i = 0; i < p.length; i += 3) [lo, hi] = [Math.min(lo, p[i]), Math.max(hi, p[i])];
+  const x = (lo + hi) / 2 + fx_ * (hi - lo);
+  let best = -1;
+  for (let i = 0; i < t.nodeTotal; i++) {
+    if (!t.surfaceNode[i] || Math.abs(p[3 * i] - x) > 0.05 * (hi - lo)) continue;
+    if (best < 0 || p[3 * i + 1] > p[3 * best + 1]) best = i;
+  }
+  return best;
+}, fx);
+
+/**
+ * Press on a node (the top one by default) and pull up a little; the button stays down (the
+ * grab holds).
+ */
+async function grabAndHold(page, node_ = null) {
+  const node = node_ ?? (await topNode(page));
   const at = await page.evaluate((i) => window.__softroom.screenOf(i), node);
   await page.mouse.move(at.x, at.y);
   await page.mouse.down();
@@ -117,12 +136,16 @@ test('the liver is dark red-brown on the drape, and a grab shows my grasper, jaw
   await screenshot(page, 'look-trainee-liver');
   await page.mouse.up();
   await until(page, () => window.__softroom.look().tools.length === 0);
-  // At rest the view renders one frame through FXAA (antialias.js).
-  await until(page, () => window.__softroom.figures().finalRenders >= 1);
-  const rest = await page.evaluate(() => window.__softroom.figures());
-  figures.fxaaFrameMs = rest.finalMs / rest.finalRenders;
-  assert.ok(await distinctColours(page, true) >= 6, 'the frame through FXAA is not blank');
+  // At rest the view renders one frame at its base scale through FXAA (antialias.js).
+  await until(page, () => {
+    const f = window.__softroom.figures();
+    return f.finalRenders >= 1 && f.sharp && f.renderScale === f.baseScale;
+  });
   await screenshot(page, 'look-trainee-liver-rest');
+  const rest = await page.evaluate(() => window.__softroom.figures());
+  figures.fxaaFrameMs = rest.finalMs / rest.finalRenders; // main-thread time; with the frames without FXAA:
+  figures.otherFrameMs = (rest.renderMs - rest.finalMs) / (rest.renders - rest.finalRenders);
+  assert.ok(await distinctColours(page, true) >= 6, 'the frame through FXAA is not blank');
   await page.close();
 });
 
@@ -133,7 +156,7 @@ test('the stomach is pink, the paper box neutral', async () => {
     assert.equal(seen.organKind, kind, phantom);
     assert.equal(seen.colour, colour, phantom);
     assert.ok(await distinctColours(page) >= 4, `the ${phantom} view is not blank`);
-    await grabAndHold(page, 0, phantom === 'stomach' ? await frontNode(page) : null);
+    await grabAndHold(page, phantom === 'stomach' ? await frontNode(page) : null);
     await until(page, () => window.__softroom.look().tools.some((t) => t.closure === 1));
     await screenshot(page, `look-trainee-${phantom}`);
     await page.mouse.up();
@@ -147,8 +170,10 @@ test('the dashboard shows each trainee’s grasper in their colour with their na
     rooms[phantom] = await createRoom(server, { phantom: organ });
     const ana = await trainee(phantom, 'Ana');
     const bo = await trainee(phantom, 'Bo');
-    await grabAndHold(ana, -0.2);
-    await grabAndHold(bo, 0.2);
+    // Far apart: a grab holds the nodes around it (SPEC §6.2), a second one there is refused.
+    const apart = (page, fx) => (organ === 'liver' ? upperNode(page, fx) : topNode(page, fx, 0));
+    await grabAndHold(ana, await apart(ana, -0.25));
+    await grabAndHold(bo, await apart(bo, 0.25));
     const dash = await browser.page({ width: 1280, height: 800 });
     await dash.goto((await invite(server, rooms[phantom].room, 'instructor', 'Teacher')).link);
     const state = () => {

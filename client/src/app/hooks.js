@@ -36,6 +36,7 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
         governedScale: viewport.governor?.scale ?? viewport.baseScale,
         scaleChanges: viewport.governor?.changes ?? 0,
         drawCalls: viewport.drawCalls,
+        sharp: viewport.sharp,
         finalRenders: viewport.finalRenders,
         finalMs: viewport.finalMs,
         fps: rates?.fps ?? null,

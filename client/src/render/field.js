@@ -12,12 +12,14 @@ const SEGMENTS = 48;
 
 // The drape's rings, from its middle (0) to its edge (1, where it meets the theatre): the share
 // of the drape's colour (the rest the theatre's) and the shadow's darkening. The organ's
-// footprint reaches 0.4 (SurgicalField.place); the shadow fades out past it.
+// footprint reaches FOOTPRINT (SurgicalField.place); the shadow fades out past it. The disc is
+// no larger than it must be: software GL pays for each of its pixels on every frame.
+const FOOTPRINT = 0.55;
 const RINGS = [
   { r: 0, drape: 1, shadow: 0.55 },
-  { r: 0.34, drape: 1, shadow: 0.3 },
-  { r: 0.56, drape: 1, shadow: 0 },
-  { r: 0.75, drape: 0.55, shadow: 0 },
+  { r: 0.45, drape: 1, shadow: 0.3 },
+  { r: 0.72, drape: 1, shadow: 0 },
+  { r: 0.86, drape: 0.55, shadow: 0 },
   { r: 1, drape: 0, shadow: 0 },
 ];
 
@@ -85,8 +87,7 @@ export class SurgicalField {
   place(box) {
     const size = box.getSize(new THREE.Vector3());
     const centre = box.getCenter(new THREE.Vector3());
-    // The footprint's half-extents reach 0.4 of the disc's radius (RINGS).
     this.drape.position.set(centre.x, box.min.y - 0.02 * size.length(), centre.z);
-    this.drape.scale.set(size.x / 2 / 0.4, 1, size.z / 2 / 0.4);
+    this.drape.scale.set(size.x / 2 / FOOTPRINT, 1, size.z / 2 / FOOTPRINT);
   }
 }

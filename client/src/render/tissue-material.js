@@ -81,8 +81,8 @@ export const PATTERNS = Object.freeze(['pixel', 'vertex', 'none']);
 function phongTissue(palette, side) {
   return new THREE.MeshPhongMaterial({
     color: palette.base,
-    specular: 0x5a5a5a,
-    shininess: 70,
+    specular: 0x2e2e2e,
+    shininess: 120,
     emissive: palette.base,
     emissiveIntensity: 0.08,
     side,
