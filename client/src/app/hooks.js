@@ -2,6 +2,14 @@
 // frame counts, apply times, vertex positions, the room. Read-only views of the live objects.
 import { decodeBinary } from '../../../protocol/js/wire/index.js';
 
+function countMeshes(object) {
+  let count = 0;
+  object.traverse((o) => {
+    if (o.isMesh) count++;
+  });
+  return count;
+}
+
 export function installHooks({ session, viewport, controls = null, hud = null, rates = null }) {
   const hooks = {
     session,
@@ -27,6 +35,10 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
         baseScale: viewport.baseScale,
         governedScale: viewport.governor?.scale ?? viewport.baseScale,
         scaleChanges: viewport.governor?.changes ?? 0,
+        drawCalls: viewport.drawCalls,
+        sharp: viewport.sharp,
+        finalRenders: viewport.finalRenders,
+        finalMs: viewport.finalMs,
         fps: rates?.fps ?? null,
         rendersPerS: rates?.renders ?? null,
         statesPerS: rates?.states ?? null,
@@ -41,6 +53,47 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
         maxDisplacementM: session.tissue?.maxDisplacement() ?? 0,
       };
     },
+    /**
+     * The look as drawn: the look and anti-aliasing chosen, the organ's kind and colour (sRGB
+     * hex), and each tool in the scene graph ({user, kind, closure, tint}).
+     */
+    look() {
+      const tools = [];
+      viewport.marks.traverse((o) => {
+        if (o.userData.user === undefined) return;
+        const { user, closure = null, tint = null } = o.userData;
+        tools.push({ user, kind: o.name || 'sphere', closure, tint, meshes: countMeshes(o) });
+      });
+      const material = viewport.mesh?.material;
+      return {
+        look: viewport.look,
+        aa: viewport.aa,
+        organKind: viewport.organKind ?? null,
+        material: material?.type ?? null,
+        colour: material ? material.color.getHex() : null,
+        drape: viewport.scene.getObjectByName('drape') !== undefined,
+        tools,
+      };
+    },
+    /**
+     * Render `frames` frames back to back at the current scale, each waited for (a pixel read
+     * back), timed as a batch: {msPerFrame, drawCalls, pixels}. The render cost alone, for
+     * comparing looks in one page (docs/performance/client.md).
+     */
+    benchmarkRender(frames = 20) {
+      const { renderer, scene, camera, canvas } = viewport;
+      const gl = renderer.getContext();
+      const pixel = new Uint8Array(4);
+      const one = () => {
+        renderer.render(scene, camera);
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+      };
+      one(); // compiles what is new
+      const start = performance.now();
+      for (let i = 0; i < frames; i++) one();
+      const msPerFrame = (performance.now() - start) / frames;
+      return { msPerFrame, drawCalls: renderer.info.render.calls, pixels: canvas.width * canvas.height };
+    },
     /** Node i's position in the array the mesh draws (the three.js attribute). */
     vertex(i) {
       const attribute = viewport.mesh?.geometry.getAttribute('position');
@@ -53,10 +106,14 @@ export function installHooks({ session, viewport, controls = null, hud = null, r
       const rect = viewport.canvas.getBoundingClientRect();
       return at && { x: rect.left + at.x, y: rect.top + at.y };
     },
-    /** The rendered colour [r, g, b, a] at a canvas CSS point (renders, then reads at once). */
-    pixelAt(x, y) {
+    /**
+     * The rendered colour [r, g, b, a] at a canvas CSS point (renders, then reads at once);
+     * `final`: rendered as the frame at rest is, through FXAA where the view uses it.
+     */
+    pixelAt(x, y, final = false) {
       const { renderer, scene, camera, canvas } = viewport;
-      renderer.render(scene, camera);
+      if (final && viewport.fxaa) viewport.fxaa.render(scene, camera);
+      else renderer.render(scene, camera);
       const gl = renderer.getContext();
       const scale = canvas.width / canvas.clientWidth;
       const out = new Uint8Array(4);
