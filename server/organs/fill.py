@@ -8,6 +8,9 @@ its first N nodes are the surface's N nodes, in order.
 
 from __future__ import annotations
 
+import contextlib
+import os
+
 import numpy as np
 
 from .checks import check_elements, check_manifold, check_points, check_triangles
@@ -57,8 +60,9 @@ def fill_surface(
     if max_volume is not None:
         options.update(fixedvolume=True, maxvolume=float(max_volume))
     try:
-        mesher = tetgen.TetGen(position, triangles.astype(np.int32))
-        points, tetra, *_ = mesher.tetrahedralize(**options)
+        with _no_skipped_files():
+            mesher = tetgen.TetGen(position, triangles.astype(np.int32))
+            points, tetra, *_ = mesher.tetrahedralize(**options)
     except RuntimeError as error:
         from tissue.errors import InvalidMeshError
 
@@ -69,3 +73,20 @@ def fill_surface(
 
         raise InvalidMeshError("TetGen changed the surface nodes; cannot keep the surface")
     return points, np.asarray(tetra, dtype=np.int64)
+
+
+#: What TetGen writes into the working directory when it finds self-intersections.
+_SKIPPED_FILES = ("_skipped.face", "_skipped.node")
+
+
+@contextlib.contextmanager
+def _no_skipped_files():
+    """Remove the debug files TetGen leaves in the working directory (a server's, a user's) when
+    it refuses a surface; files that were there before are not touched."""
+    before = {name for name in _SKIPPED_FILES if os.path.exists(name)}
+    try:
+        yield
+    finally:
+        for name in set(_SKIPPED_FILES) - before:
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(name)

@@ -30,3 +30,16 @@ def test_open_surface_cannot_be_filled():
     position, triangles = sphere_surface(1)
     with pytest.raises(NonManifoldError, match="not closed"):
         fill_surface(position, triangles[1:])
+
+
+def test_tetgen_s_debug_files_are_removed_and_a_user_s_own_kept(tmp_path, monkeypatch):
+    # A synthetic self-intersecting surface can crash TetGen itself (heap corruption), so the
+    # files it writes on refusing one (SOFA's liver-smooth.obj) are made here by hand.
+    from organs.fill import _no_skipped_files
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "_skipped.face").write_text("the user's own")
+    with _no_skipped_files():
+        (tmp_path / "_skipped.face").write_text("the user's own")
+        (tmp_path / "_skipped.node").write_text("TetGen's")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["_skipped.face"]
