@@ -30,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 import tissue
 import wire
-from rooms import RequestError, Room, RoomRegistry, lattice_source, phantom_source
+from rooms import RequestError, Room, RoomRegistry
 from rooms.materials import MATERIAL_BOUNDS, material_from_wire, material_to_wire
 from rooms.sources import organ_source
 from store import StoreError
@@ -39,7 +39,7 @@ from store.rooms import CLOSED, RoomRecord
 from .access import Principal
 from .access_api import access_of, caller, watched_room
 from .keeper import KeeperError, RoomKeeper
-from .room_bodies import BodyError, Spec, lattice_spec, phantom_spec, upload_spec
+from .room_bodies import BodyError, Spec, build_source, lattice_spec, phantom_spec, upload_spec
 from .settings import Settings
 from .uploads import UploadError, load_upload
 
@@ -202,19 +202,17 @@ async def post_room(
 ) -> RoomCreated:
     settings = _settings(request)
     phantom, lattice = body.phantom, body.lattice
-    try:
-        if phantom is not None and lattice is None:
-            source, spec = phantom_source(phantom), phantom_spec(phantom)
-        elif lattice is not None and phantom is None:
-            # Seconds for a large box: on a thread, so the other rooms keep their cycles.
-            source = await asyncio.to_thread(
-                lattice_source, lattice.shape, neighbours=lattice.neighbours,
-                spacing_m=lattice.spacing_m, fixed=lattice.fixed,
-                max_nodes=settings.max_lattice_nodes,
-            )  # fmt: skip
-            spec = lattice_spec(lattice.shape, lattice.neighbours, lattice.spacing_m, lattice.fixed)
-        else:
-            raise _fail(422, "bad_value", "give exactly one of phantom and lattice")
+    if phantom is not None and lattice is None:
+        spec = phantom_spec(phantom)
+    elif lattice is not None and phantom is None:
+        spec = lattice_spec(lattice.shape, lattice.neighbours, lattice.spacing_m, lattice.fixed)
+    else:
+        raise _fail(422, "bad_value", "give exactly one of phantom and lattice")
+    try:  # a lattice in a child process with limits (web.builder_process): seconds for a big box
+        source = await build_source(spec, keeper_of(request).data, settings)
+    except BodyError as error:
+        code = "too_large" if error.status == 413 else "bad_value"
+        raise _fail(error.status, code, error.message) from None
     except (tissue.TissueError, ValueError) as error:
         raise _fail(422, "bad_value", str(error)) from None
     room = await create_room(request, owner, spec, source, body)

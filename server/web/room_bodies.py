@@ -2,17 +2,24 @@
 written as a small JSON ``spec`` that rebuilds the same body after a restart (issue 18 item 2).
 
 Uploaded files are kept by content hash in the data directory (store.datadir); rebuilding one
-runs the loader in its child process again, with the same limits as the upload.
+runs the loader in its child process again, with the same limits as the upload. A lattice, whose
+size its caller chooses, is built in a child process too (web.builder_process, issue 16) unless
+it has fewer than ``build_child_min_nodes``, which cost less than a child's start. A phantom is
+built-in, small and built once per process (organs.phantom's cache), on a thread.
 """
 
 from __future__ import annotations
 
+import asyncio
+import math
 from typing import Any
 
-from rooms import RoomSource, lattice_source, phantom_source
+import tissue
+from rooms import RoomSource, phantom_source
 from rooms.sources import organ_source
 from store import DataDirectory, StoreError
 
+from .builder_process import BuildError, build_in_child, lattice
 from .settings import Settings
 from .uploads import UploadError, load_upload
 
@@ -20,7 +27,12 @@ Spec = dict[str, Any]
 
 
 class BodyError(Exception):
-    """A room's body cannot be built (its file went missing, the loader refuses it)."""
+    """A room's body cannot be built (its file went missing, the loader refuses it, it is past
+    the builder's limits); ``status`` the HTTP status a request for it gets."""
+
+    def __init__(self, message: str, status: int = 422) -> None:
+        super().__init__(message)
+        self.message, self.status = message, status
 
 
 def phantom_spec(name: str) -> Spec:
@@ -44,12 +56,15 @@ async def build_source(spec: Spec, data: DataDirectory, settings: Settings) -> R
     kind = spec.get("kind")
     try:
         if kind == "phantom":
-            return phantom_source(spec["name"])
+            return await asyncio.to_thread(phantom_source, spec["name"])
         if kind == "lattice":
-            return lattice_source(
-                tuple(spec["shape"]), neighbours=spec["neighbours"], spacing_m=spec["spacing_m"],
-                fixed=spec["fixed"], max_nodes=settings.max_lattice_nodes,
-            )  # fmt: skip
+            shape = tuple(spec["shape"])
+            args = (shape, spec["neighbours"], spec["spacing_m"], spec["fixed"],
+                    settings.max_lattice_nodes)  # fmt: skip
+            if math.prod(int(n) for n in shape) < settings.build_child_min_nodes:
+                return await asyncio.to_thread(lattice, *args)  # a child would cost more
+            return await build_in_child(lattice, *args, timeout_s=settings.build_timeout_s,
+                                        memory_bytes=settings.build_memory_bytes)  # fmt: skip
         if kind == "upload":
             organ = await load_upload(
                 data.read_body(spec["body"]), spec["filename"], units=spec["units"],
@@ -57,8 +72,10 @@ async def build_source(spec: Spec, data: DataDirectory, settings: Settings) -> R
                 memory_bytes=settings.upload_memory_bytes,
             )  # fmt: skip
             return organ_source(organ)
-    except (StoreError, UploadError) as error:
-        raise BodyError(error.message) from None
+    except (StoreError, UploadError, BuildError) as error:
+        raise BodyError(error.message, getattr(error, "status", 422)) from None
+    except tissue.TissueError as error:  # a lattice's own arguments, as the child says them
+        raise BodyError(str(error)) from None
     except (KeyError, TypeError, ValueError) as error:
         raise BodyError(f"the room's body ({kind}) cannot be rebuilt: {error}") from None
     raise BodyError(f"unknown kind of body {kind!r}")

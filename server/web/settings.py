@@ -84,6 +84,13 @@ class Settings:
         per this interval with the count held back (web.logs).
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
+    build_timeout_s, build_memory_bytes: a lattice room's body is built in a child process with
+        this much time and address space (web.builder_process); past either it is killed and
+        the request gets a 4xx (413 for memory); build_child_min_nodes: a smaller lattice is
+        built on a thread of the server instead (a child's start costs more than its build).
+    max_body_overhead_bytes: what a request body may carry beyond ``max_upload_bytes`` (an
+        upload's other form fields and boundaries); a longer body is refused with 413 before
+        it is read (web.body_limit).
     max_lattice_nodes: the largest lattice a room may ask for.
     max_name_bytes: a person's name on an invitation (at most the wire's max_name_bytes).
     max_room_invitations: invitations one room may have (a class link enrols within it).
@@ -130,6 +137,10 @@ class Settings:
     max_upload_bytes: int = 16 << 20
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30
+    build_timeout_s: float = 60.0
+    build_memory_bytes: int = 2 << 30
+    build_child_min_nodes: int = 16384
+    max_body_overhead_bytes: int = 64 << 10
     max_lattice_nodes: int = 262_144
     max_name_bytes: int = 64
     max_room_invitations: int = 1000

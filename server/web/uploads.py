@@ -23,7 +23,8 @@ import tempfile
 #: The loader's priority below the server's (os.nice): on a busy machine the rooms go first.
 LOADER_NICE = 10
 #: What the loader imports, some of it on its first file (the fork server imports them once).
-LOADER_MODULES = ["organs", "meshio", "trimesh", "scipy.ndimage", "scipy.optimize", "web.uploads"]
+LOADER_MODULES = ["organs", "meshio", "trimesh", "scipy.ndimage", "scipy.optimize", "web.uploads",
+                  "rooms.sources", "web.builder_process"]  # fmt: skip
 _SUFFIX = re.compile(r"\.[A-Za-z0-9]{1,8}$")
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 #: Longest stem kept of an uploaded file's name (the name is shown in rooms and messages).
@@ -72,10 +73,11 @@ def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_
         conn.close()
 
 
-def _loader_context() -> (
+def loader_context() -> (
     multiprocessing.context.ForkServerContext | multiprocessing.context.SpawnContext
 ):
-    """The fork server's context, the loader imported in it (spawn where there is none)."""
+    """The fork server's context, the loader imported in it (spawn where there is none); the
+    room builder's children come from it too (web.builder_process)."""
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
@@ -84,7 +86,7 @@ def _loader_context() -> (
 
 
 def _run(path: str, units, build: str, fixed: str, limits, timeout_s: float, memory_bytes: int):
-    context = _loader_context()
+    context = loader_context()
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(
         target=_child, args=(path, units, build, fixed, limits, memory_bytes, sender), daemon=True

@@ -118,6 +118,25 @@ async def test_a_file_without_units_is_read_in_the_unit_its_size_suggests(server
     assert given.status_code == 422 and "150 m across" in given.json()["detail"]["message"]
 
 
+async def test_a_lattice_past_the_builders_memory_is_413_and_the_server_goes_on(settings):
+    capped = dataclasses.replace(settings, build_memory_bytes=1 << 20, build_child_min_nodes=1000)
+    async with Server(capped) as server:
+        refused = await server.admin.post("/api/rooms", json={"lattice": {"shape": [40, 40, 40]}})
+        assert refused.status_code == 413, refused.text
+        detail = refused.json()["detail"]
+        assert detail["code"] == "too_large" and "build_memory_bytes" in detail["message"]
+        small = await server.create_room({"lattice": {"shape": [4, 4, 4]}})  # on a thread
+        user = await User(server, small).connect()
+        assert user.welcome is not None
+
+
+async def test_a_lattice_built_in_a_child_makes_a_room(settings):
+    async with Server(dataclasses.replace(settings, build_child_min_nodes=0)) as server:
+        made = await server.create_room({"lattice": {"shape": [6, 4, 6]}})
+        user = await User(server, made).connect()
+        assert user.rest.shape == (144, 3)
+
+
 @pytest.fixture
 async def small_uploads(settings):
     async with Server(dataclasses.replace(settings, max_upload_bytes=100)) as running:
