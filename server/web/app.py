@@ -32,6 +32,7 @@ from .access_api import link
 from .access_api import router as access_router
 from .api import router
 from .assessments import Assessments
+from .body_limit import BodyLimit
 from .guard import ConnectionGuard, protocols
 from .keeper import RoomKeeper
 from .listening import PortInUseError, bind_listener, link_base
@@ -193,6 +194,7 @@ def create_app(
     app.include_router(replay_router)
     app.include_router(reports_router)
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
+    app.add_middleware(BodyLimit, settings=settings)  # web.body_limit: 413 before it is read
 
     @app.get("/metrics", include_in_schema=False)
     def get_metrics() -> Response:
