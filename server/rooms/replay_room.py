@@ -31,6 +31,7 @@ from .handlers import INSTRUCTOR_REQUESTS, REPLAY_REQUESTS
 from .members import Member, take_back
 from .outputs import Send
 from .playback import ENDED, Playback
+from .refusals import rate_limited_text
 from .replayer import Replayer
 from .room import Physics, Room
 from .schedule import Plan
@@ -204,7 +205,8 @@ class ReplayRoom(Room):
             self.stats.errors["rate_limited"] += 1
             client.close("protocol_error", "rate limit exceeded")
         else:
-            self._error(client, seq, "rate_limited", over)
+            self.stats.errors["rate_limited"] += 1
+            client.send_text(rate_limited_text(seq, over))
         return False
 
     def _apply_inbox(self, now: float) -> None:

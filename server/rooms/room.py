@@ -40,6 +40,7 @@ from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
 from .members import Member, send_welcome, take_back
 from .outputs import Removed, Send, SnapshotAll, clip
+from .refusals import rate_limited_text
 from .schedule import Plan, Schedule
 from .sources import RoomSource
 from .stats import RoomStats
@@ -205,7 +206,8 @@ class Room:
                 self.stats.errors["rate_limited"] += 1
                 client.close("protocol_error", "rate limit exceeded")
             else:
-                self._error(client, seq, "rate_limited", over)
+                self.stats.errors["rate_limited"] += 1
+                client.send_text(rate_limited_text(seq, over))
             return
         client.rate_strikes = 0
         if isinstance(message, wire.Ping):
