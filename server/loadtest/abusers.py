@@ -248,8 +248,8 @@ def _cube_obj(scale: float) -> bytes:
 
 def _many_triangles_obj(count: int) -> bytes:
     """A flat grid of ``count`` triangles or more, 10 cm wide. Past the protocol's
-    max_triangles it is also past max_upload_bytes (23 MB): refused at the door, 413, after the
-    server has read 16 MiB of it."""
+    max_triangles it is also past max_upload_bytes (23 MB): refused at the door, 413, by its
+    Content-Length before the server reads it (web.body_limit)."""
     side = int(np.ceil(np.sqrt(count / 2))) + 1
     lines = [f"v {i * 0.1 / side} 0 {j * 0.1 / side}" for i in range(side + 1)
              for j in range(side + 1)]  # fmt: skip
