@@ -33,6 +33,7 @@ from .access_api import router as access_router
 from .api import router
 from .assessments import Assessments
 from .body_limit import BodyLimit
+from .builder_process import start_fork_server
 from .guard import ConnectionGuard, protocols
 from .keeper import RoomKeeper
 from .listening import PortInUseError, bind_listener, link_base
@@ -149,6 +150,7 @@ def create_app(
             print("softroom: compiling the engine's kernels (up to a minute the first time, "
                   "about a second once cached)...", flush=True)  # fmt: skip
         started = time.monotonic()
+        start_fork_server()  # web.builder_process: its imports meanwhile, in its own process
         await asyncio.to_thread(warm_up_kernels)
         if announce:
             print(f"softroom: kernels ready in {time.monotonic() - started:.1f} s", flush=True)

@@ -40,6 +40,16 @@ class BuildError(Exception):
         self.message = message
 
 
+def start_fork_server() -> None:
+    """Start the fork server now, in the background, so that the first upload or large room
+    does not wait for its imports (seconds: numba, scipy, trimesh); at once if it runs."""
+
+    if loader_context().get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
 def send_result(conn, kind: str, value: object) -> None:
     """``(kind, value)`` down ``conn``: the pickle, then each of its out-of-band buffers as raw
     bytes on the pipe (their sizes are in the pickle's message)."""
