@@ -86,7 +86,9 @@ class Settings:
         time and address space; past either it is killed and the request gets a 4xx.
     build_timeout_s, build_memory_bytes: a lattice room's body is built in a child process with
         this much time and address space (web.builder_process); past either it is killed and
-        the request gets a 4xx (413 for memory); build_child_min_nodes: a smaller lattice is
+        the request gets a 4xx (413 for memory). The time is wall time and the child is niced:
+        four 64³ lattices at once took 80–90 s on a 2-core host at load 15 (2 s alone, idle).
+        build_child_min_nodes: a smaller lattice is
         built on a thread of the server instead (a child's start costs more than its build).
     max_body_overhead_bytes: what a request body may carry beyond ``max_upload_bytes`` (an
         upload's other form fields and boundaries); a longer body is refused with 413 before
@@ -137,7 +139,7 @@ class Settings:
     max_upload_bytes: int = 16 << 20
     upload_timeout_s: float = 120.0
     upload_memory_bytes: int = 4 << 30
-    build_timeout_s: float = 60.0
+    build_timeout_s: float = 300.0
     build_memory_bytes: int = 2 << 30
     build_child_min_nodes: int = 16384
     max_body_overhead_bytes: int = 64 << 10
