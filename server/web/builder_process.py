@@ -70,7 +70,7 @@ def receive_result(conn, deadline: float = math.inf) -> tuple[str, object]:
     kind, header, sizes = conn.recv()
     buffers = [np.empty(size, np.uint8) for size in sizes]
     for buffer in buffers:
-        _read_into(conn.fileno(), memoryview(buffer), deadline)
+        _read_into(conn.fileno(), buffer.data, deadline)
     return kind, pickle.loads(header, buffers=buffers)
 
 
