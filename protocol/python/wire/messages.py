@@ -238,6 +238,7 @@ class Error(Message):
     code: str
     message: str
     supported_versions: tuple[int, ...] | None = None
+    location: str | None = None  # with code "moved": where the room is served (SPEC §1.7)
 
 
 @dataclass(frozen=True, kw_only=True)
