@@ -2,6 +2,10 @@
 // by itself. It delivers decoded messages and frames to listeners and sends commands; it knows
 // nothing of the scene or the page.
 //
+// Moved (SPEC §1.7): a server that does not serve the room answers the join with `moved` and
+// the URL of the one that does; the connection goes there at once (at most MAX_MOVES times in
+// a row), and after a drop starts again from its own URL.
+//
 // Resume (SPEC §6.1): the welcome carries a secret `resume_token`; a reconnect sends it in its
 // join, and the server gives the new connection the same identity (user id) while it keeps the
 // dropped user (`resume_grace_s`). The token lives only in this object: a new page is a new user.
@@ -30,6 +34,12 @@ const FINAL = new Set([
  */
 export const WATCHER_ACK_INTERVAL_MS = 250;
 
+/**
+ * Most `moved` answers (SPEC §1.7) followed in a row without a welcome; then the connection
+ * waits as before any reconnect and starts again from its own URL.
+ */
+export const MAX_MOVES = 4;
+
 export const STATES = Object.freeze(['idle', 'connecting', 'joining', 'live', 'reconnecting', 'closed']);
 
 export class Connection {
@@ -39,6 +49,9 @@ export class Connection {
    */
   constructor(options) {
     this.options = { pingIntervalMs: 1000, ...options };
+    this.url = options.url; // where the next connect goes: options.url, or where a room moved
+    this.moves = 0; // moved answers followed since the last welcome
+    this._movedTo = undefined; // the location of the last moved error on this socket
     this.WebSocketImpl = options.WebSocketImpl ?? globalThis.WebSocket;
     this.now = options.now ?? (() => performance.now());
     this.state = 'idle';
@@ -96,7 +109,8 @@ export class Connection {
 
   _connect() {
     this._setState(this.connects === 0 ? 'connecting' : 'reconnecting');
-    const ws = new this.WebSocketImpl(this.options.url);
+    const ws = new this.WebSocketImpl(this.url);
+    this._movedTo = undefined;
     ws.binaryType = 'arraybuffer';
     this.ws = ws;
     ws.onopen = () => {
@@ -126,8 +140,13 @@ export class Connection {
         return;
       }
       this._setState('reconnecting');
-      const delay = Math.min(250 * 2 ** this.attempt, 5000);
-      this.attempt++;
+      const follow = event.code === CLOSE_CODES.moved && this.moves < MAX_MOVES;
+      this.moves = follow ? this.moves + 1 : 0;
+      // SPEC §1.7: to the server that serves the room; otherwise back where we started (the
+      // server we were moved to may be the one that stopped).
+      this.url = follow && this._movedTo ? this._movedTo : this.options.url;
+      const delay = follow && this._movedTo ? 0 : Math.min(250 * 2 ** this.attempt, 5000);
+      if (delay > 0) this.attempt++;
       this._retryTimer = setTimeout(() => this._connect(), delay);
     };
     ws.onerror = () => {}; // a close follows
@@ -143,6 +162,7 @@ export class Connection {
         this.emit('protocol_error', error);
         return;
       }
+      if (message.type === 'error' && message.code === 'moved') this._movedTo = message.location;
       if (message.type === 'pong') {
         this.rttMs = this.now() - message.time_s * 1000;
         this.emit('rtt', this.rttMs);
@@ -166,6 +186,7 @@ export class Connection {
     if (frame.kind === 'welcome') {
       this.resumeToken = frame.welcome.resume_token;
       this.attempt = 0;
+      this.moves = 0;
       this.connects++;
       this._setState('live');
       this._startPings();
