@@ -23,6 +23,8 @@ from .script import Script, choose_node, drag_offset, grabbable_nodes
 #: How the server's encoder starts a ``forces`` message (type first: wire.encode_control).
 _FORCES_PREFIX = '{"type":"forces",'
 MAX_MESSAGE_BYTES = int(wire.LIMITS["max_binary_bytes"])
+MAX_MOVES = 4  # moved answers followed in a row (SPEC §1.7)
+MOVED_RETRY_S = 0.5  # after a moved without location (a room being taken over)
 ANSWER_TIMEOUT_S = 5.0  # a grab not answered in this long counts as an error
 OBSERVER_PING_S = 5.0  # observers ping this often (SPEC §1.5 wants one every 30 s)
 _OUR_CLOSES = (1000, 1001)  # the server's answer to our own close
@@ -54,6 +56,7 @@ class Counters:
     releases: int = 0
     stats_messages: int = 0
     drags_unmatched: int = 0
+    moves: int = 0  # moved answers followed (SPEC §1.7)
     errors: Counter = field(default_factory=Counter)
 
     def copy(self) -> Counters:
@@ -103,11 +106,26 @@ class ScriptedClient:
         await self.ws.send(wire.encode_control(message))
 
     async def connect(self, timeout_s: float = 30.0) -> bool:
-        """Open, join and read the welcome; False (counted as an error) if that fails."""
+        """Open, join and read the welcome, following ``moved`` answers (SPEC §1.7: at most
+        MAX_MOVES in a row; without a location, from ``ws_url`` again after MOVED_RETRY_S);
+        False (counted as an error) if that fails."""
+        url, moves = self.ws_url, 0
+        while True:
+            answer = await self._join_at(url, timeout_s)
+            if not isinstance(answer, wire.Error) or moves >= MAX_MOVES:
+                return answer is True
+            moves += 1
+            self.counters.moves += 1
+            url = answer.location or self.ws_url
+            if answer.location is None:
+                await asyncio.sleep(MOVED_RETRY_S)
+
+    async def _join_at(self, url: str, timeout_s: float) -> bool | wire.Error:
+        """True once welcomed; the ``moved`` error; False for any other failure."""
         try:
             self.ws = await asyncio.wait_for(
                 websockets.connect(
-                    self.ws_url, max_size=MAX_MESSAGE_BYTES, ping_interval=None,
+                    url, max_size=MAX_MESSAGE_BYTES, ping_interval=None,
                     close_timeout=CLOSE_TIMEOUT_S, compression=self.compression,
                 ),
                 timeout_s,
@@ -123,8 +141,10 @@ class ScriptedClient:
                     break
                 message = wire.decode_control(data, sender="server")
                 if message.type == "error":
-                    self.counters.errors[f"join:{message.code}"] += 1
                     await self.ws.close()
+                    if message.code == "moved":
+                        return message
+                    self.counters.errors[f"join:{message.code}"] += 1
                     return False
             welcome = wire.decode_binary(data)
             if not isinstance(welcome, wire.WelcomeFrame):

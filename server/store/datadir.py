@@ -34,19 +34,24 @@ class DataDirectory:
         except OSError as error:
             raise StoreError(f"cannot use {self.path} as the data directory: {error}") from None
         self._lock_file: int | None = None
+        self._adopted = False
 
     @property
     def database_path(self) -> Path:
         return self.path / DATABASE_FILE
 
-    def lock(self) -> None:
+    def lock(self, *, shared: bool = False) -> int:
         """Hold the directory for this process; DataDirectoryBusyError if another server has it.
+        ``shared``: servers that keep their rooms in one shared database (``--database``) may
+        share the directory (its bodies), and still keep out a server on its SQLite file.
+        Returns the lock's descriptor: the workers one ``softroom serve`` starts inherit it and
+        :meth:`adopt` it, so they hold the directory as one server (docs/decisions/workers.md).
 
         ``flock`` is released by the kernel when the holder dies, so a server killed with
-        SIGKILL leaves no stale lock behind."""
+        SIGKILL leaves no stale lock behind (the lock lasts while any of its workers lives)."""
         descriptor = os.open(self.path / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o600)
         try:
-            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(descriptor, (fcntl.LOCK_SH if shared else fcntl.LOCK_EX) | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = os.pread(descriptor, 32, 0).decode(errors="replace").strip() or "unknown"
             os.close(descriptor)
@@ -54,14 +59,29 @@ class DataDirectory:
                 f"another softroom server (pid {holder}) is using {self.path}; stop it, or give "
                 "this one another --data directory"
             ) from None
-        os.ftruncate(descriptor, 0)
-        os.pwrite(descriptor, str(os.getpid()).encode(), 0)
+        if not shared:
+            os.ftruncate(descriptor, 0)
+            os.pwrite(descriptor, str(os.getpid()).encode(), 0)
         self._lock_file = descriptor
+        return descriptor
+
+    def adopt(self, descriptor: int) -> None:
+        """Hold the directory through ``descriptor``, the lock :meth:`lock` took in the process
+        that started this one (its open file, inherited); StoreError if it is not that lock."""
+        try:
+            held = os.fstat(descriptor)
+        except OSError:
+            raise StoreError(f"no inherited lock on descriptor {descriptor}") from None
+        lock = os.stat(self.path / LOCK_FILE)
+        if (held.st_dev, held.st_ino) != (lock.st_dev, lock.st_ino):
+            raise StoreError(f"descriptor {descriptor} is not {self.path / LOCK_FILE}")
+        self._lock_file, self._adopted = descriptor, True
 
     def unlock(self) -> None:
         if self._lock_file is not None:
-            with contextlib.suppress(OSError):
-                os.ftruncate(self._lock_file, 0)
+            if not self._adopted:  # an adopted lock's holder number is its supervisor's
+                with contextlib.suppress(OSError):
+                    os.ftruncate(self._lock_file, 0)
             os.close(self._lock_file)
             self._lock_file = None
 

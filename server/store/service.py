@@ -13,11 +13,17 @@ from .writer import Writer
 
 class Store:
     """The data directory at ``path`` and its database (``url``: another database than the
-    directory's SQLite file, issue 21)."""
+    directory's SQLite file, issue 21). ``lock_fd``: the directory's lock, taken by the
+    process that started this one (store.datadir.DataDirectory.adopt)."""
 
-    def __init__(self, path: Path | str, url: str | None = None) -> None:
+    def __init__(
+        self, path: Path | str, url: str | None = None, *, lock_fd: int | None = None
+    ) -> None:
         self.data = DataDirectory(path)
-        self.data.lock()
+        if lock_fd is None:
+            self.data.lock(shared=bool(url))
+        else:  # a worker of softroom serve --workers: its supervisor holds the directory
+            self.data.adopt(lock_fd)
         try:
             self.database = Database(url) if url else Database.sqlite(self.data.database_path)
         except BaseException:

@@ -11,6 +11,7 @@ import asyncio
 import dataclasses
 import logging
 import os
+import socket
 import sys
 import time
 from contextlib import asynccontextmanager
@@ -32,8 +33,9 @@ from .access_api import link
 from .access_api import router as access_router
 from .api import router
 from .assessments import Assessments
+from .forwarding import ForwardToOwner
 from .guard import ConnectionGuard, protocols
-from .keeper import RoomKeeper
+from .keeper import KeeperError, RoomKeeper
 from .listening import PortInUseError, bind_listener, link_base
 from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
@@ -43,9 +45,11 @@ from .replays import ReplayRooms
 from .reports_api import router as reports_router
 from .room_bodies import phantom_spec
 from .room_loop import RoomLoops
+from .routing import Router
 from .sessions_api import router as sessions_router
 from .settings import Settings
 from .socket import Connection
+from .workers import Identity, Peers, Worker
 
 log = logging.getLogger("softroom.web")
 
@@ -74,27 +78,39 @@ DEMO_INVITATIONS = {
 }
 
 
-async def open_demo(app: FastAPI, settings: Settings, owner: Principal) -> Room:
+async def open_demo(app: FastAPI, settings: Settings, owner: Principal) -> Room | None:
     """The demo room on ``settings.demo_phantom``, owned by ``owner`` (made at the first start,
     restored or reopened at the next), and fresh links to it printed (the earlier ones still
-    work: tokens are kept only hashed, so they cannot be printed again)."""
+    work: tokens are kept only hashed, so they cannot be printed again); None when another
+    worker serves it (web.workers)."""
     keeper: RoomKeeper = app.state.keeper
     access: Access = app.state.access
     room_id = settings.demo_room_id
     room = app.state.registry.get(room_id)
     if room is None and await asyncio.to_thread(keeper.record, room_id) is not None:
-        room = await keeper.reopen(room_id)
+        try:
+            room = await keeper.reopen(room_id)
+        except KeeperError as error:  # served by another worker (web.workers): links only
+            if error.code != "exists":
+                raise
+            await print_demo_links(app, settings, room_id)
+            return None
     if room is None:
         spec, source = phantom_spec(settings.demo_phantom), phantom_source(settings.demo_phantom)
         room = await keeper.create(spec, source, {}, None, owner.id, owner_is_operator=True,
                                    room_id=room_id)  # fmt: skip
     access.attach(room)
+    await print_demo_links(app, settings, room.id)
+    return room
+
+
+async def print_demo_links(app: FastAPI, settings: Settings, room_id: str) -> None:
+    access: Access = app.state.access
     links = {}
     for what, (role, kind, name) in DEMO_INVITATIONS.items():
-        issued = await asyncio.wrap_future(access.invite(room.id, role, kind, name))
-        links[what] = link(settings, room.id, role, kind, issued.token, name)
-    print(demo_links(links, room.id), flush=True)
-    return room
+        issued = await asyncio.wrap_future(access.invite(room_id, role, kind, name))
+        links[what] = link(settings, room_id, role, kind, issued.token, name)
+    print(demo_links(links, room_id), flush=True)
 
 
 async def close_idle_rooms(keeper: RoomKeeper, every_s: float) -> None:
@@ -118,7 +134,7 @@ def warm_up_kernels() -> None:
 
 def create_app(
     settings: Settings | None = None, *, demo: bool = False, store: Store | None = None,
-    admin_token: str | None = None, announce: bool = False,
+    admin_token: str | None = None, announce: bool = False, peers: Peers | None = None,
 ) -> FastAPI:  # fmt: skip
     """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``.
     ``store``: where rooms and access last (default: ``settings.data_dir``, opened here, so a
@@ -154,9 +170,13 @@ def create_app(
         if new_token is not None:
             print("softroom: the operator's token (shown once; SOFTROOM_ADMIN_TOKEN sets your "
                   f"own): {new_token}", flush=True)  # fmt: skip
-        for room in await keeper.restore_all():
-            access.attach(room)
-            log.info("room %s restored at tick %d", room.id, room.tick)
+        if worker is None:
+            for room in await keeper.restore_all():
+                access.attach(room)
+                log.info("room %s restored at tick %d", room.id, room.tick)
+        else:  # its share of the open rooms comes by takeover (web.takeover)
+            await worker.announce()
+            app.state.heartbeat = asyncio.create_task(worker.run())
         if demo and settings.demo_room_id:
             operator = access.operator()
             app.state.demo_room = await open_demo(app, settings, operator)
@@ -166,7 +186,7 @@ def create_app(
             yield
         finally:
             sweeper.cancel()
-            await keeper.shutdown()
+            await stop_rooms(app)
             await asyncio.to_thread(store.close)
 
     app = FastAPI(
@@ -183,6 +203,13 @@ def create_app(
     app.state.keeper = keeper
     app.state.store = store
     app.state.replays = replays
+    app.state.worker = app.state.heartbeat = worker = moves = None
+    if peers is not None:  # one of several workers (web.workers, docs/decisions/workers.md)
+        worker = Worker(peers.directory, peers.identity, settings, keeper)
+        worker.on_restored = access.attach
+        keeper.leases = app.state.worker = worker
+        moves = Router(peers.directory, peers.identity.worker_id, peers.identity.public_url,
+                       registry, keeper, access)  # fmt: skip
     #: Where web.reports_api finds a session's assessment (a callable: session id → dict/None).
     app.state.load_assessment = Assessments(
         store, settings, is_live=lambda s: keeper.sessions.session_id(s.room_id) == s.id
@@ -192,6 +219,8 @@ def create_app(
     app.include_router(sessions_router)
     app.include_router(replay_router)
     app.include_router(reports_router)
+    app.add_middleware(ForwardToOwner, timeout_s=settings.forward_timeout_s,
+                       max_body_bytes=settings.max_upload_bytes + (1 << 20))  # fmt: skip
     app.add_middleware(OriginCheck, settings=settings)  # web.origins: no cross-site changes
 
     @app.get("/metrics", include_in_schema=False)
@@ -204,7 +233,7 @@ def create_app(
 
     @app.websocket("/ws")
     async def websocket(ws: WebSocket) -> None:
-        await Connection(ws, registry, settings, metrics, access, app.state.guard).run()
+        await Connection(ws, registry, settings, metrics, access, app.state.guard, moves).run()
 
     # The browser client (client/, built by Vite into client/dist): / and /dashboard/. Last, so
     # every route above wins; absent (not built), the API still serves.
@@ -213,6 +242,16 @@ def create_app(
     if client.is_dir():
         app.mount("/", StaticFiles(directory=client, html=True), name="client")
     return app
+
+
+async def stop_rooms(app: FastAPI) -> None:
+    """The heartbeat stopped (no takeover while stopping), every room checkpointed and stopped,
+    then a worker's leases released for the others to take over at once."""
+    if app.state.heartbeat is not None:
+        app.state.heartbeat.cancel()
+    await app.state.keeper.shutdown()
+    if app.state.worker is not None:
+        await app.state.worker.leave()
 
 
 def uvicorn_config(app: FastAPI, settings: Settings, **overrides):
@@ -239,7 +278,7 @@ def server(app: FastAPI, settings: Settings, **overrides):
 
     class Server(uvicorn.Server):
         async def shutdown(self, sockets=None) -> None:
-            await app.state.keeper.shutdown()  # checkpointed, clients closed with 4010
+            await stop_rooms(app)  # checkpointed, clients closed with 4010
             deadline = time.monotonic() + settings.ws_close_timeout_s
             while _closing(self.server_state.connections) and time.monotonic() < deadline:
                 await asyncio.sleep(0.01)  # the rooms' close frames go out first
@@ -252,6 +291,30 @@ def _closing(connections) -> bool:
     """Whether a WebSocket connection has a close to send (its room closed it)."""
     return any(getattr(c, "handshake_complete", False) and not c.close_sent
                and not c.transport.is_closing() for c in connections)  # fmt: skip
+
+
+def serve_worker(settings: Settings, listener, lock_fd: int, *, demo: bool) -> int:
+    """One of ``softroom serve --workers N``'s workers (web.supervisor) on ``listener``, its
+    data directory held through its supervisor's lock (``lock_fd``), in the room directory
+    (``--redis``, or the database's own)."""
+    from directory import open_directory
+
+    from .heap import keep_freed_heap
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    logging.getLogger("alembic").setLevel(logging.WARNING)
+    keep_freed_heap()
+    store = Store(settings.data_dir, url=settings.database_url or None, lock_fd=lock_fd)
+    directory = open_directory(settings.redis_url or None, store.database)
+    worker_id = f"{settings.worker_id or socket.gethostname()}:{settings.port}/{os.getpid()}"
+    identity = Identity(worker_id, settings.worker_url, settings.internal_url)
+    try:
+        app = create_app(settings, demo=demo, store=store, announce=demo,
+                         peers=Peers(directory, identity))  # fmt: skip
+        server(app, settings).run(sockets=[listener])
+    finally:
+        directory.close()
+    return 0
 
 
 def serve(settings: Settings, *, demo: bool = True) -> int:

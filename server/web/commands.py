@@ -10,8 +10,8 @@ if TYPE_CHECKING:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from .app import serve
     from .settings import Settings
+    from .supervisor import supervise
 
     settings = Settings.from_env(
         host=args.host,
@@ -19,8 +19,10 @@ def _serve(args: argparse.Namespace) -> int:
         data_dir=args.data,
         public_url=args.public_url,
         database_url=args.database,
+        workers=args.workers,
+        redis_url=args.redis,
     )
-    return serve(settings, demo=not args.no_demo)
+    return supervise(settings, demo=not args.no_demo)
 
 
 def register(commands: Commands) -> None:
@@ -40,5 +42,14 @@ def register(commands: Commands) -> None:
     serve.add_argument(
         "--public-url", metavar="URL",
         help="the address printed links carry, e.g. https://sim.example.org (default: host:port)",
+    )  # fmt: skip
+    serve.add_argument(
+        "--workers", type=int, metavar="N",
+        help="worker processes, on ports P to P+N-1 (default: one a core; 1: one process)",
+    )  # fmt: skip
+    serve.add_argument(
+        "--redis", metavar="URL",
+        help="keep the room directory (which worker serves which room) in this Redis, for "
+        "workers on several machines, e.g. redis://redis.example.org:6379/0",
     )  # fmt: skip
     serve.set_defaults(run=_serve)

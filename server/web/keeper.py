@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import secrets
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import wire
 from rooms import RequestError, Room, RoomRegistry
@@ -31,6 +33,9 @@ from store.writer import Writer
 from .recordings import SessionRecorders
 from .room_bodies import BodyError, Spec, build_source
 from .settings import Settings
+
+if TYPE_CHECKING:
+    from .workers import Worker
 
 log = logging.getLogger("softroom.keeper")
 
@@ -73,6 +78,9 @@ class RoomKeeper:
         self.unavailable: dict[str, str] = {}
         self._empty_since: dict[str, float] = {}
         self.sessions = SessionRecorders(writer, settings, wall)
+        #: The leases of this worker's rooms when it is one of several (web.workers.Worker);
+        #: None for one process alone.
+        self.leases: Worker | None = None
 
     # --- reads (callers in a thread when on the event loop) -------------------------------------
 
@@ -128,6 +136,17 @@ class RoomKeeper:
         self._check_limits(owner_id, owner_is_operator)
         if room_id is not None and await asyncio.to_thread(self.record, room_id) is not None:
             raise KeeperError(409, "exists", f"room {room_id!r} exists")
+        if self.leases is not None:  # its lease before its record: see web.takeover
+            room_id = room_id or secrets.token_hex(4)
+            await self.leases.claim(room_id)
+        try:
+            return await self._create(spec, source, options, material, owner_id, room_id)
+        except BaseException:
+            await self._release(room_id)
+            raise
+
+    async def _create(self, spec: Spec, source, options: dict, material, owner_id: str,
+                      room_id: str | None) -> Room:  # fmt: skip
         config = self.settings.room_config(**options)
         material_wire = None if material is None else wire.object_to_dict(
             material_to_wire(material), "material")  # fmt: skip
@@ -259,7 +278,22 @@ class RoomKeeper:
         await self._write(lambda c: records.set_room_state(c, room_id, records.CLOSED, self.wall()))
         self._kept.pop(room_id, None)
         self._empty_since.pop(room_id, None)
+        await self._release(room_id)
         return True
+
+    async def drop(self, room_id: str) -> None:
+        """Stop a room whose lease was lost, at once and without a checkpoint (its new owner's
+        state must not be overwritten); its clients are closed with 4010 and reconnect."""
+        room = self.registry.get(room_id)
+        await self.registry.close(room_id, "server_shutdown")
+        if room is not None:
+            await self.end_session(room)
+        self._kept.pop(room_id, None)
+        self._empty_since.pop(room_id, None)
+
+    async def _release(self, room_id: str | None) -> None:
+        if self.leases is not None and room_id is not None:
+            await self.leases.release(room_id)
 
     async def reopen(self, room_id: str) -> Room:
         """A closed room running again at its last checkpoint."""
@@ -271,7 +305,13 @@ class RoomKeeper:
             return running
         owner = await asyncio.to_thread(self._owner_kind, record.owner_id)
         self._check_limits(record.owner_id, owner_is_operator=owner == access.OPERATOR)
-        room = await self.open(record)
+        if self.leases is not None:
+            await self.leases.claim(room_id)
+        try:
+            room = await self.open(record)
+        except BaseException:
+            await self._release(room_id)
+            raise
         await self._write(lambda c: records.set_room_state(c, room_id, records.OPEN, self.wall()))
         return room
 
@@ -286,6 +326,7 @@ class RoomKeeper:
         await self._write(lambda connection: records.delete_room(connection, room_id))
         self._kept.pop(room_id, None)
         self.unavailable.pop(room_id, None)
+        await self._release(room_id)
         return True
 
     async def shutdown(self) -> None:

@@ -25,6 +25,8 @@ PREFIX = "SOFTROOM_"
 #: RoomConfig fields not read from the environment: a room's material, force limits and
 #: exercise are its organ's and its creator's (POST /api/rooms, SPEC §6.10, §6.15).
 NOT_FROM_ENVIRONMENT = frozenset({"material", "force_warning_n", "force_damage_n", "task"})
+#: The most worker processes one ``softroom serve`` starts (each holds its own interpreter).
+MAX_WORKERS = 64
 _TRUE, _FALSE = ("1", "true", "yes"), ("0", "false", "no")
 
 
@@ -41,6 +43,15 @@ class Settings:
         bodies stay in the data directory.
     public_url: the address links carry (``https://sim.example.org``; "" for
         http://host:port).
+    workers: worker processes ``softroom serve`` runs (0: the machine's cores; 1: one process
+        as before issue 21; docs/decisions/workers.md). worker_id: this worker's name in the
+        room directory ("" for host-port-pid). worker_url: the address this worker's clients
+        reach it at, what a ``moved`` answer carries (SPEC §1.7; "" for http://host:port;
+        ``{worker}`` is replaced by the worker's index). internal_url: where the other workers
+        forward REST to it ("" for http://host:port, loopback when host is every address).
+        worker_restart_s: a worker that died is started again after this long.
+        forward_timeout_s: how long a REST request forwarded to another worker may take (an
+        upload's build included: web.forwarding).
     xapi_base: the IRI our xAPI activities and extensions are named under ("" for
         public_url's ``/xapi``; web.reports_api, docs/decisions/reports.md).
     xapi_homepage: the homePage of the xAPI actors' accounts ("" for public_url).
@@ -102,6 +113,12 @@ class Settings:
     data_dir: str = "softroom-data"
     database_url: str = ""
     public_url: str = ""
+    workers: int = 0
+    worker_id: str = ""
+    worker_url: str = ""
+    internal_url: str = ""
+    worker_restart_s: float = 1.0
+    forward_timeout_s: float = 180.0
     xapi_base: str = ""
     xapi_homepage: str = ""
     checkpoint_interval_s: float = 5.0
@@ -144,6 +161,10 @@ class Settings:
         for name in ("record_hash_interval_s", "record_keyframe_interval_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{_variable(name)}: expected a positive number of seconds")
+        if not 0 <= self.workers <= MAX_WORKERS:
+            raise ValueError(f"{_variable('workers')}: expected 0 (one a core) to {MAX_WORKERS}")
+        if not self.worker_restart_s >= 0:
+            raise ValueError(f"{_variable('worker_restart_s')}: expected seconds >= 0")
         if self.record_max_chunk_inputs < 1:
             raise ValueError(f"{_variable('record_max_chunk_inputs')}: expected >= 1")
         for name in ("replay_linger_s", "replay_max_lag_s"):

@@ -45,9 +45,11 @@ class Connection:
         metrics,
         access: Access,
         guard=None,
+        router=None,
     ) -> None:
         self.ws, self.registry, self.settings, self.metrics = ws, registry, settings, metrics
         self.access = access
+        self.router = router  # web.routing.Router: a room another worker serves (SPEC §1.7)
         self.guard = guard  # web.guard.ConnectionGuard: when the TCP connection was accepted
         self.bad_frames = 0
 
@@ -93,6 +95,11 @@ class Connection:
                 continue
             room = self.registry.get(message.room)
             try:
+                moved = None if room or not self.router else await self.router.redirect(message)
+                if moved is not None:
+                    await self._send_direct(moved)
+                    await self._close(CLOSE_CODES["moved"], "moved")
+                    return None
                 if room is None:
                     raise JoinError("unauthorised", "wrong credentials for this room and role",
                                     "unauthorised")  # fmt: skip

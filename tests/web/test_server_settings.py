@@ -43,6 +43,9 @@ VARIABLES = {
     "SOFTROOM_STALE_FRAME_S", "SOFTROOM_MAX_ENGINE_FAILURES",
     # reports (issue 19)
     "SOFTROOM_XAPI_BASE", "SOFTROOM_XAPI_HOMEPAGE",
+    # workers (issue 21)
+    "SOFTROOM_WORKERS", "SOFTROOM_WORKER_ID", "SOFTROOM_WORKER_URL", "SOFTROOM_INTERNAL_URL",
+    "SOFTROOM_WORKER_RESTART_S", "SOFTROOM_FORWARD_TIMEOUT_S",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
@@ -50,7 +53,9 @@ TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver
                "allowed_origins": "https://school.example",
                "public_url": "https://sim.example", "xapi_base": "https://sim.example/xapi",
                "xapi_homepage": "https://people.example",
-               "database_url": "postgresql+psycopg://softroom@db/softroom"}  # fmt: skip
+               "database_url": "postgresql+psycopg://softroom@db/softroom",
+               "worker_id": "ward-1", "worker_url": "https://sim.example/w/{worker}",
+               "internal_url": "http://10.0.0.2:8000"}  # fmt: skip
 
 
 def _other_value(name, default):
