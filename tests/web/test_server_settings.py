@@ -46,6 +46,9 @@ VARIABLES = {
     # workers (issue 21)
     "SOFTROOM_WORKERS", "SOFTROOM_WORKER_ID", "SOFTROOM_WORKER_URL", "SOFTROOM_INTERNAL_URL",
     "SOFTROOM_WORKER_RESTART_S", "SOFTROOM_FORWARD_TIMEOUT_S",
+    # the room directory (issue 21)
+    "SOFTROOM_REDIS_URL", "SOFTROOM_LEASE_TTL_S", "SOFTROOM_LEASE_RENEW_S",
+    "SOFTROOM_WORKER_PRESENCE_TTL_S",
 }  # fmt: skip
 #: A value other than the default for the text fields (numbers and flags are derived).
 TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver",
@@ -55,7 +58,7 @@ TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver
                "xapi_homepage": "https://people.example",
                "database_url": "postgresql+psycopg://softroom@db/softroom",
                "worker_id": "ward-1", "worker_url": "https://sim.example/w/{worker}",
-               "internal_url": "http://10.0.0.2:8000"}  # fmt: skip
+               "internal_url": "http://10.0.0.2:8000", "redis_url": "redis://redis:6379/0"}  # fmt: skip
 
 
 def _other_value(name, default):
@@ -120,6 +123,8 @@ def test_none_and_flags_read_as_people_write_them():
         ("SOFTROOM_DEPTH", "0", "depth: expected an integer in 1..64"),  # RoomConfig's check
         ("SOFTROOM_DEPTH_POLICY", "deep", "depth_policy: expected one of"),
         ("SOFTROOM_PHYSICS_HZ", "-1", "physics_hz: expected a rate"),
+        ("SOFTROOM_LEASE_TTL_S", "0", "expected a positive number"),
+        ("SOFTROOM_LEASE_RENEW_S", "5", "expected less than SOFTROOM_LEASE_TTL_S"),
     ],
 )
 def test_a_bad_value_is_refused_naming_its_variable(variable, raw, says):
