@@ -21,7 +21,7 @@ class Store:
     ) -> None:
         self.data = DataDirectory(path)
         if lock_fd is None:
-            self.data.lock(shared=bool(url))
+            self.data.lock()
         else:  # a worker of softroom serve --workers: its supervisor holds the directory
             self.data.adopt(lock_fd)
         try:

@@ -208,6 +208,7 @@ def create_app(
         worker = Worker(peers.directory, peers.identity, settings, keeper)
         worker.on_restored = access.attach
         keeper.leases = app.state.worker = worker
+        keeper.sessions.fence = worker.fence
         moves = Router(peers.directory, peers.identity.worker_id, peers.identity.public_url,
                        registry, keeper, access)  # fmt: skip
     #: Where web.reports_api finds a session's assessment (a callable: session id → dict/None).
@@ -229,7 +230,8 @@ def create_app(
 
     @app.get("/api/health", summary="liveness")
     def health() -> dict:
-        return {"ok": True, "rooms": len(registry.rooms)}
+        worker = {} if peers is None else {"worker": peers.identity.worker_id}
+        return {"ok": True, "rooms": len(registry.rooms), **worker}
 
     @app.websocket("/ws")
     async def websocket(ws: WebSocket) -> None:

@@ -379,6 +379,7 @@ class RoomKeeper:
             for m in room.users.values()
         ]
         room_id, at = room.id, self.wall()
+        fence = None if self.leases is None else self.leases.fence(room.id)
 
         def write(connection) -> bool:
             state_hash = snapshot.state_hash
@@ -386,7 +387,7 @@ class RoomKeeper:
                 return False
             blob = checkpoints.encode(snapshot)
             stored.save_checkpoint(connection, stored.Checkpoint(
-                room_id, snapshot.tick, state_hash, at, blob))  # fmt: skip
+                room_id, snapshot.tick, state_hash, at, blob), fence=fence)  # fmt: skip
             records.replace_members(connection, room_id, rows)
             kept.state_hash, kept.members = state_hash, members
             return True

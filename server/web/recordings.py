@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import secrets
+from collections.abc import Callable
 from concurrent.futures import Future
 from importlib.metadata import version
 from typing import Any
@@ -100,6 +101,8 @@ class SessionRecorders:
         self._recorders: dict[str, tuple[str, Recorder]] = {}
         self._failed: set[str] = set()
         self._started_users: dict[str, list[stored.SessionUser]] = {}
+        #: A room's lease's fence for its writes (web.workers; store.fencing), None unleased.
+        self.fence: Callable[[str], int | None] = lambda room_id: None
 
     def start(self, room: Room, *, source: dict, material: dict | None, options: dict) -> str:
         """Start recording ``room`` (built, its loop not started: nothing runs its physics);
@@ -144,7 +147,8 @@ class SessionRecorders:
             id=session_id, room_id=room.id, owner_id=room.owner_id or "", engine=engine_version(),
             started_at=self.wall(), start_tick=room.core.tick, end_tick=room.core.tick, **spec,
         )  # fmt: skip
-        self._submit(room.id, lambda c: stored.start_session(c, record))
+        fence = self.fence(room.id)
+        self._submit(room.id, lambda c: stored.start_session(c, record, fence))
         self._started_users[room.id] = _present(room)
         self._recorders[room.id] = (session_id, recorder)
         return session_id, recorder
@@ -152,8 +156,9 @@ class SessionRecorders:
     def _write_chunk(self, room: Room, session_id: str, chunk: RecordingChunk) -> Future:
         users = self._started_users.pop(room.id, []) if chunk.number == 0 else []
         users += [_user(room, e) for e in chunk.inputs if isinstance(e, Joined)]
+        fence = self.fence(room.id)
         return self._submit(
-            room.id, lambda c: stored.add_chunk(c, chunk_record(session_id, chunk, users))
+            room.id, lambda c: stored.add_chunk(c, chunk_record(session_id, chunk, users), fence)
         )
 
     def finish(self, room: Room) -> Future | None:
@@ -165,9 +170,9 @@ class SessionRecorders:
         session_id, recorder = held
         self._write_chunk(room, session_id, recorder.finish())
         assessment = _assessment(room)
-        ended = self.wall()
+        ended, fence = self.wall(), self.fence(room.id)
         return self._submit(
-            room.id, lambda c: stored.finish_session(c, session_id, ended, assessment)
+            room.id, lambda c: stored.finish_session(c, session_id, ended, assessment, fence)
         )
 
     def _submit(self, room_id: str, write) -> Future:

@@ -9,13 +9,14 @@ here, so a port in use fails at once, and a worker started again after a crash f
 connections that came meanwhile waiting). A worker that dies is started again after
 ``worker_restart_s``; meanwhile its rooms are taken over by the others (web.takeover).
 
-With one worker, and neither a shared database nor Redis, ``softroom serve`` is one process
-as before: no directory, no leases (web.app.serve).
+With one worker and no Redis, ``softroom serve`` is one process as before: no directory, no
+leases (web.app.serve).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import logging
 import os
@@ -32,6 +33,10 @@ from .settings import PREFIX, Settings, server_fields
 log = logging.getLogger("softroom.supervisor")
 #: How long stopping workers may take to checkpoint their rooms before they are killed.
 STOP_GRACE_S = 30.0
+#: A worker that ends sooner than STABLE_S after its start is started again ever later, up to
+#: RESTART_MAX_S.
+STABLE_S, RESTART_MAX_S = 60.0, 30.0
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 def worker_count(settings: Settings) -> int:
@@ -40,9 +45,8 @@ def worker_count(settings: Settings) -> int:
 
 def sharded(settings: Settings) -> bool:
     """Whether the server runs as workers with a room directory: several processes, or one
-    process of a deployment that shares its database or Redis with others."""
-    shared = bool(settings.database_url or settings.redis_url)
-    return worker_count(settings) > 1 or shared
+    process of a deployment whose workers on several machines share a Redis."""
+    return worker_count(settings) > 1 or bool(settings.redis_url)
 
 
 def worker_settings(settings: Settings, index: int, port: int) -> Settings:
@@ -101,6 +105,8 @@ class Supervisor:
         self.processes: list[subprocess.Popen | None] = []
         self.lock = -1
         self.stopping = False
+        self.started_at: dict[int, float] = {}
+        self.quick_ends: dict[int, int] = {}
 
     def bind(self) -> None:
         base = self.settings.port
@@ -123,28 +129,41 @@ class Supervisor:
             str(self.lock),
         ] + (["--demo"] if self.demo and index == 0 else [])
         env = {**os.environ, **environment(self.workers[index])}
-        process = subprocess.Popen(command, env=env, pass_fds=(listener.fileno(), self.lock))
+        process = subprocess.Popen(command, env=env, pass_fds=(listener.fileno(), self.lock),
+                                   preexec_fn=_stop_with_parent)  # fmt: skip
         self.processes[index] = process
         return process
 
     def run(self) -> int:
         for index in range(len(self.workers)):
+            self.started_at[index] = time.monotonic()
             self.start(index)
             print(f"softroom: worker {index} listening on {self.workers[index].worker_url}",
                   flush=True)  # fmt: skip
-        died_at: dict[int, float] = {}
+        restart_at: dict[int, float] = {}
         while not self.stopping:
             time.sleep(0.2)
             for index, process in enumerate(self.processes):
                 if self.stopping or process is None or process.poll() is None:
                     continue
-                died_at.setdefault(index, time.monotonic())
-                if time.monotonic() - died_at[index] >= self.settings.worker_restart_s:
+                now = time.monotonic()
+                if index not in restart_at:
+                    restart_at[index] = now + self.restart_delay(index, now)
+                if now >= restart_at[index]:
                     log.warning("worker %d ended (%s); starting it again", index,
                                 process.returncode)  # fmt: skip
-                    del died_at[index]
+                    del restart_at[index]
+                    self.started_at[index] = now
                     self.start(index)
         return self.stop()
+
+    def restart_delay(self, index: int, now: float) -> float:
+        """``worker_restart_s``, doubled for each start in a row that ended within a minute (a
+        worker that cannot start is not started in a busy loop), at most RESTART_MAX_S."""
+        quick = now - self.started_at.get(index, -1e30) < STABLE_S
+        self.quick_ends[index] = self.quick_ends.get(index, 0) + 1 if quick else 0
+        delay = self.settings.worker_restart_s * 2 ** max(0, self.quick_ends[index] - 1)
+        return min(delay, RESTART_MAX_S)
 
     def stop(self) -> int:
         """SIGINT to every worker (uvicorn's graceful stop: rooms checkpointed), then wait."""
@@ -162,6 +181,16 @@ class Supervisor:
 
     def ask_to_stop(self, *_) -> None:
         self.stopping = True
+
+
+def _stop_with_parent() -> None:
+    """In a worker before it runs: SIGTERM (a graceful stop) when the supervisor dies, even by
+    SIGKILL (Linux's PR_SET_PDEATHSIG), so no worker outlives its server."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def supervise(settings: Settings, *, demo: bool = True) -> int:

@@ -35,9 +35,10 @@ def orphans(records: Iterable[RoomRecord], leases: Iterable[Lease], skip: set[st
 
 
 def least_loaded(workers: Iterable[WorkerPresence]) -> WorkerPresence | None:
-    """The worker a new or orphaned room goes to: the least measured load, then the fewest
-    rooms, then the id (so every worker picks the same one from the same presences)."""
-    return min(workers, key=lambda w: (round(w.load, 2), w.rooms, w.worker_id), default=None)
+    """The worker a new or orphaned room goes to: the least measured load (to a tenth of a
+    core: idle workers tie, docs/decisions/workers.md), then the fewest rooms, then the id (so
+    every worker picks the same one from the same presences)."""
+    return min(workers, key=lambda w: (round(w.load, 1), w.rooms, w.worker_id), default=None)
 
 
 async def take_over(worker: Worker) -> list[str]:

@@ -18,6 +18,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from store.fencing import FencedOut, set_fence
+
 from .keeper import KeeperError, RoomKeeper
 from .settings import Settings
 
@@ -103,6 +105,14 @@ class Worker:
         lease = await asyncio.to_thread(self.directory.claim, room_id, self.worker_id, ttl)
         if lease is None:
             raise KeeperError(409, "exists", f"room {room_id!r} is served by another worker")
+        try:  # the new fence recorded before the room is restored or recorded (store.fencing)
+            await asyncio.wrap_future(
+                self.keeper.writer.submit(lambda c: set_fence(c, room_id, lease.fence))
+            )
+        except FencedOut:
+            await asyncio.to_thread(self.directory.release, lease)
+            message = f"room {room_id!r} is served by another worker"
+            raise KeeperError(409, "exists", message) from None
         self.leases[room_id] = lease
         return lease
 
