@@ -58,7 +58,8 @@ TEXT_VALUES = {"host": "0.0.0.0", "demo_room_id": "ward", "demo_phantom": "liver
                "xapi_homepage": "https://people.example",
                "database_url": "postgresql+psycopg://softroom@db/softroom",
                "worker_id": "ward-1", "worker_url": "https://sim.example/w/{worker}",
-               "internal_url": "http://10.0.0.2:8000", "redis_url": "redis://redis:6379/0"}  # fmt: skip
+               "internal_url": "http://10.0.0.2:8000",
+               "redis_url": "redis://redis:6379/0"}  # fmt: skip
 
 
 def _other_value(name, default):

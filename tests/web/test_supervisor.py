@@ -200,7 +200,7 @@ async def _join(cluster: Cluster, room: str, name: str, resume_token: str | None
             await user.send_json({"type": "join", "seq": 1, "room": room, "role": "trainee",
                                   "credentials": token, "protocol": wire.PROTOCOL_VERSION,
                                   "client": name, **fields})  # fmt: skip
-            await user.wait(lambda: user.position is not None or user.task.done(), 30)
+            await user.wait(lambda u=user: u.position is not None or u.task.done(), 30)
             if user.position is not None:
                 return user
             moved = next(e for e in user.errors() if e.code == "moved")
