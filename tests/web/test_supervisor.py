@@ -65,21 +65,9 @@ class Cluster:
         self.tokens: dict[tuple[str, str, str], str] = {}
 
     def start(self) -> Cluster:
-        command = [
-            sys.executable,
-            "-m",
-            "cli",
-            "serve",
-            "--no-demo",
-            "--workers",
-            "2",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(self.port),
-            "--data",
-            str(self.data),
-        ]
+        command = [sys.executable, "-m", "cli", "serve", "--no-demo", "--workers", "2",
+                   "--host", "127.0.0.1", "--port", str(self.port),
+                   "--data", str(self.data)]  # fmt: skip
         self.process = subprocess.Popen(command, env=ENV, stdout=subprocess.DEVNULL,
                                         stderr=subprocess.PIPE, text=True)  # fmt: skip
         auth = {"Authorization": f"Bearer {ADMIN}"}
