@@ -62,8 +62,8 @@ class Served:
                "SOFTROOM_MAX_ROOMS": "64"}  # fmt: skip
         self.started = time.monotonic()
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",
-             "--port", str(self.port), "--data", data],
+            [sys.executable, "-m", "cli", "serve", "--no-demo", "--workers", "1",
+             "--host", "127.0.0.1", "--port", str(self.port), "--data", data],
             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         )  # fmt: skip
         self.http = httpx.AsyncClient(base_url=self.base, timeout=60,

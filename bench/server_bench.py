@@ -178,7 +178,7 @@ def run_server_benchmark(
     env = {**os.environ, "SOFTROOM_RATE_LIMIT_PER_S": "1000", "SOFTROOM_ADMIN_TOKEN": admin_token}
     data = tempfile.TemporaryDirectory(prefix="softroom-bench-")  # its rooms are this run's
     server = subprocess.Popen(
-        [sys.executable, "-m", "cli", "serve", "--no-demo", "--port", str(port),
+        [sys.executable, "-m", "cli", "serve", "--no-demo", "--workers", "1", "--port", str(port),
          "--data", data.name],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip

@@ -72,8 +72,11 @@ class DataDirectory:
             held = os.fstat(descriptor)
         except OSError:
             raise StoreError(f"no inherited lock on descriptor {descriptor}") from None
-        lock = os.stat(self.path / LOCK_FILE)
-        if (held.st_dev, held.st_ino) != (lock.st_dev, lock.st_ino):
+        try:
+            lock = os.stat(self.path / LOCK_FILE)
+        except FileNotFoundError:
+            lock = None
+        if lock is None or (held.st_dev, held.st_ino) != (lock.st_dev, lock.st_ino):
             raise StoreError(f"descriptor {descriptor} is not {self.path / LOCK_FILE}")
         self._lock_file, self._adopted = descriptor, True
 

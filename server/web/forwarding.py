@@ -16,13 +16,20 @@ import asyncio
 import json
 import logging
 import re
+import threading
 import urllib.error
 import urllib.request
-from typing import Any
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
 
 from .takeover import least_loaded
 
+if TYPE_CHECKING:
+    from directory import WorkerPresence
+
 log = logging.getLogger("softroom.forwarding")
+#: The load a room sent to a worker that has none yet is counted as, cores (until its heartbeat).
+NEW_ROOM_LOAD = 0.1
 FORWARDED = "x-softroom-forwarded"
 _CREATE = re.compile(r"^/api/rooms(/upload)?/?$")
 _ROOM = re.compile(r"^/api/rooms/([A-Za-z0-9_.-]{1,64})(/.*)?$")
@@ -31,12 +38,40 @@ _HOP = {"connection", "keep-alive", "transfer-encoding", "upgrade", "te", "trail
         "proxy-connection", "content-length"}  # fmt: skip
 
 
+class Placement:
+    """Where this worker sends new rooms: the least-loaded live worker (web.takeover), counting
+    the rooms it sent to each since that worker's last heartbeat, each as that worker's load per
+    room (a class creating its rooms at once would otherwise send them all to one worker)."""
+
+    def __init__(self) -> None:
+        self._sent: dict[str, tuple[float, int]] = {}  # worker id: (its seen_at, rooms sent)
+        self._lock = threading.Lock()
+
+    def choose(self, workers: list[WorkerPresence]) -> WorkerPresence | None:
+        with self._lock:
+            counted = [self._counted(w) for w in workers]
+            chosen = least_loaded(counted)
+            if chosen is None:
+                return None
+            seen, sent = self._sent.get(chosen.worker_id, (chosen.seen_at, 0))
+            fresh = seen == chosen.seen_at
+            self._sent[chosen.worker_id] = (chosen.seen_at, sent + 1 if fresh else 1)
+            return next(w for w in workers if w.worker_id == chosen.worker_id)
+
+    def _counted(self, worker: WorkerPresence) -> WorkerPresence:
+        seen, sent = self._sent.get(worker.worker_id, (None, 0))
+        if seen != worker.seen_at or not sent:
+            return worker
+        per_room = worker.load / worker.rooms if worker.rooms else NEW_ROOM_LOAD
+        return replace(worker, load=worker.load + sent * per_room, rooms=worker.rooms + sent)
+
+
 def target(worker: Any, method: str, path: str) -> str | None:
     """The ``internal_url`` to forward ``method path`` to, or None to answer it here (from a
     thread: it reads the directory)."""
     directory, me = worker.directory, worker.worker_id
     if method == "POST" and _CREATE.match(path):
-        chosen = least_loaded(directory.workers())
+        chosen = worker.placement.choose(directory.workers())
         return None if chosen is None or chosen.worker_id == me else chosen.internal_url
     match = _ROOM.match(path)
     if match is None or match[1] == "upload" or match[1] in worker.keeper.registry.rooms:

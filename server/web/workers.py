@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 from store.fencing import FencedOut, set_fence
 
+from .forwarding import Placement
 from .keeper import KeeperError, RoomKeeper
 from .settings import Settings
 
@@ -87,6 +88,7 @@ class Worker:
         self.keeper = keeper
         self.meter = meter or LoadMeter()
         self.leases: dict[str, Lease] = {}
+        self.placement = Placement()  # where this worker sends new rooms (web.forwarding)
         self.on_restored: Callable = lambda room: None  # web.app: the access hooks of a room
 
     @property

@@ -58,7 +58,7 @@ export async function startServer(env = {}) {
   // Each server its own data directory: test files run in parallel, one server per directory.
   const data = mkdtempSync(join(tmpdir(), 'softroom-e2e-'));
   const child = spawn(exe, ['serve', '--host', '127.0.0.1', '--port', String(port), '--no-demo', '--data', data], {
-    cwd: ROOT, env: { ...process.env, SOFTROOM_LOG_LEVEL: 'warning', SOFTROOM_ADMIN_TOKEN: ADMIN, ...env },
+    cwd: ROOT, env: { ...process.env, SOFTROOM_LOG_LEVEL: 'warning', SOFTROOM_ADMIN_TOKEN: ADMIN, SOFTROOM_WORKERS: '1', ...env },
     stdio: ['ignore', 'pipe', 'pipe'],
   });
   let output = '';

@@ -37,6 +37,46 @@ def test_a_killed_holder_leaves_no_stale_lock(tmp_path):
     after.unlock()
 
 
+def test_a_supervisors_workers_hold_the_lock_it_took_and_a_second_server_is_refused(tmp_path):
+    supervisor = DataDirectory(tmp_path)
+    descriptor = supervisor.lock()
+    # A worker inherits the descriptor (softroom serve --workers, web.supervisor) and adopts it.
+    with subprocess.Popen(
+        [sys.executable, "-c",
+         "import sys, time; from store import DataDirectory; "
+         "DataDirectory(sys.argv[1]).adopt(int(sys.argv[2])); print('adopted', flush=True); "
+         "time.sleep(60)", str(tmp_path), str(descriptor)],
+        stdout=subprocess.PIPE, text=True, pass_fds=(descriptor,),
+    ) as worker:  # fmt: skip
+        assert worker.stdout.readline().strip() == "adopted"
+        supervisor.unlock()  # the supervisor gone: its worker still holds the directory
+        with pytest.raises(DataDirectoryBusyError):
+            DataDirectory(tmp_path).lock()
+        worker.kill()
+    after = DataDirectory(tmp_path)
+    after.lock()
+    after.unlock()
+
+
+def test_only_a_descriptor_of_the_directorys_lock_is_adopted(tmp_path):
+    other = tmp_path / "other"
+    other.write_text("")
+    with open(other) as file, pytest.raises(StoreError, match="is not"):
+        DataDirectory(tmp_path / "data").adopt(file.fileno())
+    with pytest.raises(StoreError, match="no inherited lock"):
+        DataDirectory(tmp_path / "data").adopt(987654)
+
+
+def test_servers_sharing_a_database_share_the_directory_and_keep_one_on_sqlite_out(tmp_path):
+    first, second = DataDirectory(tmp_path), DataDirectory(tmp_path)
+    first.lock(shared=True)
+    second.lock(shared=True)  # two machines' workers on one PostgreSQL, one bodies volume
+    with pytest.raises(DataDirectoryBusyError):
+        DataDirectory(tmp_path).lock()
+    first.unlock()
+    second.unlock()
+
+
 def test_a_body_is_kept_once_by_its_hash_and_read_back(tmp_path):
     directory = DataDirectory(tmp_path)
     data = b"solid cube\nendsolid\n"

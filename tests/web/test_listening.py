@@ -27,7 +27,8 @@ def test_serve_on_a_taken_port_exits_at_once_with_that_message(tmp_path):
         holder.listen()
         port = holder.getsockname()[1]
         done = subprocess.run(
-            [sys.executable, "-m", "cli", "serve", "--port", str(port), "--data", str(tmp_path)],
+            [sys.executable, "-m", "cli", "serve", "--workers", "1", "--port", str(port),
+             "--data", str(tmp_path)],
             capture_output=True, text=True, timeout=120,
         )  # fmt: skip
     assert done.returncode == 2

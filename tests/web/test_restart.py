@@ -31,8 +31,8 @@ def _free_port() -> int:
 
 
 def _command(data, port: int) -> list[str]:
-    return [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",
-            "--port", str(port), "--data", str(data)]  # fmt: skip
+    return [sys.executable, "-m", "cli", "serve", "--no-demo", "--workers", "1",
+            "--host", "127.0.0.1", "--port", str(port), "--data", str(data)]  # fmt: skip
 
 
 ENV = {**os.environ, "SOFTROOM_ADMIN_TOKEN": ADMIN, "SOFTROOM_CHECKPOINT_INTERVAL_S": "0.5",
