@@ -29,6 +29,11 @@ descriptors (``/proc/PID/fd``) every 10 s, reported with least-squares slopes.
 
 ``ladders`` (``--ladder NAME``, repeatable) runs only the ladders named.
 
+``--workers N``: the server is ``softroom serve --workers N`` (the load reaches worker 0, which
+places rooms and tells clients where each is, docs/decisions/workers.md); CPU figures are the
+workers' together; with N ≥ 2, ``--failover-trials`` kills time how long a room whose worker
+died is not served (loadtest.failover).
+
 Writes ``DIR/capacity.json`` and ``DIR/capacity.png``.
 """
 
@@ -39,18 +44,13 @@ import contextlib
 import json
 import os
 import platform
-import secrets
-import socket
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
-import httpx
-
+from .failover import measure_failover
 from .figures import ms, slope_per_min
-from .run import ADMIN_TOKEN_VARIABLE, DEFAULT_ROOM, LoadConfig, run_load
+from .run import DEFAULT_ROOM, LoadConfig, run_load
+from .server_process import ServerProcess
 from .target import Target
 
 TARGET_P99_S = 0.050
@@ -68,51 +68,6 @@ QUICK_LADDERS = {
     "rooms": [dict(rooms=r, users=2, observers=0) for r in (1, 3)],
 }
 SOAK_SAMPLE_S = 10.0
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class ServerProcess:
-    """``softroom serve --no-demo`` on 127.0.0.1 in a child process, until closed."""
-
-    def __init__(self, max_rooms: int = 64) -> None:
-        self.port = _free_port()
-        #: The operator's token the load runs use (this server's only).
-        self.admin_token = secrets.token_urlsafe(24)
-        env = {**os.environ, "SOFTROOM_MAX_ROOMS": str(max_rooms), "SOFTROOM_LOG_LEVEL": "warning",
-               "SOFTROOM_HOST": "127.0.0.1", ADMIN_TOKEN_VARIABLE: self.admin_token}  # fmt: skip
-        self.data = tempfile.TemporaryDirectory(prefix="softroom-capacity-")  # this run's rooms
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",
-             "--port", str(self.port), "--data", self.data.name],
-            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
-        self.base = f"http://127.0.0.1:{self.port}"
-        self.url = f"ws://127.0.0.1:{self.port}/ws"
-
-    def wait_ready(self, timeout_s: float = 60.0) -> None:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if self.process.poll() is not None:
-                raise RuntimeError(f"the server exited with {self.process.returncode}")
-            with contextlib.suppress(httpx.HTTPError):
-                if httpx.get(self.base + "/api/health", timeout=1).status_code == 200:
-                    return
-            time.sleep(0.2)
-        raise RuntimeError("the server did not answer /api/health in time")
-
-    def close(self) -> None:
-        self.process.terminate()
-        try:
-            self.process.wait(15)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait(5)
-        self.data.cleanup()
 
 
 def process_sample(pid: int) -> dict:
@@ -151,6 +106,15 @@ def _load_generator_cpu() -> float:
 
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     return time.process_time() + children.ru_utime + children.ru_stime
+
+
+def _total(seconds, pids: list[int]) -> float:
+    """``seconds(pid)`` summed over ``pids`` (a worker gone since counts nothing)."""
+    total = 0.0
+    for pid in pids:
+        with contextlib.suppress(OSError):
+            total += seconds(pid)
+    return total
 
 
 def holds(report: dict) -> bool:
@@ -197,8 +161,11 @@ def run_capacity(
     soak_rooms: int | None = None, soak_users: int | None = None, soak_observers: int = 0,
     room: dict | None = None,
     soak_only: bool = False, compression: str | None = "deflate", ladders: list[str] | None = None,
+    workers: int = 1, failover_trials: int = 3,
 ) -> dict:  # fmt: skip
-    """Start a server, climb the ladders, optionally soak; write capacity.json/.png."""
+    """Start a server (``workers`` processes), climb the ladders, optionally soak; with two
+    workers or more, time ``failover_trials`` kills (loadtest.failover); write
+    capacity.json/.png."""
     step_s = step_s or (3.0 if quick else 8.0)
     every = QUICK_LADDERS if quick else LADDERS
     unknown = set(ladders or ()) - set(every)
@@ -206,9 +173,9 @@ def run_capacity(
         raise ValueError(f"--ladder: expected one of {', '.join(every)}, got {sorted(unknown)}")
     ladders = {name: steps for name, steps in every.items() if not ladders or name in ladders}
     room = room or DEFAULT_ROOM
-    server = ServerProcess()
+    server = ServerProcess(workers=workers)
     results: dict = {}
-    soak = None
+    soak = failover = None
     try:
         server.wait_ready()
         target = Target.parse(server.url)
@@ -220,15 +187,15 @@ def run_capacity(
             return asyncio.run(run_load(config))
 
         def measured(step: dict) -> dict:
-            pid = server.process.pid
+            pids = server.pids()
             server_cpu, loop_cpu, client_cpu, wall = (
-                cpu_seconds(pid), main_thread_cpu_seconds(pid), _load_generator_cpu(),
-                time.perf_counter(),
+                _total(cpu_seconds, pids), _total(main_thread_cpu_seconds, pids),
+                _load_generator_cpu(), time.perf_counter(),
             )  # fmt: skip
             row = _step_row(load(step, step_s))
             wall = time.perf_counter() - wall
-            row["server_cpu_cores"] = (cpu_seconds(pid) - server_cpu) / wall
-            row["server_loop_cpu_cores"] = (main_thread_cpu_seconds(pid) - loop_cpu) / wall
+            row["server_cpu_cores"] = (_total(cpu_seconds, pids) - server_cpu) / wall
+            row["server_loop_cpu_cores"] = (_total(main_thread_cpu_seconds, pids) - loop_cpu) / wall
             row["server_other_threads_cpu_cores"] = max(
                 row["server_cpu_cores"] - row["server_loop_cpu_cores"], 0.0
             )
@@ -243,12 +210,17 @@ def run_capacity(
             rooms = soak_rooms or (held[-1]["rooms"] if held else 1)
             users = soak_users or (held[-1]["users_per_room"] if held else 5)
             soak = _soak(load, server, rooms, users, soak_observers, soak_s)
+        if workers > 1 and failover_trials > 0:
+            failover = asyncio.run(measure_failover(server.bases, server.url, server.admin_token,
+                                                    room, failover_trials))  # fmt: skip
     finally:
         server.close()
     report = {
         "benchmark": "capacity",
         "room": room,
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
+        "workers": workers,
+        "failover": failover,
         "targets": {
             "latency_p99_s": TARGET_P99_S,
             "physics_rate_ratio": TARGET_RATE,
@@ -315,6 +287,12 @@ def _verdict(report: dict) -> str:
              f"rooms of {c['rooms_trainees_per_room']} trainees that hold: {c['rooms']}",
              f"20 rooms x 5: {c['rooms_20x5_holds']}",
              f"10 trainees + 100 observers: {c['class_demo_10_plus_100_holds']}"]  # fmt: skip
+    failover = report.get("failover")
+    if failover:
+        low, high = failover["served_again_range_s"]
+        lines.append(f"a killed worker's room served again after "
+                     f"{failover['served_again_median_s']:.1f} s (median of "
+                     f"{failover['trials']}, {low:.1f}-{high:.1f} s)")  # fmt: skip
     soak = report["soak"]
     if soak:
         lines.append(
@@ -330,7 +308,7 @@ def _verdict(report: dict) -> str:
 
 def _soak(load, server: ServerProcess, rooms: int, users: int, observers: int,
           seconds: float) -> dict:  # fmt: skip
-    pid = server.process.pid
+    pid = server.process.pid  # with --workers, the supervisor's: soak one process instead
 
     def sampler(t_s: float) -> dict:
         return process_sample(pid)

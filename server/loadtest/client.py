@@ -88,6 +88,7 @@ class ScriptedClient:
         self.client_id: int | None = None
         self.connected = False
         self.disconnected: tuple[int | None, str] | None = None  # (close code, reason)
+        self.joined_url = ""
         self.closing = False
         self.ws = None
         self.rest: np.ndarray | None = None
@@ -150,6 +151,7 @@ class ScriptedClient:
             if not isinstance(welcome, wire.WelcomeFrame):
                 raise wire.ProtocolError("bad_kind", "expected the welcome first")
             self.client_id = welcome.welcome.client_id
+            self.joined_url = url  # where the moves led (SPEC §1.7)
             self.rest = welcome.rest_position.astype(np.float64)
             self.triangle = welcome.triangle
             self.connected = True

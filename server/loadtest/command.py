@@ -88,7 +88,8 @@ def capacity_command(args) -> int:
                  soak_observers=args.soak_observers,
                  room=room_body(args), soak_only=args.soak_only,
                  compression=None if args.no_compression else "deflate",
-                 ladders=args.ladder)  # fmt: skip
+                 ladders=args.ladder, workers=args.workers,
+                 failover_trials=args.failover_trials)  # fmt: skip
     return 0
 
 
@@ -123,6 +124,14 @@ def _add_capacity(benches: Commands) -> None:
     capacity.add_argument(
         "--ladder", action="append", choices=("users_per_room", "class_demo", "rooms"),
         help="run only this ladder (repeatable; default all)",
+    )  # fmt: skip
+    capacity.add_argument(
+        "--workers", type=int, default=1, metavar="N",
+        help="the server's worker processes (softroom serve --workers; default 1)",
+    )  # fmt: skip
+    capacity.add_argument(
+        "--failover-trials", type=int, default=3, metavar="K",
+        help="with 2 workers or more: kill a room's worker K times, time until it is served",
     )  # fmt: skip
     _room_arguments(capacity)
     capacity.set_defaults(run=capacity_command)
