@@ -53,8 +53,9 @@ class Settings:
         as before issue 21; docs/decisions/workers.md). worker_id: this worker's name in the
         room directory ("" for host-port-pid). worker_url: the address this worker's clients
         reach it at, what a ``moved`` answer carries (SPEC §1.7; "" for http://host:port;
-        ``{worker}`` is replaced by the worker's index). internal_url: where the other workers
-        forward REST to it ("" for http://host:port, loopback when host is every address).
+        ``{worker}`` is replaced by the worker's index, ``{port}`` by its port). internal_url:
+        where the other workers forward REST to it (the same placeholders; "" for
+        http://host:port, loopback when host is every address).
         worker_restart_s: a worker that died is started again after this long.
         forward_timeout_s: how long a REST request forwarded to another worker may take (an
         upload's build included: web.forwarding).

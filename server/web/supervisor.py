@@ -51,10 +51,14 @@ def sharded(settings: Settings) -> bool:
 
 def worker_settings(settings: Settings, index: int, port: int) -> Settings:
     """Worker ``index``'s settings: its port, and its URLs (``{worker}`` replaced by
-    ``index``; defaults http://host:port, the internal one on loopback for every address)."""
+    ``index``, ``{port}`` by ``port``; defaults http://host:port, the internal one on loopback
+    for every address)."""
     reach = "127.0.0.1" if settings.host in ANY_ADDRESSES else settings.host
-    worker_url = settings.worker_url.replace("{worker}", str(index))
-    internal_url = settings.internal_url.replace("{worker}", str(index))
+
+    def filled(template: str) -> str:
+        return template.replace("{worker}", str(index)).replace("{port}", str(port))
+
+    worker_url, internal_url = filled(settings.worker_url), filled(settings.internal_url)
     return dataclasses.replace(
         settings, port=port, workers=1,
         worker_url=worker_url or link_base(settings.host, port, ""),

@@ -30,7 +30,7 @@ ENV = {**os.environ, "SOFTROOM_ADMIN_TOKEN": ADMIN, "SOFTROOM_LOG_LEVEL": "warni
        "SOFTROOM_WORKER_RESTART_S": "600"}  # fmt: skip
 
 
-def _free_ports(count: int) -> int:
+def free_ports(count: int) -> int:
     """A port P with P .. P+count-1 free now."""
     for _ in range(100):
         with socket.socket() as probe:
@@ -53,8 +53,10 @@ class Cluster:
     worker k. ``database_url``, ``redis_url``: shared with other machines (the directory is
     then Redis'), else the data directory's SQLite file and its own directory."""
 
-    def __init__(self, data, workers: int = 2, database_url: str = "", redis_url: str = "") -> None:
-        self.data, self.workers, self.port = data, workers, _free_ports(workers)
+    def __init__(self, data, workers: int = 2, database_url: str = "", redis_url: str = "",
+                 env: dict[str, str] | None = None) -> None:  # fmt: skip
+        self.data, self.workers, self.port = data, workers, free_ports(workers)
+        self.env = env or {}
         self.database_url, self.redis_url = database_url, redis_url
         self.bases = [f"http://127.0.0.1:{self.port + k}" for k in range(workers)]
         self.ws_urls = [f"ws://127.0.0.1:{self.port + k}/ws" for k in range(workers)]
@@ -66,7 +68,7 @@ class Cluster:
                    "--workers", str(self.workers), "--host", "127.0.0.1",
                    "--port", str(self.port), "--data", str(self.data)]  # fmt: skip
         env = {**ENV, "SOFTROOM_DATABASE_URL": self.database_url,
-               "SOFTROOM_REDIS_URL": self.redis_url}  # fmt: skip
+               "SOFTROOM_REDIS_URL": self.redis_url, **self.env}  # fmt: skip
         self.process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
                                         stderr=subprocess.PIPE, text=True)  # fmt: skip
         auth = {"Authorization": f"Bearer {ADMIN}"}

@@ -18,6 +18,8 @@ def test_worker_k_listens_on_p_plus_k_and_is_reached_there_or_at_its_public_addr
     assert second.internal_url == "http://127.0.0.1:8001"  # every address: loopback inside
     proxied = Settings(worker_url="https://sim.example/w/{worker}", workers=2)
     assert worker_settings(proxied, 1, 8001).worker_url == "https://sim.example/w/1"
+    inside = Settings(internal_url="http://server2:{port}", workers=2)
+    assert worker_settings(inside, 1, 8001).internal_url == "http://server2:8001"
 
 
 def test_a_worker_reads_its_settings_back_from_the_variables_it_is_given():
