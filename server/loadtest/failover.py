@@ -1,6 +1,6 @@
 """How long a room is not served after its worker is killed (issue 21 item 5): with
-``softroom bench capacity --workers N`` (N ≥ 2), each trial makes a room through worker 0
-until one lives on another worker, joins it (following ``moved``, SPEC §1.7), kills that worker
+``softroom bench capacity --workers N`` (N ≥ 2), each trial makes a room on the last worker,
+joins it from worker 0 (following ``moved``, SPEC §1.7), kills that worker
 with SIGKILL and times until a client starting at worker 0 is welcomed into the room again
 (its lease expires, another worker takes it over from its last checkpoint:
 docs/decisions/workers.md). The supervisor starts the killed worker again; the next trial
@@ -19,8 +19,7 @@ import httpx
 
 from .client import ScriptedClient
 
-#: Rooms made in one trial to find one that lives on another worker than worker 0.
-MAX_ROOMS_PER_TRIAL = 6
+FORWARDED = "X-Softroom-Forwarded"  # web.forwarding's mark
 #: How long a trial waits for the room to be served again, or a worker to come back, s.
 TRIAL_TIMEOUT_S = 120.0
 
@@ -44,32 +43,28 @@ async def measure_failover(
 
 
 async def _trial(http: httpx.AsyncClient, bases: list[str], ws_url: str, body: dict) -> float:
-    made, probe = [], None
+    # Made on the last worker itself (a request marked forwarded is answered where it arrives,
+    # web.forwarding), so the trial does not depend on where the load would place it.
+    where = bases[-1]
+    answer = await http.post(where + "/api/rooms", json=body, headers={FORWARDED: "1"})
+    answer.raise_for_status()
+    room = answer.json()["room"]
     try:
-        for _ in range(MAX_ROOMS_PER_TRIAL):
-            answer = await http.post(bases[0] + "/api/rooms", json=body)
-            answer.raise_for_status()
-            made.append(answer.json()["room"])
-            token = await _invite(http, bases[0], made[-1])
-            probe = await _joined(ws_url, made[-1], token)
-            if probe.joined_url != ws_url:
-                break
-            await probe.ws.close()
-        else:
-            raise RuntimeError(f"{MAX_ROOMS_PER_TRIAL} rooms made, none on another worker")
-        where = bases[[_socket(b) for b in bases].index(probe.joined_url)]
+        token = await _invite(http, bases[0], room)
+        probe = await _joined(ws_url, room, token)
+        if probe.joined_url != _socket(where):
+            raise RuntimeError(f"room {room} was not served by {where}")
         worker = (await http.get(where + "/api/health")).json()["worker"]
         os.kill(int(worker.rpartition("/")[2]), signal.SIGKILL)
         killed = time.perf_counter()
         await probe.ws.close()
-        again = await _joined(ws_url, made[-1], token, until=killed + TRIAL_TIMEOUT_S)
+        again = await _joined(ws_url, room, token, until=killed + TRIAL_TIMEOUT_S)
         served_s = time.perf_counter() - killed
         await again.ws.close()
         await _back(http, where, worker)
         return served_s
     finally:
-        for room in made:
-            await http.delete(bases[0] + f"/api/rooms/{room}")
+        await http.delete(bases[0] + f"/api/rooms/{room}")
 
 
 async def _invite(http: httpx.AsyncClient, base: str, room: str) -> str:
