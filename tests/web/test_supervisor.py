@@ -1,8 +1,9 @@
 """``softroom serve --workers 2`` on loopback (issue 21 items 1, 3): real processes, real sockets,
 the directory read from the data directory's database. A room made through worker 0 may live
 on worker 1; a join at the wrong worker follows ``moved``; a worker killed with SIGKILL has its
-rooms served again by the other from their checkpoints, its clients resume, and no room is
-ever owned by two leases at once (the lease history)."""
+rooms served again by the other from their checkpoints, its clients resume; a worker stalled
+past its lease loses its room to the other and stops it; no room is ever owned by two leases at
+once (the lease history)."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from wsclient import TIMEOUT, top_node
 import wire
 from directory import owned_twice
 from loadtest.client import ScriptedClient
+from store.fencing import room_fence
 
 SHAPE = [10, 6, 10]
 
@@ -85,9 +87,30 @@ async def test_a_wrong_credential_learns_nothing_of_where_a_room_is(cluster, roo
     assert answer.code == "unauthorised" and answer.location is None
 
 
-async def test_a_killed_workers_room_is_served_again_and_its_client_resumes(cluster, rooms):
+def test_a_stalled_worker_loses_its_room_and_stops_it_without_writing(cluster, rooms):
+    stalled, other = cluster.worker_id(1), cluster.worker_id(0)
+    room = rooms[stalled]
+    pid = int(stalled.rpartition("/")[2])
+    os.kill(pid, signal.SIGSTOP)  # past its lease's time to live (2 s here)
+    try:
+        until(lambda: cluster.owner(room) == other, what="the other worker taking the room")
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    # Awake, its next renew fails: it stops the room without a checkpoint (web.workers).
+    until(lambda: cluster.http[1].get("/api/health").json()["rooms"] == 0,
+          what="the stalled worker stopping its room")  # fmt: skip
+    assert owned_twice(cluster.directory.history()) == []
+    with cluster.database.engine.connect() as connection:
+        assert room_fence(connection, room) == cluster.directory.owner(room).fence
+    assert cluster.http[0].get(f"/api/rooms/{room}/stats").status_code == 200
+
+
+async def test_a_killed_workers_room_is_served_again_and_its_client_resumes(cluster):
     dead = cluster.worker_id(1)
-    room = rooms[dead]
+    made = cluster.http[1].post("/api/rooms", headers={"X-Softroom-Forwarded": "1"},
+                                json={"lattice": {"shape": SHAPE}, "room": "north"})  # fmt: skip
+    assert made.status_code == 201, made.text  # marked forwarded: made where it arrived
+    room = "north"
     user = await join(cluster, room, "Ben")
     before = user.welcome
     await user.request("grab", node=top_node(tuple(SHAPE)))
