@@ -23,6 +23,9 @@ from .keeper import RoomKeeper
 if TYPE_CHECKING:
     from directory import Directory
 
+#: A worker whose last heartbeat is older than this many heartbeats is not sent clients.
+STALE_BEATS = 2.5
+
 
 def socket_url(public_url: str) -> str:
     """The WebSocket endpoint of a worker reached at ``public_url`` (http → ws, https → wss)."""
@@ -45,6 +48,7 @@ class Router:
     ) -> None:
         self.directory, self.worker_id, self.public_url = directory, worker_id, public_url
         self.registry, self.keeper, self.access = registry, keeper, access
+        self.renew_s = keeper.settings.lease_renew_s
 
     async def redirect(self, join: wire.Join) -> wire.Error | None:
         """The ``moved`` answer to ``join``, or None when this worker answers it itself (it
@@ -63,12 +67,14 @@ class Router:
 
     def locate(self, room_id: str) -> str | None:
         """The WebSocket URL of the worker serving ``room_id``; "" when it is open but no live
-        worker serves it (being taken over); None when it is not open."""
+        worker serves it (being taken over, or its worker missed its last heartbeats: a client
+        sent there would wait on a dead worker's socket); None when it is not open."""
         lease = self.directory.owner(room_id)
         if lease is not None and lease.worker_id != self.worker_id:
+            recent = self.directory.now() - STALE_BEATS * self.renew_s
             for worker in self.directory.workers():
                 same = worker.public_url.rstrip("/") == self.public_url.rstrip("/")
-                if worker.worker_id == lease.worker_id and not same:
+                if worker.worker_id == lease.worker_id and not same and worker.seen_at >= recent:
                     return socket_url(worker.public_url)
         record = self.keeper.record(room_id)
         return "" if record is not None and record.state == OPEN else None
