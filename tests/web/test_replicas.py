@@ -48,10 +48,10 @@ async def test_a_killed_machines_rooms_come_back_on_the_other_and_every_client_r
     users = await asyncio.gather(*(join(first, name, f"t-{name}") for name in names))
     for user in users:
         await user.request("grab", node=top_node(tuple(SHAPE), ix=2, iz=2))
+    granted = {}
     for user in users:
-        await user.wait_message("grab_granted")
+        granted[user.room["room"]] = (await user.wait_message("grab_granted")).tick
         await user.wait_frames(20)  # past a checkpoint (every 0.5 s)
-    seen = {user.room["room"]: user.frames[-1].tick for user in users}
 
     os.kill(int(b.rpartition("/")[2]), signal.SIGKILL)
     lost = [user for user in users if owners[user.room["room"]] == b]
@@ -63,7 +63,7 @@ async def test_a_killed_machines_rooms_come_back_on_the_other_and_every_client_r
     ))  # fmt: skip
     for before, after in zip(lost, back, strict=True):
         assert after.welcome.client_id == before.welcome.client_id
-        assert after.welcome.tick >= seen[before.room["room"]] - 1000  # from its checkpoint
+        assert after.welcome.tick > granted[before.room["room"]]  # a checkpoint after the grab
     until(lambda: all(first.owner(name) == a for name in names), what="the takeover")
     assert owned_twice(first.directory.history()) == []
     for user in [*back, *(u for u in users if u not in lost)]:

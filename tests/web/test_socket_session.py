@@ -38,7 +38,7 @@ async def test_unsupported_version_lists_the_supported_ones(server):
     user = await User(server, room).connect(protocol=1)  # the version before resume tokens
     assert await user.wait_closed() == CODES["unsupported_version"]
     error = user.errors()[0]
-    assert error.code == "unsupported_version" and error.supported_versions == (4,)
+    assert error.code == "unsupported_version" and error.supported_versions == (5,)
 
 
 async def test_requests_before_join_are_not_joined_and_silence_times_out(server):

@@ -33,28 +33,31 @@ def cluster(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def rooms(cluster):
-    """Two rooms made through worker 0, one at a time: the second goes to the other worker
-    (the first's worker counts a room more once it announced it, its load no less)."""
-    made = []
-    for name in ("east", "west"):
+    """Rooms made through worker 0, one at a time, until each worker has one (placement is by
+    measured load: a busy machine may send two to the same worker first): {worker: room}."""
+    made: dict[str, str] = {}
+    for k in range(6):
+        name = f"room-{k}"
         answer = cluster.http[0].post("/api/rooms", json={"lattice": {"shape": SHAPE},
                                                           "room": name})  # fmt: skip
         assert answer.status_code == 201, answer.text
-        made.append(name)
-        until(lambda: sum(w.rooms for w in cluster.directory.workers()) == len(made),
-               what="the workers announcing their rooms")  # fmt: skip
-    return {cluster.owner(name): name for name in made}
+        until(lambda k=k: sum(w.rooms for w in cluster.directory.workers()) == k + 1,
+              what="the workers announcing their rooms")  # fmt: skip
+        made.setdefault(cluster.owner(name), name)
+        if len(made) == 2:
+            return made
+    raise AssertionError(f"six rooms made through worker 0, all on {set(made)}")
 
 
 def test_a_room_made_through_worker_0_may_live_on_worker_1(cluster, rooms):
     assert set(rooms) == {cluster.worker_id(0), cluster.worker_id(1)}
     on_1 = rooms[cluster.worker_id(1)]
-    assert cluster.http[1].get("/api/health").json()["rooms"] == 1
+    assert cluster.http[1].get("/api/health").json()["rooms"] >= 1
     # Any worker answers for any room: worker 0 forwards the room's routes to its worker.
     stats = cluster.http[0].get(f"/api/rooms/{on_1}/stats")
     assert stats.status_code == 200 and stats.json()["tick"] >= 0
     listed = {r["room"]: r["state"] for r in cluster.http[0].get("/api/rooms").json()}
-    assert listed == {"east": "open", "west": "open"}
+    assert set(rooms.values()) <= set(listed) and set(listed.values()) == {"open"}
 
 
 async def test_a_join_at_the_wrong_worker_is_told_where_the_room_is(cluster, rooms):
