@@ -5,6 +5,7 @@ TLS to any worker; a client follows ``moved`` to the owner's ``/w/1-<k>/ws`` rou
 
 from __future__ import annotations
 
+import os
 import shutil
 import socket
 import ssl
@@ -22,9 +23,10 @@ CONF = Path(__file__).parents[2] / "deploy" / "nginx" / "softroom.conf"
 NGINX = shutil.which("nginx") or ("/usr/sbin/nginx" if Path("/usr/sbin/nginx").exists() else None)
 OPENSSL = shutil.which("openssl")
 
+# In CI (.ci/run installs both) a missing binary fails the test instead of skipping it.
 pytestmark = pytest.mark.skipif(
-    NGINX is None or OPENSSL is None,
-    reason="nginx or openssl is not installed (Debian: apt-get install nginx-light openssl)",
+    (NGINX is None or OPENSSL is None) and os.environ.get("CI") != "true",
+    reason="nginx or openssl is not installed (Debian: apt-get install nginx openssl)",
 )
 
 
