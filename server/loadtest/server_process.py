@@ -46,12 +46,15 @@ class ServerProcess:
         self.port = _free_ports(workers)
         #: The operator's token the load runs use (this server's only).
         self.admin_token = secrets.token_urlsafe(24)
+        # The worker count goes by the environment, not `--workers`, so that a baseline revision
+        # from before issue 21 (bench loop --baseline) starts too: it ignores the variable.
         env = {**os.environ, "SOFTROOM_MAX_ROOMS": str(max_rooms), "SOFTROOM_LOG_LEVEL": "warning",
-               "SOFTROOM_HOST": "127.0.0.1", ADMIN_TOKEN_VARIABLE: self.admin_token}  # fmt: skip
+               "SOFTROOM_HOST": "127.0.0.1", "SOFTROOM_WORKERS": str(workers),
+               ADMIN_TOKEN_VARIABLE: self.admin_token}  # fmt: skip
         self.data = tempfile.TemporaryDirectory(prefix="softroom-capacity-")  # this run's rooms
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "cli", "serve", "--no-demo", "--workers", str(workers),
-             "--host", "127.0.0.1", "--port", str(self.port), "--data", self.data.name],
+            [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",
+             "--port", str(self.port), "--data", self.data.name],
             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         )  # fmt: skip
         self.bases = [f"http://127.0.0.1:{self.port + k}" for k in range(workers)]
