@@ -104,6 +104,24 @@ def postgres():
     server.stop()
 
 
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database_url(request, tmp_path) -> str:
+    """The URL of a new, empty database of each kind the store supports (tests/store,
+    tests/directory)."""
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'softroom.db'}"
+    return request.getfixturevalue("postgres").new_database()
+
+
+@pytest.fixture
+def database(database_url):
+    from store import Database
+
+    database = Database(database_url)
+    yield database
+    database.close()
+
+
 # --- Redis ---------------------------------------------------------------------------------------
 
 #: Databases a Redis server has (its default ``databases 16``): tests take them in turn.

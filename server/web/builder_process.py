@@ -17,7 +17,6 @@ at the top: the child imports the builders itself.
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import math
 import os
 import pickle
@@ -26,7 +25,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from .uploads import LOADER_NICE, loader_context
+from .uploads import limit_this_child, loader_context
 
 _MEMORY = "the room's body needs more memory than the server allows (build_memory_bytes {:d})"
 
@@ -88,14 +87,7 @@ def _read_into(fd: int, view: memoryview, deadline: float) -> None:
 
 
 def _child(target: Callable[..., object], args: tuple, memory_bytes: int, conn) -> None:
-    with contextlib.suppress(OSError):
-        os.nice(LOADER_NICE)
-    try:
-        import resource
-
-        resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
-    except (ImportError, ValueError, OSError):
-        pass
+    limit_this_child(memory_bytes)
     try:
         try:
             result = ("ok", target(*args))

@@ -50,8 +50,9 @@ class UploadError(Exception):
         self.message = message
 
 
-def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_bytes: int,
-           conn) -> None:  # fmt: skip
+def limit_this_child(memory_bytes: int) -> None:
+    """Lower a loader's or builder's child below the server (niced) and cap its address space, so
+    a file or a room too large fails there, not in the server (docs/decisions/hardening.md)."""
     with contextlib.suppress(OSError):
         os.nice(LOADER_NICE)
     try:
@@ -60,6 +61,11 @@ def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_
         resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
     except (ImportError, ValueError, OSError):
         pass
+
+
+def _child(path: str, units: str | None, build: str, fixed: str, limits, memory_bytes: int,
+           conn) -> None:  # fmt: skip
+    limit_this_child(memory_bytes)
     try:
         from organs import load_organ
 

@@ -9,7 +9,6 @@ import sys
 import pytest
 
 from directory import DatabaseDirectory
-from store import Database
 
 
 class Clock:
@@ -23,20 +22,6 @@ class Clock:
 
     def advance(self, seconds: float) -> None:
         self.now += seconds
-
-
-@pytest.fixture(params=["sqlite", "postgresql"])
-def database_url(request, tmp_path) -> str:
-    if request.param == "sqlite":
-        return f"sqlite:///{tmp_path / 'softroom.db'}"
-    return request.getfixturevalue("postgres").new_database()
-
-
-@pytest.fixture
-def database(database_url):
-    database = Database(database_url)
-    yield database
-    database.close()
 
 
 @pytest.fixture
