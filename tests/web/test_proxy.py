@@ -96,20 +96,24 @@ async def test_rooms_are_made_and_joined_through_nginx_over_tls(proxied, monkeyp
     with httpx.Client(base_url=base, verify=trusted, headers=auth, timeout=30) as http:
         assert http.get("/api/health").status_code == 200
         assert httpx.get(f"http://127.0.0.1:{proxy.http_port}/").status_code == 301
-        rooms = []
-        for name in ("north", "south"):
+        # Rooms go to the least-loaded worker by measured load (docs/decisions/workers.md), so
+        # on a busy machine two in a row may land on one worker: make them until both own one.
+        both, rooms = {cluster.worker_id(0), cluster.worker_id(1)}, []
+        for name in ("north", "south", "east", "west", "up", "down"):
             made = http.post("/api/rooms", json={"lattice": {"shape": [6, 4, 6]}, "room": name})
             assert made.status_code == 201, made.text
             rooms.append(name)
             until(lambda: sum(w.rooms for w in cluster.directory.workers()) == len(rooms),
                   what="the workers announcing their rooms")  # fmt: skip
+            if {cluster.owner(room) for room in rooms} == both:
+                break
         tokens = {
             room: http.post(f"/api/rooms/{room}/invitations",
                             json={"role": "observer", "name": "Ida"}).json()["token"]
             for room in rooms
         }  # fmt: skip
     owners = {room: cluster.owner(room) for room in rooms}
-    assert set(owners.values()) == {cluster.worker_id(0), cluster.worker_id(1)}
+    assert set(owners.values()) == both
     for room in rooms:
         client = ScriptedClient(f"wss://127.0.0.1:{proxy.https_port}/ws", room, tokens[room],
                                 "Ida", time.perf_counter(), compression=None)  # fmt: skip
