@@ -19,6 +19,7 @@ STUDIES = {
     "paper": ("studies.paper", "run_paper"),
     "indentation": ("studies.refinement", "run_indentation"),
     "continuum": ("studies.lattice_continuum", "run_continuum"),
+    "depth": ("studies.depth_budget", "run_depth"),
 }
 
 

@@ -19,7 +19,7 @@ def _study(args: argparse.Namespace) -> int:
 
 def register(commands: Commands) -> None:
     study = commands.add_parser(
-        "study", help="accuracy, FEM, stability, calibration, paper, indentation, continuum"
+        "study", help="accuracy, FEM, stability, calibration, paper, indentation, continuum, depth"
     )
     study.add_argument("name", choices=tuple(STUDIES), help="the study")
     study.add_argument("--out", default="study-out", help="directory for NAME.json and charts")

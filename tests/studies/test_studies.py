@@ -10,7 +10,8 @@ from studies import run_study, study_names
 
 def test_every_issue_study_is_registered():
     assert study_names() == [
-        "accuracy", "fem", "stability", "calibration", "paper", "indentation", "continuum"
+        "accuracy", "fem", "stability", "calibration", "paper", "indentation", "continuum",
+        "depth",
     ]  # fmt: skip
     with pytest.raises(ValueError, match="accuracy"):
         run_study("nope", "x")

@@ -4,11 +4,19 @@ import numpy as np
 import pytest
 
 from tissue import InvalidArgumentError, box_lattice, top_centre_node
-from tissue.depth import AdaptiveDepth, FixedDepth, calibrate_depth, displacement_at_depth
+from tissue.depth import (
+    AdaptiveDepth,
+    FixedDepth,
+    calibrate_depth,
+    depth_errors,
+    displacement_at_depth,
+    field_rel_l2,
+)
 from tissue.simulation import Simulation
 
 SHAPE = (15, 8, 15)
 UP = [0.0, 1.0, 0.0]
+DOWN = [0.0, -1.0, 0.0]
 TOLERANCE = 5e-5  # m
 
 
@@ -68,3 +76,47 @@ def test_bad_policies():
         AdaptiveDepth(forces=(1.0, 0.5), depths=(1, 2))
     with pytest.raises(InvalidArgumentError):
         AdaptiveDepth(forces=(1.0,), depths=(1, 2))
+
+
+@pytest.fixture(scope="module")
+def field_errors():
+    shape = (8, 5, 8)
+    return depth_errors(box_lattice(shape), top_centre_node(shape), DOWN, [0.002, 0.01])
+
+
+def test_the_field_error_falls_to_zero_where_the_region_is_the_whole_body(field_errors):
+    box = box_lattice((8, 5, 8))
+    assert field_errors.nodes[0] == 1 and field_errors.nodes[-1] == box.free_nodes.size
+    assert np.all(field_errors.converged)
+    assert np.all(field_errors.rel_l2[:, 0] > 0.3) and np.all(field_errors.rel_l2[:, -1] < 1e-6)
+    assert np.all(np.diff(field_errors.rel_l2, axis=1) < 0)  # each layer helps
+
+
+def test_a_budget_on_each_forces_own_field_gives_every_force_one_depth(field_errors):
+    # The field scales with the force on a nearly linear body: a relative budget cannot tell
+    # a small push from a large one (docs/decisions/adaptive-depth.md).
+    np.testing.assert_allclose(field_errors.rel_l2[0], field_errors.rel_l2[1], atol=0.02)
+    policy = field_errors.policy(0.05)
+    depth = policy.depths[0]
+    assert policy.depths == (depth, depth) and policy.budget == 0.05
+    assert (
+        np.all(field_errors.rel_l2[:, depth] <= 0.05) and field_errors.rel_l2[0, depth - 1] > 0.05
+    )
+    assert policy.as_dict()["field_budget"] == 0.05
+
+
+def test_a_budget_over_the_largest_field_gives_a_small_push_a_shallower_region(field_errors):
+    policy = field_errors.policy(0.05, over_largest=True)
+    assert policy.depths[0] < policy.depths[1] == field_errors.policy(0.05).depths[1]
+
+
+def test_field_rel_l2_and_bad_budgets(field_errors):
+    box = box_lattice((8, 5, 8))
+    field = np.ones((box.node_count, 3))
+    assert field_rel_l2(box, field, field) == 0.0
+    assert field_rel_l2(box, np.zeros_like(field), field) == pytest.approx(1.0)
+    assert field_rel_l2(box, field, np.zeros_like(field)) == 0.0
+    with pytest.raises(InvalidArgumentError):
+        field_errors.policy(0.0)
+    with pytest.raises(InvalidArgumentError):
+        depth_errors(box, 0, DOWN, [0.02, 0.01])
