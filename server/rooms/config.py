@@ -20,9 +20,12 @@ from .exercises import task_named
 DEPTH_POLICIES = ("fixed", "adaptive")
 
 #: The adaptive depth policy's default table, as fractions of the room's largest depth against
-#: the contact force (N). Calibrating (tissue.depth.calibrate_depth) takes static solves, seconds
-#: to minutes on a large organ, so a room does not do it when it is created; this table follows
-#: the shape of the paper's calibration curve (depth grows with force, then saturates).
+#: the contact force (N). Calibrating (tissue.depth) takes static solves, seconds to minutes on a
+#: large organ, so a room does not do it when it is created; this table follows the shape of the
+#: paper's calibration curve (depth grows with force, then saturates). What it does: small
+#: forces get shallower regions, so fewer nodes at a larger field error than the fixed depth
+#: with the same nodes; it meets no field budget, and no budget-driven policy earns nodes over a
+#: fixed depth, so "fixed" stays the default (docs/decisions/adaptive-depth.md).
 ADAPTIVE_FORCES_N = (0.005, 0.02, 0.1, 0.5)
 ADAPTIVE_DEPTH_FRACTIONS = (0.3, 0.5, 0.75, 1.0)
 
@@ -40,6 +43,10 @@ class RoomConfig:
         send_hz: state frames to each client, Hz.
         stats_hz: ``stats`` messages to observers and instructors, Hz.
         depth_policy / depth: "fixed" n, or "adaptive" (the default table above, at most depth).
+            A region past tissue.lifecycle.WHOLE_BODY_FRACTION of the free nodes is the whole
+            body: one contact at fixed 5 on top near the middle is the whole body on the 12×6×12
+            box and the liver, a 586-node region on the paper box (errors and the choice of
+            the default: docs/decisions/adaptive-depth.md).
         material: the springs' material.
         force_warning_n / force_damage_n: the force limits a trainee's reaction force is
             assessed against, N (SPEC §6.15; the assessment, issue 19); None (both): the

@@ -47,9 +47,11 @@ from .common import (
     write_json,
 )
 
-#: Whole-body peak displacements the forces aim at, m (the lattice spacing is 4 mm).
-PEAK_TARGETS_M = (0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3, 8e-3)
-QUICK_PEAK_TARGETS_M = (0.25e-3, 1e-3, 4e-3)
+#: Whole-body peak displacements the forces aim at, m (the lattice spacing is 4 mm). Past
+#: about 4 mm the whole body's static solve stops unconverged on the 12×6×12 box, and takes
+#: minutes per depth on the paper box.
+PEAK_TARGETS_M = (0.25e-3, 1e-3, 3e-3)
+QUICK_PEAK_TARGETS_M = PEAK_TARGETS_M
 #: Field budgets the adaptive policies are calibrated to (fractions).
 BUDGETS = (0.01, 0.02, 0.05, 0.1, 0.2)
 #: The budget a room's default is judged by (issue 22 item 4's example).

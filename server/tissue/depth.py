@@ -85,7 +85,8 @@ class AdaptiveDepth(DepthPolicy):
     depths: tuple[int, ...]
     tolerance: float = CALIBRATION_TOLERANCE
     curves: dict = field(default_factory=dict, compare=False, repr=False)
-    budget: float | None = None
+    # For reports only, as the curves: a checkpoint's settings key is the policy's repr.
+    budget: float | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if len(self.forces) == 0 or len(self.forces) != len(self.depths):
