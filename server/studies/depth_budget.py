@@ -248,6 +248,8 @@ def budget_comparison(points: list[dict]) -> list[dict]:
 
 def chart_cost_error(document: dict, path) -> None:
     """Field rel. L2 (top) and tool force (bottom) against active nodes, one column per body."""
+    from matplotlib.ticker import NullFormatter
+
     plt = pyplot()
     bodies = document["bodies"]
     figure, axes = plt.subplots(2, len(bodies), figsize=(5.2 * len(bodies), 8), squeeze=False)
@@ -264,6 +266,7 @@ def chart_cost_error(document: dict, path) -> None:
                 ylabel=f"{name} error vs whole body, worst force, %",
                 title=f"{body['body']} ({body['free_nodes']} free nodes)",
             )
+            axes[row][column].xaxis.set_minor_formatter(NullFormatter())  # they overlap
     figure.suptitle(
         "Room depth settings: cost against error over the range of forces "
         f"(whole-body peaks {_peaks(bodies[0])}; whole body drawn at 0.01 %)"
@@ -273,8 +276,6 @@ def chart_cost_error(document: dict, path) -> None:
 
 
 def _draw_settings(ax, body: dict, measure: str, floor: float) -> None:
-    from matplotlib.ticker import NullFormatter
-
     def y(p: dict) -> float:
         return max(p[measure], floor) * 100
 
@@ -310,7 +311,6 @@ def _draw_settings(ax, body: dict, measure: str, floor: float) -> None:
                    zorder=4, label=text)  # fmt: skip
     ax.axhline(ROOM_BUDGET * 100, color="grey", lw=0.6, ls=":")
     ax.legend(fontsize=6)
-    ax.xaxis.set_minor_formatter(NullFormatter())  # the log axis's minor labels overlap
 
 
 def _peaks(body: dict) -> str:
