@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from rooms.config import adaptive_policy
-from tissue.depth import DepthErrors, depth_errors
+from tissue.depth import FIELD_BUDGET, DepthErrors, depth_errors
 from tissue.lattice import PAPER_SHAPE, box_lattice, top_centre_node
 from tissue.lifecycle import WHOLE_BODY_FRACTION
 from tissue.propagation import PropagationSearch
@@ -55,7 +55,7 @@ QUICK_PEAK_TARGETS_M = PEAK_TARGETS_M
 #: Field budgets the adaptive policies are calibrated to (fractions).
 BUDGETS = (0.01, 0.02, 0.05, 0.1, 0.2)
 #: The budget a room's default is judged by (issue 22 item 4's example).
-ROOM_BUDGET = 0.02
+ROOM_BUDGET = FIELD_BUDGET
 ROOM_BOX = (12, 6, 12)
 #: The room's depth settings whose "adaptive" table is charted (rooms.config.adaptive_policy).
 ROOM_ADAPTIVE_CAPS = (5, 10, 20)

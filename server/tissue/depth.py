@@ -44,6 +44,8 @@ from .static import solve_static
 CALIBRATION_TOLERANCE = 1e-4
 #: Default field budget: the depth-n field's relative L2 error against the whole body's.
 FIELD_BUDGET = 0.02
+#: Deepest depth depth_errors solves when no shallower region holds every free node.
+MAX_CALIBRATION_DEPTH = 60
 
 
 class DepthPolicy:
@@ -218,7 +220,7 @@ class DepthErrors:
     tip: np.ndarray
     converged: np.ndarray
 
-    def policy(self, budget: float, *, over_largest: bool = False) -> AdaptiveDepth:
+    def policy(self, budget: float = FIELD_BUDGET, *, over_largest: bool = False) -> AdaptiveDepth:
         """Each force's smallest depth within ``budget`` (a fraction); a larger force never
         gets a shallower one. ``over_largest``: the error is the L2 over the largest force's
         field, not the force's own (an absolute budget across the range of forces)."""
@@ -239,7 +241,7 @@ def depth_errors(
     direction,
     forces,
     *,
-    max_depth: int = 60,
+    max_depth: int = MAX_CALIBRATION_DEPTH,
     search: PropagationSearch | None = None,
 ) -> DepthErrors:
     """:class:`DepthErrors` of pushes of ``forces`` (N, ascending) along ``direction`` on
