@@ -2,13 +2,10 @@
 every open room restored at start, an idle room closed and a closed one reopened (issue 18;
 docs/decisions/durable-rooms.md).
 
-The checkpoint is taken at a cycle boundary on the event loop (``rooms.checkpoint.capture``:
-copies, while the physics thread is not running) and encoded and written on the store's
-writer thread, so neither the loop nor the physics waits for a disk. Every open room's session
-is recorded the same way (web.recordings, issue 19): it starts at the room's first boundary
-and ends, with its assessment, when the room closes or the server stops.
-Through a database outage a room's newest checkpoint waits in memory, bounded; past the bound
-the room says it is not saved (docs/decisions/store-outage.md).
+A running room is checkpointed at its cycle boundaries (web.checkpointing) and its session
+recorded the same way (web.recordings, issue 19): it starts at the room's first boundary and
+ends, with its assessment, when the room closes or the server stops; neither the loop nor the
+physics waits for a disk.
 """
 
 from __future__ import annotations
@@ -18,7 +15,6 @@ import logging
 import secrets
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import wire
@@ -32,8 +28,9 @@ from store import checkpoints as stored
 from store import rooms as records
 from store.writer import Wait, Writer
 
+from .checkpointing import Checkpointer, settled
 from .node_budget import NodeBudget
-from .recordings import RECORD_BYTES, SessionRecorders, snapshot_bytes
+from .recordings import RECORD_BYTES, SessionRecorders
 from .room_bodies import BodyError, Spec, build_source
 from .settings import Settings
 
@@ -56,16 +53,6 @@ class LeaseLost(Exception):  # noqa: N818 (what happened)
     it is stopped again, and its takeover left to the next heartbeat."""
 
 
-@dataclass
-class _Kept:
-    """What was last checkpointed of a room, to skip checkpoints of a room that did not change."""
-
-    state_hash: str = ""
-    members: tuple = ()
-    at: float = -1e30
-    failed: bool = False
-
-
 class RoomKeeper:
     """The registry's rooms, kept in ``database`` through ``writer``; ``wall`` is the clock of
     the records (s since the epoch), the registry's the clock of the rooms."""
@@ -81,7 +68,7 @@ class RoomKeeper:
     ) -> None:
         self.registry, self.database, self.writer = registry, database, writer
         self.data, self.settings, self.wall = data, settings, wall
-        self._kept: dict[str, _Kept] = {}
+        self.checkpointer = Checkpointer(writer, settings, wall, self._fence)
         #: Rooms that are recorded open but could not be restored, with why (REST shows it).
         self.unavailable: dict[str, str] = {}
         self._empty_since: dict[str, float] = {}
@@ -91,6 +78,9 @@ class RoomKeeper:
         self.leases: Worker | None = None
         #: Nodes held by the bodies being built, beside the open rooms' (web.node_budget).
         self.builds = NodeBudget(settings.max_server_nodes, self.held_nodes)
+
+    def _fence(self, room_id: str) -> int | None:
+        return None if self.leases is None else self.leases.fence(room_id)
 
     # --- reads (callers in a thread when on the event loop) -------------------------------------
 
@@ -176,7 +166,7 @@ class RoomKeeper:
             await self.end_session(room)
             message = f"the room could not be saved: {error}"
             raise KeeperError(503, "not_saved", message) from None
-        self._kept[room.id] = _Kept()
+        self.checkpointer.start(room.id)
         return room
 
     async def restore_all(self) -> list[Room]:
@@ -221,7 +211,7 @@ class RoomKeeper:
             source, config, record.owner_id, session, room_id=record.id, material=material,
             core=core, members=members,
         )  # fmt: skip
-        self._kept[room.id] = _Kept(at=room.clock())
+        self.checkpointer.start(room.id, at=room.clock())
         self.unavailable.pop(record.id, None)
         return room
 
@@ -295,7 +285,7 @@ class RoomKeeper:
         closed_at, waits = self.wall(), Wait(RECORD_BYTES)
         closing = lambda c: records.set_room_state(c, room_id, records.CLOSED, closed_at)  # noqa: E731
         await self._settled(self.writer.submit(closing, waits))
-        self._kept.pop(room_id, None)
+        self.checkpointer.forget(room_id)
         self._empty_since.pop(room_id, None)
         await self._release(room_id)
         return True
@@ -307,7 +297,7 @@ class RoomKeeper:
         await self.registry.close(room_id, "server_shutdown")
         if room is not None:
             await self.end_session(room)
-        self._kept.pop(room_id, None)
+        self.checkpointer.forget(room_id)
         self._empty_since.pop(room_id, None)
 
     async def _release(self, room_id: str | None) -> None:
@@ -343,7 +333,7 @@ class RoomKeeper:
         if room is not None:
             await self.end_session(room)
         await self._write(lambda connection: records.delete_room(connection, room_id))
-        self._kept.pop(room_id, None)
+        self.checkpointer.forget(room_id)
         self.unavailable.pop(room_id, None)
         await self._release(room_id)
         return True
@@ -369,86 +359,30 @@ class RoomKeeper:
             log.debug("room %s: its session's end not saved: %s", room.id, error)
 
     async def _settled(self, written) -> object:
-        """``written``'s result, or None once the database is away (it waits in memory)."""
-        waiting = asyncio.wrap_future(written)
-        while True:
-            done, _ = await asyncio.wait([waiting], timeout=self.settings.store_retry_s)
-            if done:
-                return waiting.result()
-            if self.writer.down is not None:
-                return None
+        return await settled(self.writer, written, self.settings.store_retry_s)
 
-    # --- checkpoints ----------------------------------------------------------------------------
+    # --- the boundary: checkpoints, recordings, presence ---------------------------------------
 
     def on_boundary(self, room: Room) -> None:
-        """A cycle boundary of ``room`` (web.room_loop): a checkpoint when one is due and the
-        room changed since the last; its session's chunk when one is due; the idle-close
-        clock. A replay room is neither checkpointed nor recorded
-        (docs/decisions/replay-room.md)."""
+        """A cycle boundary of ``room`` (web.room_loop): its checkpoint and its session's chunk
+        when one is due; the idle-close clock. A replay room is neither checkpointed nor
+        recorded (docs/decisions/replay-room.md)."""
         if isinstance(room, ReplayRoom):
             return
         now = room.clock()
         self._note_presence(room, now)
         room.not_saved = self.not_saved(room.id)
-        kept = self._kept.setdefault(room.id, _Kept())
-        due = now - kept.at >= self.settings.checkpoint_interval_s
-        snapshot = checkpoints.capture(room.core) if due else None
-        if due:
-            kept.at = now
-            self._submit_checkpoint(room, kept, snapshot=snapshot)
+        snapshot = self.checkpointer.boundary(room, now)
         self.sessions.boundary(room, snapshot)  # a keyframe due takes the checkpoint's capture
-
-    def _submit_checkpoint(self, room: Room, kept: _Kept, force: bool = False, snapshot=None):
-        """Capture ``room`` now (or take ``snapshot``, captured now); on the writer's thread,
-        hash it and write it unless neither its state nor its members changed since the last
-        (``force``: write it anyway)."""
-        snapshot = snapshot if snapshot is not None else checkpoints.capture(room.core)
-        members = _signature(room)
-        rows = [
-            records.MemberRecord(room.id, m.user, m.name, m.role, m.person)
-            for m in room.users.values()
-        ]
-        room_id, at = room.id, self.wall()
-        fence = None if self.leases is None else self.leases.fence(room.id)
-
-        def write(connection) -> bool:
-            state_hash = snapshot.state_hash
-            if not force and (state_hash, members) == (kept.state_hash, kept.members):
-                return False
-            blob = checkpoints.encode(snapshot)
-            stored.save_checkpoint(connection, stored.Checkpoint(
-                room_id, snapshot.tick, state_hash, at, blob), fence=fence)  # fmt: skip
-            records.replace_members(connection, room_id, rows)
-            kept.state_hash, kept.members = state_hash, members
-            return True
-
-        waits = Wait(snapshot_bytes(snapshot), key=("checkpoint", room_id))
-        future = self.writer.submit(write, waits)
-
-        def done(result) -> None:
-            error = result.exception()
-            if error is not None and not kept.failed:
-                log.error("room %s: checkpoint not saved: %s", room_id, error)
-            elif error is None and kept.failed:
-                log.warning("room %s: checkpointed again", room_id)
-            kept.failed = error is not None
-
-        future.add_done_callback(done)
-        return future
 
     async def checkpoint(self, room: Room, *, force: bool = False) -> None:
         """Checkpoint ``room`` now (its loop stopped, or at a boundary) and wait for the write."""
-        kept = self._kept.setdefault(room.id, _Kept())
-        try:
-            await self._settled(self._submit_checkpoint(room, kept, force=force))
-        except Exception as error:  # logged by done(); the room's state stays in memory
-            log.debug("room %s: checkpoint failed: %s", room.id, error)
+        await self.checkpointer.checkpoint(room, force=force)
 
     def not_saved(self, room_id: str) -> bool:
         """Whether the room's last checkpoint failed (a full disk; past the outage's bound) or
         its recording did or has a gap: REST and figures say so (rooms.Room.not_saved)."""
-        kept = self._kept.get(room_id)
-        return (kept is not None and kept.failed) or self.sessions.not_saved(room_id)
+        return self.checkpointer.failed(room_id) or self.sessions.not_saved(room_id)
 
     # --- idle close -----------------------------------------------------------------------------
 
@@ -474,7 +408,3 @@ class RoomKeeper:
                          self.settings.room_idle_close_s)  # fmt: skip
                 closed.append(room_id)
         return closed
-
-
-def _signature(room: Room) -> tuple:
-    return tuple((m.user, m.name, m.role, m.person) for m in room.users.values())

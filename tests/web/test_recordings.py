@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import itertools
 
+import kept
 import pytest
-from test_keeper import FakeClock, Server, _lattice_room, _principal, _pull, _run
+from kept import Server, add_principal, close_if_open, lattice_room, pull, run
 
 from rooms.assessment import SAMPLE_TICKS
 from rooms.inputs import Requested
@@ -19,16 +20,15 @@ from web.recordings import engine_version, load_recording
 
 @pytest.fixture
 def clocks():
-    return FakeClock(100.0), FakeClock(1_700_000_000.0)
+    return kept.clocks()
 
 
 @pytest.fixture
 def server(tmp_path, clocks):
     server = Server(tmp_path, *clocks, record_keyframe_interval_s=2.0)
-    _principal(server.store, "alice")
+    add_principal(server.store, "alice")
     yield server
-    if server.store.writer._thread.is_alive():
-        server.store.close()
+    close_if_open(server)
 
 
 def _sessions(server: Server, room_id: str) -> list[stored.SessionRecord]:
@@ -56,8 +56,8 @@ class Scores:
 
 
 async def test_a_rooms_session_is_recorded_and_replays_with_every_hash_matching(server):
-    room = await _lattice_room(server)
-    _pull(room, server.clock, server.keeper, seconds=4.5)
+    room = await lattice_room(server)
+    pull(room, server.clock, server.keeper, seconds=4.5)
     room.core.assessor = Scores()
     final_hash, final_tick = room.core.state_hash(), room.core.tick
     assert await server.keeper.close(room.id)
@@ -84,13 +84,13 @@ async def test_a_rooms_session_is_recorded_and_replays_with_every_hash_matching(
 
 
 async def test_a_session_cut_off_by_a_crash_reads_to_its_last_whole_chunk(tmp_path, server, clocks):
-    room = await _lattice_room(server)
-    _pull(room, server.clock, server.keeper, seconds=3.3)
+    room = await lattice_room(server)
+    pull(room, server.clock, server.keeper, seconds=3.3)
     server.crash()  # what was committed, no end
     clocks[1].now += 60.0
     again = Server(tmp_path, *clocks)
     (back,) = await again.keeper.restore_all()
-    _run(back, again.clock, 0.1, again.keeper)
+    run(back, again.clock, 0.1, again.keeper)
     cut, now = _sessions(again, room.id)[::-1]
     assert not cut.complete and cut.ended_at is None
     assert 3000 <= cut.end_tick <= room.core.tick
@@ -106,11 +106,11 @@ async def test_a_session_cut_off_by_a_crash_reads_to_its_last_whole_chunk(tmp_pa
 
 
 async def test_a_stopping_server_ends_every_session_and_a_reopen_starts_another(server):
-    room = await _lattice_room(server)
-    _pull(room, server.clock, server.keeper, seconds=1.2)
+    room = await lattice_room(server)
+    pull(room, server.clock, server.keeper, seconds=1.2)
     await server.keeper.close(room.id)
     reopened = await server.keeper.reopen(room.id)
-    _run(reopened, server.clock, 1.1, server.keeper)
+    run(reopened, server.clock, 1.1, server.keeper)
     await server.keeper.shutdown()
     second, first = _sessions(server, room.id)
     assert first.complete and second.complete and second.start_tick == first.end_tick
@@ -122,8 +122,8 @@ async def test_a_stopping_server_ends_every_session_and_a_reopen_starts_another(
 
 
 async def test_a_deleted_rooms_sessions_remain(server):
-    room = await _lattice_room(server)
-    _pull(room, server.clock, server.keeper, seconds=1.2)
+    room = await lattice_room(server)
+    pull(room, server.clock, server.keeper, seconds=1.2)
     assert await server.keeper.delete(room.id)
     (session,) = _sessions(server, room.id)
     assert session.complete and session.source["kind"] == "lattice"
