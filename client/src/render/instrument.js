@@ -58,27 +58,67 @@ function applyTint(material, tint) {
   material.emissiveIntensity = tint === null ? 0 : 0.6;
 }
 
-export class Instrument {
-  /** @param {number} colour the user's colour (hex). */
-  constructor(colour) {
-    const parts = geometry();
+/**
+ * What every tool has: a group named `name` holding its meshes, the user's `colour` on its
+ * band, a force tint on `tinted` (the material of its jaws or tip), `place` and `dispose`.
+ */
+class Tool {
+  constructor(colour, name) {
     this.colour = colour;
     this.group = new THREE.Group();
-    this.group.name = 'instrument';
+    this.group.name = name;
     const materials = toolMaterials(colour);
     this.steel = materials.steel;
-    this.jawSteel = this.steel.clone();
     this.insulation = materials.insulation;
     this.bandMaterial = materials.band;
-    const add = (geometry_, material, name) => {
-      const mesh = new THREE.Mesh(geometry_, material);
-      mesh.name = name;
-      this.group.add(mesh);
-      return mesh;
-    };
-    add(parts.shaft, this.insulation, 'shaft');
-    add(parts.band, this.bandMaterial, 'band');
-    add(parts.joint, this.steel, 'joint');
+    this.tinted = this.steel;
+    this.tint = null;
+  }
+
+  /** A mesh of `geometry_` in `material`, named `name`, added to the group. */
+  addMesh(geometry_, material, name) {
+    const mesh = new THREE.Mesh(geometry_, material);
+    mesh.name = name;
+    this.group.add(mesh);
+    return mesh;
+  }
+
+  /** The jaws' or the tip's tint (hex; look.js forceTint) or null for plain steel. */
+  setTint(tint) {
+    if (tint === this.tint) return false;
+    this.tint = tint;
+    this.group.userData.tint = tint;
+    applyTint(this.tinted, tint);
+    return true;
+  }
+
+  /**
+   * Put the tool's tip (the jaws' tip, the probe ball's far point) at `tip` (THREE.Vector3) with
+   * the shaft along `axis` (unit, from the tip out), sized so a jaw is `jawLength` m long.
+   */
+  place(tip, axis, jawLength) {
+    this.group.position.copy(tip);
+    this.group.quaternion.setFromUnitVectors(UP, axis);
+    this.group.scale.setScalar(jawLength);
+  }
+
+  /** The meshes' own materials (the geometry is shared and stays). */
+  dispose() {
+    for (const material of new Set([this.steel, this.tinted, this.insulation, this.bandMaterial])) material.dispose();
+  }
+}
+
+/** A laparoscopic grasper: the shaft, the band, a steel joint and two jaws that close. */
+export class Instrument extends Tool {
+  /** @param {number} colour the user's colour (hex). */
+  constructor(colour) {
+    super(colour, 'instrument');
+    const parts = geometry();
+    this.jawSteel = this.steel.clone();
+    this.tinted = this.jawSteel;
+    this.addMesh(parts.shaft, this.insulation, 'shaft');
+    this.addMesh(parts.band, this.bandMaterial, 'band');
+    this.addMesh(parts.joint, this.steel, 'joint');
     this.jaws = [1, -1].map((sign) => {
       const pivot = new THREE.Group();
       pivot.name = 'jaw';
@@ -90,7 +130,6 @@ export class Instrument {
       return { pivot, sign };
     });
     this.closure = -1;
-    this.tint = null;
     this.setClosure(0);
   }
 
@@ -104,80 +143,24 @@ export class Instrument {
     for (const { pivot, sign } of this.jaws) pivot.rotation.z = sign * angle;
     return true;
   }
-
-  /** The jaws' tint (hex; look.js forceTint) or null for plain steel. */
-  setTint(tint) {
-    if (tint === this.tint) return false;
-    this.tint = tint;
-    this.group.userData.tint = tint;
-    applyTint(this.jawSteel, tint);
-    return true;
-  }
-
-  /**
-   * Put the jaws' tip at `tip` (THREE.Vector3) with the shaft along `axis` (unit, from the tip
-   * out), sized so a jaw is `jawLength` m long.
-   */
-  place(tip, axis, jawLength) {
-    this.group.position.copy(tip);
-    this.group.quaternion.setFromUnitVectors(UP, axis);
-    this.group.scale.setScalar(jawLength);
-  }
-
-  /** The meshes' own materials (the geometry is shared and stays). */
-  dispose() {
-    for (const material of [this.steel, this.jawSteel, this.insulation, this.bandMaterial]) material.dispose();
-  }
 }
 
 /** A palpation probe: the grasper's shaft and band, a steel rod and a blunt ball at the tip. */
-export class Probe {
+export class Probe extends Tool {
   /** @param {number} colour the user's colour (hex). */
   constructor(colour) {
+    super(colour, 'probe');
     const parts = geometry();
-    this.colour = colour;
-    this.group = new THREE.Group();
-    this.group.name = 'probe';
-    const materials = toolMaterials(colour);
-    this.insulation = materials.insulation;
-    this.bandMaterial = materials.band;
-    this.tipSteel = materials.steel;
-    for (const [geometry_, material, name] of [
-      [parts.shaft, this.insulation, 'shaft'],
-      [parts.band, this.bandMaterial, 'band'],
-      [parts.rod, this.tipSteel, 'rod'],
-      [parts.ball, this.tipSteel, 'ball'],
-    ]) {
-      const mesh = new THREE.Mesh(geometry_, material);
-      mesh.name = name;
-      this.group.add(mesh);
-    }
-    this.tint = null;
+    this.tipSteel = this.steel;
+    this.addMesh(parts.shaft, this.insulation, 'shaft');
+    this.addMesh(parts.band, this.bandMaterial, 'band');
+    this.addMesh(parts.rod, this.tipSteel, 'rod');
+    this.addMesh(parts.ball, this.tipSteel, 'ball');
   }
 
   /** A probe has no jaws: nothing to close. */
   setClosure() {
     return false;
-  }
-
-  /** The tip's tint (hex; look.js forceTint) or null for plain steel. */
-  setTint(tint) {
-    if (tint === this.tint) return false;
-    this.tint = tint;
-    this.group.userData.tint = tint;
-    applyTint(this.tipSteel, tint);
-    return true;
-  }
-
-  /** As the grasper's: the ball's far point at `tip`, the shaft along `axis`, a unit `jawLength` m. */
-  place(tip, axis, jawLength) {
-    this.group.position.copy(tip);
-    this.group.quaternion.setFromUnitVectors(UP, axis);
-    this.group.scale.setScalar(jawLength);
-  }
-
-  dispose() {
-    for (const material of [this.tipSteel, this.insulation, this.bandMaterial]) material.dispose();
   }
 }
 
