@@ -11,6 +11,7 @@ import {
   problemText,
   roomRow,
   roomRows,
+  servedText,
   sourceLabel,
   splitNames,
 } from '../src/dashboard/rooms-model.js';
@@ -45,6 +46,15 @@ test('an open room whose state is not being saved says so (its figures: the stor
   const unsaved = roomRow({ ...OPEN, info: { ...OPEN.info, figures: { not_saved: true } } });
   assert.equal(unsaved.stateText, 'open, not being saved');
   assert.equal(unsaved.actions.open, true);
+});
+
+test("another worker's room says who serves it and how old its figures are; one server alone says nothing", () => {
+  assert.equal(roomRow(OPEN).served, '');
+  assert.equal(servedText({ ...OPEN, worker: null, figures_age_s: 0 }), '');
+  assert.equal(servedText({ ...OPEN, worker: 'w0', figures_age_s: 0 }), 'on w0');
+  assert.equal(roomRow({ ...OPEN, worker: 'w1', figures_age_s: 1.26 }).served, 'on w1, figures 1.3 s old');
+  assert.equal(servedText({ ...OPEN, worker: 'w1', figures_age_s: 42.4 }), 'on w1, figures 42 s old');
+  assert.equal(servedText({ ...OPEN, worker: 'w1', figures_age_s: null }), 'on w1');
 });
 
 test('a closed room reopens (no users, no invite); an unavailable one says why', () => {

@@ -3,11 +3,13 @@
 // CSV download), revokes one (that trainee's page says the link was not accepted; the other
 // joins, and Open watches the room), closes the room, reopens it and deletes it after a
 // confirmation. A server error shows in the panel; an observer's invitation sees its one room
-// with no management actions. Screenshot: test-artifacts/e2e/dashboard-rooms.png.
+// with no management actions. With two workers, another worker's room says who serves it and
+// how old its figures are (web.summaries). Screenshots: test-artifacts/e2e/dashboard-rooms.png,
+// dashboard-rooms-workers.png.
 import assert from 'node:assert/strict';
 import { readFile } from 'node:fs/promises';
 import { after, before, test } from 'node:test';
-import { ADMIN, launchBrowser, screenshot, startServer, until } from './harness.mjs';
+import { ADMIN, createRoom, launchBrowser, screenshot, startServer, until } from './harness.mjs';
 
 const ROOM = 'ward-1';
 const row = `#rooms li[data-room="${ROOM}"]`;
@@ -152,4 +154,38 @@ test('New room on a mesh file: without a file the panel says so; with one the ro
   assert.match(await dash.textContent('#rooms li[data-room="ward-2"] small'), /^cube\.obj · 0 users/);
   assert.equal(await dash.textContent('[data-k=new-error]'), '');
   assert.deepEqual(pageErrors, []);
+});
+
+/** The room as GET /api/rooms lists it at `url` (one worker's port), or undefined. */
+async function listedAt(url, room) {
+  const answer = await fetch(`${url}/api/rooms`, { headers: { authorization: `Bearer ${ADMIN}` } });
+  return (await answer.json()).find((r) => r.room === room);
+}
+
+test("with two workers, another worker's room lists who serves it and how old its figures are", async () => {
+  const workers = await startServer({ SOFTROOM_WORKERS: '2' });
+  try {
+    const { room } = await createRoom(workers, { phantom: 'paper-box', room: 'far-1' });
+    const ports = [workers.port, workers.port + 1]; // worker k listens on P + k (web.supervisor)
+    let remote = null; // the port of the worker that answers for it from a summary
+    for (let tries = 0; remote === null && tries < 150; tries += 1) {
+      for (const port of ports) {
+        const listed = await listedAt(`http://127.0.0.1:${port}`, room);
+        if (listed?.worker && listed.figures_age_s > 0) remote = { port, worker: listed.worker };
+      }
+      if (remote === null) await new Promise((r) => setTimeout(r, 100));
+    }
+    assert.ok(remote, 'neither worker lists the room from the other one’s summary');
+    const page = await browser.page({ width: 1280, height: 800 });
+    await page.goto(`http://127.0.0.1:${remote.port}/dashboard/#credentials=${ADMIN}`);
+    const served = `#rooms li[data-room="${room}"] [data-k=served]`;
+    await page.waitForSelector(served);
+    const text = await page.textContent(served);
+    assert.ok(text.startsWith(`on ${remote.worker}, figures `), text);
+    assert.match(text, /, figures \d+(\.\d)? s old$/);
+    await screenshot(page, 'dashboard-rooms-workers');
+    await page.close();
+  } finally {
+    await workers.stop();
+  }
 });

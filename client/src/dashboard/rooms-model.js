@@ -18,8 +18,20 @@ export function sourceLabel(source) {
 }
 
 /**
+ * Where a listed room runs when the server has several workers: the worker serving it and, for
+ * another worker's room (answered from what that worker published, web.summaries), how old its
+ * figures are; '' for one server alone (no `worker`).
+ */
+export function servedText(listed) {
+  if (!listed.worker) return '';
+  const age = listed.figures_age_s;
+  if (!(age > 0)) return `on ${listed.worker}`;
+  return `on ${listed.worker}, figures ${age < 10 ? age.toFixed(1) : Math.round(age)} s old`;
+}
+
+/**
  * One row of the list for a room as GET /api/rooms lists it ({room, owner, state, source,
- * reason, info}); `selected` the room the dashboard watches. Actions follow the state: only an
+ * reason, info, worker, figures_age_s}); `selected` the room the dashboard watches. Actions follow the state: only an
  * open room is watched, closed or invited to; only a closed one reopens; any lists its sessions.
  */
 export function roomRow(listed, selected = null) {
@@ -39,6 +51,7 @@ export function roomRow(listed, selected = null) {
     source: sourceLabel(listed.source ?? listed.info?.source),
     users: users.length,
     names: users.map((u) => u.name),
+    served: servedText(listed),
     selected: listed.room === selected,
     actions: { open, close: open, reopen: state === 'closed', invite: open, sessions: true, delete: true },
   };

@@ -47,12 +47,13 @@ const TEMPLATE = `
 function rowHtml(row, readOnly) {
   const button = (act, label, shown) => (shown ? `<button type="button" data-act="${act}">${label}</button>` : '');
   const names = row.names.length ? `: ${row.names.map(escapeHtml).join(', ')}` : '';
+  const served = row.served ? ` · <span data-k="served">${escapeHtml(row.served)}</span>` : '';
   const actions = readOnly
     ? ''
     : `<div class="room-actions">${button('open', 'Open', row.actions.open)}${button('close', 'Close', row.actions.close)}${button('reopen', 'Reopen', row.actions.reopen)}${button('invite', 'Invite…', row.actions.invite)}${button('sessions', 'Sessions…', row.actions.sessions)}${button('delete', 'Delete…', row.actions.delete)}</div>`;
   return `<li data-room="${escapeHtml(row.room)}" data-state="${row.state}"${row.selected ? ' class="selected"' : ''}>
     <div class="room-name">${escapeHtml(row.room)} <span class="room-state" data-k="state">${escapeHtml(row.stateText)}</span></div>
-    <small>${escapeHtml(row.source)} · ${row.users} ${row.users === 1 ? 'user' : 'users'}${names}</small>${actions}</li>`;
+    <small>${escapeHtml(row.source)} · ${row.users} ${row.users === 1 ? 'user' : 'users'}${names}${served}</small>${actions}</li>`;
 }
 
 export class RoomsPanel {
