@@ -217,8 +217,8 @@ def create_app(
     if peers is not None:  # one of several workers (web.workers, docs/decisions/workers.md)
         worker = Worker(peers.directory, peers.identity, settings, keeper)
         worker.on_restored = access.attach
-        keeper.leases = app.state.worker = worker
-        keeper.sessions.fence = worker.fence
+        keeper.lease_from(worker)
+        app.state.worker = worker
         moves = Router(peers.directory, peers.identity.worker_id, peers.identity.public_url,
                        registry, keeper, access)  # fmt: skip
     #: Where web.reports_api finds a session's assessment (a callable: session id → dict/None).

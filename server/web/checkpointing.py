@@ -21,6 +21,7 @@ from rooms import checkpoint as checkpoints
 from rooms.checkpoint import CoreSnapshot
 from store import checkpoints as stored
 from store import rooms as records
+from store.fencing import FencedOut
 from store.writer import Wait, Writer
 
 from .recordings import snapshot_bytes
@@ -65,6 +66,9 @@ class Checkpointer:
     ) -> None:
         self.writer, self.settings, self.wall, self.fence = writer, settings, wall, fence
         self._kept: dict[str, _Kept] = {}
+        #: Called from the writer's thread with a room and the fence of its write that was
+        #: fenced out (store.fencing): another worker took the room over (web.workers).
+        self.on_fenced_out: Callable[[str, int], None] = lambda room_id, fence: None
 
     def start(self, room_id: str, at: float = -1e30) -> None:
         """Keep ``room_id`` from now on, its last checkpoint taken at ``at`` (room clock)."""
@@ -114,6 +118,9 @@ class Checkpointer:
 
         def done(result: Future) -> None:
             error = result.exception()
+            if isinstance(error, FencedOut):  # not a failure to save: the room is not ours
+                self.on_fenced_out(room_id, error.fence)
+                return
             if error is not None and not kept.failed:
                 log.error("room %s: checkpoint not saved: %s", room_id, error)
             elif error is None and kept.failed:

@@ -79,6 +79,15 @@ class RoomKeeper:
         #: Nodes held by the bodies being built, beside the open rooms' (web.node_budget).
         self.builds = NodeBudget(settings.max_server_nodes, self.held_nodes)
 
+    def lease_from(self, worker: Worker) -> None:
+        """Serve the rooms under ``worker``'s leases: their writes carry their lease's fence, and
+        a write fenced out (another worker took the room over) stops the room as a lost
+        renewal does (web.workers)."""
+        self.leases = worker
+        self.sessions.fence = worker.fence
+        self.checkpointer.on_fenced_out = worker.write_fenced_out
+        self.sessions.on_fenced_out = worker.write_fenced_out
+
     def _fence(self, room_id: str) -> int | None:
         return None if self.leases is None else self.leases.fence(room_id)
 

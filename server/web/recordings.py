@@ -32,6 +32,7 @@ from rooms.checkpoint import CoreSnapshot
 from rooms.inputs import Input, Joined
 from rooms.recording import Keyframe, Recorder, Recording, RecordingChunk, StateMark
 from store import recordings as stored
+from store.fencing import FencedOut
 from store.writer import StoreUnavailable, Wait, Writer
 
 from . import input_chunks
@@ -128,6 +129,9 @@ class SessionRecorders:
         self._started_users: dict[str, list[stored.SessionUser]] = {}
         #: A room's lease's fence for its writes (web.workers; store.fencing), None unleased.
         self.fence: Callable[[str], int | None] = lambda room_id: None
+        #: Called from the writer's thread with a room and the fence of its write that was
+        #: fenced out: another worker took the room over (web.workers).
+        self.on_fenced_out: Callable[[str, int], None] = lambda room_id, fence: None
 
     def start(self, room: Room, *, source: dict, material: dict | None, options: dict) -> str:
         """Start recording ``room`` (built, its loop not started: nothing runs its physics);
@@ -236,6 +240,9 @@ class SessionRecorders:
 
         def done(result: Future) -> None:
             error = result.exception()
+            if isinstance(error, FencedOut):  # not a failure to save: the room is not ours
+                self.on_fenced_out(room_id, error.fence)
+                return
             if error is not None and room_id not in self._failed:
                 log.error("room %s: its recording could not be written: %s", room_id, error)
             (self._failed.add if error is not None else self._failed.discard)(room_id)

@@ -3,10 +3,10 @@ measured load in the room directory, the leases of the rooms it serves, renewed 
 ``lease_renew_s``, and the takeover of rooms whose worker died (web.takeover).
 
 A room's lease is claimed before the room is recorded or restored, and its fence goes with
-every checkpoint the room writes (store fencing), so a worker whose lease was taken while it
-stalled cannot overwrite the new owner's state. A renew that fails stops the room at once,
-without a checkpoint, and closes its clients with 4010: they reconnect where they started and
-are told where the room went (SPEC §1.7).
+every checkpoint and recording write of the room (store fencing), so a worker whose lease was
+taken while it stalled cannot overwrite the new owner's state. A renew that fails, or a write
+fenced out, stops the room at once, without a checkpoint, and closes its clients with 4010:
+they reconnect where they started and are told where the room went (SPEC §1.7).
 """
 
 from __future__ import annotations
@@ -96,6 +96,10 @@ class Worker:
         self.deadlines: dict[str, float] = {}
         self.clock = clock
         self._renewing: set[str] = set()  # rooms whose renewal is on its way
+        #: The event loop the leases are held on (claim()'s): a fenced-out write, told on the
+        #: store's writer thread, stops its room there.
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._stopping: set[asyncio.Task] = set()  # rooms being stopped for a fenced-out write
         self.placement = Placement()  # where this worker sends new rooms (web.forwarding)
         self.on_restored: Callable = lambda room: None  # web.app: the access hooks of a room
 
@@ -111,6 +115,7 @@ class Worker:
         held = self.leases.get(room_id)
         if held is not None:
             return held
+        self._loop = asyncio.get_running_loop()
         ttl, sent_at = self.settings.lease_ttl_s, self.clock()
         try:
             lease = await asyncio.to_thread(self.directory.claim, room_id, self.worker_id, ttl)
@@ -220,12 +225,48 @@ class Worker:
                 self.leases[old.room_id] = new
                 self.deadlines[old.room_id] = self._deadline(sent_at)
                 continue
-            del self.leases[old.room_id]
-            self.deadlines.pop(old.room_id, None)
-            log.error("worker %s: lost the lease of room %s; stopping it without a checkpoint",
-                      self.worker_id, old.room_id)  # fmt: skip
-            await self.keeper.drop(old.room_id)
+            await self._lose(old.room_id, "its renewal was refused")
         await self.expire()
+
+    async def _lose(self, room_id: str, why: str) -> None:
+        """Stop ``room_id``, whose lease another worker holds now, at once and without a
+        checkpoint; its lease is not released (it is no longer this worker's)."""
+        self.leases.pop(room_id, None)
+        self.deadlines.pop(room_id, None)
+        log.error("worker %s: lost the lease of room %s (%s); stopping it without a checkpoint",
+                  self.worker_id, room_id, why)  # fmt: skip
+        await self.keeper.drop(room_id)
+
+    def write_fenced_out(self, room_id: str, fence: int) -> None:
+        """From the store's writer thread: a checkpoint or recording write of ``room_id``
+        carrying ``fence`` was refused (store.fencing): another worker claimed the room since.
+        It stops on the event loop as on a lost renewal (fenced_out())."""
+        if self._loop is None:
+            return  # no lease was ever claimed: no write carried a fence
+        with contextlib.suppress(RuntimeError):  # the loop closed: the server stopped anyway
+            self._loop.call_soon_threadsafe(self._stop_fenced_out, room_id, fence)
+
+    def _stop_fenced_out(self, room_id: str, fence: int) -> None:
+        task = asyncio.ensure_future(self.fenced_out(room_id, fence))
+        self._stopping.add(task)
+
+        def stopped(task: asyncio.Task) -> None:
+            self._stopping.discard(task)
+            if not task.cancelled() and task.exception() is not None:
+                log.error("worker %s: stopping room %s failed: %s", self.worker_id, room_id,
+                          task.exception())  # fmt: skip
+
+        task.add_done_callback(stopped)
+
+    async def fenced_out(self, room_id: str, fence: int) -> bool:
+        """Stop ``room_id`` if its lease is still the one whose ``fence`` a write carried when
+        it was refused; False when it was stopped already (the room's other writes are refused
+        too) or claimed again since (that write was its old lease's)."""
+        lease = self.leases.get(room_id)
+        if lease is None or lease.fence != fence:
+            return False
+        await self._lose(room_id, "a write was fenced out: another worker took it over")
+        return True
 
     def _renew_each(self, held: list[Lease], ttl: float) -> list[tuple[float, bool, Lease | None]]:
         """For each of ``held``, on a thread: when its renewal was sent on ``clock``, whether

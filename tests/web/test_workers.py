@@ -2,6 +2,8 @@
 and each lease's local deadline on the worker's own clock (item 6), driven directly on a real
 directory: the store's SQLite, or a real redis-server stopped and started again."""
 
+import asyncio
+import logging
 import sys
 from pathlib import Path
 
@@ -12,6 +14,7 @@ from directory import DatabaseDirectory
 from directory.in_redis import RedisDirectory
 from rooms import RoomRegistry, lattice_source
 from store import Store
+from store.fencing import set_fence
 from store.schema import principals
 from web.keeper import KeeperError, RoomKeeper
 from web.room_bodies import lattice_spec
@@ -19,9 +22,11 @@ from web.settings import Settings
 from web.workers import Identity, LoadMeter, Worker
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "rooms"))
-from driver import FakeClock
+from driver import FakeClock, drain, join
 
 SHAPE = (8, 5, 8)
+#: Most event-loop turns a test waits for a room to stop (a condition, not a timing).
+STOPS_WITHIN_TURNS = 2000
 
 
 def test_the_load_is_cpu_time_over_wall_time_since_the_last_reading():
@@ -72,8 +77,7 @@ def served(tmp_path):
         clock = Clock()
         worker = Worker(directory, Identity("w1", "http://w1", "http://w1"), settings, keeper,
                         clock=clock)  # fmt: skip
-        keeper.leases = worker
-        keeper.sessions.fence = worker.fence
+        keeper.lease_from(worker)
         with store.database.engine.begin() as connection:
             connection.execute(insert(principals).values(
                 id="alice", kind="instructor", name="alice", token_hash="a" * 64, created_at=0.0
@@ -148,3 +152,30 @@ async def test_a_lease_renewed_within_half_a_period_is_not_renewed_again(served)
     await worker.renew()  # the deadline watch's, just after: nothing to do
     renewals = [e for e in worker.directory.history(room.id) if e.kind == "renew"]
     assert len(renewals) == 1 and worker.deadlines == {room.id: 5.5}
+
+
+@pytest.mark.parametrize("write", ["checkpoint", "recording"])
+async def test_a_write_fenced_out_stops_the_room_as_a_lost_renewal_does(served, caplog, write):
+    worker, _clock = served(record_max_chunk_inputs=1)
+    room = await _room(worker)  # its first checkpoint due at its first boundary
+    if write == "recording":  # none due: the recording's chunk (ana's join) is the write
+        worker.keeper.checkpointer.start(room.id, at=room.clock())
+    ana = join(room, "ana")
+    drain(ana)
+    fence = worker.fence(room.id)
+    with worker.keeper.database.engine.begin() as connection:
+        set_fence(connection, room.id, fence + 1)  # another worker claimed it (store.fencing)
+    caplog.set_level(logging.ERROR)
+    room.run_cycle()
+    worker.keeper.on_boundary(room)  # the write goes out, and is fenced out
+    await asyncio.to_thread(worker.keeper.writer.flush)
+    for _ in range(STOPS_WITHIN_TURNS):
+        if room.closed:
+            break
+        await asyncio.sleep(0.01)
+    assert room.closed and room.id not in worker.keeper.registry.rooms
+    assert worker.leases == {} and worker.deadlines == {}
+    assert drain(ana)[-1].code == 4010  # it reconnects where it started (SPEC §1.7)
+    errors = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
+    assert len(errors) == 1 and "a write was fenced out" in errors[0], errors
+    assert not await worker.fenced_out(room.id, fence)  # its other writes' refusals: stopped
