@@ -16,8 +16,9 @@ def test_recording_reports_bytes_by_part_and_the_rate_ratio(tmp_path, capsys):
     assert 0 < sizes["inputs"] < sizes["keyframes"]  # drags on the 1 µm grid: 4 bytes each
     assert sizes["hashes"] == 48 * 3600  # 48 bytes a mark, one a second
     assert len(document["keyframe_bytes"]) == 1  # the start's: a keyframe each 10 s
-    for share in document["cpu_share"].values():  # a figure, not a bound: CPU shares of a
-        assert len(share["each"]) == 1 and share["median"] > 0  # 1.5 s run vary past 1
+    # CPU shares are figures, not bounds: over a 1.5 s run they vary past 1.
+    for share in document["cpu_share"].values():
+        assert len(share["each"]) == 1 and share["median"] > 0
     rates = document["physics_rate"]
     assert len(rates["with"]) == len(rates["without"]) == 1
     assert document["ratio"]["each"] == [rates["with"][0] / rates["without"][0]]
