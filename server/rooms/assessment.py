@@ -21,6 +21,7 @@ from .limits import default_limits
 
 if TYPE_CHECKING:
     from .core import RoomCore
+    from .users import User
 
 #: Ticks between samples: 10 at the rooms' 1 kHz is 100 Hz, finer than a hand's tremor.
 SAMPLE_TICKS = 10
@@ -103,6 +104,8 @@ class Assessor:
         self.task_name = ""
         self.exercise: Exercise | None = None
         self._source = core.source
+        self._users_key: tuple[int, int] = (-1, -1)
+        self._users_seen: tuple[User, ...] = ()
 
     # --- sampling (the physics thread) ---------------------------------------------------------
 
@@ -117,13 +120,12 @@ class Assessor:
             self._change_task(core.task, tick)
         sim = core.sim
         holding: dict[int, Grasp] = {}
-        for user in core.users.values():
+        for user in self._users(core):
             record = self.records.get(user.user)
             if record is None:
                 if user.role not in ASSESSED_ROLES and user.grab is None:
                     continue
-                record = self.records[user.user] = UserRecord(user.user, user.name, user.role,
-                                                              tick)  # fmt: skip
+                record = self.records[user.user] = self._new_record(user, tick)
             grasp = record.open
             if grasp is not None and grasp.grab is not user.grab:
                 record.open = grasp = None
@@ -144,6 +146,30 @@ class Assessor:
                 record.open = None
         if self.exercise is not None:
             self._attempts(self.exercise.observe(tick, holding, sim, limits))
+
+    def _users(self, core: RoomCore) -> tuple[User, ...]:
+        """The core's users, copied when they change: a join comes on the event loop while the
+        physics thread samples (rooms.room.Room.join), and must not change the dict this loops
+        over; no copy otherwise (a held grasp allocates nothing per sample)."""
+        key = (core.next_user, len(core.users))
+        if key != self._users_key:
+            self._users_key, self._users_seen = key, tuple(core.users.values())
+        return self._users_seen
+
+    def _new_record(self, user: User, tick: int) -> UserRecord:
+        """The record of ``user``, first seen at the sample of ``tick``, from its first sample
+        after its join. A join is applied at once, at the tick the running physics call started
+        from (rooms.room.Room.join), so the samples that call took before it came missed a
+        user its replay counts from there: a trainee's are its force 0 (no grab yet: requests
+        wait for a boundary). An observer is recorded from its first grab, in both."""
+        if user.role not in ASSESSED_ROLES:
+            return UserRecord(user.user, user.name, user.role, tick)
+        since = max(user.joined_tick, self.start_tick)
+        first = min(tick, (since // SAMPLE_TICKS + 1) * SAMPLE_TICKS)
+        record = UserRecord(user.user, user.name, user.role, first)
+        for missed in range(first, tick, SAMPLE_TICKS):
+            record.series.add(missed, 0.0)
+        return record
 
     def _breach(self, breach: wire.ForceBreach) -> None:
         if len(self._pending) < MAX_BREACHES_LISTED:  # bounded when no one takes them (a re-score)

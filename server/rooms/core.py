@@ -113,7 +113,7 @@ class RoomCore:
         if entry.user < self.next_user or entry.role not in ROLE_REQUESTS:
             raise ValueError(f"join of user {entry.user} ({entry.role}): not a new user")
         self.next_user = entry.user + 1
-        self.users[entry.user] = User(entry.user, entry.name, entry.role)
+        self.users[entry.user] = User(entry.user, entry.name, entry.role, joined_tick=entry.tick)
         joined = wire.UserJoined(user=entry.user, name=entry.name, role=entry.role)
         self.outputs.append(Send(joined, exclude=entry.user))
 

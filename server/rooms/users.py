@@ -24,3 +24,5 @@ class User:
     name: str
     role: str
     grab: Grab | None = None
+    #: The tick its join was applied at (0: not known, a user restored from a checkpoint).
+    joined_tick: int = 0

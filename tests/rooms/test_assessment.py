@@ -1,6 +1,7 @@
 """The assessment samples the core at fixed ticks without changing it: the state hash at every
-tick is the one without it, a held grasp allocates nothing that stays, and its figures are
-those of the reaction force at the sampled ticks."""
+tick is the one without it, a held grasp allocates nothing that stays, its figures are those of
+the reaction force at the sampled ticks, and a join that comes while the physics runs is
+assessed as its replay assesses it."""
 
 import gc
 import math
@@ -119,3 +120,35 @@ def test_the_force_series_keeps_at_most_its_points_and_every_peak():
     ticks, force = series.points()
     assert len(ticks) <= MAX_SERIES_POINTS and max(force) == 100.0
     assert ticks == sorted(ticks) and ticks[0] == 0
+
+
+class JoinsWhileItSamples(Assessor):
+    """The assessor of a room whose event loop applies Bo's join while its physics thread is
+    past the sample of ``join_after`` in a call (rooms.room.Room.join applies it at once)."""
+
+    def __init__(self, core: RoomCore, join_after: int) -> None:
+        super().__init__(core)
+        self.join_after = join_after
+
+    def sample(self, core: RoomCore, tick: int) -> None:
+        super().sample(core, tick)
+        if tick == self.join_after:  # the core's tick is still the call's start
+            core.apply(Joined(core.tick, 2, "bo", "trainee"))
+
+
+@pytest.mark.parametrize("join_after", [20, 40])  # mid-call; after the call's last sample
+def test_a_join_while_the_physics_runs_is_assessed_from_its_tick_as_its_replay_is(join_after):
+    core = RoomCore(lattice_source(SHAPE), RoomConfig(), log=[])
+    core.assessor = JoinsWhileItSamples(core, join_after)
+    core.apply(Joined(0, 1, "ana", "trainee"))
+    core.apply(Requested(0, 1, wire.Grab(seq=1, node=top_node())))
+    core.advance(40)  # one call of the lazy loop (RoomConfig.ticks_per_wake): Bo joins in it
+    core.apply(Requested(core.tick, 2, wire.Grab(seq=1, node=top_node(2, 2))))
+    core.advance(40)
+    again = RoomCore(lattice_source(SHAPE), RoomConfig())
+    again.assessor = Assessor(again)
+    replay(again, core.log, core.tick)
+    live = core.assessor.result()
+    assert live == again.assessor.result()
+    bo = live["trainees"][1]
+    assert bo["force_series"]["t_s"][:2] == pytest.approx([0.01, 0.02])  # from tick 10 on
