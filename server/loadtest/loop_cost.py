@@ -1,38 +1,43 @@
 """``softroom bench loop``: what the server's event loop costs per client message, and what a
 room of 5 dragging trainees costs the server, this tree against a baseline in the same run.
 
-Each run starts ``softroom serve`` in its own process (loadtest.capacity.ServerProcess), warms
-it, then runs one :func:`loadtest.run_load` of ``rooms`` rooms of 5 trainees on a 12×6×12
-lattice (the capacity ladder's rooms, without compression) and reads the server process's CPU
-(all threads, and its main thread: the event loop) over the load, and the messages the clients
-sent and received (the join, grabs, drags, pings, releases and acks; frames, pongs, forces and
-the rest), and the codec's commonest operations (loadtest.codec_cost, CPU µs per call, in a process
-of their own). Figures per run: ``loop_ms_per_message`` (the loop's CPU over the messages in and
-out), ``server_cores_per_room``, ``loop_cores_per_room``, the drag p99 and the physics rate.
+Each run starts ``softroom serve`` in its own process (loadtest.server_process), and runs the
+tree's own load generator in another (loadtest.loop_load: it warms the server, then runs one
+``run_load`` of ``rooms`` rooms of 5 trainees on a 12×6×12 lattice, the capacity ladder's rooms,
+without compression, and reads the server process's CPU over the load: all threads, and its
+main thread, the event loop), and counts the messages the clients sent and received (the join,
+grabs, drags, pings, releases and acks; frames, pongs, forces and the rest), and the codec's
+commonest operations (loadtest.codec_cost, CPU µs per call, in a process of their own). Figures
+per run: ``loop_ms_per_message`` (the loop's CPU over the messages in and out),
+``server_cores_per_room``, ``loop_cores_per_room``, the drag p99 and the physics rate.
 
 ``--baseline REF``: the same runs against the tree of git revision REF (``git archive`` into a
-temporary directory, first on the server's ``PYTHONPATH``), alternating with this tree, the
-order swapped each round, since the machine is shared and noisy: the medians, ranges and
-per-round ratios are in ``DIR/loop.json`` with each run's load average
+temporary directory): its server, its load generator and its codec, each first on the
+``PYTHONPATH`` of its process (a revision speaks its own protocol version), alternating with
+this tree, the order swapped each round, since the machine is shared and noisy: the medians,
+ranges and per-round ratios are in ``DIR/loop.json`` with each run's load average
 (docs/performance/server.md, issue 22). ``steady_ratios`` keeps the rounds where both runs held
 the physics rate (``STEADY_RATE``): a starved run does less of the room's work.
 """
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
+import io
 import json
 import os
 import statistics
 import subprocess
+import sys
 import tarfile
 import tempfile
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
-LATTICE = {"lattice": {"shape": [12, 6, 12]}}
+from . import loop_load
+from .run import ADMIN_TOKEN_VARIABLE
+
+LATTICE = loop_load.LATTICE
 USERS_PER_ROOM = 5
 REPO = Path(__file__).resolve().parents[2]
 
@@ -43,79 +48,77 @@ def baseline_tree(ref: str) -> Iterator[Path]:
     with tempfile.TemporaryDirectory(prefix="softroom-baseline-") as where:
         archive = subprocess.run(["git", "-C", str(REPO), "archive", ref, "server", "protocol"],
                                  check=True, capture_output=True).stdout  # fmt: skip
-        with tarfile.open(fileobj=__import__("io").BytesIO(archive)) as tar:
+        with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
             tar.extractall(where, filter="data")
         yield Path(where)
 
 
+def tree_environment(tree: Path) -> dict[str, str]:
+    """The environment a process of ``tree`` runs in: that tree's packages (the server, the
+    load generator, the codec) first on ``PYTHONPATH``, ahead of this checkout's install."""
+    paths = (tree / "server", tree / "protocol" / "python", tree)
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(str(path) for path in paths)}
+
+
 @contextlib.contextmanager
-def _pythonpath(tree: Path | None, codec_only: bool = False) -> Iterator[None]:
-    """A process started inside imports the packages of ``tree`` (None: this tree's), or only
-    its ``wire``."""
-    saved = os.environ.get("PYTHONPATH")
-    if tree is not None:
-        paths = (
-            [tree / "protocol" / "python"]
-            if codec_only
-            else [tree / "server", tree / "protocol" / "python"]
-        )
-        os.environ["PYTHONPATH"] = os.pathsep.join(str(path) for path in paths)
+def _environment(env: dict[str, str]) -> Iterator[None]:
+    """``env`` as this process's environment while a child (ServerProcess) is started."""
+    saved = dict(os.environ)
+    os.environ.clear()
+    os.environ.update(env)
     try:
         yield
     finally:
-        if saved is None:
-            os.environ.pop("PYTHONPATH", None)
-        else:
-            os.environ["PYTHONPATH"] = saved
+        os.environ.clear()
+        os.environ.update(saved)
 
 
-def codec_costs_of(tree: Path | None) -> dict[str, float]:
-    """loadtest.codec_cost's figures for the ``wire`` of ``tree`` (None: this tree's), measured
-    in a process of their own (only the codec from ``tree``: this tree's load tester times it)."""
-    import sys
+def load_command(tree: Path, job: dict) -> tuple[list[str], dict[str, str], Path]:
+    """The argv, environment and working directory of one measured load of ``tree`` by that
+    tree's own load generator (:mod:`loadtest.loop_load`'s source, run with ``-c`` so that no
+    module of this checkout comes first on its path)."""
+    source = Path(loop_load.__file__).read_text()
+    return [sys.executable, "-c", source, json.dumps(job)], tree_environment(tree), tree
 
-    with _pythonpath(tree, codec_only=True):
-        done = subprocess.run([sys.executable, "-m", "loadtest.codec_cost"], check=True,
-                              capture_output=True, text=True, env=dict(os.environ))  # fmt: skip
+
+def codec_costs_of(tree: Path) -> dict[str, float]:
+    """``tree``'s loadtest.codec_cost figures for its own ``wire``, in a process of their own;
+    {} for a tree without that module."""
+    if not (tree / "server" / "loadtest" / "codec_cost.py").is_file():
+        return {}
+    done = subprocess.run([sys.executable, "-m", "loadtest.codec_cost"], check=True, cwd=tree,
+                          capture_output=True, text=True, env=tree_environment(tree))  # fmt: skip
     return json.loads(done.stdout)
 
 
-def measure(tree: Path | None, rooms: int, seconds: float) -> dict:
-    """One run against a fresh server of ``tree`` (None: this tree's): its figures."""
-    from .capacity import ServerProcess, cpu_seconds, main_thread_cpu_seconds
-    from .run import LoadConfig, run_load
-    from .target import Target
+def measure(tree: Path, rooms: int, seconds: float) -> dict:
+    """One run of ``tree``'s load generator against a fresh server of ``tree``: its figures."""
+    from .server_process import ServerProcess
 
-    with _pythonpath(tree):
-        server = ServerProcess()
+    with _environment(tree_environment(tree)):
+        server = ServerProcess(cwd=str(tree))
     try:
         server.wait_ready(timeout_s=300.0)  # a baseline compiles its kernels first
-        target = Target.parse(server.url)
-
-        def load(count: int, users: int, duration: float) -> dict:
-            config = LoadConfig(target=target, rooms=count, users=users, observers=0,
-                                duration_s=duration, warmup_s=2.0, seed=1, room_body=LATTICE,
-                                progress=False, compression=None,
-                                admin_token=server.admin_token)  # fmt: skip
-            return asyncio.run(run_load(config))
-
-        load(1, 1, 2.0)  # warm the server (kernels, caches)
-        pid = server.process.pid
-        cpu, loop, wall = cpu_seconds(pid), main_thread_cpu_seconds(pid), time.perf_counter()
-        report = load(rooms, USERS_PER_ROOM, seconds)
-        wall = time.perf_counter() - wall
-        cpu, loop = cpu_seconds(pid) - cpu, main_thread_cpu_seconds(pid) - loop
+        job = {"url": server.url, "admin_token": server.admin_token, "rooms": rooms,
+               "users": USERS_PER_ROOM, "seconds": seconds, "pid": server.process.pid}  # fmt: skip
+        argv, env, cwd = load_command(tree, job)
+        env[ADMIN_TOKEN_VARIABLE] = server.admin_token  # a revision without admin_token
+        done = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
+        if done.returncode:
+            raise RuntimeError(f"the load of {tree} failed: {done.stderr[-2000:]}")
+        load = json.loads(done.stdout.strip().splitlines()[-1])
     finally:
         server.close()
-    messages = report["messages_sent"] + report["messages_received"]
+    wall, cpu, loop = load["wall_s"], load["server_cpu_s"], load["loop_cpu_s"]
+    messages = load["messages_sent"] + load["messages_received"]
     return {
         "rooms": rooms, "wall_s": wall, "server_cpu_s": cpu, "loop_cpu_s": loop,
         "messages": messages, "messages_per_s": messages / wall,
         "loop_ms_per_message": 1e3 * loop / messages if messages else None,
         "server_cores_per_room": cpu / wall / rooms, "loop_cores_per_room": loop / wall / rooms,
-        "latency_p99_s": report["latency_p99_s"],
-        "physics_rate_ratio_min": report["physics_rate_ratio_min"],
-        "errors": report["errors"], "disconnects": report["disconnects"],
+        "latency_p99_s": load["latency_p99_s"],
+        "physics_rate_ratio_min": load["physics_rate_ratio_min"],
+        "errors": load["errors"], "disconnects": load["disconnects"],
         "load_average_1min": os.getloadavg()[0],
     }  # fmt: skip
 
@@ -155,7 +158,7 @@ def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: 
     runs: dict[str, list[dict]] = {"ours": []}
     codec: dict[str, list[dict]] = {"ours": []}
     with contextlib.ExitStack() as stack:
-        trees: dict[str, Path | None] = {"ours": None}
+        trees: dict[str, Path] = {"ours": REPO}
         if baseline is not None:
             trees["baseline"] = stack.enter_context(baseline_tree(baseline))
             runs["baseline"], codec["baseline"] = [], []

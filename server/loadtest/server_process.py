@@ -43,7 +43,8 @@ class ServerProcess:
     worker k on ``port`` + k (docs/decisions/workers.md)."""
 
     def __init__(self, max_rooms: int = 64, workers: int = 1, *, database_url: str = "",
-                 redis_url: str = "", admin_token: str | None = None) -> None:  # fmt: skip
+                 redis_url: str = "", admin_token: str | None = None,
+                 cwd: str | None = None) -> None:  # fmt: skip
         self.workers = workers
         self.sharded = workers > 1 or bool(redis_url)  # web.supervisor.sharded
         self.port = _free_ports(workers)
@@ -60,7 +61,7 @@ class ServerProcess:
         self.process = subprocess.Popen(
             [sys.executable, "-m", "cli", "serve", "--no-demo", "--host", "127.0.0.1",
              "--port", str(self.port), "--data", self.data.name],
-            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         )  # fmt: skip
         self.bases = [f"http://127.0.0.1:{self.port + k}" for k in range(workers)]
         self.base = self.bases[0]

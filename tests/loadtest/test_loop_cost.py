@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
+import sys
 
 import pytest
 
-from loadtest.loop_cost import REPO, baseline_tree, ratios, run_loop_benchmark, steady, summary
+from loadtest.loop_cost import (
+    REPO,
+    baseline_tree,
+    load_command,
+    ratios,
+    run_loop_benchmark,
+    steady,
+    summary,
+    tree_environment,
+)
+from loadtest.loop_load import config_arguments
 
 
 def _row(ms: float, cores: float, load: float, rate: float = 1.0) -> dict:
@@ -49,3 +61,51 @@ def test_the_baseline_tree_holds_the_server_and_the_codec_of_its_revision():
         assert (tree / "protocol" / "python" / "wire" / "control.py").is_file()
         assert (tree / "protocol" / "python" / "wire" / "codes.json").read_text().startswith("{")
     assert not tree.exists()
+
+
+def _git_checkout() -> bool:
+    return not subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"],
+                              capture_output=True).returncode  # fmt: skip
+
+
+def test_a_trees_processes_import_that_trees_server_load_generator_and_codec():
+    if not _git_checkout():
+        pytest.skip("not a git checkout")
+    probe = "import cli, loadtest.run, web.socket, wire; print(cli.__file__, loadtest.run.__file__, web.socket.__file__, wire.__file__)"
+    with baseline_tree("HEAD") as tree:
+        done = subprocess.run([sys.executable, "-c", probe], env=tree_environment(tree), cwd=tree,
+                              capture_output=True, text=True, check=True)  # fmt: skip
+        paths = done.stdout.split()
+        assert len(paths) == 4
+        assert all(path.startswith(str(tree)) for path in paths), paths
+
+
+def test_the_load_command_runs_the_load_drivers_source_in_the_trees_environment(tmp_path):
+    job = {"url": "ws://127.0.0.1:1/ws", "admin_token": "t", "rooms": 2, "users": 5,
+           "seconds": 3.0, "pid": 1}  # fmt: skip
+    argv, env, cwd = load_command(tmp_path, job)
+    assert argv[:2] == [sys.executable, "-c"]
+    assert "def main(argv" in argv[2] and "import loadtest" not in argv[2].split("def main")[0]
+    assert json.loads(argv[3]) == job
+    assert env["PYTHONPATH"].split(":")[:2] == [str(tmp_path / "server"),
+                                                str(tmp_path / "protocol" / "python")]  # fmt: skip
+    assert cwd == tmp_path
+
+
+def test_the_load_driver_imports_the_load_generator_of_the_tree_it_is_given():
+    if not _git_checkout():
+        pytest.skip("not a git checkout")
+    with baseline_tree("HEAD") as tree:
+        job = {"url": "not a url", "admin_token": "t", "rooms": 1, "users": 5, "seconds": 1.0,
+               "pid": 1}  # fmt: skip
+        argv, env, cwd = load_command(tree, job)
+        # The driver's first call into the tree's loadtest refuses the URL: the traceback
+        # names the file it came from.
+        done = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
+        assert done.returncode != 0
+        assert str(tree / "server" / "loadtest" / "target.py") in done.stderr, done.stderr[-800:]
+
+
+def test_the_load_driver_passes_only_the_fields_a_revisions_load_config_has():
+    wanted = {"rooms": 1, "admin_token": "t", "progress": False}
+    assert config_arguments({"rooms", "progress"}, wanted) == {"rooms": 1, "progress": False}
