@@ -53,7 +53,8 @@ def main(argv: list[str]) -> int:
     def load(rooms: int, users: int, seconds: float) -> dict:
         wanted = {"target": target, "rooms": rooms, "users": users, "observers": 0,
                   "duration_s": seconds, "warmup_s": 2.0, "seed": 1, "room_body": LATTICE,
-                  "progress": False, "compression": None, "admin_token": job["admin_token"]}  # fmt: skip
+                  "progress": False, "compression": None,
+                  "admin_token": job["admin_token"]}  # fmt: skip
         return asyncio.run(run_load(LoadConfig(**config_arguments(known, wanted))))
 
     load(1, 1, WARM_S)  # the server's kernels and caches

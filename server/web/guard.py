@@ -29,6 +29,7 @@ import h11
 from uvicorn.protocols.http.h11_impl import H11Protocol
 from uvicorn.protocols.websockets.websockets_sansio_impl import WebSocketsSansIOProtocol
 
+from .frame_reader import FrameReading
 from .frame_writer import FrameWriting
 from .settings import Settings
 
@@ -210,5 +211,6 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
 def protocols(guard: ConnectionGuard) -> dict[str, type]:
     """uvicorn.Config's ``http`` and ``ws`` protocol classes bound to ``guard``."""
     http = type("GuardedH11", (GuardedH11Protocol,), {"guard": guard})
-    ws = type("GuardedWebSocket", (FrameWriting, GuardedWebSocketProtocol), {"guard": guard})
+    ws = type("GuardedWebSocket", (FrameReading, FrameWriting, GuardedWebSocketProtocol),
+              {"guard": guard, "read_ahead_bytes": guard.settings.ws_read_ahead_bytes})  # fmt: skip
     return {"http": http, "ws": ws}

@@ -110,6 +110,9 @@ class Settings:
     ws_close_timeout_s: how long the close of a connection that never joined waits for the
         client's answer before the socket is dropped (web.guard); also how long a stopping
         server waits for its rooms' close frames to go out.
+    ws_read_ahead_bytes: a socket's received messages (text in characters) queued and not yet
+        taken by the app before its reading pauses (web.frame_reader; at least 1: 1 pauses
+        after every message, as uvicorn does).
     join_burst, join_rate_per_s: joins into one room let through at once, then a second; a
         join over the pace waits its turn inside its join deadline, and one whose turn comes
         after it is closed 4002 (web.join_gate).
@@ -188,6 +191,7 @@ class Settings:
     http_keep_alive_s: float = 5.0
     max_head_bytes: int = 16384
     ws_close_timeout_s: float = 1.0
+    ws_read_ahead_bytes: int = 64 << 10
     join_rate_per_s: float = 128.0
     join_burst: int = 32
     allowed_origins: str = ""
@@ -245,6 +249,8 @@ class Settings:
                 f"({self.lease_ttl_s - self.lease_renew_s:g}), or a room stops before its "
                 "next renewal"
             )
+        if self.ws_read_ahead_bytes < 1:
+            raise ValueError(f"{_variable('ws_read_ahead_bytes')}: expected bytes >= 1")
         if self.store_outage_queue_bytes < 0:
             raise ValueError(f"{_variable('store_outage_queue_bytes')}: expected bytes >= 0")
 

@@ -31,6 +31,7 @@ from wire import CLOSE_CODES
 
 from .access import Access
 from .frame_head import request_head
+from .frame_reader import RECEIVE_EXTENSION
 from .frame_writer import FRAMES_EXTENSION
 from .join_gate import JoinGate
 from .settings import Settings
@@ -167,11 +168,11 @@ class Connection:
     async def _receive_loop(self, room: Room, client: Client) -> str:
         """Requests to the room until the connection ends; "left" for a clean close.
 
-        A frame costs one await of the socket's receive and nothing else: the room closing the
-        client (too slow, removed, idle) interrupts that await (:meth:`_interrupt`), and one
-        timer per connection keeps the idle timeout, re-armed from the last frame when it fires
-        (a task and a wait per frame had cost the loop a tenth of its time at a class's message
-        rate: docs/performance/server.md, issue 22).
+        A wake-up costs one await of the socket's receive and takes every message queued
+        (web.frame_reader's extension; Starlette's receive, one message, without it): the room
+        closing the client (too slow, removed, idle) interrupts that await (:meth:`_interrupt`),
+        and one timer per connection keeps the idle timeout, re-armed from the last frame when
+        it fires (docs/performance/server.md, issue 22).
         """
         loop = asyncio.get_running_loop()
         task = asyncio.current_task()
@@ -179,11 +180,12 @@ class Connection:
         self._task, self._receiving, self._interrupted = task, False, False
         self._last_frame = loop.time()
         self._idle_timer = loop.call_later(self.settings.idle_timeout_s, self._idle_check)
+        receive = self.ws.scope.get("extensions", {}).get(RECEIVE_EXTENSION, self._receive_one)
         try:
             while not client.closed:
                 self._receiving = True
                 try:
-                    event = await self.ws.receive()
+                    events = await receive()
                 except asyncio.CancelledError:
                     if not self._interrupted:
                         raise  # not ours: the server is stopping
@@ -192,18 +194,26 @@ class Connection:
                 finally:
                     self._receiving = False
                 self._last_frame = loop.time()
-                if event["type"] == "websocket.disconnect":
-                    return "left" if event.get("code", 1000) in _NORMAL_CLOSES else "dropped"
-                head = self._head(event)
-                if head is not None and room.refused_for_rate(client, *head):
-                    continue  # refused by its head, undecoded (web.frame_head)
-                message = await self._decode(event, client)
-                if message is not None:
-                    room.submit(client, message, checked=head is not None
-                                and head[0] == message.type)  # fmt: skip
+                for event in events:
+                    if event["type"] == "websocket.disconnect":
+                        return "left" if event.get("code", 1000) in _NORMAL_CLOSES else "dropped"
+                    if client.closed:
+                        break  # the rest is not read, as a closed client's next frame was not
+                    await self._request(room, client, event)
             return "dropped"
         finally:
             self._idle_timer.cancel()
+
+    async def _receive_one(self) -> list[Mapping]:
+        return [await self.ws.receive()]
+
+    async def _request(self, room: Room, client: Client, event: Mapping) -> None:
+        head = self._head(event)
+        if head is not None and room.refused_for_rate(client, *head):
+            return  # refused by its head, undecoded (web.frame_head)
+        message = await self._decode(event, client)
+        if message is not None:
+            room.submit(client, message, checked=head is not None and head[0] == message.type)
 
     def _head(self, event: Mapping) -> tuple[str, int] | None:
         """The request's type and seq from its frame's head, for a text short enough that its

@@ -71,7 +71,8 @@ def _git_checkout() -> bool:
 def test_a_trees_processes_import_that_trees_server_load_generator_and_codec():
     if not _git_checkout():
         pytest.skip("not a git checkout")
-    probe = "import cli, loadtest.run, web.socket, wire; print(cli.__file__, loadtest.run.__file__, web.socket.__file__, wire.__file__)"
+    modules = ("cli", "loadtest.run", "web.socket", "wire")
+    probe = f"import {', '.join(modules)}; print({', '.join(m + '.__file__' for m in modules)})"
     with baseline_tree("HEAD") as tree:
         done = subprocess.run([sys.executable, "-c", probe], env=tree_environment(tree), cwd=tree,
                               capture_output=True, text=True, check=True)  # fmt: skip

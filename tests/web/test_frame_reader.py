@@ -1,0 +1,119 @@
+"""A connection's messages read ahead and taken together (web.frame_reader): the guard's real
+uvicorn protocol on a real socket, a ``websockets`` client on the other end."""
+
+import asyncio
+import socket
+
+from uvicorn.config import Config
+from uvicorn.server import ServerState
+from websockets.client import ClientProtocol
+from websockets.frames import Opcode
+from websockets.uri import parse_uri
+
+from web.frame_reader import RECEIVE_EXTENSION
+from web.guard import ConnectionGuard, protocols
+from web.settings import Settings
+
+
+class _Connection:
+    """The guard's WebSocket protocol on one end of a socket pair, with an app that accepts and
+    hands the test its scope; a client protocol on the other end."""
+
+    def __init__(self, read_ahead_bytes: int) -> None:
+        self.scope: asyncio.Future = asyncio.get_running_loop().create_future()
+        self.done = asyncio.Event()
+        config = Config(
+            app=self._app, lifespan="off", interface="asgi3", ws_per_message_deflate=False
+        )
+        config.load()
+        guard = ConnectionGuard(Settings(ws_read_ahead_bytes=read_ahead_bytes))
+        self.protocol = protocols(guard)["ws"](config=config, server_state=ServerState(),
+                                               app_state={})  # fmt: skip
+        self.client = ClientProtocol(parse_uri("ws://localhost/ws"))
+
+    async def _app(self, scope, receive, send) -> None:
+        await receive()  # websocket.connect
+        await send({"type": "websocket.accept"})
+        self.scope.set_result(scope)
+        await self.done.wait()
+
+    async def open(self) -> dict:
+        loop = asyncio.get_running_loop()
+        ours, self.theirs = socket.socketpair()
+        self.theirs.setblocking(False)
+        await loop.connect_accepted_socket(lambda: self.protocol, ours)
+        self.client.send_request(self.client.connect())
+        await self._flush()
+        while self.client.handshake_exc is None and not self.client.events_received():
+            self.client.receive_data(await loop.sock_recv(self.theirs, 65536))
+        return await asyncio.wait_for(self.scope, 10)
+
+    async def send_texts(self, texts: list[str]) -> None:
+        for text in texts:
+            self.client.send_text(text.encode())
+        await self._flush()  # one write: the server reads them in one chunk or several
+
+    async def _flush(self) -> None:
+        await asyncio.get_running_loop().sock_sendall(
+            self.theirs, b"".join(self.client.data_to_send())
+        )
+
+    def close(self) -> None:
+        self.done.set()
+        self.protocol.transport.close()
+        self.theirs.close()
+
+
+async def _until(condition) -> None:
+    async with asyncio.timeout(10):
+        while not condition():
+            await asyncio.sleep(0)
+
+
+async def test_messages_are_taken_together_and_reading_goes_on_while_few_are_queued():
+    connection = _Connection(read_ahead_bytes=1 << 16)
+    scope = await connection.open()
+    receive_frames = scope["extensions"][RECEIVE_EXTENSION]
+    texts = ['{"type":"ping","seq":1}', '{"type":"ack","seq":2,"frame":1}', "é" * 3]
+    await connection.send_texts(texts)
+    await _until(lambda: connection.protocol.queue.qsize() == 3)
+    assert connection.protocol.transport.is_reading()  # no pause per message
+    events = await receive_frames()
+    assert [event["text"] for event in events] == texts
+    assert connection.protocol.transport.is_reading()
+    connection.close()
+
+
+async def test_reading_pauses_past_the_read_ahead_and_resumes_when_taken():
+    connection = _Connection(read_ahead_bytes=30)
+    scope = await connection.open()
+    receive_frames = scope["extensions"][RECEIVE_EXTENSION]
+    texts = ["a" * 20, "b" * 20, "c" * 5]
+    await connection.send_texts(texts)
+    await _until(lambda: not connection.protocol.transport.is_reading())
+    assert connection.protocol.queue.qsize() >= 2  # paused at the second: 40 ≥ 30
+    taken = []
+    while len(taken) < 3:
+        taken += [event["text"] for event in await receive_frames()]
+    assert taken == texts
+    assert connection.protocol.transport.is_reading()
+    connection.close()
+
+
+async def test_a_close_from_the_client_arrives_after_its_messages():
+    connection = _Connection(read_ahead_bytes=1 << 16)
+    scope = await connection.open()
+    receive_frames = scope["extensions"][RECEIVE_EXTENSION]
+    connection.client.send_text(b"last")
+    connection.client.send_close(1000)
+    await connection._flush()
+    events = []
+    while not events or events[-1]["type"] != "websocket.disconnect":
+        events += await receive_frames()
+    assert [event.get("text") for event in events[:-1]] == ["last"]
+    assert events[-1]["code"] == 1000
+    while not connection.client.close_rcvd:  # the protocol answered the close
+        connection.client.receive_data(await asyncio.get_running_loop().sock_recv(
+            connection.theirs, 4096))  # fmt: skip
+    assert [f.opcode for f in connection.client.events_received()][-1] == Opcode.CLOSE
+    connection.close()
