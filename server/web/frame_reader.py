@@ -8,8 +8,14 @@ samples with a room of 5 dragging (docs/performance/server.md, issue 22). Here r
 only when the messages queued and not yet taken reach ``read_ahead_bytes`` (the setting
 ``ws_read_ahead_bytes``), so a flood is still held back by the kernel's buffers; and
 :meth:`FrameReading.receive_frames` hands the app every queued event in one await, past
-Starlette's ``WebSocket`` (web.socket's receive loop). Frames are parsed, checked (size, UTF-8)
-and answered (pings, closes) by the protocol as before.
+Starlette's ``WebSocket`` (web.socket's receive loop).
+
+``websockets``' generator parser was ~15 % of the loop's samples: a whole, masked, unfragmented
+text or binary frame no larger than the size limit, met where that parser waits for a frame's
+first byte with nothing buffered, is read here instead (:meth:`FrameReading.data_received`);
+anything else (a control frame, a fragment, a frame over the limit, one cut by the chunk's
+end, a text that is not UTF-8) and all after it in the chunk go to the protocol as before,
+which parses, checks (1009, 1007) and answers them (pings, closes).
 """
 
 from __future__ import annotations
@@ -17,10 +23,18 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Awaitable, Callable
 
+from websockets.frames import apply_mask
+from websockets.protocol import State
+from websockets.streams import StreamReader
+
 #: The scope's extension under which a connection's :meth:`FrameReading.receive_frames` is.
 RECEIVE_EXTENSION = "softroom.receive_frames"
 
 ReceiveFrames = Callable[[], Awaitable[list[dict]]]
+
+_FIN_TEXT, _FIN_BINARY, _MASKED = 0x81, 0x82, 0x80
+#: Where ``websockets``' parser waits between frames (Protocol.parse): at a frame boundary.
+_BETWEEN_FRAMES = StreamReader.at_eof.__code__
 
 
 def _size(event: dict) -> int:
@@ -49,6 +63,58 @@ class FrameReading:
         if getattr(self, "scope", None) is not None:  # accepted (a refused upgrade has none)
             self.scope["extensions"][RECEIVE_EXTENSION] = self.receive_frames
 
+    def data_received(self, data: bytes) -> None:
+        if self._between_frames():
+            data = self._read_frames(data)
+        if data:
+            super().data_received(data)  # type: ignore[misc]
+
+    def _between_frames(self) -> bool:
+        """Whether the protocol's parser waits for a frame's first byte with nothing buffered,
+        on an open connection without extensions or a fragmented message under way."""
+        conn = self.conn  # type: ignore[attr-defined]
+        if (
+            conn.state is not State.OPEN
+            or self.close_sent
+            or conn.extensions
+            or conn.current_size is not None
+            or conn.reader.buffer
+        ):
+            return False
+        parser = conn.parser
+        while parser.gi_yieldfrom is not None:
+            parser = parser.gi_yieldfrom
+        return parser.gi_code is _BETWEEN_FRAMES
+
+    def _read_frames(self, data: bytes) -> bytes:
+        """Queue the simple frames at the head of ``data`` (module docstring); the rest, which
+        starts at a frame boundary, is the protocol's."""
+        limit = self.conn.max_message_size  # type: ignore[attr-defined]
+        start, end = 0, len(data)
+        while start + 6 <= end and not self.close_sent:
+            first, second = data[start], data[start + 1]
+            if (first != _FIN_TEXT and first != _FIN_BINARY) or not second & _MASKED:
+                break
+            size, mask_at = second & 0x7F, start + 2
+            if size == 126:
+                size, mask_at = int.from_bytes(data[start + 2 : start + 4]), start + 4
+            elif size == 127:
+                break
+            stop = mask_at + 4 + size
+            if stop > end or (limit is not None and size > limit):
+                break
+            payload = apply_mask(data[mask_at + 4 : stop], data[mask_at : mask_at + 4])
+            if first == _FIN_TEXT:
+                try:
+                    event: dict = {"type": "websocket.receive", "text": payload.decode()}
+                except UnicodeDecodeError:
+                    break  # the protocol's 1007
+            else:
+                event = {"type": "websocket.receive", "bytes": payload}
+            self._queue(event)
+            start = stop
+        return data[start:] if start else data
+
     def send_receive_event_to_app(self) -> None:
         """uvicorn's, but reading pauses only past ``read_ahead_bytes`` queued."""
         data = self.frames[0] if len(self.frames) == 1 else b"".join(self.frames)
@@ -63,6 +129,9 @@ class FrameReading:
                 return
         else:
             event = {"type": "websocket.receive", "bytes": data}
+        self._queue(event)
+
+    def _queue(self, event: dict) -> None:
         self.queue.put_nowait(event)
         self._queued_bytes += _size(event)
         if self._queued_bytes >= self.read_ahead_bytes and not self.read_paused:

@@ -7,7 +7,7 @@ import socket
 from uvicorn.config import Config
 from uvicorn.server import ServerState
 from websockets.client import ClientProtocol
-from websockets.frames import Opcode
+from websockets.frames import Frame, Opcode
 from websockets.uri import parse_uri
 
 from web.frame_reader import RECEIVE_EXTENSION
@@ -19,12 +19,11 @@ class _Connection:
     """The guard's WebSocket protocol on one end of a socket pair, with an app that accepts and
     hands the test its scope; a client protocol on the other end."""
 
-    def __init__(self, read_ahead_bytes: int) -> None:
+    def __init__(self, read_ahead_bytes: int = 1 << 16, max_size: int = 1 << 20) -> None:
         self.scope: asyncio.Future = asyncio.get_running_loop().create_future()
         self.done = asyncio.Event()
-        config = Config(
-            app=self._app, lifespan="off", interface="asgi3", ws_per_message_deflate=False
-        )
+        config = Config(app=self._app, lifespan="off", interface="asgi3", ws_max_size=max_size,
+                        ws_per_message_deflate=False)  # fmt: skip
         config.load()
         guard = ConnectionGuard(Settings(ws_read_ahead_bytes=read_ahead_bytes))
         self.protocol = protocols(guard)["ws"](config=config, server_state=ServerState(),
@@ -52,6 +51,21 @@ class _Connection:
         for text in texts:
             self.client.send_text(text.encode())
         await self._flush()  # one write: the server reads them in one chunk or several
+
+    async def events_until(self, count: int) -> list[dict]:
+        events = []
+        receive_frames = (await self.scope)["extensions"][RECEIVE_EXTENSION]
+        async with asyncio.timeout(10):
+            while len(events) < count:
+                events += await receive_frames()
+        return events
+
+    async def close_code(self) -> int:
+        loop = asyncio.get_running_loop()
+        async with asyncio.timeout(10):
+            while self.client.close_rcvd is None:
+                self.client.receive_data(await loop.sock_recv(self.theirs, 4096))
+        return self.client.close_rcvd.code
 
     async def _flush(self) -> None:
         await asyncio.get_running_loop().sock_sendall(
@@ -117,3 +131,62 @@ async def test_a_close_from_the_client_arrives_after_its_messages():
             connection.theirs, 4096))  # fmt: skip
     assert [f.opcode for f in connection.client.events_received()][-1] == Opcode.CLOSE
     connection.close()
+
+
+async def test_a_frame_cut_by_the_chunks_end_is_read_whole_and_the_frames_after_it_too():
+    connection = _Connection()
+    await connection.open()
+    connection.client.send_text(b'{"type":"ping","seq":1}')
+    first = b"".join(connection.client.data_to_send())
+    loop = asyncio.get_running_loop()
+    await loop.sock_sendall(connection.theirs, first[:3])
+    await _until(lambda: connection.protocol.conn.reader.buffer)  # the protocol holds the cut
+    connection.client.send_text(b"after")
+    await loop.sock_sendall(
+        connection.theirs, first[3:] + b"".join(connection.client.data_to_send())
+    )
+    await connection.send_texts(["last"])
+    events = await connection.events_until(3)
+    assert [event["text"] for event in events] == ['{"type":"ping","seq":1}', "after", "last"]
+    connection.close()
+
+
+async def test_a_ping_and_a_fragmented_message_between_texts_are_the_protocols():
+    connection = _Connection()
+    await connection.open()
+    connection.client.send_text(b"one")
+    connection.client.send_ping(b"p")
+    connection.client.send_frame(Frame(Opcode.TEXT, b"tw", fin=False))
+    connection.client.send_frame(Frame(Opcode.CONT, b"o", fin=True))
+    connection.client.send_binary(b"\x01three")
+    await connection._flush()
+    events = await connection.events_until(3)
+    assert [event.get("text", event.get("bytes")) for event in events] == ["one", "two",
+                                                                          b"\x01three"]  # fmt: skip
+    loop = asyncio.get_running_loop()
+    async with asyncio.timeout(10):
+        frames = []
+        while not frames:
+            connection.client.receive_data(await loop.sock_recv(connection.theirs, 4096))
+            frames = connection.client.events_received()
+    assert (frames[0].opcode, frames[0].data) == (Opcode.PONG, b"p")
+    connection.close()
+
+
+async def test_a_frame_over_the_size_limit_closes_1009_and_bad_utf8_closes_1007():
+    big = _Connection(max_size=64)
+    await big.open()
+    await big.send_texts(["small", "x" * 65])
+    events = await big.events_until(2)
+    assert events[0]["text"] == "small" and events[1]["type"] == "websocket.disconnect"
+    assert await big.close_code() == 1009
+    big.close()
+    bad = _Connection()
+    await bad.open()
+    bad.client.send_text(b"fine")
+    bad.client.send_frame(Frame(Opcode.TEXT, b"\xff\xfe"))
+    await bad._flush()
+    events = await bad.events_until(2)
+    assert events[0]["text"] == "fine" and events[1]["type"] == "websocket.disconnect"
+    assert await bad.close_code() == 1007
+    bad.close()
