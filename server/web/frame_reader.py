@@ -57,6 +57,7 @@ class FrameReading:
     read_paused: bool
     scope: dict
     _queued_bytes = 0
+    _clean = False
 
     def handle_connect(self, event) -> None:
         super().handle_connect(event)  # type: ignore[misc]
@@ -64,8 +65,11 @@ class FrameReading:
             self.scope["extensions"][RECEIVE_EXTENSION] = self.receive_frames
 
     def data_received(self, data: bytes) -> None:
-        if self._between_frames():
+        # After a chunk read here to its end, the protocol's parser has not moved: it still
+        # waits between frames, so only a chunk after one it had needs the check.
+        if not self.close_sent and (self._clean or self._between_frames()):
             data = self._read_frames(data)
+        self._clean = not data
         if data:
             super().data_received(data)  # type: ignore[misc]
 
