@@ -3,16 +3,15 @@ protocol without its read pause per message, and a receive of every message queu
 app reaches through the ASGI scope (docs/decisions/websocket-stack.md).
 
 uvicorn's protocol pauses the socket's reading after every message it queues and resumes it
-when the app has taken it: two ``epoll_ctl`` calls per message, ~8 % of the event loop's
-samples with a room of 5 dragging (docs/performance/server.md, issue 22). Here reading pauses
-only when the messages queued and not yet taken reach ``read_ahead_bytes`` (the setting
-``ws_read_ahead_bytes``), so a flood is still held back by the kernel's buffers; and
-:meth:`FrameReading.receive_frames` hands the app every queued event in one await, past
-Starlette's ``WebSocket`` (web.socket's receive loop).
+when the app has taken it: two ``epoll_ctl`` calls and the selector's Python per message
+(docs/performance/server.md, issue 22). Here reading pauses only when the messages queued and
+not yet taken reach ``read_ahead_bytes`` (the setting ``ws_read_ahead_bytes``), so a flood is
+still held back by the kernel's buffers; and :meth:`FrameReading.receive_frames` hands the app
+every queued event in one await, past Starlette's ``WebSocket`` (web.socket's receive loop).
 
-``websockets``' generator parser was ~15 % of the loop's samples: a whole, masked, unfragmented
-text or binary frame no larger than the size limit, met where that parser waits for a frame's
-first byte with nothing buffered, is read here instead (:meth:`FrameReading.data_received`);
+``websockets``' generator parser was the costliest part of uvicorn's protocol: a whole, masked,
+unfragmented text or binary frame no larger than the size limit, met where that parser waits
+for a frame's first byte with nothing buffered, is read here instead (:meth:`data_received`);
 anything else (a control frame, a fragment, a frame over the limit, one cut by the chunk's
 end, a text that is not UTF-8) and all after it in the chunk go to the protocol as before,
 which parses, checks (1009, 1007) and answers them (pings, closes).
@@ -93,7 +92,9 @@ class FrameReading:
     def _read_frames(self, data: bytes) -> bytes:
         """Queue the simple frames at the head of ``data`` (module docstring); the rest, which
         starts at a frame boundary, is the protocol's."""
-        limit = self.conn.max_message_size  # type: ignore[attr-defined]
+        conn = self.conn  # type: ignore[attr-defined]
+        limits = [n for n in (conn.max_message_size, conn.max_fragment_size) if n is not None]
+        limit = min(limits) if limits else None  # the protocol's own for a new message
         start, end = 0, len(data)
         while start + 6 <= end and not self.close_sent:
             first, second = data[start], data[start + 1]
