@@ -7,6 +7,8 @@ import secrets
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 import wire
 
 from .admission import Admission
@@ -70,17 +72,54 @@ def take_back(room: Room, join: wire.Join, admission: Admission) -> Member | Non
     return member
 
 
+class Welcomes:
+    """What every welcome of a room repeats, made once: the geometry, checked and packed, and
+    each member's checked entry of ``users`` (a class joining at once would make them n
+    times, its entries n² times: docs/performance/abuse.md, the joins)."""
+
+    def __init__(self) -> None:
+        self._geometry: tuple[np.ndarray, np.ndarray, wire.WelcomeGeometry] | None = None
+        self._entries: dict[int, str] = {}  # by user id: a member's name and role never change
+
+    def geometry(self, rest32: np.ndarray, triangles: np.ndarray) -> wire.WelcomeGeometry:
+        """The packed geometry of ``rest32`` and ``triangles`` (made again if they are others)."""
+        made = self._geometry
+        if made is None or made[0] is not rest32 or made[1] is not triangles:
+            made = (rest32, triangles, wire.welcome_geometry(rest32, triangles))
+            self._geometry = made
+        return made[2]
+
+    def users(self, members: dict[int, Member], me: int) -> str:
+        """The welcome's ``users`` for member ``me``: every other member (SPEC §7.1)."""
+        entries = self._entries
+        if len(entries) > 2 * len(members) + 64:  # members gone: keep only those still here
+            self._entries = entries = {u: e for u, e in entries.items() if u in members}
+        listed = []
+        for user, member in members.items():
+            if user == me:
+                continue
+            entry = entries.get(user)
+            if entry is None:
+                entry = entries[user] = wire.user_json(
+                    wire.User(user=user, name=member.name, role=member.role)
+                )
+            listed.append(entry)
+        return wire.users_json(listed)
+
+
 def send_welcome(room: Room, client: Client, join: wire.Join, member: Member) -> None:
     """Queue the welcome (SPEC §8.2), a snapshot, and the locks and grabs in force."""
     welcome = wire.Welcome(
         seq=join.seq, client_id=member.user, room=room.id, role=member.role,
         protocol=join.protocol, tick=room.latest.tick, settings=room.core.settings(),
-        users=[wire.User(user=u.user, name=u.name, role=u.role)
-               for u in room.users.values() if u.user != member.user],
-        resume_token=member.resume_token, organ=organ_label(room.source),
+        users=[], resume_token=member.resume_token, organ=organ_label(room.source),
     )  # fmt: skip
-    triangles = room.core.triangles
-    client.send_frame(wire.encode_welcome(welcome, room.rest32, triangles), state=False)
+    welcomes = room.welcomes
+    frame = wire.encode_welcome(
+        welcome, geometry=welcomes.geometry(room.rest32, room.core.triangles),
+        users_json=welcomes.users(room.users, member.user),
+    )  # fmt: skip
+    client.send_frame(frame, state=False)
     room.broadcast.snapshot(client)
     for lease in room.core.leases.leases.values():  # the locks in force (SPEC §7.7)
         for message in lock_messages(lease.user, True, lease.nodes):

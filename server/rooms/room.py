@@ -38,7 +38,7 @@ from .failures import EngineFailures, engine_failed
 from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
-from .members import Member, send_welcome, take_back
+from .members import Member, Welcomes, send_welcome, take_back
 from .outputs import Removed, Send, SnapshotAll, clip
 from .refusals import over_rate
 from .schedule import Plan, Schedule
@@ -100,6 +100,7 @@ class Room:
         self.triangle_count = len(self.core.triangles)
         rest = source.model.node_rest_position
         self.rest32 = rest.astype(np.float32)
+        self.welcomes = Welcomes()
         self.broadcast = Broadcast(
             self.config, rest, self.sim.state.node_position, self.core.tick, self.core.time_s
         )

@@ -67,6 +67,8 @@ class WatchView:
                   self._on_grid)  # fmt: skip
         self._share = start  # the last share taken: the view's tick and time are its
         self.serial = 1
+        #: The last snapshot encoded, and of which state (a class joining at once shares it).
+        self._snapshot_made: tuple[int, bytes] = (0, b"")
         self._changes: deque[tuple[int, np.ndarray]] = deque(maxlen=self.HISTORY)
 
     def advance(self, shared: Shared) -> None:
@@ -105,9 +107,13 @@ class WatchView:
     def snapshot(self, client: Client) -> bytes:
         """A snapshot of the view for ``client``, which then holds ``held`` (SPEC §8.3)."""
         frame_seq = client.send_state.restart(self.serial)
-        box = self._box if self._on_grid.all() else None
-        return wire.encode_snapshot(frame_seq, self.tick, self.time_s, self._displacement,
-                                    box=box, displacement=True)  # fmt: skip
+        serial, made = self._snapshot_made
+        if serial != self.serial:  # one encoding per view state, numbered for each watcher
+            box = self._box if self._on_grid.all() else None
+            made = wire.encode_snapshot(1, self.tick, self.time_s, self._displacement,
+                                        box=box, displacement=True)  # fmt: skip
+            self._snapshot_made = (self.serial, made)
+        return wire.renumber_frame(made, frame_seq, 0)
 
     def send(self, clients: Iterable[Client]) -> None:
         """Queue each client's frame to the view's current state: one encoding per group of

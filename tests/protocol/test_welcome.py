@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -96,3 +98,30 @@ def test_a_welcome_with_a_bad_user_is_refused(users, code):
     with pytest.raises(wire.ProtocolError) as raised:
         wire.encode_welcome(replace(WELCOME, users=users), np.zeros((3, 3)), [[0, 1, 2]])
     assert raised.value.code == code
+
+
+def test_a_welcome_from_its_shared_parts_is_the_same_frame():
+    rest = np.random.default_rng(5).normal(size=(10, 3)).astype(np.float32)
+    triangle = np.array([[0, 1, 2], [2, 3, 9]], dtype=np.uint32)
+    geometry = wire.welcome_geometry(rest, triangle)
+    users = wire.users_json([wire.user_json(user) for user in WELCOME.users])
+    shared = wire.encode_welcome(
+        dataclasses.replace(WELCOME, users=[]), geometry=geometry, users_json=users
+    )
+    assert shared == wire.encode_welcome(WELCOME, rest, triangle)
+
+
+def test_a_welcome_with_bad_settings_is_refused_with_its_seq_though_settings_are_kept():
+    rest, triangle = np.zeros((3, 3)), [[0, 1, 2]]
+    wire.encode_welcome(WELCOME, rest, triangle)  # the good settings kept
+    bad = dataclasses.replace(SETTINGS, send_hz=-1.0)
+    with pytest.raises(wire.ProtocolError) as raised:
+        wire.encode_welcome(dataclasses.replace(WELCOME, seq=9, settings=bad), rest, triangle)
+    assert (raised.value.code, raised.value.seq) == ("bad_value", 9)
+
+
+def test_too_many_users_entries_are_refused():
+    entry = wire.user_json(wire.User(user=1, name="Bo", role="observer"))
+    with pytest.raises(wire.ProtocolError) as raised:
+        wire.users_json([entry] * (wire.LIMITS["max_users"] + 1))
+    assert raised.value.code == "too_large"

@@ -161,3 +161,20 @@ def test_a_views_delta_renumbered_keeps_its_nodes_and_tick():
     assert (again.frame_seq, again.base_seq, again.tick) == (41, 40, 9)
     assert again.node_index.tolist() == first.node_index.tolist() == [1, 3]
     assert np.array_equal(again.node_position, first.node_position)
+
+
+def test_watchers_joining_at_one_view_state_share_its_snapshot_numbered_each():
+    _rng, rest, quantiser = _scene()
+    position = rest.copy()
+    view = WatchView(quantiser, 5e-5, quantiser.shared(0, 0.0, position))
+    first, second = _watcher(), _watcher()
+    second.send_state.frame_seq = 4  # another connection history
+    frames = [wire.decode_binary(view.snapshot(w)) for w in (first, second)]
+    assert [f.frame_seq for f in frames] == [1, 5]
+    assert np.array_equal(frames[0].node_position, frames[1].node_position)
+    position[3] += 2e-3
+    view.advance(quantiser.shared(1, 1e-3, position))
+    later = wire.decode_binary(view.snapshot(_watcher()))
+    assert later.tick == 1  # the next state's snapshot is its own, not the one kept
+    held = apply_frames([view.snapshot(_watcher())], quantiser.rest32)
+    assert np.array_equal(held, view.held)

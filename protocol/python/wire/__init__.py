@@ -32,7 +32,14 @@ from .messages import *  # noqa: F403  (the message classes)
 from .messages import MESSAGE_CLASSES
 from .objects import *  # noqa: F403  (the objects they carry)
 from .schema import Bounds, field_bounds
-from .welcome import WelcomeFrame, encode_welcome
+from .welcome import (
+    WelcomeFrame,
+    WelcomeGeometry,
+    encode_welcome,
+    user_json,
+    users_json,
+    welcome_geometry,
+)
 
 __all__ = [
     "CLOSE_CODES",
@@ -47,6 +54,7 @@ __all__ = [
     "StateFrame",
     "StateHeader",
     "WelcomeFrame",
+    "WelcomeGeometry",
     "WelcomeHeader",
     "decode_binary",
     "decode_control",
@@ -63,4 +71,7 @@ __all__ = [
     "read_node",
     "renumber_frame",
     "to_dict",
+    "user_json",
+    "users_json",
+    "welcome_geometry",
 ]

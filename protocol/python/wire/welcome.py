@@ -3,7 +3,7 @@ the render surface, in one frame a client reads with typed-array views."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import cast
 
@@ -11,8 +11,7 @@ import numpy as np
 
 from .binary import MAX_NODES, check_finite, limit_size, pad, positions
 from .codes import FRAME_KINDS, LIMITS, OBJECTS
-from .control import _dump, check_message, from_dict, object_to_dict, parse_json
-from .control import to_dict as _to_dict
+from .control import _dump, check_message, from_dict, message_fields, object_to_dict, parse_json
 from .errors import ProtocolError
 from .layout import COMMON, MAGIC, VERSION, WELCOME_COUNTS
 from .messages import Welcome
@@ -33,9 +32,18 @@ class WelcomeFrame:
     triangle: np.ndarray
 
 
-def encode_welcome(welcome: Welcome, rest_position: np.ndarray, triangle: np.ndarray) -> bytes:
-    """The welcome frame: the message as JSON, rest geometry (N,3) m, surface (T,3) (SPEC §8.2)."""
-    text = welcome_json(welcome).encode("utf-8")
+@dataclass(frozen=True, eq=False)
+class WelcomeGeometry:
+    """A room's rest geometry and render surface, checked and packed once for every welcome
+    of the room (:func:`welcome_geometry`; a class joining at once shares it)."""
+
+    node_count: int
+    triangle_count: int
+    packed: bytes  # the rest positions as <f4 and the triangles as <u4, as the frame ends
+
+
+def welcome_geometry(rest_position: np.ndarray, triangle: np.ndarray) -> WelcomeGeometry:
+    """``rest_position`` (N,3) m and ``triangle`` (T,3) checked (SPEC §8.2) and packed."""
     rest = positions(rest_position)
     tri = np.asarray(triangle)
     if tri.size == 0:
@@ -46,35 +54,94 @@ def encode_welcome(welcome: Welcome, rest_position: np.ndarray, triangle: np.nda
         or (tri.size and not np.issubdtype(tri.dtype, np.integer))
     ):
         raise ProtocolError("bad_count", f"expected (T, 3) integer triangles, got {tri.shape}")
-    _check_welcome_counts(len(text), len(rest), len(tri))
+    _check_welcome_counts(0, len(rest), len(tri))
     if tri.size and (tri.min() < 0 or tri.max() >= len(rest)):
         raise ProtocolError("index_out_of_range", f"triangle corners must be < {len(rest)}")
     check_finite(rest, "rest position")
+    packed = rest.astype("<f4").tobytes() + tri.astype("<u4").tobytes()
+    return WelcomeGeometry(len(rest), len(tri), packed)
+
+
+def encode_welcome(
+    welcome: Welcome,
+    rest_position: np.ndarray | None = None,
+    triangle: np.ndarray | None = None,
+    *,
+    geometry: WelcomeGeometry | None = None,
+    users_json: str | None = None,
+) -> bytes:
+    """The welcome frame: the message as JSON, rest geometry (N,3) m, surface (T,3) (SPEC §8.2).
+
+    ``geometry`` (:func:`welcome_geometry`) in place of ``rest_position`` and ``triangle``, and
+    ``users_json`` (:func:`users_json`) in place of ``welcome.users``: what every welcome of a
+    room shares, made once (docs/performance/abuse.md, the joins)."""
+    if geometry is None:
+        if rest_position is None or triangle is None:
+            raise ProtocolError("bad_count", "a welcome needs its geometry")
+        geometry = welcome_geometry(rest_position, triangle)
+    text = welcome_json(welcome, users_json).encode("utf-8")
+    _check_welcome_counts(len(text), geometry.node_count, geometry.triangle_count)
     head = COMMON.pack(MAGIC, VERSION, FRAME_KINDS["welcome"], 0, 0)
-    head += WELCOME_COUNTS.pack(len(text), len(rest), len(tri), 0)
-    parts = [head, text, bytes(pad(len(head) + len(text)))]
-    parts += [rest.astype("<f4").tobytes(), tri.astype("<u4").tobytes()]
-    return limit_size(b"".join(parts))
+    head += WELCOME_COUNTS.pack(len(text), geometry.node_count, geometry.triangle_count, 0)
+    return limit_size(b"".join((head, text, bytes(pad(len(head) + len(text))), geometry.packed)))
 
 
-def welcome_json(welcome: Welcome) -> str:
-    """The welcome's canonical JSON (SPEC §4.1), checked as a decoder checks it. Each user
-    entry is checked and written once and kept: every welcome lists every user, so a class
-    joining at once would write n² entries (docs/performance/wire.md)."""
-    users = welcome.users
-    if len(users) > MAX_USERS:
-        raise ProtocolError("too_large", f"'users' holds more than {MAX_USERS}", welcome.seq)
-    checked = check_message("welcome", _to_dict(replace(welcome, users=[])))
-    listed = "[" + ",".join(_user_json(user) for user in users) + "]"
-    return "{" + ",".join(
-        f"{_dump(key)}:{listed if key == 'users' else _dump(value)}"
-        for key, value in checked.items()
+_FIELDS = message_fields("welcome")
+_SHARED = ("settings", "organ")  # objects the same in every welcome of a room, checked once
+_OWN_FIELDS = [spec for spec in _FIELDS if spec["name"] not in (*_SHARED, "users")]
+
+
+def welcome_json(welcome: Welcome, users_json: str | None = None) -> str:
+    """The welcome's canonical JSON (SPEC §4.1), checked as a decoder checks it; ``users_json``
+    (:func:`users_json`) in place of ``welcome.users``. Each user entry, the settings and the
+    organ are checked and written once and kept: every welcome of a room repeats them, so a
+    class joining at once would write n² entries (docs/performance/wire.md)."""
+    seq = welcome.seq
+    if users_json is None:
+        users_json = users_list_json(welcome.users, seq)
+    own = {spec["name"]: getattr(welcome, spec["name"]) for spec in _OWN_FIELDS}
+    checked = check_object(own, _OWN_FIELDS, seq, "")
+    parts = {name: _dump(value) for name, value in checked.items()}
+    for name in _SHARED:
+        parts[name] = _object_json(name, getattr(welcome, name), seq)
+    parts["users"] = users_json
+    return '{"type":"welcome",' + ",".join(
+        f'"{spec["name"]}":{parts[spec["name"]]}' for spec in _FIELDS
     ) + "}"  # fmt: skip
 
 
+def users_list_json(users: list[User], seq: int | None = None) -> str:
+    """The welcome's ``users`` as canonical JSON, each entry checked (SPEC §7.1)."""
+    if len(users) > MAX_USERS:
+        raise ProtocolError("too_large", f"'users' holds more than {MAX_USERS}", seq)
+    return "[" + ",".join(user_json(user) for user in users) + "]"
+
+
+def users_json(entries: list[str]) -> str:
+    """The welcome's ``users`` from entries of :func:`user_json` (checked when made)."""
+    if len(entries) > MAX_USERS:
+        raise ProtocolError("too_large", f"'users' holds more than {MAX_USERS}")
+    return "[" + ",".join(entries) + "]"
+
+
 @lru_cache(maxsize=4 * MAX_USERS)
-def _user_json(user: User) -> str:
+def user_json(user: User) -> str:
+    """One checked entry of a welcome's ``users`` (SPEC §7.1)."""
     return _dump(check_object(object_to_dict(user, "user"), OBJECTS["user"], None, "users[]."))
+
+
+def _object_json(name: str, value: object, seq: int | None) -> str:
+    try:
+        return _shared_json(name, value)
+    except ProtocolError:  # again, for the error with the welcome's seq
+        return _dump(check_object(object_to_dict(value, name), OBJECTS[name], seq, f"{name}."))
+    except TypeError:  # not hashable: not one of wire's objects
+        raise ProtocolError("bad_type", f"expected an object for {name!r}", seq) from None
+
+
+@lru_cache(maxsize=64)
+def _shared_json(name: str, value: object) -> str:
+    return _dump(check_object(object_to_dict(value, name), OBJECTS[name], None, f"{name}."))
 
 
 # Welcome (SPEC §8.2).
