@@ -80,7 +80,7 @@ test('others refused are logged, not mine', () => {
 
 test('users come and go; stats fill the table', () => {
   const r = room();
-  r.handle({ type: 'user_joined', user: 5, name: 'Cy', role: 'observer' });
+  r.handle({ type: 'roster', joined: [{ user: 5, name: 'Cy', role: 'observer' }], left: [] });
   r.handle({
     type: 'stats',
     tick: 1,
@@ -94,9 +94,27 @@ test('users come and go; stats fill the table', () => {
   assert.equal(r.users.get(5).latency_ms, 2.5);
   assert.equal(r.stats.active_nodes, 19);
   r.handle({ type: 'grab_granted', user: 5, seq: 1, node: 9, tick: 2 });
-  r.handle({ type: 'user_left', user: 5, reason: 'removed' });
+  r.handle({ type: 'roster', joined: [], left: [{ user: 5, reason: 'removed' }] });
   assert.equal(r.users.has(5), false);
   assert.equal(r.holderOf(9), null);
+  assert.match(r.events.at(-1).text, /Cy left \(removed\)/);
+});
+
+test('a roster applies its joins, then its leaves, and a crowd is one line', () => {
+  const r = room();
+  const crowd = Array.from({ length: 40 }, (_, k) => ({ user: 10 + k, name: `o${k}`, role: 'observer' }));
+  const before = r.events.length;
+  r.handle({
+    type: 'roster',
+    joined: [...crowd, { user: 7, name: 'Di', role: 'trainee' }],
+    left: [{ user: 7, reason: 'left' }],
+  });
+  assert.equal(r.users.has(7), false); // came and went within the one roster
+  assert.ok(crowd.every((u) => r.users.get(u.user)?.name === u.name));
+  assert.deepEqual(
+    r.events.slice(before).map((e) => e.text),
+    ['41 users joined', 'Di left (left)'],
+  );
 });
 
 test('room_changed replaces the settings', () => {
@@ -122,7 +140,7 @@ test('user colours differ and are valid', () => {
 
 test('a late joiner takes the grabs in force from REST, unless an event told it first', () => {
   const r = room();
-  r.handle({ type: 'user_joined', user: 5, name: 'Cy', role: 'trainee' });
+  r.handle({ type: 'roster', joined: [{ user: 5, name: 'Cy', role: 'trainee' }], left: [] });
   r.handle({ type: 'grab_ended', user: 5, reason: 'released', tick: 3 });
   r.seedGrabs([
     { user: 1, grab_node: 77 },

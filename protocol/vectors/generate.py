@@ -35,13 +35,13 @@ SETTINGS = (
 CONTROL = [
     ("join", "SPEC §6.1, every field",
      '{"type":"join","seq":1,"room":"liver-1","role":"trainee","credentials":"token-abc",'
-     '"protocol":6,"client":"Ann"}', "client"),
+     '"protocol":7,"client":"Ann"}', "client"),
     ("join-unicode", "SPEC §4.1: UTF-8 as is, only quote and backslash and controls escaped",
      '{"type":"join","seq":2,"room":"a.b_C-9","role":"observer","credentials":"p\\"w\\\\d\\n",'
-     '"protocol":6,"client":"Zoë 外科"}', "client"),
+     '"protocol":7,"client":"Zoë 外科"}', "client"),
     ("join-resume", "SPEC §6.1, §7.1: rejoin as the identity of a welcome's resume_token",
      '{"type":"join","seq":3,"room":"liver-1","role":"trainee","credentials":"token-abc",'
-     '"protocol":6,"client":"Ann","resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}', "client"),
+     '"protocol":7,"client":"Ann","resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"}', "client"),
     ("grab-node", "SPEC §6.2, a node", '{"type":"grab","seq":3,"node":4321}', "client"),
     ("grab-surface", "SPEC §6.2, a surface hit",
      '{"type":"grab","seq":4,"triangle":17,"barycentric":[0.25,0.25,0.5]}', "client"),
@@ -88,9 +88,13 @@ CONTROL = [
      '{"type":"error","seq":1,"code":"moved","message":"room liver-1 is moving"}', "server"),
     ("error-no-seq", "SPEC §7.3: seq null when the request's seq was unreadable",
      '{"type":"error","seq":null,"code":"bad_json","message":"not JSON"}', "server"),
-    ("user_joined", "SPEC §7.5", '{"type":"user_joined","user":2,"name":"Bo","role":"instructor"}',
+    ("roster", "SPEC §7.5: who joined and who left since the client was last told",
+     '{"type":"roster","joined":[{"user":2,"name":"Bo","role":"instructor"},'
+     '{"user":3,"name":"Cy","role":"observer"}],"left":[{"user":1,"reason":"timeout"}]}',
      "server"),
-    ("user_left", "SPEC §7.5", '{"type":"user_left","user":2,"reason":"timeout"}', "server"),
+    ("roster-came-and-went", "SPEC §7.5: joined, then left, within one roster's span",
+     '{"type":"roster","joined":[{"user":4,"name":"Di","role":"trainee"}],'
+     '"left":[{"user":4,"reason":"left"}]}', "server"),
     ("grab_granted", "SPEC §7.6",
      '{"type":"grab_granted","user":1,"seq":3,"node":4321,"tick":1200}', "server"),
     ("grab_refused", "SPEC §7.6", '{"type":"grab_refused","user":1,"seq":4,"code":"node_locked"}',
@@ -153,6 +157,16 @@ CONTROL_INVALID = [
      "unknown_type", 1),
     ("welcome-as-text", "SPEC §7.1: welcome travels only in a binary frame",
      '{"type":"welcome","seq":1}', None, "unknown_type", 1),
+    ("user_joined-gone", "SPEC §2.1: version 7 tells the roster by roster, not user_joined",
+     '{"type":"user_joined","user":2,"name":"Bo","role":"instructor"}', "server",
+     "unknown_type", None),
+    ("roster-bad-reason", "SPEC §7.5: leave_reason",
+     '{"type":"roster","joined":[],"left":[{"user":1,"reason":"bored"}]}', "server",
+     "bad_value", None),
+    ("roster-too-many", "SPEC §7.5: at most max_roster_items a list",
+     '{"type":"roster","joined":[],"left":['
+     + ",".join(['{"user":1,"reason":"left"}'] * (LIMITS["max_roster_items"] + 1))
+     + "]}", "server", "too_large", None),
     ("missing-seq", "SPEC §6: every request has seq", '{"type":"release"}', None,
      "missing_field", None),
     ("seq-negative", "SPEC §5.1", '{"type":"release","seq":-1}', None, "bad_value", None),
@@ -167,28 +181,28 @@ CONTROL_INVALID = [
     ("forces-entry-without-force", "SPEC §7.9: each entry has user and force_n",
      '{"type":"forces","tick":6001,"forces":[{"user":1}]}', "server", "missing_field", None),
     ("join-bad-role", "SPEC §6.1",
-     '{"type":"join","seq":7,"room":"r","role":"surgeon","credentials":"","protocol":6,'
+     '{"type":"join","seq":7,"room":"r","role":"surgeon","credentials":"","protocol":7,'
      '"client":"A"}', "client", "bad_value", 7),
     ("join-bad-room", "SPEC §6.1: room pattern",
-     '{"type":"join","seq":7,"room":"a b","role":"trainee","credentials":"","protocol":6,'
+     '{"type":"join","seq":7,"room":"a b","role":"trainee","credentials":"","protocol":7,'
      '"client":"A"}', "client", "bad_value", 7),
     ("join-missing-client", "SPEC §6.1",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":6}',
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":7}',
      "client", "missing_field", 7),
     ("join-name-control", "SPEC §6.1: no control characters in a name",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":6,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":7,'
      '"client":"A\\u0007"}', "client", "bad_value", 7),
     ("join-name-too-long", "SPEC §6.1: name ≤ 64 UTF-8 bytes (22 * 3 = 66)",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":6,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":7,'
      '"client":"' + "外" * 22 + '"}', "client", "bad_value", 7),
     ("join-lone-surrogate", "SPEC §5.1: strings must be well-formed Unicode",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":6,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":7,'
      '"client":"\\ud800"}', "client", "bad_value", 7),
     ("join-resume-token-short", "SPEC §6.1: resume_token is 16..64 of [A-Za-z0-9_-]",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":6,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":7,'
      '"client":"A","resume_token":"abc"}', "client", "bad_value", 7),
     ("join-resume-token-null", "SPEC §5.1: optional is not nullable",
-     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":6,'
+     '{"type":"join","seq":7,"room":"r","role":"trainee","credentials":"","protocol":7,'
      '"client":"A","resume_token":null}', "client", "bad_type", 7),
     ("join-protocol-zero", "SPEC §2", '{"type":"join","seq":7,"room":"r","role":"trainee",'
      '"credentials":"","protocol":0,"client":"A"}', "client", "bad_value", 7),
@@ -336,7 +350,7 @@ def welcome_frame(message_text: str, rest, triangles) -> tuple[bytes, dict]:
 
 ORGAN_TEXT = ',"organ":{"name":"Liver phantom","kind":"liver"}'
 WELCOME_TEXT = (
-    '{"type":"welcome","seq":1,"client_id":7,"room":"liver-1","role":"trainee","protocol":6,'
+    '{"type":"welcome","seq":1,"client_id":7,"room":"liver-1","role":"trainee","protocol":7,'
     f'"tick":1200,"settings":{SETTINGS},"users":[{{"user":2,"name":"Bo","role":"instructor"}}],'
     '"resume_token":"q3V9-aZ_0kLm8xYt2WcR7e"' + ORGAN_TEXT + "}"
 )
@@ -405,7 +419,9 @@ def binary_vectors() -> tuple[list[dict], list[dict]]:
          patch(delta, 2, "<B", 4), "unsupported_version"),
         ("version-5", "SPEC §2: a version no longer supported (6 added the welcome's organ, §7.1)",
          patch(delta, 2, "<B", 5), "unsupported_version"),
-        ("version-7", "SPEC §2: unknown version", patch(delta, 2, "<B", 7), "unsupported_version"),
+        ("version-6", "SPEC §2: a version no longer supported (7 added roster, §7.5)",
+         patch(delta, 2, "<B", 6), "unsupported_version"),
+        ("version-8", "SPEC §2: unknown version", patch(delta, 2, "<B", 8), "unsupported_version"),
         ("version-0", "SPEC §2", patch(delta, 2, "<B", 0), "unsupported_version"),
         ("kind-9", "SPEC §8.1", patch(delta, 3, "<B", 9), "bad_kind"),
         ("unknown-flag", "SPEC §8.1", patch(delta, 4, "<H", 0x0102), "bad_header"),

@@ -65,7 +65,9 @@ class RoomConfig:
         stale_frame_s (a client whose state frame has waited this long gets one fresh snapshot
         in place of its waiting frames, rooms.clients; at or above too_slow_s: never),
         too_slow_s (a client whose state frame, that snapshot included, has waited this long is
-        closed with 4007),
+        closed with 4007), roster_interval_s (the changes of membership are told to each
+        client in one ``roster`` at most this often, and before any event to everyone: SPEC
+        §7.5, rooms.roster; 0: at every send),
         resume_grace_s (a dropped client may rejoin as itself this long), rate_limit_per_s and
         rate_burst (token bucket of requests), rate_strikes (requests refused for rate in a row
         before close 4000), bad_frame_strikes (undecodable frames before close 4000).
@@ -104,6 +106,8 @@ class RoomConfig:
     max_queue_messages: int = 512
     stale_frame_s: float = 1.0
     too_slow_s: float = 3.0
+    # A class of 300 joining at once was 32,000 user_joined each way (docs/performance/abuse.md)
+    roster_interval_s: float = 0.25
     resume_grace_s: float = 10.0
     rate_limit_per_s: float = 200.0
     rate_burst: float = 400.0
@@ -153,6 +157,10 @@ class RoomConfig:
         wake = self.ticks_per_wake
         if int(wake) != wake or wake < 0:
             raise ValueError(f"ticks_per_wake: expected an integer ≥ 0, got {wake!r}")
+        if not 0 <= self.roster_interval_s <= 60:
+            raise ValueError(
+                f"roster_interval_s: expected seconds in [0, 60], got {self.roster_interval_s!r}"
+            )
         limit = wire.LIMITS["max_users"]  # SPEC §4: the welcome lists every user
         if not 1 <= self.max_users <= limit:
             raise ValueError(f"max_users: expected 1..{limit}, got {self.max_users!r}")

@@ -33,7 +33,7 @@ from .inputs import Input, Joined, LeaseExpired, Left, Requested
 from .limits import default_limits
 from .locks import LeaseTable
 from .materials import material_to_wire
-from .outputs import Output, Send, clip, lock_messages
+from .outputs import Arrived, Departed, Output, Send, clip, lock_messages
 from .sources import RoomSource
 from .users import User
 
@@ -114,8 +114,7 @@ class RoomCore:
             raise ValueError(f"join of user {entry.user} ({entry.role}): not a new user")
         self.next_user = entry.user + 1
         self.users[entry.user] = User(entry.user, entry.name, entry.role)
-        joined = wire.UserJoined(user=entry.user, name=entry.name, role=entry.role)
-        self.outputs.append(Send(joined, exclude=entry.user))
+        self.outputs.append(Arrived(wire.User(user=entry.user, name=entry.name, role=entry.role)))
 
     def _leave(self, entry: Left) -> None:
         user = self.users.get(entry.user)
@@ -124,7 +123,7 @@ class RoomCore:
         self.end_grab(user, "released")
         if entry.reason != "dropped":
             del self.users[entry.user]
-            self.outputs.append(Send(wire.UserLeft(user=entry.user, reason=entry.reason)))
+            self.outputs.append(Departed(wire.Departure(user=entry.user, reason=entry.reason)))
 
     def _request(self, entry: Requested) -> None:
         message = entry.message

@@ -18,7 +18,7 @@ from .config import check_force_limits, depth_policy
 from .errors import RequestError
 from .exercises import TASKS, task_names
 from .materials import material_from_wire
-from .outputs import Removed, Send, SnapshotAll, lock_messages
+from .outputs import Departed, Removed, Send, SnapshotAll, lock_messages
 from .users import Grab, User
 
 if TYPE_CHECKING:
@@ -186,7 +186,7 @@ def remove_user(core: RoomCore, user: User, msg: wire.RemoveUser) -> None:
     core.end_grab(target, "removed")
     del core.users[target.user]
     core.outputs.append(Removed(target.user, msg.reason or "removed by the instructor"))
-    core.outputs.append(Send(wire.UserLeft(user=target.user, reason="removed")))
+    core.outputs.append(Departed(wire.Departure(user=target.user, reason="removed")))
 
 
 def _user(core: RoomCore, user_id: int) -> User:

@@ -120,6 +120,7 @@ def send_welcome(room: Room, client: Client, join: wire.Join, member: Member) ->
         users_json=welcomes.users(room.users, member.user),
     )  # fmt: skip
     client.send_frame(frame, state=False)
+    room.roster.welcomed(client)  # its welcome lists the members as they are now
     room.broadcast.snapshot(client)
     for lease in room.core.leases.leases.values():  # the locks in force (SPEC §7.7)
         for message in lock_messages(lease.user, True, lease.nodes):

@@ -34,7 +34,21 @@ class Removed:
     reason: str
 
 
-Output = Send | SnapshotAll | Removed
+@dataclass(frozen=True)
+class Arrived:
+    """``user`` joined: everyone else is told in a ``roster`` (SPEC §7.5, rooms.roster)."""
+
+    user: wire.User
+
+
+@dataclass(frozen=True)
+class Departed:
+    """A user left: everyone is told in a ``roster`` (SPEC §7.5, rooms.roster)."""
+
+    departure: wire.Departure
+
+
+Output = Send | SnapshotAll | Removed | Arrived | Departed
 
 
 def clip(text: str, limit: int = _MAX_MESSAGE) -> str:

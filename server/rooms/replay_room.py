@@ -30,11 +30,12 @@ from .figures import send_stats
 from .handlers import INSTRUCTOR_REQUESTS, REPLAY_REQUESTS
 from .members import Member, take_back
 from .organ_label import organ_label
-from .outputs import Send
+from .outputs import Arrived, Departed, Send
 from .playback import ENDED, Playback
 from .refusals import over_rate
 from .replayer import Replayer
 from .room import Physics, Room
+from .roster import roster_messages
 from .schedule import Plan
 from .told import Told, changes
 
@@ -324,10 +325,20 @@ class ReplayRoom(Room):
         if seeked:
             for message in changes(self.told, told, self.core.tick):
                 self._tell_all(message)
+        changed: list[wire.User | wire.Departure] = []  # told before what follows them
         for output in self.core.take_outputs():
-            if isinstance(output, Send) and output.to is None:
+            if isinstance(output, Arrived | Departed):
+                changed.append(output.user if isinstance(output, Arrived) else output.departure)
+            elif isinstance(output, Send) and output.to is None:
+                self._tell_changes(changed)
                 self._tell_all(output.message)
+        self._tell_changes(changed)
         self.told = told
+
+    def _tell_changes(self, changed: list[wire.User | wire.Departure]) -> None:
+        for message in roster_messages(changed):  # SPEC §7.5
+            self._tell_all(message)
+        changed.clear()
 
     def _breaches(self, dropped: bool) -> None:
         """The assessor's breaches (rooms.assessment, attached to the replayer's core) as

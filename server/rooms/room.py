@@ -39,8 +39,9 @@ from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
 from .members import Member, Welcomes, send_welcome, take_back
-from .outputs import Removed, Send, SnapshotAll, clip
+from .outputs import Arrived, Departed, Removed, Send, SnapshotAll, clip
 from .refusals import over_rate
+from .roster import Roster
 from .schedule import Plan, Schedule
 from .sources import RoomSource
 from .stats import RoomStats
@@ -101,6 +102,7 @@ class Room:
         rest = source.model.node_rest_position
         self.rest32 = rest.astype(np.float32)
         self.welcomes = Welcomes()
+        self.roster = Roster(self.config.roster_interval_s, self.clock())
         self.broadcast = Broadcast(
             self.config, rest, self.sim.state.node_position, self.core.tick, self.core.time_s
         )
@@ -287,6 +289,7 @@ class Room:
         """An idle room's wall-time deadlines at ``now`` (:attr:`idle`), without a cycle: the
         dropped users' grace, and the watchers' stats."""
         self._expire(now)
+        self._tell_roster(now)  # an idle room has no send to wait for
         if self.schedule.stats_due(now):
             send_stats(self, now)
 
@@ -310,6 +313,10 @@ class Room:
                 if isinstance(output.message, wire.GrabEnded):  # its force is no one's now
                     self.broadcast.forces.pop(output.message.user, None)
                 self._deliver(output)
+            elif isinstance(output, Arrived):
+                self.roster.joined(output.user)
+            elif isinstance(output, Departed):
+                self.roster.left(output.departure)
             elif isinstance(output, SnapshotAll):
                 self.broadcast.latest = self._share()
                 for client in self._clients():  # SPEC §6.9: a snapshot to everyone
@@ -330,9 +337,14 @@ class Room:
             if member is not None and member.client is not None:
                 member.client.send_message(message)
             return
+        self._tell_roster(self.clock())  # SPEC §7.5: the users it names are told first
         text = wire.encode_control(message)
         for client in self._clients(exclude=send.exclude):
             client.send_text(text)
+
+    def _tell_roster(self, now: float) -> None:
+        if self.roster.pending:
+            self.roster.flush(self._clients(), now)
 
     def _holds_grab(self, user_id: int) -> bool:
         user = self.core.users.get(user_id)
@@ -359,6 +371,8 @@ class Room:
         if not self.schedule.lags(now):
             self._apply_inbox(now)
             self._expire(now)
+        if self.roster.due(now):  # SPEC §7.5: at most once per roster_interval_s
+            self.roster.flush(self._clients(), now)
         plan = self.schedule.plan(now, self.core.frozen)
         if plan.send_now and self.latest.tick != self.core.tick:
             # Frozen, or no cycle quantised for this send: the engine is idle here.
@@ -393,6 +407,7 @@ class Room:
         if plan.send_now:
             self._send(now)
         if plan.stats_now:
+            self._tell_roster(now)  # the stats name every client's user
             send_stats(self, now)
 
     def finish_cycle(self, plan: Plan, physics: Physics, now: float) -> float:
@@ -426,7 +441,8 @@ class Room:
         waiting, and every client holding the state as it is. The runner then waits for the next
         input (:attr:`on_input`) or ``idle_poll_s``, for the deadlines on wall time."""
         core = self.core
-        return (core.at_rest or core.frozen) and not self.inbox and self.broadcast.quiet
+        quiet = self.broadcast.quiet and not self.roster.pending  # sends flush the roster
+        return (core.at_rest or core.frozen) and not self.inbox and quiet
 
     def wait_after(self, delay: float) -> tuple[float, bool]:
         """(seconds, whether an input ends the wait) the loop waits after a cycle whose

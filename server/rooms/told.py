@@ -4,8 +4,8 @@ to date with the core as it is now (docs/decisions/replay-room.md).
 A replay room cannot forward the core's own outputs: a seek lands at any tick, and a log
 replayed up to it says nothing on the way. So after every cycle and every seek it compares
 what its watchers were told (:class:`Told`) with the core and sends the difference, in the
-order a live room would have sent it: grabs and locks that ended, users who left, users who
-came, the settings, then the locks and grabs in force.
+order a live room would have sent it: grabs and locks that ended, the users who left and
+came (``roster``), the settings, then the locks and grabs in force.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import wire
 
 from .core import RoomCore
 from .outputs import lock_messages
+from .roster import roster_messages
 
 
 @dataclass(frozen=True)
@@ -66,12 +67,12 @@ def changes(before: Told, after: Told, tick: int) -> list[wire.Message]:
     for user, nodes in before.locks.items():
         if after.locks.get(user) != nodes:
             messages.extend(lock_messages(user, False, _array(nodes)))
-    for user in before.users:
-        if user not in after.users:
-            messages.append(wire.UserLeft(user=user, reason="left"))
-    for user, (name, role) in after.users.items():
-        if before.users.get(user) != (name, role):
-            messages.append(wire.UserJoined(user=user, name=name, role=role))
+    left = [wire.Departure(user=user, reason="left") for user in before.users
+            if user not in after.users]  # fmt: skip
+    joined = [wire.User(user=user, name=name, role=role)
+              for user, (name, role) in after.users.items()
+              if before.users.get(user) != (name, role)]  # fmt: skip
+    messages.extend(roster_messages([*joined, *left]))  # SPEC §7.5: distinct users
     change = settings_change(before.settings, after.settings)
     if change is not None:
         messages.append(

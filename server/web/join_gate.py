@@ -1,11 +1,12 @@
 """Joins into one room let through at a steady pace (issue 16 finding 5).
 
-Each join costs the event loop its welcome and snapshot, and a ``user_joined`` to everyone in
-the room (SPEC §7.2), so a class of n joining at once costs n² messages in one burst: 300 at
-once stalled every other room on the server (docs/performance/abuse.md). Joins into a room are
-admitted ``join_rate_per_s`` a second after a burst of ``join_burst``; a join over the pace
-waits for its turn (inside its join deadline, SPEC §1.5) instead of being refused, so a class
-still gets in, over seconds, and the server's other rooms keep their frame rate.
+Each join costs the event loop its welcome and snapshot, and its place in the next ``roster``
+to everyone in the room (SPEC §7.5; one ``user_joined`` each before protocol 7, n² messages
+for a class of n): 300 at once stalled every other room on the server
+(docs/performance/abuse.md). Joins into a room are admitted ``join_rate_per_s`` a second after
+a burst of ``join_burst``; a join over the pace waits for its turn (inside its join deadline,
+SPEC §1.5) instead of being refused, so a class still gets in, over seconds, and the server's
+other rooms keep their frame rate.
 """
 
 from __future__ import annotations

@@ -64,6 +64,16 @@ def messages(items: list, kind: str) -> list:
     return [m for m in items if getattr(m, "type", None) == kind]
 
 
+def joined(items: list) -> list[wire.User]:
+    """The users the ``roster`` messages among ``items`` say joined (SPEC §7.5)."""
+    return [user for m in messages(items, "roster") for user in m.joined]
+
+
+def left(items: list) -> list[wire.Departure]:
+    """The users the ``roster`` messages among ``items`` say left (SPEC §7.5)."""
+    return [gone for m in messages(items, "roster") for gone in m.left]
+
+
 def run(room: Room, clock: FakeClock, seconds: float, *, each_cycle=None) -> None:
     """Cycles for ``seconds`` of the fake clock, each taking no time; ``each_cycle(room)``
     after each."""

@@ -1,7 +1,7 @@
 """Room.join with an Admission: names and roles come from it, one person is one identity, and
 an expelled or removed person is out (issue 18 item 3)."""
 
-from driver import FakeClock, drain, join, make_room, messages, request, run
+from driver import FakeClock, drain, join, left, make_room, request, run
 
 import wire
 from rooms import Admission
@@ -37,10 +37,10 @@ def test_expel_closes_the_person_and_the_log_says_removed():
     teacher, ana = join(room, "t", role="instructor"), join(room, "ana")
     assert room.expel("trainee:ana", "invitation revoked")
     assert not room.expel("nobody", "x")
-    run(room, clock, 0.01)
+    run(room, clock, room.config.roster_interval_s + 0.01)
     assert ana.closed.code == CLOSE_CODES["removed"] and ana.closed.reason == "invitation revoked"
     assert ana.user not in room.users and ana.user not in room.core.users
-    assert [m.reason for m in messages(drain(teacher), "user_left")] == ["removed"]
+    assert [m.reason for m in left(drain(teacher))] == ["removed"]
     assert Left(room.core.log[-1].tick, ana.user, "removed") == room.core.log[-1]
 
 

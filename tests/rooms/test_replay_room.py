@@ -6,7 +6,7 @@ import dataclasses
 import logging
 
 import pytest
-from driver import FakeClock, drain, join, messages, request, top_node
+from driver import FakeClock, drain, join, joined, messages, request, top_node
 from session import run_session
 
 import wire
@@ -90,8 +90,7 @@ def test_playing_streams_the_recording_with_its_events_to_its_end_every_hash_mat
     request(room, watcher, "replay_speed", speed=8.0)
     request(room, watcher, "replay_play", seq=8)
     seen = cycles(room, clock, watcher, recording.end_tick / 1000 / 8 + 0.1)
-    joined = {m.name for m in messages(seen, "user_joined")}
-    assert joined == {"ana", "bo", "cy", "teacher", "watcher"}
+    assert {m.name for m in joined(seen)} == {"ana", "bo", "cy", "teacher", "watcher"}
     assert {m.change for m in messages(seen, "room_changed")} >= {"material", "freeze", "resume"}
     assert len(messages(seen, "grab_granted")) >= 5 and messages(seen, "forces")
     ticks = [f.tick for f in frames(seen)]
@@ -142,7 +141,7 @@ def test_a_seek_sends_a_snapshot_and_the_users_and_grabs_at_that_tick(session):
     seen = cycles(room, clock, watcher, CYCLE_S)
     assert room.tick == tick and room.core.state_hash() == live[tick]
     assert [f.kind for f in frames(seen)] == ["snapshot"] and frames(seen)[0].tick == tick
-    assert {m.name for m in messages(seen, "user_joined")} == {
+    assert {m.name for m in joined(seen)} == {
         "ana", "bo", "cy", "teacher", "watcher",
     }  # fmt: skip
     assert {m.user for m in messages(seen, "grab_granted")} == {1, 2, 3}

@@ -3,7 +3,7 @@ as a transport would (leases, refusals, room-wide changes, resume, slow clients,
 
 import numpy as np
 import pytest
-from driver import FakeClock, drain, join, make_room, messages, request, run, top_node
+from driver import FakeClock, drain, join, joined, left, make_room, messages, request, run, top_node
 
 import wire
 from rooms import JoinError
@@ -19,9 +19,12 @@ def test_a_join_is_welcomed_with_a_snapshot_and_the_others_are_told():
     items = drain(first)
     assert isinstance(items[0], WelcomeFrame) and items[1].kind == "snapshot"
     second = join(room, "bo", role="observer")
-    [joined] = messages(drain(first), "user_joined")
-    assert (joined.name, joined.role, joined.user) == ("bo", "observer", second.user)
-    assert drain(second)[0].welcome.role == "observer"
+    assert not joined(drain(first))  # told at the roster's interval (SPEC §7.5)
+    run(room, clock, room.config.roster_interval_s + 0.01)
+    [came] = joined(drain(first))
+    assert (came.name, came.role, came.user) == ("bo", "observer", second.user)
+    items = drain(second)
+    assert items[0].welcome.role == "observer" and not joined(items)  # not told of itself
 
 
 def test_a_grab_on_a_leased_node_is_refused_naming_the_holder():
@@ -70,7 +73,7 @@ def test_a_dropped_user_resumes_and_a_stranger_with_its_name_and_token_cannot():
     token = drain(ana)[0].welcome.resume_token
     room.leave(ana, "dropped")
     run(room, clock, 1.0)
-    assert room.users[ana.user].client is None and not messages(drain(bo), "user_left")
+    assert room.users[ana.user].client is None and not left(drain(bo))
     stranger = join(room, "ana", resume_token=token, person="someone else")
     assert stranger.user != ana.user
     again = join(room, "ana", resume_token=token)
@@ -83,8 +86,8 @@ def test_a_dropped_user_past_its_grace_leaves_and_the_log_says_so():
     ana, bo = join(room, "ana"), join(room, "bo")
     room.leave(ana, "dropped")
     run(room, clock, 1.0)
-    [left] = messages(drain(bo), "user_left")
-    assert left.user == ana.user and left.reason == "timeout"
+    [gone] = left(drain(bo))
+    assert gone.user == ana.user and gone.reason == "timeout"
     reasons = [e.reason for e in room.core.log if isinstance(e, Left)]
     assert reasons == ["dropped", "timeout"] and ana.user not in room.core.users
 
@@ -120,7 +123,7 @@ def test_a_slow_watcher_gets_one_fresh_snapshot_before_it_is_closed_as_too_slow(
     frames = [i for i in items if isinstance(i, StateFrame)]
     assert isinstance(items[0], WelcomeFrame) and [f.kind for f in frames] == ["snapshot"]
     assert items[-1] is frames[0] and frames[0].tick > 0  # fresh, after the events waiting
-    assert messages(items, "user_joined") and messages(items, "lock")
+    assert joined(items) and messages(items, "lock")
     run(room, clock, 0.7, each_cycle=lambda _: (drain(ana), drain(late)))
     assert not late.closed and not gone.closed  # the snapshot's own wait: 1 s from 0.5 s
     run(room, clock, 0.2, each_cycle=lambda _: (drain(ana), drain(late)))
@@ -209,10 +212,10 @@ def test_a_removed_user_is_closed_and_the_others_are_told():
     request(room, ana, "grab", node=top_node())
     run(room, clock, 0.01)
     request(room, teacher, "remove_user", user=ana.user, reason="be gentle")
-    run(room, clock, 0.01)
+    run(room, clock, room.config.roster_interval_s + 0.01)
     assert ana.closed.code == CLOSE_CODES["removed"] and ana.closed.reason == "be gentle"
     teacher_items = drain(teacher)
-    assert [m.user for m in messages(teacher_items, "user_left")] == [ana.user]
+    assert [m.user for m in left(teacher_items)] == [ana.user]
     assert [m.reason for m in messages(teacher_items, "grab_ended")] == ["removed"]
     assert ana.user not in room.users and ana.user not in room.core.users
     assert len(room.sim.contacts) == 0
@@ -245,6 +248,8 @@ def test_a_room_at_rest_goes_idle_and_wakes_on_input():
     room.on_input = lambda: woken.append(clock.now)
     ana = join(room, "ana")
     run(room, clock, 0.2, each_cycle=lambda _: drain(ana))
+    assert not room.idle  # its join is told at the roster's interval (SPEC §7.5)
+    run(room, clock, room.config.roster_interval_s, each_cycle=lambda _: drain(ana))
     assert room.idle and room.core.at_rest
     steps = room.sim.total_steps
     woken.clear()
@@ -271,7 +276,7 @@ def test_an_idle_room_still_lets_a_dropped_user_go_when_its_grace_ends():
     assert room.idle and ana.user in room.users
     clock.now += 5.0
     room.tend(clock.now)  # what the runner calls while the room idles
-    assert ana.user not in room.users and messages(drain(bo), "user_left")[0].reason == "timeout"
+    assert ana.user not in room.users and left(drain(bo))[0].reason == "timeout"
 
 
 def _storm(**config) -> tuple:

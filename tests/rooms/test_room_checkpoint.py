@@ -25,6 +25,7 @@ from rooms.checkpoint import (
     restore,
 )
 from rooms.inputs import Joined, Requested
+from rooms.outputs import Send
 from rooms.replay import replay
 from wire import decode_control
 
@@ -130,7 +131,8 @@ def test_a_restored_core_keeps_the_leases_and_answers_as_the_original():
             core.apply(entry)
         answers.append(core.take_outputs())
     assert answers[0] == answers[1]
-    assert [m.message.type for m in answers[1]] == ["user_joined", "grab_refused", "error"]
+    kinds = [type(m).__name__ if not isinstance(m, Send) else m.message.type for m in answers[1]]
+    assert kinds == ["Arrived", "grab_refused", "error"]
     assert restored.state_hash() == original.state_hash()
 
 

@@ -22,8 +22,8 @@ def test_a_user_who_comes_and_grabs_is_announced_then_its_lock_and_grab():
     room.run_cycle()
     after = Told.of(room.core)
     sent = changes(before, after, tick=room.core.tick)
-    assert kinds(sent) == ["user_joined", "lock", "grab_granted"]
-    assert sent[0] == wire.UserJoined(user=1, name="ana", role="trainee")
+    assert kinds(sent) == ["roster", "lock", "grab_granted"]
+    assert sent[0] == wire.Roster(joined=[wire.User(user=1, name="ana", role="trainee")])
     assert sent[2].node == top_node() and sent[2].seq == 7 and sent[2].tick == room.core.tick
     live = [m for m in drain(ana) if getattr(m, "type", None) == "lock"]
     assert sent[1].nodes == live[0].nodes  # the nodes the live room locked
@@ -39,9 +39,10 @@ def test_a_user_who_leaves_holding_a_grab_ends_it_then_its_lock_then_leaves():
     room.leave(ana, "left")
     room.run_cycle()
     sent = changes(before, Told.of(room.core), tick=5)
-    assert kinds(sent) == ["grab_ended", "lock", "user_left"]
+    assert kinds(sent) == ["grab_ended", "lock", "roster"]
     assert sent[0] == wire.GrabEnded(user=1, reason="released", tick=5)
-    assert sent[1].held is False and sent[2] == wire.UserLeft(user=1, reason="left")
+    assert sent[1].held is False
+    assert sent[2] == wire.Roster(left=[wire.Departure(user=1, reason="left")])
 
 
 def test_a_grab_moved_to_another_node_is_granted_again_without_an_end():

@@ -46,9 +46,7 @@ async def test_each_bad_input_gets_its_code_and_the_others_see_nothing(server):
         assert error.code == code, (text, error)
         assert error.seq in (5, None)
     await attacker.wait_frames(15)  # still served
-    others = [
-        m for m in bystander.messages[seen:] if m.type not in ("force", "lock", "user_joined")
-    ]
+    others = [m for m in bystander.messages[seen:] if m.type not in ("force", "lock", "roster")]
     assert others == []
     assert served.stats.cycles > cycles and served.stats.engine_failures == 0
     await attacker.close()

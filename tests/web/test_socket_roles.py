@@ -90,7 +90,7 @@ async def test_instructor_releases_and_removes_a_user(server):
     await instructor.request("remove_user", user=trainee.welcome.client_id, reason="break time")
     assert await trainee.wait_closed() == 4004
     assert trainee.close_reason == "break time"
-    left = await other.wait_message("user_left", user=trainee.welcome.client_id)
+    left = await other.wait_roster("left", user=trainee.welcome.client_id)
     assert left.reason == "removed"
     await instructor.close()
     await other.close()

@@ -111,9 +111,9 @@ async def test_resume_keeps_the_identity_within_the_grace_period(server):
     again = await User(server, room, name="alice").connect(resume_token=token)
     assert again.welcome.client_id == user_id
     assert again.welcome.resume_token == token
-    assert not [m for m in other.messages if m.type == "user_left"]
+    assert not other.roster("left")
     await again.close()
-    left = await other.wait_message("user_left", user=user_id)
+    left = await other.wait_roster("left", user=user_id)
     assert left.reason == "left"
     await other.close()
 
@@ -164,7 +164,7 @@ async def test_resuming_a_live_identity_replaces_its_connection(server):
     assert granted.node == top_node()
     await again.request("drag", target_m=(again.rest[top_node()] + [0.0, 0.005, 0.0]).tolist())
     await again.wait_message("force")  # the grab lives on under the new connection
-    assert not [m for m in other.messages if m.type == "user_left"]
+    assert not other.roster("left")
     await again.close()
     await other.close()
 

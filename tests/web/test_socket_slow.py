@@ -54,7 +54,7 @@ async def test_a_stalled_client_does_not_change_the_others_frame_rate(server):
     await mover.wait_frames(30)  # warmed up
     before = await _frame_rate(mover, 1.5)
     stalled, sock = await _stalled_client(server, room)
-    stalled_id = (await mover.wait_message("user_joined", name="stalled")).user
+    stalled_id = (await mover.wait_roster("joined", name="stalled")).user
 
     async def wiggle():
         k = 0
@@ -67,7 +67,7 @@ async def test_a_stalled_client_does_not_change_the_others_frame_rate(server):
     wiggling = asyncio.create_task(wiggle())
     try:
         during = await _frame_rate(mover, 2.0)
-        left = await mover.wait_message("user_left", user=stalled_id, timeout=40)
+        left = await mover.wait_roster("left", user=stalled_id, timeout=40)
         assert left.reason in ("disconnected", "timeout")
         assert served.stats.closes[4007] == 1
     finally:

@@ -158,6 +158,20 @@ class User:
         await self.wait(lambda: found() is not None, timeout)
         return found()
 
+    def roster(self, kind: str) -> list:
+        """The users the ``roster`` messages so far say ``kind`` ("joined" or "left")."""
+        return [change for m in self.messages if m.type == "roster" for change in getattr(m, kind)]
+
+    async def wait_roster(self, kind: str, timeout: float = TIMEOUT, **match):
+        """The first user a ``roster`` says ``kind`` whose fields match (SPEC §7.5)."""
+
+        def found():
+            return next((c for c in self.roster(kind)
+                         if all(getattr(c, k) == v for k, v in match.items())), None)  # fmt: skip
+
+        await self.wait(lambda: found() is not None, timeout)
+        return found()
+
     async def wait_frames(self, count: int, timeout: float = TIMEOUT) -> None:
         start = len(self.frames)
         await self.wait(lambda: len(self.frames) >= start + count, timeout)

@@ -93,7 +93,7 @@ export class Connection {
     return this;
   }
 
-  /** Leave for good: a normal close (the server says `user_left` reason `left`). */
+  /** Leave for good: a normal close (the others get a `roster` with this user left, reason `left`). */
   close() {
     this._stopped = true;
     clearTimeout(this._retryTimer);

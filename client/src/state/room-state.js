@@ -3,6 +3,7 @@
 // it never touches the network or the scene (they read it).
 
 const MAX_EVENTS = 200;
+const MANY = 3; // more joins or leaves in one roster than this are logged as a count
 /** Breaches kept (SPEC §7.11 `force_breach`): the newest, for the log and the timeline. */
 export const MAX_BREACHES = 1000;
 
@@ -73,6 +74,21 @@ export class RoomState {
     });
   }
 
+  _roster(joined, left) {
+    for (const u of joined) this._addUser(u);
+    const gone = left.map((g) => `${this.name(g.user)} left (${g.reason})`);
+    for (const g of left) {
+      this.users.delete(g.user);
+      for (const [node, holder] of this.lockHolder) if (holder === g.user) this.lockHolder.delete(node);
+    }
+    // A class joining at once is one line, not one a user (MAX_EVENTS would drop the rest).
+    const came = joined.map((u) => `${u.name} (${u.role}) joined`);
+    if (came.length > MANY) this.log('roster', `${came.length} users joined`);
+    else for (const text of came) this.log('roster', text);
+    if (gone.length > MANY) this.log('roster', `${gone.length} users left`);
+    else for (const text of gone) this.log('roster', text);
+  }
+
   name(user) {
     // User 0 is no one's: the server itself (a replay room's changes as it plays them).
     return this.users.get(user)?.name ?? (user === 0 ? 'the server' : `user ${user}`);
@@ -87,14 +103,8 @@ export class RoomState {
   handle(m) {
     this.version++;
     switch (m.type) {
-      case 'user_joined':
-        this._addUser(m);
-        this.log(m.type, `${m.name} (${m.role}) joined`);
-        break;
-      case 'user_left':
-        this.log(m.type, `${this.name(m.user)} left (${m.reason})`);
-        this.users.delete(m.user);
-        for (const [node, holder] of this.lockHolder) if (holder === m.user) this.lockHolder.delete(node);
+      case 'roster': // SPEC §7.5: who joined, then who left, since we were last told
+        this._roster(m.joined, m.left);
         break;
       case 'grab_granted': {
         const u = this.users.get(m.user);

@@ -12,7 +12,17 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from .objects import ClientStats, ForceLimits, Material, Organ, Settings, User, UserForce, Vec3
+from .objects import (
+    ClientStats,
+    Departure,
+    ForceLimits,
+    Material,
+    Organ,
+    Settings,
+    User,
+    UserForce,
+    Vec3,
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -243,22 +253,13 @@ class Error(Message):
 
 
 @dataclass(frozen=True, kw_only=True)
-class UserJoined(Message):
-    """SPEC §7.5: ``user`` entered the room."""
+class Roster(Message):
+    """SPEC §7.5: the users who ``joined`` and ``left`` the room since what the client was last
+    told (its welcome or its previous roster); a receiver applies ``joined``, then ``left``."""
 
-    type: ClassVar[str] = "user_joined"
-    user: int
-    name: str
-    role: str
-
-
-@dataclass(frozen=True, kw_only=True)
-class UserLeft(Message):
-    """SPEC §7.5: ``user`` left the room, for ``reason``."""
-
-    type: ClassVar[str] = "user_left"
-    user: int
-    reason: str
+    type: ClassVar[str] = "roster"
+    joined: list[User] = field(default_factory=list)
+    left: list[Departure] = field(default_factory=list)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -383,7 +384,7 @@ MESSAGE_CLASSES: dict[str, type[Message]] = {
     for cls in (
         Join, Grab, Drag, Push, Release, Ping, Ack, Freeze, Resume, Reset, SetMaterial, SetDepth,
         SetAssessment, ReplayPlay, ReplayPause, ReplaySeek, ReplaySpeed, ReleaseUser,
-        RemoveUser, Welcome, Pong, Error, UserJoined, UserLeft, GrabGranted, GrabRefused,
+        RemoveUser, Welcome, Pong, Error, Roster, GrabGranted, GrabRefused,
         GrabEnded, Lock, RoomChanged, Force, Forces, ForceBreach, Replay, Stats,
     )
 }  # fmt: skip

@@ -58,6 +58,14 @@ class User:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Departure:
+    """One user who left, in ``roster`` (SPEC §7.5): id and why (``leave_reason``)."""
+
+    user: int
+    reason: str
+
+
+@dataclass(frozen=True, kw_only=True)
 class Organ:
     """What a room simulates (SPEC §7.1): ``name`` for people ("Liver phantom", an upload's
     file name) and ``kind`` (``organ_kind``: liver, stomach, box, or another solid or hollow
@@ -88,4 +96,5 @@ class ClientStats:
 OBJECT_CLASSES: dict[str, type] = {
     "material": Material, "force_limits": ForceLimits, "settings": Settings, "user": User,
     "user_force": UserForce, "client_stats": ClientStats, "organ": Organ,
+    "departure": Departure,
 }  # fmt: skip
