@@ -23,6 +23,17 @@ _MAX_ITEMS = int(wire.LIMITS["max_roster_items"])
 Change = wire.User | wire.Departure
 
 
+def roster_texts(changes: Iterable[Change]) -> list[str]:
+    """The canonical texts of :func:`roster_messages`, from each change's entry written once
+    (wire.user_json, wire.departure_json: a flush tells many groups of clients overlapping
+    spans of the log)."""
+    return [
+        wire.roster_text([wire.user_json(u) for u in m.joined],
+                         [wire.departure_json(g) for g in m.left])
+        for m in roster_messages(changes)
+    ]  # fmt: skip
+
+
 def roster_messages(changes: Iterable[Change]) -> list[wire.Roster]:
     """``changes`` in order as ``roster`` messages of at most ``max_roster_items`` a list: a
     message ends where its ``left`` would name a user before its ``joined`` (a receiver applies
@@ -84,8 +95,7 @@ class Roster:
         for client in clients:
             by_told.setdefault(self._told.get(client, self._base), []).append(client)
         for told, group in by_told.items():
-            untold = self._log[told - self._base :]
-            texts = [wire.encode_control(m) for m in roster_messages(untold)]
+            texts = roster_texts(self._log[told - self._base :])
             for client in group:
                 for text in texts:
                     client.send_text(text)

@@ -125,3 +125,17 @@ def test_too_many_users_entries_are_refused():
     with pytest.raises(wire.ProtocolError) as raised:
         wire.users_json([entry] * (wire.LIMITS["max_users"] + 1))
     assert raised.value.code == "too_large"
+
+
+def test_a_roster_from_checked_entries_is_its_canonical_text():
+    joined = [wire.User(user=2, name="Zoë 外科", role="observer")]
+    left = [wire.Departure(user=1, reason="timeout")]
+    text = wire.roster_text(
+        [wire.user_json(u) for u in joined], [wire.departure_json(g) for g in left]
+    )
+    assert text == wire.encode_control(wire.Roster(joined=joined, left=left))
+    with pytest.raises(wire.ProtocolError) as raised:
+        wire.departure_json(wire.Departure(user=1, reason="bored"))
+    assert raised.value.code == "bad_value"
+    with pytest.raises(wire.ProtocolError):
+        wire.roster_text([], [wire.departure_json(left[0])] * (wire.LIMITS["max_roster_items"] + 1))

@@ -6,7 +6,7 @@ import pytest
 from driver import FakeClock, drain, join, joined, left, make_room, messages, request, run, top_node
 
 import wire
-from rooms.roster import Roster, roster_messages
+from rooms.roster import Roster, roster_messages, roster_texts
 
 MAX_ITEMS = wire.LIMITS["max_roster_items"]
 
@@ -73,3 +73,8 @@ def test_a_long_span_is_cut_into_messages_the_protocol_carries():
 def test_a_bad_interval_is_refused_by_name(interval):
     with pytest.raises(ValueError, match="roster_interval_s"):
         Roster(interval, 0.0)
+
+
+def test_the_texts_are_the_messages_canonical_texts():
+    changes = [wire.User(user=2, name="Bo", role="observer"), wire.Departure(user=1, reason="left")]
+    assert roster_texts(changes) == [wire.encode_control(m) for m in roster_messages(changes)]

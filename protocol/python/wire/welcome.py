@@ -15,11 +15,12 @@ from .control import _dump, check_message, from_dict, message_fields, object_to_
 from .errors import ProtocolError
 from .layout import COMMON, MAGIC, VERSION, WELCOME_COUNTS
 from .messages import Welcome
-from .objects import User
+from .objects import Departure, User
 from .schema import check_object
 
 MAX_TRIANGLES = int(LIMITS["max_triangles"])
 MAX_USERS = int(LIMITS["max_users"])
+MAX_ROSTER_ITEMS = int(LIMITS["max_roster_items"])
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,6 +129,25 @@ def users_json(entries: list[str]) -> str:
 def user_json(user: User) -> str:
     """One checked entry of a welcome's ``users`` (SPEC §7.1)."""
     return _dump(check_object(object_to_dict(user, "user"), OBJECTS["user"], None, "users[]."))
+
+
+@lru_cache(maxsize=4 * MAX_USERS)
+def departure_json(departure: Departure) -> str:
+    """One checked entry of a ``roster``'s ``left`` (SPEC §7.5)."""
+    fields = OBJECTS["departure"]
+    return _dump(check_object(object_to_dict(departure, "departure"), fields, None, "left[]."))
+
+
+def roster_text(joined: list[str], left: list[str]) -> str:
+    """A ``roster``'s canonical text (SPEC §7.5) from entries of :func:`user_json` and
+    :func:`departure_json` (checked when made): a class joining at once repeats each entry in
+    many members' rosters, so each is checked and written once."""
+    if len(joined) > MAX_ROSTER_ITEMS or len(left) > MAX_ROSTER_ITEMS:
+        raise ProtocolError("too_large", f"a roster list holds more than {MAX_ROSTER_ITEMS}")
+    text = '{"type":"roster","joined":[' + ",".join(joined) + '],"left":[' + ",".join(left) + "]}"
+    if len(text.encode("utf-8")) > LIMITS["max_text_bytes"]:
+        raise ProtocolError("too_large", f"roster over {LIMITS['max_text_bytes']} bytes")
+    return text
 
 
 def _object_json(name: str, value: object, seq: int | None) -> str:
