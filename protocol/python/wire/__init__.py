@@ -32,7 +32,16 @@ from .messages import *  # noqa: F403  (the message classes)
 from .messages import MESSAGE_CLASSES
 from .objects import *  # noqa: F403  (the objects they carry)
 from .schema import Bounds, field_bounds
-from .welcome import WelcomeFrame, encode_welcome
+from .welcome import (
+    WelcomeFrame,
+    WelcomeGeometry,
+    departure_json,
+    encode_welcome,
+    roster_text,
+    user_json,
+    users_json,
+    welcome_geometry,
+)
 
 __all__ = [
     "CLOSE_CODES",
@@ -47,9 +56,11 @@ __all__ = [
     "StateFrame",
     "StateHeader",
     "WelcomeFrame",
+    "WelcomeGeometry",
     "WelcomeHeader",
     "decode_binary",
     "decode_control",
+    "departure_json",
     "encode_control",
     "encode_delta",
     "encode_quantised_delta",
@@ -62,5 +73,9 @@ __all__ = [
     "read_frame_header",
     "read_node",
     "renumber_frame",
+    "roster_text",
     "to_dict",
+    "user_json",
+    "users_json",
+    "welcome_geometry",
 ]
