@@ -22,12 +22,14 @@ import struct
 import weakref
 import zlib
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 import wire
 from tissue import checkpoint as engine
 from tissue.model import Model
+from tissue.statehash import model_digest
 
 from .config import RoomConfig, depth_policy
 from .core import RoomCore, core_hash
@@ -87,9 +89,15 @@ class CoreSnapshot:
 
     @property
     def state_hash(self) -> str:
-        """The recorded hash (a decoded snapshot's), else computed (:func:`snapshot_hash`)."""
+        """The recorded hash (a decoded snapshot's), else computed (:attr:`computed_hash`)."""
         recorded = self.header.get("state_hash")
-        return str(recorded) if recorded is not None else snapshot_hash(self)
+        return str(recorded) if recorded is not None else self.computed_hash
+
+    @cached_property
+    def computed_hash(self) -> str:
+        """:func:`snapshot_hash`, taken once: a checkpoint's write, its blob and a recording's
+        mark of the same capture share it (a 64³ room's is a third of a second)."""
+        return snapshot_hash(self)
 
 
 _fingerprints: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -143,6 +151,14 @@ def capture(core: RoomCore) -> CoreSnapshot:
         "model": fingerprint(core.source.model),
     }
     return CoreSnapshot(header, engine.capture(core.sim).as_arrays())
+
+
+def prepare(core: RoomCore) -> None:
+    """Take the body's digests that a capture needs (cached per model) now, on a thread: on a
+    64³ lattice they are most of a second, and the first capture is on the event loop
+    (docs/performance/abuse.md, "rooms")."""
+    fingerprint(core.source.model)
+    model_digest(core.sim.model)
 
 
 def snapshot_hash(snapshot: CoreSnapshot) -> str:
@@ -276,7 +292,7 @@ def encode(snapshot: CoreSnapshot, *, compress: bool = True) -> bytes:
         np.lib.format.write_array(records, np.asarray(snapshot.arrays[name]), allow_pickle=False)
     raw = records.getvalue()
     payload = zlib.compress(raw, ZLIB_LEVEL) if compress else raw
-    state_hash = snapshot_hash(snapshot)
+    state_hash = snapshot.computed_hash
     header = {**snapshot.header, "state_hash": state_hash, "arrays": names, "array_bytes": len(raw)}
     text = json.dumps(header, separators=(",", ":"), allow_nan=False).encode()
     flags = FLAG_ZLIB if compress else 0

@@ -232,6 +232,7 @@ class RoomKeeper:
         record's source, material and options), then held and started by the registry."""
         self._check_budget(source)
         built = await asyncio.to_thread(self.registry.build, source, config, **room)
+        await asyncio.to_thread(checkpoints.prepare, built.core)  # not on the loop's capture
         self._check_budget(source)  # again: rooms may have come while it was built
         built.owner_id = owner_id
         self._restore_members(built, list(members))

@@ -115,6 +115,32 @@ def test_an_uncompressed_blob_reads_back_the_same():
         assert core.state_hash() == room.core.state_hash()
 
 
+def test_a_capture_is_hashed_once_for_its_write_its_blob_and_its_mark(monkeypatch):
+    import rooms.checkpoint as module
+
+    room, _, _ = _small_room()
+    snapshot = capture(room.core)
+    hashed = []
+    real_hash = module.snapshot_hash
+    monkeypatch.setattr(module, "snapshot_hash", lambda s: hashed.append(s) or real_hash(s))
+    first = snapshot.state_hash
+    blob = encode(snapshot)
+    assert snapshot.state_hash == first == decode(blob).state_hash == room.core.state_hash()
+    assert hashed == [snapshot]
+
+
+def test_a_prepared_core_has_its_bodys_digests_taken(monkeypatch):
+    import rooms.checkpoint as module
+    from tissue import statehash
+
+    monkeypatch.setattr(module, "_fingerprints", type(module._fingerprints)())
+    monkeypatch.setattr(statehash, "_model_digests", type(statehash._model_digests)())
+    room, _, _ = _small_room()
+    module.prepare(room.core)
+    assert room.core.source.model in module._fingerprints
+    assert room.core.sim.model in statehash._model_digests
+
+
 def test_a_restored_core_keeps_the_leases_and_answers_as_the_original():
     room, _, _ = _small_room()
     original = room.core

@@ -187,3 +187,23 @@ async def test_the_operators_rooms_reopen_past_the_per_instructor_limit(tmp_path
     await server.keeper.close(rooms[0].id)
     assert (await server.keeper.reopen(rooms[0].id)).id == rooms[0].id
     server.store.close()
+
+
+async def test_a_new_rooms_body_digests_are_taken_before_its_first_capture(server, monkeypatch):
+    """The first capture (its session's keyframe) runs on the event loop: it must find the
+    body's fingerprint and model digest taken, on a thread (seconds on a 64³ lattice)."""
+    from tissue import statehash
+
+    found = []
+    real_capture = checkpoints.capture
+
+    def capture(core):
+        found.append((core.source.model in checkpoints._fingerprints,
+                      core.sim.model in statehash._model_digests))  # fmt: skip
+        return real_capture(core)
+
+    monkeypatch.setattr(checkpoints, "capture", capture)
+    monkeypatch.setattr(checkpoints, "_fingerprints", type(checkpoints._fingerprints)())
+    monkeypatch.setattr(statehash, "_model_digests", type(statehash._model_digests)())
+    await lattice_room(server)
+    assert found and found[0] == (True, True)
