@@ -199,6 +199,12 @@ class Recorder:
         self._marked = (-1, -1)  # the place of the last mark
 
     @property
+    def applied(self) -> int:
+        """Inputs the core applied since the session started: with its tick, what its state
+        is a function of (a replay's premise), so an unchanged pair is an unchanged state."""
+        return self.logged + len(self._log)
+
+    @property
     def keyframe_due(self) -> bool:
         """Whether the next :meth:`boundary` takes a keyframe (the caller may capture once
         for its own checkpoint too, and pass the snapshot)."""

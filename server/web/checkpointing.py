@@ -38,6 +38,9 @@ class _Kept:
     members: tuple = ()
     at: float = -1e30
     failed: bool = False
+    #: (tick, inputs applied, frozen) of the state last written or found unchanged (None: not
+    #: known).
+    place: tuple | None = None
 
 
 async def settled(writer: Writer, written: Future, retry_s: float) -> object:
@@ -77,23 +80,32 @@ class Checkpointer:
     def forget(self, room_id: str) -> None:
         self._kept.pop(room_id, None)
 
-    def boundary(self, room: Room, now: float) -> CoreSnapshot | None:
+    def boundary(self, room: Room, now: float, applied: int | None = None) -> CoreSnapshot | None:
         """A cycle boundary of ``room`` at ``now`` (its clock): a checkpoint when one is due,
-        written when the room changed since the last. The capture it took, if any."""
+        written when the room changed since the last. The capture it took, if any.
+
+        ``applied``: the inputs its core applied (web.recordings). With these and its tick the
+        same as at the last write (and its frozen flag: rooms.failures freezes a room without
+        an input) and the same members, the state is too, and nothing is captured (a 64³
+        room's capture and hash are its largest steady cost: docs/performance/abuse.md)."""
         kept = self._kept.setdefault(room.id, _Kept())
         if now - kept.at < self.settings.checkpoint_interval_s:
             return None
-        snapshot = checkpoints.capture(room.core)
         kept.at = now
-        self._submit(room, kept, snapshot=snapshot)
+        place = None if applied is None else (room.core.tick, applied, room.core.frozen)
+        if place is not None and (place, _signature(room)) == (kept.place, kept.members):
+            return None
+        snapshot = checkpoints.capture(room.core)
+        self._submit(room, kept, snapshot=snapshot, place=place)
         return snapshot
 
     def _submit(
-        self, room: Room, kept: _Kept, force: bool = False, snapshot: CoreSnapshot | None = None
-    ) -> Future:
-        """Capture ``room`` now (or take ``snapshot``, captured now); on the writer's thread,
-        hash it and write it unless neither its state nor its members changed since the last
-        (``force``: write it anyway)."""
+        self, room: Room, kept: _Kept, force: bool = False, snapshot: CoreSnapshot | None = None,
+        place: tuple | None = None,
+    ) -> Future:  # fmt: skip
+        """Capture ``room`` now (or take ``snapshot``, captured now, at ``place``); on the
+        writer's thread, hash it and write it unless neither its state nor its members changed
+        since the last (``force``: write it anyway)."""
         snapshot = snapshot if snapshot is not None else checkpoints.capture(room.core)
         members = _signature(room)
         rows = [
@@ -105,12 +117,13 @@ class Checkpointer:
         def write(connection) -> bool:
             state_hash = snapshot.state_hash
             if not force and (state_hash, members) == (kept.state_hash, kept.members):
+                kept.place = place
                 return False
             blob = checkpoints.encode(snapshot)
             stored.save_checkpoint(connection, stored.Checkpoint(
                 room_id, snapshot.tick, state_hash, at, blob), fence=fence)  # fmt: skip
             records.replace_members(connection, room_id, rows)
-            kept.state_hash, kept.members = state_hash, members
+            kept.state_hash, kept.members, kept.place = state_hash, members, place
             return True
 
         waits = Wait(snapshot_bytes(snapshot), key=("checkpoint", room_id))

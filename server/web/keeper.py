@@ -382,7 +382,7 @@ class RoomKeeper:
         now = room.clock()
         self._note_presence(room, now)
         room.not_saved = self.not_saved(room.id)
-        snapshot = self.checkpointer.boundary(room, now)
+        snapshot = self.checkpointer.boundary(room, now, self.sessions.applied(room.id))
         self.sessions.boundary(room, snapshot)  # a keyframe due takes the checkpoint's capture
 
     async def checkpoint(self, room: Room, *, force: bool = False) -> None:

@@ -150,6 +150,12 @@ class SessionRecorders:
         held = self._recorders.get(room_id)
         return None if held is None else held[0]
 
+    def applied(self, room_id: str) -> int | None:
+        """The inputs ``room_id``'s core applied in its session (rooms.recording.Recorder);
+        None for a room not recorded."""
+        held = self._recorders.get(room_id)
+        return None if held is None else held[1].applied
+
     def boundary(self, room: Room, snapshot: CoreSnapshot | None = None) -> None:
         """A cycle boundary of ``room`` (the physics idle): write the chunk its recorder hands
         out, if any. ``snapshot``: a capture taken at this boundary."""

@@ -45,6 +45,30 @@ async def test_a_changing_room_is_checkpointed_every_interval_and_a_still_one_is
         assert stored.room_checkpoints(connection, room.id)[0].tick == newest.tick
 
 
+async def test_a_still_room_is_not_captured_again_until_a_tick_or_an_input(server):
+    """Its tick and inputs the same as at its last write, its state is too: the event loop
+    pays no capture (a 64³ room's is its largest steady cost on the loop)."""
+    room = await lattice_room(server)
+    keeper, clock = server.keeper, server.clock
+    room.core.frozen = True  # no ticks from here on
+
+    def boundary():
+        clock.now += server.settings.checkpoint_interval_s
+        taken = keeper.checkpointer.boundary(room, clock.now, keeper.sessions.applied(room.id))
+        server.store.writer.flush()
+        return taken
+
+    assert boundary() is not None  # the first: nothing written yet
+    assert boundary() is None
+    kept.join(room, "ben")
+    room.tend(clock.now)  # the join applied: an input at the same tick
+    assert boundary() is not None
+    assert boundary() is None
+    room.core.frozen = False  # as rooms.failures sets it, with no input
+    assert boundary() is not None
+    assert keeper.checkpointer.boundary(room, clock.now + 99.0) is not None  # no count: captured
+
+
 async def test_a_full_disk_keeps_the_room_running_and_says_it_is_not_saved(server):
     room = await lattice_room(server)
     await server.keeper.checkpoint(room, force=True)
