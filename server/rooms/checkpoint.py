@@ -153,12 +153,13 @@ def capture(core: RoomCore) -> CoreSnapshot:
     return CoreSnapshot(header, engine.capture(core.sim).as_arrays())
 
 
-def prepare(core: RoomCore) -> None:
-    """Take the body's digests that a capture needs (cached per model) now, on a thread: on a
-    64³ lattice they are most of a second, and the first capture is on the event loop
-    (docs/performance/abuse.md, "rooms")."""
+def prepare(core: RoomCore) -> CoreSnapshot:
+    """The first capture of a core that nothing steps yet, with the body's digests (cached per
+    model, most of a second on a 64³ lattice) taken for the captures to come: call it on a
+    thread, not the event loop (docs/performance/abuse.md, "rooms")."""
     fingerprint(core.source.model)
     model_digest(core.sim.model)
+    return capture(core)
 
 
 def snapshot_hash(snapshot: CoreSnapshot) -> str:

@@ -227,11 +227,15 @@ class Recorder:
         self._hash_at = max(self._hash_at, core.tick + self.hash_ticks)
         return self._chunk(snapshot, keyframe, final=False)
 
-    def finish(self) -> RecordingChunk:
-        """The session's last chunk (the room closes): what is left, and a last mark."""
+    def finish(self, snapshot: CoreSnapshot | None = None) -> RecordingChunk:
+        """The session's last chunk (the room closes): what is left, and a last mark.
+        ``snapshot``: a capture of the core as it ends (taken off the loop, its physics
+        stopped), used instead of capturing again."""
         if self.finished:
             raise ValueError("the session's recording is finished")
-        chunk = self._chunk(None, False, final=True)
+        if snapshot is not None and snapshot.tick != self.core.tick:
+            raise ValueError(f"snapshot of tick {snapshot.tick} at tick {self.core.tick}")
+        chunk = self._chunk(snapshot, False, final=True)
         self.finished = True
         return chunk
 

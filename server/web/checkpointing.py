@@ -144,9 +144,11 @@ class Checkpointer:
         return future
 
     async def checkpoint(self, room: Room, *, force: bool = False) -> None:
-        """Checkpoint ``room`` now (its loop stopped, or at a boundary) and wait for the write."""
+        """Checkpoint ``room`` now, its loop stopped (captured on a thread: nothing steps it),
+        and wait for the write."""
         kept = self._kept.setdefault(room.id, _Kept())
-        future = self._submit(room, kept, force=force)
+        snapshot = await asyncio.to_thread(checkpoints.capture, room.core)
+        future = self._submit(room, kept, force=force, snapshot=snapshot)
         try:
             await settled(self.writer, future, self.settings.store_retry_s)
         except Exception as error:  # logged by done(); the room's state stays in memory

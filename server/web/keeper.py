@@ -232,11 +232,11 @@ class RoomKeeper:
         record's source, material and options), then held and started by the registry."""
         self._check_budget(source)
         built = await asyncio.to_thread(self.registry.build, source, config, **room)
-        await asyncio.to_thread(checkpoints.prepare, built.core)  # not on the loop's capture
-        self._check_budget(source)  # again: rooms may have come while it was built
         built.owner_id = owner_id
         self._restore_members(built, list(members))
-        self.sessions.start(built, **session)  # before its loop: the whole session
+        first = await asyncio.to_thread(checkpoints.prepare, built.core)  # seconds on a 64³
+        self._check_budget(source)  # again: rooms may have come while it was built
+        self.sessions.start(built, **session, first=first)  # before its loop: the whole session
         try:
             adopted = await self.registry.adopt(built)
         except BaseException:
@@ -360,7 +360,10 @@ class RoomKeeper:
 
     async def end_session(self, room: Room) -> None:
         """End ``room``'s recorded session (its loop stopped) and wait for the write."""
-        written = self.sessions.finish(room)
+        ended = None
+        if self.sessions.session_id(room.id) is not None:  # its last mark, captured off the loop
+            ended = await asyncio.to_thread(checkpoints.capture, room.core)
+        written = self.sessions.finish(room, ended)
         if written is None:
             return
         try:

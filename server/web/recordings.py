@@ -133,17 +133,21 @@ class SessionRecorders:
         #: fenced out: another worker took the room over (web.workers).
         self.on_fenced_out: Callable[[str, int], None] = lambda room_id, fence: None
 
-    def start(self, room: Room, *, source: dict, material: dict | None, options: dict) -> str:
+    def start(
+        self, room: Room, *, source: dict, material: dict | None, options: dict,
+        first: CoreSnapshot | None = None,
+    ) -> str:  # fmt: skip
         """Start recording ``room`` (built, its loop not started: nothing runs its physics);
-        ``source``, ``material``, ``options`` as its record holds them. The session's id."""
+        ``source``, ``material``, ``options`` as its record holds them; ``first``: its core
+        captured now (rooms.checkpoint.prepare, on a thread). The session's id."""
         if room.id in self._recorders:
             raise ValueError(f"room {room.id!r} is recording its session already")
         spec = {"source": source, "material": material, "options": options}
         self._specs[room.id] = spec
         session_id, recorder = self._start(room, spec)
-        first = recorder.boundary()  # the start: its keyframe
-        assert first is not None
-        self._write_chunk(room, session_id, first)
+        chunk = recorder.boundary(first)  # the start: its keyframe
+        assert chunk is not None
+        self._write_chunk(room, session_id, chunk)
         return session_id
 
     def session_id(self, room_id: str) -> str | None:
@@ -219,15 +223,16 @@ class SessionRecorders:
             chunk_bytes(chunk), chunk=True,
         )  # fmt: skip
 
-    def finish(self, room: Room) -> Future | None:
+    def finish(self, room: Room, snapshot: CoreSnapshot | None = None) -> Future | None:
         """``room`` closed (its loop stopped): its last chunk and the session's end, with the
-        room's assessment (rooms.assessment, when the core has one). None: no session."""
+        room's assessment (rooms.assessment, when the core has one). None: no session.
+        ``snapshot``: its core captured since it stopped (off the loop)."""
         held = self._recorders.pop(room.id, None)
         if held is None:
             return None
         session_id, recorder = held
         self._specs.pop(room.id, None)
-        last = recorder.finish()
+        last = recorder.finish(snapshot)
         if room.id in self._gaps:  # it ends at its gap, not complete
             self._gaps.discard(room.id)
             return self._cut(room, session_id)

@@ -128,6 +128,20 @@ def test_a_snapshot_of_another_tick_is_refused():
     run(room, clock, 0.02)
     with pytest.raises(ValueError, match="snapshot of tick 0 at tick"):
         recorder.boundary(snapshot)
+    with pytest.raises(ValueError, match="snapshot of tick 0 at tick"):
+        recorder.finish(snapshot)
+
+
+def test_a_snapshot_taken_as_the_room_ends_is_the_last_mark():
+    clock = FakeClock()
+    room = make_room(clock)
+    recorder = Recorder(room.core)
+    recorder.boundary()
+    join(room, "ana")
+    snapshot = checkpoint.capture(room.core)
+    last = recorder.finish(snapshot)
+    assert last.marked[-1].snapshot is snapshot
+    assert last.marks[-1] == StateMark(room.core.tick, 1, room.core.state_hash())
 
 
 def test_a_finished_recording_takes_no_more():

@@ -136,7 +136,7 @@ def test_a_prepared_core_has_its_bodys_digests_taken(monkeypatch):
     monkeypatch.setattr(module, "_fingerprints", type(module._fingerprints)())
     monkeypatch.setattr(statehash, "_model_digests", type(statehash._model_digests)())
     room, _, _ = _small_room()
-    module.prepare(room.core)
+    assert module.prepare(room.core).state_hash == room.core.state_hash()
     assert room.core.source.model in module._fingerprints
     assert room.core.sim.model in statehash._model_digests
 

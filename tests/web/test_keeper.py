@@ -189,21 +189,29 @@ async def test_the_operators_rooms_reopen_past_the_per_instructor_limit(tmp_path
     server.store.close()
 
 
-async def test_a_new_rooms_body_digests_are_taken_before_its_first_capture(server, monkeypatch):
-    """The first capture (its session's keyframe) runs on the event loop: it must find the
-    body's fingerprint and model digest taken, on a thread (seconds on a 64³ lattice)."""
+async def test_a_rooms_captures_as_it_opens_and_closes_are_taken_off_the_event_loop(
+    server, monkeypatch
+):
+    """Its session's first keyframe, its close's checkpoint and its session's last mark: on a
+    thread (nothing steps it then), with the body's digests taken first (seconds on a 64³
+    lattice, docs/performance/abuse.md); only a running room's boundaries capture on the loop."""
+    import threading
+
     from tissue import statehash
 
-    found = []
+    taken = []
     real_capture = checkpoints.capture
 
     def capture(core):
-        found.append((core.source.model in checkpoints._fingerprints,
-                      core.sim.model in statehash._model_digests))  # fmt: skip
+        digests = (core.source.model in checkpoints._fingerprints,
+                   core.sim.model in statehash._model_digests)  # fmt: skip
+        taken.append((threading.current_thread() is threading.main_thread(), digests))
         return real_capture(core)
 
     monkeypatch.setattr(checkpoints, "capture", capture)
     monkeypatch.setattr(checkpoints, "_fingerprints", type(checkpoints._fingerprints)())
     monkeypatch.setattr(statehash, "_model_digests", type(statehash._model_digests)())
-    await lattice_room(server)
-    assert found and found[0] == (True, True)
+    room = await lattice_room(server)
+    assert taken == [(False, (True, True))]
+    await server.keeper.close(room.id)
+    assert taken[1:] == [(False, (True, True))] * 2  # its checkpoint, its session's last mark
