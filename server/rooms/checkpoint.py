@@ -109,9 +109,11 @@ def fingerprint(model: Model) -> dict:
     cached = _fingerprints.get(model)
     if cached is None:
         digest = hashlib.blake2b(digest_size=16)
-        digest.update(np.ascontiguousarray(model.node_rest_position, np.float64).tobytes())
-        digest.update(np.ascontiguousarray(model.node_fixed, np.bool_).tobytes())
-        digest.update(np.ascontiguousarray(model.spring_node, np.int64).tobytes())
+        parts = ((model.node_rest_position, np.float64), (model.node_fixed, np.bool_),
+                 (model.spring_node, np.int64))  # fmt: skip
+        for array, dtype in parts:
+            fixed = np.ascontiguousarray(array, dtype).reshape(-1)  # its buffer: no GIL held
+            digest.update(memoryview(fixed).cast("B") if fixed.size else b"")
         cached = {
             "nodes": model.node_count,
             "springs": model.spring_count,
@@ -286,21 +288,42 @@ def _flag(value) -> bool:
 
 
 def encode(snapshot: CoreSnapshot, *, compress: bool = True) -> bytes:
-    """The snapshot as a blob (module docstring); may run on any thread."""
-    records = io.BytesIO()
+    """The snapshot as a blob (module docstring); may run on any thread. The arrays go to zlib
+    and the checksum as views, not copies, so the thread holds the GIL for no more than a
+    header at a time (the writer's encode of a 64³ room stalled the event loop:
+    docs/performance/abuse.md); the bytes are those of one ``write_array`` stream."""
     names = list(snapshot.arrays)
-    for name in names:
-        np.lib.format.write_array(records, np.asarray(snapshot.arrays[name]), allow_pickle=False)
-    raw = records.getvalue()
-    payload = zlib.compress(raw, ZLIB_LEVEL) if compress else raw
+    pieces = [piece for name in names for piece in _records(np.asarray(snapshot.arrays[name]))]
+    raw_bytes = sum(len(piece) for piece in pieces)
+    if compress:
+        deflate = zlib.compressobj(ZLIB_LEVEL)
+        payload = [*(deflate.compress(piece) for piece in pieces), deflate.flush()]
+    else:
+        payload = pieces
     state_hash = snapshot.computed_hash
-    header = {**snapshot.header, "state_hash": state_hash, "arrays": names, "array_bytes": len(raw)}
+    header = {**snapshot.header, "state_hash": state_hash, "arrays": names,
+              "array_bytes": raw_bytes}  # fmt: skip
     text = json.dumps(header, separators=(",", ":"), allow_nan=False).encode()
     flags = FLAG_ZLIB if compress else 0
-    body = b"".join(
-        [PREFIX.pack(MAGIC, FORMAT_VERSION, flags, len(text), len(payload)), text, payload]
-    )
-    return body + hashlib.blake2b(body, digest_size=CHECKSUM_BYTES).digest()
+    payload_bytes = sum(len(piece) for piece in payload)
+    body = [PREFIX.pack(MAGIC, FORMAT_VERSION, flags, len(text), payload_bytes), text, *payload]
+    checksum = hashlib.blake2b(digest_size=CHECKSUM_BYTES)
+    for piece in body:
+        checksum.update(piece)
+    return b"".join([*body, checksum.digest()])
+
+
+def _records(array: np.ndarray) -> list:
+    """``array``'s ``.npy`` record (np.lib.format.write_array's bytes) as pieces: its header,
+    then its data as a view when it is C-contiguous (else as write_array copies it)."""
+    if not array.flags.c_contiguous or array.dtype.hasobject:
+        record = io.BytesIO()
+        np.lib.format.write_array(record, array, allow_pickle=False)
+        return [record.getvalue()]
+    head = io.BytesIO()
+    np.lib.format.write_array_header_1_0(head, np.lib.format.header_data_from_array_1_0(array))
+    data = memoryview(array.reshape(-1)).cast("B") if array.size else b""
+    return [head.getvalue(), data]
 
 
 def decode(blob: bytes) -> CoreSnapshot:

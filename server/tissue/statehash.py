@@ -115,4 +115,11 @@ def _arrays(digest, *arrays: np.ndarray) -> None:
         kind = {"f": np.float64, "b": np.bool_}.get(array.dtype.kind, np.int64)
         fixed = np.ascontiguousarray(array, dtype=kind)
         digest.update(f"{fixed.dtype.str}{fixed.shape}".encode())
-        digest.update(fixed.tobytes())
+        # Its buffer, not a copy: hashlib hashes it with the GIL released (tobytes() held it
+        # for a copy of each array: tens of ms on a 64³ body; docs/performance/abuse.md).
+        digest.update(_buffer(fixed))
+
+
+def _buffer(array: np.ndarray) -> memoryview:
+    """A C-contiguous array's bytes as a flat view (the bytes tobytes() would copy)."""
+    return memoryview(array.reshape(-1)).cast("B") if array.size else memoryview(b"")

@@ -5,6 +5,7 @@ a blob that is truncated, damaged, of another version, body or room is refused b
 import hashlib
 import io
 import json
+import zlib
 
 import numpy as np
 import pytest
@@ -17,8 +18,10 @@ from rooms.checkpoint import (
     FORMAT_VERSION,
     MAGIC,
     PREFIX,
+    ZLIB_LEVEL,
     CheckpointError,
     CoreSnapshot,
+    _records,
     capture,
     decode,
     encode,
@@ -127,6 +130,37 @@ def test_a_capture_is_hashed_once_for_its_write_its_blob_and_its_mark(monkeypatc
     blob = encode(snapshot)
     assert snapshot.state_hash == first == decode(blob).state_hash == room.core.state_hash()
     assert hashed == [snapshot]
+
+
+def _one_stream(arrays: dict, compress: bool) -> bytes:
+    """The array section as a single write_array stream, deflated in one call."""
+    records = io.BytesIO()
+    for array in arrays.values():
+        np.lib.format.write_array(records, np.asarray(array), allow_pickle=False)
+    raw = records.getvalue()
+    return zlib.compress(raw, ZLIB_LEVEL) if compress else raw
+
+
+@pytest.mark.parametrize("compress", [True, False])
+def test_a_blob_holds_the_bytes_of_one_write_array_stream(compress):
+    room, _, _ = _small_room()
+    snapshot = capture(room.core)
+    blob = encode(snapshot, compress=compress)
+    _, _, _, header_bytes, array_bytes = PREFIX.unpack_from(blob)
+    start = PREFIX.size + header_bytes
+    assert blob[start : start + array_bytes] == _one_stream(snapshot.arrays, compress)
+    rng = np.random.default_rng(7)  # views fed in pieces, past write_array's 16 MiB buffer
+    large = {
+        "a": rng.standard_normal((700_000, 3)),
+        "b": np.arange(3, dtype=np.int32),
+        "c": np.zeros((0, 3)),
+        "d": np.asfortranarray(rng.standard_normal((40, 3))),
+    }
+    pieces = [piece for array in large.values() for piece in _records(array)]
+    deflate = zlib.compressobj(ZLIB_LEVEL)
+    deflated = b"".join([*(deflate.compress(piece) for piece in pieces), deflate.flush()])
+    assert deflated == _one_stream(large, True)
+    assert b"".join(bytes(piece) for piece in pieces) == _one_stream(large, False)
 
 
 def test_a_prepared_core_has_its_bodys_digests_taken(monkeypatch):
