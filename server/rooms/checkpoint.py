@@ -113,7 +113,7 @@ def fingerprint(model: Model) -> dict:
                  (model.spring_node, np.int64))  # fmt: skip
         for array, dtype in parts:
             fixed = np.ascontiguousarray(array, dtype).reshape(-1)  # its buffer: no GIL held
-            digest.update(memoryview(fixed).cast("B") if fixed.size else b"")
+            digest.update(fixed.data.cast("B") if fixed.size else b"")
         cached = {
             "nodes": model.node_count,
             "springs": model.spring_count,
@@ -322,7 +322,7 @@ def _records(array: np.ndarray) -> list:
         return [record.getvalue()]
     head = io.BytesIO()
     np.lib.format.write_array_header_1_0(head, np.lib.format.header_data_from_array_1_0(array))
-    data = memoryview(array.reshape(-1)).cast("B") if array.size else b""
+    data = array.reshape(-1).data.cast("B") if array.size else b""
     return [head.getvalue(), data]
 
 

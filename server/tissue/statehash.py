@@ -122,4 +122,4 @@ def _arrays(digest, *arrays: np.ndarray) -> None:
 
 def _buffer(array: np.ndarray) -> memoryview:
     """A C-contiguous array's bytes as a flat view (the bytes tobytes() would copy)."""
-    return memoryview(array.reshape(-1)).cast("B") if array.size else memoryview(b"")
+    return array.reshape(-1).data.cast("B") if array.size else memoryview(b"")
