@@ -199,6 +199,12 @@ class Recorder:
         self._marked = (-1, -1)  # the place of the last mark
 
     @property
+    def applied(self) -> int:
+        """Inputs the core applied since the session started: with its tick, what its state
+        is a function of (a replay's premise), so an unchanged pair is an unchanged state."""
+        return self.logged + len(self._log)
+
+    @property
     def keyframe_due(self) -> bool:
         """Whether the next :meth:`boundary` takes a keyframe (the caller may capture once
         for its own checkpoint too, and pass the snapshot)."""
@@ -221,11 +227,15 @@ class Recorder:
         self._hash_at = max(self._hash_at, core.tick + self.hash_ticks)
         return self._chunk(snapshot, keyframe, final=False)
 
-    def finish(self) -> RecordingChunk:
-        """The session's last chunk (the room closes): what is left, and a last mark."""
+    def finish(self, snapshot: CoreSnapshot | None = None) -> RecordingChunk:
+        """The session's last chunk (the room closes): what is left, and a last mark.
+        ``snapshot``: a capture of the core as it ends (taken off the loop, its physics
+        stopped), used instead of capturing again."""
         if self.finished:
             raise ValueError("the session's recording is finished")
-        chunk = self._chunk(None, False, final=True)
+        if snapshot is not None and snapshot.tick != self.core.tick:
+            raise ValueError(f"snapshot of tick {snapshot.tick} at tick {self.core.tick}")
+        chunk = self._chunk(snapshot, False, final=True)
         self.finished = True
         return chunk
 

@@ -187,3 +187,31 @@ async def test_the_operators_rooms_reopen_past_the_per_instructor_limit(tmp_path
     await server.keeper.close(rooms[0].id)
     assert (await server.keeper.reopen(rooms[0].id)).id == rooms[0].id
     server.store.close()
+
+
+async def test_a_rooms_captures_as_it_opens_and_closes_are_taken_off_the_event_loop(
+    server, monkeypatch
+):
+    """Its session's first keyframe, its close's checkpoint and its session's last mark: on a
+    thread (nothing steps it then), with the body's digests taken first (seconds on a 64³
+    lattice, docs/performance/abuse.md); only a running room's boundaries capture on the loop."""
+    import threading
+
+    from tissue import statehash
+
+    taken = []
+    real_capture = checkpoints.capture
+
+    def capture(core):
+        digests = (core.source.model in checkpoints._fingerprints,
+                   core.sim.model in statehash._model_digests)  # fmt: skip
+        taken.append((threading.current_thread() is threading.main_thread(), digests))
+        return real_capture(core)
+
+    monkeypatch.setattr(checkpoints, "capture", capture)
+    monkeypatch.setattr(checkpoints, "_fingerprints", type(checkpoints._fingerprints)())
+    monkeypatch.setattr(statehash, "_model_digests", type(statehash._model_digests)())
+    room = await lattice_room(server)
+    assert taken == [(False, (True, True))]
+    await server.keeper.close(room.id)
+    assert taken[1:] == [(False, (True, True))] * 2  # its checkpoint, its session's last mark
