@@ -39,6 +39,7 @@ import numpy as np
 
 from .forces import _JIT, implicit_coupling, kernel_model
 from .model import Model
+from .volume import banded_volume_forces, volume_reach
 
 #: Smallest number of springs a constant offset must have to become a band.
 MIN_BAND_SPRINGS = 16
@@ -180,7 +181,8 @@ def _build_bands(model: Model) -> SpringBands:
         rest_length=rest_length,
         energy_weight=energy_weight,
         node_free=(~model.node_fixed).astype(np.float64),
-        max_offset=max(offset_of, default=0),
+        # The volume elements' nodes must be in scratch with their block's springs'.
+        max_offset=max(*offset_of, 0, volume_reach(model)),
         complete=sum(members.size for _, _, _, members in bands) == model.spring_count,
     )
 
@@ -293,6 +295,7 @@ def banded_symplectic_step(
     energy = 0.0
     kinetic = 0.0
     ready = 0  # nodes [0, ready) are copied into p* and have f* zeroed
+    element_next = 0
     for first in range(0, node_count, block):
         last = min(first + block, node_count)
         needed = min(node_count, last + max_offset)
@@ -349,8 +352,13 @@ def banded_symplectic_step(
                     )  # fmt: skip
                 if not direct:
                     _subtract_upper(fx, fy, fz, tx, ty, tz, base, o, count)
-        # Nodes [first, last) now hold every spring force: springs to lower nodes were added
-        # by earlier blocks, springs to higher ones by this block.
+        if M.volume_rest.size:  # by smallest node, as springs by lower end (tissue.volume)
+            volume_energy, element_next = banded_volume_forces(
+                element_next, last, px, py, pz, fx, fy, fz, M
+            )
+            energy += volume_energy
+        # Nodes [first, last) now hold every spring (and volume) force: springs to lower nodes
+        # were added by earlier blocks, springs to higher ones by this block.
         for slot_index in range(C.contact_node.size):
             i = C.contact_node[slot_index]
             if i < first or i >= last or C.node_contact[i] != slot_index or node_free[i] == 0.0:

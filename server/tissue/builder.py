@@ -9,12 +9,14 @@ raises one :class:`~tissue.errors.TissueError` naming the argument and the offen
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from .errors import InvalidArgumentError, InvalidMeshError
 from .materials import Material
 from .model import Model
+from .volume import continuum_springs
 
 #: Default tissue density, kg/m³ (soft tissue is close to water).
 DEFAULT_DENSITY = 1000.0
@@ -117,13 +119,22 @@ def _spring_vectors(position: np.ndarray, springs: np.ndarray) -> tuple[np.ndarr
 def apply_material(model: Model, material: Material) -> Model:
     """The same geometry with a new material (an instructor's "set material").
 
-    Stiffness follows the module rule of :mod:`tissue.materials` with the model's spring weights.
+    Stiffness follows the module rule of :mod:`tissue.materials` with the model's spring weights;
+    a material given as (E, ν) sets the springs and the volume term of a box lattice
+    (tissue.volume.continuum_springs).
     """
-    weight = model.metadata.get("spring_weight", 1.0)
-    position = model.node_rest_position
-    delta = position[model.spring_node[:, 1]] - position[model.spring_node[:, 0]]
-    direction = delta / model.spring_rest_length[:, None]
-    stiffness = weight * (direction**2 @ np.asarray(material.stiffness, np.float64))
+    volume = model.volume
+    if material.is_continuum:
+        stiffness, volume = continuum_springs(model, material)
+    else:
+        weight = model.metadata.get("spring_weight", 1.0)
+        position = model.node_rest_position
+        delta = position[model.spring_node[:, 1]] - position[model.spring_node[:, 0]]
+        direction = delta / model.spring_rest_length[:, None]
+        stiffness = weight * (direction**2 @ np.asarray(material.stiffness, np.float64))
+        previous = model.metadata.get("material")
+        if previous is not None and previous.is_continuum:
+            volume = None  # the volume term came with the (E, ν) being replaced
     changed = model.with_springs(
         spring_stiffness=stiffness,
         spring_damping=stiffness * material.retardation_time,
@@ -131,6 +142,7 @@ def apply_material(model: Model, material: Material) -> Model:
         spring_relaxation_time=np.full(model.spring_count, material.relaxation_time),
         spring_stiffening=np.full(model.spring_count, material.stiffening),
     )
+    changed = replace(changed, volume=volume)
     changed.metadata["material"] = material
     return changed
 

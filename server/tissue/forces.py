@@ -27,6 +27,7 @@ import numba
 import numpy as np
 
 from .model import Model
+from .volume import volume_force
 
 # nogil: the server runs steps in a worker thread while its event loop serves sockets.
 _JIT = {
@@ -57,6 +58,16 @@ class KernelModel(NamedTuple):
     spring_relaxation_stiffness: np.ndarray
     spring_relaxation_time: np.ndarray
     spring_stiffening: np.ndarray
+    # The volume term (tissue.volume.VolumeElements; empty without one).
+    volume_tet_offset: np.ndarray
+    volume_tet_node: np.ndarray
+    volume_rest: np.ndarray
+    volume_modulus: np.ndarray
+    volume_node_share: np.ndarray
+    volume_free_share: np.ndarray
+    volume_min_node: np.ndarray
+    node_volume_offset: np.ndarray
+    node_volume: np.ndarray
 
 
 class KernelContacts(NamedTuple):
@@ -107,9 +118,26 @@ def kernel_model(model: Model) -> KernelModel:
             model.spring_relaxation_stiffness,
             model.spring_relaxation_time,
             model.spring_stiffening,
+            *_volume_arrays(model),
         )
         _kernel_models[model] = cached
     return cached
+
+
+def _volume_arrays(model: Model) -> tuple:
+    volume = model.volume
+    if volume is None or not volume.is_active:
+        empty = np.zeros(0)
+        return (
+            np.zeros(1, np.int64), np.zeros((0, 4), np.int32), empty, empty, empty, empty,
+            np.zeros(0, np.int64), np.zeros(model.node_count + 1, np.int64),
+            np.zeros(0, np.int64),
+        )  # fmt: skip
+    return (
+        volume.tet_offset, volume.tet_node, volume.rest_volume, volume.modulus,
+        volume.node_share, volume.free_share, volume.min_node, volume.node_offset,
+        volume.node_element,
+    )  # fmt: skip
 
 
 _no_contacts: dict[int, KernelContacts] = {}
@@ -193,6 +221,12 @@ def node_force(i, position, velocity, relaxation_force, M, general):
             fx += scale * dx
             fy += scale * dy
             fz += scale * dz
+    for v in range(M.node_volume_offset[i], M.node_volume_offset[i + 1]):
+        gx, gy, gz, en = volume_force(i, M.node_volume[v], position, M)
+        fx += gx
+        fy += gy
+        fz += gz
+        energy += en
     d = M.node_damping[i]
     fx -= d * velocity[i, 0]
     fy -= d * velocity[i, 1]

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .builder import DEFAULT_DENSITY, build_model
+from .builder import DEFAULT_DENSITY, apply_material, build_model
 from .errors import InvalidArgumentError, check_positive
 from .materials import Material
 from .model import Model
@@ -68,6 +68,7 @@ def box_lattice(
         spacing: h, m. Distance between axis neighbours.
         neighbours: 6, 18 or 26 (see the module docstring).
         material: per-axis stiffness and viscoelasticity; default ``Material()`` (k = 10 N/m).
+            One given as (E, ν) sets the springs and the volume term (18 neighbours only).
         node_mass: kg per node; default density 1000 kg/m³ times h³.
         node_damping: N·s/m per node; default the builder's mass-proportional damping.
         fixed: "bottom" (the iy = 0 face, the default), "none", or node indices / a mask.
@@ -109,16 +110,19 @@ def box_lattice(
     else:
         node_fixed = fixed
     mass = DEFAULT_DENSITY * spacing**3 if node_mass is None else node_mass
-    return build_model(
+    continuum = material is not None and material.is_continuum
+    model = build_model(
         position,
         springs,
         node_mass=mass,
         node_damping=node_damping,
         node_fixed=node_fixed,
-        material=material,
+        material=None if continuum else material,
         name=f"box {nx}x{ny}x{nz} n{neighbours}",
         metadata={"lattice_shape": (nx, ny, nz), "spacing": spacing, "neighbours": neighbours},
     )
+    # (E, ν): the springs and the volume term from the continuum (tissue.volume).
+    return apply_material(model, material) if continuum else model
 
 
 def lattice_node(shape: Sequence[int], ix: int, iy: int, iz: int) -> int:

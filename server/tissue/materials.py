@@ -36,15 +36,23 @@ class Material:
     """Spring material, geometry-free. See the module docstring for how it maps to springs.
 
     What it cannot express: a lattice of central pair springs obeys the Cauchy relation
-    C12 = C44, so an isotropic one has Poisson's ratio ν = 1/4 whatever the stiffness, and
-    nearly incompressible tissue (ν 0.45–0.499) cannot be modelled by a Material
+    C12 = C44, so an isotropic one has Poisson's ratio ν = 1/4 whatever the stiffness; nearly
+    incompressible tissue (ν 0.45–0.499) needs the volume term, which (E, ν) below brings
     (docs/studies/README.md, "Against the continuum"). ``stiffness`` is the springs' along
     each axis, not the body's Young's modulus along it: on the 18-neighbour lattice the face
     diagonals mix the axes, so ``Material(stiffness=(10, 1, 10))`` gives E_y/E_x = 0.50, not
     the 0.1 it asks for, and the x–z plane is 1.18× stiffer at 45° (issue 23's audit).
 
+    Given as a continuum, ``Material(young_modulus=E, poisson_ratio=ν)`` (Pa, dimensionless,
+    1/4 <= ν < 1/2): on an 18-neighbour box lattice (tissue.lattice.box_lattice) the springs
+    carry the shear modulus μ = E/(2(1 + ν)) (k = μh times the spring's cell share) and a volume
+    term per cell (tissue.volume) adds κ = λ − μ, so the body has E and ν (calibrated in
+    tests/tissue/test_volume_calibration.py; docs/decisions/volume-term.md).
+
     Attributes:
         stiffness: (kx, ky, kz), N/m. Stiffness of a unit-weight spring along each axis.
+        young_modulus: E, Pa, or None (springs by ``stiffness``).
+        poisson_ratio: ν, dimensionless, in [1/4, MAX_POISSON), with ``young_modulus``.
         retardation_time: s, >= 0. Kelvin–Voigt dashpot c = k · retardation_time.
         relaxation_ratio: dimensionless, >= 0. Maxwell arm stiffness k1 = k · relaxation_ratio.
         relaxation_time: s, > 0. Maxwell arm time constant τ.
@@ -56,21 +64,71 @@ class Material:
     relaxation_ratio: float = 0.0
     relaxation_time: float = 0.1
     stiffening: float = 0.0
+    young_modulus: float | None = None
+    poisson_ratio: float | None = None
 
     def __post_init__(self) -> None:
         if len(self.stiffness) != 3:
             raise InvalidArgumentError("stiffness", self.stiffness, "three values (kx, ky, kz)")
         for axis, value in zip("xyz", self.stiffness, strict=True):
             check_positive(f"stiffness k{axis}", value)
+        if (self.young_modulus is None) != (self.poisson_ratio is None):
+            raise InvalidArgumentError(
+                "young_modulus, poisson_ratio",
+                (self.young_modulus, self.poisson_ratio),
+                "both (a continuum material) or neither (springs by stiffness)",
+            )
+        if self.young_modulus is not None:
+            self._check_continuum()
         check_non_negative("retardation_time", self.retardation_time)
         check_non_negative("relaxation_ratio", self.relaxation_ratio)
         check_positive("relaxation_time", self.relaxation_time)
         check_non_negative("stiffening", self.stiffening)
 
+    def _check_continuum(self) -> None:
+        check_positive("young_modulus", self.young_modulus)
+        nu = self.poisson_ratio
+        if tuple(self.stiffness) != SPRING_STIFFNESS:
+            raise InvalidArgumentError(
+                "stiffness", self.stiffness,
+                "left out with young_modulus and poisson_ratio (they set the springs)",
+            )  # fmt: skip
+        if not isinstance(nu, int | float) or not LATTICE_POISSON <= nu < MAX_POISSON:
+            raise InvalidArgumentError(
+                "poisson_ratio", nu,
+                f"in [{LATTICE_POISSON}, {MAX_POISSON}): a spring lattice has nu = 1/4 and the "
+                "volume term only adds bulk stiffness (kappa = lambda - mu >= 0), so nu < 1/4 "
+                "cannot be modelled; nu -> 1/2 is incompressible (kappa infinite)",
+            )  # fmt: skip
+
+    @property
+    def is_continuum(self) -> bool:
+        """Whether the material is given as (E, ν) (springs and volume term derived)."""
+        return self.young_modulus is not None
+
+    @property
+    def shear_modulus(self) -> float:
+        """μ = E / (2(1 + ν)), Pa: what the springs carry (λ_s = μ_s = μ)."""
+        return float(self.young_modulus) / (2.0 * (1.0 + float(self.poisson_ratio)))
+
+    @property
+    def volume_modulus(self) -> float:
+        """κ = λ − μ, Pa: the volume term's modulus (tissue.volume); 0 at ν = 1/4."""
+        nu = float(self.poisson_ratio)
+        lam = float(self.young_modulus) * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+        return max(0.0, lam - self.shear_modulus)
+
     @property
     def is_viscoelastic(self) -> bool:
         return self.retardation_time > 0.0 or self.relaxation_ratio > 0.0
 
+
+#: The springs' stiffness when none is given, N/m.
+SPRING_STIFFNESS = (10.0, 10.0, 10.0)
+#: A pair-spring lattice's own Poisson's ratio (the Cauchy relation): the smallest (E, ν) reaches.
+LATTICE_POISSON = 0.25
+#: The largest Poisson's ratio accepted (the volume modulus grows as 1/(1 − 2ν)).
+MAX_POISSON = 0.4999
 
 #: The paper's isotropic material, kx = ky = kz = 10 (Fig. 3, left).
 ISOTROPIC = Material(stiffness=(10.0, 10.0, 10.0))

@@ -18,10 +18,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import InvalidArgumentError
+
+if TYPE_CHECKING:
+    from .volume import VolumeElements
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,6 +54,8 @@ class Model:
             loops read one contiguous array instead of following adjacency_spring.
         adjacency_rest_length: (2S,) float64, m. spring_rest_length gathered per entry.
         name: a label for reports ("box 30x15x30 n6", a mesh file name, ...).
+        volume: the volume term's elements (tissue.volume.VolumeElements), or None (the
+            default: springs only, ν = 1/4 on a lattice).
     """
 
     node_rest_position: np.ndarray
@@ -70,6 +76,7 @@ class Model:
     adjacency_rest_length: np.ndarray
     name: str = "tissue"
     metadata: dict = field(default_factory=dict)
+    volume: VolumeElements | None = None
 
     @property
     def node_count(self) -> int:

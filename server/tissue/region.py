@@ -32,6 +32,7 @@ from .model import Model
 from .packed_batch import budget_limit, gather_region, model_kinetic_energy, scatter_region
 from .pressure import EnclosedVolume, _pressure_force, _volume
 from .stability import EnergyBudget
+from .volume import scatter_volume_forces
 
 
 class PackedRegion:
@@ -62,6 +63,10 @@ class PackedRegion:
         counts = np.diff(model.adjacency_offset)[order]
         other = model.adjacency_node[entry]
         halo = np.unique(other[packed[other] < 0])
+        volume = _region_volume(model, order)
+        if volume is not None:  # the elements' far corners join the halo (frozen, like it)
+            corners = volume[1].ravel()
+            halo = np.union1d(halo, corners[packed[corners] < 0])
         packed[halo] = order.size + np.arange(halo.size)
         self._packed_index = packed
         self._pressure_plan: PressurePlan | None = None
@@ -83,6 +88,11 @@ class PackedRegion:
         self.load = np.zeros((order.size, 3))
         self.force = np.empty((order.size, 3))
         self._model_mass = model.node_mass
+        self.volume = (
+            _NO_VOLUME if volume is None
+            else _packed_volume(model.volume, volume, packed, order)
+        )  # fmt: skip
+        self.volume_force = np.zeros((self.nodes.size if volume is not None else 0, 3))
         self._limit = np.empty(2)  # the batch's energy limit in, a reset budget's out
 
     def pressure_plan(self, enclosed: EnclosedVolume) -> PressurePlan | None:
@@ -147,6 +157,7 @@ class PackedRegion:
             plan.rest_volume, plan.bulk_modulus, plan.skip, plan.force, limit, reset,
             apply_budget, budget_terms if reset else _NO_TERMS,
             budget.growth if reset else 0.0, budget.floor if reset else 0.0,
+            *self.volume, self.volume_force,
         )  # fmt: skip
         if reset:
             budget.set_limit(limit[1])
@@ -189,6 +200,12 @@ def _packed_steps(
     budget_terms,
     growth,
     floor,
+    volume_tet_offset,
+    volume_tet_node,
+    volume_rest,
+    volume_modulus,
+    volume_share,
+    volume_force,
 ):
     """Symplectic Euler on the packed region: forces from the step's start, then the update.
 
@@ -205,10 +222,21 @@ def _packed_steps(
     ``limit[1]`` from the first step's potential energy and the start's ``kinetic`` (J), and
     applied with ``apply_budget``; each node's energy is summed apart first, as
     compute_forces sums it, so the limit is the one the model's arrays give, to the bit.
+
+    The volume term (tissue.volume; ``volume_*`` its elements touching the region, in packed
+    indices, ``volume_share`` the region's share of each one's energy) is scattered into
+    ``volume_force`` (K + H, 3) first; the halo's rows are never read.
     """
     count = offset.size - 1
     for step in range(steps):
         energy = 0.0
+        if volume_rest.size:
+            volume_force[:, :] = 0.0
+            energy += scatter_volume_forces(
+                0, volume_rest.size, position[:, 0], position[:, 1], position[:, 2],
+                volume_force[:, 0], volume_force[:, 1], volume_force[:, 2], volume_tet_offset,
+                volume_tet_node, volume_rest, volume_modulus, volume_share,
+            )  # fmt: skip
         if pressure_triangles.shape[0]:
             _packed_pressure(
                 pressure_triangles, position, frozen_volume, rest_volume, bulk_modulus,
@@ -226,6 +254,10 @@ def _packed_steps(
                 fx += pressure_force[a, 0]
                 fy += pressure_force[a, 1]
                 fz += pressure_force[a, 2]
+            if volume_rest.size:
+                fx += volume_force[a, 0]
+                fy += volume_force[a, 1]
+                fz += volume_force[a, 2]
             node_energy = 0.0
             for e in range(offset[a], offset[a + 1]):
                 b = neighbour[e]
@@ -301,7 +333,8 @@ def _packed_batch(
     contact_force, contact_target, contact_stiffness, contact_damping, position, velocity,
     force, dt, steps, energy_out, pressure_triangles, frozen_triangles, rest_volume,
     bulk_modulus, pressure_skip, pressure_force, limit, reset, apply_budget, budget_terms, growth,
-    floor,
+    floor, volume_tet_offset, volume_tet_node, volume_rest, volume_modulus, volume_share,
+    volume_force,
 ):  # fmt: skip
     """PackedRegion.run's batch (tissue.packed_batch): gather, the steps (with ``reset`` the
     budget's new limit into ``limit[1]``, with ``apply_budget`` used in place of ``limit[0]``),
@@ -317,7 +350,8 @@ def _packed_batch(
         contact_slot, load, contact_force, contact_target, contact_stiffness, contact_damping,
         position, velocity, force, dt, steps, limit[0], energy_out, pressure_triangles,
         frozen_volume, rest_volume, bulk_modulus, pressure_skip, pressure_force, limit, reset,
-        apply_budget, kinetic, budget_terms, growth, floor,
+        apply_budget, kinetic, budget_terms, growth, floor, volume_tet_offset, volume_tet_node,
+        volume_rest, volume_modulus, volume_share, volume_force,
     )  # fmt: skip
     if done == steps:
         scatter_region(nodes, count, position, velocity, model_position, model_velocity)
@@ -364,4 +398,43 @@ class _NoPressure:
 
 
 _NO_PRESSURE = _NoPressure()
+_NO_VOLUME = (np.zeros(1, np.int64), np.zeros((0, 4), np.int32), np.zeros(0), np.zeros(0),
+              np.zeros(0))  # fmt: skip
+
+
+def _region_volume(model: Model, order: np.ndarray):
+    """The active volume elements with a node in ``order``: (their indices, (T, 4) their tets'
+    model nodes, (T,) each tet's element among them), or None."""
+    volume = model.volume
+    if volume is None or not volume.is_active or order.size == 0:
+        return None
+    starts = volume.node_offset[order]
+    counts = volume.node_offset[order + 1] - starts
+    picks = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+    elements = np.unique(volume.node_element[picks])
+    elements = elements[volume.modulus[elements] > 0.0]
+    if elements.size == 0:
+        return None
+    tet_counts = volume.tet_offset[elements + 1] - volume.tet_offset[elements]
+    first = np.repeat(volume.tet_offset[elements] - np.cumsum(tet_counts) + tet_counts, tet_counts)
+    tets = first + np.arange(tet_counts.sum())
+    return elements, volume.tet_node[tets], np.repeat(np.arange(elements.size), tet_counts)
+
+
+def _packed_volume(volume, region_volume, packed: np.ndarray, order: np.ndarray) -> tuple:
+    """The packed kernel's volume arrays (see _packed_steps) from :func:`_region_volume`:
+    tet offsets, tets in packed indices, rest volumes, moduli and the region's energy shares
+    (its distinct nodes in each element over the element's nodes)."""
+    elements, tets, tet_element = region_volume
+    local = packed[tets]
+    pairs = np.unique(np.stack([np.repeat(tet_element, 4), local.ravel()], axis=1), axis=0)
+    inside = np.bincount(pairs[:, 0], pairs[:, 1] < order.size, elements.size)
+    share = inside / np.bincount(pairs[:, 0], minlength=elements.size)
+    offset = np.searchsorted(tet_element, np.arange(elements.size + 1)).astype(np.int64)
+    return (
+        offset, np.ascontiguousarray(local, np.int32), volume.rest_volume[elements],
+        volume.modulus[elements], share,
+    )  # fmt: skip
+
+
 _NO_TERMS = np.zeros(0)

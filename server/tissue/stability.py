@@ -11,6 +11,10 @@ bounds ω² under load too. k̂ is the stiffest the spring gets (k + k1 for a st
 solid, whose Maxwell arm is instantaneous; ×(1 + 3β·ε²) for stiffening, at the strain ε =
 STIFFENING_STRAIN).
 
+The volume term (tissue.volume) adds its Hessian at rest, (κ/V0)·g gᵀ per element, to both
+rows (:func:`tissue.volume.volume_rows`); its geometric part κ(ΔV/V0)·∂²V is left out, small
+while |ΔV/V0| is.
+
 Loaded rows. A body whose springs all lie along the axes (the 6-neighbour lattice) has exact
 axis rows at rest and no shear stiffness, so the tension of a loaded spring adds stiffness
 that rest rows do not hold: its ω²_max grows past them (1.2–1.9× on the paper box under
@@ -51,6 +55,7 @@ import numpy as np
 
 from .forces import KernelContacts
 from .model import Model
+from .volume import volume_rows
 
 #: Fraction of the computed bound that integrators actually use.
 SAFETY = 0.9
@@ -99,7 +104,9 @@ def node_bounds(model: Model) -> NodeBounds:
             axis[:, a] += np.bincount(node, 2.0 * stiffest * weight[:, a], model.node_count)
         damping += np.bincount(node, 2.0 * model.spring_damping, model.node_count)
     along_axes = bool(np.all(np.abs(direction).max(axis=1) > 1.0 - 1e-9))
-    axis = axis.max(axis=1)
+    volume_block, volume_axis = volume_rows(model)
+    block += volume_block
+    axis = (axis + volume_axis).max(axis=1)
     return NodeBounds(block, axis, damping, block if along_axes else axis)
 
 

@@ -32,6 +32,7 @@ from .errors import SingularProblemError
 from .forces import KernelContacts, compute_forces, kernel_model, no_contacts
 from .integrators import incident_springs
 from .model import Model, State
+from .volume import element_node_gradients
 
 #: Newton stops when the largest residual force is below this, N.
 FORCE_TOLERANCE = 1e-9
@@ -230,6 +231,11 @@ def tangent_stiffness(
         rows.append(np.broadcast_to(r, (keep.sum(), 3, 3)).ravel())
         cols.append(np.broadcast_to(c, (keep.sum(), 3, 3)).ravel())
         values.append((sign * block[keep]).ravel())
+    volume_terms = volume_tangent(model, position, local)
+    if volume_terms is not None:
+        rows.append(volume_terms[0])
+        cols.append(volume_terms[1])
+        values.append(volume_terms[2])
     slot = C.node_contact[nodes]
     diagonal = np.zeros(nodes.size)
     touched = slot >= 0
@@ -241,3 +247,31 @@ def tangent_stiffness(
     K = K + scipy.sparse.diags(np.repeat(diagonal, 3))
     mean_diagonal = float(np.mean(K.diagonal())) if size else 1.0
     return (K + scipy.sparse.identity(size) * (REGULARISATION * mean_diagonal)).tocsr()
+
+
+def volume_tangent(model, position, local):
+    """The volume term's tangent (κ/V0)·g_i g_jᵀ over each element's solved node pairs as COO
+    (rows, cols, values), or None without one. Its geometric part κ(ΔV/V0)·∂²V is left out
+    (Gauss–Newton): small while |ΔV/V0| is, and the residual stays exact."""
+    volume = model.volume
+    if volume is None or not volume.is_active:
+        return None
+    element, node, gradient = element_node_gradients(position, volume)
+    keep = local[node] >= 0
+    element, node, gradient = element[keep], local[node[keep]], gradient[keep]
+    starts = np.searchsorted(element, np.arange(volume.element_count + 1))
+    counts = np.diff(starts)
+    # every ordered pair within an element: p (first) and q (second)
+    pair_counts = counts**2
+    owner = np.repeat(np.arange(counts.size), pair_counts)
+    first = np.repeat(np.cumsum(pair_counts) - pair_counts, pair_counts)
+    within = np.arange(pair_counts.sum()) - first
+    p = starts[owner] + within // counts[owner]
+    q = starts[owner] + within % counts[owner]
+    weight = (volume.modulus / volume.rest_volume)[element[p]]
+    block = weight[:, None, None] * gradient[p][:, :, None] * gradient[q][:, None, :]
+    axes = np.arange(3)
+    r = (3 * node[p])[:, None, None] + axes[None, :, None]
+    c = (3 * node[q])[:, None, None] + axes[None, None, :]
+    shape = (p.size, 3, 3)
+    return np.broadcast_to(r, shape).ravel(), np.broadcast_to(c, shape).ravel(), block.ravel()

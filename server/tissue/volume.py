@@ -1,0 +1,414 @@
+"""The volume term: the bulk stiffness a spring lattice lacks (issue 23 item 3).
+
+A pair-spring lattice obeys the Cauchy relation (λ = μ, ν = 1/4), so it cannot keep its volume
+the way nearly incompressible tissue does. The volume term adds, per volume element e (a set of
+tetrahedra: one tet of a tet mesh, or the six Kuhn tets of a lattice cell), the energy
+
+    W_e = ½ κ_e V0_e (ΔV_e / V0_e)²,   ΔV_e = V_e − V0_e,   V_e = Σ_{tets t ∈ e} V_t,
+
+and the force on node i −κ_e (ΔV_e / V0_e) ∂V_e/∂x_i. Under a uniform strain ε, ΔV/V0 = tr ε to
+first order, so the term adds κ to the Lamé λ and nothing to μ: a lattice whose springs give
+λ_s = μ_s = μ reaches any ν >= 1/4 with κ = λ − μ (tissue.materials.Material). A lattice cell
+is one element, not six: one volume constraint per cell (about one node) avoids the locking of
+one constraint per tet at ν → ½ (docs/decisions/volume-term.md).
+
+The kernels evaluate it where the body steps (tissue.forces.node_force's gather, the banded
+whole-body step and the packed region scatter, tissue.bands and tissue.region); a model without
+elements (``Model.volume`` None, the default) runs no volume arithmetic, so its results are bit
+for bit unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import permutations
+
+import numba
+import numpy as np
+
+from .errors import InvalidArgumentError, InvalidMeshError
+
+# The kernels' options (tissue.forces._JIT, which imports this module).
+_JIT = {
+    "cache": True,
+    "fastmath": True,
+    "error_model": "numpy",
+    "boundscheck": False,
+    "nogil": True,
+}
+
+#: The six Kuhn tetrahedra of a unit cell, as corner offsets (dx, dy, dz): each a path from
+#: (0, 0, 0) to (1, 1, 1) along the axes. Neighbouring cells split their shared face along the
+#: same diagonal, so the tets tile the box without gaps or overlaps.
+KUHN_TETS = tuple(
+    (
+        (0, 0, 0),
+        tuple(int(a == p[0]) for a in range(3)),
+        tuple(int(a in (p[0], p[1])) for a in range(3)),
+        (1, 1, 1),
+    )
+    for p in permutations(range(3))
+)
+#: Elements per cell: "cell" (one element of six tets) or "tet" (each tet its own element).
+GROUPINGS = ("cell", "tet")
+
+
+@dataclass(frozen=True, eq=False)
+class VolumeElements:
+    """Volume elements as the kernels read them (module docstring).
+
+    Attributes:
+        tet_node: (T, 4) int32, each tet's corners, positively oriented at rest.
+        tet_offset: (E + 1,) int64, element e's tets are tet_offset[e] .. tet_offset[e + 1] − 1.
+        rest_volume: (E,) float64, V0_e, m³ (> 0).
+        modulus: (E,) float64, κ_e, Pa (>= 0).
+        node_share: (E,) float64, 1 / the element's node count (each node's share of W_e).
+        free_share: (E,) float64, the element's free nodes over its nodes (the share of W_e
+            the kernels count, as springs count half per free end).
+        min_node: (E,) int64, each element's smallest node; elements are sorted by it.
+        reach: int, the largest node index difference within one element.
+        node_offset, node_element: CSR from each node to the elements it belongs to.
+    """
+
+    tet_node: np.ndarray
+    tet_offset: np.ndarray
+    rest_volume: np.ndarray
+    modulus: np.ndarray
+    node_share: np.ndarray
+    free_share: np.ndarray
+    min_node: np.ndarray
+    reach: int
+    node_offset: np.ndarray
+    node_element: np.ndarray
+
+    @property
+    def element_count(self) -> int:
+        return int(self.rest_volume.size)
+
+    @property
+    def is_active(self) -> bool:
+        return bool(np.any(self.modulus > 0.0))
+
+
+def tet_volumes(position: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """(T,) signed volumes, m³, of ``tets`` (T, 4) at ``position`` (N, 3)."""
+    a, b, c, d = (position[tets[:, q]] for q in range(4))
+    return np.einsum("ij,ij->i", b - a, np.cross(c - a, d - a)) / 6.0
+
+
+def volume_elements(
+    rest_position: np.ndarray,
+    tets: np.ndarray,
+    tet_element: np.ndarray,
+    modulus: float | np.ndarray,
+    node_fixed: np.ndarray,
+) -> VolumeElements:
+    """Elements from ``tets`` (T, 4) grouped by ``tet_element`` (T,), with κ ``modulus`` (Pa,
+    scalar or per element). Tets are reoriented to positive volume; a degenerate tet raises."""
+    tets = np.array(tets, np.int64).reshape(-1, 4)
+    node_count = rest_position.shape[0]
+    if tets.size and (tets.min() < 0 or tets.max() >= node_count):
+        raise InvalidMeshError(f"tets: node indices must lie in [0, {node_count})")
+    volume = tet_volumes(rest_position, tets)
+    scale = np.abs(volume).max() if volume.size else 1.0
+    flat = np.flatnonzero(np.abs(volume) <= 1e-9 * scale)
+    if flat.size:
+        raise InvalidMeshError(f"tets: tet {int(flat[0])} has no volume at rest")
+    tets[volume < 0] = tets[volume < 0][:, [0, 2, 1, 3]]
+    element = np.asarray(tet_element, np.int64)
+    element_count = int(element.max()) + 1 if element.size else 0
+    low = np.full(element_count, node_count, np.int64)
+    high = np.zeros(element_count, np.int64)
+    np.minimum.at(low, element, tets.min(axis=1))
+    np.maximum.at(high, element, tets.max(axis=1))
+    order = np.argsort(low, kind="stable")  # elements by smallest node (tissue.bands' blocks)
+    rank = np.empty(element_count, np.int64)
+    rank[order] = np.arange(element_count)
+    element = rank[element]
+    by_element = np.argsort(element, kind="stable")
+    tets, element = tets[by_element], element[by_element]
+    tet_offset = np.searchsorted(element, np.arange(element_count + 1)).astype(np.int64)
+    rest_volume = np.bincount(element, np.abs(volume[by_element]), element_count)
+    kappa = np.broadcast_to(np.asarray(modulus, np.float64), (element_count,))
+    if np.any(~np.isfinite(kappa)) or np.any(kappa < 0.0):
+        raise InvalidArgumentError("modulus", modulus, "volume moduli >= 0, Pa")
+    pairs = np.unique(np.stack([np.repeat(element, 4), tets.ravel()], axis=1), axis=0)
+    nodes_per = np.bincount(pairs[:, 0], minlength=element_count)
+    free_per = np.bincount(pairs[:, 0], ~node_fixed[pairs[:, 1]], element_count)
+    by_node = np.argsort(pairs[:, 1], kind="stable")
+    node_offset = np.searchsorted(pairs[by_node, 1], np.arange(node_count + 1)).astype(np.int64)
+    return VolumeElements(
+        tet_node=np.ascontiguousarray(tets, np.int32),
+        tet_offset=tet_offset,
+        rest_volume=rest_volume,
+        modulus=np.array(kappa),
+        node_share=1.0 / np.maximum(nodes_per, 1),
+        free_share=free_per / np.maximum(nodes_per, 1),
+        min_node=low[order],
+        reach=int((high - low).max()) if element_count else 0,
+        node_offset=node_offset,
+        node_element=np.ascontiguousarray(pairs[by_node, 0], np.int64),
+    )
+
+
+def lattice_tets(shape) -> tuple[np.ndarray, np.ndarray]:
+    """The Kuhn tets of every cell of a box lattice of ``shape`` (tissue.lattice numbering):
+    ((T, 4) node indices, (T,) the cell of each)."""
+    nx, ny, nz = (int(n) for n in shape)
+    cx, cy, cz = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1), np.arange(nz - 1), indexing="ij")
+    cell_corner = np.stack([cx.ravel(), cy.ravel(), cz.ravel()], axis=1)
+    tets = []
+    for corners in KUHN_TETS:
+        grid = cell_corner[:, None, :] + np.array(corners)[None, :, :]
+        tets.append((grid[..., 0] * ny + grid[..., 1]) * nz + grid[..., 2])
+    tet = np.stack(tets, axis=1).reshape(-1, 4)
+    cell = np.repeat(np.arange(cell_corner.shape[0]), len(KUHN_TETS))
+    return tet, cell
+
+
+def lattice_volume(model, modulus: float, grouping: str = "cell") -> VolumeElements:
+    """The volume elements of a box lattice model (its ``lattice_shape`` metadata)."""
+    if grouping not in GROUPINGS:
+        raise InvalidArgumentError("grouping", grouping, " or ".join(GROUPINGS))
+    shape = model.metadata.get("lattice_shape")
+    if shape is None:
+        raise InvalidArgumentError("model", model.name, "a box lattice (tissue.lattice)")
+    tets, cell = lattice_tets(shape)
+    element = cell if grouping == "cell" else np.arange(cell.size)
+    return volume_elements(model.node_rest_position, tets, element, modulus, model.node_fixed)
+
+
+def with_volume(model, volume: VolumeElements | None):
+    """A copy of ``model`` with ``volume`` (None: none), its metadata its own."""
+    from dataclasses import replace
+
+    return replace(model, volume=volume, metadata=dict(model.metadata))
+
+
+def element_gradients(position: np.ndarray, volume: VolumeElements):
+    """(E,) volumes, m³, and (T, 4, 3) ∂V_t/∂x of each tet's corners, m², at ``position``."""
+    tets = volume.tet_node
+    a, b, c, d = (position[tets[:, q]] for q in range(4))
+    gb = np.cross(c - a, d - a) / 6.0
+    gc = np.cross(d - a, b - a) / 6.0
+    gd = np.cross(b - a, c - a) / 6.0
+    gradient = np.stack([-(gb + gc + gd), gb, gc, gd], axis=1)
+    tet_volume = np.einsum("ij,ij->i", b - a, gb)
+    element = np.repeat(np.arange(volume.element_count), np.diff(volume.tet_offset))
+    return np.bincount(element, tet_volume, volume.element_count), gradient, element
+
+
+def volume_change(model, position: np.ndarray) -> float:
+    """The body's relative volume change Σ ΔV / Σ V0 at ``position`` over its lattice cells
+    (or its volume elements), dimensionless."""
+    volume = model.volume if model.volume is not None else lattice_volume(model, 0.0)
+    total = float(tet_volumes(position, volume.tet_node).sum())
+    rest = float(volume.rest_volume.sum())
+    return total / rest - 1.0
+
+
+@numba.njit(inline="always", **_JIT)
+def volume_force(i, e, position, M):
+    """Volume element e's force on its node i, N, and i's share of its energy, J:
+    −κ(ΔV/V0)·∂V/∂x_i and W_e / (nodes of e) (tissue.volume)."""
+    total = 0.0
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    for t in range(M.volume_tet_offset[e], M.volume_tet_offset[e + 1]):
+        a = M.volume_tet_node[t, 0]
+        b = M.volume_tet_node[t, 1]
+        c = M.volume_tet_node[t, 2]
+        d = M.volume_tet_node[t, 3]
+        ux = position[b, 0] - position[a, 0]
+        uy = position[b, 1] - position[a, 1]
+        uz = position[b, 2] - position[a, 2]
+        vx = position[c, 0] - position[a, 0]
+        vy = position[c, 1] - position[a, 1]
+        vz = position[c, 2] - position[a, 2]
+        wx = position[d, 0] - position[a, 0]
+        wy = position[d, 1] - position[a, 1]
+        wz = position[d, 2] - position[a, 2]
+        bx = vy * wz - vz * wy
+        by = vz * wx - vx * wz
+        bz = vx * wy - vy * wx
+        total += ux * bx + uy * by + uz * bz
+        if i == b:
+            gx += bx
+            gy += by
+            gz += bz
+        elif i == c:
+            gx += wy * uz - wz * uy
+            gy += wz * ux - wx * uz
+            gz += wx * uy - wy * ux
+        elif i == d:
+            gx += uy * vz - uz * vy
+            gy += uz * vx - ux * vz
+            gz += ux * vy - uy * vx
+        elif i == a:
+            gx -= bx + (wy * uz - wz * uy) + (uy * vz - uz * vy)
+            gy -= by + (wz * ux - wx * uz) + (uz * vx - ux * vz)
+            gz -= bz + (wx * uy - wy * ux) + (ux * vy - uy * vx)
+    v0 = M.volume_rest[e]
+    change = total / 6.0 - v0
+    pressure = M.volume_modulus[e] * change / v0
+    scale = -pressure / 6.0
+    return scale * gx, scale * gy, scale * gz, 0.5 * pressure * change * M.volume_node_share[e]
+
+
+@numba.njit(**_JIT)
+def scatter_volume_forces(first, last, px, py, pz, fx, fy, fz, tet_offset, tet_node,
+                          rest_volume, modulus, free_share):  # fmt: skip
+    """Adds each element e in [first, last)'s force −κ(ΔV/V0)·∂V/∂x_i (N) to its nodes'
+    (fx, fy, fz), positions (px, py, pz) in m; returns Σ W_e · free_share_e, J."""
+    energy = 0.0
+    for e in range(first, last):
+        kappa = modulus[e]
+        if kappa == 0.0:
+            continue
+        total = 0.0
+        for t in range(tet_offset[e], tet_offset[e + 1]):
+            a = tet_node[t, 0]
+            b = tet_node[t, 1]
+            c = tet_node[t, 2]
+            d = tet_node[t, 3]
+            ux = px[b] - px[a]
+            uy = py[b] - py[a]
+            uz = pz[b] - pz[a]
+            vx = px[c] - px[a]
+            vy = py[c] - py[a]
+            vz = pz[c] - pz[a]
+            wx = px[d] - px[a]
+            wy = py[d] - py[a]
+            wz = pz[d] - pz[a]
+            total += ux * (vy * wz - vz * wy) + uy * (vz * wx - vx * wz) + uz * (vx * wy - vy * wx)
+        v0 = rest_volume[e]
+        change = total / 6.0 - v0
+        pressure = kappa * change / v0
+        energy += 0.5 * pressure * change * free_share[e]
+        scale = -pressure / 6.0
+        for t in range(tet_offset[e], tet_offset[e + 1]):
+            a = tet_node[t, 0]
+            b = tet_node[t, 1]
+            c = tet_node[t, 2]
+            d = tet_node[t, 3]
+            ux = px[b] - px[a]
+            uy = py[b] - py[a]
+            uz = pz[b] - pz[a]
+            vx = px[c] - px[a]
+            vy = py[c] - py[a]
+            vz = pz[c] - pz[a]
+            wx = px[d] - px[a]
+            wy = py[d] - py[a]
+            wz = pz[d] - pz[a]
+            # ∂V/∂b = (c−a)×(d−a)/6, ∂V/∂c = (d−a)×(b−a)/6, ∂V/∂d = (b−a)×(c−a)/6, a: minus all.
+            bx = scale * (vy * wz - vz * wy)
+            by = scale * (vz * wx - vx * wz)
+            bz = scale * (vx * wy - vy * wx)
+            cx = scale * (wy * uz - wz * uy)
+            cy = scale * (wz * ux - wx * uz)
+            cz = scale * (wx * uy - wy * ux)
+            dx = scale * (uy * vz - uz * vy)
+            dy = scale * (uz * vx - ux * vz)
+            dz = scale * (ux * vy - uy * vx)
+            fx[b] += bx
+            fy[b] += by
+            fz[b] += bz
+            fx[c] += cx
+            fy[c] += cy
+            fz[c] += cz
+            fx[d] += dx
+            fy[d] += dy
+            fz[d] += dz
+            fx[a] -= bx + cx + dx
+            fy[a] -= by + cy + dy
+            fz[a] -= bz + cz + dz
+    return energy
+
+
+def spring_cell_share(model) -> np.ndarray:
+    """(S,) each spring's share of the cells it could border on a box lattice: the cells that
+    hold it over the most an interior spring of its direction has (1 inside, ½ on a face,
+    ¼ on an edge for an axis spring)."""
+    shape = np.asarray(model.metadata["lattice_shape"], np.int64)
+    ny, nz = int(shape[1]), int(shape[2])
+    index = model.spring_node.astype(np.int64)
+    grid = np.stack([index // (ny * nz), (index // nz) % ny, index % nz], axis=-1)  # (S, 2, 3)
+    low = grid.min(axis=1)
+    same = grid[:, 0, :] == grid[:, 1, :]
+    # Along an axis where both ends agree, the cells at low − 1 and low hold it; else low.
+    holding = np.where(
+        same, (low >= 1).astype(np.int64) + (low <= shape - 2), (low <= shape - 2).astype(np.int64)
+    )
+    return holding.prod(axis=1) / np.where(same, 2, 1).prod(axis=1)
+
+
+def continuum_springs(model, material) -> tuple[np.ndarray, VolumeElements | None]:
+    """The springs' stiffness (S,) N/m and the volume elements that give the box lattice
+    ``model`` the material's (E, ν) (tissue.materials.Material; docs/decisions/volume-term.md):
+    k = μh × cell share on the 18-neighbour lattice (λ_s = μ_s = k/h), κ = λ − μ per cell."""
+    if model.metadata.get("neighbours") != 18 or "spacing" not in model.metadata:
+        raise InvalidArgumentError(
+            "material", material,
+            "springs by stiffness: (E, nu) is calibrated on the 18-neighbour box lattice only",
+        )  # fmt: skip
+    spacing = float(model.metadata["spacing"])
+    stiffness = material.shear_modulus * spacing * spring_cell_share(model)
+    kappa = material.volume_modulus
+    return stiffness, (lattice_volume(model, kappa) if kappa > 0.0 else None)
+
+
+def element_node_gradients(position: np.ndarray, volume: VolumeElements):
+    """Per (element, node) pair: (P,) element, (P,) node, (P, 3) ∂V_e/∂x_node, m², at
+    ``position`` (the tets' corner gradients summed within each element)."""
+    _, gradient, tet_element = element_gradients(position, volume)
+    element = np.repeat(tet_element, 4)
+    node = volume.tet_node.ravel().astype(np.int64)
+    key = element * position.shape[0] + node
+    unique, inverse = np.unique(key, return_inverse=True)
+    summed = np.zeros((unique.size, 3))
+    np.add.at(summed, inverse, gradient.reshape(-1, 3))
+    return unique // position.shape[0], unique % position.shape[0], summed
+
+
+def volume_rows(model) -> tuple[np.ndarray, np.ndarray]:
+    """The volume term's Gershgorin rows at rest (tissue.stability): its Hessian there is
+    (κ/V0)·g gᵀ per element, g = ∂V/∂x, so node i's block rows sum to Σ_e (κ/V0)|g_i|·Σ_j|g_j|
+    and its scalar row along axis a to Σ_e (κ/V0)|g_ia|·Σ_j‖g_j‖₁: ((N,) block, (N, 3) axis),
+    N/m. Zeros without an active volume term."""
+    block = np.zeros(model.node_count)
+    axis = np.zeros((model.node_count, 3))
+    volume = model.volume
+    if volume is None or not volume.is_active:
+        return block, axis
+    element, node, gradient = element_node_gradients(model.node_rest_position, volume)
+    weight = (volume.modulus / volume.rest_volume)[element]
+    norm = np.linalg.norm(gradient, axis=1)
+    norm1 = np.abs(gradient).sum(axis=1)
+    total = np.bincount(element, norm, volume.element_count)[element]
+    total1 = np.bincount(element, norm1, volume.element_count)[element]
+    block += np.bincount(node, weight * norm * total, model.node_count)
+    for a in range(3):
+        axis[:, a] += np.bincount(node, weight * np.abs(gradient[:, a]) * total1, model.node_count)
+    return block, axis
+
+
+def volume_reach(model) -> int:
+    """The largest node index difference within an active element (0 without the term)."""
+    volume = model.volume
+    return volume.reach if volume is not None and volume.is_active else 0
+
+
+@numba.njit(**_JIT)
+def banded_volume_forces(element_next, last, px, py, pz, fx, fy, fz, M):
+    """tissue.bands' block: :func:`scatter_volume_forces` over the elements from
+    ``element_next`` whose smallest node is below ``last`` (elements are sorted by it, as
+    springs by lower end): (energy J, the next element)."""
+    first = element_next
+    while element_next < M.volume_rest.size and M.volume_min_node[element_next] < last:
+        element_next += 1
+    energy = scatter_volume_forces(
+        first, element_next, px, py, pz, fx, fy, fz, M.volume_tet_offset, M.volume_tet_node,
+        M.volume_rest, M.volume_modulus, M.volume_free_share,
+    )  # fmt: skip
+    return energy, element_next
