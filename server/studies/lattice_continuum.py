@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from tissue.propagation import PropagationSearch
+from tissue.volume import volume_change
 
 from .common import ErrorNorms, Progress, push_equilibrium, pyplot, save_figure, write_json
 from .fem import lattice_model, load_patch, spring_classes
@@ -84,6 +85,89 @@ class PatchPush:
         return force
 
 
+def volume_lattice(block: Block, poisson: float):
+    """The 18-neighbour box of ``block``'s shape given as (E, ν): springs for μ and the volume
+    term for κ = λ − μ (tissue.materials.Material, tissue.volume)."""
+    from tissue import Material
+    from tissue.lattice import box_lattice
+
+    material = Material(young_modulus=YOUNG_MODULUS, poisson_ratio=poisson)
+    return box_lattice(block.shape, spacing=block.spacing, neighbours=18, material=material)
+
+
+def study_volume_lattices(block, references, nodes_by_depth, progress) -> list[dict]:
+    """:func:`study_load` at SMALL_FORCE_N for each ν's (E, ν) lattice against its reference."""
+    rows = []
+    for poisson, reference in references.items():
+        model = volume_lattice(block, poisson)
+        push = PatchPush(model, block)
+        found = study_load(
+            push, ErrorNorms(model), {poisson: reference}, SMALL_FORCE_N, nodes_by_depth,
+            progress, f"volume nu {poisson}",
+        )  # fmt: skip
+        rows += found
+    return rows
+
+
+#: The column of the uniaxial pull (cells 4 × 12 × 4) and its axial strain.
+COLUMN = (5, 13, 5)
+PULL_STRAIN = 1e-3
+
+
+def column_pull(model) -> dict:
+    """A uniaxial pull of a column clamped below (uniform traction E·PULL_STRAIN on its top):
+    the E and ν measured in its middle and the body's relative volume change."""
+    from tissue.contacts import Contacts
+    from tissue.static import solve_static
+
+    nx, ny, nz = COLUMN
+    h = float(model.metadata["spacing"])
+    grid = np.stack(
+        np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1
+    ).reshape(-1, 3)
+    area = (nx - 1) * (nz - 1) * h**2
+    top = np.flatnonzero(grid[:, 1] == ny - 1)
+    share = np.where(np.isin(grid[top, 0], (0, nx - 1)), 0.5, 1.0) * np.where(
+        np.isin(grid[top, 2], (0, nz - 1)), 0.5, 1.0
+    )
+    contacts = Contacts(model, max_force=1.0)
+    stress = YOUNG_MODULUS * PULL_STRAIN
+    for node, weight in zip(top, share / share.sum(), strict=True):
+        contacts.add_push(int(node), [0.0, stress * area * weight, 0.0])
+    result = solve_static(model, contacts.kernel())
+    u = result.state.displacement(model)
+    low, high, middle = ny // 2 - 2, ny // 2 + 2, ny // 2
+    axial = (u[grid[:, 1] == high, 1].mean() - u[grid[:, 1] == low, 1].mean()) / ((high - low) * h)
+    at = grid[:, 1] == middle
+    across = (u[at & (grid[:, 0] == nx - 1), 0].mean() - u[at & (grid[:, 0] == 0), 0].mean()) / (
+        (nx - 1) * h
+    )
+    return {
+        "converged": bool(result.converged),
+        "young_modulus_pa": stress / axial,
+        "poisson_ratio": -across / axial,
+        "volume_change": volume_change(model, result.state.node_position),
+        "axial_strain": axial,
+    }
+
+
+def pull_volumes() -> list[dict]:
+    """The column pull for each ν: the (E, ν) lattice with the volume term, and the lattice
+    of the same springs without it (what the springs alone give)."""
+    from dataclasses import replace
+
+    from tissue import Material
+    from tissue.lattice import box_lattice
+
+    rows = []
+    for poisson in POISSON_RATIOS:
+        material = Material(young_modulus=YOUNG_MODULUS, poisson_ratio=poisson)
+        model = box_lattice(COLUMN, neighbours=18, material=material)
+        for label, body in (("with volume", model), ("springs only", replace(model, volume=None))):
+            rows.append({"asked_poisson_ratio": poisson, "lattice": label, **column_pull(body)})
+    return rows
+
+
 def regions(model, patch: np.ndarray, depths) -> dict:
     search = PropagationSearch(model)
     return {
@@ -100,6 +184,8 @@ def study_load(push, norms, references, force, nodes_by_depth, progress, label) 
     for depth, nodes in nodes_by_depth.items():
         u, converged = push.solve(force, nodes)
         tip = float(u[push.tip, 1])
+        rest = push.model.node_rest_position
+        change = volume_change(push.model, rest + u)
         for poisson, reference in references.items():
             errors = norms.of(u, reference, push.tip).as_dict()
             target = float(reference[push.tip, 1])
@@ -115,6 +201,8 @@ def study_load(push, norms, references, force, nodes_by_depth, progress, label) 
                     "reference_tip_m": target,
                     "tool_force_n": needed,
                     "force_error": needed / force - 1.0,
+                    "volume_change": change,
+                    "reference_volume_change": volume_change(push.model, rest + reference),
                 }
             )
         progress.advance(f"{label} depth {depth}")
@@ -135,7 +223,7 @@ def run_continuum(out: Path, quick: bool = False) -> dict:
     norms = ErrorNorms(model)
     depths = QUICK_DEPTHS if quick else DEPTHS
     nodes_by_depth = regions(model, push.patch, depths)
-    progress = Progress(2 * len(depths), "continuum")
+    progress = Progress((2 + len(POISSON_RATIOS)) * len(depths), "continuum")
     linear = {nu: fields[f"{nu}/linear"] * SMALL_FORCE_N / force for nu in POISSON_RATIOS}
     nonlinear = {nu: fields[f"{nu}/neo-hookean"] for nu in POISSON_RATIOS}
     loads = [
@@ -149,6 +237,12 @@ def run_continuum(out: Path, quick: bool = False) -> dict:
             "reference": "neo-hookean",
             "rows": study_load(push, norms, nonlinear, force, nodes_by_depth, progress, "l"),
         },
+        {
+            "force_n": SMALL_FORCE_N,
+            "reference": "linear",
+            "lattice": "(E, nu): springs for mu, the volume term for kappa = lambda - mu",
+            "rows": study_volume_lattices(block, linear, nodes_by_depth, progress),
+        },
     ]
     progress.close()
     document = {
@@ -160,6 +254,7 @@ def run_continuum(out: Path, quick: bool = False) -> dict:
         "lattice": "18 neighbours, k = 2Eh/5 x cell share (studies.fem's rule), no volume term",
         "reference": f"{FIELDS_FILE} (softroom study indentation)",
         "loads": loads,
+        "column_pull": {"shape": list(COLUMN), "strain": PULL_STRAIN, "rows": pull_volumes()},
     }
     write_json(document, out, "continuum")
     chart(document, out / "continuum.png")
@@ -201,6 +296,7 @@ def chart(document: dict, path: Path):
                 xlabel="depth n (region of the patch's nodes)",
                 ylabel=label,
                 title=f"{load['force_n']:g} N, against the {load['reference']} reference"
+                + ("\n(E, ν) lattice with the volume term" if "lattice" in load else "")  # noqa: RUF001
                 + (
                     ""
                     if all(r["converged"] for r in load["rows"])
@@ -208,6 +304,9 @@ def chart(document: dict, path: Path):
                 ),
             )
             ax.legend(fontsize=7)
-    figure.suptitle("The engine's lattice (no volume term) against the P2-P1 continuum reference")
+    figure.suptitle(
+        "The engine's lattice (rows 1-2: springs only; row 3: (E, ν) with the volume term) "  # noqa: RUF001
+        "against the P2-P1 continuum reference"
+    )
     figure.tight_layout()
     save_figure(figure, path)

@@ -66,6 +66,7 @@ class KernelModel(NamedTuple):
     volume_node_share: np.ndarray
     volume_free_share: np.ndarray
     volume_min_node: np.ndarray
+    volume_cell_node: np.ndarray
     node_volume_offset: np.ndarray
     node_volume: np.ndarray
 
@@ -130,13 +131,13 @@ def _volume_arrays(model: Model) -> tuple:
         empty = np.zeros(0)
         return (
             np.zeros(1, np.int64), np.zeros((0, 4), np.int32), empty, empty, empty, empty,
-            np.zeros(0, np.int64), np.zeros(model.node_count + 1, np.int64),
-            np.zeros(0, np.int64),
+            np.zeros(0, np.int64), np.zeros((0, 8), np.int32),
+            np.zeros(model.node_count + 1, np.int64), np.zeros(0, np.int64),
         )  # fmt: skip
     return (
         volume.tet_offset, volume.tet_node, volume.rest_volume, volume.modulus,
-        volume.node_share, volume.free_share, volume.min_node, volume.node_offset,
-        volume.node_element,
+        volume.node_share, volume.free_share, volume.min_node, volume.cell_node,
+        volume.node_offset, volume.node_element,
     )  # fmt: skip
 
 

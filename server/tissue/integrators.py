@@ -44,7 +44,7 @@ from .forces import (
 from .jacobi import JACOBI_KERNELS
 from .model import Model, State
 from .sweep import sweep_in_place
-from .volume import scatter_volume_forces
+from .volume import scatter_elements
 
 __all__ = ["INTEGRATORS", "incident_springs", "sweep_in_place"]
 
@@ -180,10 +180,10 @@ def _whole_body_symplectic(nodes, pos_in, vel_in, pos_out, vel_out, M, C, share,
         force[j, 1] -= scale * dy
         force[j, 2] -= scale * dz
     if M.volume_rest.size:
-        energy += scatter_volume_forces(
+        energy += scatter_elements(
             0, M.volume_rest.size, pos_in[:, 0], pos_in[:, 1], pos_in[:, 2], force[:, 0],
-            force[:, 1], force[:, 2], M.volume_tet_offset, M.volume_tet_node, M.volume_rest,
-            M.volume_modulus, M.volume_free_share,
+            force[:, 1], force[:, 2], M.volume_cell_node, M.volume_tet_offset,
+            M.volume_tet_node, M.volume_rest, M.volume_modulus, M.volume_free_share,
         )  # fmt: skip
     for idx in range(nodes.size):
         i = nodes[idx]

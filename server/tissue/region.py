@@ -32,7 +32,7 @@ from .model import Model
 from .packed_batch import budget_limit, gather_region, model_kinetic_energy, scatter_region
 from .pressure import EnclosedVolume, _pressure_force, _volume
 from .stability import EnergyBudget
-from .volume import scatter_volume_forces
+from .volume import scatter_elements
 
 
 class PackedRegion:
@@ -200,6 +200,7 @@ def _packed_steps(
     budget_terms,
     growth,
     floor,
+    volume_cell_node,
     volume_tet_offset,
     volume_tet_node,
     volume_rest,
@@ -223,19 +224,20 @@ def _packed_steps(
     applied with ``apply_budget``; each node's energy is summed apart first, as
     compute_forces sums it, so the limit is the one the model's arrays give, to the bit.
 
-    The volume term (tissue.volume; ``volume_*`` its elements touching the region, in packed
-    indices, ``volume_share`` the region's share of each one's energy) is scattered into
-    ``volume_force`` (K + H, 3) first; the halo's rows are never read.
+    The volume term (tissue.volume; ``volume_*``: its elements touching the region in packed
+    indices, by cells where ``volume_cell_node`` has a row per element, ``volume_share`` the
+    region's share of each one's energy) is scattered into ``volume_force`` (K + H, 3) first;
+    the halo's rows are never read.
     """
     count = offset.size - 1
     for step in range(steps):
         energy = 0.0
         if volume_rest.size:
             volume_force[:, :] = 0.0
-            energy += scatter_volume_forces(
+            energy += scatter_elements(
                 0, volume_rest.size, position[:, 0], position[:, 1], position[:, 2],
-                volume_force[:, 0], volume_force[:, 1], volume_force[:, 2], volume_tet_offset,
-                volume_tet_node, volume_rest, volume_modulus, volume_share,
+                volume_force[:, 0], volume_force[:, 1], volume_force[:, 2], volume_cell_node,
+                volume_tet_offset, volume_tet_node, volume_rest, volume_modulus, volume_share,
             )  # fmt: skip
         if pressure_triangles.shape[0]:
             _packed_pressure(
@@ -333,8 +335,8 @@ def _packed_batch(
     contact_force, contact_target, contact_stiffness, contact_damping, position, velocity,
     force, dt, steps, energy_out, pressure_triangles, frozen_triangles, rest_volume,
     bulk_modulus, pressure_skip, pressure_force, limit, reset, apply_budget, budget_terms, growth,
-    floor, volume_tet_offset, volume_tet_node, volume_rest, volume_modulus, volume_share,
-    volume_force,
+    floor, volume_cell_node, volume_tet_offset, volume_tet_node, volume_rest, volume_modulus,
+    volume_share, volume_force,
 ):  # fmt: skip
     """PackedRegion.run's batch (tissue.packed_batch): gather, the steps (with ``reset`` the
     budget's new limit into ``limit[1]``, with ``apply_budget`` used in place of ``limit[0]``),
@@ -350,8 +352,8 @@ def _packed_batch(
         contact_slot, load, contact_force, contact_target, contact_stiffness, contact_damping,
         position, velocity, force, dt, steps, limit[0], energy_out, pressure_triangles,
         frozen_volume, rest_volume, bulk_modulus, pressure_skip, pressure_force, limit, reset,
-        apply_budget, kinetic, budget_terms, growth, floor, volume_tet_offset, volume_tet_node,
-        volume_rest, volume_modulus, volume_share, volume_force,
+        apply_budget, kinetic, budget_terms, growth, floor, volume_cell_node, volume_tet_offset,
+        volume_tet_node, volume_rest, volume_modulus, volume_share, volume_force,
     )  # fmt: skip
     if done == steps:
         scatter_region(nodes, count, position, velocity, model_position, model_velocity)
@@ -398,8 +400,8 @@ class _NoPressure:
 
 
 _NO_PRESSURE = _NoPressure()
-_NO_VOLUME = (np.zeros(1, np.int64), np.zeros((0, 4), np.int32), np.zeros(0), np.zeros(0),
-              np.zeros(0))  # fmt: skip
+_NO_VOLUME = (np.zeros((0, 8), np.int32), np.zeros(1, np.int64), np.zeros((0, 4), np.int32),
+              np.zeros(0), np.zeros(0), np.zeros(0))  # fmt: skip
 
 
 def _region_volume(model: Model, order: np.ndarray):
@@ -431,9 +433,11 @@ def _packed_volume(volume, region_volume, packed: np.ndarray, order: np.ndarray)
     inside = np.bincount(pairs[:, 0], pairs[:, 1] < order.size, elements.size)
     share = inside / np.bincount(pairs[:, 0], minlength=elements.size)
     offset = np.searchsorted(tet_element, np.arange(elements.size + 1)).astype(np.int64)
+    cells = volume.cell_node
+    cell_node = packed[cells[elements]] if cells.shape[0] else np.zeros((0, 8), np.int64)
     return (
-        offset, np.ascontiguousarray(local, np.int32), volume.rest_volume[elements],
-        volume.modulus[elements], share,
+        np.ascontiguousarray(cell_node, np.int32), offset, np.ascontiguousarray(local, np.int32),
+        volume.rest_volume[elements], volume.modulus[elements], share,
     )  # fmt: skip
 
 

@@ -20,7 +20,7 @@ for bit unchanged.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from itertools import permutations
 
 import numba
@@ -68,6 +68,8 @@ class VolumeElements:
         min_node: (E,) int64, each element's smallest node; elements are sorted by it.
         reach: int, the largest node index difference within one element.
         node_offset, node_element: CSR from each node to the elements it belongs to.
+        cell_node: (E, 8) int32, each element's corners (dx·4 + dy·2 + dz) when every element
+            is a lattice cell of the Kuhn tets (the kernels' cell path), else (0, 8).
     """
 
     tet_node: np.ndarray
@@ -80,6 +82,7 @@ class VolumeElements:
     reach: int
     node_offset: np.ndarray
     node_element: np.ndarray
+    cell_node: np.ndarray = field(default_factory=lambda: np.zeros((0, 8), np.int32))
 
     @property
     def element_count(self) -> int:
@@ -175,13 +178,21 @@ def lattice_volume(model, modulus: float, grouping: str = "cell") -> VolumeEleme
         raise InvalidArgumentError("model", model.name, "a box lattice (tissue.lattice)")
     tets, cell = lattice_tets(shape)
     element = cell if grouping == "cell" else np.arange(cell.size)
-    return volume_elements(model.node_rest_position, tets, element, modulus, model.node_fixed)
+    volume = volume_elements(model.node_rest_position, tets, element, modulus, model.node_fixed)
+    if grouping == "tet":
+        return volume
+    ny, nz = int(shape[1]), int(shape[2])
+    corner = np.array(
+        [dx * ny * nz + dy * nz + dz for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)]
+    )
+    # Cells keep their order (their smallest node, corner 0, grows with the cell index).
+    cell_node = (tets[:: len(KUHN_TETS), 0][:, None] + corner[None, :]).astype(np.int32)
+    assert np.array_equal(cell_node[:, 0], volume.min_node)
+    return replace(volume, cell_node=cell_node)
 
 
 def with_volume(model, volume: VolumeElements | None):
     """A copy of ``model`` with ``volume`` (None: none), its metadata its own."""
-    from dataclasses import replace
-
     return replace(model, volume=volume, metadata=dict(model.metadata))
 
 
@@ -254,6 +265,81 @@ def volume_force(i, e, position, M):
     pressure = M.volume_modulus[e] * change / v0
     scale = -pressure / 6.0
     return scale * gx, scale * gy, scale * gz, 0.5 * pressure * change * M.volume_node_share[e]
+
+
+#: The Kuhn tets of a cell as (b, c) local corners of the positive tet (0, b, c, 7), corner
+#: k = dx·4 + dy·2 + dz (KUHN_TETS, each odd permutation's b and c swapped).
+CELL_B = np.array([4, 5, 6, 2, 1, 3])
+CELL_C = np.array([6, 4, 2, 3, 5, 1])
+
+
+@numba.njit(**_JIT)
+def scatter_cell_forces(first, last, px, py, pz, fx, fy, fz, cell_node, rest_volume, modulus,
+                        free_share):  # fmt: skip
+    """:func:`scatter_volume_forces` for lattice cells (``cell_node`` (E, 8)): one pass, the
+    eight corners' gradients summed before one scatter each (6x fewer scatters than per tet)."""
+    r = np.zeros((8, 3))
+    g = np.zeros((8, 3))
+    energy = 0.0
+    for e in range(first, last):
+        kappa = modulus[e]
+        if kappa == 0.0:
+            continue
+        n0 = cell_node[e, 0]
+        for k in range(1, 8):
+            n = cell_node[e, k]
+            r[k, 0] = px[n] - px[n0]
+            r[k, 1] = py[n] - py[n0]
+            r[k, 2] = pz[n] - pz[n0]
+            g[k, 0] = 0.0
+            g[k, 1] = 0.0
+            g[k, 2] = 0.0
+        dx = r[7, 0]
+        dy = r[7, 1]
+        dz = r[7, 2]
+        six = 0.0
+        for t in range(6):
+            b = CELL_B[t]
+            c = CELL_C[t]
+            ux = r[b, 0]
+            uy = r[b, 1]
+            uz = r[b, 2]
+            vx = r[c, 0]
+            vy = r[c, 1]
+            vz = r[c, 2]
+            bx = vy * dz - vz * dy
+            by = vz * dx - vx * dz
+            bz = vx * dy - vy * dx
+            six += ux * bx + uy * by + uz * bz
+            g[b, 0] += bx
+            g[b, 1] += by
+            g[b, 2] += bz
+            g[c, 0] += dy * uz - dz * uy
+            g[c, 1] += dz * ux - dx * uz
+            g[c, 2] += dx * uy - dy * ux
+            g[7, 0] += uy * vz - uz * vy
+            g[7, 1] += uz * vx - ux * vz
+            g[7, 2] += ux * vy - uy * vx
+        v0 = rest_volume[e]
+        change = six / 6.0 - v0
+        pressure = kappa * change / v0
+        energy += 0.5 * pressure * change * free_share[e]
+        scale = -pressure / 6.0
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for k in range(1, 8):
+            n = cell_node[e, k]
+            fx[n] += scale * g[k, 0]
+            fy[n] += scale * g[k, 1]
+            fz[n] += scale * g[k, 2]
+            sx += g[k, 0]
+            sy += g[k, 1]
+            sz += g[k, 2]
+        fx[n0] -= scale * sx
+        fy[n0] -= scale * sy
+        fz[n0] -= scale * sz
+    return energy
 
 
 @numba.njit(**_JIT)
@@ -407,8 +493,23 @@ def banded_volume_forces(element_next, last, px, py, pz, fx, fy, fz, M):
     first = element_next
     while element_next < M.volume_rest.size and M.volume_min_node[element_next] < last:
         element_next += 1
-    energy = scatter_volume_forces(
-        first, element_next, px, py, pz, fx, fy, fz, M.volume_tet_offset, M.volume_tet_node,
-        M.volume_rest, M.volume_modulus, M.volume_free_share,
+    energy = scatter_elements(
+        first, element_next, px, py, pz, fx, fy, fz, M.volume_cell_node, M.volume_tet_offset,
+        M.volume_tet_node, M.volume_rest, M.volume_modulus, M.volume_free_share,
     )  # fmt: skip
     return energy, element_next
+
+
+@numba.njit(**_JIT)
+def scatter_elements(first, last, px, py, pz, fx, fy, fz, cell_node, tet_offset, tet_node,
+                     rest_volume, modulus, free_share):  # fmt: skip
+    """The elements [first, last)'s forces and energy: by cells where ``cell_node`` has a row
+    per element, else by tets."""
+    if cell_node.shape[0] == rest_volume.size:
+        return scatter_cell_forces(
+            first, last, px, py, pz, fx, fy, fz, cell_node, rest_volume, modulus, free_share
+        )
+    return scatter_volume_forces(
+        first, last, px, py, pz, fx, fy, fz, tet_offset, tet_node, rest_volume, modulus,
+        free_share,
+    )  # fmt: skip

@@ -36,3 +36,21 @@ def test_a_shallow_region_is_stiffer_than_the_full_body():
     shallow = push.solve(1e-3, nodes)[0][push.tip, 1]
     full = push.solve(1e-3, None)[0][push.tip, 1]
     assert abs(shallow) < abs(full)
+
+
+def test_the_volume_lattice_keeps_its_volume_and_the_column_measures_e_and_nu():
+    from dataclasses import replace
+
+    from studies.lattice_continuum import YOUNG_MODULUS, column_pull, volume_lattice
+    from tissue import Material, box_lattice
+
+    model = volume_lattice(SMALL, 0.49)
+    assert model.volume is not None and model.volume.is_active
+    material = Material(young_modulus=YOUNG_MODULUS, poisson_ratio=0.49)
+    column = box_lattice((5, 13, 5), material=material)
+    with_term = column_pull(column)
+    without = column_pull(replace(column, volume=None))
+    assert with_term["converged"] and without["converged"]
+    assert with_term["poisson_ratio"] == pytest.approx(0.49, rel=0.005)
+    assert without["poisson_ratio"] == pytest.approx(0.25, rel=0.005)
+    assert 0 < with_term["volume_change"] < 0.1 * without["volume_change"]
