@@ -47,7 +47,7 @@ class Material:
     1/4 <= ν < 1/2): on an 18-neighbour box lattice (tissue.lattice.box_lattice) the springs
     carry the shear modulus μ = E/(2(1 + ν)) (k = μh times the spring's cell share) and a volume
     term per cell (tissue.volume) adds κ = λ − μ, so the body has E and ν (calibrated in
-    tests/tissue/test_volume_calibration.py; docs/decisions/volume-term.md).
+    tests/tissue/test_volume_calibration.py; docs/decisions/lattice-volume-term.md).
 
     Attributes:
         stiffness: (kx, ky, kz), N/m. Stiffness of a unit-weight spring along each axis.

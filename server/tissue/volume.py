@@ -10,7 +10,7 @@ and the force on node i −κ_e (ΔV_e / V0_e) ∂V_e/∂x_i. Under a uniform st
 first order, so the term adds κ to the Lamé λ and nothing to μ: a lattice whose springs give
 λ_s = μ_s = μ reaches any ν >= 1/4 with κ = λ − μ (tissue.materials.Material). A lattice cell
 is one element, not six: one volume constraint per cell (about one node) avoids the locking of
-one constraint per tet at ν → ½ (docs/decisions/volume-term.md).
+one constraint per tet at ν → ½ (docs/decisions/lattice-volume-term.md).
 
 The kernels evaluate it where the body steps (tissue.forces.node_force's gather, the banded
 whole-body step and the packed region scatter, tissue.bands and tissue.region); a model without
@@ -431,8 +431,9 @@ def spring_cell_share(model) -> np.ndarray:
 
 def continuum_springs(model, material) -> tuple[np.ndarray, VolumeElements | None]:
     """The springs' stiffness (S,) N/m and the volume elements that give the box lattice
-    ``model`` the material's (E, ν) (tissue.materials.Material; docs/decisions/volume-term.md):
-    k = μh × cell share on the 18-neighbour lattice (λ_s = μ_s = k/h), κ = λ − μ per cell."""
+    ``model`` the material's (E, ν) (tissue.materials.Material): k = μh × cell share on the
+    18-neighbour lattice (λ_s = μ_s = k/h), κ = λ − μ per cell
+    (docs/decisions/lattice-volume-term.md)."""
     if model.metadata.get("neighbours") != 18 or "spacing" not in model.metadata:
         raise InvalidArgumentError(
             "material", material,
