@@ -101,7 +101,7 @@ def _bare_step(sim, repeats: int) -> float:
             contacts.contact_stiffness, contacts.contact_damping, region.position,
             region.velocity, region.force, TICK_S, BARE_STEPS, math.inf, energies, none[0],
             0.0, 1.0, 0.0, none[1], none[2], np.empty(2), False, False, 0.0, np.zeros(0), 0.0,
-            0.0,
+            0.0, *region.volume, region.volume_force,
         )  # fmt: skip
 
     bare()
