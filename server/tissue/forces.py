@@ -27,16 +27,7 @@ import numba
 import numpy as np
 
 from .model import Model
-from .volume import volume_force
-
-# nogil: the server runs steps in a worker thread while its event loop serves sockets.
-_JIT = {
-    "cache": True,
-    "fastmath": True,
-    "error_model": "numpy",
-    "boundscheck": False,
-    "nogil": True,
-}
+from .volume import _JIT, volume_force
 
 
 class KernelModel(NamedTuple):

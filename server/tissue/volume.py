@@ -28,7 +28,8 @@ import numpy as np
 
 from .errors import InvalidArgumentError, InvalidMeshError
 
-# The kernels' options (tissue.forces._JIT, which imports this module).
+# Every kernel's options, here because tissue.forces imports this module. nogil: the server
+# runs steps in a worker thread while its event loop serves sockets.
 _JIT = {
     "cache": True,
     "fastmath": True,
