@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import wire
 
+from .delivery import deliver
 from .outputs import Send, clip
 
 if TYPE_CHECKING:
@@ -65,5 +66,5 @@ def freeze_for_failures(room: Room, reason: str) -> None:
     core = room.core
     changed = wire.RoomChanged(user=SERVER_USER, seq=0, change="freeze", tick=core.tick,
                                settings=core.settings())  # fmt: skip
-    room._deliver(Send(changed))
-    room._deliver(Send(wire.Error(seq=None, code="internal", message=reason)))
+    deliver(room, Send(changed))
+    deliver(room, Send(wire.Error(seq=None, code="internal", message=reason)))

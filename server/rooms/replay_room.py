@@ -244,7 +244,7 @@ class ReplayRoom(Room):
         share = step.seek is not None or (step.ticks > 0 and not send_now and soon)
         if send_now and self.latest.tick != self.core.tick:
             # Paused, ended or late: the state the playback stopped at (the engine is idle here).
-            self.broadcast.latest = self._share()
+            self.broadcast.latest = self.share_state()
         if self._announce:
             self._announce = False
             self._tell_all(self.replay_event())
@@ -312,7 +312,7 @@ class ReplayRoom(Room):
                                     physics.report)  # fmt: skip
         status_changed = self._check_status()
         if seek is not None:
-            for client in self._clients():
+            for client in self.open_clients():
                 self.broadcast.snapshot(client)
         if seek is not None or status_changed or (self.playback.state == ENDED) != was_ended:
             self._tell_all(self.replay_event())
@@ -387,7 +387,7 @@ class ReplayRoom(Room):
 
     def _tell_all(self, message: wire.Message) -> None:
         text = wire.encode_control(message)
-        for client in self._clients():
+        for client in self.open_clients():
             client.send_text(text)
 
     def describe(self) -> dict:

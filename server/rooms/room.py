@@ -32,6 +32,7 @@ from .broadcast import Broadcast
 from .clients import Client
 from .config import RoomConfig
 from .core import RoomCore
+from .delivery import apply_input, deliver, tell_roster
 from .delta import Shared
 from .errors import JoinError
 from .failures import EngineFailures, engine_failed
@@ -39,7 +40,7 @@ from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
 from .members import Member, Welcomes, send_welcome, take_back
-from .outputs import Arrived, Departed, Removed, Send, SnapshotAll, clip
+from .outputs import Send, clip
 from .refusals import over_rate
 from .roster import Roster
 from .schedule import Plan, Schedule
@@ -174,7 +175,7 @@ class Room:
                             person=admission.person)  # fmt: skip
             self.users[member.user] = member
             # Applied at once, at the tick of the boundary before it: a join moves nothing.
-            self._apply(Joined(self.core.tick, member.user, member.name, member.role))
+            apply_input(self, Joined(self.core.tick, member.user, member.name, member.role))
         member.dropped_at = None
         member.grace_s = None
         client = Client(member.user, member.name, member.role, self.config, self.node_count,
@@ -253,19 +254,18 @@ class Room:
             elif isinstance(message, tuple):
                 self._leave_now(member, message[1], now)
             elif client is not None and not client.closed:  # else it left before it came up
-                self._apply(Requested(self.core.tick, user_id, on_micrometre_grid(message)))
+                apply_input(self, Requested(self.core.tick, user_id, on_micrometre_grid(message)))
 
     def _leave_now(self, member: Member, reason: str, now: float) -> None:
         self._departed_bytes += member.client.bytes_sent if member.client is not None else 0
         member.client = None
         if reason == "dropped" and self.config.resume_grace_s > 0:
             member.dropped_at = now
-            self._apply(Left(self.core.tick, member.user, "dropped"))
+            apply_input(self, Left(self.core.tick, member.user, "dropped"))
             return
         del self.users[member.user]
-        self._apply(
-            Left(self.core.tick, member.user, "left" if reason == "left" else "disconnected")
-        )
+        reason = "left" if reason == "left" else "disconnected"
+        apply_input(self, Left(self.core.tick, member.user, reason))
 
     def settle_restored_members(self) -> None:
         """After a restore (web.keeper): a user the core holds but the shell has no member for
@@ -273,91 +273,47 @@ class Room:
         with no connection is dropped, so its grab ends (SPEC §6.1: a dropped identity's grab
         ends when it drops) until it comes back and grabs again."""
         for user_id in [u for u in self.core.users if u not in self.users]:
-            self._apply(Left(self.core.tick, user_id, "timeout"))
+            apply_input(self, Left(self.core.tick, user_id, "timeout"))
         for member in self.users.values():
             if member.client is None:
-                self._apply(Left(self.core.tick, member.user, "dropped"))
+                apply_input(self, Left(self.core.tick, member.user, "dropped"))
 
     def _expel_now(self, member: Member, reason: str) -> None:
         if member.client is not None:
             self._departed_bytes += member.client.bytes_sent
             member.client.close("removed", reason)
         del self.users[member.user]
-        self._apply(Left(self.core.tick, member.user, "removed"))
+        apply_input(self, Left(self.core.tick, member.user, "removed"))
 
     def tend(self, now: float) -> None:
         """An idle room's wall-time deadlines at ``now`` (:attr:`idle`), without a cycle: the
         dropped users' grace, and the watchers' stats."""
         self._expire(now)
-        self._tell_roster(now)  # an idle room has no send to wait for
+        tell_roster(self, now)  # an idle room has no send to wait for
         if self.schedule.stats_due(now):
             send_stats(self, now)
 
     def _expire(self, now: float) -> None:
         for user_id in self.core.expired_leases():
-            self._apply(LeaseExpired(self.core.tick, user_id))
+            apply_input(self, LeaseExpired(self.core.tick, user_id))
         for member in list(self.users.values()):
             grace = self.config.resume_grace_s if member.grace_s is None else member.grace_s
             if member.dropped_at is not None and now - member.dropped_at > grace:
                 del self.users[member.user]
-                self._apply(Left(self.core.tick, member.user, "timeout"))
-
-    def _apply(self, entry: Input) -> None:
-        """Apply ``entry`` to the core and deliver what it says."""
-        was_frozen = self.core.frozen
-        self.core.apply(entry)
-        if self.core.frozen and not was_frozen:
-            self.stats.pause()
-        for output in self.core.take_outputs():
-            if isinstance(output, Send):
-                if isinstance(output.message, wire.GrabEnded):  # its force is no one's now
-                    self.broadcast.forces.pop(output.message.user, None)
-                self._deliver(output)
-            elif isinstance(output, Arrived):
-                self.roster.joined(output.user)
-            elif isinstance(output, Departed):
-                self.roster.left(output.departure)
-            elif isinstance(output, SnapshotAll):
-                self.broadcast.latest = self._share()
-                for client in self._clients():  # SPEC §6.9: a snapshot to everyone
-                    self.broadcast.snapshot(client)
-            elif isinstance(output, Removed):
-                member = self.users.pop(output.user, None)
-                if member is not None:
-                    if member.client is not None:
-                        member.client.close("removed", output.reason)
-                    self.on_removed(member)
-
-    def _deliver(self, send: Send) -> None:
-        message = send.message
-        if isinstance(message, wire.Error):
-            self.stats.errors[message.code] += 1
-        if send.to is not None:
-            member = self.users.get(send.to)
-            if member is not None and member.client is not None:
-                member.client.send_message(message)
-            return
-        self._tell_roster(self.clock())  # SPEC §7.5: the users it names are told first
-        text = wire.encode_control(message)
-        for client in self._clients(exclude=send.exclude):
-            client.send_text(text)
-
-    def _tell_roster(self, now: float) -> None:
-        if self.roster.pending:
-            self.roster.flush(self._clients(), now)
+                apply_input(self, Left(self.core.tick, member.user, "timeout"))
 
     def _holds_grab(self, user_id: int) -> bool:
         user = self.core.users.get(user_id)
         return user is not None and user.grab is not None
 
-    def _clients(self, exclude: int | None = None) -> list[Client]:
+    def open_clients(self, exclude: int | None = None) -> list[Client]:
         return [
             m.client
             for m in self.users.values()
             if m.client is not None and not m.client.closed and m.user != exclude
         ]
 
-    def _share(self) -> Shared:
+    def share_state(self) -> Shared:
         core = self.core
         return self.broadcast.share(core.tick, core.time_s, self.sim.state.node_position)
 
@@ -372,11 +328,11 @@ class Room:
             self._apply_inbox(now)
             self._expire(now)
         if self.roster.due(now):  # SPEC §7.5: at most once per roster_interval_s
-            self.roster.flush(self._clients(), now)
+            self.roster.flush(self.open_clients(), now)
         plan = self.schedule.plan(now, self.core.frozen)
         if plan.send_now and self.latest.tick != self.core.tick:
             # Frozen, or no cycle quantised for this send: the engine is idle here.
-            self.broadcast.latest = self._share()
+            self.broadcast.latest = self.share_state()
         self._contacts = self.core.contacts()
         return plan
 
@@ -407,7 +363,7 @@ class Room:
         if plan.send_now:
             self._send(now)
         if plan.stats_now:
-            self._tell_roster(now)  # the stats name every client's user
+            tell_roster(self, now)  # the stats name every client's user
             send_stats(self, now)
 
     def finish_cycle(self, plan: Plan, physics: Physics, now: float) -> float:
@@ -426,7 +382,7 @@ class Room:
                     if self._holds_grab(u)
                 }  # fmt: skip
             for breach in self.core.assessor.take_breaches() if self.core.assessor else ():
-                self._deliver(Send(breach))  # SPEC §7.11: to everyone
+                deliver(self, Send(breach))  # SPEC §7.11: to everyone
             simulated = plan.ticks / self.config.physics_hz
             self.stats.record_cycle(now, physics.compute_s, simulated, physics.report)
             if physics.shared is not None:  # right after the share's physics, late or not
@@ -462,7 +418,7 @@ class Room:
         return self.finish_cycle(plan, physics, self.clock())
 
     def _send(self, now: float) -> None:
-        self.broadcast.send_states(self._clients(), now, self.stats)
+        self.broadcast.send_states(self.open_clients(), now, self.stats)
         self.schedule.sent(now)
 
     def member_clients(self) -> list[Client]:
