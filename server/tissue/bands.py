@@ -39,7 +39,8 @@ import numpy as np
 
 from .forces import _JIT, implicit_coupling, kernel_model
 from .model import Model
-from .volume import banded_volume_forces, volume_reach
+from .volume import volume_reach
+from .volume_kernels import banded_volume_forces
 
 #: Smallest number of springs a constant offset must have to become a band.
 MIN_BAND_SPRINGS = 16

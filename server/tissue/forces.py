@@ -27,7 +27,7 @@ import numba
 import numpy as np
 
 from .model import Model
-from .volume import _JIT, volume_force
+from .volume_kernels import _JIT, volume_force
 
 
 class KernelModel(NamedTuple):

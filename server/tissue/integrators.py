@@ -44,7 +44,7 @@ from .forces import (
 from .jacobi import JACOBI_KERNELS
 from .model import Model, State
 from .sweep import sweep_in_place
-from .volume import scatter_elements
+from .volume_kernels import scatter_elements
 
 __all__ = ["INTEGRATORS", "incident_springs", "sweep_in_place"]
 

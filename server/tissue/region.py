@@ -32,7 +32,7 @@ from .model import Model
 from .packed_batch import budget_limit, gather_region, model_kinetic_energy, scatter_region
 from .pressure import EnclosedVolume, _pressure_force, _volume
 from .stability import EnergyBudget
-from .volume import scatter_elements
+from .volume_kernels import scatter_elements
 
 
 class PackedRegion:
