@@ -155,10 +155,12 @@ def test_a_stalled_worker_loses_its_room_and_stops_it_without_writing(cluster, r
     # Awake, its next renew fails: it stops the room without a checkpoint (web.workers).
     until(lambda: cluster.http[1].get("/api/health").json()["rooms"] == 0,
           what="the stalled worker stopping its room")  # fmt: skip
+    # The lease is claimed before the room is restored (web.workers): it is served a moment later.
+    until(lambda: cluster.http[0].get(f"/api/rooms/{room}/stats").status_code == 200,
+          what="the other worker serving the room")  # fmt: skip
     assert owned_twice(cluster.directory.history()) == []
     with cluster.database.engine.connect() as connection:
         assert room_fence(connection, room) == cluster.directory.owner(room).fence
-    assert cluster.http[0].get(f"/api/rooms/{room}/stats").status_code == 200
 
 
 async def test_a_killed_workers_room_is_served_again_and_its_client_resumes(cluster):
