@@ -11,13 +11,17 @@ stationarity in p gives p = λ ln J. First Piola stress P = μ (F − F⁻ᵀ) +
 elasticity is the same system's tangent at rest (F = I, p = 0), solved once.
 
 Loads are dead (given per unit reference area, as a tool's patch pressing a fixed total force);
-the nonlinear solve is Newton's method with the exact tangent over equal load steps. Each
-linear system is solved directly (SuperLU) or by preconditioned MINRES (studies.saddle).
+the nonlinear solve is Newton's method with the exact tangent (studies.newton): over equal load
+steps from rest, or at the whole load from a start, e.g. a coarser mesh's solution prolonged
+(:func:`prolong`; docs/decisions/continuum-solver.md). Each linear system is solved directly
+(SuperLU) or by preconditioned MINRES (studies.saddle) to the inexact Newton's forcing term.
 """
 
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,10 +29,9 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-#: Newton stops when the update is below this fraction of the displacement's size.
-NEWTON_TOLERANCE = 1e-9
-#: Newton iterations per load step before giving up.
-MAX_NEWTON = 25
+from .assembly import DisplacementTangent
+from .newton import NEWTON_RESIDUAL_TOLERANCE, NewtonError, newton
+
 #: Quadrature degree: 2 integrates the P2 stiffness at rest exactly; residual and tangent share
 #: it, so Newton converges quadratically (the tests check the h³ rate and the bar).
 QUADRATURE_ORDER = 2
@@ -36,14 +39,14 @@ LAWS = ("linear", "neo-hookean")
 #: "direct": a sparse LU per solve; "iterative": MINRES with studies.saddle's preconditioner,
 #: built once per mesh (docs/studies/continuum.md, "How the reference is solved").
 SOLVERS = ("direct", "iterative")
-#: MINRES's relative residual for the linear solve and for each Newton step.
+#: MINRES's relative residual for the linear solve (Newton's steps use studies.newton's).
 LINEAR_SOLVE_TOLERANCE = 1e-8
-NEWTON_SOLVE_TOLERANCE = 1e-8
 #: Points probed at once: skfem's element finder tests every point against every candidate
 #: element of every point (10 each), so its memory grows as the square of the points.
 PROBE_CHUNK = 256
 #: A direct solve whose residual exceeds this fraction of the load means a singular system.
 SOLVE_TOLERANCE = 1e-6
+PHASES = ("assembly", "preconditioner", "minres", "prolongation")
 
 
 class ContinuumError(RuntimeError):
@@ -108,6 +111,9 @@ class MixedElasticity:
         self.size = self.size_u + self.basis_p.N
         #: MINRES iterations of each iterative solve, in order (empty for direct solves).
         self.minres_iterations: list[int] = []
+        self._displacement_tangent: DisplacementTangent | None = None  # built when first used
+        #: Wall seconds spent in each phase of the solves (the refinement study records them).
+        self.seconds = dict.fromkeys(PHASES, 0.0)
 
     def dofs(self, test, components: tuple[int, ...] = (0, 1, 2)) -> np.ndarray:
         """Displacement unknowns of ``components`` on the boundary facets where ``test(x)``
@@ -146,9 +152,19 @@ class MixedElasticity:
 
     def tangent_and_residual(self, x: np.ndarray) -> tuple[scipy.sparse.csr_matrix, np.ndarray]:
         """The exact tangent and the internal-force residual at the mixed state ``x``."""
-        from skfem import BilinearForm, LinearForm, asm
-        from skfem.helpers import ddot, det, grad, inv, mul, transpose
+        tangent, residual = self._assemble(x, with_tangent=True)
+        assert tangent is not None
+        return tangent, residual
 
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        """The internal-force residual alone (a twentieth of the tangent's cost)."""
+        return self._assemble(x, with_tangent=False)[1]
+
+    def _assemble(self, x: np.ndarray, with_tangent: bool):
+        from skfem import BilinearForm, LinearForm, asm
+        from skfem.helpers import ddot, det, grad, inv, transpose
+
+        started = time.perf_counter()
         mu, lam = self.material.mu, self.material.lam
         u = self.basis_u.interpolate(x[: self.size_u])
         p = self.basis_p.interpolate(x[self.size_u :])
@@ -158,11 +174,6 @@ class MixedElasticity:
             raise ContinuumError("an element inverted (J <= 0): lower the load or refine")
         inverse_t = transpose(inv(F))
         pressure = np.asarray(p)
-
-        @BilinearForm
-        def uu(du, v, w):
-            turned = mul(inverse_t, mul(transpose(grad(du)), inverse_t))
-            return mu * ddot(grad(du), grad(v)) + (mu - pressure) * ddot(turned, grad(v))
 
         @BilinearForm
         def pu(dp, v, w):  # row u, column p
@@ -181,15 +192,20 @@ class MixedElasticity:
         def residual_p(q, w):
             return (np.log(J) - pressure / lam) * q
 
-        coupling = asm(pu, self.basis_p, self.basis_u)
-        tangent = scipy.sparse.bmat(
-            [
-                [asm(uu, self.basis_u), coupling],
-                [coupling.T, asm(pp, self.basis_p)],
-            ],
-            format="csr",
-        )
         residual = np.concatenate([asm(residual_u, self.basis_u), asm(residual_p, self.basis_p)])
+        tangent = None
+        if with_tangent:
+            if self._displacement_tangent is None:
+                self._displacement_tangent = DisplacementTangent(self.basis_u)
+            coupling = asm(pu, self.basis_p, self.basis_u)
+            tangent = scipy.sparse.bmat(
+                [
+                    [self._displacement_tangent(inverse_t, mu, pressure), coupling],
+                    [coupling.T, asm(pp, self.basis_p)],
+                ],
+                format="csr",
+            )
+        self.seconds["assembly"] += time.perf_counter() - started
         return tangent, residual
 
     def solve(
@@ -200,59 +216,90 @@ class MixedElasticity:
         law: str = "linear",
         steps: int = 4,
         solver: str = "direct",
+        start: np.ndarray | None = None,
     ) -> Solution:
-        """Equilibrium under the dead ``load`` (size,) N with the unknowns ``fixed`` at zero."""
+        """Equilibrium under the dead ``load`` (size,) N with the unknowns ``fixed`` at zero:
+        from rest over ``steps`` equal load steps, or from the mixed state ``start`` (size,)
+        at the whole load (``steps`` must then be 1)."""
         if law not in LAWS:
             raise ValueError(f"law: expected one of {', '.join(LAWS)}, got {law!r}")
         if solver not in SOLVERS:
             raise ValueError(f"solver: expected one of {', '.join(SOLVERS)}, got {solver!r}")
+        if start is not None and (steps != 1 or np.shape(start) != (self.size,)):
+            raise ValueError(f"start: expected ({self.size},) with steps=1, got steps={steps}")
         free = np.setdiff1d(np.arange(self.size), fixed)
         x = np.zeros(self.size)
         rest, _ = self.tangent_and_residual(x)
-        linear_solve = self._linear_solver(rest, free, solver)
+        linear = self._linear_solver(rest, free, solver)
         if law == "linear":
-            x[free] = linear_solve(rest[free][:, free], load[free], LINEAR_SOLVE_TOLERANCE)
+            x[free] = linear.solve(rest[free][:, free], load[free], LINEAR_SOLVE_TOLERANCE)
             return Solution(x[: self.size_u], x[self.size_u :], self.basis_u, self.basis_p, 1)
+        if start is not None:
+            x[free] = np.asarray(start, np.float64)[free]
+        goal = NEWTON_RESIDUAL_TOLERANCE * float(np.linalg.norm(linear.scale * load[free]))
         iterations = 0
         for step in range(1, steps + 1):
-            target = load * (step / steps)
-            for _ in range(MAX_NEWTON):
-                tangent, internal = self.tangent_and_residual(x)
-                update = linear_solve(
-                    tangent[free][:, free], (target - internal)[free], NEWTON_SOLVE_TOLERANCE
-                )
-                x[free] += update
-                iterations += 1
-                size = float(np.linalg.norm(x[: self.size_u]))
-                if np.linalg.norm(update[: free.searchsorted(self.size_u)]) <= (
-                    NEWTON_TOLERANCE * max(size, 1e-30)
-                ):
-                    break
-            else:
-                raise ContinuumError(f"Newton: no convergence at load step {step}/{steps}")
+            try:
+                iterations += newton(self, x, load * (step / steps), free, linear, goal)
+            except (ContinuumError, NewtonError) as error:
+                raise ContinuumError(f"load step {step}/{steps}: {error}") from error
         return Solution(x[: self.size_u], x[self.size_u :], self.basis_u, self.basis_p, iterations)
 
-    def _linear_solver(self, rest, free: np.ndarray, solver: str):
-        """solve(matrix, rhs, tolerance) on the free unknowns; the iterative one's
-        preconditioner is built here, once, from the tangent at rest."""
+    def _linear_solver(self, rest, free: np.ndarray, solver: str) -> LinearSolver:
+        """The solver on the free unknowns; the iterative one's preconditioner is built here,
+        once, from the tangent at rest."""
+        started = time.perf_counter()
         if solver == "direct":
-            return lambda matrix, rhs, tolerance: _solve(matrix, rhs)
+            scale = 1.0 / np.sqrt(np.abs(rest[free][:, free].diagonal()))
+            return LinearSolver(lambda matrix, rhs, tolerance: _solve(matrix, rhs), scale)
         from .saddle import SaddleError, SaddlePreconditioner, minres_solve
 
         preconditioner = SaddlePreconditioner.at_rest(
             rest, free, self.size_u, self.basis_u, self.basis_p, self.mesh,
             self.material.mu, self.material.lam,
         )  # fmt: skip
+        self.seconds["preconditioner"] += time.perf_counter() - started
 
         def iterate(matrix, rhs, tolerance):
+            began = time.perf_counter()
             try:
                 x, count = minres_solve(matrix, rhs, preconditioner, tolerance)
             except SaddleError as error:
                 raise ContinuumError(str(error)) from error
             self.minres_iterations.append(count)
+            self.seconds["minres"] += time.perf_counter() - began
             return x
 
-        return iterate
+        return LinearSolver(iterate, preconditioner.scale())
+
+
+@dataclass
+class LinearSolver:
+    """``solve(matrix, rhs, tolerance)`` on the free unknowns, and ``scale`` (free,): the
+    symmetric scaling in whose norm a residual is measured (the tolerance's and Newton's)."""
+
+    solve: Callable[[scipy.sparse.csr_matrix, np.ndarray, float], np.ndarray]
+    scale: np.ndarray
+
+
+def prolong(solution: Solution, problem: MixedElasticity) -> np.ndarray:
+    """(problem.size,): ``solution`` (another mesh of the same domain) interpolated at
+    ``problem``'s unknowns, a start for its Newton solve."""
+    started = time.perf_counter()
+    basis_u, basis_p = problem.basis_u, problem.basis_p
+    # The vector basis interleaves the components: unknowns 3k, 3k+1, 3k+2 share a location.
+    points = basis_u.doflocs[:, 0::3].T
+    x = np.zeros(problem.size)
+    x[: problem.size_u] = solution.displacement_at(points).ravel()
+    pressure_points = basis_p.doflocs.T
+    x[problem.size_u :] = np.concatenate(
+        [
+            solution.basis_p.probes(pressure_points[i : i + PROBE_CHUNK].T) @ solution.p
+            for i in range(0, len(pressure_points), PROBE_CHUNK)
+        ]
+    )
+    problem.seconds["prolongation"] += time.perf_counter() - started
+    return x
 
 
 def _solve(matrix: scipy.sparse.csr_matrix, rhs: np.ndarray) -> np.ndarray:

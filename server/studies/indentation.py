@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .continuum import Elastic, MixedElasticity, Solution
+from .continuum import PHASES, Elastic, MixedElasticity, Solution, prolong
 
 SPACING = 0.004
 #: The patch's side in lattice cells (3: the 3×3 loaded nodes' share of the top face).
@@ -120,6 +120,8 @@ class Indentation:
     newton_iterations: int
     #: MINRES iterations of each linear solve (empty for a direct solve).
     minres_iterations: list[int]
+    #: Wall seconds per phase (studies.continuum.PHASES).
+    seconds: dict[str, float]
 
     def profile(self, block: Block) -> np.ndarray:
         """(P,) m: u_y at :meth:`Block.profile_points`."""
@@ -141,8 +143,10 @@ def indent(
     growth: float,
     steps: int = 4,
     solver: str = "direct",
+    start: Solution | None = None,
 ) -> Indentation:
-    """Solve the block under a total downward ``force`` (N) on the whole patch."""
+    """Solve the block under a total downward ``force`` (N) on the whole patch: from rest over
+    ``steps`` load steps, or from ``start`` (a solution on another mesh, prolonged) at once."""
     mesh = quarter_mesh(block, cells, growth)
     problem = MixedElasticity(mesh, material)
     tiny = 1e-9 * block.spacing
@@ -160,7 +164,16 @@ def indent(
     )
     pressure = force / (2.0 * block.patch_half) ** 2
     load = problem.traction_load(patch, np.array([0.0, -pressure, 0.0]))
-    solution = problem.solve(load, np.unique(fixed), law=law, steps=steps, solver=solver)
+    initial = None if start is None else prolong(start, problem)
+    solution = problem.solve(
+        load,
+        np.unique(fixed),
+        law=law,
+        steps=steps if start is None else 1,
+        solver=solver,
+        start=initial,
+    )
+    seconds = {phase: problem.seconds[phase] for phase in PHASES}
     return Indentation(
-        solution, problem.size, solution.newton_iterations, problem.minres_iterations
+        solution, problem.size, solution.newton_iterations, problem.minres_iterations, seconds
     )

@@ -8,13 +8,17 @@ displacement at the lattice nodes is the reference: it is cached in ``DIR/indent
 
 Linear answers scale with the force, so the linear reference is solved at FORCE_N and scaled;
 the neo-Hookean one is solved at FORCE_N itself (a tool's push of about a fifth of the patch's
-width, well outside the linear range).
+width, well outside the linear range): its coarsest level from rest over load steps, each finer
+level by Newton at the whole load from the level before's solution prolonged onto its mesh
+(2–5 Newton steps a level, where load steps from rest took 13–16; docs/studies/continuum.md).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -33,58 +37,82 @@ QUICK_FORCE_N = 0.05
 #: (cells across the patch's half-width, growth of each further cell), coarse to fine, solved
 #: by MINRES (studies.saddle): its time grows about as the unknowns, where the direct solve's
 #: grew as their square (docs/studies/continuum.md, "How the reference is solved").
-LEVELS = {
-    "linear": ((1, 1.6), (2, 1.4), (3, 1.3), (4, 1.25), (5, 1.2), (6, 1.17)),
-    "neo-hookean": ((1, 1.6), (2, 1.4), (3, 1.3), (4, 1.25)),
-}
+LEVELS = dict.fromkeys(LAWS, ((1, 1.6), (2, 1.4), (3, 1.3), (4, 1.25), (5, 1.2), (6, 1.17)))
 QUICK_LEVELS = {"linear": ((1, 1.6), (2, 1.4)), "neo-hookean": ((1, 1.6), (2, 1.4))}
 SOLVER = "iterative"
 FIELDS_FILE = "indentation_fields.json"
 
 
-def refine(block: Block, material: Elastic, force: float, law: str, levels, progress) -> dict:
-    """Solve on ``levels`` until the profile settles; the levels' record and the last field."""
+def refine(
+    block: Block,
+    material: Elastic,
+    force: float,
+    law: str,
+    levels,
+    progress,
+    *,
+    prolonged: bool = True,
+    on_level: Callable[[dict], None] | None = None,
+) -> dict:
+    """Solve on ``levels`` until the profile settles; the levels' record and the last field.
+    A nonlinear level after the first starts from the level before's solution, ``prolonged``
+    onto its mesh, at the whole load (the first from rest over load steps).
+    ``on_level(case)`` gets the case so far after each level (to keep it on disk)."""
     if not levels:
         raise ValueError("levels: expected at least one (cells, growth)")
     record: list[dict] = []
     previous: np.ndarray | None = None
+    start = None
     for cells, growth in levels:
-        start = time.perf_counter()
-        result = indent(block, material, force, law=law, cells=cells, growth=growth, solver=SOLVER)
+        began, origin = time.perf_counter(), "rest" if start is None else "prolonged"
+        result = indent(
+            block, material, force, law=law, cells=cells, growth=growth, solver=SOLVER,
+            start=start,
+        )  # fmt: skip
+        if prolonged and law != "linear":
+            start = result.solution
         profile = result.profile(block)
-        peak = float(np.abs(profile).max())
-        change: float | None = None
-        if previous is not None:
-            change = float(np.abs(profile - previous).max() / peak)
-        record.append(
-            {
-                "cells_on_patch_half": cells,
-                "growth": growth,
-                "unknowns": result.unknowns,
-                "newton_iterations": result.newton_iterations,
-                "minres_iterations": sum(result.minres_iterations),
-                "seconds": time.perf_counter() - start,
-                "peak_m": peak,
-                "tip_m": float(-profile[0]),
-                "profile_change": change,
-                "tip_change": None
-                if previous is None
-                else float(abs(profile[0] / previous[0] - 1)),
-            }
-        )
+        record.append(level_record(cells, growth, result, profile, previous, began, origin))
         progress.advance(f"nu={material.poisson} {law} level {cells}")
         previous = profile
-        if change is not None and change < PROFILE_TOLERANCE:
+        case = {
+            "levels": record,
+            "converged": settled(record[-1]),
+            "profile_m": profile.tolist(),
+            "field": result.lattice_field(block),
+        }
+        if on_level is not None:
+            on_level(case)
+        if case["converged"]:
             break
-    converged = record[-1]["profile_change"] is not None and (
-        record[-1]["profile_change"] < PROFILE_TOLERANCE
-    )
     progress.advance(f"nu={material.poisson} {law} done", steps=len(levels) - len(record))
+    return case
+
+
+def settled(level: dict) -> bool:
+    return level["profile_change"] is not None and level["profile_change"] < PROFILE_TOLERANCE
+
+
+def level_record(cells, growth, result, profile, previous, began, origin) -> dict:
+    """One level's row of the refinement study."""
+    peak = float(np.abs(profile).max())
     return {
-        "levels": record,
-        "converged": converged,
-        "profile_m": profile.tolist(),
-        "field": result.lattice_field(block),
+        "cells_on_patch_half": cells,
+        "growth": growth,
+        "unknowns": result.unknowns,
+        "start": origin,
+        "newton_iterations": result.newton_iterations,
+        "minres_iterations": sum(result.minres_iterations),
+        "minres_per_solve": list(result.minres_iterations),
+        "seconds": time.perf_counter() - began,
+        "phase_seconds": result.seconds,
+        "load_average": os.getloadavg()[0],
+        "peak_m": peak,
+        "tip_m": float(-profile[0]),
+        "profile_change": None
+        if previous is None
+        else float(np.abs(profile - previous).max() / peak),
+        "tip_change": None if previous is None else float(abs(profile[0] / previous[0] - 1)),
     }
 
 

@@ -132,3 +132,39 @@ def test_bad_material_is_refused():
         MixedElasticity(cube(1), Elastic(YOUNG, 0.3)).solve(np.zeros(1), np.array([]), law="x")
     with pytest.raises(ValueError, match="solver"):
         MixedElasticity(cube(1), Elastic(YOUNG, 0.3)).solve(np.zeros(1), np.array([]), solver="x")
+
+
+def test_prolonging_reproduces_a_field_the_finer_mesh_can_hold():
+    # a quadratic displacement and a linear pressure lie in both meshes' spaces, so the
+    # prolonged state equals them at every unknown of the finer (not nested) mesh
+    from skfem import MeshTet
+
+    from studies.continuum import Solution, prolong
+
+    coarse = MixedElasticity(cube(2), Elastic(YOUNG, 0.3))
+    fine = MixedElasticity(
+        MeshTet.init_tensor(*(np.linspace(0, 1, 4) ** 1.3,) * 3), coarse.material
+    )
+
+    def displacement(x):
+        return np.array([x[0] * x[1], x[2] ** 2 - x[0], 0.5 * x[1] * x[2] + x[0] ** 2])
+
+    def exact(problem):
+        component = np.arange(problem.size_u) % 3
+        u = displacement(problem.basis_u.doflocs)[component, np.arange(problem.size_u)]
+        p = 2.0 + np.array([1.0, -3.0, 0.5]) @ problem.basis_p.doflocs
+        return u, p
+
+    u, p = exact(coarse)
+    state = prolong(Solution(u, p, coarse.basis_u, coarse.basis_p, 0), fine)
+    fine_u, fine_p = exact(fine)
+    assert np.abs(state[: fine.size_u] - fine_u).max() < 1e-12
+    assert np.abs(state[fine.size_u :] - fine_p).max() < 1e-12
+
+
+def test_a_start_needs_the_whole_load_at_once():
+    problem = MixedElasticity(cube(1), Elastic(YOUNG, 0.3))
+    with pytest.raises(ValueError, match="start"):
+        problem.solve(
+            np.zeros(problem.size), np.array([], int), steps=2, start=np.zeros(problem.size)
+        )
