@@ -8,6 +8,7 @@ other cases (docs/studies/continuum.md, "The refinement study", gives the comman
 
     python -m studies.reference_cases run --poisson 0.45 --law neo-hookean --out DIR
     python -m studies.reference_cases merge --study docs/studies DIR/case-0.45-neo-hookean.json
+    python -m studies.reference_cases table DIR/case-0.45-neo-hookean.json  # markdown rows
 """
 
 from __future__ import annotations
@@ -90,6 +91,36 @@ def merge_cases(study: Path, case_files: list[Path]) -> dict:
     return write_study(study, block, force, ordered, bool(document["quick"]))
 
 
+TABLE_HEADER = (
+    "| ν, law | level (growth) | unknowns | start | Newton steps | MINRES its (per step) "  # noqa: RUF001
+    "| time (assembly / MINRES) | load avg | tip (mm) | tip change | profile change |\n"
+    "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+)
+
+
+def table_rows(case: dict) -> list[str]:
+    """The case's levels as rows under TABLE_HEADER."""
+
+    def percent(value):
+        return "" if value is None else f"{100 * value:.2f} %"
+
+    rows = []
+    for level in case["levels"]:
+        phases = level.get("phase_seconds", {})
+        counts = ", ".join(map(str, level.get("minres_per_solve", [])))
+        rows.append(
+            f"| {case['poisson_ratio']}, {case['law']} "
+            f"| {level['cells_on_patch_half']} ({level['growth']}) "
+            f"| {int(level['unknowns']):,} | {level.get('start', '')} "
+            f"| {level['newton_iterations']} | {level['minres_iterations']} ({counts}) "
+            f"| {level['seconds']:.0f} s ({phases.get('assembly', 0):.0f} / "
+            f"{phases.get('minres', 0):.0f} s) | {level.get('load_average', float('nan')):.1f} "
+            f"| {1e3 * level['tip_m']:.3f} | {percent(level['tip_change'])} "
+            f"| {percent(level['profile_change'])} |"
+        )
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m studies.reference_cases")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -100,9 +131,15 @@ def main(argv: list[str] | None = None) -> int:
     merge = commands.add_parser("merge", help="merge case files into a study directory")
     merge.add_argument("--study", type=Path, required=True)
     merge.add_argument("cases", type=Path, nargs="+")
+    table = commands.add_parser("table", help="print case files' levels as markdown rows")
+    table.add_argument("cases", type=Path, nargs="+")
     args = parser.parse_args(argv)
     if args.command == "run":
         print(run_case_to_file(args.out, args.poisson, args.law))
+    elif args.command == "table":
+        print(TABLE_HEADER)
+        for file in args.cases:
+            print("\n".join(table_rows(json.loads(Path(file).read_text()))))
     else:
         merge_cases(args.study, args.cases)
         print(f"merged {len(args.cases)} case(s) into {args.study}")

@@ -10,7 +10,7 @@ import pytest
 from studies.common import Progress
 from studies.continuum import Elastic
 from studies.indentation import Block
-from studies.reference_cases import merge_cases, run_case_to_file
+from studies.reference_cases import merge_cases, run_case_to_file, table_rows
 from studies.refinement import FIELDS_FILE, read_fields, refine, write_study
 
 TINY = Block((5, 3, 5))
@@ -42,6 +42,9 @@ def test_a_case_file_replaces_its_case_and_keeps_the_others(tmp_path):
     )
     case = json.loads(path.read_text())
     assert [level["cells_on_patch_half"] for level in case["levels"]] == [1, 2]
+    rows = table_rows(case)
+    assert len(rows) == 2
+    assert rows[1].endswith(f"| {100 * case['levels'][1]['profile_change']:.2f} % |")
     merge_cases(directory, [path])
     document = json.loads((directory / "indentation.json").read_text())
     assert [(c["poisson_ratio"], len(c["levels"])) for c in document["cases"]] == [
