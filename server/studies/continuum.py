@@ -31,6 +31,7 @@ import scipy.sparse.linalg
 
 from .assembly import DisplacementTangent
 from .newton import NEWTON_RESIDUAL_TOLERANCE, NewtonError, newton
+from .probes import probe_matrix
 
 #: Quadrature degree: 2 integrates the P2 stiffness at rest exactly; residual and tangent share
 #: it, so Newton converges quadratically (the tests check the h³ rate and the bar).
@@ -41,9 +42,6 @@ LAWS = ("linear", "neo-hookean")
 SOLVERS = ("direct", "iterative")
 #: MINRES's relative residual for the linear solve (Newton's steps use studies.newton's).
 LINEAR_SOLVE_TOLERANCE = 1e-8
-#: Points probed at once: skfem's element finder tests every point against every candidate
-#: element of every point (10 each), so its memory grows as the square of the points.
-PROBE_CHUNK = 256
 #: A direct solve whose residual exceeds this fraction of the load means a singular system.
 SOLVE_TOLERANCE = 1e-6
 PHASES = ("assembly", "preconditioner", "minres", "prolongation")
@@ -87,14 +85,10 @@ class Solution:
 
     def displacement_at(self, points: np.ndarray) -> np.ndarray:
         """(K, 3) m: the displacement at ``points`` (K, 3) m inside the mesh."""
-        points = np.asarray(points, np.float64)
-        chunks = [
-            np.asarray(self.basis_u.probes(points[i : i + PROBE_CHUNK].T) @ self.u)
-            .reshape(3, -1)  # component-major rows
-            .T
-            for i in range(0, len(points), PROBE_CHUNK)
-        ]
-        return np.concatenate(chunks) if chunks else np.zeros((0, 3))
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        if len(points) == 0:
+            return np.zeros((0, 3))
+        return (probe_matrix(self.basis_u, points.T) @ self.u).reshape(3, -1).T
 
 
 class MixedElasticity:
@@ -291,13 +285,7 @@ def prolong(solution: Solution, problem: MixedElasticity) -> np.ndarray:
     points = basis_u.doflocs[:, 0::3].T
     x = np.zeros(problem.size)
     x[: problem.size_u] = solution.displacement_at(points).ravel()
-    pressure_points = basis_p.doflocs.T
-    x[problem.size_u :] = np.concatenate(
-        [
-            solution.basis_p.probes(pressure_points[i : i + PROBE_CHUNK].T) @ solution.p
-            for i in range(0, len(pressure_points), PROBE_CHUNK)
-        ]
-    )
+    x[problem.size_u :] = probe_matrix(solution.basis_p, basis_p.doflocs) @ solution.p
     problem.seconds["prolongation"] += time.perf_counter() - started
     return x
 
