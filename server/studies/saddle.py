@@ -34,6 +34,11 @@ MAX_RESTARTS = 20
 INNER_FACTOR = 1e-3
 
 
+#: SuperLU's column ordering of the coarse (P1) system: COLAMD both factors and solves it
+#: faster than MMD_AT_PLUS_A, for a little more fill (docs/decisions/continuum-solver.md).
+COARSE_ORDERING = "COLAMD"
+
+
 class SaddleError(RuntimeError):
     """MINRES did not reach its tolerance (a singular or wrongly fixed system)."""
 
@@ -82,7 +87,7 @@ class SaddlePreconditioner:
         used = np.flatnonzero(np.diff(prolongation.tocsc().indptr) > 0)
         prolongation = prolongation[:, used].tocsr()
         coarse = scipy.sparse.linalg.splu(
-            (prolongation.T @ stiffness @ prolongation).tocsc(), permc_spec="MMD_AT_PLUS_A"
+            (prolongation.T @ stiffness @ prolongation).tocsc(), permc_spec=COARSE_ORDERING
         )
         mass = asm(BilinearForm(lambda p, q, w: p * q), basis_p)
         lumped = np.asarray(mass.sum(axis=1)).ravel()
