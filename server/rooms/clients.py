@@ -28,6 +28,7 @@ from wire import CLOSE_CODES
 
 from .config import RoomConfig
 from .delta import SendState
+from .rates import Rates
 
 
 @dataclass(frozen=True)
@@ -49,36 +50,6 @@ def _is_state_frame(item: str | bytes | Close) -> bool:
     return isinstance(item, bytes) and isinstance(wire.read_frame_header(item), wire.StateHeader)
 
 
-class TokenBucket:
-    """``rate`` requests per second, bursts up to ``burst``; ``now`` s on the room's clock."""
-
-    def __init__(self, rate: float, burst: float, now: float) -> None:
-        self.rate, self.burst = float(rate), float(burst)
-        self.tokens, self.updated = float(burst), now
-
-    def take(self, now: float) -> bool:
-        self.tokens = min(self.burst, self.tokens + (now - self.updated) * self.rate)
-        self.updated = now
-        if self.tokens >= 1.0:
-            self.tokens -= 1.0
-            return True
-        return False
-
-
-#: The request kinds rate-limited apart (SPEC §6.14): the bucket each request type takes from.
-REQUEST_KINDS = {"grab": "grab", "release": "grab", "drag": "drag", "push": "drag", "ping": "ping"}
-
-
-def kind_buckets(config: RoomConfig, now: float) -> dict[str, TokenBucket]:
-    """One bucket per request kind, with the room's limits."""
-    return {
-        kind: TokenBucket(
-            getattr(config, f"{kind}_rate_per_s"), getattr(config, f"{kind}_burst"), now
-        )
-        for kind in set(REQUEST_KINDS.values())
-    }
-
-
 class Client:
     """One connection of user ``user`` (``name``, ``role``) to a room; ``clock`` the room's."""
 
@@ -92,6 +63,7 @@ class Client:
         threshold: float,
         *,
         clock: Clock,
+        rates: Rates | None = None,
     ) -> None:
         self.user, self.name, self.role = user, name, role
         self.config = config
@@ -102,8 +74,9 @@ class Client:
         #: Its waiting frames were replaced by a fresh snapshot (:meth:`refresh`), which has not
         #: been written yet: the next wait past a limit is the last.
         self.refreshed = False
-        self.bucket = TokenBucket(config.rate_limit_per_s, config.rate_burst, clock())
-        self.kind_buckets = kind_buckets(config, clock())
+        #: The person's request buckets (rooms.rates: a room passes those its last connection
+        #: left; new ones by default).
+        self.rates = rates if rates is not None else Rates(config, clock())
         self._keyed: dict[object, str] = {}  # the keyed text still waiting, by key
         self.rate_strikes = 0
         self.bad_frames = 0
@@ -132,13 +105,7 @@ class Client:
 
     def allowed(self, message_type: str, now: float) -> str | None:
         """None if a ``message_type`` request may go on now, else the limit it is over."""
-        kind = REQUEST_KINDS.get(message_type)
-        if not self.bucket.take(now):
-            return f"more than {self.config.rate_limit_per_s:g} requests per second"
-        if kind is not None and not self.kind_buckets[kind].take(now):
-            rate = getattr(self.config, f"{kind}_rate_per_s")
-            return f"more than {rate:g} {kind} requests per second"
-        return None
+        return self.rates.over(message_type, now)
 
     def send_text(self, text: str, key: object = None) -> None:
         """Queue ``text``; with a ``key``, in place of the text of that key still waiting

@@ -41,6 +41,7 @@ from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
 from .members import Member, Welcomes, send_welcome, take_back
 from .outputs import Send, clip
+from .rates import RateLedger
 from .refusals import over_rate
 from .roster import Roster
 from .schedule import Plan, Schedule
@@ -108,6 +109,7 @@ class Room:
             self.config, rest, self.sim.state.node_position, self.core.tick, self.core.time_s
         )
         self.users: dict[int, Member] = {}
+        self.rates = RateLedger(self.config)
         self.inbox: deque[tuple[int, Client | None, Any]] = deque()
         now = clock()
         self.stats = RoomStats(self.config.physics_hz, now)
@@ -181,8 +183,10 @@ class Room:
             apply_input(self, Joined(self.core.tick, member.user, member.name, member.role))
         member.dropped_at = None
         member.grace_s = None
+        # The person's buckets, as its last connection left them (rooms.rates).
+        rates = self.rates.rates_for(member, self.users.values(), self.clock())
         client = Client(member.user, member.name, member.role, self.config, self.node_count,
-                        self.broadcast.threshold, clock=self.clock)  # fmt: skip
+                        self.broadcast.threshold, clock=self.clock, rates=rates)  # fmt: skip
         member.client = client
         send_welcome(self, client, join, member)
         self.broadcast.quiet_sends = 0  # a newcomer gets a few deltas after its snapshot

@@ -1,0 +1,108 @@
+"""A person's request rates in a room: the token buckets of SPEC §6.14, kept across its
+connections.
+
+The buckets belong to the person, not to the connection: a client closed for rate (4000) that
+joins again finds them as its last connection left them. Per connection, a storm of grabs and
+releases that rejoined each time it was closed got a full grab burst with every connection, many
+times the grab rate in all (docs/performance/abuse.md, the grabs and the flood). What a room
+keeps is bounded: a person's buckets are forgotten once no connection holds them and they have
+refilled, since full buckets are what a newcomer gets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+from .config import RoomConfig
+
+if TYPE_CHECKING:
+    from .members import Member
+
+
+class TokenBucket:
+    """``rate`` requests per second, bursts up to ``burst``; ``now`` s on the room's clock."""
+
+    def __init__(self, rate: float, burst: float, now: float) -> None:
+        self.rate, self.burst = float(rate), float(burst)
+        self.tokens, self.updated = float(burst), now
+
+    def take(self, now: float) -> bool:
+        self.tokens = min(self.burst, self.tokens + (now - self.updated) * self.rate)
+        self.updated = now
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        return False
+
+    def full_at(self, now: float) -> bool:
+        """Whether it would hold its whole burst at ``now``."""
+        return self.tokens + (now - self.updated) * self.rate >= self.burst
+
+
+#: The request kinds rate-limited apart (SPEC §6.14): the bucket each request type takes from.
+REQUEST_KINDS = {"grab": "grab", "release": "grab", "drag": "drag", "push": "drag", "ping": "ping"}
+
+
+def kind_buckets(config: RoomConfig, now: float) -> dict[str, TokenBucket]:
+    """One bucket per request kind, with the room's limits."""
+    return {
+        kind: TokenBucket(
+            getattr(config, f"{kind}_rate_per_s"), getattr(config, f"{kind}_burst"), now
+        )
+        for kind in set(REQUEST_KINDS.values())
+    }
+
+
+class Rates:
+    """One person's buckets: every request's, and its kind's."""
+
+    def __init__(self, config: RoomConfig, now: float) -> None:
+        self.config = config
+        self.bucket = TokenBucket(config.rate_limit_per_s, config.rate_burst, now)
+        self.kind_buckets = kind_buckets(config, now)
+
+    def over(self, message_type: str, now: float) -> str | None:
+        """None if a ``message_type`` request may go on now (its tokens taken), else the limit
+        it is over."""
+        kind = REQUEST_KINDS.get(message_type)
+        if not self.bucket.take(now):
+            return f"more than {self.config.rate_limit_per_s:g} requests per second"
+        if kind is not None and not self.kind_buckets[kind].take(now):
+            rate = getattr(self.config, f"{kind}_rate_per_s")
+            return f"more than {rate:g} {kind} requests per second"
+        return None
+
+    def full_at(self, now: float) -> bool:
+        buckets = [self.bucket, *self.kind_buckets.values()]
+        return all(bucket.full_at(now) for bucket in buckets)
+
+
+class RateLedger:
+    """The room's :class:`Rates` by person (the admission's, rooms.admission)."""
+
+    def __init__(self, config: RoomConfig) -> None:
+        self.config = config
+        self._by_person: dict[str, Rates] = {}
+
+    def __len__(self) -> int:
+        return len(self._by_person)
+
+    def rates_for(self, member: Member, members: Iterable[Member], now: float) -> Rates:
+        """``member``'s person's buckets as its last connection left them, or full ones for a
+        newcomer; ``members``: the room's (those with a connection keep theirs)."""
+        connected = {_person(m) for m in members if m.client is not None}
+        rested = [person for person, rates in self._by_person.items()
+                  if person not in connected and rates.full_at(now)]  # fmt: skip
+        for person in rested:  # full buckets are what a newcomer gets: nothing to keep
+            del self._by_person[person]
+        person = _person(member)
+        rates = self._by_person.get(person)
+        if rates is None:
+            rates = self._by_person[person] = Rates(self.config, now)
+        return rates
+
+
+def _person(member: Member) -> str:
+    # A member of a test or a replay may have no person: it is then its own.
+    return member.person or f"user {member.user}"

@@ -1,0 +1,86 @@
+"""rooms.rates: a person's request buckets outlive its connections, so a client closed for rate
+that joins again gets no new burst (SPEC §6.14; docs/performance/abuse.md, the grabs and the
+flood); what the room keeps of them is bounded."""
+
+from driver import FakeClock, drain, join, make_room, top_node
+
+import wire
+from rooms import RoomConfig
+from rooms.inputs import Requested
+from rooms.members import Member
+from rooms.rates import RateLedger, Rates
+
+GRAB_RATE, GRAB_BURST, STRIKES = 10.0, 20.0, 50
+
+
+def _storm(room, clock, seconds: float, per_s: float, leave: str) -> tuple[int, int]:
+    """A trainee grabs and releases ``per_s`` times a second for ``seconds``, joining again
+    each time it is closed (as the bench's abuser does), its old connection gone ``leave``;
+    the grabs and releases the room applied, and the joins."""
+    client, joins = join(room, "storm"), 1
+    node, end = top_node(), clock.now + seconds
+    while clock.now < end:
+        for message in (wire.Grab(seq=1, node=node), wire.Release(seq=2)):
+            room.submit(client, message)
+        if client.closed is not None:
+            room.leave(client, leave)
+            room.run_cycle()
+            client, joins = join(room, "storm"), joins + 1
+        clock.now += 2.0 / per_s
+        room.run_cycle()
+        drain(client)
+    applied = [e for e in room.core.log if isinstance(e, Requested)
+               and e.message.type in ("grab", "release")]  # fmt: skip
+    return len(applied), joins
+
+
+def _room(clock):
+    return make_room(clock, grab_rate_per_s=GRAB_RATE, grab_burst=GRAB_BURST,
+                     rate_strikes=STRIKES)  # fmt: skip
+
+
+def test_a_stormer_that_rejoins_when_closed_gets_no_new_burst():
+    for leave in ("dropped", "left"):  # resumed as itself, or a new member of the same person
+        clock = FakeClock()
+        room = _room(clock)
+        applied, joins = _storm(room, clock, seconds=2.0, per_s=2000, leave=leave)
+        assert joins > 10  # it was closed for rate and came back, again and again
+        assert applied <= GRAB_BURST + GRAB_RATE * 2.0 + 1
+
+
+def test_another_person_has_buckets_of_its_own():
+    clock = FakeClock()
+    room = _room(clock)
+    _storm(room, clock, seconds=0.5, per_s=2000, leave="dropped")
+    ana = join(room, "ana")
+    assert [ana.allowed("grab", clock()) for _ in range(int(GRAB_BURST))] == [None] * 20
+    assert ana.allowed("grab", clock()) is not None
+
+
+def _member(user: int, person: str, connected: bool) -> Member:
+    return Member(user, person, "trainee", object() if connected else None, person=person)
+
+
+def test_rested_buckets_of_the_gone_are_forgotten_and_those_held_are_not():
+    config = RoomConfig(grab_rate_per_s=GRAB_RATE, grab_burst=GRAB_BURST)
+    ledger = RateLedger(config)
+    ana, bo = _member(1, "ana", True), _member(2, "bo", False)
+    held = ledger.rates_for(ana, [ana, bo], 0.0)
+    gone = ledger.rates_for(bo, [ana, bo], 0.0)
+    assert held.over("grab", 0.0) is None and gone.over("grab", 0.0) is None
+    refill_s = 1.0 / GRAB_RATE
+    # Not yet refilled: kept, and handed back as they were.
+    assert ledger.rates_for(bo, [ana, bo], refill_s / 2) is gone and len(ledger) == 2
+    # Refilled: bo's are forgotten (full ones are a newcomer's), ana's connection holds hers.
+    cy = _member(3, "cy", False)
+    ledger.rates_for(cy, [ana, bo, cy], 2 * refill_s)
+    assert len(ledger) == 2 and ledger.rates_for(ana, [ana, bo, cy], 2 * refill_s) is held
+    fresh = ledger.rates_for(bo, [ana, bo, cy], 2 * refill_s)
+    assert fresh is not gone and fresh.kind_buckets["grab"].tokens == GRAB_BURST
+
+
+def test_a_bucket_is_full_once_it_has_refilled_its_burst():
+    rates = Rates(RoomConfig(ping_rate_per_s=4.0, ping_burst=2.0), 0.0)
+    assert rates.full_at(0.0)
+    assert rates.over("ping", 0.0) is None and not rates.full_at(0.0)
+    assert not rates.full_at(0.2) and rates.full_at(0.25)
