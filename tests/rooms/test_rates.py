@@ -11,27 +11,34 @@ from rooms.members import Member
 from rooms.rates import RateLedger, Rates
 
 GRAB_RATE, GRAB_BURST, STRIKES = 10.0, 20.0, 50
+PING_RATE, PING_BURST = 125.0, 125.0
 
 
-def _storm(room, clock, seconds: float, per_s: float, leave: str) -> tuple[int, int]:
-    """A trainee grabs and releases ``per_s`` times a second for ``seconds``, joining again
-    each time it is closed (as the bench's abuser does), its old connection gone ``leave``;
-    the grabs and releases the room applied, and the joins."""
+GRABS = (wire.Grab(seq=1, node=top_node()), wire.Release(seq=2))
+PINGS = (wire.Ping(seq=3, time_s=0.0),)
+
+
+def _storm(room, clock, seconds: float, leave: str, messages=GRABS, batch: int = 2):
+    """A trainee sends ``messages`` over and over for ``seconds``, ``batch`` requests at each
+    instant (2 ms apart), joining again each time it is closed (as the bench's abuser does),
+    its old connection gone ``leave``; the requests that passed the rate check, and the
+    joins. The grabs and releases that passed are also the room's to apply (its log)."""
     client, joins = join(room, "storm"), 1
-    node, end = top_node(), clock.now + seconds
+    end, passed = clock.now + seconds, 0
     while clock.now < end:
-        for message in (wire.Grab(seq=1, node=node), wire.Release(seq=2)):
-            room.submit(client, message)
+        for k in range(batch):
+            message = messages[k % len(messages)]
+            if not room.refused_for_rate(client, message.type, message.seq):  # as the socket
+                room.submit(client, message, checked=True)
+                passed += 1
         if client.closed is not None:
             room.leave(client, leave)
             room.run_cycle()
             client, joins = join(room, "storm"), joins + 1
-        clock.now += 2.0 / per_s
+        clock.now += 0.002
         room.run_cycle()
         drain(client)
-    applied = [e for e in room.core.log if isinstance(e, Requested)
-               and e.message.type in ("grab", "release")]  # fmt: skip
-    return len(applied), joins
+    return passed, joins
 
 
 def _room(clock):
@@ -43,15 +50,28 @@ def test_a_stormer_that_rejoins_when_closed_gets_no_new_burst():
     for leave in ("dropped", "left"):  # resumed as itself, or a new member of the same person
         clock = FakeClock()
         room = _room(clock)
-        applied, joins = _storm(room, clock, seconds=2.0, per_s=2000, leave=leave)
+        passed, joins = _storm(room, clock, seconds=2.0, leave=leave)
         assert joins > 10  # it was closed for rate and came back, again and again
-        assert applied <= GRAB_BURST + GRAB_RATE * 2.0 + 1
+        assert passed <= GRAB_BURST + GRAB_RATE * 2.0 + 1
+        applied = [e for e in room.core.log if isinstance(e, Requested)]
+        assert 0 < len(applied) <= passed
+
+
+def test_a_ping_flood_read_in_batches_gets_no_new_burst_when_it_rejoins():
+    clock = FakeClock()
+    room = make_room(clock, ping_rate_per_s=PING_RATE, ping_burst=PING_BURST,
+                     rate_strikes=STRIKES)  # fmt: skip
+    # The socket hands the room what it read at once: refusals in a row, at one instant.
+    passed, joins = _storm(room, clock, seconds=1.0, leave="dropped", messages=PINGS,
+                             batch=4 * STRIKES)  # fmt: skip
+    assert joins > 10
+    assert passed <= PING_BURST + PING_RATE * 1.0 + 1
 
 
 def test_another_person_has_buckets_of_its_own():
     clock = FakeClock()
     room = _room(clock)
-    _storm(room, clock, seconds=0.5, per_s=2000, leave="dropped")
+    _storm(room, clock, seconds=0.5, leave="dropped")
     ana = join(room, "ana")
     assert [ana.allowed("grab", clock()) for _ in range(int(GRAB_BURST))] == [None] * 20
     assert ana.allowed("grab", clock()) is not None
