@@ -41,12 +41,34 @@ def largest_elongation(positions, a, b, rest_length) -> float:
     return best
 
 
+# One pass, without the interpreter lock, instead of numpy's temporaries over every node and
+# spring, which on a 64³ body took 33-48 ms a grab (docs/performance/abuse.md, the grabs).
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def springs_near(rest, node, radius, spring_node) -> np.ndarray:
+    """The springs (increasing) with an end within ``radius`` (m) of node ``node``'s rest."""
+    near = np.empty(rest.shape[0], dtype=np.bool_)
+    for i in range(rest.shape[0]):
+        dx = rest[i, 0] - rest[node, 0]
+        dy = rest[i, 1] - rest[node, 1]
+        dz = rest[i, 2] - rest[node, 2]
+        near[i] = math.sqrt(dx * dx + dy * dy + dz * dz) <= radius  # as np.linalg.norm
+    chosen = np.empty(spring_node.shape[0], dtype=np.intp)
+    count = 0
+    for s in range(spring_node.shape[0]):
+        if near[spring_node[s, 0]] or near[spring_node[s, 1]]:
+            chosen[count] = s
+            count += 1
+    return chosen[:count].copy()
+
+
 def warm_up() -> None:
-    """Compile :func:`largest_elongation` (web.app, before the server serves)."""
+    """Compile :func:`largest_elongation` and :func:`springs_near` (web.app, before the
+    server serves)."""
     positions = np.zeros((2, 3))
     positions[1, 0] = 1.0
     ends = np.array([0], dtype=np.intp)
     largest_elongation(positions, ends, ends + 1, np.ones(1))
+    springs_near(positions, 0, STRAIN_RADIUS_M, np.array([[0, 1]], dtype=np.int32))
 
 
 class Grasp:
@@ -69,9 +91,8 @@ class Grasp:
 
     def _near_springs(self, sim: Simulation, rest: np.ndarray) -> None:
         model = sim.model
-        near = np.linalg.norm(rest - rest[self.node], axis=1) <= STRAIN_RADIUS_M
         ends = model.spring_node
-        chosen = np.flatnonzero(near[ends[:, 0]] | near[ends[:, 1]])
+        chosen = springs_near(rest, self.node, STRAIN_RADIUS_M, ends)
         self._a = np.ascontiguousarray(ends[chosen, 0], dtype=np.intp)
         self._b = np.ascontiguousarray(ends[chosen, 1], dtype=np.intp)
         self._rest_length = np.ascontiguousarray(model.spring_rest_length[chosen])
