@@ -11,7 +11,7 @@ refilled, since full buckets are what a newcomer gets.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Collection
 from typing import TYPE_CHECKING
 
 from .config import RoomConfig
@@ -88,19 +88,24 @@ class RateLedger:
     def __len__(self) -> int:
         return len(self._by_person)
 
-    def rates_for(self, member: Member, members: Iterable[Member], now: float) -> Rates:
+    def rates_for(self, member: Member, members: Collection[Member], now: float) -> Rates:
         """``member``'s person's buckets as its last connection left them, or full ones for a
-        newcomer; ``members``: the room's (those with a connection keep theirs)."""
-        connected = {_person(m) for m in members if m.client is not None}
-        rested = [person for person, rates in self._by_person.items()
-                  if person not in connected and rates.full_at(now)]  # fmt: skip
-        for person in rested:  # full buckets are what a newcomer gets: nothing to keep
-            del self._by_person[person]
+        newcomer; ``members``: the room's, ``member`` among them (those with a connection keep
+        theirs)."""
+        if len(self._by_person) >= len(members):  # some may be of persons gone: look
+            self._forget_rested(members, now)
         person = _person(member)
         rates = self._by_person.get(person)
         if rates is None:
             rates = self._by_person[person] = Rates(self.config, now)
         return rates
+
+    def _forget_rested(self, members: Collection[Member], now: float) -> None:
+        connected = {_person(m) for m in members if m.client is not None}
+        rested = [person for person, rates in self._by_person.items()
+                  if person not in connected and rates.full_at(now)]  # fmt: skip
+        for person in rested:  # full buckets are what a newcomer gets: nothing to keep
+            del self._by_person[person]
 
 
 def _person(member: Member) -> str:

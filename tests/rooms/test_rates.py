@@ -84,18 +84,20 @@ def _member(user: int, person: str, connected: bool) -> Member:
 def test_rested_buckets_of_the_gone_are_forgotten_and_those_held_are_not():
     config = RoomConfig(grab_rate_per_s=GRAB_RATE, grab_burst=GRAB_BURST)
     ledger = RateLedger(config)
-    ana, bo = _member(1, "ana", True), _member(2, "bo", False)
+    ana, bo = _member(1, "ana", True), _member(2, "bo", False)  # bo dropped: resumable
     held = ledger.rates_for(ana, [ana, bo], 0.0)
     gone = ledger.rates_for(bo, [ana, bo], 0.0)
     assert held.over("grab", 0.0) is None and gone.over("grab", 0.0) is None
     refill_s = 1.0 / GRAB_RATE
     # Not yet refilled: kept, and handed back as they were.
     assert ledger.rates_for(bo, [ana, bo], refill_s / 2) is gone and len(ledger) == 2
-    # Refilled: bo's are forgotten (full ones are a newcomer's), ana's connection holds hers.
+    # bo has left; refilled, its buckets are forgotten (full ones are a newcomer's), while
+    # ana's connection holds hers.
     cy = _member(3, "cy", False)
-    ledger.rates_for(cy, [ana, bo, cy], 2 * refill_s)
-    assert len(ledger) == 2 and ledger.rates_for(ana, [ana, bo, cy], 2 * refill_s) is held
-    fresh = ledger.rates_for(bo, [ana, bo, cy], 2 * refill_s)
+    ledger.rates_for(cy, [ana, cy], 2 * refill_s)
+    assert len(ledger) == 2 and ledger.rates_for(ana, [ana, cy], 2 * refill_s) is held
+    bo_again = _member(4, "bo", False)
+    fresh = ledger.rates_for(bo_again, [ana, cy, bo_again], 2 * refill_s)
     assert fresh is not gone and fresh.kind_buckets["grab"].tokens == GRAB_BURST
 
 
