@@ -61,16 +61,25 @@ class Rates:
         self.config = config
         self.bucket = TokenBucket(config.rate_limit_per_s, config.rate_burst, now)
         self.kind_buckets = kind_buckets(config, now)
+        #: A grab passed and no release since: the release that ends it takes no grab token.
+        self.grab_open = False
 
     def over(self, message_type: str, now: float) -> str | None:
         """None if a ``message_type`` request may go on now (its tokens taken), else the limit
-        it is over."""
-        kind = REQUEST_KINDS.get(message_type)
+        it is over. The release of a grab that passed takes no token: refused, it would leave
+        the grab held, and the room simulating it, until a token came back (docs/performance/
+        abuse.md, the grabs and the flood); there is one such release per grab let through."""
+        if message_type == "release" and self.grab_open:
+            self.grab_open = False
+            return None
         if not self.bucket.take(now):
             return f"more than {self.config.rate_limit_per_s:g} requests per second"
+        kind = REQUEST_KINDS.get(message_type)
         if kind is not None and not self.kind_buckets[kind].take(now):
             rate = getattr(self.config, f"{kind}_rate_per_s")
             return f"more than {rate:g} {kind} requests per second"
+        if kind == "grab":
+            self.grab_open = message_type == "grab"
         return None
 
     def full_at(self, now: float) -> bool:

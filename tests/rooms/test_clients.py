@@ -38,6 +38,7 @@ def test_the_head_is_never_replaced_it_may_be_being_written():
 def test_each_kind_has_its_own_bucket_on_top_of_the_clients():
     client = _client(grab_rate_per_s=1.0, grab_burst=2.0)
     assert [client.allowed("grab", 0.0) for _ in range(2)] == [None, None]
+    assert client.allowed("release", 0.0) is None  # it ends a grab that passed: free
     assert client.allowed("release", 0.0) == "more than 1 grab requests per second"
     assert client.allowed("drag", 0.0) is None  # another kind's bucket
     assert client.allowed("grab", 1.0) is None  # refilled

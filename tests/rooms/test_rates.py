@@ -1,6 +1,8 @@
 """rooms.rates: a person's request buckets outlive its connections, so a client closed for rate
 that joins again gets no new burst (SPEC §6.14; docs/performance/abuse.md, the grabs and the
-flood); what the room keeps of them is bounded."""
+flood); the release of a grab that passed is free; what the room keeps of them is bounded."""
+
+from collections import Counter
 
 from driver import FakeClock, drain, join, make_room, top_node
 
@@ -21,24 +23,25 @@ PINGS = (wire.Ping(seq=3, time_s=0.0),)
 def _storm(room, clock, seconds: float, leave: str, messages=GRABS, batch: int = 2):
     """A trainee sends ``messages`` over and over for ``seconds``, ``batch`` requests at each
     instant (2 ms apart), joining again each time it is closed (as the bench's abuser does),
-    its old connection gone ``leave``; the requests that passed the rate check, and the
-    joins. The grabs and releases that passed are also the room's to apply (its log)."""
+    its old connection gone ``leave``; the requests that passed the rate check by type, the
+    joins, and the cycles after which the stormer held a grab."""
     client, joins = join(room, "storm"), 1
-    end, passed = clock.now + seconds, 0
+    end, passed, held = clock.now + seconds, Counter(), 0
     while clock.now < end:
         for k in range(batch):
             message = messages[k % len(messages)]
             if not room.refused_for_rate(client, message.type, message.seq):  # as the socket
                 room.submit(client, message, checked=True)
-                passed += 1
+                passed[message.type] += 1
         if client.closed is not None:
             room.leave(client, leave)
             room.run_cycle()
             client, joins = join(room, "storm"), joins + 1
         clock.now += 0.002
         room.run_cycle()
+        held += room.grab_node(client.user) is not None
         drain(client)
-    return passed, joins
+    return passed, joins, held
 
 
 def _room(clock):
@@ -50,11 +53,13 @@ def test_a_stormer_that_rejoins_when_closed_gets_no_new_burst():
     for leave in ("dropped", "left"):  # resumed as itself, or a new member of the same person
         clock = FakeClock()
         room = _room(clock)
-        passed, joins = _storm(room, clock, seconds=2.0, leave=leave)
+        passed, joins, held = _storm(room, clock, seconds=2.0, leave=leave)
         assert joins > 10  # it was closed for rate and came back, again and again
-        assert passed <= GRAB_BURST + GRAB_RATE * 2.0 + 1
+        assert passed["grab"] <= GRAB_BURST + GRAB_RATE * 2.0 + 1
+        # Each grab let through is released in its cycle: the release that ends it is free.
+        assert passed["release"] == passed["grab"] and held == 0
         applied = [e for e in room.core.log if isinstance(e, Requested)]
-        assert 0 < len(applied) <= passed
+        assert 0 < len(applied) <= passed.total()
 
 
 def test_a_ping_flood_read_in_batches_gets_no_new_burst_when_it_rejoins():
@@ -62,10 +67,10 @@ def test_a_ping_flood_read_in_batches_gets_no_new_burst_when_it_rejoins():
     room = make_room(clock, ping_rate_per_s=PING_RATE, ping_burst=PING_BURST,
                      rate_strikes=STRIKES)  # fmt: skip
     # The socket hands the room what it read at once: refusals in a row, at one instant.
-    passed, joins = _storm(room, clock, seconds=1.0, leave="dropped", messages=PINGS,
-                             batch=4 * STRIKES)  # fmt: skip
+    passed, joins, _ = _storm(room, clock, seconds=1.0, leave="dropped", messages=PINGS,
+                              batch=4 * STRIKES)  # fmt: skip
     assert joins > 10
-    assert passed <= PING_BURST + PING_RATE * 1.0 + 1
+    assert passed["ping"] <= PING_BURST + PING_RATE * 1.0 + 1
 
 
 def test_another_person_has_buckets_of_its_own():
@@ -75,6 +80,15 @@ def test_another_person_has_buckets_of_its_own():
     ana = join(room, "ana")
     assert [ana.allowed("grab", clock()) for _ in range(int(GRAB_BURST))] == [None] * 20
     assert ana.allowed("grab", clock()) is not None
+
+
+def test_only_the_release_of_a_grab_that_passed_is_free():
+    rates = Rates(RoomConfig(grab_rate_per_s=1.0, grab_burst=1.0, rate_burst=2.0), 0.0)
+    assert rates.over("release", 0.0) is None  # no grab open: it takes the grab token
+    assert rates.over("grab", 0.0) == "more than 1 grab requests per second"
+    assert rates.over("grab", 1.0) is None
+    assert rates.over("release", 1.0) is None  # ends it: no token, not even the connection's
+    assert rates.over("release", 1.0) == "more than 1 grab requests per second"
 
 
 def _member(user: int, person: str, connected: bool) -> Member:

@@ -49,7 +49,8 @@ def test_each_kind_has_its_own_bucket_besides_the_connections():
     clock, errors = FakeClock(), Counter()
     client = _client(clock, grab_rate_per_s=1, grab_burst=1)
     assert not over_rate(client, "grab", 1, clock(), errors)
-    assert over_rate(client, "release", 2, clock(), errors)  # grab and release share one
+    assert not over_rate(client, "release", 2, clock(), errors)  # ends the grab: free
+    assert over_rate(client, "release", 3, clock(), errors)  # grab and release share one
     assert not over_rate(client, "drag", 3, clock(), errors)
 
 
