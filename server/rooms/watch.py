@@ -127,6 +127,10 @@ class WatchView:
                 for client in members:
                     client.send_frame(self.snapshot(client))
                 continue
+            if not changed.size:  # SPEC §1.6: no frame to a watcher that holds the state
+                members = [c for c in members if not _holds_and_settled(c, self.serial)]
+                if not members:
+                    continue
             frame = self.delta(changed)
             for client in members:
                 numbers = client.send_state.follow(self.serial)
@@ -143,6 +147,24 @@ class WatchView:
             )  # fmt: skip
         return wire.encode_delta(2, 1, self.tick, self.time_s, index, self._displacement[index],
                                  node_total=self.node_count, displacement=True)  # fmt: skip
+
+
+#: Frames a watcher gets after its snapshot even when they carry no node (a client may wait for
+#: a first delta to show that the stream works: docs/decisions/idle-rooms.md).
+FRAMES_AFTER_SNAPSHOT = 2
+
+
+def _holds_and_settled(client: Client, serial: int) -> bool:
+    """Whether ``client``, holding the view's state (no node changed since its last frame), has
+    had its frames after its snapshot; if so it now follows the view's ``serial`` without a
+    frame, so it is never further back than the history for having been skipped (a room filling
+    with a class sent each in-step watcher an empty delta every send period:
+    docs/decisions/watchers-in-step.md)."""
+    state = client.send_state
+    if state.frame_seq - state.snapshot_seq < FRAMES_AFTER_SNAPSHOT:
+        return False
+    state.last_serial = serial
+    return True
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)

@@ -178,3 +178,27 @@ def test_watchers_joining_at_one_view_state_share_its_snapshot_numbered_each():
     assert later.tick == 1  # the next state's snapshot is its own, not the one kept
     held = apply_frames([view.snapshot(_watcher())], quantiser.rest32)
     assert np.array_equal(held, view.held)
+
+
+def test_a_watcher_in_step_gets_no_frame_while_nothing_changes_and_a_delta_after_any_wait():
+    rng, rest, quantiser = _scene()
+    position = rest.copy()
+    view = WatchView(quantiser, 5e-5, quantiser.shared(0, 0.0, position))
+    watcher = _watcher()
+    held = apply_frames([view.snapshot(watcher)], quantiser.rest32)
+    kinds = []
+    # Shares that move nothing (a room filling with a class steps and sends while at rest),
+    # for longer than the history, then one that moves a node.
+    for tick in range(1, view.HISTORY + 10):
+        if tick == view.HISTORY + 9:
+            position[rng.choice(N, 3, replace=False)] += 1e-3
+        view.advance(quantiser.shared(tick, tick * 1e-3, position))
+        view.send([watcher])
+        frames = _written(watcher)
+        kinds.append([wire.decode_binary(f).kind for f in frames])
+        held = apply_frames(frames, quantiser.rest32, held)
+    # Its two frames after the snapshot (FRAMES_AFTER_SNAPSHOT), none while it holds the
+    # state, then a delta on the frame it holds, not a snapshot.
+    assert kinds == [["delta"]] * 2 + [[]] * (view.HISTORY + 6) + [["delta"]]
+    assert np.array_equal(held, view.held)
+    assert not np.array_equal(held, quantiser.rest32)
