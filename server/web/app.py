@@ -40,6 +40,7 @@ from .api import router
 from .assessments import Assessments
 from .body_limit import BodyLimit
 from .builder_process import start_fork_server
+from .collector import freeze_startup_heap
 from .forwarding import ForwardToOwner
 from .guard import ConnectionGuard, protocols
 from .join_gate import JoinGate
@@ -144,13 +145,15 @@ def warm_up_kernels() -> None:
 def create_app(
     settings: Settings | None = None, *, demo: bool = False, store: Store | None = None,
     admin_token: str | None = None, announce: bool = False, peers: Peers | None = None,
+    freeze_heap: bool = False,
 ) -> FastAPI:  # fmt: skip
     """The server's app. ``demo``: open ``settings.demo_room_id`` on ``settings.demo_phantom``.
     ``store``: where rooms and access last (default: ``settings.data_dir``, opened here, so a
     directory another server holds fails now with StoreError); the app closes it when it stops.
     ``admin_token``: the operator's token (default SOFTROOM_ADMIN_TOKEN; neither: one is made
     at the first start and printed once). ``announce``: say on stdout what the start is doing
-    (``softroom serve``)."""
+    (``softroom serve``). ``freeze_heap``: once started, keep what the start made out of the
+    garbage collector's passes (web.collector; a server's process, not a test's)."""
     settings = settings or Settings.from_env()
     # A flood of broken connections or failing cycles logs a line per interval (web.logs).
     limit_server_logs(settings.log_interval_s)
@@ -192,6 +195,8 @@ def create_app(
         if demo and settings.demo_room_id:
             operator = access.operator()
             app.state.demo_room = await open_demo(app, settings, operator)
+        if freeze_heap:  # what the start made, out of the collector's passes (web.collector)
+            log.info("%d objects frozen out of the collector's passes", freeze_startup_heap())
         sweep_s = max(1.0, min(60.0, settings.room_idle_close_s / 10))
         sweeper = asyncio.create_task(close_idle_rooms(keeper, sweep_s))
         try:
@@ -356,7 +361,7 @@ def serve_worker(settings: Settings, listener, lock_fd: int, *, demo: bool) -> i
     identity = Identity(worker_id, settings.worker_url, settings.internal_url)
     try:
         app = create_app(settings, demo=demo, store=store, announce=demo,
-                         peers=Peers(directory, identity))  # fmt: skip
+                         peers=Peers(directory, identity), freeze_heap=True)  # fmt: skip
         server(app, settings).run(sockets=[listener])
     finally:
         directory.close()
@@ -379,7 +384,7 @@ def serve(settings: Settings, *, demo: bool = True) -> int:
     if settings.port == 0:  # the port the system chose is the one links must carry
         settings = dataclasses.replace(settings, port=listener.getsockname()[1])
     try:
-        app = create_app(settings, demo=demo, announce=True)
+        app = create_app(settings, demo=demo, announce=True, freeze_heap=True)
     except StoreError as error:  # a directory in use, a damaged or newer database: say so
         listener.close()
         print(f"softroom serve: {error.message}", file=sys.stderr)
