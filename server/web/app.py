@@ -45,7 +45,7 @@ from .forwarding import ForwardToOwner
 from .guard import ConnectionGuard, protocols
 from .join_gate import JoinGate
 from .keeper import KeeperError, RoomKeeper
-from .listening import PortInUseError, bind_listener, link_base
+from .listening import PortInUseError, bind_listener, keep_kernel_queue, link_base
 from .logs import RateLimitedLog, limit_server_logs
 from .metrics import CONTENT_TYPE, Metrics
 from .origins import OriginCheck
@@ -308,7 +308,7 @@ def uvicorn_config(app: FastAPI, settings: Settings, **overrides):
         "host": settings.host, "port": settings.port, "ws_max_size": settings.max_frame_bytes,
         "log_level": settings.log_level, "lifespan": "on", "ws_ping_interval": None,
         "timeout_graceful_shutdown": 5, "ws_per_message_deflate": settings.ws_compression,
-        "timeout_keep_alive": settings.http_keep_alive_s,
+        "timeout_keep_alive": settings.http_keep_alive_s, "backlog": settings.accepts_per_pass,
         "h11_max_incomplete_event_size": settings.max_head_bytes,
         **protocols(app.state.guard),
     }  # fmt: skip
@@ -322,6 +322,10 @@ def server(app: FastAPI, settings: Settings, **overrides):
     import uvicorn
 
     class Server(uvicorn.Server):
+        async def startup(self, sockets=None) -> None:
+            await super().startup(sockets)
+            keep_kernel_queue(s for each in getattr(self, "servers", ()) for s in each.sockets)
+
         async def shutdown(self, sockets=None) -> None:
             await stop_rooms(app)  # checkpointed, clients closed with 4010
             deadline = time.monotonic() + settings.ws_close_timeout_s

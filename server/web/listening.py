@@ -8,10 +8,15 @@ instead of after the warm-up, and no link is printed for a port this server does
 from __future__ import annotations
 
 import errno
+import os
 import socket
+from collections.abc import Iterable
 from functools import lru_cache
 
 ANY_ADDRESSES = ("0.0.0.0", "::", "")
+#: The kernel's queue of connections not yet accepted: a class connecting at once waits there,
+#: its TCP handshake done, rather than being refused (docs/decisions/accept-pace.md).
+LISTEN_BACKLOG = 2048
 
 
 class PortInUseError(OSError):
@@ -35,9 +40,19 @@ def bind_listener(host: str, port: int) -> socket.socket:
                 f"with --port N, or make run PORT=N",
             ) from None
         raise
-    sock.listen(2048)
+    sock.listen(LISTEN_BACKLOG)
     sock.set_inheritable(True)
     return sock
+
+
+def keep_kernel_queue(listening: Iterable) -> None:
+    """Give each of the ``listening`` sockets (sockets or asyncio's wrappers of them) the
+    kernel queue of LISTEN_BACKLOG again: asyncio's server calls ``listen`` with its backlog,
+    which is also how many connections it accepts in one pass of the event loop
+    (``accepts_per_pass``, kept small; docs/decisions/accept-pace.md)."""
+    for each in listening:
+        with socket.socket(fileno=os.dup(each.fileno())) as same:  # the same listening socket
+            same.listen(LISTEN_BACKLOG)
 
 
 @lru_cache(maxsize=1)

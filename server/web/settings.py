@@ -124,6 +124,9 @@ class Settings:
         since the last probe; else it waits its turn, at most accept_wait_max_s (and at most a
         quarter of join_timeout_s, which the wait counts against; web.accept_pace,
         docs/decisions/accept-pace.md).
+    accepts_per_pass: connections accepted from the kernel's queue in one pass of the event
+        loop (asyncio accepts up to its server's backlog a pass, and each then costs its
+        transport in the next; the kernel's queue stays listening.LISTEN_BACKLOG long).
     allowed_origins: comma-separated origins (``https://school.example``, or "*") whose pages
         may open sockets and change rooms besides the server's own and ``public_url``'s
         (web.origins).
@@ -209,6 +212,7 @@ class Settings:
     accepts_per_probe: int = 4
     accept_probe_s: float = 0.005
     accept_wait_max_s: float = 2.0
+    accepts_per_pass: int = 16
     allowed_origins: str = ""
     max_upload_bytes: int = 16 << 20
     upload_timeout_s: float = 120.0
@@ -266,11 +270,13 @@ class Settings:
                 "next renewal"
             )
         if not (self.accept_lag_s >= 0 and self.accepts_per_probe >= 1
-                and self.accept_probe_s > 0 and self.accept_wait_max_s >= 0):  # fmt: skip
+                and self.accept_probe_s > 0 and self.accept_wait_max_s >= 0
+                and self.accepts_per_pass >= 1):  # fmt: skip
             raise ValueError(f"{_variable('accept_lag_s')}, {_variable('accepts_per_probe')}, "
-                             f"{_variable('accept_probe_s')}, {_variable('accept_wait_max_s')}: "
-                             "expected seconds >= 0, a count >= 1, a positive probe interval "
-                             "and seconds >= 0")  # fmt: skip
+                             f"{_variable('accept_probe_s')}, {_variable('accept_wait_max_s')}, "
+                             f"{_variable('accepts_per_pass')}: expected seconds >= 0, a "
+                             "count >= 1, a positive probe interval, seconds >= 0 and a count "
+                             ">= 1")  # fmt: skip
         if not self.inline_physics_s >= 0:
             raise ValueError(f"{_variable('inline_physics_s')}: expected seconds >= 0")
         if self.ws_read_ahead_bytes < 1:

@@ -2,13 +2,25 @@
 
 from __future__ import annotations
 
+import asyncio
+import dataclasses
+import itertools
 import socket
+import struct
 import subprocess
 import sys
 
 import pytest
+from wsclient import Server
 
-from web.listening import PortInUseError, bind_listener, link_base, outward_address
+from web.listening import (
+    LISTEN_BACKLOG,
+    PortInUseError,
+    bind_listener,
+    keep_kernel_queue,
+    link_base,
+    outward_address,
+)
 
 
 def test_a_port_in_use_is_refused_with_how_to_choose_another():
@@ -44,3 +56,48 @@ def test_links_carry_the_public_url_then_the_bound_host_then_the_outward_address
     address = outward_address()
     socket.inet_aton(address)  # an IPv4 address, whatever network this machine has
     assert link_base("0.0.0.0", 8123, "") == f"http://{address}:8123"
+
+
+def _kernel_queue(sock) -> int:
+    """The listening socket's accept queue limit, as Linux reports it (TCP_INFO's tcpi_sacked
+    for a listening socket)."""
+    info = sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_INFO, 104)
+    return struct.unpack_from("I", info, 28)[0]
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="TCP_INFO's listening fields are Linux's")
+def test_the_kernel_queue_is_given_back_after_asyncio_shortens_it():
+    listener = bind_listener("127.0.0.1", 0)
+    try:
+        assert _kernel_queue(listener) == LISTEN_BACKLOG
+        listener.listen(4)  # what asyncio's server does with its backlog (accepts_per_pass)
+        assert _kernel_queue(listener) == 4
+        keep_kernel_queue([listener])
+        assert _kernel_queue(listener) == LISTEN_BACKLOG
+    finally:
+        listener.close()
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="TCP_INFO's listening fields are Linux's")
+async def test_a_burst_of_connections_is_accepted_a_few_a_pass_from_a_long_kernel_queue(
+    settings,
+):
+    async with Server(dataclasses.replace(settings, accepts_per_pass=4)) as running:
+        [listening] = running.server.servers[0].sockets
+        assert _kernel_queue(listening) == LISTEN_BACKLOG
+        guard = running.app.state.guard
+        port = listening.getsockname()[1]
+        before = guard.open_count
+        # Connected in the kernel while the loop runs nothing else: all wait in its queue.
+        burst = [socket.create_connection(("127.0.0.1", port)) for _ in range(20)]
+        try:
+            counts = [guard.open_count - before]
+            while counts[-1] < len(burst) and len(counts) < 200:
+                await asyncio.sleep(0)  # one pass of the event loop
+                counts.append(guard.open_count - before)
+            steps = [b - a for a, b in itertools.pairwise(counts)]
+            assert counts[-1] == len(burst)
+            assert max(steps) <= 4
+        finally:
+            for each in burst:
+                each.close()
