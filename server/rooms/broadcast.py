@@ -105,10 +105,13 @@ class Broadcast:
                 continue
             changed = self.quantiser.changed_since(client.send_state.last_serial)
             client.send_frame(client.send_state.delta(shared, changed))
+        # The send that may be the last before the room idles reaches every watcher, so each
+        # holds the room's last tick as a trainee does (docs/decisions/watchers-in-step.md).
+        skip_in_step = self.quiet_sends == 0
         for role, members in by_view.items():
             if members:
                 self.views[role].advance(shared)
-                self.views[role].send(members)
+                self.views[role].send(members, skip_in_step)
         self._send_forces(clients, shared.tick)
         changed = self.quantiser.changed_since(shared.serial - 1)
         still = shared.serial == self._previous_serial or (changed is not None and not changed.size)

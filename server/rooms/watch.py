@@ -115,9 +115,10 @@ class WatchView:
             self._snapshot_made = (self.serial, made)
         return wire.renumber_frame(made, frame_seq, 0)
 
-    def send(self, clients: Iterable[Client]) -> None:
+    def send(self, clients: Iterable[Client], skip_in_step: bool = True) -> None:
         """Queue each client's frame to the view's current state: one encoding per group of
-        clients whose last frame came from the same state (the module docstring)."""
+        clients whose last frame came from the same state (the module docstring); with
+        ``skip_in_step``, none to a client that holds it (:func:`_holds_and_settled`)."""
         groups: dict[int, list[Client]] = {}
         for client in clients:
             groups.setdefault(client.send_state.last_serial, []).append(client)
@@ -127,7 +128,7 @@ class WatchView:
                 for client in members:
                     client.send_frame(self.snapshot(client))
                 continue
-            if not changed.size:  # SPEC §1.6: no frame to a watcher that holds the state
+            if skip_in_step and not changed.size:  # SPEC §1.6: none to one that holds it
                 members = [c for c in members if not _holds_and_settled(c, self.serial)]
                 if not members:
                     continue
