@@ -1,13 +1,12 @@
 """The cyclic garbage collector in a long-running server: what the start made is kept out of
 its passes.
 
-A full collection walks every object the collector tracks. After its start (the engine's
-compiled kernels, the app, its rooms restored) a server holds about 230,000 of them, which live
-as long as the process; the burst of garbage a class's connections leave behind set off a full
-collection that held the event loop for a third of a second under load, a stall every room
-on the server felt (docs/performance/abuse.md, the joins). ``gc.freeze`` moves every object
-there is to a permanent generation that no collection walks; collected first, so no garbage is
-kept.
+A full collection walks every object the collector tracks, and most of a server's are what
+its start made (the engine's compiled kernels, the app, its rooms restored), which live as long
+as the process: a class's connections set off full collections that held the event loop, a
+stall every room on the server felt (docs/performance/abuse.md, the joins). ``gc.freeze`` moves
+every object there is to a permanent generation that no collection walks; collected first, so
+no garbage is kept.
 """
 
 from __future__ import annotations
