@@ -115,9 +115,10 @@ class WatchView:
             self._snapshot_made = (self.serial, made)
         return wire.renumber_frame(made, frame_seq, 0)
 
-    def send(self, clients: Iterable[Client]) -> None:
+    def send(self, clients: Iterable[Client], skip_in_step: bool = True) -> None:
         """Queue each client's frame to the view's current state: one encoding per group of
-        clients whose last frame came from the same state (the module docstring)."""
+        clients whose last frame came from the same state (the module docstring); with
+        ``skip_in_step``, none to a client that holds it (:func:`_holds_and_settled`)."""
         groups: dict[int, list[Client]] = {}
         for client in clients:
             groups.setdefault(client.send_state.last_serial, []).append(client)
@@ -127,6 +128,10 @@ class WatchView:
                 for client in members:
                     client.send_frame(self.snapshot(client))
                 continue
+            if skip_in_step and not changed.size:  # SPEC §1.6: none to one that holds it
+                members = [c for c in members if not _holds_and_settled(c, self.serial)]
+                if not members:
+                    continue
             frame = self.delta(changed)
             for client in members:
                 numbers = client.send_state.follow(self.serial)
@@ -143,6 +148,24 @@ class WatchView:
             )  # fmt: skip
         return wire.encode_delta(2, 1, self.tick, self.time_s, index, self._displacement[index],
                                  node_total=self.node_count, displacement=True)  # fmt: skip
+
+
+#: Frames a watcher gets after its snapshot even when they carry no node (a client may wait for
+#: a first delta to show that the stream works: docs/decisions/idle-rooms.md).
+FRAMES_AFTER_SNAPSHOT = 2
+
+
+def _holds_and_settled(client: Client, serial: int) -> bool:
+    """Whether ``client``, holding the view's state (no node changed since its last frame), has
+    had its frames after its snapshot; if so it now follows the view's ``serial`` without a
+    frame, so it is never further back than the history for having been skipped (a room filling
+    with a class sent each in-step watcher an empty delta every send period:
+    docs/decisions/watchers-in-step.md)."""
+    state = client.send_state
+    if state.frame_seq - state.snapshot_seq < FRAMES_AFTER_SNAPSHOT:
+        return False
+    state.last_serial = serial
+    return True
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
