@@ -17,11 +17,14 @@ from __future__ import annotations
 import hashlib
 import logging
 import math
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 import tissue
 import wire
+from tissue.contacts import check_vector
 from tissue.report import add_report
 from tissue.simulation import Simulation
 
@@ -202,27 +205,63 @@ class RoomCore:
                 "(setting SOFTROOM_MAX_STEPS_PER_S): choose a softer or less viscous material",
             )
 
-    def step_physics(self, ticks: int) -> tissue.simulation.StepReport:
+    def step_physics(self, ticks: int, moves: Sequence[Move] = ()) -> tissue.simulation.StepReport:
         """Advance the tissue ``ticks`` ticks; :meth:`commit_ticks` then moves the clock. Apart
         so that a worker thread may run this while the shell reads the core; only the
         simulation is touched here, and the assessor, which samples at every multiple of
-        SAMPLE_TICKS: the advance is split there, which the engine's result does not depend
-        on (tissue.Simulation.advance_ticks)."""
-        assessor = self.assessor
-        if assessor is None:
-            return self.sim.advance_ticks(ticks, self.tick_s)
+        SAMPLE_TICKS. ``moves``: drags (:meth:`move_of`) applied between these ticks at their
+        own, in order, after that tick's sample, as :meth:`apply` would have there
+        (docs/decisions/drags-in-the-call.md). The advance is split at each, which the
+        engine's result does not depend on (tissue.Simulation.advance_ticks)."""
+        assessor, sim = self.assessor, self.sim
+        if assessor is None and not moves:
+            return sim.advance_ticks(ticks, self.tick_s)
         total = tissue.simulation.StepReport()
         tick, end = self.tick, self.tick + ticks
+        _check_moves(moves, tick, end)
+        at = 0
         while tick < end:
-            stop = min(end, (tick // SAMPLE_TICKS + 1) * SAMPLE_TICKS)
-            add_report(total, self.sim.advance_ticks(stop - tick, self.tick_s))
+            stop = min(end, (tick // SAMPLE_TICKS + 1) * SAMPLE_TICKS) if assessor else end
+            if at < len(moves):
+                stop = min(stop, moves[at].entry.tick)
+            add_report(total, sim.advance_ticks(stop - tick, self.tick_s))
             tick = stop
-            if tick % SAMPLE_TICKS == 0:
+            if assessor is not None and tick % SAMPLE_TICKS == 0:
                 assessor.sample(self, tick)
+            while at < len(moves) and moves[at].entry.tick == tick:
+                sim.move_drag(moves[at].contact, moves[at].target)
+                at += 1
         return total
 
-    def commit_ticks(self, ticks: int, report: tissue.simulation.StepReport) -> None:
-        self.tick += ticks
+    def move_of(self, entry: Requested) -> Move | None:
+        """``entry`` as a move of its user's drag tool, if applying it does only that: a drag
+        from a user of this room whose grab is a drag, to a valid target (so its whole effect
+        on the engine may come inside a physics call, :meth:`step_physics`); None for anything
+        else (a refusal, a grab changing mode), which must be applied at a boundary."""
+        message, user = entry.message, self.users.get(entry.user)
+        if message.type != "drag" or user is None or user.grab is None:
+            return None
+        if user.grab.mode != "drag" or "drag" not in ROLE_REQUESTS[user.role]:
+            return None
+        try:
+            target = check_vector("target", message.target_m)
+        except (tissue.TissueError, ValueError):
+            return None
+        return Move(entry, user.grab.contact, target)
+
+    def commit_ticks(
+        self, ticks: int, report: tissue.simulation.StepReport, moves: Sequence[Move] = ()
+    ) -> None:
+        """The ticks :meth:`step_physics` advanced are the core's; its ``moves`` are applied at
+        their ticks: logged, and their leases touched, as :meth:`apply` does."""
+        end = self.tick + ticks
+        _check_moves(moves, self.tick, end)
+        for move in moves:
+            self.tick = move.entry.tick
+            if self.log is not None:
+                self.log.append(move.entry)
+            self.leases.touch(move.entry.user, self.time_s)
+        self.tick = end
         self.active_nodes = report.active_nodes
 
     def advance(self, ticks: int) -> tissue.simulation.StepReport:
@@ -258,6 +297,23 @@ class RoomCore:
         leases = [(x.user, x.contact, x.touched_s, x.nodes) for x in self.leases.leases.values()]
         settings = wire.object_to_dict(self.settings(), "settings")
         return core_hash(self.sim.state_hash(), self.tick, self.next_user, settings, users, leases)
+
+
+class Move(NamedTuple):
+    """A drag applied inside a physics call (RoomCore.move_of): its log entry, whose tick it
+    applies at, and what it does, the drag ``contact``'s tool moved to ``target``, m."""
+
+    entry: Requested
+    contact: int
+    target: np.ndarray
+
+
+def _check_moves(moves: Sequence[Move], start: int, end: int) -> None:
+    """ValueError unless ``moves`` fall strictly between ticks ``start`` and ``end``, in order
+    (at ``start`` a drag is applied as any input; at ``end``, after the call's forces)."""
+    ticks = [move.entry.tick for move in moves]
+    if ticks and not (start < ticks[0] and ticks[-1] < end and ticks == sorted(ticks)):
+        raise ValueError(f"moves at ticks {ticks}: expected in order within ({start}, {end})")
 
 
 def core_hash(

@@ -26,6 +26,7 @@ import tissue
 import wire
 from tissue.simulation import Simulation, StepReport
 
+from . import deferred
 from .admission import Admission
 from .assessment import Assessor
 from .broadcast import Broadcast
@@ -117,6 +118,8 @@ class Room:
         #: Entries of the inbox that were waiting when the last cycle, one catching a late loop
         #: up, ended: the next cycle applies them (:meth:`plan_cycle`).
         self._due, self._catching_up = 0, False
+        #: The lazy requests the physics call planned applies inside its ticks (rooms.deferred).
+        self._in_call: list[deferred.InCall] = []
         self.client_figures = ClientFigures(now)
         self._departed_bytes = 0
         self.closed = False
@@ -228,8 +231,7 @@ class Room:
         if not checked and over_rate(client, kind, seq, self.clock(), self.stats.errors):
             return  # SPEC §6.14
         if isinstance(message, wire.Ping):  # answered where what came before it is applied
-            self.inbox.append((client.user, client, message))
-            self.on_input()
+            self._queue_lazy(client, message)
         elif isinstance(message, wire.Ack):
             client.send_state.ack(message.frame)
         elif kind == "join":
@@ -238,8 +240,18 @@ class Room:
             self._error(client, seq, "read_only", f"{kind} is for replay rooms; this room is live")
         elif kind not in ROLE_REQUESTS.get(client.role, ()):
             self._error(client, seq, "forbidden", f"a {client.role} may not send {kind}")
+        elif kind in deferred.LAZY_REQUESTS:
+            self._queue_lazy(client, message)
         else:
             self.inbox.append((client.user, client, message))
+            self.on_input()
+
+    def _queue_lazy(self, client: Client, message: wire.Message) -> None:
+        """A drag or a ping: it waits for the next physics call (rooms.deferred), waking only a
+        room that waits for input (idle) or a frozen one (its physics does not move)."""
+        wake = self.idle or self.core.frozen
+        self.inbox.append((client.user, client, deferred.stamp(self, message)))
+        if wake:
             self.on_input()
 
     def _error(self, client: Client, seq: int | None, code: str, message: str) -> None:
@@ -250,6 +262,8 @@ class Room:
         """The inbox's first ``count`` entries (all when None), in order."""
         for _ in range(len(self.inbox) if count is None else count):
             user_id, client, message = self.inbox.popleft()
+            if isinstance(message, deferred.Stamped):  # due now (rooms.deferred)
+                message = message.message
             member = self.users.get(user_id)
             if member is not None and isinstance(message, tuple) and message[0] == "expel":
                 self._expel_now(member, message[1])  # whichever connection it has now
@@ -264,12 +278,13 @@ class Room:
             else:
                 apply_input(self, Requested(self.core.tick, user_id, on_micrometre_grid(message)))
 
-    def pong(self, client: Client, ping: wire.Ping) -> None:
+    def pong(self, client: Client, ping: wire.Ping, time_s: float | None = None) -> None:
         """Answer ``ping`` at the boundary that applies the requests before it, with that
-        boundary's simulation time: every state frame with a later ``time_s`` reflects them
-        (the load tool's drag latency, loadtest; SPEC §7.4)."""
+        boundary's simulation time (``time_s``, else the core's): every state frame with a
+        later ``time_s`` reflects them (the load tool's drag latency, loadtest; SPEC §7.4)."""
+        server_time_s = self.core.time_s if time_s is None else time_s
         client.send_message(
-            wire.Pong(seq=ping.seq, time_s=ping.time_s, server_time_s=self.core.time_s)
+            wire.Pong(seq=ping.seq, time_s=ping.time_s, server_time_s=server_time_s)
         )
 
     def _leave_now(self, member: Member, reason: str, now: float) -> None:
@@ -354,6 +369,7 @@ class Room:
             # Frozen, or no cycle quantised for this send: the engine is idle here.
             self.broadcast.latest = self.share_state()
         self._contacts = self.core.contacts()
+        self._in_call = deferred.take_for_call(self, plan.ticks) if plan.ticks else []
         return plan
 
     def physics(self, plan: Plan) -> Physics:
@@ -363,7 +379,7 @@ class Room:
         if not plan.ticks:
             return Physics(StepReport(), None, {}, 0.0)
         try:
-            report = self.core.step_physics(plan.ticks)
+            report = self.core.step_physics(plan.ticks, deferred.moves(self._in_call))
             forces = (
                 {user: self.sim.reaction_force(c) for user, c in self._contacts}
                 if plan.forces
@@ -389,11 +405,14 @@ class Room:
     def finish_cycle(self, plan: Plan, physics: Physics, now: float) -> float:
         """The physics is done at ``now``: commit it, send the share it made; returns the
         seconds to wait before the next cycle."""
+        in_call, self._in_call = self._in_call, []
         if physics.failed:
+            deferred.put_back(self, in_call)
             engine_failed(self, physics.error)
         elif plan.ticks:
             self.failures.succeeded()
-            self.core.commit_ticks(plan.ticks, physics.report)
+            self.core.commit_ticks(plan.ticks, physics.report, deferred.moves(in_call))
+            deferred.answer_pings(self, in_call)  # before the send of this call's share
             if physics.shared is not None:
                 self.broadcast.latest = physics.shared
             if physics.forces is not None:  # else measured at the next send's call
@@ -429,7 +448,8 @@ class Room:
         during the cycle (rooms.schedule)."""
         if not self.schedule.wake_ticks:
             return delay, False
-        wait = 0.0 if self.inbox else self.schedule.wake_in(self.clock(), self.core.frozen)
+        wakes = deferred.wakes_the_loop(self)
+        wait = 0.0 if wakes else self.schedule.wake_in(self.clock(), self.core.frozen)
         return wait, True
 
     def run_cycle(self) -> float:

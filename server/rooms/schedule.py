@@ -107,6 +107,26 @@ class Schedule:
         loop woken every cycle would have applied there (rooms.room.Room.plan_cycle)."""
         return bool(self.wake_ticks) and now - self.next_cycle > SAME_TIME_TICKS * self.tick_s
 
+    def input_ticks(self, now: float, frozen: bool) -> int:
+        """Ticks past the physics' boundary (``next_cycle``) of the boundary a loop woken every
+        cycle applies an input that comes at ``now`` at: the first at or after ``now``, its
+        cycles cut before each send's share cycle as :meth:`plan` cuts them (0 when the
+        physics is there already, or frozen: its tick does not move). What a request that waits
+        for the next physics call is stamped with (docs/decisions/drags-in-the-call.md)."""
+        ahead = (now - self.next_cycle) / self.tick_s - SAME_TIME_TICKS
+        if frozen or ahead <= 0:
+            return 0
+        ticks, send = 0, self.next_send
+        while ticks < ahead:
+            to_send = round((send - self.next_cycle) / self.tick_s) - ticks
+            if to_send <= 0:  # the next send's cycles, a period later
+                send += self.send_s
+            elif to_send <= self.cycle_ticks + self.share_ticks:
+                ticks += to_send - self.share_ticks if to_send > self.share_ticks else to_send
+            else:
+                ticks += self.cycle_ticks
+        return ticks
+
     def _share_start(self) -> float:
         return self.next_send - self.share_ticks * self.tick_s
 

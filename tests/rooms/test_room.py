@@ -139,7 +139,7 @@ def test_a_room_whose_engine_keeps_failing_freezes_itself_and_tells_everyone(mon
     run(room, clock, 0.1)
     working = room.core.step_physics
 
-    def broken(ticks):
+    def broken(ticks, moves=()):
         raise FloatingPointError("overflow in /srv/softroom/springs")
 
     monkeypatch.setattr(room.core, "step_physics", broken)

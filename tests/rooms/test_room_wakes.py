@@ -45,15 +45,17 @@ def _drive(ticks_per_wake: int, seconds: float = 0.6):
     watcher = join(room, "cy", role="observer")
     rest = room.source.model.node_rest_position
     start, script = clock.now, deque(_script(rest))
-    frames, wakes, seq = [], 0, 10
+    frames, wakes, seq, woken = [], 0, 10, []
+    room.on_input = lambda: woken.append(clock.now)
     wake = clock.now
     while wake < start + seconds:
         if script and start + script[0][0] / 1e3 < wake:
             at, user, kind, fields = script.popleft()
             clock.now = start + at / 1e3
             seq += 1
+            woken.clear()
             request(room, users[user], kind, seq=seq, **fields)
-            if room.wait_after(0.0)[1]:  # an input wakes this loop
+            if woken and room.wait_after(0.0)[1]:  # an input that wakes this loop
                 wake = clock.now
             continue
         clock.now = wake
@@ -63,7 +65,9 @@ def _drive(ticks_per_wake: int, seconds: float = 0.6):
         for client in (*users, watcher):
             frames.extend((client.user, item) for item in _written(client))
     log = [(e.tick, type(e).__name__, getattr(e, "message", None)) for e in room.core.log]
-    return log, frames, wakes
+    # What each client got, in its order: which wake wrote which client's items first is no
+    # client's to see (a breach may now go out in the send's own wake).
+    return log, sorted(frames, key=lambda item: item[0]), wakes
 
 
 def test_inputs_apply_at_the_ticks_and_frames_match_a_loop_woken_every_cycle():
@@ -73,6 +77,17 @@ def test_inputs_apply_at_the_ticks_and_frames_match_a_loop_woken_every_cycle():
     assert len(frames) > 40 and frames == every_frames
     assert sum(isinstance(item, str) for _, item in frames) > 10  # the forces came too
     assert wakes < every_wakes / 2, (wakes, every_wakes)
+
+
+def test_drags_wake_no_loop_and_apply_inside_the_next_call_at_the_same_ticks():
+    # The script's 25 drags come between sends; each woke the loop for a catch-up call of its
+    # own (docs/decisions/drags-in-the-call.md): now only the sends, stats and grabs do.
+    every_log, every_frames, _ = _drive(ticks_per_wake=0)
+    log, frames, wakes = _drive(ticks_per_wake=RoomConfig().ticks_per_wake)
+    assert log == every_log and frames == every_frames
+    drags = sum(entry[1] == "Requested" and entry[2].type == "drag" for entry in log)
+    sends = round(0.6 * RoomConfig().send_hz)
+    assert drags == 25 and wakes <= sends + 2 * (len(log) - drags), (wakes, sends)
 
 
 def test_a_wake_at_the_share_cycle_advances_the_send_period_in_one_call():
