@@ -12,6 +12,7 @@ from driver import SHAPE, FakeClock, drain, join, make_room, messages, request, 
 from session import CONFIG, run_session
 
 import tissue
+import wire
 from rooms import RequestError, RoomConfig, lattice_source
 from rooms.core import RoomCore
 from rooms.inputs import Joined, Requested, dumps, loads
@@ -178,3 +179,40 @@ def test_a_live_room_answers_replay_requests_read_only():
     assert not room.inbox  # answered at once, never applied to the core
     (error,) = messages(drain(teacher), "error")
     assert error.code == "read_only"
+
+
+def _grabbing_core() -> tuple[RoomCore, int]:
+    core = RoomCore(lattice_source(SHAPE), RoomConfig(), log=[])
+    core.apply(Joined(0, 1, "ana", "trainee"))
+    node = top_node()
+    core.apply(Requested(0, 1, wire.Grab(seq=1, node=node)))
+    core.advance(4)
+    return core, node
+
+
+def test_a_drag_moved_inside_a_call_gives_the_state_of_one_applied_at_its_tick():
+    target = wire.Drag(seq=2, target_m=(0.02, 0.026, 0.02))
+    applied, _ = _grabbing_core()
+    applied.advance(9)
+    applied.apply(Requested(13, 1, target))
+    applied.advance(11)
+    moved, _ = _grabbing_core()
+    move = moved.move_of(Requested(13, 1, target))
+    assert move is not None
+    moved.commit_ticks(20, moved.step_physics(20, [move]), [move])
+    assert moved.tick == applied.tick == 24 and moved.log == applied.log
+    assert moved.state_hash() == applied.state_hash()
+    with pytest.raises(ValueError, match="within"):  # at the call's first tick: a boundary's
+        moved.step_physics(10, [moved.move_of(Requested(24, 1, target))])
+
+
+def test_only_a_drag_that_just_moves_a_held_drag_is_moved_inside_a_call():
+    core, _ = _grabbing_core()
+    core.apply(Joined(4, 2, "ben", "trainee"))
+    drag = wire.Drag(seq=3, target_m=(0.02, 0.026, 0.02))
+    assert core.move_of(Requested(4, 1, drag)) is not None
+    assert core.move_of(Requested(4, 2, drag)) is None  # no grab: a refusal
+    bad = wire.Drag(seq=4, target_m=(0.02, float("nan"), 0.02))
+    assert core.move_of(Requested(4, 1, bad)) is None
+    core.apply(Requested(4, 1, wire.Push(seq=5, force_n=(0.0, -0.1, 0.0))))
+    assert core.move_of(Requested(4, 1, drag)) is None  # the grab changes mode

@@ -63,3 +63,23 @@ def test_a_loop_called_once_a_cycle_but_one_cycle_behind_catches_up_and_stops_la
     assert schedule.lags(now)
     schedule.finish(schedule.plan(now, frozen=False), now)
     assert not schedule.lags(now + cycle_s)
+
+
+def test_an_input_is_stamped_with_the_boundary_a_loop_woken_every_cycle_applies_it_at():
+    # Boundaries of a loop woken every cycle from 0 s for 0.2 s (4 ms cycles, each send's
+    # cycle cut to end one tick before it): an input between two applies at the later.
+    every = Schedule(RoomConfig(), now=0.0)
+    boundaries, now = [0], 0.0
+    while now < 0.2:
+        plan = every.plan(now, frozen=False)
+        boundaries.append(boundaries[-1] + plan.ticks)
+        if plan.send_now or plan.share:
+            every.sent(now + plan.ticks * 1e-3)
+        now += plan.ticks * 1e-3
+        every.finish(plan, now)
+    assert 32 in boundaries and 33 in boundaries  # a send's share cycle, 32 to 33 ms
+    lazy = Schedule(RoomConfig(), now=0.0, wake_ticks=40)  # physics at 0, never advanced
+    for arrival_ms in (0.0, 0.4, 3.9, 4.2, 31.1, 32.0, 32.5, 33.2, 35.0, 66.9, 150.3):
+        due = next(b for b in boundaries if b >= arrival_ms - 1e-6)
+        assert lazy.input_ticks(arrival_ms / 1e3, frozen=False) == due, arrival_ms
+    assert lazy.input_ticks(0.0123, frozen=True) == 0  # a frozen room's tick does not move
