@@ -47,10 +47,16 @@ class InCall(NamedTuple):
     move: Move | None
 
 
-def stamp(room: Room, message: wire.Message) -> Stamped:
-    """``message`` as it waits: due at the boundary a loop woken every cycle applies it at."""
-    core, now = room.core, room.clock()
-    return Stamped(core.tick + room.schedule.input_ticks(now, core.frozen), message)
+def queue(room: Room, client: Client, message: wire.Message) -> None:
+    """A drag or a ping from ``client`` into ``room``'s inbox, stamped with the tick a loop
+    woken every cycle applies it at; it wakes only a room that waits for input (idle) or a
+    frozen one (its physics does not move to the tick)."""
+    core = room.core
+    wake = room.idle or core.frozen
+    tick = core.tick + room.schedule.input_ticks(room.clock(), core.frozen)
+    room.inbox.append((client.user, client, Stamped(tick, message)))
+    if wake:
+        room.on_input()
 
 
 def wakes_the_loop(room: Room) -> bool:

@@ -231,7 +231,7 @@ class Room:
         if not checked and over_rate(client, kind, seq, self.clock(), self.stats.errors):
             return  # SPEC §6.14
         if isinstance(message, wire.Ping):  # answered where what came before it is applied
-            self._queue_lazy(client, message)
+            deferred.queue(self, client, message)
         elif isinstance(message, wire.Ack):
             client.send_state.ack(message.frame)
         elif kind == "join":
@@ -241,17 +241,9 @@ class Room:
         elif kind not in ROLE_REQUESTS.get(client.role, ()):
             self._error(client, seq, "forbidden", f"a {client.role} may not send {kind}")
         elif kind in deferred.LAZY_REQUESTS:
-            self._queue_lazy(client, message)
+            deferred.queue(self, client, message)
         else:
             self.inbox.append((client.user, client, message))
-            self.on_input()
-
-    def _queue_lazy(self, client: Client, message: wire.Message) -> None:
-        """A drag or a ping: it waits for the next physics call (rooms.deferred), waking only a
-        room that waits for input (idle) or a frozen one (its physics does not move)."""
-        wake = self.idle or self.core.frozen
-        self.inbox.append((client.user, client, deferred.stamp(self, message)))
-        if wake:
             self.on_input()
 
     def _error(self, client: Client, seq: int | None, code: str, message: str) -> None:
