@@ -33,6 +33,7 @@ import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -186,9 +187,15 @@ class SendState:
         """
         if self.held is None:
             return self.snapshot(shared)
+        owed = self._last_nodes if self.frame_seq > self.base_seq else None
+        made = _MADE.find(shared, self, owed)
+        if made is not None:  # a client in step with one before it: its delta, renumbered
+            self.held[made.index] = shared.held[made.index]
+            return wire.renumber_frame(made.frame, *self._numbered(shared, made.index))
+        held_before = self.held.copy()
         touched = np.zeros(self.node_count, dtype=bool)
-        if self._last_nodes is not None and self.frame_seq > self.base_seq:
-            touched[self._last_nodes] = True
+        if owed is not None:
+            touched[owed] = True
         # Compared on what the client would hold: a node at rest is never resent for rounding.
         # The frame carries the nodes that moved and those of the frames after its base, so
         # the moved ones join the touched set and the frame carries that whole set.
@@ -203,11 +210,19 @@ class SendState:
         )  # fmt: skip
         index = index_out[:count].copy()  # kept in the history: not a view of a full buffer
         values = values_out[:count]
+        made = _Made(self.last_serial, self.threshold, owed, held_before, index, b"")
+        frame_seq, base = self._numbered(shared, index)
+        frame = _encode_delta(shared, frame_seq, base, index, values, self.node_count)
+        _MADE.keep(shared, made._replace(frame=frame))
+        return frame
+
+    def _numbered(self, shared: Shared, index: np.ndarray) -> tuple[int, int]:
+        """The next delta, of ``index``'s nodes, made from ``shared``: (frame_seq, base_seq)."""
         self.last_serial = shared.serial
         base = self.base_seq
         self.frame_seq += 1
         self._record(self.frame_seq, index)
-        return _encode_delta(shared, self.frame_seq, base, index, values, self.node_count)
+        return self.frame_seq, base
 
     def restart(self, serial: int) -> int:
         """Number a snapshot made from state ``serial``; returns its frame_seq. ``held`` is
@@ -250,6 +265,56 @@ class SendState:
                 rtt = self._clock() - sent_at
         self.last_rtt_s = rtt if rtt is not None else self.last_rtt_s
         return rtt
+
+
+class _Made(NamedTuple):
+    """A delta made from one share for a client that held ``held`` (its last frame from share
+    ``last_serial``, ``owed`` the nodes of its unacked last frame), before it was sent."""
+
+    last_serial: int
+    threshold: float
+    owed: np.ndarray | None
+    held: np.ndarray
+    index: np.ndarray
+    frame: bytes
+
+
+class _MadeDeltas:
+    """The deltas made from the latest share, for clients in step to reuse: trainees who ack
+    every frame hold the same state and are owed the same nodes, so their deltas differ only
+    in their numbers (SPEC §1.6); each found costs a comparison of what they hold, not a
+    collection and an encoding (docs/performance/server.md, session 31). Only the event loop
+    makes deltas (rooms.broadcast), so one list serves the process; a new share clears it."""
+
+    #: Different deltas of one share kept (clients out of step get their own).
+    KEPT = 4
+
+    def __init__(self) -> None:
+        self._shared: Shared | None = None
+        self._made: list[_Made] = []
+
+    def find(self, shared: Shared, state: SendState, owed: np.ndarray | None) -> _Made | None:
+        if shared is not self._shared:
+            return None
+        for made in self._made:
+            if made.last_serial != state.last_serial or made.threshold != state.threshold:
+                continue
+            if (made.owed is None) != (owed is None):
+                continue
+            if owed is not None and not np.array_equal(made.owed, owed):
+                continue
+            if np.array_equal(made.held, state.held):
+                return made
+        return None
+
+    def keep(self, shared: Shared, made: _Made) -> None:
+        if shared is not self._shared:
+            self._shared, self._made = shared, []
+        if len(self._made) < self.KEPT:
+            self._made.append(made)
+
+
+_MADE = _MadeDeltas()
 
 
 def _encode_delta(shared: Shared, frame_seq: int, base_seq: int, index: np.ndarray,

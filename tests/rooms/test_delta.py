@@ -3,6 +3,7 @@
 import numpy as np
 from held import apply_frames
 
+import rooms.delta as delta_module
 import wire
 from rooms.delta import Quantiser, SendState
 
@@ -152,3 +153,43 @@ def test_a_delta_carries_every_node_of_the_unacked_frames_until_their_acks():
     assert _nodes(state.delta(quantiser.shared(10, 0.010, position))) == [1, 3, 7, 8]
     state.ack(state.frame_seq)
     assert _nodes(state.delta(quantiser.shared(11, 0.011, position))) == []
+
+
+def _lockstep_frames(monkeypatch, reuse: bool) -> list[list[bytes]]:
+    """Three clients' frames over 30 shares: two ack every frame (in step), the third only
+    every third; with ``reuse`` off, each delta is made on its own."""
+    find, found = delta_module._MadeDeltas.find, []
+
+    def counted(*args):
+        made = find(*args) if reuse else None
+        found.append(made is not None)
+        return made
+
+    monkeypatch.setattr(delta_module._MadeDeltas, "find", counted)
+    rng = np.random.default_rng(5)
+    rest = rng.uniform(0, 0.1, (300, 3))
+    quantiser = Quantiser(rest, 0.05)
+    states = [SendState(300, 1e-5) for _ in range(3)]
+    states[1].frame_seq = 7  # its numbers are its own
+    position = rest.copy()
+    shared = quantiser.shared(0, 0.0, position)
+    frames: list[list[bytes]] = [[state.snapshot(shared)] for state in states]
+    for tick in range(1, 30):
+        moving = rng.choice(300, 25, replace=False)
+        position[moving] += rng.normal(0, 3e-5, (25, 3))
+        shared = quantiser.shared(tick, tick * 1e-3, position)
+        for k, state in enumerate(states):
+            frames[k].append(state.delta(shared, quantiser.changed_since(state.last_serial)))
+            if k < 2 or tick % 3 == 0:
+                state.ack(state.frame_seq)
+    assert (sum(found) >= 29) if reuse else not any(found)  # the second client: every share
+    return frames
+
+
+def test_clients_in_step_get_the_bytes_of_deltas_made_each_on_its_own(monkeypatch):
+    reused = _lockstep_frames(monkeypatch, reuse=True)
+    made = _lockstep_frames(monkeypatch, reuse=False)
+    assert reused == made
+    first, second = (wire.decode_binary(f) for f in (reused[0][-1], reused[1][-1]))
+    assert second.frame_seq == first.frame_seq + 7 and len(first.node_index) > 20
+    np.testing.assert_array_equal(first.node_position, second.node_position)
