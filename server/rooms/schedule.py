@@ -31,6 +31,12 @@ SHARE_TICKS = 1
 #: (docs/decisions/catch-up-cycles.md).
 CATCH_UP_CYCLES = 4
 
+#: Cycles before a send's share cycle at which a loop woken only for its sends and inputs
+#: wakes to catch its physics up, so that the call whose share the send carries, which ends
+#: the frame's wait, is at most these cycles and the share's tick, not the whole send period
+#: (docs/decisions/drags-in-the-call.md).
+PRE_SHARE_CYCLES = 2
+
 #: Two times this far apart, in ticks, are one boundary (a clock's rounding, not a lag).
 SAME_TIME_TICKS = 1e-3
 
@@ -132,9 +138,13 @@ class Schedule:
 
     def wake_in(self, now: float, frozen: bool) -> float:
         """Seconds a loop woken only for its sends and inputs may wait for an input, at
-        ``now``: until the next send's share cycle starts (a frozen room's send itself), the
-        stats are due, or the physics would lag ``wake_ticks`` (module docstring)."""
+        ``now``: until PRE_SHARE_CYCLES before the next send's share cycle (if its physics is
+        behind that), then until that cycle starts (a frozen room's send itself), the stats
+        are due, or the physics would lag ``wake_ticks`` (module docstring)."""
         send = self.next_send if frozen else self._share_start()
+        before = send - PRE_SHARE_CYCLES * self.cycle_ticks * self.tick_s
+        if not frozen and self.next_cycle < before and now < before:
+            send = before  # the period's catch-up first: the share's own call stays short
         lag = (self.wake_ticks - self.cycle_ticks) * self.tick_s
         return max(0.0, min(send, self.next_stats, self.next_cycle + lag) - now)
 

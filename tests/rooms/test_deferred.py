@@ -47,9 +47,10 @@ def test_a_drag_and_its_ping_wake_nothing_and_the_next_send_shows_the_drag():
     target = (room.source.model.node_rest_position[node] + LIFT).tolist()
     request(room, ana, "drag", seq=3, target_m=target)
     request(room, ana, "ping", seq=4, time_s=1.5)
-    assert not woken and room.wait_after(0.0)[0] > 0.01  # asleep until the share cycle
-    clock.now += room.wait_after(0.0)[0]
-    _wake(room, clock)
+    assert not woken and room.wait_after(0.0)[0] > 0.01  # asleep until the catch-up
+    for _ in range(2):  # the period's catch-up, then its share cycle and send
+        clock.now += room.wait_after(0.0)[0]
+        _wake(room, clock)
     [drag] = [e for e in room.core.log if isinstance(e, Requested) and e.message.seq == 3]
     assert drag.tick == start + 12  # the first boundary after 10.3 ms, mid-call
     items = drain(ana)

@@ -87,17 +87,22 @@ def test_drags_wake_no_loop_and_apply_inside_the_next_call_at_the_same_ticks():
     assert log == every_log and frames == every_frames
     drags = sum(entry[1] == "Requested" and entry[2].type == "drag" for entry in log)
     sends = round(0.6 * RoomConfig().send_hz)
-    assert drags == 25 and wakes <= sends + 2 * (len(log) - drags), (wakes, sends)
+    assert drags == 25 and wakes <= 2 * sends + 2 * (len(log) - drags), (wakes, sends)
 
 
-def test_a_wake_at_the_share_cycle_advances_the_send_period_in_one_call():
+def test_a_wake_before_the_share_cycle_catches_up_and_the_share_cycle_runs_the_rest():
     schedule = Schedule(RoomConfig(), now=0.0, wake_ticks=40)
     first = schedule.plan(0.0, frozen=False)
     schedule.finish(first, now=0.0)
-    wait = schedule.wake_in(0.0, frozen=False)
-    assert abs(wait - (1 / 30 - 0.001)) < 1e-9  # the next send's share cycle starts then
-    plan = schedule.plan(wait, frozen=False)
-    assert (plan.ticks, plan.share) == (33 - first.ticks, True)
+    before = schedule.wake_in(0.0, frozen=False)  # the period's catch-up, two cycles before
+    assert abs(before - (1 / 30 - 0.001 - 0.008)) < 1e-9
+    catch_up = schedule.plan(before, frozen=False)
+    assert (first.ticks + catch_up.ticks, catch_up.share) == (28, False)  # to the boundary
+    schedule.finish(catch_up, now=before)
+    wait = schedule.wake_in(before, frozen=False)
+    assert abs(before + wait - (1 / 30 - 0.001)) < 1e-9  # the next send's share cycle starts
+    plan = schedule.plan(before + wait, frozen=False)
+    assert (plan.ticks, plan.share) == (33 - 28, True)  # the rest of the period, shared
 
 
 def test_an_input_between_boundaries_waits_for_the_boundary_the_physics_reached():
