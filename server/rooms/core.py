@@ -239,7 +239,7 @@ class RoomCore:
         on the engine may come inside a physics call, :meth:`step_physics`); None for anything
         else (a refusal, a grab changing mode), which must be applied at a boundary."""
         message, user = entry.message, self.users.get(entry.user)
-        if message.type != "drag" or user is None or user.grab is None:
+        if not isinstance(message, wire.Drag) or user is None or user.grab is None:
             return None
         if user.grab.mode != "drag" or "drag" not in ROLE_REQUESTS[user.role]:
             return None

@@ -102,8 +102,9 @@ def answer_pings(room: Room, taken: Sequence[InCall]) -> None:
     """The pings a committed call applied, answered with their ticks' time (SPEC §7.4)."""
     tick_s = room.core.tick_s
     for entry in taken:
-        if entry.move is None and not entry.client.closed:
-            room.pong(entry.client, entry.message, entry.tick * tick_s)
+        ping = entry.message
+        if isinstance(ping, wire.Ping) and not entry.client.closed:
+            room.pong(entry.client, ping, entry.tick * tick_s)
 
 
 def put_back(room: Room, taken: Sequence[InCall]) -> None:

@@ -190,8 +190,8 @@ class SendState:
         owed = self._last_nodes if self.frame_seq > self.base_seq else None
         made = _MADE.find(shared, self, owed)
         if made is not None:  # a client in step with one before it: its delta, renumbered
-            self.held[made.index] = shared.held[made.index]
-            return wire.renumber_frame(made.frame, *self._numbered(shared, made.index))
+            self.held[made.nodes] = shared.held[made.nodes]
+            return wire.renumber_frame(made.frame, *self._numbered(shared, made.nodes))
         held_before = self.held.copy()
         touched = np.zeros(self.node_count, dtype=bool)
         if owed is not None:
@@ -275,7 +275,7 @@ class _Made(NamedTuple):
     threshold: float
     owed: np.ndarray | None
     held: np.ndarray
-    index: np.ndarray
+    nodes: np.ndarray
     frame: bytes
 
 
@@ -296,14 +296,16 @@ class _MadeDeltas:
     def find(self, shared: Shared, state: SendState, owed: np.ndarray | None) -> _Made | None:
         if shared is not self._shared:
             return None
+        held = state.held
         for made in self._made:
             if made.last_serial != state.last_serial or made.threshold != state.threshold:
                 continue
-            if (made.owed is None) != (owed is None):
+            if made.owed is None or owed is None:
+                if made.owed is not owed:
+                    continue
+            elif not np.array_equal(made.owed, owed):
                 continue
-            if owed is not None and not np.array_equal(made.owed, owed):
-                continue
-            if np.array_equal(made.held, state.held):
+            if held is not None and np.array_equal(made.held, held):
                 return made
         return None
 
