@@ -65,9 +65,9 @@ async def measure(seconds: float, warm_s: float = WARM_S) -> dict:
             for k, client in enumerate(clients):
                 while (item := client.next_item()) is not None:
                     client.written(item)
-                    if isinstance(item, bytes):
+                    head = wire.read_frame_header(item) if isinstance(item, bytes) else None
+                    if isinstance(head, wire.StateHeader):  # not the welcome
                         frames[0] += 1
-                        head = wire.read_frame_header(item)
                         room.submit(client, wire.Ack(seq=next_seq(k), frame=head.frame_seq))
 
     tasks = [asyncio.create_task(trainee(k)) for k in range(USERS)]
