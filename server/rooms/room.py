@@ -350,9 +350,9 @@ class Room:
         lagging = self.schedule.lags(now)
         if not lagging:
             self._apply_inbox(now)
-            self._expire(now)
         elif self._due:  # came before the last catch-up ended: due where it did, late or not
             self._apply_inbox(now, self._due)  # (else a loop always late never applies them)
+        self._expire(now)  # at every wake: one woken only for its sends is always behind
         self._due, self._catching_up = 0, lagging
         if self.roster.due(now):  # SPEC §7.5: at most once per roster_interval_s
             self.roster.flush(self.open_clients(), now)

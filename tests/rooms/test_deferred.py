@@ -11,11 +11,11 @@ from wire import StateFrame
 LIFT = np.array([0.0, 0.004, 0.0])
 
 
-def _dragging_room():
+def _dragging_room(**config):
     """A room woken only for its sends and inputs, a trainee holding a grab, its loop asleep
     between two sends (its physics at the last send's tick)."""
     clock = FakeClock()
-    room = make_room(clock)
+    room = make_room(clock, **config)
     woken = []
     room.on_input = lambda: woken.append(clock.now)
     ana = join(room, "ana")
@@ -96,3 +96,18 @@ def test_a_drag_that_is_refused_waits_for_a_boundary_of_its_own_and_is_answered(
         _wake(room, clock)
     assert [m.code for m in messages(drain(ben), "error")] == ["no_grab"]
     assert [e.message.seq for e in room.core.log if isinstance(e, Requested)] == [2, 5, 3]
+
+
+def test_a_dropped_users_grace_ends_while_the_others_drags_wake_nothing():
+    # The deadlines on wall time were checked only at a wake that found the physics on time,
+    # which drags no longer make: a loop woken only for its sends is always behind.
+    clock, room, ana, node, _ = _dragging_room(resume_grace_s=0.05)
+    ben = join(room, "ben")
+    room.leave(ben, "dropped")
+    target = (room.source.model.node_rest_position[node] + LIFT).tolist()
+    for seq in range(3, 20):
+        request(room, ana, "drag", seq=seq, target_m=target)
+        for _ in range(2):
+            clock.now += room.wait_after(0.0)[0]
+            _wake(room, clock)
+    assert [e.reason for e in room.core.log if getattr(e, "reason", None)] == ["dropped", "timeout"]
