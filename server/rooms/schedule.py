@@ -31,6 +31,12 @@ SHARE_TICKS = 1
 #: (docs/decisions/catch-up-cycles.md).
 CATCH_UP_CYCLES = 4
 
+#: Cycles before a send's share cycle at which a loop woken only for its sends and inputs
+#: wakes to catch its physics up, so that the call whose share the send carries, which ends
+#: the frame's wait, is at most these cycles and the share's tick, not the whole send period
+#: (docs/decisions/drags-in-the-call.md).
+PRE_SHARE_CYCLES = 2
+
 #: Two times this far apart, in ticks, are one boundary (a clock's rounding, not a lag).
 SAME_TIME_TICKS = 1e-3
 
@@ -107,14 +113,38 @@ class Schedule:
         loop woken every cycle would have applied there (rooms.room.Room.plan_cycle)."""
         return bool(self.wake_ticks) and now - self.next_cycle > SAME_TIME_TICKS * self.tick_s
 
+    def input_ticks(self, now: float, frozen: bool) -> int:
+        """Ticks past the physics' boundary (``next_cycle``) of the boundary a loop woken every
+        cycle applies an input that comes at ``now`` at: the first at or after ``now``, its
+        cycles cut before each send's share cycle as :meth:`plan` cuts them (0 when the
+        physics is there already, or frozen: its tick does not move). What a request that waits
+        for the next physics call is stamped with (docs/decisions/drags-in-the-call.md)."""
+        ahead = (now - self.next_cycle) / self.tick_s - SAME_TIME_TICKS
+        if frozen or ahead <= 0:
+            return 0
+        ticks, send = 0, self.next_send
+        while ticks < ahead:
+            to_send = round((send - self.next_cycle) / self.tick_s) - ticks
+            if to_send <= 0:  # the next send's cycles, a period later
+                send += self.send_s
+            elif to_send <= self.cycle_ticks + self.share_ticks:
+                ticks += to_send - self.share_ticks if to_send > self.share_ticks else to_send
+            else:
+                ticks += self.cycle_ticks
+        return ticks
+
     def _share_start(self) -> float:
         return self.next_send - self.share_ticks * self.tick_s
 
     def wake_in(self, now: float, frozen: bool) -> float:
         """Seconds a loop woken only for its sends and inputs may wait for an input, at
-        ``now``: until the next send's share cycle starts (a frozen room's send itself), the
-        stats are due, or the physics would lag ``wake_ticks`` (module docstring)."""
+        ``now``: until PRE_SHARE_CYCLES before the next send's share cycle (if its physics is
+        behind that), then until that cycle starts (a frozen room's send itself), the stats
+        are due, or the physics would lag ``wake_ticks`` (module docstring)."""
         send = self.next_send if frozen else self._share_start()
+        before = send - PRE_SHARE_CYCLES * self.cycle_ticks * self.tick_s
+        if not frozen and self.next_cycle < before and now < before:
+            send = before  # the period's catch-up first: the share's own call stays short
         lag = (self.wake_ticks - self.cycle_ticks) * self.tick_s
         return max(0.0, min(send, self.next_stats, self.next_cycle + lag) - now)
 

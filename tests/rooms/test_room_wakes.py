@@ -45,15 +45,17 @@ def _drive(ticks_per_wake: int, seconds: float = 0.6):
     watcher = join(room, "cy", role="observer")
     rest = room.source.model.node_rest_position
     start, script = clock.now, deque(_script(rest))
-    frames, wakes, seq = [], 0, 10
+    frames, wakes, seq, woken = [], 0, 10, []
+    room.on_input = lambda: woken.append(clock.now)
     wake = clock.now
     while wake < start + seconds:
         if script and start + script[0][0] / 1e3 < wake:
             at, user, kind, fields = script.popleft()
             clock.now = start + at / 1e3
             seq += 1
+            woken.clear()
             request(room, users[user], kind, seq=seq, **fields)
-            if room.wait_after(0.0)[1]:  # an input wakes this loop
+            if woken and room.wait_after(0.0)[1]:  # an input that wakes this loop
                 wake = clock.now
             continue
         clock.now = wake
@@ -63,7 +65,9 @@ def _drive(ticks_per_wake: int, seconds: float = 0.6):
         for client in (*users, watcher):
             frames.extend((client.user, item) for item in _written(client))
     log = [(e.tick, type(e).__name__, getattr(e, "message", None)) for e in room.core.log]
-    return log, frames, wakes
+    # What each client got, in its order: which wake wrote which client's items first is no
+    # client's to see (a breach may now go out in the send's own wake).
+    return log, sorted(frames, key=lambda item: item[0]), wakes
 
 
 def test_inputs_apply_at_the_ticks_and_frames_match_a_loop_woken_every_cycle():
@@ -75,14 +79,30 @@ def test_inputs_apply_at_the_ticks_and_frames_match_a_loop_woken_every_cycle():
     assert wakes < every_wakes / 2, (wakes, every_wakes)
 
 
-def test_a_wake_at_the_share_cycle_advances_the_send_period_in_one_call():
+def test_drags_wake_no_loop_and_apply_inside_the_next_call_at_the_same_ticks():
+    # The script's 25 drags come between sends; each woke the loop for a catch-up call of its
+    # own (docs/decisions/drags-in-the-call.md): now only the sends, stats and grabs do.
+    every_log, every_frames, _ = _drive(ticks_per_wake=0)
+    log, frames, wakes = _drive(ticks_per_wake=RoomConfig().ticks_per_wake)
+    assert log == every_log and frames == every_frames
+    drags = sum(entry[1] == "Requested" and entry[2].type == "drag" for entry in log)
+    sends = round(0.6 * RoomConfig().send_hz)
+    assert drags == 25 and wakes <= 2 * sends + 2 * (len(log) - drags), (wakes, sends)
+
+
+def test_a_wake_before_the_share_cycle_catches_up_and_the_share_cycle_runs_the_rest():
     schedule = Schedule(RoomConfig(), now=0.0, wake_ticks=40)
     first = schedule.plan(0.0, frozen=False)
     schedule.finish(first, now=0.0)
-    wait = schedule.wake_in(0.0, frozen=False)
-    assert abs(wait - (1 / 30 - 0.001)) < 1e-9  # the next send's share cycle starts then
-    plan = schedule.plan(wait, frozen=False)
-    assert (plan.ticks, plan.share) == (33 - first.ticks, True)
+    before = schedule.wake_in(0.0, frozen=False)  # the period's catch-up, two cycles before
+    assert abs(before - (1 / 30 - 0.001 - 0.008)) < 1e-9
+    catch_up = schedule.plan(before, frozen=False)
+    assert (first.ticks + catch_up.ticks, catch_up.share) == (28, False)  # to the boundary
+    schedule.finish(catch_up, now=before)
+    wait = schedule.wake_in(before, frozen=False)
+    assert abs(before + wait - (1 / 30 - 0.001)) < 1e-9  # the next send's share cycle starts
+    plan = schedule.plan(before + wait, frozen=False)
+    assert (plan.ticks, plan.share) == (33 - 28, True)  # the rest of the period, shared
 
 
 def test_an_input_between_boundaries_waits_for_the_boundary_the_physics_reached():
