@@ -1,15 +1,15 @@
 """Static equilibrium: the accuracy reference (docs/design.md §4, §5).
 
 Solves f_int(x) + f_contact(x) = 0 for the positions of ``nodes`` (default every free node),
-every other node held where it is, by Newton's method with a sparse direct solve (scipy) of the
-tangent stiffness and a backtracking line search on the residual norm. Viscoelastic arms are
+every other node held where it is, by Newton's method on the tangent stiffness (tissue.tangent)
+and a backtracking line search on the residual norm. Viscoelastic arms are
 taken as relaxed (the long-term equilibrium: q = 0) and dashpots carry no load at rest.
 
-Tangent per spring: B = k_t u uᵀ + (T/L)(I − u uᵀ), k_t = k(1 + 3β(e/l)²). Newton uses the
-exact tangent, solved by Jacobi-preconditioned CG, and converges quadratically (5 iterations for
-a push on an 8×5×8 box); where compressed springs make it indefinite (CG meets negative
-curvature: buckling), that step falls back to the tangent with the geometric term T/L clamped
-at zero in compression (as in tissue.implicit), positive semi-definite, solved directly.
+Newton uses the exact tangent (springs' and volume elements' geometric terms included),
+solved by a nested-dissection sparse LU reused as CG's preconditioner (tissue.tangent_solve),
+and converges quadratically (5 iterations for a push on an 8×5×8 box); where compressed springs
+make it indefinite (negative curvature: buckling), that step falls back to the tangent with the
+geometric terms clamped (as in tissue.implicit), positive semi-definite, solved directly.
 A 6-neighbour lattice has zero-energy shear modes (docs/design.md §4). Where they let a set of
 nodes translate along an axis with no spring to a held node resisting (every free line of the
 whole 6-neighbour body: nothing holds a horizontal line but its own springs), the problem has
@@ -38,14 +38,15 @@ from .errors import SingularProblemError
 from .forces import KernelContacts, compute_forces, kernel_model, no_contacts
 from .integrators import incident_springs
 from .model import Model, State
-from .volume import element_node_gradients
+from .tangent import REGULARISATION, Tangent, tangent_stiffness
+from .tangent_solve import TangentSolver
+
+__all__ = ["REGULARISATION", "StaticResult", "solve_spd", "solve_static", "tangent_stiffness"]
 
 #: Newton stops when the largest residual force is below this, N.
 FORCE_TOLERANCE = 1e-9
 #: Newton gives up after this many iterations.
 MAX_ITERATIONS = 60
-#: Relative Tikhonov regularisation of the tangent (see module docstring).
-REGULARISATION = 1e-9
 #: CG's relative residual tolerance for a Newton step (the Newton loop converges the rest).
 CG_TOLERANCE = 1e-10
 #: A load increment whose Newton solve fails is halved, at most this many times in a row.
@@ -83,11 +84,12 @@ def solve_static(
 ) -> StaticResult:
     """Equilibrium positions of ``nodes`` under ``contacts``; see the module docstring.
 
-    ``solver(matrix, rhs, direct=False) -> x or None`` solves each Newton step (default
-    :func:`solve_spd`; None from it means indefinite, and the clamped tangent is solved with
-    ``direct=True``). ``load_steps`` equal increments of the pushes and body loads, each
-    failed one halved up to ``max_cuts`` times in a row; ``max_iterations`` is per increment
-    and ``iterations`` in the result counts them all."""
+    ``solver(matrix, rhs, direct=False) -> x or None`` solves each Newton step (default a
+    fresh tissue.tangent_solve.TangentSolver; :func:`solve_spd` is the Jacobi-CG one). None
+    from it means indefinite, and the clamped tangent is solved with ``direct=True``.
+    ``load_steps`` equal increments of the pushes and body loads, each failed one halved up to
+    ``max_cuts`` times in a row; ``max_iterations`` is per increment and ``iterations`` in the
+    result counts them all."""
     if load_steps < 1 or max_cuts < 0:
         raise ValueError(
             f"load_steps >= 1 and max_cuts >= 0 expected, got {load_steps}, {max_cuts}"
@@ -98,7 +100,9 @@ def solve_static(
     state = (initial or State.at_rest(model)).copy()
     state.node_velocity[...] = 0.0
     state.spring_relaxation_force[...] = 0.0
-    newton = _Newton(model, nodes, solve_spd if solver is None else solver)
+    if solver is None:
+        solver = TangentSolver(model.node_rest_position[nodes])
+    newton = _Newton(model, nodes, solver)
     if load_steps == 1:  # the plain solve, as before load steps
         return newton.run(state, C, tolerance, max_iterations)
     done, increment, cuts, iterations = 0.0, 1.0 / load_steps, 0, 0
@@ -130,9 +134,9 @@ class _Newton:
 
     def __init__(self, model: Model, nodes: np.ndarray, solve) -> None:
         self.model, self.nodes, self.solve = model, nodes, solve
-        self.springs = incident_springs(model, nodes)
         self.local = np.full(model.node_count, -1, np.int64)
         self.local[nodes] = np.arange(nodes.size)
+        self.tangent = Tangent(model, incident_springs(model, nodes), nodes, self.local)
         elastic = model.with_springs(
             spring_damping=np.zeros(model.spring_count),
             spring_relaxation_stiffness=np.zeros(model.spring_count),
@@ -155,16 +159,16 @@ class _Newton:
         return self.force[self.nodes].copy()
 
     def run(self, state: State, C: KernelContacts, tolerance: float, limit: int) -> StaticResult:
-        model, nodes, local = self.model, self.nodes, self.local
+        nodes = self.nodes
         residual = self.residual_of(state, C, state.node_position)
         norm = float(np.max(np.abs(residual))) if residual.size else 0.0
         iterations = 0
         while norm > tolerance and iterations < limit:
             position = state.node_position
-            exact = tangent_stiffness(model, C, position, self.springs, nodes, local, exact=True)
+            exact = self.tangent.at(position, C, exact=True)
             step = self.solve(exact, residual.ravel())
             if step is None:  # indefinite: the clamped, semi-definite tangent
-                clamped = tangent_stiffness(model, C, position, self.springs, nodes, local)
+                clamped = self.tangent.at(position, C)
                 step = self.solve(clamped, residual.ravel(), direct=True)
             step = step.reshape(-1, 3)
             scale = 1.0
@@ -229,8 +233,9 @@ def check_determined(model: Model, nodes: np.ndarray, contacts: KernelContacts) 
 def solve_spd(matrix, rhs: np.ndarray, *, direct: bool = False) -> np.ndarray | None:
     """x with matrix·x = rhs for a symmetric positive (semi-)definite sparse matrix.
 
-    Jacobi-preconditioned CG (on the 30×15×30 box, 37,800 unknowns: 0.7 s, where a sparse LU
-    took 214 s). None when CG meets negative curvature or does not converge, unless ``direct``:
+    Jacobi-preconditioned CG: the static solve's default before tissue.tangent_solve, kept for
+    studies.fem and as the reference the tests compare with. None when CG meets negative
+    curvature or does not converge, unless ``direct``:
     then a sparse LU of the regularised matrix.
     """
     if not rhs.size or not np.any(rhs):
@@ -248,80 +253,3 @@ def solve_spd(matrix, rhs: np.ndarray, *, direct: bool = False) -> np.ndarray | 
         return None
     regular = matrix + scipy.sparse.identity(rhs.size) * REGULARISATION * diagonal.mean()
     return scipy.sparse.linalg.spsolve(regular.tocsc(), rhs)
-
-
-def tangent_stiffness(
-    model, C, position, springs, nodes, local, *, exact: bool = False
-) -> scipy.sparse.csr_matrix:
-    """The sparse tangent stiffness K (3n × 3n) of ``nodes`` at ``position``, N/m, over the
-    ``springs`` touching them; ``local`` maps a model node to its index among ``nodes`` (−1
-    outside). With ``exact`` the geometric term keeps its sign in compression (the true
-    Jacobian), else it is clamped."""
-    pair = model.spring_node[springs]
-    delta = position[pair[:, 1]] - position[pair[:, 0]]
-    length = np.linalg.norm(delta, axis=1)
-    u = delta / length[:, None]
-    rest = model.spring_rest_length[springs]
-    k = model.spring_stiffness[springs]
-    beta = model.spring_stiffening[springs]
-    strain = (length - rest) / rest
-    tension = k * (length - rest) * (1.0 + beta * strain**2)
-    tangent = k * (1.0 + 3.0 * beta * strain**2)
-    transverse = tension / length if exact else np.maximum(0.0, tension / length)
-    outer = u[:, :, None] * u[:, None, :]
-    block = (tangent - transverse)[:, None, None] * outer + transverse[:, None, None] * np.eye(3)
-
-    rows, cols, values = [], [], []
-    a, b = local[pair[:, 0]], local[pair[:, 1]]
-    axes = np.arange(3)
-    for first, second, sign in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
-        keep = (first >= 0) & (second >= 0)
-        r = (3 * first[keep])[:, None, None] + axes[None, :, None]
-        c = (3 * second[keep])[:, None, None] + axes[None, None, :]
-        rows.append(np.broadcast_to(r, (keep.sum(), 3, 3)).ravel())
-        cols.append(np.broadcast_to(c, (keep.sum(), 3, 3)).ravel())
-        values.append((sign * block[keep]).ravel())
-    volume_terms = volume_tangent(model, position, local)
-    if volume_terms is not None:
-        rows.append(volume_terms[0])
-        cols.append(volume_terms[1])
-        values.append(volume_terms[2])
-    slot = C.node_contact[nodes]
-    diagonal = np.zeros(nodes.size)
-    touched = slot >= 0
-    diagonal[touched] = C.contact_stiffness[slot[touched]]
-    size = 3 * nodes.size
-    K = scipy.sparse.coo_matrix(
-        (np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape=(size, size)
-    ).tocsc()
-    K = K + scipy.sparse.diags(np.repeat(diagonal, 3))
-    mean_diagonal = float(np.mean(K.diagonal())) if size else 1.0
-    return (K + scipy.sparse.identity(size) * (REGULARISATION * mean_diagonal)).tocsr()
-
-
-def volume_tangent(model, position, local):
-    """The volume term's tangent (κ/V0)·g_i g_jᵀ over each element's solved node pairs as COO
-    (rows, cols, values), or None without one. Its geometric part κ(ΔV/V0)·∂²V is left out
-    (Gauss–Newton): small while |ΔV/V0| is, and the residual stays exact."""
-    volume = model.volume
-    if volume is None or not volume.is_active:
-        return None
-    element, node, gradient = element_node_gradients(position, volume)
-    keep = local[node] >= 0
-    element, node, gradient = element[keep], local[node[keep]], gradient[keep]
-    starts = np.searchsorted(element, np.arange(volume.element_count + 1))
-    counts = np.diff(starts)
-    # every ordered pair within an element: p (first) and q (second)
-    pair_counts = counts**2
-    owner = np.repeat(np.arange(counts.size), pair_counts)
-    first = np.repeat(np.cumsum(pair_counts) - pair_counts, pair_counts)
-    within = np.arange(pair_counts.sum()) - first
-    p = starts[owner] + within // counts[owner]
-    q = starts[owner] + within % counts[owner]
-    weight = (volume.modulus / volume.rest_volume)[element[p]]
-    block = weight[:, None, None] * gradient[p][:, :, None] * gradient[q][:, None, :]
-    axes = np.arange(3)
-    r = (3 * node[p])[:, None, None] + axes[None, :, None]
-    c = (3 * node[q])[:, None, None] + axes[None, None, :]
-    shape = (p.size, 3, 3)
-    return np.broadcast_to(r, shape).ravel(), np.broadcast_to(c, shape).ravel(), block.ravel()
