@@ -65,28 +65,43 @@ LARGE_FORCE_N = 0.05
 
 
 class PatchPush:
-    """Static pushes of the lattice's patch: the tip's displacement for a total force."""
+    """Static pushes of the lattice's patch: the tip's displacement for a total force. Each
+    set of nodes keeps its last equilibrium and its solver's factorisation
+    (tissue.tangent_solve), so the secant search's solves start from the last one's."""
 
     def __init__(self, model, block: Block) -> None:
         self.model = model
         self.patch = load_patch(block.shape)
         self.tip = int(self.patch[4])
+        self.last: dict[bytes | None, tuple] = {}
 
-    def solve(self, force: float, nodes) -> tuple[np.ndarray, bool]:
-        """(N, 3) m under ``force`` N down over the patch, over ``nodes`` (None: all)."""
+    def contacts(self, force: float):
         from tissue.contacts import Contacts
-        from tissue.static import solve_static
 
         contacts = Contacts(self.model, max_force=1.0)
         for node in self.patch:
             contacts.add_push(int(node), [0.0, -force / self.patch.size, 0.0])
+        return contacts.kernel()
+
+    def solve(self, force: float, nodes) -> tuple[np.ndarray, bool]:
+        """(N, 3) m under ``force`` N down over the patch, over ``nodes`` (None: all), in
+        push_steps load steps from the last equilibrium of these nodes (or from rest)."""
+        from tissue.static import solve_static
+        from tissue.tangent_solve import TangentSolver
+
+        key = None if nodes is None else np.asarray(nodes, np.int32).tobytes()
+        solved = self.model.free_nodes if nodes is None else np.asarray(nodes, np.int32)
+        solver, before, state = self.last.get(key, (None, None, None))
+        if solver is None:
+            solver = TangentSolver(self.model.node_rest_position[solved])
+        contacts = self.contacts(force)
+        start = None if before is None else self.contacts(before)
         result = solve_static(
-            self.model,
-            contacts.kernel(),
-            nodes,
-            max_iterations=MAX_NEWTON,
-            load_steps=push_steps(force),
-        )
+            self.model, contacts, nodes, initial=state, max_iterations=MAX_NEWTON,
+            load_steps=push_steps(abs(force - (before or 0.0))), solver=solver, start=start,
+        )  # fmt: skip
+        if result.converged:
+            self.last[key] = (solver, force, result.state)
         u = result.state.node_position - self.model.node_rest_position
         return u, bool(result.converged)
 

@@ -81,6 +81,7 @@ def solve_static(
     solver: Callable[..., np.ndarray | None] | None = None,
     load_steps: int = 1,
     max_cuts: int = MAX_LOAD_CUTS,
+    start: KernelContacts | None = None,
 ) -> StaticResult:
     """Equilibrium positions of ``nodes`` under ``contacts``; see the module docstring.
 
@@ -89,7 +90,9 @@ def solve_static(
     from it means indefinite, and the clamped tangent is solved with ``direct=True``.
     ``load_steps`` equal increments of the pushes and body loads, each failed one halved up to
     ``max_cuts`` times in a row; ``max_iterations`` is per increment and ``iterations`` in the
-    result counts them all."""
+    result counts them all. ``start``: the contacts ``initial`` is in equilibrium under (the
+    same contacts with other pushes), so the increments go from its loads to ``contacts``'
+    (default: from no load)."""
     if load_steps < 1 or max_cuts < 0:
         raise ValueError(
             f"load_steps >= 1 and max_cuts >= 0 expected, got {load_steps}, {max_cuts}"
@@ -109,7 +112,8 @@ def solve_static(
     result = StaticResult(state, 0, np.inf, False)
     while done < 1.0:
         fraction = min(1.0, done + increment)
-        trial = newton.run(state.copy(), _scaled(C, fraction), tolerance, max_iterations)
+        loads = _between(start, C, fraction)
+        trial = newton.run(state.copy(), loads, tolerance, max_iterations)
         iterations += trial.iterations
         if trial.converged:
             state, done, cuts = trial.state, fraction, 0
@@ -122,10 +126,17 @@ def solve_static(
     return StaticResult(result.state, iterations, result.residual, result.converged)
 
 
-def _scaled(contacts: KernelContacts, fraction: float) -> KernelContacts:
-    """``contacts`` with the pushes and body loads times ``fraction`` (drags unchanged)."""
+def _between(start: KernelContacts | None, contacts: KernelContacts, fraction: float):
+    """``contacts`` with the pushes and body loads ``fraction`` of the way from ``start``'s
+    (None: zero) to their own (drags unchanged)."""
+    force, load = contacts.contact_force, contacts.node_load
+    if start is None:
+        return contacts._replace(contact_force=force * fraction, node_load=load * fraction)
+    if start.contact_force.shape != force.shape or start.node_load.shape != load.shape:
+        raise ValueError("start: the same contacts as ``contacts`` expected, with other pushes")
     return contacts._replace(
-        contact_force=contacts.contact_force * fraction, node_load=contacts.node_load * fraction
+        contact_force=start.contact_force + fraction * (force - start.contact_force),
+        node_load=start.node_load + fraction * (load - start.node_load),
     )
 
 

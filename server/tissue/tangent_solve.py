@@ -23,10 +23,10 @@ import scipy.sparse.linalg
 from .tangent import REGULARISATION
 
 #: CG's relative residual tolerance (the same as tissue.static's Jacobi-CG).
-RTOL = 1e-10
+RTOL = 1e-6
 #: CG preconditioned by the last factorisation may take this many iterations; past them the
 #: tangent is factorised anew.
-REUSE_ITERATIONS = 20
+REUSE_ITERATIONS = 15
 #: Nested dissection stops splitting below this many nodes.
 LEAF_NODES = 64
 

@@ -146,3 +146,16 @@ def test_the_default_solver_reaches_the_jacobi_cg_equilibrium_quadratically():
     difference = ours.state.node_position - theirs.state.node_position
     assert np.abs(difference).max() < 1e-7 * np.abs(u).max()
     assert ours.iterations <= 2 * 5
+
+
+def test_a_solve_from_another_load_s_equilibrium_reaches_the_same_answer():
+    model, light = _patch_push(0.05)
+    _, heavy = _patch_push(0.15)
+    cold = solve_static(model, heavy, load_steps=3)
+    first = solve_static(model, light)
+    warm = solve_static(model, heavy, initial=first.state, start=light, load_steps=2)
+    assert cold.converged and first.converged and warm.converged
+    assert np.abs(warm.state.node_position - cold.state.node_position).max() < 1e-9
+    _, other = _patch_push(0.05)
+    with pytest.raises(ValueError, match="start"):
+        solve_static(model, heavy, start=other._replace(contact_force=np.zeros(1)), load_steps=2)
