@@ -51,6 +51,12 @@ MAX_ITERATIONS = 60
 CG_TOLERANCE = 1e-10
 #: A load increment whose Newton solve fails is halved, at most this many times in a row.
 MAX_LOAD_CUTS = 6
+#: Newton steps of an increment that use the volume's exact tangent, past them its Gauss–Newton
+#: part only; none by default: at 0.25 N on the study's ν = 0.3 lattice, where cells under the
+#: patch collapse, exact steps led off (docs/studies/continuum.md, "The static solve").
+EXACT_VOLUME_STEPS = 0
+#: The line search halves a Newton step at most down to this fraction of it.
+MIN_STEP = 1e-4
 
 
 @dataclass(frozen=True)
@@ -82,6 +88,7 @@ def solve_static(
     load_steps: int = 1,
     max_cuts: int = MAX_LOAD_CUTS,
     start: KernelContacts | None = None,
+    exact_volume_steps: int = EXACT_VOLUME_STEPS,
 ) -> StaticResult:
     """Equilibrium positions of ``nodes`` under ``contacts``; see the module docstring.
 
@@ -92,7 +99,7 @@ def solve_static(
     ``max_cuts`` times in a row; ``max_iterations`` is per increment and ``iterations`` in the
     result counts them all. ``start``: the contacts ``initial`` is in equilibrium under (the
     same contacts with other pushes), so the increments go from its loads to ``contacts``'
-    (default: from no load)."""
+    (default: from no load). ``exact_volume_steps``: see EXACT_VOLUME_STEPS."""
     if load_steps < 1 or max_cuts < 0:
         raise ValueError(
             f"load_steps >= 1 and max_cuts >= 0 expected, got {load_steps}, {max_cuts}"
@@ -105,7 +112,7 @@ def solve_static(
     state.spring_relaxation_force[...] = 0.0
     if solver is None:
         solver = TangentSolver(model.node_rest_position[nodes])
-    newton = _Newton(model, nodes, solver)
+    newton = _Newton(model, nodes, solver, exact_volume_steps)
     if load_steps == 1:  # the plain solve, as before load steps
         return newton.run(state, C, tolerance, max_iterations)
     done, increment, cuts, iterations = 0.0, 1.0 / load_steps, 0, 0
@@ -143,8 +150,9 @@ def _between(start: KernelContacts | None, contacts: KernelContacts, fraction: f
 class _Newton:
     """Newton with a backtracking line search on the residual (module docstring)."""
 
-    def __init__(self, model: Model, nodes: np.ndarray, solve) -> None:
+    def __init__(self, model: Model, nodes: np.ndarray, solve, exact_volume_steps: int) -> None:
         self.model, self.nodes, self.solve = model, nodes, solve
+        self.exact_volume_steps = exact_volume_steps
         self.local = np.full(model.node_count, -1, np.int64)
         self.local[nodes] = np.arange(nodes.size)
         self.tangent = Tangent(model, incident_springs(model, nodes), nodes, self.local)
@@ -170,32 +178,46 @@ class _Newton:
         return self.force[self.nodes].copy()
 
     def run(self, state: State, C: KernelContacts, tolerance: float, limit: int) -> StaticResult:
-        nodes = self.nodes
         residual = self.residual_of(state, C, state.node_position)
         norm = float(np.max(np.abs(residual))) if residual.size else 0.0
         iterations = 0
         while norm > tolerance and iterations < limit:
-            position = state.node_position
-            exact = self.tangent.at(position, C, exact=True)
-            step = self.solve(exact, residual.ravel())
-            if step is None:  # indefinite: the clamped, semi-definite tangent
-                clamped = self.tangent.at(position, C)
-                step = self.solve(clamped, residual.ravel(), direct=True)
-            step = step.reshape(-1, 3)
-            scale = 1.0
-            base = state.node_position[nodes].copy()
-            while True:
-                trial = state.node_position.copy()
-                trial[nodes] = base + scale * step
-                trial_residual = self.residual_of(state, C, trial)
-                trial_norm = float(np.max(np.abs(trial_residual)))
-                if trial_norm < norm or scale < 1e-4:
-                    break
-                scale *= 0.5
-            state.node_position[...] = trial
-            residual, norm = trial_residual, trial_norm
+            geometric = iterations < self.exact_volume_steps
+            found = self.step(state, C, residual, norm, geometric)
+            state.node_position[...], residual, norm = found
             iterations += 1
         return StaticResult(state, iterations, norm, norm <= tolerance)
+
+    def step(self, state: State, C: KernelContacts, residual, norm: float, geometric: bool):
+        """One Newton step on the exact tangent (the volume's geometric part only if
+        ``geometric``), with the line search; where that is indefinite or finds no descent,
+        on the clamped tangent (module docstring)."""
+        position, rhs = state.node_position, residual.ravel()
+        K = self.tangent.at(position, C, exact=True, volume_geometric=geometric)
+        step = self.solve(K, rhs)
+        found = None if step is None else self.search(state, C, step, norm)
+        if found is not None:
+            return found
+        step = self.solve(self.tangent.at(position, C), rhs, direct=True)
+        return self.search(state, C, step, norm, accept=True)
+
+    def search(self, state, C, step: np.ndarray, norm: float, *, accept: bool = False):
+        """(position, residual, its max) along ``step``, halved until the residual's max falls
+        below ``norm``; past MIN_STEP, the last point if ``accept``, else None."""
+        step = step.reshape(-1, 3)
+        base = state.node_position[self.nodes].copy()
+        scale = 1.0
+        while True:
+            trial = state.node_position.copy()
+            trial[self.nodes] = base + scale * step
+            trial_residual = self.residual_of(state, C, trial)
+            trial_norm = float(np.max(np.abs(trial_residual)))
+            if trial_norm < norm or scale < MIN_STEP:
+                break
+            scale *= 0.5
+        if trial_norm >= norm and not accept:
+            return None
+        return trial, trial_residual, trial_norm
 
 
 #: A rest direction component below this counts as zero (a spring across the axis).

@@ -97,11 +97,14 @@ class Tangent:
         self.tet_keep = (tp >= 0) & (tq >= 0)
         return node[self.pair_p], node[self.pair_q], tp[self.tet_keep], tq[self.tet_keep]
 
-    def at(self, position: np.ndarray, contacts, *, exact: bool = False):
-        """K (CSR, N/m) at ``position`` (model nodes, m) with ``contacts``' drag stiffness."""
+    def at(self, position: np.ndarray, contacts, *, exact: bool = False, volume_geometric=None):
+        """K (CSR, N/m) at ``position`` (model nodes, m) with ``contacts``' drag stiffness;
+        ``exact``: the geometric terms kept, the volume's unless ``volume_geometric`` is
+        False (the springs' exact, the volume's Gauss–Newton)."""
         values = [self._spring_values(position, exact)]
         if self.volume is not None:
-            values += self._volume_values(position, exact)
+            geometric = exact if volume_geometric is None else volume_geometric
+            values += self._volume_values(position, geometric)
         slot = contacts.node_contact[self.nodes]
         diagonal = np.zeros(self.nodes.size)
         touched = slot >= 0

@@ -131,21 +131,24 @@ def test_a_failed_increment_is_halved_and_a_hopeless_one_reported():
 def test_the_default_solver_reaches_the_jacobi_cg_equilibrium_quadratically():
     """The nested-dissection LU with the exact volume tangent against the Jacobi-CG solver it
     replaced (tissue.static.solve_spd), on a nearly incompressible (E, ν) box under a push of
-    strains about 30 %: the same equilibrium to 1e-7 of the peak, and with the volume's exact
-    tangent in at most 5 Newton iterations a load step (its Gauss–Newton part alone took
-    9–14 on the study's box, docs/studies/continuum.md)."""
+    strains about 30 %: the same equilibrium to 1e-7 of the peak; with the volume's exact
+    tangent (exact_volume_steps) in at most 5 Newton iterations a load step, fewer than with
+    its Gauss–Newton part (the default)."""
     model = box_lattice(SHAPE, material=Material(young_modulus=5e3, poisson_ratio=0.49))
     top = top_centre_node(SHAPE)
     contacts = Contacts(model, max_force=1.0)
     contacts.add_push(top, [0.0, -0.02, 0.0])
     ours = solve_static(model, contacts.kernel(), load_steps=2)
     theirs = solve_static(model, contacts.kernel(), load_steps=2, solver=solve_spd)
-    assert ours.converged and theirs.converged
+    exact = solve_static(model, contacts.kernel(), load_steps=2, exact_volume_steps=60)
+    assert ours.converged and theirs.converged and exact.converged
     u = theirs.state.displacement(model)
     assert abs(u[top, 1]) > 0.25 * 0.004
     difference = ours.state.node_position - theirs.state.node_position
     assert np.abs(difference).max() < 1e-7 * np.abs(u).max()
-    assert ours.iterations <= 2 * 5
+    difference = exact.state.node_position - theirs.state.node_position
+    assert np.abs(difference).max() < 1e-7 * np.abs(u).max()
+    assert exact.iterations <= 2 * 5 < ours.iterations
 
 
 def test_a_solve_from_another_load_s_equilibrium_reaches_the_same_answer():
