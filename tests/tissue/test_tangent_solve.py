@@ -9,7 +9,7 @@ from tissue import Material, box_lattice
 from tissue.forces import no_contacts
 from tissue.integrators import incident_springs
 from tissue.tangent import Tangent
-from tissue.tangent_solve import TangentSolver, _node_graph, _split, dissection_order
+from tissue.tangent_solve import RTOL, TangentSolver, _node_graph, _split, dissection_order
 
 SHAPE = (12, 6, 12)
 
@@ -69,7 +69,7 @@ def test_a_solve_matches_a_direct_one_and_a_nearby_matrix_reuses_the_factorisati
     _, nearby = lattice_tangent(nu=0.485)
     second = solver(nearby, rhs)
     assert solver.factorisations == 1 and solver.iterations > 0
-    assert np.linalg.norm(nearby @ second - rhs) < 1e-9 * np.linalg.norm(rhs)
+    assert np.linalg.norm(nearby @ second - rhs) < RTOL * np.linalg.norm(rhs)
 
 
 def test_a_matrix_far_from_the_factorised_one_is_factorised_anew():
