@@ -5,11 +5,12 @@ every other node held where it is, by Newton's method on the tangent stiffness (
 and a backtracking line search on the residual norm. Viscoelastic arms are
 taken as relaxed (the long-term equilibrium: q = 0) and dashpots carry no load at rest.
 
-Newton uses the exact tangent (springs' and volume elements' geometric terms included),
-solved by a nested-dissection sparse LU reused as CG's preconditioner (tissue.tangent_solve),
-and converges quadratically (5 iterations for a push on an 8×5×8 box); where compressed springs
-make it indefinite (negative curvature: buckling), that step falls back to the tangent with the
-geometric terms clamped (as in tissue.implicit), positive semi-definite, solved directly.
+Newton uses the springs' exact tangent and the volume term's Gauss–Newton block (its exact
+part only for ``exact_volume_steps``), solved by a nested-dissection sparse LU reused as CG's
+preconditioner (tissue.tangent_solve), and converges quadratically on springs (5 iterations
+for a push on an 8×5×8 box); where compressed springs make it indefinite (negative curvature:
+buckling) or its step finds no descent, that step falls back to the tangent with the geometric
+terms clamped (as in tissue.implicit), positive semi-definite, solved directly.
 A 6-neighbour lattice has zero-energy shear modes (docs/design.md §4). Where they let a set of
 nodes translate along an axis with no spring to a held node resisting (every free line of the
 whole 6-neighbour body: nothing holds a horizontal line but its own springs), the problem has

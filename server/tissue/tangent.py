@@ -4,9 +4,10 @@ Per spring: B = k_t u uᵀ + (T/L)(I − u uᵀ), k_t = k(1 + 3β(e/l)²), with 
 clamped at zero in compression unless the exact tangent is asked for (as in tissue.implicit).
 Per volume element (tissue.volume), W = ½ κ V0 (V/V0 − 1)²: the Gauss–Newton block
 (κ/V0) ∂V ∂Vᵀ, and in the exact tangent its geometric part κ (V/V0 − 1) ∂²V, summed over the
-element's tets, which makes Newton converge quadratically under a large push
-(docs/studies/continuum.md, "The static solve"). Drags add their stiffness on the diagonal, and
-a Tikhonov term REGULARISATION · mean(diag K) keeps a semi-definite tangent solvable.
+element's tets, with which Newton converges quadratically under a moderate push (tissue.static
+uses it only when asked: docs/studies/continuum.md, "The static solve"). Drags add their
+stiffness on the diagonal, and a Tikhonov term REGULARISATION · mean(diag K) keeps a
+semi-definite tangent solvable.
 
 :class:`Tangent` finds the sparse pattern once for a set of nodes and fills its values at each
 position, so a Newton iteration pays no sort.
