@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from tissue import box_lattice, top_centre_node
+from tissue import Material, box_lattice, top_centre_node
 from tissue.contacts import Contacts
 from tissue.errors import SingularProblemError
 from tissue.forces import compute_forces, kernel_model
 from tissue.simulation import Simulation
-from tissue.static import check_determined, solve_static
+from tissue.static import check_determined, solve_spd, solve_static
 
 SHAPE = (8, 5, 8)
 
@@ -126,3 +126,39 @@ def test_a_failed_increment_is_halved_and_a_hopeless_one_reported():
     assert not hopeless.converged and hopeless.residual > 0.0
     with pytest.raises(ValueError, match="load_steps"):
         solve_static(model, contacts, load_steps=0)
+
+
+def test_the_default_solver_reaches_the_jacobi_cg_equilibrium_quadratically():
+    """The nested-dissection LU with the exact volume tangent against the Jacobi-CG solver it
+    replaced (tissue.static.solve_spd), on a nearly incompressible (E, ν) box under a push of
+    strains about 30 %: the same equilibrium to 1e-7 of the peak; with the volume's exact
+    tangent (exact_volume_steps) in at most 5 Newton iterations a load step, fewer than with
+    its Gauss–Newton part (the default)."""
+    model = box_lattice(SHAPE, material=Material(young_modulus=5e3, poisson_ratio=0.49))
+    top = top_centre_node(SHAPE)
+    contacts = Contacts(model, max_force=1.0)
+    contacts.add_push(top, [0.0, -0.02, 0.0])
+    ours = solve_static(model, contacts.kernel(), load_steps=2)
+    theirs = solve_static(model, contacts.kernel(), load_steps=2, solver=solve_spd)
+    exact = solve_static(model, contacts.kernel(), load_steps=2, exact_volume_steps=60)
+    assert ours.converged and theirs.converged and exact.converged
+    u = theirs.state.displacement(model)
+    assert abs(u[top, 1]) > 0.25 * 0.004
+    difference = ours.state.node_position - theirs.state.node_position
+    assert np.abs(difference).max() < 1e-7 * np.abs(u).max()
+    difference = exact.state.node_position - theirs.state.node_position
+    assert np.abs(difference).max() < 1e-7 * np.abs(u).max()
+    assert exact.iterations <= 2 * 5 < ours.iterations
+
+
+def test_a_solve_from_another_load_s_equilibrium_reaches_the_same_answer():
+    model, light = _patch_push(0.05)
+    _, heavy = _patch_push(0.15)
+    cold = solve_static(model, heavy, load_steps=3)
+    first = solve_static(model, light)
+    warm = solve_static(model, heavy, initial=first.state, start=light, load_steps=2)
+    assert cold.converged and first.converged and warm.converged
+    assert np.abs(warm.state.node_position - cold.state.node_position).max() < 1e-9
+    _, other = _patch_push(0.05)
+    with pytest.raises(ValueError, match="start"):
+        solve_static(model, heavy, start=other._replace(contact_force=np.zeros(1)), load_steps=2)
