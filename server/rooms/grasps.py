@@ -42,7 +42,7 @@ def largest_elongation(positions, a, b, rest_length) -> float:
 
 
 # One pass, without the interpreter lock, instead of numpy's temporaries over every node and
-# spring, which on a 64³ body took 33-48 ms a grab (docs/performance/abuse.md, the grabs).
+# spring, which held the loop for a large body's grab (docs/performance/abuse.md, the grabs).
 @numba.njit(cache=True, nogil=True, boundscheck=False)
 def springs_near(rest, node, radius, spring_node) -> np.ndarray:
     """The springs (increasing) with an end within ``radius`` (m) of node ``node``'s rest."""

@@ -1,14 +1,8 @@
 """What every study shares: a fast static reference, error measures, timing, output.
 
-Static reference (:func:`equilibrium`). tissue.static.solve_static solves each Newton step with
-scipy's sparse LU (SuperLU, COLAMD ordering); on the paper's 30×15×30 box (37,800 unknowns)
-one solve took 214 s here, against 0.7 s for conjugate gradients with a Jacobi preconditioner
-on the same matrix. The studies need hundreds of such solves, so this module runs the same
-Newton iteration (the engine's residual, tissue.forces.compute_forces, and its tangent,
-tissue.static.tangent_stiffness, with the same line search and the same treatment of viscoelastic
-arms) and only swaps the linear solver. The tangent is positive definite on a body with
-shear-stiff springs and fixed nodes, which CG needs; a 6-neighbour lattice's singular tangent
-gets the engine's Tikhonov term.
+Static reference (:func:`equilibrium`): the engine's own static solve, tissue.static.solve_static
+(Newton on the engine's residual and tangent, its linear solves by a reused sparse LU as CG's
+preconditioner: tissue.tangent_solve), so a study's reference is the engine's equilibrium.
 
 Errors (:class:`ErrorNorms`, docs/studies/README.md "What the errors measure") compare a
 displacement field u with a reference u*, both (N, 3) m, each named for what it measures:
@@ -99,7 +93,7 @@ def equilibrium(
 ) -> StaticResult:
     """Static equilibrium of ``nodes`` (default every free node), others held where
     ``initial`` has them (default at rest): the engine's tissue.static.solve_static
-    (exact-tangent Newton with CG). ``tolerance`` is the largest residual force accepted, N."""
+    (Newton, see the module docstring). ``tolerance`` is the largest residual force accepted, N."""
     return solve_static(
         model,
         contacts,
