@@ -130,3 +130,34 @@ def send_welcome(room: Room, client: Client, join: wire.Join, member: Member) ->
             client.send_message(wire.GrabGranted(
                 user=user.user, seq=user.grab.seq, node=user.grab.node, tick=room.core.tick
             ))  # fmt: skip
+
+
+def leave_now(room: Room, member: Member, reason: str, now: float) -> None:
+    """``member``'s connection went, applied at a boundary (:meth:`Room.leave`): "dropped"
+    keeps the member for its resume grace (SPEC §6.1); any other ``reason`` takes it out."""
+    room.departed_bytes += member.client.bytes_sent if member.client is not None else 0
+    member.client = None
+    if reason == "dropped" and room.config.resume_grace_s > 0:
+        member.dropped_at = now
+        room.departed(member.user, "dropped")
+        return
+    del room.users[member.user]
+    room.departed(member.user, "left" if reason == "left" else "disconnected")
+
+
+def expel_now(room: Room, member: Member, reason: str) -> None:
+    """``member`` taken out by an instructor (:meth:`Room.expel`): closed with 4004."""
+    if member.client is not None:
+        room.departed_bytes += member.client.bytes_sent
+        member.client.close("removed", reason)
+    del room.users[member.user]
+    room.departed(member.user, "removed")
+
+
+def expire_graces(room: Room, now: float) -> None:
+    """The dropped members whose resume grace has run out at ``now`` leave (SPEC §6.1)."""
+    for member in list(room.users.values()):
+        grace = room.config.resume_grace_s if member.grace_s is None else member.grace_s
+        if member.dropped_at is not None and now - member.dropped_at > grace:
+            del room.users[member.user]
+            room.departed(member.user, "timeout")

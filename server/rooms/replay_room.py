@@ -28,7 +28,7 @@ from .core import RoomCore
 from .errors import JoinError
 from .figures import send_stats
 from .handlers import INSTRUCTOR_REQUESTS, REPLAY_REQUESTS
-from .members import Member, take_back
+from .members import Member, expel_now, expire_graces, leave_now, take_back
 from .organ_label import organ_label
 from .outputs import Arrived, Departed, Send
 from .playback import ENDED, Playback
@@ -149,27 +149,13 @@ class ReplayRoom(Room):
             client.send_message(message)
         client.send_message(self.replay_event())
 
-    def _leave_now(self, member: Member, reason: str, now: float) -> None:
-        self._departed_bytes += member.client.bytes_sent if member.client is not None else 0
-        member.client = None
-        if reason == "dropped" and self.config.resume_grace_s > 0:
-            member.dropped_at = now
-        else:
-            del self.users[member.user]
-
-    def _expel_now(self, member: Member, reason: str) -> None:
-        if member.client is not None:
-            self._departed_bytes += member.client.bytes_sent
-            member.client.close("removed", reason)
-        del self.users[member.user]
+    def departed(self, user_id: int, reason: str) -> None:
+        """Nothing logged: a replay's log is the recording's."""
 
     def _expire(self, now: float) -> None:
         """The watchers' grace (a replay has no leases of its own: the recording's expire as
         recorded), and the linger of a replay no one watches."""
-        grace = self.config.resume_grace_s
-        for member in list(self.users.values()):
-            if member.dropped_at is not None and now - member.dropped_at > grace:
-                del self.users[member.user]
+        expire_graces(self, now)
         if any(m.client is not None for m in self.users.values()):
             self.empty_since = None
         elif self.empty_since is None:
@@ -205,11 +191,11 @@ class ReplayRoom(Room):
             user_id, client, message = self.inbox.popleft()
             member = self.users.get(user_id)
             if member is not None and isinstance(message, tuple) and message[0] == "expel":
-                self._expel_now(member, message[1])
+                expel_now(self, member, message[1])
             elif member is None or member.client is not client:
                 continue
             elif isinstance(message, tuple):
-                self._leave_now(member, message[1], now)
+                leave_now(self, member, message[1], now)
             elif client is not None and not client.closed:
                 if isinstance(message, wire.Ping):
                     self.pong(client, message)

@@ -40,7 +40,7 @@ from .failures import EngineFailures, engine_failed
 from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
-from .members import Member, Welcomes, send_welcome, take_back
+from .members import Member, Welcomes, expel_now, expire_graces, leave_now, send_welcome, take_back
 from .outputs import Send, clip
 from .rates import RateLedger
 from .refusals import over_rate
@@ -123,7 +123,8 @@ class Room:
         #: The lazy requests the physics call planned applies inside its ticks (rooms.deferred).
         self._in_call: list[deferred.InCall] = []
         self.client_figures = ClientFigures(now)
-        self._departed_bytes = 0
+        #: Bytes written to the connections that have gone (:attr:`bytes_out_total`).
+        self.departed_bytes = 0
         self.closed = False
         #: Whether what lasts of the room is not being saved (web.keeper sets it: a full disk,
         #: or a database away past its outage bound); its figures say so.
@@ -262,11 +263,11 @@ class Room:
                 message = message.message
             member = self.users.get(user_id)
             if member is not None and isinstance(message, tuple) and message[0] == "expel":
-                self._expel_now(member, message[1])  # whichever connection it has now
+                expel_now(self, member, message[1])  # whichever connection it has now
             elif member is None or member.client is not client:
                 continue  # already removed, or resumed by a newer connection
             elif isinstance(message, tuple):
-                self._leave_now(member, message[1], now)
+                leave_now(self, member, message[1], now)
             elif client is None or client.closed:
                 continue  # it left before it came up
             elif isinstance(message, wire.Ping):
@@ -283,16 +284,9 @@ class Room:
             wire.Pong(seq=ping.seq, time_s=ping.time_s, server_time_s=server_time_s)
         )
 
-    def _leave_now(self, member: Member, reason: str, now: float) -> None:
-        self._departed_bytes += member.client.bytes_sent if member.client is not None else 0
-        member.client = None
-        if reason == "dropped" and self.config.resume_grace_s > 0:
-            member.dropped_at = now
-            apply_input(self, Left(self.core.tick, member.user, "dropped"))
-            return
-        del self.users[member.user]
-        reason = "left" if reason == "left" else "disconnected"
-        apply_input(self, Left(self.core.tick, member.user, reason))
+    def departed(self, user_id: int, reason: str) -> None:
+        """Log that ``user_id`` dropped or left (rooms.members: ``reason`` as Left's)."""
+        apply_input(self, Left(self.core.tick, user_id, reason))
 
     def settle_restored_members(self) -> None:
         """After a restore (web.keeper): a user the core holds but the shell has no member for
@@ -305,13 +299,6 @@ class Room:
             if member.client is None:
                 apply_input(self, Left(self.core.tick, member.user, "dropped"))
 
-    def _expel_now(self, member: Member, reason: str) -> None:
-        if member.client is not None:
-            self._departed_bytes += member.client.bytes_sent
-            member.client.close("removed", reason)
-        del self.users[member.user]
-        apply_input(self, Left(self.core.tick, member.user, "removed"))
-
     def tend(self, now: float) -> None:
         """An idle room's wall-time deadlines at ``now`` (:attr:`idle`), without a cycle: the
         dropped users' grace, and the watchers' stats."""
@@ -323,11 +310,7 @@ class Room:
     def _expire(self, now: float) -> None:
         for user_id in self.core.expired_leases():
             apply_input(self, LeaseExpired(self.core.tick, user_id))
-        for member in list(self.users.values()):
-            grace = self.config.resume_grace_s if member.grace_s is None else member.grace_s
-            if member.dropped_at is not None and now - member.dropped_at > grace:
-                del self.users[member.user]
-                apply_input(self, Left(self.core.tick, member.user, "timeout"))
+        expire_graces(self, now)
 
     def _holds_grab(self, user_id: int) -> bool:
         user = self.core.users.get(user_id)
@@ -471,7 +454,7 @@ class Room:
     @property
     def bytes_out_total(self) -> int:
         """Bytes written to every client since the room started."""
-        return self._departed_bytes + sum(c.bytes_sent for c in self.member_clients())
+        return self.departed_bytes + sum(c.bytes_sent for c in self.member_clients())
 
     def figures(self) -> dict:
         """The room's statistics for REST and metrics."""
