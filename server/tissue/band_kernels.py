@@ -38,9 +38,9 @@ DIRECT_MIN_OFFSET = 256
 def _make_band_loop(uniform: bool, direct: bool):
     """The spring loop over ``count`` slots of one band from lower end ``base``, with
     ``uniform`` and ``direct`` frozen into the code: as run-time branches inside the loop they
-    stopped LLVM from vectorising it (2.3× slower). Adds each spring's force to the lower end;
-    ``direct`` subtracts it from the upper end in the loop (the ends' ranges must not overlap),
-    otherwise leaves it in ``t*`` for ``_subtract_upper``. Returns the energy, J.
+    stopped LLVM from vectorising it (docs/performance/engine.md). Adds each spring's force to
+    the lower end; ``direct`` subtracts it from the upper end in the loop (the ends' ranges must
+    not overlap), otherwise leaves it in ``t*`` for ``_subtract_upper``. Returns the energy, J.
 
     1/|r| is a single-precision estimate refined by two Newton steps in double precision
     (relative error ~1e-16): a square root and a division kept the loop waiting on the divider.
@@ -134,7 +134,8 @@ def banded_symplectic_step(
     tx = scratch[6]
     ty = scratch[7]
     tz = scratch[8]
-    # The (N, 3) arrays are read flat with unsigned indices ([i, c] was 3× slower).
+    # The (N, 3) arrays are read flat with unsigned indices: [i, c] is far slower
+    # (docs/performance/engine.md).
     position_in = pos_in.reshape(-1)
     velocity_in = vel_in.reshape(-1)
     position_out = pos_out.reshape(-1)
@@ -180,8 +181,8 @@ def banded_symplectic_step(
                 count = np.uint64(min(c0 + chunk, a1) - c0)
                 k = band_stiffness[band]
                 rest = band_rest_length[band]
-                # One call per variant: a variable holding either function made numba call
-                # through a function pointer (18 % slower).
+                # One call per variant: a variable holding either function makes numba call
+                # through a function pointer (docs/performance/engine.md).
                 if uniform[band] and direct:
                     energy += _loop_uniform_direct(
                         px, py, pz, fx, fy, fz, tx, ty, tz, node_free, presence, stiffness,
