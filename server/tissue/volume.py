@@ -237,8 +237,9 @@ def continuum_springs(model, material) -> tuple[np.ndarray, VolumeElements | Non
     if rule is not None:
         return rule.springs(model, material)  # type: ignore[no-any-return]
     if model.metadata.get("neighbours") != 18 or "spacing" not in model.metadata:
+        given = f"E {material.young_modulus:g} Pa, nu {material.poisson_ratio:g}"
         raise InvalidArgumentError(
-            "material", material,
+            "material", given,
             "springs by stiffness: (E, nu) is calibrated on the 18-neighbour box lattice and on "
             "solid (tetrahedral) organs only",
         )  # fmt: skip

@@ -71,5 +71,6 @@ def test_a_stiffness_after_young_modulus_goes_back_to_the_volume_term_as_built()
 def test_a_hollow_organ_refuses_young_modulus_and_poisson_ratio_saying_where_it_works():
     position, triangles = sphere_surface()
     organ = hollow_organ(position, triangles)
-    with pytest.raises(InvalidArgumentError, match="solid \\(tetrahedral\\) organs"):
+    with pytest.raises(InvalidArgumentError, match="solid \\(tetrahedral\\) organs") as refused:
         apply_material(organ.model, Material(young_modulus=E, poisson_ratio=0.45))
+    assert "nu 0.45" in str(refused.value) and "Material(" not in str(refused.value)
