@@ -63,6 +63,9 @@ active = region.order.size
 # This tree's kernel may take the guard's budget reset (issue 22): none here.
 takes_budget = "budget_terms" in inspect.signature(_packed_steps.py_func).parameters
 budget = (np.empty(2), False, False, 0.0, np.zeros(0), 0.0, 0.0) if takes_budget else ()
+# And the volume term's arrays (tissue.volume), empty for this model.
+takes_volume = "volume_rest" in inspect.signature(_packed_steps.py_func).parameters
+volume = (*region.volume, region.volume_force) if takes_volume else ()
 region.position[...] = sim.state.node_position[region.nodes]
 region.velocity[:active] = sim.state.node_velocity[region.order]
 position, velocity = region.position.copy(), region.velocity.copy()
@@ -77,7 +80,7 @@ def bare():
         region.contact_slot, region.load, contacts.contact_force, contacts.contact_target,
         contacts.contact_stiffness, contacts.contact_damping, region.position, region.velocity,
         region.force, 1e-3, steps, math.inf, energies, plan.t, 0.0, 1.0, 0.0, plan.s, plan.f,
-        *budget,
+        *budget, *volume,
     )  # fmt: skip
 
 
