@@ -24,8 +24,11 @@ its [min–max] and the median ratio to the kernel over the rounds (``ROUNDS``, 
 Last, the divider's own bound: a vectorised loop of a square root and a division per element
 over 4,096 contiguous doubles, ns per element (wall time, best of its repeats' medians).
 
-Run from the repository root with the venv: ``.venv/bin/python docs/performance/ab_region_pairs.py
-40``. The variants are compiled without numba's cache (their source is generated here).
+Run from the repository root with the venv (``ROUNDS`` 40 in engine.md):
+
+    .venv/bin/python docs/performance/ab_region_pairs.py 40
+
+The variants are compiled without numba's cache (their source is generated here).
 """
 
 import math
