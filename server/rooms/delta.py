@@ -86,6 +86,9 @@ class Quantiser:
         self._serial = 0
         self._previous_held: np.ndarray | None = None
         self._changes: deque[tuple[int, np.ndarray | None]] = deque(maxlen=self.HISTORY)
+        #: The last answer of changed_since: (the latest share's serial, the serial asked, the
+        #: nodes), which the clients only read.
+        self._known: tuple[int, int, np.ndarray | None] = (-1, -1, None)
 
     @property
     def half_step_m(self) -> float:
@@ -116,6 +119,14 @@ class Quantiser:
         (``serial`` older than the history): then every node must be compared."""
         if not self._changes or self._changes[0][0] > serial + 1:
             return None
+        known_at, known_serial, known = self._known
+        if known_at == self._serial and known_serial == serial:
+            return known  # the clients of one send mostly ask for one serial
+        known = self._changes_after(serial)
+        self._known = (self._serial, serial, known)
+        return known
+
+    def _changes_after(self, serial: int) -> np.ndarray | None:
         parts = []
         for number, changed in self._changes:
             if number > serial:
@@ -190,7 +201,7 @@ class SendState:
         owed = self._last_nodes if self.frame_seq > self.base_seq else None
         made = _MADE.find(shared, self, owed)
         if made is not None:  # a client in step with one before it: its delta, renumbered
-            self.held[made.nodes] = shared.held[made.nodes]
+            _copy_rows(self.held, shared.held, made.nodes)  # numpy's fancy indexing: ~30 times
             return wire.renumber_frame(made.frame, *self._numbered(shared, made.nodes))
         held_before = self.held.copy()
         touched = np.zeros(self.node_count, dtype=bool)
@@ -300,12 +311,13 @@ class _MadeDeltas:
         for made in self._made:
             if made.last_serial != state.last_serial or made.threshold != state.threshold:
                 continue
-            if made.owed is None or owed is None:
-                if made.owed is not owed:
-                    continue
-            elif not np.array_equal(made.owed, owed):
+            # A client in step is owed the very array the first one was (its last frame's
+            # nodes, shared when renumbered): compared by identity before by value.
+            if made.owed is not owed and (
+                made.owed is None or owed is None or not np.array_equal(made.owed, owed)
+            ):
                 continue
-            if held is not None and np.array_equal(made.held, held):
+            if held is not None and _same_values(made.held, held):
                 return made
         return None
 
@@ -405,6 +417,28 @@ def _collect_delta(changed, shared_held, held, touched, threshold, source, index
     return count
 
 
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _copy_rows(target, source, rows):
+    """``target[rows] = source[rows]`` for (N, 3) arrays and (k,) row indices, bit for bit."""
+    for i in range(rows.size):
+        row = rows[i]
+        for axis in range(3):
+            target[row, axis] = source[row, axis]
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _same_values(a, b):
+    """``np.array_equal(a, b)`` for two (N, 3) arrays (by value: NaN differs, -0.0 is 0.0),
+    stopping at the first difference, without numpy's temporary array."""
+    if a.shape != b.shape:
+        return False
+    for i in range(a.shape[0]):
+        for axis in range(3):
+            if a[i, axis] != b[i, axis]:
+                return False
+    return True
+
+
 def warm_up() -> None:
     """Compile this module's kernels (see tissue.warmup) for both wire forms, on two nodes."""
     quantiser = Quantiser(np.zeros((2, 3)), 0.05)
@@ -416,3 +450,5 @@ def warm_up() -> None:
             np.arange(2), held + 1.0, held.copy(), np.zeros(2, dtype=bool), 0.5, source,
             np.empty(2, np.uint32), np.empty((2, 3), source.dtype),
         )  # fmt: skip
+    _copy_rows(held, held + 1.0, np.arange(2, dtype=np.uint32))
+    _same_values(held, held + 1.0)

@@ -155,9 +155,10 @@ def test_a_delta_carries_every_node_of_the_unacked_frames_until_their_acks():
     assert _nodes(state.delta(quantiser.shared(11, 0.011, position))) == []
 
 
-def _lockstep_frames(monkeypatch, reuse: bool) -> list[list[bytes]]:
-    """Three clients' frames over 30 shares: two ack every frame (in step), the third only
-    every third; with ``reuse`` off, each delta is made on its own."""
+def _lockstep_frames(monkeypatch, reuse: bool) -> tuple[list[list[bytes]], list[bytes]]:
+    """Three clients' frames over 30 shares, and what each holds at the end (its bytes): two
+    ack every frame (in step), the third only every third; with ``reuse`` off, each delta is
+    made on its own."""
     find, found = delta_module._MadeDeltas.find, []
 
     def counted(*args):
@@ -183,13 +184,53 @@ def _lockstep_frames(monkeypatch, reuse: bool) -> list[list[bytes]]:
             if k < 2 or tick % 3 == 0:
                 state.ack(state.frame_seq)
     assert (sum(found) >= 29) if reuse else not any(found)  # the second client: every share
-    return frames
+    return frames, [state.held.tobytes() for state in states]
 
 
 def test_clients_in_step_get_the_bytes_of_deltas_made_each_on_its_own(monkeypatch):
-    reused = _lockstep_frames(monkeypatch, reuse=True)
-    made = _lockstep_frames(monkeypatch, reuse=False)
+    reused, reused_held = _lockstep_frames(monkeypatch, reuse=True)
+    made, made_held = _lockstep_frames(monkeypatch, reuse=False)
     assert reused == made
+    assert reused_held == made_held  # bit for bit
     first, second = (wire.decode_binary(f) for f in (reused[0][-1], reused[1][-1]))
     assert second.frame_seq == first.frame_seq + 7 and len(first.node_index) > 20
     np.testing.assert_array_equal(first.node_position, second.node_position)
+
+
+def test_the_kernels_of_a_reused_delta_are_numpys_forms():
+    rng = np.random.default_rng(8)
+    source = rng.normal(0, 1, (40, 3)).astype(np.float32)
+    for rows in (np.array([], np.uint32), np.array([0, 7, 39], np.uint32), np.arange(40)):
+        target, expected = (rng.normal(0, 1, (40, 3)).astype(np.float32),) * 2
+        target, expected = target.copy(), target.copy()
+        delta_module._copy_rows(target, source, rows)
+        expected[rows] = source[rows]
+        assert target.tobytes() == expected.tobytes()
+    same = source.copy()
+    cases = [same, source + 1e-7, np.where(source > 0, source, np.float32(np.nan))]
+    signed = source.copy()
+    signed[3, 1], same[3, 1] = np.float32(-0.0), np.float32(0.0)
+    cases += [signed, source[:39]]
+    for other in cases:
+        assert delta_module._same_values(same, other) == np.array_equal(same, other)
+    nan = np.full((4, 3), np.nan, np.float32)
+    assert not delta_module._same_values(nan, nan.copy())
+
+
+def test_changed_since_answers_as_before_when_asked_again():
+    rng = np.random.default_rng(9)
+    rest = rng.uniform(0, 0.1, (60, 3))
+    quantiser, fresh = Quantiser(rest, 0.05), Quantiser(rest, 0.05)
+    position = rest.copy()
+    for tick in range(12):
+        moving = rng.choice(60, 9, replace=False)
+        position[moving] += rng.normal(0, 2e-4, (9, 3))
+        quantiser.shared(tick, tick * 1e-3, position)
+        fresh.shared(tick, tick * 1e-3, position)
+        for serial in rng.integers(0, tick + 2, 6):  # asked again, and after a new share
+            got, expected = quantiser.changed_since(int(serial)), fresh._changes_after(int(serial))
+            if int(serial) + 1 < fresh._changes[0][0]:
+                expected = None
+            assert (got is None) == (expected is None)
+            if got is not None:
+                np.testing.assert_array_equal(got, expected)
