@@ -208,3 +208,29 @@ class Client:
             self.frames_sent += 1
         elif isinstance(item, str):
             self.bytes_sent += len(item.encode("utf-8"))
+
+    def written_all(self, items: list[str | bytes]) -> None:
+        """The transport wrote ``items``, the head of the outbox in order, none a close: as
+        :meth:`written` of each in turn, in one pass (web.socket writes a pass's at once)."""
+        outbox, keyed, frames, size = self.outbox, self._keyed, 0, 0
+        for item in items:
+            if outbox and outbox[0] is item:
+                outbox.popleft()
+            if isinstance(item, bytes):
+                frames += 1
+                size += len(item)
+            else:
+                size += len(item) if item.isascii() else len(item.encode("utf-8"))
+                if keyed:
+                    for key, waiting in keyed.items():
+                        if waiting is item:
+                            del keyed[key]  # sent: the next of its key queues anew
+                            break
+        self.bytes_sent += size
+        if frames:
+            self.frames_sent += frames
+            if self.state_waiting_since is not None and not any(
+                isinstance(i, bytes) for i in outbox
+            ):
+                self.state_waiting_since = None
+                self.refreshed = False

@@ -19,6 +19,7 @@ import itertools
 import logging
 import re
 import time
+import weakref
 from collections.abc import Mapping
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
@@ -155,6 +156,8 @@ class Connection:
 
     async def _serve(self, room: Room, client: Client) -> None:
         self.client = client
+        self._send_frames = self.ws.scope.get("extensions", {}).get(FRAMES_EXTENSION)
+        self._flushes = _flushes(asyncio.get_running_loop())
         ready = asyncio.Event()
         client.on_ready, client.on_close = self._on_ready, self._interrupt
         self._ready = ready
@@ -261,7 +264,7 @@ class Connection:
         else the pass queued for this client, in one transport write (:meth:`_flush`)."""
         if not self._flush_due:
             self._flush_due = True
-            asyncio.get_running_loop().call_soon(self._flush)
+            self._flushes.add(self)
 
     def _flush(self) -> None:
         """The outbox up to a close, in one write when the sender waits and the socket takes
@@ -273,12 +276,13 @@ class Connection:
     def _write_batch(self, client: Client) -> bool:
         """Write what waits in ``client``'s outbox ahead of a close in one transport write;
         False if there is none, a close is next, or the socket cannot take it now."""
-        send_frames = self.ws.scope.get("extensions", {}).get(FRAMES_EXTENSION)
-        items = list(itertools.takewhile(_is_message, client.outbox))
+        send_frames = self._send_frames
+        # A close is the last item queued, and only after the client is closed.
+        outbox = client.outbox
+        items = list(outbox if client.closed is None else itertools.takewhile(_is_message, outbox))
         if send_frames is None or not items or not send_frames(items):
             return False
-        for item in items:
-            client.written(item)
+        client.written_all(items)
         return not client.outbox
 
     async def _send_loop(self, client: Client) -> None:
@@ -380,6 +384,41 @@ _MAX_SEQ = int(wire.LIMITS["max_seq"])
 
 def _nothing() -> None:
     pass
+
+
+class _Flushes:
+    """The connections whose outboxes a pass of the event loop filled, flushed in the order
+    they filled from one callback after it: one handle a pass, not one a connection
+    (docs/decisions/one-write-per-pass.md)."""
+
+    def __init__(self, loop: asyncio.AbstractEventLoop) -> None:
+        self.loop = loop
+        self._due: list[Connection] = []
+
+    def add(self, connection: Connection) -> None:
+        if not self._due:
+            self.loop.call_soon(self._run)
+        self._due.append(connection)
+
+    def _run(self) -> None:
+        due, self._due = self._due, []
+        for connection in due:
+            try:
+                connection._flush()
+            except Exception:  # one connection's failure must not keep the others' bytes
+                log.exception("flush failed")
+
+
+_FLUSHES: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, _Flushes] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _flushes(loop: asyncio.AbstractEventLoop) -> _Flushes:
+    flushes = _FLUSHES.get(loop)
+    if flushes is None:
+        flushes = _FLUSHES[loop] = _Flushes(loop)
+    return flushes
 
 
 def _is_message(item: str | bytes | Close) -> bool:

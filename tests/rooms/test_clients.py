@@ -85,3 +85,37 @@ def test_a_client_that_reads_its_snapshot_may_be_refreshed_again_later():
     client.send_frame(_frame(3))
     clock.now = 3.5
     assert client.stale(clock.now)
+
+
+def _figures(client: Client) -> tuple:
+    return (list(client.outbox), dict(client._keyed), client.bytes_sent, client.frames_sent,
+            client.state_waiting_since, client.refreshed)  # fmt: skip
+
+
+def test_a_pass_written_at_once_counts_as_its_items_one_by_one():
+    rng = np.random.default_rng(4)
+    for trial in range(60):
+        pair = [_client(), _client()]
+        for client in pair:
+            client.clock = lambda: 1.0
+        for step in range(int(rng.integers(1, 12))):
+            kind = int(rng.integers(0, 4))
+            for client in pair:  # the same items (the same objects) into both
+                if kind == 0:
+                    client.send_frame(b"frame %d" % step)
+                elif kind == 1:
+                    client.send_text(f"force {step}", key="force")
+                elif kind == 2:
+                    client.send_text(f"pong {step} é")  # not ASCII: its bytes are counted
+                else:
+                    client.send_frame(b"welcome", state=False)
+        if trial % 3 == 0:
+            for client in pair:
+                client.written(client.next_item())  # one went before, on its own
+        taken = int(rng.integers(0, len(pair[0].outbox) + 1))
+        one_by_one, at_once = pair
+        items = list(at_once.outbox)[:taken]
+        for item in list(one_by_one.outbox)[:taken]:
+            one_by_one.written(item)
+        at_once.written_all(items)
+        assert _figures(at_once) == _figures(one_by_one)
