@@ -201,7 +201,7 @@ class SendState:
         owed = self._last_nodes if self.frame_seq > self.base_seq else None
         made = _MADE.find(shared, self, owed)
         if made is not None:  # a client in step with one before it: its delta, renumbered
-            _copy_rows(self.held, shared.held, made.nodes)  # numpy's fancy indexing: ~30 times
+            _copy_rows(self.held, shared.held, made.nodes)  # not numpy's slow fancy indexing
             return wire.renumber_frame(made.frame, *self._numbered(shared, made.nodes))
         held_before = self.held.copy()
         touched = np.zeros(self.node_count, dtype=bool)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import wire
 
@@ -67,8 +67,14 @@ def on_micrometre_grid(message: wire.Message) -> wire.Message:
     of a target's full doubles (docs/decisions/recording.md)."""
     if not isinstance(message, wire.Drag):
         return message
-    x, y, z = (round(value * 1e6) / 1e6 for value in message.target_m)
-    return replace(message, target_m=(x, y, z))
+    x, y, z = message.target_m
+    grid = (round(x * 1e6) / 1e6, round(y * 1e6) / 1e6, round(z * 1e6) / 1e6)
+    if type(message) is wire.Drag and _DRAG_FIELDS == ("seq", "target_m"):
+        return wire.Drag(seq=message.seq, target_m=grid)  # replace's message, without its walk
+    return replace(message, target_m=grid)
+
+
+_DRAG_FIELDS = tuple(field.name for field in fields(wire.Drag))
 
 
 def dumps(entries: Iterable[Input]) -> str:

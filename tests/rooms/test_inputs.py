@@ -1,5 +1,8 @@
 """The input log's written form (rooms.inputs)."""
 
+import dataclasses
+
+import numpy as np
 import pytest
 
 import wire
@@ -38,3 +41,15 @@ def test_a_drag_target_is_applied_on_the_micrometre_grid():
     assert on_micrometre_grid(snapped) == snapped  # already on it
     push = wire.Push(seq=5, force_n=(0.1234567891, 0.0, 0.0))
     assert on_micrometre_grid(push) is push
+
+
+def test_a_drag_on_the_grid_is_what_replace_makes():
+    rng = np.random.default_rng(3)
+    for seq in range(200):
+        target = tuple(float(v) for v in rng.normal(0, 0.1, 3))
+        drag = wire.Drag(seq=seq, target_m=target)
+        made = on_micrometre_grid(drag)
+        grid = tuple(round(v * 1e6) / 1e6 for v in target)
+        assert made == dataclasses.replace(drag, target_m=grid) and type(made) is wire.Drag
+    ping = wire.Ping(seq=1, time_s=0.5)
+    assert on_micrometre_grid(ping) is ping
