@@ -417,7 +417,9 @@ def _collect_delta(changed, shared_held, held, touched, threshold, source, index
     return count
 
 
-@numba.njit(cache=True, nogil=True, boundscheck=False)
+# The event loop calls these two between sends: holding the GIL through a call this short
+# spares it waiting to take the GIL back from the physics thread.
+@numba.njit(cache=True, boundscheck=False)
 def _copy_rows(target, source, rows):
     """``target[rows] = source[rows]`` for (N, 3) arrays and (k,) row indices, bit for bit."""
     for i in range(rows.size):
@@ -426,7 +428,7 @@ def _copy_rows(target, source, rows):
             target[row, axis] = source[row, axis]
 
 
-@numba.njit(cache=True, nogil=True, boundscheck=False)
+@numba.njit(cache=True, boundscheck=False)
 def _same_values(a, b):
     """``np.array_equal(a, b)`` for two (N, 3) arrays (by value: NaN differs, -0.0 is 0.0),
     stopping at the first difference, without numpy's temporary array."""
