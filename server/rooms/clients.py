@@ -20,7 +20,7 @@ room's clock is injected. Backpressure:
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import wire
@@ -209,9 +209,9 @@ class Client:
         elif isinstance(item, str):
             self.bytes_sent += len(item.encode("utf-8"))
 
-    def written_all(self, items: list[str | bytes]) -> None:
-        """The transport wrote ``items``, the head of the outbox in order, none a close: as
-        :meth:`written` of each in turn, in one pass (web.socket writes a pass's at once)."""
+    def written_all(self, items: Sequence[str | bytes | Close]) -> None:
+        """The transport wrote ``items``, the head of the outbox in order: as :meth:`written`
+        of each in turn, in one pass (web.socket writes a pass's at once)."""
         outbox, keyed, frames, size = self.outbox, self._keyed, 0, 0
         for item in items:
             if outbox and outbox[0] is item:
@@ -219,7 +219,7 @@ class Client:
             if isinstance(item, bytes):
                 frames += 1
                 size += len(item)
-            else:
+            elif isinstance(item, str):
                 size += len(item) if item.isascii() else len(item.encode("utf-8"))
                 if keyed:
                     for key, waiting in keyed.items():
