@@ -391,13 +391,12 @@ class _Flushes:
     they filled from one callback after it: one handle a pass, not one a connection
     (docs/decisions/one-write-per-pass.md)."""
 
-    def __init__(self, loop: asyncio.AbstractEventLoop) -> None:
-        self.loop = loop
-        self._due: list[Connection] = []
+    def __init__(self) -> None:
+        self._due: list[Connection] = []  # no reference to the loop: the loop is its key
 
     def add(self, connection: Connection) -> None:
         if not self._due:
-            self.loop.call_soon(self._run)
+            asyncio.get_running_loop().call_soon(self._run)
         self._due.append(connection)
 
     def _run(self) -> None:
@@ -417,7 +416,7 @@ _FLUSHES: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, _Flushes] = (
 def _flushes(loop: asyncio.AbstractEventLoop) -> _Flushes:
     flushes = _FLUSHES.get(loop)
     if flushes is None:
-        flushes = _FLUSHES[loop] = _Flushes(loop)
+        flushes = _FLUSHES[loop] = _Flushes()
     return flushes
 
 

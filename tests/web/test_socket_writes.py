@@ -1,6 +1,8 @@
 """web.socket's send side: the connections a pass filled are flushed from one callback."""
 
 import asyncio
+import gc
+import weakref
 
 from web import socket as socket_module
 
@@ -37,3 +39,13 @@ async def test_a_pass_flushes_its_connections_in_order_from_one_callback():
         assert flushed[-1] == "dee" and handles.count(flushes._run) == 2
     finally:
         del loop.call_soon
+
+
+def test_a_closed_loop_is_not_kept_by_its_flushes():
+    loop = asyncio.new_event_loop()
+    socket_module._flushes(loop)
+    gone = weakref.ref(loop)
+    loop.close()
+    del loop
+    gc.collect()
+    assert gone() is None
