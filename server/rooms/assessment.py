@@ -1,8 +1,9 @@
 """A session's assessment, computed from the core's state at fixed ticks (issue 19).
 
 The core calls :meth:`Assessor.sample` at every tick that is a multiple of :data:`SAMPLE_TICKS`
-(RoomCore.step_physics splits its advance there), reading only the simulation, the users' grabs,
-the room's force limits and its task. What the core is at those ticks is a function of its
+(RoomCore.step_physics keeps the tissue's state there, tissue.tick_states, or splits its advance
+there), reading only that state, the simulation's contacts, the users' grabs, the room's force
+limits and its task. What the core is at those ticks is a function of its
 input log, so a replay of the log re-scores the session exactly (docs/decisions/assessment.md).
 A sample is taken after the physics reached its tick and before that tick's inputs are applied.
 """
@@ -20,6 +21,8 @@ from .grasps import Grasp, total_metrics
 from .limits import default_limits
 
 if TYPE_CHECKING:
+    from tissue.model import State
+
     from .core import RoomCore
     from .users import User
 
@@ -109,8 +112,10 @@ class Assessor:
 
     # --- sampling (the physics thread) ---------------------------------------------------------
 
-    def sample(self, core: RoomCore, tick: int) -> None:
-        """The sample at ``tick`` (a multiple of SAMPLE_TICKS the physics just reached)."""
+    def sample(self, core: RoomCore, tick: int, state: State | None = None) -> None:
+        """The sample at ``tick`` (a multiple of SAMPLE_TICKS the physics reached): of the
+        tissue's ``state`` then, kept in the call that passed it (tissue.tick_states), or
+        the live state (None)."""
         self.end_tick = tick
         limits = core.force_limits
         last = self.limit_history[-1]
@@ -119,6 +124,7 @@ class Assessor:
         if core.task != self.task_name:
             self._change_task(core.task, tick)
         sim = core.sim
+        state = sim.state if state is None else state
         holding: dict[int, Grasp] = {}
         for user in self._users(core):
             record = self.records.get(user.user)
@@ -134,7 +140,7 @@ class Assessor:
                     grasp = Grasp(len(record.grasps) + 1, user.grab, sim, self.rest, tick)
                     record.grasps.append(grasp)
                     record.open = grasp
-                for level, force in grasp.sample(sim, tick, self.sample_s, limits):
+                for level, force in grasp.sample(sim, state, tick, self.sample_s, limits):
                     force_n = min(force, MAX_BREACH_FORCE_N)
                     self._breach(wire.ForceBreach(user=user.user, tick=tick, level=level,
                                                   force_n=force_n))  # fmt: skip
@@ -145,7 +151,7 @@ class Assessor:
             if record.open is not None and user_id not in core.users:
                 record.open = None
         if self.exercise is not None:
-            self._attempts(self.exercise.observe(tick, holding, sim, limits))
+            self._attempts(self.exercise.observe(tick, holding, state.node_position, limits))
 
     def _users(self, core: RoomCore) -> tuple[User, ...]:
         """The core's users, copied when they change: a join comes on the event loop while the

@@ -27,6 +27,7 @@ import wire
 from tissue.contacts import check_vector
 from tissue.report import add_report
 from tissue.simulation import Simulation
+from tissue.tick_states import TickStates
 
 from .assessment import SAMPLE_TICKS, Assessor
 from .config import RoomConfig, depth_policy
@@ -87,6 +88,8 @@ class RoomCore:
         self.outputs: list[Output] = []
         #: Sampled at every multiple of SAMPLE_TICKS the physics reaches (rooms.assessment).
         self.assessor: Assessor | None = None
+        self._kept: TickStates | None = None  # the states kept for its samples (step_physics)
+        self._kept_model: tissue.Model | None = None  # the model they were made for
 
     # --- inputs ---------------------------------------------------------------------------------
 
@@ -209,22 +212,37 @@ class RoomCore:
         """Advance the tissue ``ticks`` ticks; :meth:`commit_ticks` then moves the clock. Apart
         so that a worker thread may run this while the shell reads the core; only the
         simulation is touched here, and the assessor, which samples at every multiple of
-        SAMPLE_TICKS. ``moves``: drags (:meth:`move_of`) applied between these ticks at their
-        own, in order, after that tick's sample, as :meth:`apply` would have there
-        (docs/decisions/drags-in-the-call.md). The advance is split at each, which the
-        engine's result does not depend on (tissue.Simulation.advance_ticks)."""
+        SAMPLE_TICKS, from the state the advance kept at that tick (tissue.tick_states, not
+        split there: docs/decisions/states-kept-in-the-batch.md). ``moves``: drags
+        (:meth:`move_of`) applied between these ticks at their own, in order, after that
+        tick's sample, as :meth:`apply` would have there (docs/decisions/drags-in-the-call.md).
+        The advance is split at each, which the engine's result does not depend on
+        (tissue.Simulation.advance_ticks)."""
         assessor, sim = self.assessor, self.sim
         if assessor is None and not moves:
             return sim.advance_ticks(ticks, self.tick_s)
         total = tissue.simulation.StepReport()
         tick, end = self.tick, self.tick + ticks
         _check_moves(moves, tick, end)
+        kept = self._tick_states() if assessor is not None else None
+        most = kept.capacity if kept is not None else 0
         at = 0
         while tick < end:
-            stop = min(end, (tick // SAMPLE_TICKS + 1) * SAMPLE_TICKS) if assessor else end
-            if at < len(moves):
-                stop = min(stop, moves[at].entry.tick)
-            add_report(total, sim.advance_ticks(stop - tick, self.tick_s))
+            stop = moves[at].entry.tick if at < len(moves) else end
+            # The samples up to ``stop``: those inside it from the states the advance keeps,
+            # the one at ``stop`` (if any) from the live state (tissue.tick_states).
+            first = (tick // SAMPLE_TICKS + 1) * SAMPLE_TICKS
+            inside = range(first, stop, SAMPLE_TICKS) if assessor is not None else range(0)
+            if len(inside) > most:  # no more than it can keep: split there
+                stop = inside[most]
+                inside = inside[:most]
+            if kept is not None and inside:
+                kept.want([sample - tick for sample in inside])
+                add_report(total, sim.advance_ticks(stop - tick, self.tick_s, kept))
+                for index, sample in enumerate(inside):
+                    assessor.sample(self, sample, kept.states[index])  # type: ignore[union-attr]
+            else:
+                add_report(total, sim.advance_ticks(stop - tick, self.tick_s))
             tick = stop
             if assessor is not None and tick % SAMPLE_TICKS == 0:
                 assessor.sample(self, tick)
@@ -232,6 +250,16 @@ class RoomCore:
                 sim.move_drag(moves[at].contact, moves[at].target)
                 at += 1
         return total
+
+    def _tick_states(self) -> TickStates | None:
+        """The states the physics keeps for the assessor's samples (made once per model's
+        shape; None for a body too large to keep one: its advance is split at each sample)."""
+        kept, model = self._kept, self.sim.model
+        if kept is None or self._kept_model is not model:
+            if kept is None or not kept.fits(model):
+                kept = self._kept = TickStates(model)
+            self._kept_model = model
+        return kept if kept.capacity else None
 
     def move_of(self, entry: Requested) -> Move | None:
         """``entry`` as a move of its user's drag tool, if applying it does only that: a drag

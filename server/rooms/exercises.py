@@ -152,8 +152,11 @@ class Exercise:
         kind = _Lift if task.name == "bimanual_lift" else _Single
         return kind(task, source, tick_s, sample_s)
 
-    def observe(self, tick: int, holding: dict[int, Grasp], sim, limits) -> list[Finished]:
-        """The sample at ``tick``: ``holding`` each trainee's grasp; the attempts it ended."""
+    def observe(
+        self, tick: int, holding: dict[int, Grasp], positions: np.ndarray, limits
+    ) -> list[Finished]:
+        """The sample at ``tick``: ``holding`` each trainee's grasp, ``positions`` the tissue's
+        (N, 3), m; the attempts it ended."""
         self.damage_n = float(limits.damage_n)
         finished = []
         for key, attempt in list(self.open.items()):
@@ -163,7 +166,6 @@ class Exercise:
                 del self.open[key]
                 finished += self._score(attempt)
         self._open_new(tick, holding)
-        positions = sim.state.node_position
         for attempt in self.open.values():
             self._update(attempt, tick, positions)
         return finished

@@ -14,6 +14,7 @@ import math
 import numba
 import numpy as np
 
+from tissue.model import State
 from tissue.simulation import Simulation
 
 from .users import Grab
@@ -114,19 +115,22 @@ class Grasp:
         self._b = np.ascontiguousarray(ends[chosen, 1], dtype=np.intp)
         self._rest_length = np.ascontiguousarray(model.spring_rest_length[chosen])
 
-    def sample(self, sim: Simulation, tick: int, dt: float, limits) -> list[tuple[str, float]]:
-        """Take the sample at ``tick`` (``dt``: s since the last one); the levels of
-        ``limits`` (warning_n, damage_n) crossed upward, with the force."""
+    def sample(
+        self, sim: Simulation, state: State, tick: int, dt: float, limits
+    ) -> list[tuple[str, float]]:
+        """Take the sample at ``tick`` of ``state`` (``sim``'s then: tissue.tick_states;
+        ``dt``: s since the last one); the levels of ``limits`` (warning_n, damage_n) crossed
+        upward, with the force."""
         grab = self.grab
         contact = sim.contacts.get(grab.contact)
+        positions = state.node_position
         if contact.target is None:  # a push: the tissue's internal force on the node
-            force = math.hypot(*sim.reaction_force(grab.contact).tolist())
-            positions = sim.state.node_position
+            force = math.hypot(*sim.reaction_force(grab.contact, state).tolist())
             x, y, z = positions[self.node].tolist()
             strain = largest_elongation(positions, self._a, self._b, self._rest_length)
         else:
             fx, fy, fz, x, y, z, strain = drag_sample(
-                sim.state.node_position, sim.state.node_velocity, contact.node, contact.target,
+                positions, state.node_velocity, contact.node, contact.target,
                 contact.stiffness, contact.damping, self.node, self._a, self._b,
                 self._rest_length,
             )  # fmt: skip

@@ -323,7 +323,8 @@ def run_banded_steps(model: Model, state, contacts, dt: float, steps: int, energ
 def banded_batch(
     position, velocity, M, C, offset, lo, length, slot_start, uniform, band_stiffness,
     band_rest_length, presence, stiffness, rest_length, energy_weight, node_free, max_offset,
-    scratch, block, dt, steps, energy_out, limit, start, backup, order,
+    scratch, block, dt, steps, energy_out, limit, start, backup, order, kept_steps,
+    first_kept, kept,
 ):  # fmt: skip
     """The whole body's guarded batch as one compiled call (tissue.steppers.BandedStepper):
     :func:`banded_steps` against ``limit``, the state first copied into ``backup`` (2, N, 3)
@@ -331,7 +332,9 @@ def banded_batch(
     potential energy and sum of m·v² (banded_symplectic_step's ``start_out``, from the first
     step) and its kinetic energy over ``order`` go there, for the guard's new budget (the
     energies tissue.guard took from a step of dt = 0 and kinetic_energy; its arithmetic stays
-    in Python: see tissue.packed_batch.contact_scale_terms)."""
+    in Python: see tissue.packed_batch.contact_scale_terms). After step ``kept_steps[k]``
+    (increasing) the position and velocity go into ``kept[first_kept + k]`` (tissue.
+    tick_states): the steps run in runs between them, the same steps as one run."""
     flat_position = position.reshape(-1)
     flat_velocity = velocity.reshape(-1)
     saved_position = backup[0].reshape(-1)
@@ -340,6 +343,7 @@ def banded_batch(
         saved_position[j] = flat_position[j]
         saved_velocity[j] = flat_velocity[j]
     done = 0
+    mark = 0
     if start.size and steps:  # the first step apart, to take the start's energies from it
         start[2] = model_kinetic_energy(order, velocity, M.node_mass)
         energy = banded_symplectic_step(
@@ -349,15 +353,37 @@ def banded_batch(
         )  # fmt: skip
         energy_out[0] = energy
         done = 1 if energy <= limit else 0
+        if done == 1 and mark < kept_steps.size and kept_steps[mark] == 0:
+            _keep_state(kept[first_kept + mark], flat_position, flat_velocity)
+            mark += 1
     if done == 1 or not start.size:
-        done += banded_steps(
-            position, velocity, M, C, offset, lo, length, slot_start, uniform, band_stiffness,
-            band_rest_length, presence, stiffness, rest_length, energy_weight, node_free,
-            max_offset, scratch, block, dt, steps - done, limit, energy_out[done:],
-        )  # fmt: skip
+        while done < steps:
+            stop = steps if mark >= kept_steps.size else kept_steps[mark] + 1
+            ran = banded_steps(
+                position, velocity, M, C, offset, lo, length, slot_start, uniform,
+                band_stiffness, band_rest_length, presence, stiffness, rest_length,
+                energy_weight, node_free, max_offset, scratch, block, dt, stop - done, limit,
+                energy_out[done:],
+            )  # fmt: skip
+            done += ran
+            if done < stop:
+                break
+            if mark < kept_steps.size:
+                _keep_state(kept[first_kept + mark], flat_position, flat_velocity)
+                mark += 1
     if done < steps:
         restore_state(backup, position, velocity)
     return done
+
+
+@numba.njit(**_JIT)
+def _keep_state(kept, flat_position, flat_velocity):
+    """``kept`` (2, N, 3) from the flat position and velocity."""
+    kept_position = kept[0].reshape(-1)
+    kept_velocity = kept[1].reshape(-1)
+    for j in range(flat_position.size):
+        kept_position[j] = flat_position[j]
+        kept_velocity[j] = flat_velocity[j]
 
 
 @numba.njit(**_JIT)

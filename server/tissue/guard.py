@@ -21,6 +21,7 @@ from .packed_batch import contact_scale_terms
 from .report import StepReport
 from .stability import EnergyBudget
 from .steppers import BodyForceStepper, ImplicitStepper
+from .tick_states import TickStates
 
 #: Most substeps per step the guard tries before falling back to implicit Euler.
 MAX_SUBSTEP_FACTOR = 16
@@ -39,35 +40,63 @@ class GuardedRun:
     _scale_terms: np.ndarray  # the contacts' scale terms of the last reset (a reused buffer)
     _substep_factor: int
     _raised_ticks: int
+    _keep: TickStates | None
+    _marks: list[int]
+    _next_mark: int
+    _ticks: int
 
     def _run_guarded(self, ticks: int, steps: int, dt: float, report: StepReport) -> None:
         """``ticks`` ticks of ``steps`` steps of dt, as that many guarded ticks one by one
         would run them: a rejected batch is redone up to the tick that failed, which is then
         substepped on its own: the grouping of the ticks changes nothing."""
         time_before = self.state.time
+        # The states kept inside this run's batches (tissue.tick_states), as ticks from its
+        # start: the one at its end is the caller's, after the settle check.
+        end = self._ticks + ticks
+        first = self._next_mark if self._marks else 0
+        marks = [m - self._ticks for m in self._marks[first:] if m < end] if self._keeps_in_batch() else []
+        passed = 0
         while ticks:
             factor = self._substep_factor
             span = ticks if factor == 1 else min(ticks, RELAX_TICKS - self._raised_ticks)
             per_tick = steps * factor
             # A transactional stepper leaves the state as it was when it stops: no copy.
             backup = None if getattr(self._stepper, "transactional", False) else self._backup()
-            energy, done = self._run_batch(span * per_tick, dt / factor)
+            kept = self._kept_in(marks, first, passed, span, per_tick)
+            energy, done = self._run_batch(span * per_tick, dt / factor, kept)
             report.batches += 1
             if done == span * per_tick:
                 report.energy = energy
                 self._count_raised_ticks(span)
                 ticks -= span
+                passed += span
                 continue
             if backup is not None:
                 self._restore(backup)
             good = done // per_tick
             if good:  # the same steps from the same state: accepted again
-                report.energy, _ = self._run_batch(good * per_tick, dt / factor)
+                kept = self._kept_in(marks, first, passed, good, per_tick)
+                report.energy, _ = self._run_batch(good * per_tick, dt / factor, kept)
                 report.batches += 1
                 self._count_raised_ticks(good)
             self._substep_rejected_tick(steps, dt, report)
             ticks -= good + 1
+            passed += good + 1
+            if passed in marks:  # that tick ended outside a batch: its state is the live one
+                self._keep.keep(first + marks.index(passed), self.state)
         self.state.time = time_before
+
+    def _kept_in(self, marks: list[int], first: int, passed: int, span: int, per_tick: int):
+        """The states a batch of ``span`` ticks from tick ``passed`` of the run keeps: (the
+        steps after which, from the batch's start, the index of the first in the TickStates,
+        its buffer), or None."""
+        if not marks:
+            return None
+        inside = [(i, m) for i, m in enumerate(marks) if passed < m <= passed + span]
+        if not inside:
+            return None
+        steps = np.array([(m - passed) * per_tick - 1 for _, m in inside], dtype=np.int64)
+        return steps, first + inside[0][0], self._keep.buffer
 
     def _count_raised_ticks(self, accepted: int) -> None:
         """``accepted`` ticks passed at the current factor: halve a raised factor after
@@ -107,22 +136,25 @@ class GuardedRun:
                 return
             self._restore(backup)
 
-    def _run_batch(self, steps: int, dt: float) -> tuple[float, int]:
+    def _run_batch(self, steps: int, dt: float, kept=None) -> tuple[float, int]:
         """``steps`` steps of dt on the active set by the chosen stepper; returns the last
-        step's energy and the steps done before the guard's limit stopped it."""
+        step's energy and the steps done before the guard's limit stopped it. ``kept``: the
+        states the batch keeps (:meth:`_kept_in`; a stepper that ``keeps_states``)."""
         energies = self._energies
         if energies.size < steps:
             energies = self._energies = np.empty(steps)
         terms, self._pending_budget = self._pending_budget, None
         contacts = self.contacts.kernel()
+        options = {} if kept is None else {"kept": kept}
         if terms is not None:  # the budget reset from this batch's start, in the same call
             stepper = self._stepper
             done = stepper.run_resetting(
-                self.state, contacts, dt, steps, self._budget, terms, self.guard, energies
-            )
+                self.state, contacts, dt, steps, self._budget, terms, self.guard, energies,
+                **options,
+            )  # fmt: skip
         else:
             limit = self._budget.limit() if self.guard else math.inf
-            done = self._stepper.run(self.state, contacts, dt, steps, limit, energies)
+            done = self._stepper.run(self.state, contacts, dt, steps, limit, energies, **options)
         return (float(energies[done - 1]) if done else math.nan), done
 
     def _run_implicit(self, steps: int, dt: float) -> float:

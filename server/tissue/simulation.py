@@ -42,6 +42,7 @@ from .schedule import DEPTH_UPDATE_TICKS, TickSchedule
 from .stability import SAFETY, EnergyBudget, NodeBounds, node_bounds, stable_time_step
 from .statehash import state_hash
 from .steppers import BodyForceStepper, PackedStepper
+from .tick_states import TickStates
 
 __all__ = [
     "DEFAULT_DEPTH",
@@ -151,6 +152,11 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self._body_force: Callable[[np.ndarray], np.ndarray] | None = None
         self._body_force_seen = False
         self.total_steps = 0
+        #: The states the running advance_ticks call keeps, and which of its ticks (tissue.
+        #: tick_states): the simulation's tick counts after which to keep one, the next one due.
+        self._keep: TickStates | None = None
+        self._marks: list[int] = []
+        self._next_mark = 0
 
     # --- contacts -------------------------------------------------------------------------------
 
@@ -176,24 +182,26 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         """End a contact. Its region lives on until it has settled (module docstring)."""
         return self.contacts.remove(contact_id)
 
-    def reaction_force(self, contact_id: int) -> np.ndarray:
-        """(3,) float64, N: the force the tissue exerts on the tool of ``contact_id``.
+    def reaction_force(self, contact_id: int, state: State | None = None) -> np.ndarray:
+        """(3,) float64, N: the force the tissue exerts on the tool of ``contact_id``, in
+        ``state`` (default the current one; one kept at a tick, tissue.tick_states).
 
         A drag: k_c·(x − target) + c_c·v. A push: the tissue's internal force on the node
         (springs and damping), which tends to −F at rest.
         """
+        state = self.state if state is None else state
         contact = self.contacts.get(contact_id)
         node = contact.node
-        x = self.state.node_position[node]
-        v = self.state.node_velocity[node]
+        x = state.node_position[node]
+        v = state.node_velocity[node]
         if contact.target is not None:
             return contact.stiffness * (x - contact.target) + contact.damping * v
-        force = np.zeros_like(self.state.node_position)
+        force = np.zeros_like(state.node_position)
         compute_forces(
             np.array([node], np.int32),
-            self.state.node_position,
-            self.state.node_velocity,
-            self.state.spring_relaxation_force,
+            state.node_position,
+            state.node_velocity,
+            state.spring_relaxation_force,
             self._kernel,
             no_contacts(self.model.node_count),
             not self.model.is_elastic,
@@ -337,14 +345,18 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
 
     # --- time -----------------------------------------------------------------------------------
 
-    def advance_ticks(self, ticks: int, tick_s: float) -> StepReport:
+    def advance_ticks(
+        self, ticks: int, tick_s: float, keep: TickStates | None = None
+    ) -> StepReport:
         """Advance by ``ticks`` ticks of ``tick_s`` s each: the room's way to advance.
 
         Each tick is ``ceil(tick_s / max_dt)`` equal substeps. The result is bit for bit that of
         ``ticks`` calls of ``advance_ticks(1, tick_s)``, however the ticks are grouped: the time
         is the tick count times ``tick_s``, and everything done between batches (settle checks,
         adaptive depths, the guard's budget and retries) falls on tick boundaries. Consecutive
-        ticks with nothing due between them run as one batch of steps.
+        ticks with nothing due between them run as one batch of steps. ``keep``: the state
+        after each of its ``offsets`` (ticks of this call, at most ``ticks``) is kept in it
+        (tissue.tick_states), which changes nothing of the steps.
         """
         if isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1:
             raise InvalidArgumentError("ticks", ticks, "a positive integer")
@@ -355,17 +367,49 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
                 "ticks", ticks, f"at most {MAX_STEPS_PER_CALL} steps of {self.max_dt:.3g} s"
             )
         self._use_tick_clock(tick_s)
+        self._start_keeping(keep, ticks)
         total = StepReport()
         left = ticks
-        while left:
-            if self._ticks % DEPTH_UPDATE_TICKS == 0:
-                self._update_adaptive_depths()
-            self._prepare_batch()
-            steps = self._substeps("tick_s", tick_s)
-            span = self._ticks_without_checks(left)
-            add_report(total, self._run_ticks(span, steps, tick_s / steps))
-            left -= span
+        try:
+            while left:
+                if self._ticks % DEPTH_UPDATE_TICKS == 0:
+                    self._update_adaptive_depths()
+                self._prepare_batch()
+                steps = self._substeps("tick_s", tick_s)
+                span = self._ticks_without_checks(left)
+                if self._next_mark < len(self._marks) and not self._keeps_in_batch():
+                    span = min(span, self._marks[self._next_mark] - self._ticks)
+                add_report(total, self._run_ticks(span, steps, tick_s / steps))
+                left -= span
+                self._kept_through(self._ticks)
+        finally:
+            self._keep, self._marks = None, []
         return total
+
+    def _start_keeping(self, keep: TickStates | None, ticks: int) -> None:
+        if keep is None or not keep.offsets:
+            return
+        if keep.node_count != self.model.node_count:
+            raise InvalidArgumentError("keep", "states of another model", "TickStates(model)")
+        if keep.offsets[-1] > ticks:
+            raise InvalidArgumentError("keep", keep.offsets, f"ticks of this call, 1 to {ticks}")
+        self._keep, self._next_mark = keep, 0
+        self._marks = [self._ticks + offset for offset in keep.offsets]
+
+    def _keeps_in_batch(self) -> bool:
+        """Whether the stepper keeps the states inside its batches (else a batch ends at each)."""
+        return getattr(self._stepper, "keeps_states", False) and bool(self._order.size)
+
+    def _kept_through(self, tick: int) -> None:
+        """The marks up to ``tick`` are done: the batches kept those before it, and the live
+        state is the one at ``tick`` (after its settle check), kept here."""
+        keep, marks = self._keep, self._marks
+        while keep is not None and self._next_mark < len(marks) and marks[self._next_mark] <= tick:
+            index = self._next_mark
+            if marks[index] == tick:
+                keep.keep(index, self.state)
+            keep.states[index].time = self._tick_time(marks[index])
+            self._next_mark += 1
 
     def step(self, dt: float) -> StepReport:
         """Advance by dt (s): one step, or equal substeps no longer than :attr:`max_dt`.

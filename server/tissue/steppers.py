@@ -57,6 +57,8 @@ class BandedStepper:
     energies for the guard's new budget in the same call."""
 
     transactional = True
+    #: Keeps the states a TickStates wants inside the batch (``kept``, tissue.guard._kept_in).
+    keeps_states = True
 
     def __init__(self, model: Model, order: np.ndarray, scratch: np.ndarray) -> None:
         self.kernel = kernel_model(model)
@@ -66,15 +68,18 @@ class BandedStepper:
         self.backup = np.empty((2, model.node_count, 3))
         self.start = np.empty(3)  # the start state's energies, J (banded_batch)
 
-    def run(self, state, contacts, dt, steps, limit, energies) -> int:
-        return self._batch(state, contacts, dt, steps, limit, energies, _NO_START)
+    def run(self, state, contacts, dt, steps, limit, energies, kept=None) -> int:
+        return self._batch(state, contacts, dt, steps, limit, energies, _NO_START, kept)
 
-    def run_resetting(self, state, contacts, dt, steps, budget, terms, guarded, energies) -> int:
+    def run_resetting(
+        self, state, contacts, dt, steps, budget, terms, guarded, energies, kept=None
+    ) -> int:
         """:meth:`run` after ``budget`` is reset from the start state with the contacts' scale
         ``terms`` (tissue.guard's arithmetic, in its order); its new limit applies when
         ``guarded``: the steps run against no limit, and the batch stops, state put back, at
-        the first whose energy the new limit rejects (the same steps, the same energies)."""
-        done = self._batch(state, contacts, dt, steps, math.inf, energies, self.start)
+        the first whose energy the new limit rejects (the same steps, the same energies; a
+        state kept after it is kept again when its step is redone)."""
+        done = self._batch(state, contacts, dt, steps, math.inf, energies, self.start, kept)
         potential, twice_kinetic, kinetic = self.start.tolist()
         energy = potential + 0.5 * twice_kinetic  # as the banded step of dt = 0 returned it
         scale = abs(energy) + kinetic
@@ -89,11 +94,12 @@ class BandedStepper:
                     return step
         return done
 
-    def _batch(self, state, contacts, dt, steps, limit, energies, start) -> int:
+    def _batch(self, state, contacts, dt, steps, limit, energies, start, kept) -> int:
+        kept_steps, first_kept, kept_states = _NO_KEPT if kept is None else kept
         return int(banded_batch(
             state.node_position, state.node_velocity, self.kernel, contacts, *self.bands,
             self.scratch, BLOCK_NODES, dt, steps, energies, limit, start, self.backup,
-            self.order,
+            self.order, kept_steps, first_kept, kept_states,
         ))  # fmt: skip
 
 
@@ -263,3 +269,5 @@ def choose_stepper(
 
 
 _NO_START = np.zeros(0)
+#: No states kept in a banded batch (its kept steps, first index, buffer: tissue.tick_states).
+_NO_KEPT = (np.zeros(0, np.int64), 0, np.zeros((0, 2, 0, 3)))

@@ -136,8 +136,8 @@ class JoinsWhileItSamples(Assessor):
         super().__init__(core)
         self.join_after = join_after
 
-    def sample(self, core: RoomCore, tick: int) -> None:
-        super().sample(core, tick)
+    def sample(self, core: RoomCore, tick: int, state=None) -> None:
+        super().sample(core, tick, state)
         if tick == self.join_after:  # the core's tick is still the call's start
             core.apply(Joined(core.tick, 2, "bo", "trainee"))
 
