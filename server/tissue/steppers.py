@@ -24,8 +24,9 @@ from typing import Protocol
 
 import numpy as np
 
-from .band_kernels import banded_batch, restore_state
-from .bands import BLOCK_NODES, spring_bands
+from .band_kernels import restore_state
+from .band_plan import BandPlan, planned_batch
+from .bands import spring_bands
 from .forces import KernelContacts, kernel_model
 from .implicit import implicit_euler_step
 from .integrators import INTEGRATORS, incident_springs
@@ -52,7 +53,8 @@ class Stepper(Protocol):
 class BandedStepper:
     """The whole body by tissue.band_kernels (a lattice whose bands hold every spring), with
     ``scratch`` of SpringBands.scratch_shape. Transactional, as PackedStepper: a batch is one
-    compiled call (tissue.band_kernels.banded_batch) that keeps its own copy of the state and
+    compiled call (tissue.band_kernels.banded_batch, its arrays unboxed as one tissue.band_plan.
+    BandPlan) that keeps its own copy of the state and
     puts it back when a step is rejected; :meth:`run_resetting` takes the start state's
     energies for the guard's new budget in the same call."""
 
@@ -67,6 +69,9 @@ class BandedStepper:
         self.scratch = scratch
         self.backup = np.empty((2, model.node_count, 3))
         self.start = np.empty(3)  # the start state's energies, J (banded_batch)
+        # Its arrays in one structref, for the contacts' arrays it was made with (band_plan).
+        self._plan: BandPlan | None = None
+        self._plan_contacts: KernelContacts | None = None
 
     def run(self, state, contacts, dt, steps, limit, energies, kept=None) -> int:
         return self._batch(state, contacts, dt, steps, limit, energies, _NO_START, kept)
@@ -95,11 +100,15 @@ class BandedStepper:
         return done
 
     def _batch(self, state, contacts, dt, steps, limit, energies, start, kept) -> int:
+        if contacts is not self._plan_contacts:  # rebuilt when a contact comes or goes
+            self._plan = BandPlan(
+                self.kernel, contacts, self.bands, self.scratch, self.backup, self.order
+            )
+            self._plan_contacts = contacts
         kept_steps, first_kept, kept_states = _NO_KEPT if kept is None else kept
-        return int(banded_batch(
-            state.node_position, state.node_velocity, self.kernel, contacts, *self.bands,
-            self.scratch, BLOCK_NODES, dt, steps, energies, limit, start, self.backup,
-            self.order, kept_steps, first_kept, kept_states,
+        return int(planned_batch(
+            self._plan, state.node_position, state.node_velocity, dt, steps, energies, limit,
+            start, kept_steps, first_kept, kept_states,
         ))  # fmt: skip
 
 

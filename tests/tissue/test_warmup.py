@@ -10,9 +10,9 @@ from tissue.warmup import WARM_UP_SHAPE
 
 # In a fresh interpreter: in this one, other tests may have compiled the kernels already.
 PROBE = """
-from tissue import band_kernels, region
+from tissue import band_plan, region
 from tissue.warmup import warm_up
-kernels = (band_kernels.banded_batch, region._packed_batch)  # their callees compile with them
+kernels = (band_plan.planned_batch, region._packed_batch)  # their callees compile with them
 assert not any(k.signatures for k in kernels), "compiled before the warm-up"
 warm_up()
 assert all(k.signatures for k in kernels), [k.__name__ for k in kernels if not k.signatures]
