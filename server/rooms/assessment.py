@@ -125,7 +125,7 @@ class Assessor:
             self._change_task(core.task, tick)
         sim = core.sim
         state = sim.state if state is None else state
-        holding: dict[int, Grasp] = {}
+        holding: dict[int, Grasp] | None = {} if self.exercise is not None else None
         for user in self._users(core):
             record = self.records.get(user.user)
             if record is None:
@@ -144,13 +144,13 @@ class Assessor:
                     force_n = min(force, MAX_BREACH_FORCE_N)
                     self._breach(wire.ForceBreach(user=user.user, tick=tick, level=level,
                                                   force_n=force_n))  # fmt: skip
-                if record.role in ASSESSED_ROLES:
+                if holding is not None and record.role in ASSESSED_ROLES:
                     holding[user.user] = grasp
             record.series.add(tick, grasp.force if grasp is not None else 0.0)
         for user_id, record in self.records.items():
             if record.open is not None and user_id not in core.users:
                 record.open = None
-        if self.exercise is not None:
+        if self.exercise is not None and holding is not None:
             self._attempts(self.exercise.observe(tick, holding, state.node_position, limits))
 
     def _users(self, core: RoomCore) -> tuple[User, ...]:

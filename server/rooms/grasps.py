@@ -78,6 +78,10 @@ def springs_near(rest, node, radius, spring_node) -> np.ndarray:
     return chosen[:count].copy()
 
 
+#: What a sample that crossed no level returns (shared, never changed: no list per sample).
+_NONE_CROSSED: list[tuple[str, float]] = []
+
+
 def warm_up() -> None:
     """Compile :func:`largest_elongation`, :func:`drag_sample` and :func:`springs_near`
     (web.app, before the server serves)."""
@@ -142,20 +146,25 @@ class Grasp:
         self.impulse += force * dt
         if force > self.peak:
             self.peak = force
-        crossed = []
-        for level, name in enumerate(("warning", "damage")):
-            limit = limits.warning_n if level == 0 else limits.damage_n
-            if force >= limit:  # SPEC §6.15: at or above
-                if level == 0:
-                    self.over_warning += 1
-                else:
-                    self.over_damage += 1
-                if self._armed[level]:
-                    self._armed[level] = False
-                    self.breaches += 1
-                    crossed.append((name, force))
-            elif force < REARM_FRACTION * limit:
-                self._armed[level] = True
+        crossed: list[tuple[str, float]] = _NONE_CROSSED
+        armed = self._armed
+        warning_n, damage_n = limits.warning_n, limits.damage_n
+        if force >= warning_n:  # SPEC §6.15: at or above
+            self.over_warning += 1
+            if armed[0]:
+                armed[0] = False
+                self.breaches += 1
+                crossed = [("warning", force)]
+        elif force < REARM_FRACTION * warning_n:
+            armed[0] = True
+        if force >= damage_n:
+            self.over_damage += 1
+            if armed[1]:
+                armed[1] = False
+                self.breaches += 1
+                crossed = [*crossed, ("damage", force)]
+        elif force < REARM_FRACTION * damage_n:
+            armed[1] = True
         rx, ry, rz = self._rest
         self.max_displacement_m = max(self.max_displacement_m, math.hypot(x - rx, y - ry, z - rz))
         target = contact.target if grab.mode == "drag" else None

@@ -52,9 +52,11 @@ class GuardedRun:
         time_before = self.state.time
         # The states kept inside this run's batches (tissue.tick_states), as ticks from its
         # start: the one at its end is the caller's, after the settle check.
-        end = self._ticks + ticks
-        first = self._next_mark if self._marks else 0
-        marks = [m - self._ticks for m in self._marks[first:] if m < end] if self._keeps_in_batch() else []
+        first = self._next_mark
+        marks: list[int] = []
+        if self._marks and self._keeps_in_batch():
+            start, end = self._ticks, self._ticks + ticks
+            marks = [m - start for m in self._marks[first:] if m < end]
         passed = 0
         while ticks:
             factor = self._substep_factor

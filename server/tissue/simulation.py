@@ -381,7 +381,8 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
                     span = min(span, self._marks[self._next_mark] - self._ticks)
                 add_report(total, self._run_ticks(span, steps, tick_s / steps))
                 left -= span
-                self._kept_through(self._ticks)
+                if self._marks:
+                    self._kept_through(self._ticks)
         finally:
             self._keep, self._marks = None, []
         return total
