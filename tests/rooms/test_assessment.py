@@ -18,6 +18,7 @@ from rooms.assessment import MAX_SERIES_POINTS, SAMPLE_TICKS, Assessor, ForceSer
 from rooms.core import RoomCore
 from rooms.inputs import Joined, Requested
 from rooms.replay import replay
+from tissue.tick_states import TickStates
 
 
 @pytest.fixture(scope="module")
@@ -158,3 +159,47 @@ def test_a_join_while_the_physics_runs_is_assessed_from_its_tick_as_its_replay_i
     assert live == again.assessor.result()
     bo = live["trainees"][1]
     assert bo["force_series"]["t_s"][:2] == pytest.approx([0.01, 0.02])  # from tick 10 on
+
+
+WHOLE_BODY = (12, 6, 12)  # five grabs at the default depth: the banded whole body
+
+
+def _five_dragging(kept: bool):
+    """A 12×6×12 core of five trainees dragging, advanced in calls of 4 ticks (a room's
+    cycle), with the states kept for its samples or (``kept`` False) none kept, its advance
+    split at each sample as before issue 22's item 2; (its result, advance calls, ticks)."""
+    core = RoomCore(lattice_source(WHOLE_BODY), RoomConfig())
+    core.assessor = Assessor(core)
+    if not kept:
+        core._kept, core._kept_model = TickStates(core.sim.model, most=0), core.sim.model
+    rest = core.source.model.node_rest_position
+    nodes = [int(np.ravel_multi_index((x, 5, z), WHOLE_BODY)) for x, z in GRABS]
+    for user, node in enumerate(nodes, 1):
+        core.apply(Joined(0, user, f"u{user}", "trainee"))
+        core.apply(Requested(0, user, wire.Grab(seq=1, node=node)))
+    calls = [0]
+    advance = core.sim.advance_ticks
+
+    def counted(*args):
+        calls[0] += 1
+        return advance(*args)
+
+    core.sim.advance_ticks = counted
+    for cycle in range(60):
+        for user, node in enumerate(nodes, 1):
+            lift = 0.003 * (1 + 0.5 * math.sin(cycle / 10 + user))
+            target = (rest[node] + [0.0, lift, 0.0]).tolist()
+            core.apply(Requested(core.tick, user, wire.Drag(seq=cycle + 2, target_m=target)))
+        core.advance(4)
+    return core, calls[0]
+
+
+GRABS = ((2, 2), (2, 9), (9, 2), (9, 9), (6, 6))
+
+
+def test_a_whole_body_room_samples_from_kept_states_in_one_advance_per_call():
+    kept, kept_calls = _five_dragging(True)
+    split, split_calls = _five_dragging(False)
+    assert kept.sim._banded and kept_calls == 60 and split_calls > 60
+    assert kept.assessor.result() == split.assessor.result()
+    assert kept.state_hash() == split.state_hash()

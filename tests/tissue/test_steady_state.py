@@ -13,6 +13,7 @@ import pytest
 
 from tissue import box_lattice, lattice_node
 from tissue.simulation import Simulation
+from tissue.tick_states import TickStates
 
 SHAPE = (20, 8, 20)
 GRABS = ((4, 4), (4, 15), (15, 4), (15, 15))
@@ -113,3 +114,21 @@ def test_a_steady_whole_body_cycle_allocates_nothing_of_the_bodys_size(warm_whol
     assert peak < PEAK_BYTES, f"a cycle held {peak} bytes at its peak"
     _, long_peak = _traced(run_cycle, 16, 20, warm=100)
     assert long_peak <= peak + 512
+
+
+def test_a_whole_body_cycle_that_keeps_a_state_allocates_nothing_of_the_bodys_size(
+    warm_whole_body,
+):
+    sim, run_cycle = warm_whole_body
+    keep = TickStates(sim.model)
+    keep.want((2,))  # a sample inside the cycle (rooms.core.RoomCore.step_physics)
+    advance = sim.advance_ticks
+    sim.advance_ticks = lambda ticks, tick_s: advance(ticks, tick_s, keep)
+    try:
+        body_rows = sim.model.node_count * 3 * 8
+        held, peak = _traced(run_cycle, 4, 50, warm=100)
+    finally:
+        del sim.advance_ticks
+    assert body_rows > 3 * PEAK_BYTES
+    assert held < HELD_BYTES
+    assert peak < PEAK_BYTES, f"a cycle held {peak} bytes at its peak"
