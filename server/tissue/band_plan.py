@@ -53,4 +53,4 @@ def planned_batch(plan, position, velocity, dt, steps, energy_out, limit, start,
         position, velocity, plan.model, plan.contacts, b[0], b[1], b[2], b[3], b[4], b[5],
         b[6], b[7], b[8], b[9], b[10], b[11], b[12], plan.scratch, BLOCK_NODES, dt, steps,
         energy_out, limit, start, plan.backup, plan.order, kept_steps, first_kept, kept,
-    )
+    )  # fmt: skip

@@ -17,6 +17,7 @@ The buffers are made once, for at most :attr:`TickStates.capacity` states, never
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import pairwise
 
 import numpy as np
 
@@ -56,7 +57,7 @@ class TickStates:
         """Keep the state after each tick of ``offsets`` (from the call's start, increasing,
         each >= 1; the call checks they are within it) in :attr:`states`, in that order."""
         offsets = [int(o) for o in offsets]
-        if any(o < 1 for o in offsets) or any(b <= a for a, b in zip(offsets, offsets[1:])):
+        if any(o < 1 for o in offsets) or any(b <= a for a, b in pairwise(offsets)):
             raise InvalidArgumentError("offsets", offsets, "increasing ticks, each at least 1")
         if len(offsets) > self.capacity:
             raise InvalidArgumentError("offsets", len(offsets), f"at most {self.capacity}")
