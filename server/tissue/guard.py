@@ -64,7 +64,7 @@ class GuardedRun:
             per_tick = steps * factor
             # A transactional stepper leaves the state as it was when it stops: no copy.
             backup = None if getattr(self._stepper, "transactional", False) else self._backup()
-            kept = self._kept_in(marks, first, passed, span, per_tick)
+            kept = self._kept_in(marks, first, passed, span, per_tick) if marks else None
             energy, done = self._run_batch(span * per_tick, dt / factor, kept)
             report.batches += 1
             if done == span * per_tick:
@@ -77,7 +77,7 @@ class GuardedRun:
                 self._restore(backup)
             good = done // per_tick
             if good:  # the same steps from the same state: accepted again
-                kept = self._kept_in(marks, first, passed, good, per_tick)
+                kept = self._kept_in(marks, first, passed, good, per_tick) if marks else None
                 report.energy, _ = self._run_batch(good * per_tick, dt / factor, kept)
                 report.batches += 1
                 self._count_raised_ticks(good)
@@ -147,16 +147,23 @@ class GuardedRun:
             energies = self._energies = np.empty(steps)
         terms, self._pending_budget = self._pending_budget, None
         contacts = self.contacts.kernel()
-        options = {} if kept is None else {"kept": kept}
+        stepper, state = self._stepper, self.state
         if terms is not None:  # the budget reset from this batch's start, in the same call
-            stepper = self._stepper
-            done = stepper.run_resetting(
-                self.state, contacts, dt, steps, self._budget, terms, self.guard, energies,
-                **options,
-            )  # fmt: skip
+            budget, guarded = self._budget, self.guard
+            if kept is None:
+                done = stepper.run_resetting(
+                    state, contacts, dt, steps, budget, terms, guarded, energies
+                )
+            else:
+                done = stepper.run_resetting(
+                    state, contacts, dt, steps, budget, terms, guarded, energies, kept
+                )
         else:
             limit = self._budget.limit() if self.guard else math.inf
-            done = self._stepper.run(self.state, contacts, dt, steps, limit, energies, **options)
+            if kept is None:
+                done = stepper.run(state, contacts, dt, steps, limit, energies)
+            else:
+                done = stepper.run(state, contacts, dt, steps, limit, energies, kept)
         return (float(energies[done - 1]) if done else math.nan), done
 
     def _run_implicit(self, steps: int, dt: float) -> float:

@@ -367,7 +367,8 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
                 "ticks", ticks, f"at most {MAX_STEPS_PER_CALL} steps of {self.max_dt:.3g} s"
             )
         self._use_tick_clock(tick_s)
-        self._start_keeping(keep, ticks)
+        if keep is not None:
+            self._start_keeping(keep, ticks)
         total = StepReport()
         left = ticks
         try:
@@ -377,7 +378,11 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
                 self._prepare_batch()
                 steps = self._substeps("tick_s", tick_s)
                 span = self._ticks_without_checks(left)
-                if self._next_mark < len(self._marks) and not self._keeps_in_batch():
+                if (
+                    self._marks
+                    and self._next_mark < len(self._marks)
+                    and not self._keeps_in_batch()
+                ):
                     span = min(span, self._marks[self._next_mark] - self._ticks)
                 add_report(total, self._run_ticks(span, steps, tick_s / steps))
                 left -= span
@@ -387,8 +392,8 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
             self._keep, self._marks = None, []
         return total
 
-    def _start_keeping(self, keep: TickStates | None, ticks: int) -> None:
-        if keep is None or not keep.offsets:
+    def _start_keeping(self, keep: TickStates, ticks: int) -> None:
+        if not keep.offsets:
             return
         if keep.node_count != self.model.node_count:
             raise InvalidArgumentError("keep", "states of another model", "TickStates(model)")
