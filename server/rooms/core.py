@@ -238,11 +238,15 @@ class RoomCore:
                 inside = inside[:most]
             if kept is not None and inside:
                 kept.want([sample - tick for sample in inside])
-                add_report(total, sim.advance_ticks(stop - tick, self.tick_s, kept))
+                part = sim.advance_ticks(stop - tick, self.tick_s, kept)
                 for index, sample in enumerate(inside):
                     assessor.sample(self, sample, kept.states[index])  # type: ignore[union-attr]
             else:
-                add_report(total, sim.advance_ticks(stop - tick, self.tick_s))
+                part = sim.advance_ticks(stop - tick, self.tick_s)
+            if stop - tick == ticks:  # one advance: its report is the call's
+                total = part
+            else:
+                add_report(total, part)
             tick = stop
             if assessor is not None and tick % SAMPLE_TICKS == 0:
                 assessor.sample(self, tick)

@@ -384,7 +384,11 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
                     and not self._keeps_in_batch()
                 ):
                     span = min(span, self._marks[self._next_mark] - self._ticks)
-                add_report(total, self._run_ticks(span, steps, tick_s / steps))
+                part = self._run_ticks(span, steps, tick_s / steps)
+                if span == ticks:  # one batch: its report is the call's
+                    total = part
+                else:
+                    add_report(total, part)
                 left -= span
                 if self._marks:
                     self._kept_through(self._ticks)
