@@ -28,8 +28,10 @@ from .model import Model, State
 #: the advance it replaces (~5,400 nodes of positions and velocities; docs/performance/engine.md,
 #: session 33), so its caller splits instead (capacity 0).
 MAX_KEPT_STATE_BYTES = 256 * 1024
-#: Most states one call keeps (its caller splits a call that would need more).
-MAX_KEPT_STATES = 64
+#: Most states one call keeps (its caller splits a call that would need more): a room's call
+#: of RoomConfig.ticks_per_wake's 40 ticks holds 4 samples; each kept state is held by the
+#: room for good (48 bytes a node).
+MAX_KEPT_STATES = 4
 
 
 class TickStates:

@@ -164,10 +164,10 @@ def test_a_join_while_the_physics_runs_is_assessed_from_its_tick_as_its_replay_i
 WHOLE_BODY = (12, 6, 12)  # five grabs at the default depth: the banded whole body
 
 
-def _five_dragging(kept: bool):
-    """A 12×6×12 core of five trainees dragging, advanced in calls of 4 ticks (a room's
-    cycle), with the states kept for its samples or (``kept`` False) none kept, its advance
-    split at each sample as before issue 22's item 2; (its result, advance calls, ticks)."""
+def _five_dragging(kept: bool, ticks: int):
+    """A 12×6×12 core of five trainees dragging, advanced in 60 calls of ``ticks`` ticks, with
+    the states kept for its samples or (``kept`` False) none kept, its advance split at each
+    sample as before issue 22's item 2; (the core, its advance calls)."""
     core = RoomCore(lattice_source(WHOLE_BODY), RoomConfig())
     core.assessor = Assessor(core)
     if not kept:
@@ -190,16 +190,18 @@ def _five_dragging(kept: bool):
             lift = 0.003 * (1 + 0.5 * math.sin(cycle / 10 + user))
             target = (rest[node] + [0.0, lift, 0.0]).tolist()
             core.apply(Requested(core.tick, user, wire.Drag(seq=cycle + 2, target_m=target)))
-        core.advance(4)
+        core.advance(ticks)
     return core, calls[0]
 
 
 GRABS = ((2, 2), (2, 9), (9, 2), (9, 9), (6, 6))
 
 
-def test_a_whole_body_room_samples_from_kept_states_in_one_advance_per_call():
-    kept, kept_calls = _five_dragging(True)
-    split, split_calls = _five_dragging(False)
-    assert kept.sim._banded and kept_calls == 60 and split_calls > 60
+# A room's cycle, and a lazy loop's longest call (its 5 samples inside: one more than it keeps).
+@pytest.mark.parametrize(("ticks", "advances"), [(4, 60), (60, 120)])
+def test_a_whole_body_room_samples_from_kept_states_in_one_advance_per_call(ticks, advances):
+    kept, kept_calls = _five_dragging(True, ticks)
+    split, split_calls = _five_dragging(False, ticks)
+    assert kept.sim._banded and kept_calls == advances and split_calls > advances
     assert kept.assessor.result() == split.assessor.result()
     assert kept.state_hash() == split.state_hash()

@@ -48,7 +48,7 @@ def test_the_kept_states_are_the_live_states_of_a_split_call(path):
     live_sim = _dragged(path)
     live = _live_states(live_sim, TICKS, OFFSETS)
     sim = _dragged(path)
-    keep = TickStates(sim.model)
+    keep = TickStates(sim.model, most=len(OFFSETS))
     keep.want(OFFSETS)
     sim.advance_ticks(TICKS, TICK_S, keep)
     for index, state in enumerate(live):
