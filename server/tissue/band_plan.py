@@ -1,10 +1,10 @@
 """The banded batch's fixed arguments in one numba structref: one object unboxed per call.
 
-tissue.band_kernels.banded_batch takes ~50 arrays (the KernelModel, the contacts, the bands,
-the scratch, the backup), and numba's dispatcher typed and unboxed each of them at every call,
-a cost on the order of the batch's own Python (docs/performance/engine.md, session 33). A
-:class:`BandPlan` holds them, made once per stepper and again when the contacts' arrays are
-rebuilt; :func:`planned_batch` unboxes it as one pointer and calls banded_batch with its
+tissue.band_kernels.banded_batch takes every array of the KernelModel, the contacts and the
+bands, and the scratch and the backup, and numba's dispatcher typed and unboxed each of them at
+every call, a cost on the order of the batch's own Python (docs/performance/engine.md, session
+33). A :class:`BandPlan` holds them, made once per stepper and again when the contacts' arrays
+are rebuilt; :func:`planned_batch` unboxes it as one pointer and calls banded_batch with its
 fields, so the steps are the same code on the same arrays (docs/decisions/band-plan.md).
 """
 

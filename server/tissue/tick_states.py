@@ -24,13 +24,12 @@ import numpy as np
 from .errors import InvalidArgumentError
 from .model import Model, State
 
-#: Most bytes one kept state may take: a larger body's copy would cost more than the split of
-#: the advance it replaces (~5,400 nodes of positions and velocities; docs/performance/engine.md,
-#: session 33), so its caller splits instead (capacity 0).
+#: Most bytes one kept state may take: a whole state's copy grows with the body where the split
+#: of the advance it replaces does not, so a larger body's caller splits instead (capacity 0;
+#: docs/decisions/states-kept-in-the-batch.md).
 MAX_KEPT_STATE_BYTES = 256 * 1024
-#: Most states one call keeps (its caller splits a call that would need more): a room's call
-#: of RoomConfig.ticks_per_wake's 40 ticks holds 4 samples; each kept state is held by the
-#: room for good (48 bytes a node).
+#: Most states one call keeps (its caller splits a call that would need more): the samples of a
+#: call of RoomConfig.ticks_per_wake's ticks; the room holds them for good.
 MAX_KEPT_STATES = 4
 
 
