@@ -14,6 +14,7 @@ import math
 import numba
 import numpy as np
 
+from tissue.model import State
 from tissue.simulation import Simulation
 
 from .users import Grab
@@ -77,6 +78,10 @@ def springs_near(rest, node, radius, spring_node) -> np.ndarray:
     return chosen[:count].copy()
 
 
+#: What a sample that crossed no level returns (shared, never changed: no list per sample).
+_NONE_CROSSED: list[tuple[str, float]] = []
+
+
 def warm_up() -> None:
     """Compile :func:`largest_elongation`, :func:`drag_sample` and :func:`springs_near`
     (web.app, before the server serves)."""
@@ -114,19 +119,22 @@ class Grasp:
         self._b = np.ascontiguousarray(ends[chosen, 1], dtype=np.intp)
         self._rest_length = np.ascontiguousarray(model.spring_rest_length[chosen])
 
-    def sample(self, sim: Simulation, tick: int, dt: float, limits) -> list[tuple[str, float]]:
-        """Take the sample at ``tick`` (``dt``: s since the last one); the levels of
-        ``limits`` (warning_n, damage_n) crossed upward, with the force."""
+    def sample(
+        self, sim: Simulation, state: State, tick: int, dt: float, limits
+    ) -> list[tuple[str, float]]:
+        """Take the sample at ``tick`` of ``state`` (``sim``'s then: tissue.tick_states;
+        ``dt``: s since the last one); the levels of ``limits`` (warning_n, damage_n) crossed
+        upward, with the force."""
         grab = self.grab
         contact = sim.contacts.get(grab.contact)
+        positions = state.node_position
         if contact.target is None:  # a push: the tissue's internal force on the node
-            force = math.hypot(*sim.reaction_force(grab.contact).tolist())
-            positions = sim.state.node_position
+            force = math.hypot(*sim.reaction_force(grab.contact, state).tolist())
             x, y, z = positions[self.node].tolist()
             strain = largest_elongation(positions, self._a, self._b, self._rest_length)
         else:
             fx, fy, fz, x, y, z, strain = drag_sample(
-                sim.state.node_position, sim.state.node_velocity, contact.node, contact.target,
+                positions, state.node_velocity, contact.node, contact.target,
                 contact.stiffness, contact.damping, self.node, self._a, self._b,
                 self._rest_length,
             )  # fmt: skip
@@ -138,20 +146,25 @@ class Grasp:
         self.impulse += force * dt
         if force > self.peak:
             self.peak = force
-        crossed = []
-        for level, name in enumerate(("warning", "damage")):
-            limit = limits.warning_n if level == 0 else limits.damage_n
-            if force >= limit:  # SPEC §6.15: at or above
-                if level == 0:
-                    self.over_warning += 1
-                else:
-                    self.over_damage += 1
-                if self._armed[level]:
-                    self._armed[level] = False
-                    self.breaches += 1
-                    crossed.append((name, force))
-            elif force < REARM_FRACTION * limit:
-                self._armed[level] = True
+        crossed: list[tuple[str, float]] = _NONE_CROSSED
+        armed = self._armed
+        warning_n, damage_n = limits.warning_n, limits.damage_n
+        if force >= warning_n:  # SPEC §6.15: at or above
+            self.over_warning += 1
+            if armed[0]:
+                armed[0] = False
+                self.breaches += 1
+                crossed = [("warning", force)]
+        elif force < REARM_FRACTION * warning_n:
+            armed[0] = True
+        if force >= damage_n:
+            self.over_damage += 1
+            if armed[1]:
+                armed[1] = False
+                self.breaches += 1
+                crossed = [*crossed, ("damage", force)]
+        elif force < REARM_FRACTION * damage_n:
+            armed[1] = True
         rx, ry, rz = self._rest
         self.max_displacement_m = max(self.max_displacement_m, math.hypot(x - rx, y - ry, z - rz))
         target = contact.target if grab.mode == "drag" else None
