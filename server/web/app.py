@@ -40,7 +40,7 @@ from .api import router
 from .assessments import Assessments
 from .body_limit import BodyLimit
 from .builder_process import start_fork_server
-from .collector import freeze_startup_heap
+from .collector import FullCollections, freeze_startup_heap
 from .forwarding import ForwardToOwner
 from .guard import ConnectionGuard, protocols
 from .join_gate import JoinGate
@@ -196,14 +196,21 @@ def create_app(
         if demo and settings.demo_room_id:
             operator = access.operator()
             app.state.demo_room = await open_demo(app, settings, operator)
+        full_collections = None
         if freeze_heap:  # what the start made, out of the collector's passes (web.collector)
             log.info("%d objects frozen out of the collector's passes", freeze_startup_heap())
+            full_collections = FullCollections(settings.full_collection_policy())
+            full_collections.take_over()  # the oldest generation at the server's moments
+            app.state.full_collections = asyncio.create_task(full_collections.run())
         sweep_s = max(1.0, min(60.0, settings.room_idle_close_s / 10))
         sweeper = asyncio.create_task(close_idle_rooms(keeper, sweep_s))
         try:
             yield
         finally:
             sweeper.cancel()
+            if full_collections is not None:
+                app.state.full_collections.cancel()
+                full_collections.give_back()
             await stop_rooms(app)
             await asyncio.to_thread(store.close)
 

@@ -1,5 +1,5 @@
 """The cyclic garbage collector in a long-running server: what the start made is kept out of
-its passes.
+its passes, and the server, not an allocation, decides when the oldest generation is collected.
 
 A full collection walks every object the collector tracks, and most of a server's are what
 its start made (the engine's compiled kernels, the app, its rooms restored), which live as long
@@ -8,11 +8,28 @@ stall every room on the server felt (docs/performance/abuse.md, the joins). ``gc
 every object there is to a permanent generation that no collection walks; collected first, so
 no garbage is kept. What a connection made is freed as it ends, by reference counting, not left
 to a full collection (docs/decisions/connections-freed.md).
+
+CPython 3.11 (Modules/gcmodule.c) collects the oldest generation once the objects promoted into
+it since the last full collection reach a quarter of those that one left. After the freeze that
+left few, so a class's live objects met the rule at once and each burst paid a full walk of
+them while they were still alive. Here the rule is the server's: a full collection is due at
+the same growth (and at least ``min_objects``), and it waits for the moment the walk is cheap,
+when half the growth has been freed again (the class has left), or ``wait_s`` at most
+(docs/decisions/full-collections.md).
 """
 
 from __future__ import annotations
 
+import asyncio
 import gc
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+#: The oldest generation's threshold while the server schedules its collections: CPython
+#: counts young collections against it (a C int), so none of its own full collections comes.
+NEVER = 2**31 - 1
+OLDEST = 2
 
 
 def freeze_startup_heap() -> int:
@@ -21,3 +38,95 @@ def freeze_startup_heap() -> int:
     gc.collect()
     gc.freeze()
     return gc.get_freeze_count()
+
+
+@dataclass(frozen=True)
+class FullCollectionPolicy:
+    """When the server collects the oldest generation (web.settings: full_collection_*).
+
+    check_s: how often the loop looks. growth, min_objects: a full collection is due once the
+    oldest generation has grown by this fraction of what the last one left, and by at least
+    this many objects. wait_s: the longest a due collection waits for half that growth to be
+    freed."""
+
+    check_s: float = 1.0
+    growth: float = 0.25
+    min_objects: int = 10_000
+    wait_s: float = 30.0
+
+    def __post_init__(self) -> None:
+        if not (self.check_s > 0 and self.growth > 0 and self.min_objects >= 0
+                and self.wait_s >= 0):  # fmt: skip
+            raise ValueError(f"full collections: expected check_s > 0, growth > 0, "
+                             f"min_objects >= 0 and wait_s >= 0, got {self}")  # fmt: skip
+
+
+def oldest_generation_size() -> int:
+    return len(gc.get_objects(generation=OLDEST))
+
+
+class FullCollections:
+    """The server's schedule for the oldest generation's collections, once it takes them over.
+
+    ``check`` (every ``policy.check_s`` on the loop, from ``run``) measures the oldest
+    generation only after as many young collections as CPython's own threshold counts (an
+    O(n) walk of the list, not of the objects' references), and while a collection is due."""
+
+    def __init__(self, policy: FullCollectionPolicy,
+                 clock: Callable[[], float] = time.monotonic) -> None:  # fmt: skip
+        self.policy = policy
+        self.clock = clock
+        self.collections = 0
+        self._saved: tuple[int, ...] | None = None
+        self._young_per_look = gc.get_threshold()[OLDEST]
+        self._left = oldest_generation_size()
+        self._looked_at = gc.get_count()[OLDEST]
+        self._due_since: float | None = None
+        self._peak = 0
+
+    def take_over(self) -> None:
+        """From now on only ``check`` collects the oldest generation."""
+        if self._saved is None:
+            self._saved = gc.get_threshold()
+            self._young_per_look = self._saved[OLDEST]
+            gc.set_threshold(self._saved[0], self._saved[1], NEVER)
+        self._left = oldest_generation_size()
+        self._looked_at = gc.get_count()[OLDEST]
+
+    def give_back(self) -> None:
+        """CPython's own thresholds again."""
+        if self._saved is not None:
+            gc.set_threshold(*self._saved)
+            self._saved = None
+
+    @property
+    def due(self) -> bool:
+        return self._due_since is not None
+
+    def check(self) -> bool:
+        """Collect the oldest generation if it is due and its moment has come; whether it did."""
+        young = gc.get_count()[OLDEST]  # young collections since the last full one
+        if self._due_since is None and young - self._looked_at < self._young_per_look:
+            return False
+        self._looked_at = young
+        size = oldest_generation_size()
+        growth = size - self._left
+        if self._due_since is None:
+            if growth < max(self.policy.min_objects, self.policy.growth * self._left):
+                return False
+            self._due_since, self._peak = self.clock(), size
+        self._peak = max(self._peak, size)
+        half_freed = growth <= (self._peak - self._left) / 2
+        if not (half_freed or self.clock() - self._due_since >= self.policy.wait_s):
+            return False
+        gc.collect()
+        self.collections += 1
+        self._left, self._due_since = oldest_generation_size(), None
+        self._looked_at = gc.get_count()[OLDEST]
+        return True
+
+    async def run(self) -> None:
+        """``check`` every ``policy.check_s`` until cancelled."""
+        while True:
+            await asyncio.sleep(self.policy.check_s)
+            self.check()

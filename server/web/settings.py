@@ -22,6 +22,7 @@ from organs.settings import DEFAULT_MAX_EXTENT_M, DEFAULT_MIN_EXTENT_M, MeshLimi
 from rooms import RoomConfig
 from store import StoreLimits
 
+from .collector import FullCollectionPolicy
 from .room_loop import INLINE_PHYSICS_S
 
 PREFIX = "SOFTROOM_"
@@ -133,6 +134,13 @@ class Settings:
     joins_per_pass, ends_per_pass: joins whose welcome and snapshot are made, and joined
         connections ended (the room's leave, the sender's end, the ASGI stack's), in one pass of
         the event loop; the others wait for a later pass (web.pass_budget).
+    full_collection_check_s, full_collection_growth, full_collection_min_objects,
+        full_collection_wait_s: a server that froze its start's heap collects the oldest
+        generation itself: due once it has grown by full_collection_growth of what the last
+        full collection left and by at least full_collection_min_objects objects, looked at
+        every full_collection_check_s; a due collection runs once half that growth has been
+        freed again, or full_collection_wait_s after it became due (web.collector,
+        docs/decisions/full-collections.md).
     allowed_origins: comma-separated origins (``https://school.example``, or "*") whose pages
         may open sockets and change rooms besides the server's own and ``public_url``'s
         (web.origins).
@@ -222,6 +230,10 @@ class Settings:
     accepts_per_pass: int = 16
     joins_per_pass: int = 8
     ends_per_pass: int = 8
+    full_collection_check_s: float = 1.0
+    full_collection_growth: float = 0.25
+    full_collection_min_objects: int = 10_000
+    full_collection_wait_s: float = 30.0
     allowed_origins: str = ""
     max_upload_bytes: int = 16 << 20
     upload_timeout_s: float = 120.0
@@ -291,6 +303,7 @@ class Settings:
         if not (self.joins_per_pass >= 1 and self.ends_per_pass >= 1):
             raise ValueError(f"{_variable('joins_per_pass')} and {_variable('ends_per_pass')}: "
                              "expected counts >= 1")  # fmt: skip
+        self.full_collection_policy()  # its own checks, named by this server's variables
         if not self.inline_physics_s >= 0:
             raise ValueError(f"{_variable('inline_physics_s')}: expected seconds >= 0")
         if self.ws_read_ahead_bytes < 1:
@@ -325,6 +338,20 @@ class Settings:
             statement_timeout_s=self.store_statement_timeout_s,
             outage_bytes=self.store_outage_queue_bytes, retry_s=self.store_retry_s,
         )  # fmt: skip
+
+    def full_collection_policy(self) -> FullCollectionPolicy:
+        """When a server that froze its heap collects the oldest generation (web.collector)."""
+        try:
+            return FullCollectionPolicy(
+                check_s=self.full_collection_check_s, growth=self.full_collection_growth,
+                min_objects=self.full_collection_min_objects,
+                wait_s=self.full_collection_wait_s,
+            )  # fmt: skip
+        except ValueError:
+            names = ", ".join(_variable(f"full_collection_{n}")
+                              for n in ("check_s", "growth", "min_objects", "wait_s"))  # fmt: skip
+            raise ValueError(f"{names}: expected a positive interval, a positive fraction, "
+                             "objects >= 0 and seconds >= 0") from None  # fmt: skip
 
     def room_config(self, **changes: Any) -> RoomConfig:
         """A room's configuration: ``room`` with ``changes`` (None leaves a field as it is)."""
