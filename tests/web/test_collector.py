@@ -1,5 +1,6 @@
 """web.collector: what the start made is frozen out of the collector's passes, garbage first
-collected; a server made to freeze its heap does so once started."""
+collected; a server made to freeze its heap does so once started, and then collects the oldest
+generation itself: not while a burst's objects are alive, once they are freed or after a wait."""
 
 import gc
 import weakref
@@ -7,7 +8,13 @@ import weakref
 import pytest
 
 from web.app import create_app
-from web.collector import freeze_startup_heap
+from web.collector import NEVER, FullCollectionPolicy, FullCollections, freeze_startup_heap
+
+#: CPython's default thresholds, which the rule these tests drive is stated against.
+DEFAULT_THRESHOLDS = (700, 10, 10)
+#: A class's connections (the joins abuse's 256), each about as many tracked objects as a
+#: server's (docs/decisions/connections-freed.md).
+CONNECTIONS = 256
 
 
 class _Node:
@@ -15,10 +22,64 @@ class _Node:
         self.other: _Node | None = None
 
 
+class _Connection:
+    """A connection's objects: most freed by reference counting as it ends, and one small
+    cycle (as asyncio's transport keeps) that only a collection frees."""
+
+    def __init__(self) -> None:
+        self.state = [{"value": [k]} for k in range(40)]
+        self.transport = _Node()
+        self.transport.other = self.transport
+
+
+def _full_collections() -> int:
+    return gc.get_stats()[2]["collections"]
+
+
+def _churn(cycles: int = 200_000) -> None:
+    """Allocations that die young in cycles: CPython's young collections, about 280 of them
+    and 28 of the middle generation, enough to meet its rule for the oldest twice over."""
+    for _ in range(cycles):
+        garbage: list = []
+        garbage.append(garbage)
+
+
 @pytest.fixture
 def unfrozen():
+    saved = gc.get_threshold()
+    gc.set_threshold(*DEFAULT_THRESHOLDS)
     yield
+    gc.set_threshold(*saved)
     gc.unfreeze()  # what this test froze goes back to the collector
+
+
+@pytest.fixture
+def frozen(unfrozen):
+    """The heap as a server's after its start: frozen, then collected once (CPython counts its
+    rule against what that collection left, which the freeze made few)."""
+    freeze_startup_heap()
+    gc.collect()
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+@pytest.fixture
+def clock() -> _Clock:
+    return _Clock()
+
+
+@pytest.fixture
+def collections(frozen, clock):
+    schedule = FullCollections(FullCollectionPolicy(min_objects=1000, wait_s=30.0), clock)
+    schedule.take_over()
+    yield schedule
+    schedule.give_back()
 
 
 def test_the_living_are_frozen_and_the_garbage_collected_first(unfrozen):
@@ -32,9 +93,109 @@ def test_the_living_are_frozen_and_the_garbage_collected_first(unfrozen):
     assert not any(o is living for o in gc.get_objects())  # no collection walks it now
 
 
+def test_cpython_s_own_rule_collects_a_class_held_after_the_freeze(frozen):
+    """Why the server takes the oldest generation over: with CPython's thresholds a burst's
+    live objects set off a full collection that walks them while they are alive."""
+    burst = [_Connection() for _ in range(CONNECTIONS)]
+    before = _full_collections()
+    _churn()
+    assert _full_collections() > before
+    del burst
+
+
+def test_a_class_held_sets_off_no_full_collection(collections):
+    burst = [_Connection() for _ in range(CONNECTIONS)]
+    before = _full_collections()
+    for _ in range(4):
+        _churn()
+        assert not collections.check()
+    assert _full_collections() == before
+    assert collections.due  # its objects are counted, the collection held back
+    del burst
+
+
+def test_the_held_back_collection_runs_once_the_class_is_freed(collections):
+    burst = [_Connection() for _ in range(CONNECTIONS)]
+    _churn()
+    assert not collections.check()
+    assert collections.due
+    cycle = weakref.ref(burst[0].transport)
+    before = _full_collections()
+    del burst  # the class leaves: its connections freed, their transports' cycles left
+    assert cycle() is not None
+    assert collections.check()
+    assert cycle() is None
+    assert _full_collections() == before + 1
+    assert not collections.due
+
+
+def test_a_due_collection_runs_after_its_wait_though_nothing_was_freed(collections, clock):
+    burst = [_Connection() for _ in range(CONNECTIONS)]
+    _churn()
+    assert not collections.check()
+    clock.now += 29.0
+    assert not collections.check()
+    clock.now += 1.0
+    before = _full_collections()
+    assert collections.check()
+    assert _full_collections() == before + 1
+    # What it left is the new measure: the same class held on is no growth.
+    _churn()
+    assert not collections.check()
+    assert not collections.due
+    del burst
+
+
+def test_growth_under_the_minimum_is_not_due(frozen, clock):
+    schedule = FullCollections(FullCollectionPolicy(min_objects=100_000), clock)
+    schedule.take_over()
+    try:
+        burst = [_Connection() for _ in range(CONNECTIONS)]
+        _churn()
+        clock.now += 60.0
+        before = _full_collections()
+        assert not schedule.check()
+        assert not schedule.due
+        assert _full_collections() == before
+        del burst
+    finally:
+        schedule.give_back()
+
+
+def test_the_oldest_generation_is_looked_at_only_after_as_many_young_collections(collections):
+    """Between CPython's own counts of young collections no look (no walk of the list)."""
+    burst = [_Connection() for _ in range(CONNECTIONS)]
+    gc.collect(1)  # promoted into the oldest generation, one young collection counted
+    assert not collections.check()
+    assert not collections.due  # not looked at yet
+    for _ in range(DEFAULT_THRESHOLDS[2]):
+        gc.collect(1)
+    assert not collections.check()
+    assert collections.due
+    del burst
+
+
+def test_taking_over_stops_cpython_s_full_collections_and_giving_back_restores_them(unfrozen):
+    schedule = FullCollections(FullCollectionPolicy())
+    schedule.take_over()
+    assert gc.get_threshold() == (*DEFAULT_THRESHOLDS[:2], NEVER)
+    schedule.give_back()
+    assert gc.get_threshold() == DEFAULT_THRESHOLDS
+
+
+@pytest.mark.parametrize("bad", [{"check_s": 0}, {"growth": 0}, {"min_objects": -1},
+                                 {"wait_s": -1.0}])  # fmt: skip
+def test_a_policy_out_of_range_is_refused(bad):
+    with pytest.raises(ValueError, match="full collections"):
+        FullCollectionPolicy(**bad)
+
+
 @pytest.mark.parametrize("freeze", [False, True])
 async def test_a_server_freezes_its_heap_once_started_only_when_asked(settings, unfrozen, freeze):
     gc.unfreeze()
     app = create_app(settings, freeze_heap=freeze)
     async with app.router.lifespan_context(app):
         assert (gc.get_freeze_count() > 0) is freeze
+        # ... and then schedules the oldest generation's collections itself.
+        assert (gc.get_threshold()[2] == NEVER) is freeze
+    assert gc.get_threshold() == DEFAULT_THRESHOLDS

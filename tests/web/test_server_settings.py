@@ -43,6 +43,8 @@ VARIABLES = {
     "SOFTROOM_ACCEPT_LAG_S", "SOFTROOM_ACCEPTS_PER_PROBE", "SOFTROOM_ACCEPT_PROBE_S",
     "SOFTROOM_ACCEPT_WAIT_MAX_S", "SOFTROOM_ACCEPTS_PER_PASS", "SOFTROOM_JOINS_PER_PASS",
     "SOFTROOM_ENDS_PER_PASS",
+    "SOFTROOM_FULL_COLLECTION_CHECK_S", "SOFTROOM_FULL_COLLECTION_GROWTH",
+    "SOFTROOM_FULL_COLLECTION_MIN_OBJECTS", "SOFTROOM_FULL_COLLECTION_WAIT_S",
     "SOFTROOM_BUILD_TIMEOUT_S", "SOFTROOM_BUILD_MEMORY_BYTES", "SOFTROOM_BUILD_CHILD_MIN_NODES",
     "SOFTROOM_MAX_BODY_OVERHEAD_BYTES",
     "SOFTROOM_GRAB_RATE_PER_S", "SOFTROOM_GRAB_BURST", "SOFTROOM_DRAG_RATE_PER_S",
@@ -185,3 +187,19 @@ def test_a_recording_interval_must_be_positive(variable, value):
 def test_a_replay_setting_must_not_be_negative(variable):
     with pytest.raises(ValueError, match=variable):
         Settings.from_env({variable: "-0.5"})
+
+
+@pytest.mark.parametrize(
+    "variable, value",
+    [("SOFTROOM_FULL_COLLECTION_CHECK_S", "0"), ("SOFTROOM_FULL_COLLECTION_GROWTH", "0"),
+     ("SOFTROOM_FULL_COLLECTION_MIN_OBJECTS", "-1"), ("SOFTROOM_FULL_COLLECTION_WAIT_S", "-1")],
+)  # fmt: skip
+def test_a_full_collection_setting_out_of_range_is_refused(variable, value):
+    with pytest.raises(ValueError, match=variable):
+        Settings.from_env({variable: value})
+
+
+def test_the_full_collection_policy_is_the_settings():
+    settings = Settings(full_collection_wait_s=5.0, full_collection_min_objects=7)
+    policy = settings.full_collection_policy()
+    assert (policy.wait_s, policy.min_objects, policy.growth, policy.check_s) == (5.0, 7, 0.25, 1.0)
