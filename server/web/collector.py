@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import asyncio
 import gc
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -68,9 +69,11 @@ def oldest_generation_size() -> int:
 class FullCollections:
     """The server's schedule for the oldest generation's collections, once it takes them over.
 
-    ``check`` (every ``policy.check_s`` on the loop, from ``run``) measures the oldest
-    generation only after as many young collections as CPython's own threshold counts (an
-    O(n) walk of the list, not of the objects' references), and while a collection is due."""
+    ``check`` (every ``policy.check_s`` on the loop, from ``run``) counts the oldest generation
+    (a walk of its list, not of the objects' references) only after as many young collections
+    as CPython's own threshold counts; while a collection is due it follows the allocator's
+    blocks in use instead (``sys.getallocatedblocks``, a walk of its pools, not of the
+    objects), which fall as a burst's objects are freed."""
 
     def __init__(self, policy: FullCollectionPolicy,
                  clock: Callable[[], float] = time.monotonic) -> None:  # fmt: skip
@@ -79,10 +82,14 @@ class FullCollections:
         self.collections = 0
         self._saved: tuple[int, ...] | None = None
         self._young_per_look = gc.get_threshold()[OLDEST]
-        self._left = oldest_generation_size()
-        self._looked_at = gc.get_count()[OLDEST]
         self._due_since: float | None = None
-        self._peak = 0
+        self._measure()
+
+    def _measure(self) -> None:
+        """What the oldest generation and the allocator hold now: the measures of growth."""
+        self._left = oldest_generation_size()
+        self._blocks_left = self._blocks_peak = sys.getallocatedblocks()
+        self._looked_at = gc.get_count()[OLDEST]
 
     def take_over(self) -> None:
         """From now on only ``check`` collects the oldest generation."""
@@ -90,8 +97,7 @@ class FullCollections:
             self._saved = gc.get_threshold()
             self._young_per_look = self._saved[OLDEST]
             gc.set_threshold(self._saved[0], self._saved[1], NEVER)
-        self._left = oldest_generation_size()
-        self._looked_at = gc.get_count()[OLDEST]
+        self._measure()
 
     def give_back(self) -> None:
         """CPython's own thresholds again."""
@@ -105,24 +111,24 @@ class FullCollections:
 
     def check(self) -> bool:
         """Collect the oldest generation if it is due and its moment has come; whether it did."""
-        young = gc.get_count()[OLDEST]  # young collections since the last full one
-        if self._due_since is None and young - self._looked_at < self._young_per_look:
-            return False
-        self._looked_at = young
-        size = oldest_generation_size()
-        growth = size - self._left
         if self._due_since is None:
+            young = gc.get_count()[OLDEST]  # young collections since the last full one
+            if young - self._looked_at < self._young_per_look:
+                return False
+            self._looked_at = young
+            growth = oldest_generation_size() - self._left
             if growth < max(self.policy.min_objects, self.policy.growth * self._left):
                 return False
-            self._due_since, self._peak = self.clock(), size
-        self._peak = max(self._peak, size)
-        half_freed = growth <= (self._peak - self._left) / 2
+            self._due_since = self.clock()
+        blocks = sys.getallocatedblocks()
+        self._blocks_peak = max(self._blocks_peak, blocks)
+        half_freed = blocks - self._blocks_left <= (self._blocks_peak - self._blocks_left) / 2
         if not (half_freed or self.clock() - self._due_since >= self.policy.wait_s):
             return False
         gc.collect()
         self.collections += 1
-        self._left, self._due_since = oldest_generation_size(), None
-        self._looked_at = gc.get_count()[OLDEST]
+        self._due_since = None
+        self._measure()
         return True
 
     async def run(self) -> None:
