@@ -14,8 +14,8 @@ it since the last full collection reach a quarter of those that one left. After 
 left few, so a class's live objects met the rule at once and each burst paid a full walk of
 them while they were still alive. Here the rule is the server's: a full collection is due at
 the same growth (and at least ``min_objects``), and it waits for the moment the walk is cheap,
-when half the growth has been freed again (the class has left), or ``wait_s`` at most
-(docs/decisions/full-collections.md).
+when half the memory the growth took has been freed again (the class has left), or ``wait_s``
+at most (docs/decisions/full-collections.md).
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ class FullCollectionPolicy:
 
     check_s: how often the loop looks. growth, min_objects: a full collection is due once the
     oldest generation has grown by this fraction of what the last one left, and by at least
-    this many objects. wait_s: the longest a due collection waits for half that growth to be
-    freed."""
+    this many objects. wait_s: the longest a due collection waits for half the memory that
+    growth took to be freed."""
 
     check_s: float = 1.0
     growth: float = 0.25
