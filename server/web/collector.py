@@ -69,11 +69,12 @@ def oldest_generation_size() -> int:
 class FullCollections:
     """The server's schedule for the oldest generation's collections, once it takes them over.
 
-    ``check`` (every ``policy.check_s`` on the loop, from ``run``) counts the oldest generation
-    (a walk of its list, not of the objects' references) only after as many young collections
-    as CPython's own threshold counts; while a collection is due it follows the allocator's
-    blocks in use instead (``sys.getallocatedblocks``, a walk of its pools, not of the
-    objects), which fall as a burst's objects are freed."""
+    ``check`` (every ``policy.check_s`` on the loop, from ``run``) reads the allocator's blocks
+    in use (``sys.getallocatedblocks``, a walk of its pools, not of the objects) and counts the
+    oldest generation (a walk of its list, not of the objects' references) only after as many
+    young collections as CPython's own threshold counts, or once the blocks have grown by
+    ``min_objects`` from their least since the last count. A due collection follows the blocks, which fall as a
+    burst's objects are freed (each object holds at least one)."""
 
     def __init__(self, policy: FullCollectionPolicy,
                  clock: Callable[[], float] = time.monotonic) -> None:  # fmt: skip
@@ -83,13 +84,14 @@ class FullCollections:
         self._saved: tuple[int, ...] | None = None
         self._young_per_look = gc.get_threshold()[OLDEST]
         self._due_since: float | None = None
+        self._growth = self._blocks_peak = 0
         self._measure()
 
     def _measure(self) -> None:
-        """What the oldest generation and the allocator hold now: the measures of growth."""
+        """What the oldest generation holds now, the measure of its growth."""
         self._left = oldest_generation_size()
-        self._blocks_left = self._blocks_peak = sys.getallocatedblocks()
         self._looked_at = gc.get_count()[OLDEST]
+        self._blocks_looked_at = sys.getallocatedblocks()
 
     def take_over(self) -> None:
         """From now on only ``check`` collects the oldest generation."""
@@ -111,18 +113,20 @@ class FullCollections:
 
     def check(self) -> bool:
         """Collect the oldest generation if it is due and its moment has come; whether it did."""
+        blocks = sys.getallocatedblocks()
         if self._due_since is None:
             young = gc.get_count()[OLDEST]  # young collections since the last full one
-            if young - self._looked_at < self._young_per_look:
+            self._blocks_looked_at = min(self._blocks_looked_at, blocks)  # growth from the least
+            grown = blocks - self._blocks_looked_at >= self.policy.min_objects
+            if not grown and young - self._looked_at < self._young_per_look:
                 return False
-            self._looked_at = young
+            self._looked_at, self._blocks_looked_at = young, blocks
             growth = oldest_generation_size() - self._left
             if growth < max(self.policy.min_objects, self.policy.growth * self._left):
                 return False
-            self._due_since = self.clock()
-        blocks = sys.getallocatedblocks()
+            self._due_since, self._growth, self._blocks_peak = self.clock(), growth, blocks
         self._blocks_peak = max(self._blocks_peak, blocks)
-        half_freed = blocks - self._blocks_left <= (self._blocks_peak - self._blocks_left) / 2
+        half_freed = self._blocks_peak - blocks >= self._growth / 2
         if not (half_freed or self.clock() - self._due_since >= self.policy.wait_s):
             return False
         gc.collect()

@@ -162,17 +162,32 @@ def test_growth_under_the_minimum_is_not_due(frozen, clock):
         schedule.give_back()
 
 
-def test_the_oldest_generation_is_looked_at_only_after_as_many_young_collections(collections):
-    """Between CPython's own counts of young collections no look (no walk of the list)."""
+def test_a_burst_is_counted_at_the_next_look_by_the_memory_it_took(collections):
+    """A burst's growth is seen within a look (its blocks), not only after CPython's count of
+    young collections: the class is still connected, so its collection waits."""
     burst = [_Connection() for _ in range(CONNECTIONS)]
     gc.collect(1)  # promoted into the oldest generation, one young collection counted
     assert not collections.check()
-    assert not collections.due  # not looked at yet
-    for _ in range(DEFAULT_THRESHOLDS[2]):
-        gc.collect(1)
-    assert not collections.check()
     assert collections.due
     del burst
+    assert collections.check()
+
+
+def test_memory_freed_elsewhere_is_not_a_class_leaving(collections):
+    """Blocks freed that the class did not take (what the start or a room left) do not make
+    its collection's moment: the fall is counted from the peak since it became due."""
+    spare = [f"{k:08}" for k in range(100_000)]  # memory the collector does not track
+    gc.collect()
+    collections.take_over()  # measured with the spare memory in use
+    del spare
+    assert not collections.check()
+    burst = [_Connection() for _ in range(CONNECTIONS)]
+    gc.collect(1)
+    for _ in range(3):
+        assert not collections.check()
+    assert collections.due
+    del burst
+    assert collections.check()
 
 
 def test_taking_over_stops_cpython_s_full_collections_and_giving_back_restores_them(unfrozen):
