@@ -73,8 +73,8 @@ class FullCollections:
     in use (``sys.getallocatedblocks``, a walk of its pools, not of the objects) and counts the
     oldest generation (a walk of its list, not of the objects' references) only after as many
     young collections as CPython's own threshold counts, or once the blocks have grown by
-    ``min_objects`` from their least since the last count. A due collection follows the blocks, which fall as a
-    burst's objects are freed (each object holds at least one)."""
+    ``min_objects`` from their least since the last count. A due collection follows the blocks,
+    which fall as a burst's objects are freed (each object holds at least one)."""
 
     def __init__(self, policy: FullCollectionPolicy,
                  clock: Callable[[], float] = time.monotonic) -> None:  # fmt: skip
