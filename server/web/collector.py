@@ -74,7 +74,9 @@ class FullCollections:
     oldest generation (a walk of its list, not of the objects' references) only after as many
     young collections as CPython's own threshold counts, or once the blocks have grown by
     ``min_objects`` from their least since the last count. A due collection follows the blocks,
-    which fall as a burst's objects are freed (each object holds at least one)."""
+    which fall as a burst's objects are freed (each object holds at least one); once they have
+    fallen by half its growth, it runs if the oldest generation is still as grown (garbage, or
+    objects that stay), else it is no longer due."""
 
     def __init__(self, policy: FullCollectionPolicy,
                  clock: Callable[[], float] = time.monotonic) -> None:  # fmt: skip
@@ -122,18 +124,27 @@ class FullCollections:
                 return False
             self._looked_at, self._blocks_looked_at = young, blocks
             growth = oldest_generation_size() - self._left
-            if growth < max(self.policy.min_objects, self.policy.growth * self._left):
+            if not self._grown(growth):
                 return False
             self._due_since, self._growth, self._blocks_peak = self.clock(), growth, blocks
         self._blocks_peak = max(self._blocks_peak, blocks)
-        half_freed = self._blocks_peak - blocks >= self._growth / 2
-        if not (half_freed or self.clock() - self._due_since >= self.policy.wait_s):
+        waited = self.clock() - self._due_since >= self.policy.wait_s
+        if not (waited or self._blocks_peak - blocks >= self._growth / 2):
+            return False
+        if not waited and not self._grown(oldest_generation_size() - self._left):
+            # Half freed and what is left is little: the burst was freed by reference counting,
+            # and a collection now would walk what stays to free little.
+            self._due_since = None
+            self._looked_at, self._blocks_looked_at = gc.get_count()[OLDEST], blocks
             return False
         gc.collect()
         self.collections += 1
         self._due_since = None
         self._measure()
         return True
+
+    def _grown(self, growth: int) -> bool:
+        return growth >= max(self.policy.min_objects, self.policy.growth * self._left)
 
     async def run(self) -> None:
         """``check`` every ``policy.check_s`` until cancelled."""

@@ -23,13 +23,15 @@ class _Node:
 
 
 class _Connection:
-    """A connection's objects: most freed by reference counting as it ends, and one small
-    cycle (as asyncio's transport keeps) that only a collection frees."""
+    """A connection's objects: most freed by reference counting as it ends, and (``cycle``) a
+    small cycle, as asyncio's transport keeps, that only a collection frees."""
 
-    def __init__(self) -> None:
+    def __init__(self, cycle: bool = True) -> None:
         self.state = [{"value": [k]} for k in range(40)]
         self.transport = _Node()
-        self.transport.other = self.transport
+        if cycle:
+            self.transport.other = self.transport
+            self.transport.buffers = [[k] for k in range(4)]
 
 
 def _full_collections() -> int:
@@ -127,6 +129,20 @@ def test_the_held_back_collection_runs_once_the_class_is_freed(collections):
     assert cycle() is None
     assert _full_collections() == before + 1
     assert not collections.due
+
+
+def test_a_class_freed_by_reference_counting_sets_off_no_collection(collections):
+    """Half its memory freed and the oldest generation back to little growth: nothing for a
+    collection to free, so it is no longer due."""
+    burst = [_Connection(cycle=False) for _ in range(CONNECTIONS)]
+    _churn()
+    assert not collections.check()
+    assert collections.due
+    before = _full_collections()
+    del burst
+    assert not collections.check()
+    assert not collections.due
+    assert _full_collections() == before
 
 
 def test_a_due_collection_runs_after_its_wait_though_nothing_was_freed(collections, clock):
