@@ -75,8 +75,9 @@ class FullCollections:
     young collections as CPython's own threshold counts, or once the blocks have grown by
     ``min_objects`` from their least since the last count. A due collection follows the blocks,
     which fall as a burst's objects are freed (each object holds at least one); once they have
-    fallen by half its growth, it runs if the oldest generation is still as grown (garbage, or
-    objects that stay), else it is no longer due."""
+    fallen by half its growth, the oldest generation is counted again: if half the growth has
+    gone, it runs when what is left is still growth enough (garbage, or objects that stay), else
+    it is no longer due."""
 
     def __init__(self, policy: FullCollectionPolicy,
                  clock: Callable[[], float] = time.monotonic) -> None:  # fmt: skip
@@ -86,7 +87,7 @@ class FullCollections:
         self._saved: tuple[int, ...] | None = None
         self._young_per_look = gc.get_threshold()[OLDEST]
         self._due_since: float | None = None
-        self._growth = self._blocks_peak = 0
+        self._growth = self._peak_growth = self._blocks_peak = 0
         self._measure()
 
     def _measure(self) -> None:
@@ -126,17 +127,24 @@ class FullCollections:
             growth = oldest_generation_size() - self._left
             if not self._grown(growth):
                 return False
-            self._due_since, self._growth, self._blocks_peak = self.clock(), growth, blocks
+            self._due_since, self._blocks_peak = self.clock(), blocks
+            self._growth = self._peak_growth = growth
         self._blocks_peak = max(self._blocks_peak, blocks)
         waited = self.clock() - self._due_since >= self.policy.wait_s
         if not (waited or self._blocks_peak - blocks >= self._growth / 2):
             return False
-        if not waited and not self._grown(oldest_generation_size() - self._left):
-            # Half freed and what is left is little: the burst was freed by reference counting,
-            # and a collection now would walk what stays to free little.
-            self._due_since = None
-            self._looked_at, self._blocks_looked_at = gc.get_count()[OLDEST], blocks
-            return False
+        if not waited:  # the blocks say half may have gone: the count says whether it did
+            growth = oldest_generation_size() - self._left
+            if growth > self._peak_growth / 2:  # not the class leaving: follow on from here
+                self._peak_growth = self._growth = max(self._peak_growth, growth)
+                self._blocks_peak = blocks
+                return False
+            if not self._grown(growth):
+                # What is left is little: the burst was freed by reference counting, and a
+                # collection now would walk what stays to free little.
+                self._due_since = None
+                self._looked_at, self._blocks_looked_at = gc.get_count()[OLDEST], blocks
+                return False
         gc.collect()
         self.collections += 1
         self._due_since = None

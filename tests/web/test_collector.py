@@ -145,6 +145,23 @@ def test_a_class_freed_by_reference_counting_sets_off_no_collection(collections)
     assert _full_collections() == before
 
 
+def test_memory_freed_while_the_class_stays_is_not_its_leaving(collections):
+    """Blocks that fall while the class is connected (a welcome's buffers, say): counted again,
+    the class is still there, and its collection waits."""
+    burst = [_Connection() for _ in range(CONNECTIONS)]
+    _churn()
+    assert not collections.check()
+    spare = [f"{k:08}" for k in range(100_000)]  # memory the collector does not track
+    assert not collections.check()
+    before = _full_collections()
+    del spare
+    assert not collections.check()
+    assert collections.due
+    assert _full_collections() == before
+    del burst
+    assert collections.check()
+
+
 def test_a_due_collection_runs_after_its_wait_though_nothing_was_freed(collections, clock):
     burst = [_Connection() for _ in range(CONNECTIONS)]
     _churn()
