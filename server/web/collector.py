@@ -52,7 +52,7 @@ class FullCollectionPolicy:
 
     check_s: float = 1.0
     growth: float = 0.25
-    min_objects: int = 10_000
+    min_objects: int = 50_000
     wait_s: float = 30.0
 
     def __post_init__(self) -> None:

@@ -138,9 +138,10 @@ class Settings:
         full_collection_wait_s: a server that froze its start's heap collects the oldest
         generation itself: due once it has grown by full_collection_growth of what the last
         full collection left and by at least full_collection_min_objects objects, looked at
-        every full_collection_check_s; a due collection runs once half the memory that growth
-        took has been freed again, or full_collection_wait_s after it became due
-        (web.collector, docs/decisions/full-collections.md).
+        every full_collection_check_s; a due collection waits until half that growth has been
+        freed again (the class has left) and then runs if what is left is still as much growth,
+        or runs full_collection_wait_s after it became due (web.collector,
+        docs/decisions/full-collections.md).
     allowed_origins: comma-separated origins (``https://school.example``, or "*") whose pages
         may open sockets and change rooms besides the server's own and ``public_url``'s
         (web.origins).
@@ -232,7 +233,7 @@ class Settings:
     ends_per_pass: int = 8
     full_collection_check_s: float = 1.0
     full_collection_growth: float = 0.25
-    full_collection_min_objects: int = 10_000
+    full_collection_min_objects: int = 50_000
     full_collection_wait_s: float = 30.0
     allowed_origins: str = ""
     max_upload_bytes: int = 16 << 20
