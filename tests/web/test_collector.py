@@ -39,8 +39,8 @@ def _full_collections() -> int:
 
 
 def _churn(cycles: int = 200_000) -> None:
-    """Allocations that die young in cycles: CPython's young collections, about 280 of them
-    and 28 of the middle generation, enough to meet its rule for the oldest twice over."""
+    """Allocations that die young in cycles: enough of CPython's young collections to meet its
+    rule for the oldest generation twice over (its count of the middle one's)."""
     for _ in range(cycles):
         garbage: list = []
         garbage.append(garbage)
