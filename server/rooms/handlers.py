@@ -146,11 +146,14 @@ def reset(core: RoomCore, user: User, msg: wire.Reset) -> None:
 
 def set_material(core: RoomCore, user: User, msg: wire.SetMaterial) -> None:
     material = material_from_wire(msg.material)
+    undo = core.sim.keep_model()
     core.sim.set_material(material, take_prepared(core.sim.model, material))
     try:
         core.check_step_rate("this material")
     except RequestError:
-        core.sim.set_material(core.material)  # refused: nothing changed
+        # Refused: the old model put back as it was, not made again on the event loop (seconds
+        # on a large body: docs/performance/abuse.md, session 33), so nothing changed.
+        undo()
         raise
     core.material = material
     core.room_changed(user, msg.seq, "material")

@@ -247,6 +247,21 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self.contacts.model = self.model
         self._topology_seen = -1
 
+    def keep_model(self) -> Callable[[], None]:
+        """A function that puts back the model in use now and all the simulation made of it
+        (kernel, node bounds, search, stable step, the guard's substep factor, the topology
+        seen), to undo :meth:`set_material` before the next step with nothing made again: a
+        room's material refused by its step-rate check (rooms.handlers)."""
+        kept = {name: getattr(self, name) for name in _MODEL_PARTS}
+        contacts = self.contacts
+
+        def restore() -> None:
+            for name, value in kept.items():
+                setattr(self, name, value)
+            contacts.model = self.model
+
+        return restore
+
     def set_depth_policy(self, depth: int | DepthPolicy) -> None:
         """Choose every contact's depth with ``depth`` from the next step on (contacts that
         carry their own depth keep it)."""
@@ -437,6 +452,13 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self._force_scratch = np.empty((model.node_count, 3))
         self._substep_factor = 1
         self._raised_ticks = 0
+
+
+#: What the simulation holds of its model (:meth:`Simulation._set_model` and the stable step's
+#: cache), and the topology seen, which a new model resets: what :meth:`Simulation.keep_model`
+#: puts back.
+_MODEL_PARTS = ("model", "_kernel", "_rows", "_search", "_force_scratch", "_substep_factor",
+                "_raised_ticks", "_topology_seen", "_stable_dt_key", "_stable_dt")  # fmt: skip
 
 
 def _as_policy(depth: int | DepthPolicy) -> DepthPolicy:

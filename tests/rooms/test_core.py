@@ -135,6 +135,25 @@ def test_a_material_the_engine_cannot_step_at_the_rooms_rate_is_refused(material
     assert messages(drain(teacher), "room_changed")
 
 
+def test_a_refused_material_puts_the_old_model_back_as_it_was_not_made_again():
+    # Undone by making the old material's model again, a refusal cost the event loop what the
+    # change costs (seconds on a large body) and left the topology to be planned anew.
+    clock = FakeClock()
+    room = make_room(clock)
+    teacher, ana = join(room, "teacher", role="instructor"), join(room, "ana")
+    request(room, ana, "grab", node=top_node(2, 2))
+    run(room, clock, 0.05)
+    core = room.core
+    model, kernel, before = core.sim.model, core.sim._kernel, core.state_hash()
+    core.take_outputs()
+    stiff = wire.object_from_dict("material", _material(stiffness_n_per_m=[1e7, 1e7, 1e7]))
+    core.apply(Requested(core.tick, teacher.user, wire.SetMaterial(seq=9, material=stiff)))
+    (error,) = [out.message for out in core.take_outputs()]
+    assert error.code == "bad_value" and "engine steps per simulated second" in error.message
+    assert core.sim.model is model and core.sim._kernel is kernel
+    assert core.state_hash() == before
+
+
 def test_a_room_on_a_material_it_cannot_step_is_not_made():
     stiff = tissue.Material(stiffness=(1e7, 1e7, 1e7))
     with pytest.raises(RequestError, match="the room's material needs a stable step"):
