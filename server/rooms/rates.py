@@ -11,6 +11,7 @@ refilled, since full buckets are what a newcomer gets.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Collection
 from typing import TYPE_CHECKING
@@ -40,6 +41,17 @@ class TokenBucket:
         """Whether it would hold its whole burst at ``now``."""
         return self.tokens + (now - self.updated) * self.rate >= self.burst
 
+    def wait_s(self, now: float) -> float:
+        """Seconds from ``now`` until it holds a token (0 if it does; inf at a rate of 0), a
+        little over: read at ``now`` plus exactly that, rounding could leave it just short."""
+        missing = 1.0 - min(self.burst, self.tokens + (now - self.updated) * self.rate)
+        if missing <= 0:
+            return 0.0
+        return missing / self.rate + _WAIT_MARGIN_S if self.rate > 0 else math.inf
+
+
+#: Added to a bucket's wait: above a clock's rounding at any uptime, far below a token's time.
+_WAIT_MARGIN_S = 1e-6
 
 #: The request kinds rate-limited apart (SPEC §6.14): the bucket each request type takes from.
 REQUEST_KINDS = {"grab": "grab", "release": "grab", "drag": "drag", "push": "drag", "ping": "ping"}
@@ -83,6 +95,13 @@ class Rates:
             self.grab_open = message_type == "grab"
         return None
 
+    def wait_s(self, message_type: str, now: float) -> float:
+        """Seconds from ``now`` until a ``message_type`` request finds a token in each bucket it
+        takes from (0 if it would now)."""
+        kind = REQUEST_KINDS.get(message_type)
+        wait = self.bucket.wait_s(now)
+        return wait if kind is None else max(wait, self.kind_buckets[kind].wait_s(now))
+
     def full_at(self, now: float) -> bool:
         buckets = [self.bucket, *self.kind_buckets.values()]
         return all(bucket.full_at(now) for bucket in buckets)
@@ -93,11 +112,17 @@ class Strikes:
     ``limit`` fall within ``window_s``. Counted over time, not in a row: a request let through
     between refusals does not end them, so a client sending faster than its rates is closed
     however its requests interleave, and a connection's answered refusals are bounded
-    (docs/decisions/rate-strikes.md)."""
+    (docs/decisions/rate-strikes.md).
+
+    And until when its reads are held after a refusal (:meth:`hold`, :meth:`held_s`): the
+    transport reads its next request once the refused one's tokens are back, so a stormer is
+    held back by its own socket's flow control instead of being read and refused at its own
+    rate (docs/decisions/stormer-reads-held.md)."""
 
     def __init__(self, limit: int, window_s: float) -> None:
         self.limit, self.window_s = int(limit), float(window_s)
         self._times: deque[float] = deque(maxlen=self.limit + 1)  # the last limit + 1
+        self._held_until = -math.inf
 
     def __len__(self) -> int:
         """Refusals counted (at most ``limit + 1``: older ones no longer matter)."""
@@ -107,6 +132,18 @@ class Strikes:
         """Count a refusal at ``now``; True once more than ``limit`` fell within ``window_s``."""
         self._times.append(now)
         return len(self._times) > self.limit and now - self._times[0] < self.window_s
+
+    def hold(self, now: float, wait_s: float) -> None:
+        """Hold the connection's reads ``wait_s`` from ``now``: a refused request's tokens
+        come back then. At most ``window_s``, so that a connection is read again within a
+        window whatever its rates (a rate of 0 would hold it for ever)."""
+        self._held_until = max(self._held_until, now + min(wait_s, self.window_s))
+
+    def held_s(self, now: float) -> float:
+        """Seconds from ``now`` that the connection's reads are held (0 if they are not); the
+        hold is then spent: the transport waits them once."""
+        held, self._held_until = self._held_until - now, -math.inf
+        return max(held, 0.0)
 
 
 class RateLedger:

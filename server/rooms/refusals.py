@@ -41,7 +41,8 @@ def rate_limited_text(seq: int | None, message: str) -> str:
 def over_rate(client: Client, kind: str, seq: int | None, now: float, errors: Counter) -> bool:
     """Whether ``client``'s request of type ``kind`` is over its rate limits (SPEC §6.14): if so
     answered ``rate_limited`` (``seq`` the request's), or closed 4000 once more than
-    ``rate_strikes`` were refused within ``rate_strike_window_s``, and counted in ``errors``;
+    ``rate_strikes`` were refused within ``rate_strike_window_s``, and counted in ``errors``,
+    the connection's reads held until the request's tokens are back (rooms.rates.Strikes.hold);
     if not, its tokens are taken."""
     over = client.allowed(kind, now)
     if over is None:
@@ -51,4 +52,6 @@ def over_rate(client: Client, kind: str, seq: int | None, now: float, errors: Co
         client.close("protocol_error", "rate limit exceeded")
     else:
         client.send_text(rate_limited_text(seq, over))
+        # The transport reads its next request once these tokens are back (web.socket).
+        client.rate_strikes.hold(now, client.rates.wait_s(kind, now))
     return True

@@ -19,7 +19,7 @@ import itertools
 import logging
 import re
 import time
-from collections.abc import Mapping
+from collections.abc import Awaitable, Callable, Mapping
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
@@ -55,6 +55,7 @@ class Connection:
         router=None,
         gate: JoinGate | None = None,
         passes: PassBudgets | None = None,
+        sleep: Callable[[float], Awaitable[None]] = asyncio.sleep,
     ) -> None:
         self.ws, self.registry, self.settings, self.metrics = ws, registry, settings, metrics
         self.access = access
@@ -62,6 +63,7 @@ class Connection:
         self.guard = guard  # web.guard.ConnectionGuard: when the TCP connection was accepted
         self.gate = gate  # web.join_gate.JoinGate: the pace of joins into a room
         self.passes = passes  # web.pass_budget: joins and ends let through a few a pass
+        self.sleep = sleep  # how a hold of the reads waits (a test's clock may drive it)
         self.bad_frames = 0
 
     async def run(self) -> None:
@@ -185,6 +187,11 @@ class Connection:
         closing the client (too slow, removed, idle) interrupts that await (:meth:`_interrupt`),
         and one timer per connection keeps the idle timeout, re-armed from the last frame when
         it fires (docs/performance/server.md, issue 22).
+
+        After a request refused for rate, the next is not taken until its tokens are back
+        (:meth:`_hold`): meanwhile the frame reader's queue fills and pauses the socket, so a
+        stormer is held back by TCP instead of read and refused at its own rate (SPEC §6.14,
+        docs/decisions/stormer-reads-held.md).
         """
         loop = asyncio.get_running_loop()
         task = asyncio.current_task()
@@ -212,9 +219,28 @@ class Connection:
                     if client.closed:
                         break  # the rest is not read, as a closed client's next frame was not
                     await self._request(room, client, event)
+                    held_s = client.rate_strikes.held_s(room.clock())
+                    if held_s > 0 and not client.closed and not await self._hold(held_s):
+                        return "dropped"
             return "dropped"
         finally:
             self._idle_timer.cancel()
+
+    async def _hold(self, seconds: float) -> bool:
+        """Wait ``seconds`` before the connection's next request; False if the room closed the
+        client meanwhile (:meth:`_interrupt`). Held, it is not idle."""
+        self._receiving = True
+        try:
+            await self.sleep(seconds)
+        except asyncio.CancelledError:
+            if not self._interrupted:
+                raise  # not ours: the server is stopping
+            self._task.uncancel()
+            return False
+        finally:
+            self._receiving = False
+        self._last_frame = asyncio.get_running_loop().time()
+        return True
 
     async def _receive_one(self) -> list[Mapping]:
         return [await self.ws.receive()]

@@ -4,13 +4,14 @@ flood); the release of a grab that passed is free; what the room keeps of them i
 
 from collections import Counter
 
+import pytest
 from driver import FakeClock, drain, join, make_room, top_node
 
 import wire
 from rooms import RoomConfig
 from rooms.inputs import Requested
 from rooms.members import Member
-from rooms.rates import RateLedger, Rates
+from rooms.rates import RateLedger, Rates, Strikes
 
 GRAB_RATE, GRAB_BURST, STRIKES = 10.0, 20.0, 50
 PING_RATE, PING_BURST = 125.0, 125.0
@@ -120,3 +121,26 @@ def test_a_bucket_is_full_once_it_has_refilled_its_burst():
     assert rates.full_at(0.0)
     assert rates.over("ping", 0.0) is None and not rates.full_at(0.0)
     assert not rates.full_at(0.2) and rates.full_at(0.25)
+
+
+def test_a_refused_requests_wait_is_until_each_of_its_buckets_holds_a_token():
+    clock = FakeClock()
+    rates = Rates(RoomConfig(rate_limit_per_s=100, rate_burst=1, grab_rate_per_s=4,
+                             grab_burst=1), clock())  # fmt: skip
+    assert rates.wait_s("grab", clock()) == 0.0
+    assert rates.over("grab", clock()) is None  # both buckets emptied
+    person_s, grab_s = rates.wait_s("ping", clock()), rates.wait_s("grab", clock())
+    assert 0.01 < person_s < grab_s  # the grab's own bucket refills slowest
+    clock.now += grab_s  # read exactly then, the token is there despite the clock's rounding
+    assert rates.wait_s("grab", clock()) == 0.0
+    assert rates.over("grab", clock()) is None
+
+
+def test_a_connections_hold_is_spent_once_and_bounded_by_the_strike_window():
+    strikes = Strikes(limit=3, window_s=2.0)
+    assert strikes.held_s(10.0) == 0.0
+    strikes.hold(10.0, 0.25)
+    strikes.hold(10.0, 0.1)  # a shorter one does not cut a hold short
+    assert strikes.held_s(10.05) == pytest.approx(0.2) and strikes.held_s(10.05) == 0.0
+    strikes.hold(10.0, float("inf"))  # a rate of 0: read again within the window
+    assert strikes.held_s(10.0) == 2.0

@@ -107,3 +107,15 @@ def test_a_room_checks_a_request_once_whether_by_its_head_or_decoded():
     answers = [m for m in drain(ana) if getattr(m, "type", None) in ("pong", "error")]
     assert [(m.type, m.seq) for m in answers] == [("error", 3), ("pong", 1), ("pong", 2)]
     assert room.stats.errors["rate_limited"] == 1
+
+
+def test_a_refusal_holds_the_connections_reads_until_its_tokens_are_back():
+    clock, errors = FakeClock(), Counter()
+    client = _client(clock, ping_rate_per_s=125, ping_burst=1, rate_strikes=3)
+    assert not over_rate(client, "ping", 1, clock(), errors)
+    assert client.rate_strikes.held_s(clock()) == 0.0  # let through: nothing held
+    assert over_rate(client, "ping", 2, clock(), errors)
+    held = client.rate_strikes.held_s(clock())
+    assert held == pytest.approx(client.rates.wait_s("ping", clock())) and held > 0
+    clock.now += held
+    assert not over_rate(client, "ping", 3, clock(), errors)  # read after the hold: passes
