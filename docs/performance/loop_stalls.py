@@ -10,6 +10,9 @@ tree: it uses that tree's tests/web/kept.py and tests/rooms/driver.py), alternat
     python docs/performance/loop_stalls.py boundary [N]   # a running 64³ room's checkpoint
     python docs/performance/loop_stalls.py material       # a set_material (E, ν) on 32³
     python docs/performance/loop_stalls.py pings [N]      # 125 allowed pings a second
+    python docs/performance/loop_stalls.py served-material SIDE  # a set_material (E, ν) on a
+                                                          # served SIDE³ room, a trainee dragging
+    python docs/performance/loop_stalls.py served-refused SIDE   # the same, refused for its step
 """
 
 import asyncio
@@ -153,6 +156,74 @@ async def material() -> None:
           f"ms, the cycle applying it {cycle[0] * 1e3:.0f} ms, applied {applied}")  # fmt: skip
 
 
+async def served_material(side: int, refused: bool) -> None:
+    """A set_material on a served side³ room (physics on its own thread, web.room_loop), a
+    trainee dragging at 30 Hz: from the request until its answer, the probe's gaps and the loop
+    thread's CPU, against a window as long of the same room dragging (session 33)."""
+    from rooms import Admission, RoomConfig, RoomRegistry, lattice_source
+    from web.room_loop import RoomLoops
+
+    stiff = {"stiffness_n_per_m": [1e7, 1e7, 1e7], "retardation_time_s": 0.0,
+             "relaxation_ratio": 0.0, "relaxation_time_s": 0.1, "stiffening": 0.0}  # fmt: skip
+    fields = stiff if refused else {"young_modulus_pa": 4000.0, "poisson_ratio": 0.45,
+                                    "retardation_time_s": 0.0, "relaxation_ratio": 0.0,
+                                    "relaxation_time_s": 0.1, "stiffening": 0.0}  # fmt: skip
+    registry = RoomRegistry(RoomLoops(), time.monotonic)
+    source = await asyncio.to_thread(lattice_source, (side, side, side))
+    room = await registry.create(source, RoomConfig())
+    answers: list[str] = []
+
+    def joined(name: str, role: str):
+        client = room.join(wire.Join(seq=1, room=room.id, role=role, credentials="-",
+                                     protocol=max(wire.SUPPORTED_VERSIONS), client=name),
+                           Admission(name, f"inv_{name}", role))  # fmt: skip
+
+        def write_all():  # a transport that keeps up
+            while client.outbox:
+                item = client.outbox[0]
+                if isinstance(item, str) and ('"room_changed"' in item or '"error"' in item):
+                    answers.append(item)
+                client.written(item)
+
+        client.on_ready = write_all
+        write_all()
+        return client
+
+    teacher, ana = joined("teacher", "instructor"), joined("ana", "trainee")
+    answers.clear()
+    top = int(np.argmax(room.source.model.node_rest_position[:, 1]))
+    rest = room.source.model.node_rest_position[top]
+    room.submit(ana, wire.decode_control(json.dumps({"type": "grab", "seq": 1, "node": top}),
+                                         "client"))  # fmt: skip
+
+    async def drag(until) -> None:
+        k = 0
+        while not until():
+            k += 1
+            target = [float(rest[0]), float(rest[1]) + 0.002 * (k % 20) / 20, float(rest[2])]
+            text = json.dumps({"type": "drag", "seq": 2, "target_m": target})
+            room.submit(ana, wire.decode_control(text, "client"))
+            await asyncio.sleep(1 / 30)
+
+    await drag(lambda: len(answers) > 0 or room.core.tick > 2000)  # warmed up
+    answers.clear()
+    text = json.dumps({"type": "set_material", "seq": 2, "material": fields})
+    probe = Probe()
+
+    async def change():
+        room.submit(teacher, wire.decode_control(text, "client"))
+        await drag(lambda: bool(answers))
+
+    _, gap, wall, cpu = await probe.around(change())
+    what = "refused" if refused else "(E, nu)"
+    print(f"{side}³ set_material {what}: {wall:.2f} s, {probe.summary()}, loop CPU {cpu:.0f} ms;"
+          f" {answers[0][:60]}", flush=True)  # fmt: skip
+    end = time.perf_counter() + wall
+    _, _, _, cpu = await probe.around(drag(lambda: time.perf_counter() >= end))
+    print(f"{side}³ dragging, no change, {wall:.2f} s: {probe.summary()}, loop CPU {cpu:.0f} ms")
+    await registry.close(room.id)
+
+
 async def pings(pairs: int, rate: float = 125.0, seconds: float = 4.0) -> None:
     from rooms import Admission, RoomConfig, RoomRegistry
     from rooms import lattice_source as box
@@ -198,5 +269,7 @@ async def pings(pairs: int, rate: float = 125.0, seconds: float = 4.0) -> None:
 if __name__ == "__main__":
     what, count = sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 3
     steps = {"build": lambda: build(count), "boundary": lambda: boundary(count),
-             "material": material, "pings": lambda: pings(count)}  # fmt: skip
+             "material": material, "pings": lambda: pings(count),
+             "served-material": lambda: served_material(count, False),
+             "served-refused": lambda: served_material(count, True)}  # fmt: skip
     asyncio.run(steps[what]())

@@ -122,7 +122,7 @@ class Strikes:
     def __init__(self, limit: int, window_s: float) -> None:
         self.limit, self.window_s = int(limit), float(window_s)
         self._times: deque[float] = deque(maxlen=self.limit + 1)  # the last limit + 1
-        self._held_until = -math.inf
+        self._held_until: float | None = None
 
     def __len__(self) -> int:
         """Refusals counted (at most ``limit + 1``: older ones no longer matter)."""
@@ -137,12 +137,21 @@ class Strikes:
         """Hold the connection's reads ``wait_s`` from ``now``: a refused request's tokens
         come back then. At most ``window_s``, so that a connection is read again within a
         window whatever its rates (a rate of 0 would hold it for ever)."""
-        self._held_until = max(self._held_until, now + min(wait_s, self.window_s))
+        until = now + min(wait_s, self.window_s)
+        if self._held_until is None or until > self._held_until:
+            self._held_until = until
+
+    @property
+    def holding(self) -> bool:
+        """Whether a hold waits to be spent (:meth:`held_s`): a check per request, so cheap."""
+        return self._held_until is not None
 
     def held_s(self, now: float) -> float:
         """Seconds from ``now`` that the connection's reads are held (0 if they are not); the
         hold is then spent: the transport waits them once."""
-        held, self._held_until = self._held_until - now, -math.inf
+        if self._held_until is None:
+            return 0.0
+        held, self._held_until = self._held_until - now, None
         return max(held, 0.0)
 
 

@@ -57,6 +57,7 @@ class FrameReading:
     scope: dict
     _queued_bytes = 0
     _clean = False
+    _after_close = 0  # bytes received since the app's close
 
     def handle_connect(self, event) -> None:
         super().handle_connect(event)  # type: ignore[misc]
@@ -64,6 +65,8 @@ class FrameReading:
             self.scope["extensions"][RECEIVE_EXTENSION] = self.receive_frames
 
     def data_received(self, data: bytes) -> None:
+        if self.close_sent and self._past_close(len(data)):
+            return
         # After a chunk read here to its end, the protocol's parser has not moved: it still
         # waits between frames, so only a chunk after one it had needs the check.
         if not self.close_sent and (self._clean or self._between_frames()):
@@ -71,6 +74,19 @@ class FrameReading:
         self._clean = not data
         if data:
             super().data_received(data)  # type: ignore[misc]
+
+    def _past_close(self, size: int) -> bool:
+        """Whether ``size`` more bytes after the app's close take the peer past
+        ``read_ahead_bytes`` since, the connection then closed unparsed. uvicorn reads on until
+        the peer's close reply, parsing and dropping every frame before it; a stormer held back
+        (web.socket) has megabytes queued in the kernel by then, which cost the loop seconds
+        of the protocol's parser per close (docs/decisions/stormer-reads-held.md). A peer that
+        answers the close sends far less before its reply."""
+        self._after_close += size
+        if self._after_close <= self.read_ahead_bytes:
+            return False
+        self.transport.close()
+        return True
 
     def _between_frames(self) -> bool:
         """Whether the protocol's parser waits for a frame's first byte with nothing buffered,

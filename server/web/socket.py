@@ -219,9 +219,11 @@ class Connection:
                     if client.closed:
                         break  # the rest is not read, as a closed client's next frame was not
                     await self._request(room, client, event)
-                    held_s = client.rate_strikes.held_s(room.clock())
-                    if held_s > 0 and not client.closed and not await self._hold(held_s):
-                        return "dropped"
+                    strikes = client.rate_strikes
+                    if strikes.holding and not client.closed:
+                        held_s = strikes.held_s(room.clock())
+                        if held_s > 0 and not await self._hold(held_s):
+                            return "dropped"
             return "dropped"
         finally:
             self._idle_timer.cancel()

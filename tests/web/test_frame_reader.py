@@ -190,3 +190,31 @@ async def test_a_frame_over_the_size_limit_closes_1009_and_bad_utf8_closes_1007(
     assert events[0]["text"] == "fine" and events[1]["type"] == "websocket.disconnect"
     assert await bad.close_code() == 1007
     bad.close()
+
+
+async def _app_closes(connection: _Connection) -> None:
+    await connection.open()
+    connection.protocol.close_timeout = 3600.0  # uvicorn's own end of the wait: not this test's
+    await connection.protocol.send({"type": "websocket.close", "code": 4000, "reason": "rate"})
+
+
+async def test_a_peer_that_sends_on_past_the_apps_close_is_cut_unparsed_after_the_read_ahead():
+    # uvicorn reads on until the peer's close reply, parsing every frame before it: a stormer
+    # held back had megabytes queued by then (docs/decisions/stormer-reads-held.md).
+    connection = _Connection(read_ahead_bytes=1 << 12)
+    await _app_closes(connection)
+    await connection.send_texts(['{"type":"ping","seq":1}'] * 1000)  # ~30 KB, no close reply
+    await _until(connection.protocol.transport.is_closing)  # before: open until the reply
+    assert connection.protocol.conn.close_rcvd is None
+    connection.close()
+
+
+async def test_a_peer_that_answers_the_apps_close_ends_the_handshake():
+    connection = _Connection(read_ahead_bytes=1 << 12)
+    await _app_closes(connection)
+    connection.client.send_text(b'{"type":"ack","seq":1,"frame":1}')  # in flight before it
+    connection.client.send_close(4000)
+    await connection._flush()
+    await _until(connection.protocol.transport.is_closing)
+    assert connection.protocol.conn.close_rcvd.code == 4000
+    connection.close()
