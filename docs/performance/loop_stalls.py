@@ -181,7 +181,7 @@ async def served_material(side: int, refused: bool) -> None:
         def write_all():  # a transport that keeps up
             while client.outbox:
                 item = client.outbox[0]
-                if isinstance(item, str) and ('"room_changed"' in item or '"error"' in item):
+                if isinstance(item, str) and ('"room_changed"' in item or '"seq":2,' in item):
                     answers.append(item)
                 client.written(item)
 
@@ -201,7 +201,7 @@ async def served_material(side: int, refused: bool) -> None:
         while not until():
             k += 1
             target = [float(rest[0]), float(rest[1]) + 0.002 * (k % 20) / 20, float(rest[2])]
-            text = json.dumps({"type": "drag", "seq": 2, "target_m": target})
+            text = json.dumps({"type": "drag", "seq": 3, "target_m": target})
             room.submit(ana, wire.decode_control(text, "client"))
             await asyncio.sleep(1 / 30)
 

@@ -58,6 +58,8 @@ class FrameReading:
     _queued_bytes = 0
     _clean = False
     _after_close = 0  # bytes received since the app's close
+    _cut = False  # past the read-ahead after the close (:meth:`_past_close`)
+    close_grace_s = 1.0  # web.guard.protocols sets ws_close_timeout_s
 
     def handle_connect(self, event) -> None:
         super().handle_connect(event)  # type: ignore[misc]
@@ -81,11 +83,20 @@ class FrameReading:
         the peer's close reply, parsing and dropping every frame before it; a stormer held back
         (web.socket) has megabytes queued in the kernel by then, which cost the loop seconds
         of the protocol's parser per close (docs/decisions/stormer-reads-held.md). A peer that
-        answers the close sends far less before its reply."""
+        answers the close sends far less before its reply. Cut, the socket is closed
+        ``close_grace_s`` later."""
         self._after_close += size
         if self._after_close <= self.read_ahead_bytes:
             return False
-        self.transport.close()
+        if not self._cut:
+            # Reading stops; the close frame goes out with a FIN after it, and the socket is
+            # dropped a grace later: closed at once over unread data, the kernel's reset could
+            # overtake the close frame (the peer saw 1006, not the close's code).
+            self._cut = True
+            self.transport.pause_reading()
+            if self.transport.can_write_eof():
+                self.transport.write_eof()
+            asyncio.get_running_loop().call_later(self.close_grace_s, self.transport.close)
         return True
 
     def _between_frames(self) -> bool:

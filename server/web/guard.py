@@ -255,5 +255,6 @@ def protocols(guard: ConnectionGuard) -> dict[str, type]:
     """uvicorn.Config's ``http`` and ``ws`` protocol classes bound to ``guard``."""
     http = type("GuardedH11", (GuardedH11Protocol,), {"guard": guard})
     ws = type("GuardedWebSocket", (FrameReading, FrameWriting, GuardedWebSocketProtocol),
-              {"guard": guard, "read_ahead_bytes": guard.settings.ws_read_ahead_bytes})  # fmt: skip
+              {"guard": guard, "read_ahead_bytes": guard.settings.ws_read_ahead_bytes,
+               "close_grace_s": guard.settings.ws_close_timeout_s})  # fmt: skip
     return {"http": http, "ws": ws}

@@ -114,7 +114,9 @@ class Settings:
     max_head_bytes: a request head's limit (h11; beyond → 400).
     ws_close_timeout_s: how long the close of a connection that never joined waits for the
         client's answer before the socket is dropped (web.guard); also how long a stopping
-        server waits for its rooms' close frames to go out.
+        server waits for its rooms' close frames to go out, and how long a peer that sends
+        on past ``ws_read_ahead_bytes`` after the server's close has to read it
+        (web.frame_reader).
     ws_read_ahead_bytes: a socket's received messages (text in characters) queued and not yet
         taken by the app before its reading pauses (web.frame_reader; at least 1: 1 pauses
         after every message, as uvicorn does).

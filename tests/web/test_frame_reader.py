@@ -204,6 +204,7 @@ async def test_a_peer_that_sends_on_past_the_apps_close_is_cut_unparsed_after_th
     connection = _Connection(read_ahead_bytes=1 << 12)
     await _app_closes(connection)
     await connection.send_texts(['{"type":"ping","seq":1}'] * 1000)  # ~30 KB, no close reply
+    assert await connection.close_code() == 4000  # the close frame reaches it, then a FIN
     await _until(connection.protocol.transport.is_closing)  # before: open until the reply
     assert connection.protocol.conn.close_rcvd is None
     connection.close()
