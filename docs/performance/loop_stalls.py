@@ -159,7 +159,8 @@ async def material() -> None:
 async def served_material(side: int, refused: bool) -> None:
     """A set_material on a served side³ room (physics on its own thread, web.room_loop), a
     trainee dragging at 30 Hz: from the request until its answer, the probe's gaps and the loop
-    thread's CPU, against a window as long of the same room dragging (session 33)."""
+    thread's CPU, against a window as long of the same room dragging (session 33). The window
+    goes on a second past the answer, while the physics thread rebuilds for the new model."""
     from rooms import Admission, RoomConfig, RoomRegistry, lattice_source
     from web.room_loop import RoomLoops
 
@@ -210,9 +211,11 @@ async def served_material(side: int, refused: bool) -> None:
     text = json.dumps({"type": "set_material", "seq": 2, "material": fields})
     probe = Probe()
 
-    async def change():
+    async def change():  # and a second after its answer: the physics thread's rebuild
         room.submit(teacher, wire.decode_control(text, "client"))
         await drag(lambda: bool(answers))
+        end = time.perf_counter() + 1.0
+        await drag(lambda: time.perf_counter() >= end)
 
     _, gap, wall, cpu = await probe.around(change())
     what = "refused" if refused else "(E, nu)"

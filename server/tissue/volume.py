@@ -125,8 +125,11 @@ def volume_elements(
     if np.any(~np.isfinite(kappa)) or np.any(kappa < 0.0):
         raise InvalidArgumentError("modulus", modulus, "volume moduli >= 0, Pa")
     # np.unique's rows (axis=0) as one int64 key each, in the same (element, node) order: a
-    # row sort holds the interpreter lock for seconds on a 64³ body, an int64 sort does not.
-    keys = np.unique(np.repeat(element, 4) * node_count + tets.ravel())
+    # row sort holds the interpreter lock for seconds on a 64³ body, an int64 sort does not;
+    # nor np.unique of them, which numpy ≥ 2.3 finds with a hash table holding the lock (a
+    # material change's stall of the event loop: docs/performance/abuse.md, session 33).
+    keys = np.sort(np.repeat(element, 4) * node_count + tets.ravel())
+    keys = keys[np.concatenate([keys[:1] == keys[:1], keys[1:] != keys[:-1]])]
     pairs = np.stack([keys // node_count, keys % node_count], axis=1)
     nodes_per = np.bincount(pairs[:, 0], minlength=element_count)
     free_per = np.bincount(pairs[:, 0], ~node_fixed[pairs[:, 1]], element_count)
