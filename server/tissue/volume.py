@@ -251,6 +251,21 @@ def continuum_springs(model, material) -> tuple[np.ndarray, VolumeElements | Non
     return stiffness, (lattice_volume(model, kappa) if kappa > 0.0 else None)
 
 
+def unique_inverse(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(key, return_inverse=True)`` of a 1-D integer ``key``: the same arrays, by
+    steps that release the interpreter lock. np.unique's own counts a bool mask, which holds
+    it, on a thread preparing a material change: the event loop waits (docs/performance/
+    abuse.md, session 33)."""
+    order = np.argsort(key)
+    ordered = key[order]
+    starts = np.empty(key.size, bool)  # where a new value starts, in sorted order
+    starts[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=starts[1:])
+    inverse = np.empty(key.size, np.intp)
+    inverse[order] = np.cumsum(starts.astype(np.intp)) - 1
+    return ordered[starts], inverse
+
+
 def element_node_gradients(position: np.ndarray, volume: VolumeElements):
     """Per (element, node) pair: (P,) element, (P,) node, (P, 3) ∂V_e/∂x_node, m², at
     ``position`` (the tets' corner gradients summed within each element)."""
@@ -258,7 +273,7 @@ def element_node_gradients(position: np.ndarray, volume: VolumeElements):
     element = np.repeat(tet_element, 4)
     node = volume.tet_node.ravel().astype(np.int64)
     key = element * position.shape[0] + node
-    unique, inverse = np.unique(key, return_inverse=True)
+    unique, inverse = unique_inverse(key)
     summed = np.zeros((unique.size, 3))
     np.add.at(summed, inverse, gradient.reshape(-1, 3))
     return unique // position.shape[0], unique % position.shape[0], summed
@@ -277,7 +292,7 @@ def subset_node_gradients(position: np.ndarray, volume: VolumeElements, elements
     gradient = np.stack([-(gb + gc + gd), gb, gc, gd], axis=1) / 6.0
     label = np.repeat(np.repeat(np.arange(elements.size), count), 4)
     key = label * position.shape[0] + tets.ravel().astype(np.int64)
-    unique, inverse = np.unique(key, return_inverse=True)
+    unique, inverse = unique_inverse(key)
     summed = np.zeros((unique.size, 3))
     np.add.at(summed, inverse, gradient.reshape(-1, 3))
     offset = np.searchsorted(unique // position.shape[0], np.arange(elements.size + 1))

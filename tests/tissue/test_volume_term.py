@@ -15,7 +15,13 @@ from tissue.region import PackedRegion
 from tissue.simulation import Simulation
 from tissue.stability import stable_time_step, stiffness_bounds, symplectic_limit
 from tissue.static import solve_static, tangent_stiffness
-from tissue.volume import lattice_tets, spring_cell_share, tet_volumes, volume_change
+from tissue.volume import (
+    lattice_tets,
+    spring_cell_share,
+    tet_volumes,
+    unique_inverse,
+    volume_change,
+)
 
 SHAPE = (9, 5, 7)
 E = 5e3
@@ -193,3 +199,14 @@ def test_stable_step_bounds_the_exact_limit_and_is_not_far_below_it(nu):
     assert bound >= omega2
     exact_step = symplectic_limit(omega2, gamma)
     assert 0.4 * exact_step < stable_time_step(model) < exact_step
+
+
+@pytest.mark.parametrize("size", [0, 1, 2, 7, 1000, 50_000])
+def test_unique_inverse_is_numpys(size):
+    # tissue.volume's own, whose steps release the interpreter lock (a material change is
+    # prepared on a thread beside the event loop): the same arrays as np.unique's.
+    key = np.random.default_rng(size).integers(0, max(size // 3, 1), size).astype(np.int64)
+    unique, inverse = unique_inverse(key)
+    expected, expected_inverse = np.unique(key, return_inverse=True)
+    assert unique.dtype == expected.dtype and inverse.dtype == expected_inverse.dtype
+    assert np.array_equal(unique, expected) and np.array_equal(inverse, expected_inverse)
