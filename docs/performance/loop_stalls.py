@@ -217,7 +217,7 @@ async def served_material(side: int, refused: bool) -> None:
         end = time.perf_counter() + 1.0
         await drag(lambda: time.perf_counter() >= end)
 
-    _, gap, wall, cpu = await probe.around(change())
+    _, _, wall, cpu = await probe.around(change())
     what = "refused" if refused else "(E, nu)"
     print(f"{side}³ set_material {what}: {wall:.2f} s, {probe.summary()}, loop CPU {cpu:.0f} ms;"
           f" {answers[0][:60]}", flush=True)  # fmt: skip

@@ -21,7 +21,7 @@ from web.settings import Settings
 from web.socket import Connection
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "rooms"))
-from driver import FakeClock, drain, join, make_room  # noqa: E402
+from driver import FakeClock, drain, join, make_room
 
 PINGS = 100_000  # about 4 MB: far more than the read-ahead and the kernel's buffers hold
 
