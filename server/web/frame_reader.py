@@ -28,6 +28,9 @@ from websockets.streams import StreamReader
 
 #: The scope's extension under which a connection's :meth:`FrameReading.receive_frames` is.
 RECEIVE_EXTENSION = "softroom.receive_frames"
+#: The scope's extension telling whether the connection's socket is gone (closed or lost), which
+#: an app holding its reads cannot learn from its queue (web.socket's hold after a refusal).
+GONE_EXTENSION = "softroom.socket_gone"
 
 ReceiveFrames = Callable[[], Awaitable[list[dict]]]
 
@@ -65,6 +68,7 @@ class FrameReading:
         super().handle_connect(event)  # type: ignore[misc]
         if getattr(self, "scope", None) is not None:  # accepted (a refused upgrade has none)
             self.scope["extensions"][RECEIVE_EXTENSION] = self.receive_frames
+            self.scope["extensions"][GONE_EXTENSION] = self.transport.is_closing
 
     def data_received(self, data: bytes) -> None:
         if self.close_sent and self._past_close(len(data)):

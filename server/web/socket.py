@@ -31,7 +31,7 @@ from wire import CLOSE_CODES
 
 from .access import Access
 from .frame_head import request_head
-from .frame_reader import RECEIVE_EXTENSION
+from .frame_reader import GONE_EXTENSION, RECEIVE_EXTENSION
 from .frame_writer import FRAMES_EXTENSION
 from .join_gate import JoinGate
 from .pass_budget import PassBudgets
@@ -230,7 +230,9 @@ class Connection:
 
     async def _hold(self, seconds: float) -> bool:
         """Wait ``seconds`` before the connection's next request; False if the room closed the
-        client meanwhile (:meth:`_interrupt`). Held, it is not idle."""
+        client meanwhile (:meth:`_interrupt`) or its socket is gone: the requests already read
+        behind the hold are then dropped, not applied for a client that is no longer there (its
+        disconnect waits behind them in the reader's queue). Held, it is not idle."""
         self._receiving = True
         try:
             await self.sleep(seconds)
@@ -241,6 +243,9 @@ class Connection:
             return False
         finally:
             self._receiving = False
+        gone = self.ws.scope.get("extensions", {}).get(GONE_EXTENSION)
+        if gone is not None and gone():
+            return False
         self._last_frame = asyncio.get_running_loop().time()
         return True
 

@@ -133,3 +133,26 @@ async def test_a_ping_storm_is_held_back_by_its_socket_and_read_at_its_rates():
     assert not sending.done()  # most of the flood was never read
     sending.cancel()
     pair.close()
+
+
+async def test_a_held_connection_whose_socket_is_lost_applies_nothing_more():
+    # Its disconnect waits behind the requests already read; applied at its rates, a grab storm
+    # went on for minutes after its client had gone.
+    clock = FakeClock()
+    room = make_room(clock, ping_rate_per_s=125, ping_burst=5)
+    storm = join(room, "storm")
+    drain(storm)
+    pair = _Socket()
+    ws = await pair.open()
+    holds = _Holds(clock)
+    connection = Connection(ws, None, Settings(), None, None, sleep=holds)
+    flood = b"".join(_masked_text(f'{{"type":"ping","seq":{k},"time_s":0.0}}')
+                     for k in range(1, 2001))  # fmt: skip
+    await asyncio.get_running_loop().sock_sendall(pair.theirs, flood)
+    receiving = asyncio.create_task(connection._receive_loop(room, storm))
+    await _until(lambda: holds.count)
+    pair.protocol.transport.abort()  # the socket lost while the connection is held
+    holds.let_go.set()
+    assert await asyncio.wait_for(receiving, 10) == "dropped"
+    assert holds.count == 1 and room.stats.errors["rate_limited"] == 1
+    pair.close()
