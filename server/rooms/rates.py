@@ -123,6 +123,8 @@ class Strikes:
         self.limit, self.window_s = int(limit), float(window_s)
         self._times: deque[float] = deque(maxlen=self.limit + 1)  # the last limit + 1
         self._held_until: float | None = None
+        self._run_start: float | None = None  # when the holds in a row began
+        self._hold_end = self._hold_length = 0.0
 
     def __len__(self) -> int:
         """Refusals counted (at most ``limit + 1``: older ones no longer matter)."""
@@ -133,13 +135,20 @@ class Strikes:
         self._times.append(now)
         return len(self._times) > self.limit and now - self._times[0] < self.window_s
 
-    def hold(self, now: float, wait_s: float) -> None:
+    def hold(self, now: float, wait_s: float) -> bool:
         """Hold the connection's reads ``wait_s`` from ``now``: a refused request's tokens
         come back then. At most ``window_s``, so that a connection is read again within a
-        window whatever its rates (a rate of 0 would hold it for ever)."""
-        until = now + min(wait_s, self.window_s)
-        if self._held_until is None or until > self._held_until:
-            self._held_until = until
+        window whatever its rates (a rate of 0 would hold it for ever). True once it has been
+        held for more than ``window_s`` in a row (a refusal within a hold's length of the last
+        hold's end goes on with it): a client sending past a bucket that refills more slowly
+        than the strikes count (grabs) is closed too, not kept at that bucket's rate."""
+        wait = min(wait_s, self.window_s)
+        if self._run_start is None or now - self._hold_end > self._hold_length:
+            self._run_start = now
+        self._hold_end, self._hold_length = now + wait, wait
+        if self._held_until is None or now + wait > self._held_until:
+            self._held_until = now + wait
+        return now - self._run_start > self.window_s
 
     @property
     def holding(self) -> bool:

@@ -41,9 +41,9 @@ def rate_limited_text(seq: int | None, message: str) -> str:
 def over_rate(client: Client, kind: str, seq: int | None, now: float, errors: Counter) -> bool:
     """Whether ``client``'s request of type ``kind`` is over its rate limits (SPEC §6.14): if so
     answered ``rate_limited`` (``seq`` the request's), or closed 4000 once more than
-    ``rate_strikes`` were refused within ``rate_strike_window_s``, and counted in ``errors``,
-    the connection's reads held until the request's tokens are back (rooms.rates.Strikes.hold);
-    if not, its tokens are taken."""
+    ``rate_strikes`` were refused within ``rate_strike_window_s`` or its reads were held for
+    longer than that in a row, and counted in ``errors``, the connection's reads held until the
+    request's tokens are back (rooms.rates.Strikes.hold); if not, its tokens are taken."""
     over = client.allowed(kind, now)
     if over is None:
         return False
@@ -53,5 +53,6 @@ def over_rate(client: Client, kind: str, seq: int | None, now: float, errors: Co
     else:
         client.send_text(rate_limited_text(seq, over))
         # The transport reads its next request once these tokens are back (web.socket).
-        client.rate_strikes.hold(now, client.rates.wait_s(kind, now))
+        if client.rate_strikes.hold(now, client.rates.wait_s(kind, now)):
+            client.close("protocol_error", "rate limit exceeded")
     return True

@@ -57,7 +57,8 @@ def test_refusals_older_than_the_window_are_not_strikes():
             break
     assert client.closed is not None  # six within two seconds: more than three
     clock = FakeClock()
-    slow = _client(clock, rate_limit_per_s=1, rate_burst=1, rate_strikes=3,
+    # Its bucket refills in a quarter of a second, so its holds are not in a row either.
+    slow = _client(clock, rate_limit_per_s=4, rate_burst=1, rate_strikes=3,
                    rate_strike_window_s=2.0)  # fmt: skip
     for _ in range(30):  # one refusal a second: never more than three within two seconds
         over_rate(slow, "ping", 1, clock(), errors)
@@ -119,3 +120,37 @@ def test_a_refusal_holds_the_connections_reads_until_its_tokens_are_back():
     assert held == pytest.approx(client.rates.wait_s("ping", clock())) and held > 0
     clock.now += held
     assert not over_rate(client, "ping", 3, clock(), errors)  # read after the hold: passes
+
+
+def _read_held(client, clock, messages, errors, reads: int) -> int:
+    """``client`` sends ``messages`` over and over, read as web.socket does: after a refusal,
+    the next once the hold is over; the requests read until it is closed (or ``reads``)."""
+    for k in range(reads):
+        if client.closed is not None:
+            return k
+        over_rate(client, messages[k % len(messages)], k, clock(), errors)
+        client.outbox.clear()  # its transport keeps up
+        clock.now += client.rate_strikes.held_s(clock())
+    return reads
+
+
+def test_a_grab_storm_held_at_its_rate_is_closed_once_held_for_a_window_in_a_row():
+    # Its refusals (one per grab token, ten a second) never reach the strikes; held at the grab
+    # rate it would stay for as long as it sent (docs/decisions/stormer-reads-held.md).
+    clock, errors = FakeClock(), Counter()
+    client = _client(clock, grab_rate_per_s=10, grab_burst=20, rate_strikes=200,
+                     rate_strike_window_s=5.0)  # fmt: skip
+    start = clock.now
+    read = _read_held(client, clock, ["grab", "release"], errors, 10_000)
+    assert client.closed is not None and client.closed.code == wire.CLOSE_CODES["protocol_error"]
+    assert errors["rate_limited"] < 200 and 5.0 < clock.now - start < 5.5 and read < 200
+
+
+def test_a_burst_past_a_bucket_is_held_a_moment_and_goes_on():
+    clock, errors = FakeClock(), Counter()
+    client = _client(clock, drag_rate_per_s=125, drag_burst=125, rate_strike_window_s=5.0)
+    _read_held(client, clock, ["drag"], errors, 300)  # a burst of 300 drags at once
+    assert errors["rate_limited"] > 0 and client.closed is None
+    for _ in range(600):  # then 60 a second for 10 s: never refused, never closed
+        clock.now += 1 / 60
+        assert not over_rate(client, "drag", 1, clock(), errors) and client.closed is None

@@ -285,9 +285,10 @@ def test_an_idle_room_still_lets_a_dropped_user_go_when_its_grace_ends():
 def _storm(**config) -> tuple:
     """A trainee grabs and releases every 4 ms cycle (500 requests a second) for 8 s while two
     observers and another trainee read one item a cycle (250 a second, a slow browser's); its
-    strikes never close it (SPEC §6.14 would in 0.4 s), so the watchers meet the whole storm."""
+    strikes and holds never close it (SPEC §6.14 would in 0.4 s), so the watchers meet the
+    whole storm."""
     clock = FakeClock()
-    room = make_room(clock, **{"rate_strikes": 10**6, **config})
+    room = make_room(clock, **{"rate_strikes": 10**6, "rate_strike_window_s": 3600.0, **config})
     storm = join(room, "storm")
     watchers = [join(room, "obs1", "observer"), join(room, "obs2", "observer"), join(room, "bo")]
     seq = iter(range(10, 10**9))
