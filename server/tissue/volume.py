@@ -125,8 +125,11 @@ def volume_elements(
     if np.any(~np.isfinite(kappa)) or np.any(kappa < 0.0):
         raise InvalidArgumentError("modulus", modulus, "volume moduli >= 0, Pa")
     # np.unique's rows (axis=0) as one int64 key each, in the same (element, node) order: a
-    # row sort holds the interpreter lock for seconds on a 64³ body, an int64 sort does not.
-    keys = np.unique(np.repeat(element, 4) * node_count + tets.ravel())
+    # row sort holds the interpreter lock for seconds on a 64³ body, an int64 sort does not;
+    # nor np.unique of them, which numpy ≥ 2.3 finds with a hash table holding the lock (a
+    # material change's stall of the event loop: docs/performance/abuse.md, session 33).
+    keys = np.sort(np.repeat(element, 4) * node_count + tets.ravel())
+    keys = keys[np.concatenate([keys[:1] == keys[:1], keys[1:] != keys[:-1]])]
     pairs = np.stack([keys // node_count, keys % node_count], axis=1)
     nodes_per = np.bincount(pairs[:, 0], minlength=element_count)
     free_per = np.bincount(pairs[:, 0], ~node_fixed[pairs[:, 1]], element_count)
@@ -249,6 +252,21 @@ def continuum_springs(model, material) -> tuple[np.ndarray, VolumeElements | Non
     return stiffness, (lattice_volume(model, kappa) if kappa > 0.0 else None)
 
 
+def unique_inverse(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(key, return_inverse=True)`` of a 1-D integer ``key``: the same arrays, by
+    steps that release the interpreter lock. np.unique's own counts a bool mask, which holds
+    it, on a thread preparing a material change: the event loop waits (docs/performance/
+    abuse.md, session 33)."""
+    order = np.argsort(key)
+    ordered = key[order]
+    starts = np.empty(key.size, bool)  # where a new value starts, in sorted order
+    starts[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=starts[1:])
+    inverse = np.empty(key.size, np.intp)
+    inverse[order] = np.cumsum(starts.astype(np.intp)) - 1
+    return ordered[starts], inverse
+
+
 def element_node_gradients(position: np.ndarray, volume: VolumeElements):
     """Per (element, node) pair: (P,) element, (P,) node, (P, 3) ∂V_e/∂x_node, m², at
     ``position`` (the tets' corner gradients summed within each element)."""
@@ -256,7 +274,7 @@ def element_node_gradients(position: np.ndarray, volume: VolumeElements):
     element = np.repeat(tet_element, 4)
     node = volume.tet_node.ravel().astype(np.int64)
     key = element * position.shape[0] + node
-    unique, inverse = np.unique(key, return_inverse=True)
+    unique, inverse = unique_inverse(key)
     summed = np.zeros((unique.size, 3))
     np.add.at(summed, inverse, gradient.reshape(-1, 3))
     return unique // position.shape[0], unique % position.shape[0], summed
@@ -275,7 +293,7 @@ def subset_node_gradients(position: np.ndarray, volume: VolumeElements, elements
     gradient = np.stack([-(gb + gc + gd), gb, gc, gd], axis=1) / 6.0
     label = np.repeat(np.repeat(np.arange(elements.size), count), 4)
     key = label * position.shape[0] + tets.ravel().astype(np.int64)
-    unique, inverse = np.unique(key, return_inverse=True)
+    unique, inverse = unique_inverse(key)
     summed = np.zeros((unique.size, 3))
     np.add.at(summed, inverse, gradient.reshape(-1, 3))
     offset = np.searchsorted(unique // position.shape[0], np.arange(elements.size + 1))

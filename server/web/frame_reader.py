@@ -28,6 +28,9 @@ from websockets.streams import StreamReader
 
 #: The scope's extension under which a connection's :meth:`FrameReading.receive_frames` is.
 RECEIVE_EXTENSION = "softroom.receive_frames"
+#: The scope's extension telling whether the connection's socket is gone (closed or lost), which
+#: an app holding its reads cannot learn from its queue (web.socket's hold after a refusal).
+GONE_EXTENSION = "softroom.socket_gone"
 
 ReceiveFrames = Callable[[], Awaitable[list[dict]]]
 
@@ -57,13 +60,19 @@ class FrameReading:
     scope: dict
     _queued_bytes = 0
     _clean = False
+    _after_close = 0  # bytes received since the app's close
+    _cut = False  # past the read-ahead after the close (:meth:`_past_close`)
+    close_grace_s = 1.0  # web.guard.protocols sets ws_close_timeout_s
 
     def handle_connect(self, event) -> None:
         super().handle_connect(event)  # type: ignore[misc]
         if getattr(self, "scope", None) is not None:  # accepted (a refused upgrade has none)
             self.scope["extensions"][RECEIVE_EXTENSION] = self.receive_frames
+            self.scope["extensions"][GONE_EXTENSION] = self.transport.is_closing
 
     def data_received(self, data: bytes) -> None:
+        if self.close_sent and self._past_close(len(data)):
+            return
         # After a chunk read here to its end, the protocol's parser has not moved: it still
         # waits between frames, so only a chunk after one it had needs the check.
         if not self.close_sent and (self._clean or self._between_frames()):
@@ -71,6 +80,28 @@ class FrameReading:
         self._clean = not data
         if data:
             super().data_received(data)  # type: ignore[misc]
+
+    def _past_close(self, size: int) -> bool:
+        """Whether ``size`` more bytes after the app's close take the peer past
+        ``read_ahead_bytes`` since, the connection then closed unparsed. uvicorn reads on until
+        the peer's close reply, parsing and dropping every frame before it; a stormer held back
+        (web.socket) has megabytes queued in the kernel by then, which cost the loop seconds
+        of the protocol's parser per close (docs/decisions/stormer-reads-held.md). A peer that
+        answers the close sends far less before its reply. Cut, the socket is closed
+        ``close_grace_s`` later."""
+        self._after_close += size
+        if self._after_close <= self.read_ahead_bytes:
+            return False
+        if not self._cut:
+            # Reading stops; the close frame goes out with a FIN after it, and the socket is
+            # dropped a grace later: closed at once over unread data, the kernel's reset could
+            # overtake the close frame (the peer saw 1006, not the close's code).
+            self._cut = True
+            self.transport.pause_reading()
+            if self.transport.can_write_eof():
+                self.transport.write_eof()
+            asyncio.get_running_loop().call_later(self.close_grace_s, self.transport.close)
+        return True
 
     def _between_frames(self) -> bool:
         """Whether the protocol's parser waits for a frame's first byte with nothing buffered,
