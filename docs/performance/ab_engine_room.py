@@ -5,10 +5,12 @@ physics, 250 Hz cycles, 30 Hz sends) of 5 trainees, each grabbing a top-face nod
 it at 125 Hz (every other 4 ms cycle), driven in line by Room.run_cycle with a fake clock.
 Prints one JSON line of medians of thread CPU time: ``physics_us`` per cycle (Room.physics,
 what the room loop's worker thread runs: the ticks, the reaction forces, the share on send
-cycles), ``hash_us`` (RoomCore.state_hash, once per cycle after the run), and ``cycle_us``
-(the whole cycle in line). Run with either tree's venv, or with PYTHONPATH set to a baseline
-worktree (helper-common.md), alternating; ``--profile N`` prints cProfile's top N of the
-physics calls instead.
+cycles), ``hash_us`` (RoomCore.state_hash, once per cycle after the run), ``cycle_us``
+(the whole cycle in line), and ``sample_us`` (the assessor's sample, Assessor.sample, per
+call: a sample of the five drags every 10 ticks, inside ``physics_us``). Run with either
+tree's venv, or with PYTHONPATH set to a baseline worktree (helper-common.md), alternating
+(this script, from the baseline's directory, times either tree); ``--profile N`` prints
+cProfile's top N of the physics calls instead.
 """
 
 import cProfile
@@ -58,6 +60,18 @@ def timed_physics(plan):
 
 
 room.physics = timed_physics
+sample_s: list[float] = []
+assessor = room.core.assessor
+bare_sample = assessor.sample
+
+
+def timed_sample(*args):
+    start = time.thread_time()
+    bare_sample(*args)
+    sample_s.append(time.thread_time() - start)
+
+
+assessor.sample = timed_sample
 count = [0]
 measuring = [False]
 
@@ -76,6 +90,7 @@ def cycle():
 for _ in range(200):
     cycle()
 physics_s.clear()
+sample_s.clear()
 measuring[0] = True
 cycle_s, hash_s = [], []
 for _ in range(CYCLES):
@@ -96,4 +111,6 @@ print(json.dumps({
     "hash_us": float(np.median(hash_s)) * 1e6,
     "cycle_us": float(np.median(cycle_s)) * 1e6,
     "physics_cores": float(np.mean(physics_s)) * 250,
+    "sample_us": float(np.median(sample_s)) * 1e6,
+    "samples": len(sample_s),
 }))  # fmt: skip
