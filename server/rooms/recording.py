@@ -219,6 +219,13 @@ class Recorder:
             return False
         return self.keyframe_due or (core.tick, self.logged + len(self._log)) != self._marked
 
+    @property
+    def quiet(self) -> bool:
+        """Whether the next :meth:`boundary` hands out nothing (no hash due, fewer than
+        ``max_chunk_inputs`` waiting): the keeper's cycle asks this alone (web.keeper)."""
+        return (not self.finished and self.core.tick < self._hash_at
+                and len(self._log) < self.max_chunk_inputs)  # fmt: skip
+
     def boundary(self, snapshot: CoreSnapshot | None = None) -> RecordingChunk | None:
         """At a cycle boundary (the physics idle): the chunk to write, when a hash is due or
         ``max_chunk_inputs`` wait, else None. ``snapshot``: a rooms.checkpoint.capture of the

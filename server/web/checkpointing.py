@@ -91,6 +91,12 @@ class Checkpointer:
         self.write(room, snapshot, applied)
         return snapshot
 
+    def quiet(self, room_id: str, now: float) -> bool:
+        """Whether :meth:`due` would say no at ``now`` without a look at the room: its interval
+        has not run out (what the keeper's cycle asks first: web.keeper)."""
+        kept = self._kept.get(room_id)
+        return kept is not None and now - kept.at < self.settings.checkpoint_interval_s
+
     def due(self, room: Room, now: float, applied: int | None = None) -> bool:
         """Whether a checkpoint of ``room`` is due at ``now`` (its clock), a capture then to be
         passed to :meth:`write`; the interval starts again either way.

@@ -389,6 +389,10 @@ class RoomKeeper:
         now = room.clock()
         self._note_presence(room, now)
         room.not_saved = self.not_saved(room.id)
+        # Most boundaries have nothing due: two questions, not the full calls below (the same
+        # answers: each of those would return at its first test).
+        if self.checkpointer.quiet(room.id, now) and self.sessions.quiet(room.id):
+            return None
         checkpoint = self.checkpointer.due(room, now, self.sessions.applied(room.id))
         if not checkpoint and not self.sessions.capture_due(room.id):
             self.sessions.boundary(room)
@@ -426,10 +430,12 @@ class RoomKeeper:
     # --- idle close -----------------------------------------------------------------------------
 
     def _note_presence(self, room: Room, now: float) -> None:
-        if any(m.client is not None for m in room.users.values()):
-            self._empty_since.pop(room.id, None)
-        else:
-            self._empty_since.setdefault(room.id, now)
+        for member in room.users.values():  # a loop, not any(): once a cycle
+            if member.client is not None:
+                if self._empty_since:
+                    self._empty_since.pop(room.id, None)
+                return
+        self._empty_since.setdefault(room.id, now)
 
     def idle_rooms(self, now: float) -> list[str]:
         """Rooms with no client connected for ``room_idle_close_s``."""

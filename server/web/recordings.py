@@ -165,6 +165,14 @@ class SessionRecorders:
         held = self._recorders.get(room_id)
         return held is not None and held[1].capture_due
 
+    def quiet(self, room_id: str) -> bool:
+        """Whether :meth:`boundary` would do nothing now: no chunk due (rooms.recording's
+        ``Recorder.quiet``) and no gap to cut; true for a room not recorded."""
+        if room_id in self._gaps:
+            return False
+        held = self._recorders.get(room_id)
+        return held is None or held[1].quiet
+
     def boundary(self, room: Room, snapshot: CoreSnapshot | None = None) -> None:
         """A cycle boundary of ``room`` (the physics idle): write the chunk its recorder hands
         out, if any. ``snapshot``: a capture taken at this boundary."""

@@ -220,3 +220,27 @@ def test_capture_due_says_whether_the_next_boundary_captures(monkeypatch):
         drain(ana)
     assert all(due == took for due, took in seen)
     assert (True, True) in seen and (False, False) in seen
+
+
+def test_quiet_says_whether_the_next_boundary_hands_out_nothing():
+    # web.keeper asks only this on most cycles; a hash due and a full log each end the quiet.
+    clock = FakeClock()
+    room = make_room(clock)
+    recorder = Recorder(room.core, hash_interval_s=0.2, keyframe_interval_s=10.0,
+                        max_chunk_inputs=3)  # fmt: skip
+    ana = join(room, "ana")
+    request(room, ana, "grab", node=top_node())
+    target = room.source.model.node_rest_position[top_node()]
+    seen = []
+    for cycle in range(120):
+        if cycle % 3 == 0 and cycle < 40:  # a burst of drags: the log fills before a hash
+            request(room, ana, "drag", target_m=(target + [0.0, 1e-4 * cycle, 0.0]).tolist())
+        quiet, full = recorder.quiet, len(room.core.log) >= 3
+        seen.append((quiet, recorder.boundary() is None, full))
+        room.run_cycle()
+        drain(ana)
+    assert all(quiet == nothing for quiet, nothing, _ in seen)
+    assert {(True, True), (False, False)} <= {(q, n) for q, n, _ in seen}
+    assert any(not quiet and full for quiet, _, full in seen)  # a chunk for its inputs alone
+    recorder.finish()
+    assert not recorder.quiet  # its boundary refuses: not quiet

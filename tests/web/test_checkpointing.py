@@ -82,3 +82,21 @@ async def test_a_full_disk_keeps_the_room_running_and_says_it_is_not_saved(serve
     server.store.writer.flush()
     assert server.keeper.checkpointer.failed(room.id) and server.keeper.not_saved(room.id)
     assert room.core.tick > 0 and not room.closed
+
+
+async def test_quiet_says_due_would_say_no(server):
+    """web.keeper asks this alone on most cycles (an unknown room is never quiet: its first
+    boundary may be due)."""
+    room = await lattice_room(server)
+    checkpointer, clock = server.keeper.checkpointer, server.clock
+    assert not checkpointer.quiet("no-such-room", clock.now)
+    seen = set()
+    for _ in range(40):
+        clock.now += 0.3
+        quiet = checkpointer.quiet(room.id, clock.now)
+        due = checkpointer.due(room, clock.now)
+        assert not (quiet and due)
+        seen.add((quiet, due))
+    assert seen == {(True, False), (False, True)}  # a room that changed: due at each interval
+    checkpointer.start(room.id)  # kept again from scratch (a reopen): due at its next boundary
+    assert not checkpointer.quiet(room.id, clock.now)
