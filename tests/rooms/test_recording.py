@@ -234,7 +234,9 @@ def test_quiet_says_whether_the_next_boundary_hands_out_nothing():
     seen = []
     for cycle in range(120):
         if cycle % 3 == 0 and cycle < 40:  # a burst of drags: the log fills before a hash
-            request(room, ana, "drag", target_m=(target + [0.0, 1e-4 * cycle, 0.0]).tolist())
+            lifted = target.copy()
+            lifted[1] += 1e-4 * cycle
+            request(room, ana, "drag", target_m=lifted.tolist())
         quiet, full = recorder.quiet, len(room.core.log) >= 3
         seen.append((quiet, recorder.boundary() is None, full))
         room.run_cycle()
