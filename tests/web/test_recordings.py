@@ -127,3 +127,24 @@ async def test_a_deleted_rooms_sessions_remain(server):
     assert await server.keeper.delete(room.id)
     (session,) = _sessions(server, room.id)
     assert session.complete and session.source["kind"] == "lattice"
+
+
+async def test_quiet_says_whether_a_boundary_would_write_nothing(server):
+    """web.keeper asks this alone on most cycles: a room's chunk due is never quiet."""
+    room = await lattice_room(server)
+    sessions = server.keeper.sessions
+    assert sessions.quiet("no-such-room")  # not recorded: nothing to write
+    ana = kept.join(room, "ana")
+    top = int(room.source.model.node_rest_position[:, 1].argmax())
+    kept.request(room, ana, "grab", seq=1, node=top)
+    kept.request(room, ana, "drag", seq=2, target_m=[0.0, 0.05, 0.0])  # the tissue moves
+    seen = set()
+    for _ in range(round(2.5 * room.config.cycle_hz)):  # hashes due every 1 s of room time
+        room.run_cycle()
+        quiet, chunks = sessions.quiet(room.id), sessions._recorders[room.id][1].chunks
+        sessions.boundary(room)
+        wrote = sessions._recorders[room.id][1].chunks != chunks
+        assert quiet != wrote
+        seen.add(quiet)
+        server.clock.now += 1.0 / room.config.cycle_hz
+    assert seen == {True, False}
