@@ -206,8 +206,13 @@ async def _storm(abuse: Abuse, room: str, token: str, requests: Callable[[int, l
                 await asyncio.sleep(0)
         except websockets.ConnectionClosed:
             abuse.tally[f"storm closed {ws.close_code}"] += 1
+        except AttributeError:
+            # CPython's selector transport aborted after a close whose held-back writes then
+            # drained (its loop is gone: anyio issue 1250): the server cut the stormer.
+            abuse.tally["storm cut"] += 1
         finally:
-            await ws.close()
+            with contextlib.suppress(AttributeError):
+                await ws.close()
             drain.cancel()
 
 
