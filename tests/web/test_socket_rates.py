@@ -97,9 +97,11 @@ def _refusals(client) -> int:
     return len(texts)
 
 
-async def test_a_ping_storm_is_held_back_by_its_socket_and_read_at_its_rates():
+async def _held_storm(pings: int, **rates):
+    """A room on a fake clock, a stormer joined to it over the guard's socket, the connection
+    with its holds, and ``pings`` pings as the stormer's bytes."""
     clock = FakeClock()
-    room = make_room(clock, ping_rate_per_s=125, ping_burst=5, rate_strikes=200)
+    room = make_room(clock, ping_rate_per_s=125, ping_burst=5, **rates)
     storm = join(room, "storm")
     drain(storm)
     pair = _Socket()
@@ -107,7 +109,12 @@ async def test_a_ping_storm_is_held_back_by_its_socket_and_read_at_its_rates():
     holds = _Holds(clock)
     connection = Connection(ws, None, Settings(), None, None, sleep=holds)
     flood = b"".join(_masked_text(f'{{"type":"ping","seq":{k},"time_s":0.0}}')
-                     for k in range(1, PINGS + 1))  # fmt: skip
+                     for k in range(1, pings + 1))  # fmt: skip
+    return room, storm, pair, holds, connection, flood
+
+
+async def test_a_ping_storm_is_held_back_by_its_socket_and_read_at_its_rates():
+    room, storm, pair, holds, connection, flood = await _held_storm(PINGS, rate_strikes=200)
     loop = asyncio.get_running_loop()
     sending = asyncio.create_task(loop.sock_sendall(pair.theirs, flood))
     receiving = asyncio.create_task(connection._receive_loop(room, storm))
@@ -138,16 +145,7 @@ async def test_a_ping_storm_is_held_back_by_its_socket_and_read_at_its_rates():
 async def test_a_held_connection_whose_socket_is_lost_applies_nothing_more():
     # Its disconnect waits behind the requests already read; applied at its rates, a grab storm
     # went on for minutes after its client had gone.
-    clock = FakeClock()
-    room = make_room(clock, ping_rate_per_s=125, ping_burst=5)
-    storm = join(room, "storm")
-    drain(storm)
-    pair = _Socket()
-    ws = await pair.open()
-    holds = _Holds(clock)
-    connection = Connection(ws, None, Settings(), None, None, sleep=holds)
-    flood = b"".join(_masked_text(f'{{"type":"ping","seq":{k},"time_s":0.0}}')
-                     for k in range(1, 2001))  # fmt: skip
+    room, storm, pair, holds, connection, flood = await _held_storm(2000)
     await asyncio.get_running_loop().sock_sendall(pair.theirs, flood)
     receiving = asyncio.create_task(connection._receive_loop(room, storm))
     await _until(lambda: holds.count)
