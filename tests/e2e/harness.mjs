@@ -169,10 +169,23 @@ export async function screenshot(page, name) {
   return path;
 }
 
-/** Wait until fn (in the page) returns a truthy value; returns it. */
+/** Wait until fn (in the page) returns a truthy value; returns it. On a timeout the error says
+ * what the page said (its notice and status) and a screenshot is kept, so a rare miss can be read. */
 export async function until(page, fn, arg, timeout = 15_000) {
-  const handle = await page.waitForFunction(fn, arg, { timeout, polling: 50 });
-  return handle.jsonValue();
+  try {
+    const handle = await page.waitForFunction(fn, arg, { timeout, polling: 50 });
+    return handle.jsonValue();
+  } catch (error) {
+    const said = await page
+      .evaluate(() => ({
+        notice: window.__softroom?.notice?.() ?? null,
+        status: document.getElementById('hud')?.dataset.status ?? null,
+      }))
+      .catch(() => null);
+    await screenshot(page, `timeout-${Date.now()}`).catch(() => null);
+    error.message += ` (the page: ${JSON.stringify(said)})`;
+    throw error;
+  }
 }
 
 /** Press on node `node`'s screen point, move by (dx, dy) px in `steps`, optionally release. */
