@@ -4,7 +4,9 @@ Two clocks (Colyseus): the physics clock advances ``ticks_per_cycle`` ticks a cy
 deadlines, so time is kept whatever the network does; the send clock is due every 1/send_hz. A
 send's state comes from a cycle of SHARE_TICKS ticks that ends on the send's due time (the cycle
 before it is cut to fit), so sends keep their rate and a request that makes the send's cycle is
-in the frame one tick of physics later (docs/decisions/room-core.md). A late loop advances up
+in the frame one tick of physics later (docs/decisions/room-core.md); a send found due by a late
+wake, its tick within the call's reach, is shared from that call and goes out after it
+(docs/decisions/late-share.md). A late loop advances up
 to CATCH_UP_CYCLES cycles in one physics call, and one more than ``max_catch_up_s`` behind drops
 the debt (the achieved physics rate says so).
 
@@ -103,6 +105,12 @@ class Schedule:
                 cut = to_send > self.share_ticks and not at_share
                 span = to_send - self.share_ticks if cut else to_send
             share = not sending and self.next_cycle + (span + 0.5) * self.tick_s >= self.next_send
+            if sending and 0 < to_send <= span:
+                # A wake a timer's rounding past the share cycle's start (an event loop's timers
+                # fire up to a millisecond late) still shares the send's own tick, after what came
+                # before it, instead of sending the state the call before left (a drag that came
+                # meanwhile then waited a whole period): the send goes out after this call.
+                span, share, sending = to_send, True, False
         end = self.next_cycle + span * self.tick_s  # a late send's forces: the last such call's
         forces = not self.wake_ticks or end + SAME_TIME_TICKS * self.tick_s >= self._share_start()
         return Plan(span, 0 if frozen else span, share, sending, self.stats_due(now), forces)

@@ -116,3 +116,27 @@ def test_an_inputs_stamp_rounds_the_sends_tick_once_per_send_to_the_same_ticks(r
         schedule.next_send = schedule.next_cycle + rng.uniform(-0.05, 0.1)
         now = schedule.next_cycle + rng.uniform(-0.01, 0.3)
         assert schedule.input_ticks(now, False) == _input_ticks_per_cycle(schedule, now)
+
+
+@pytest.mark.parametrize("wake_ticks", [0, 40])
+def test_a_wake_past_the_sends_due_time_still_shares_its_tick_and_sends_after_the_call(
+    wake_ticks,
+):
+    # An event loop's timer fires up to a millisecond late, the share cycle's length: the send
+    # found due must not carry the state the call before left (docs/decisions/late-share.md).
+    schedule = Schedule(RoomConfig(), now=0.0, wake_ticks=wake_ticks)
+    while schedule.next_cycle + 0.0015 < schedule.next_send - 0.001:  # to the share cycle
+        plan = schedule.plan(schedule.next_cycle, frozen=False)
+        assert not plan.share
+        schedule.finish(plan, now=schedule.next_cycle)
+    assert round((schedule.next_send - schedule.next_cycle) * 1000) == 1
+    late = schedule.plan(schedule.next_send + 0.0002, frozen=False)
+    assert (late.ticks, late.share, late.send_now) == (1, True, False)
+
+
+def test_a_send_the_physics_cannot_reach_in_one_call_goes_out_at_once():
+    config = RoomConfig()
+    schedule = Schedule(config, now=0.0)
+    plan = schedule.plan(0.1, frozen=False)  # 25 cycles late: the send's tick out of reach
+    assert plan.send_now and not plan.share
+    assert plan.ticks == CATCH_UP_CYCLES * config.ticks_per_cycle

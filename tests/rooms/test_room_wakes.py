@@ -4,11 +4,11 @@ every cycle: the same inputs at the same ticks, the same frames (docs/decisions/
 from collections import deque
 
 import numpy as np
-from driver import FakeClock, join, make_room, request, top_node
+from driver import FakeClock, drain, join, make_room, messages, request, top_node
 
 from rooms.config import RoomConfig
 from rooms.schedule import Schedule
-from wire import StateHeader, read_frame_header
+from wire import StateFrame, StateHeader, read_frame_header
 
 #: (ms after the start, user index, request, fields): off the 4 ms grid, two in one cycle, one
 #: in the tick before a send's share cycle (a send at 33.3 ms shares from 32 ms).
@@ -161,3 +161,32 @@ def test_a_drag_that_comes_while_a_late_loop_catches_up_applies_at_the_call_afte
     _cycle_taking(room, clock, 0.005)  # a catch-up: what came during it is due where it ends
     _cycle_taking(room, clock, 0.005)
     assert [e.message.seq for e in room.core.log if hasattr(e, "message")] == [2, 3]
+
+
+def test_a_drag_before_the_share_cycle_shows_in_the_send_of_a_wake_a_millisecond_late():
+    # The latency's definition (loadtest): the first frame whose time is past the ping's pong.
+    # An event loop's timer fires up to a millisecond late (docs/decisions/late-share.md).
+    clock = FakeClock()
+    room = make_room(clock, ticks_per_wake=RoomConfig().ticks_per_wake)
+    ana = join(room, "ana")
+    node = top_node(3, 3)
+    request(room, ana, "grab", seq=2, node=node)
+    target = (room.source.model.node_rest_position[node] + LIFT).tolist()
+    wait, checked = room.wait_after(room.run_cycle())[0], 0
+    for seq in range(10, 200, 2):
+        share_start = room.schedule.next_send - 1 / room.config.physics_hz
+        share_wake = abs(clock.now + wait - share_start) < 1e-9
+        if share_wake:  # a drag and its ping before the share's tick, then a late wake
+            clock.now += wait - 0.0005
+            request(room, ana, "drag", seq=seq, target_m=target)
+            request(room, ana, "ping", seq=seq + 1, time_s=0.0)
+            wait = 0.0005 + 0.0012
+        clock.now += wait
+        wait = room.wait_after(room.run_cycle())[0]
+        items = drain(ana)
+        if share_wake:
+            pong = messages(items, "pong")[-1]
+            frame = [f for f in items if isinstance(f, StateFrame)][-1]
+            assert frame.time_s > pong.server_time_s, (seq, pong, frame.tick)
+            checked += 1
+    assert checked >= 5
