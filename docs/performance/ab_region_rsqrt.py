@@ -31,6 +31,8 @@ displacement from rest (the drags held where they are), and the last step's ener
 the kernel's.
 
     nice .venv/bin/python docs/performance/ab_region_rsqrt.py 40
+
+``--dump DIR`` instead writes the region's arrays for docs/performance/region_gather.c.
 """
 
 import math
@@ -41,15 +43,18 @@ from pathlib import Path
 import numba
 import numpy as np
 
+DUMP = sys.argv[2] if len(sys.argv) > 2 and sys.argv[1] == "--dump" else None
+if DUMP is not None:
+    del sys.argv[1:]  # ab_region_pairs reads its rounds from argv[1] when imported
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ab_region_pairs import KERNEL_SPRINGS, compile_variant, pair_slots
+from ab_region_pairs import KERNEL_SPRINGS, compile_variant, pair_slots  # noqa: E402
 
-from tissue import box_lattice, lattice_node
-from tissue.forces import _JIT
-from tissue.region import _packed_steps
-from tissue.simulation import Simulation
+from tissue import box_lattice, lattice_node  # noqa: E402
+from tissue.forces import _JIT  # noqa: E402
+from tissue.region import _packed_steps  # noqa: E402
+from tissue.simulation import Simulation  # noqa: E402
 
-ROUNDS = int(sys.argv[1]) if len(sys.argv) > 1 else 40
+ROUNDS = int(sys.argv[1]) if len(sys.argv) > 1 and DUMP is None else 40
 STEPS = 20
 LONG = 2000
 
@@ -146,8 +151,27 @@ def room_region():
     return model, sim
 
 
+def dump(sim, folder: str) -> None:
+    """The region's CSR rows and positions as raw arrays, and their sizes in meta.txt."""
+    region = sim._packed
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    position = np.ascontiguousarray(sim.state.node_position[region.nodes])
+    (out / "meta.txt").write_text(
+        f"{region.order.size} {position.shape[0]} {region.neighbour.size}\n"
+    )
+    region.offset.astype(np.uint64).tofile(out / "offset.bin")
+    region.neighbour.astype(np.uint32).tofile(out / "neighbour.bin")
+    region.stiffness.tofile(out / "stiffness.bin")
+    region.rest_length.tofile(out / "rest_length.bin")
+    position.tofile(out / "position.bin")
+
+
 def main() -> None:
     model, sim = room_region()
+    if DUMP is not None:
+        dump(sim, DUMP)
+        return
     region = sim._packed
     contacts = sim.contacts.kernel()
     active = region.order.size
