@@ -12,7 +12,9 @@
 
    Built with -DNO_SQRT / -DNO_DIV the vector loop's square root / division become nothing / a
    multiplication (bounds: the forces are then wrong). Argument 2, if given, folds every
-   neighbour index modulo it (all positions in L1: does the gather wait on memory?).
+   neighbour index modulo it, and argument 3 (a power of two) the rows, so that every pass
+   reads the first rows' entries again: with both small, all the data is in L1 and L2 (does
+   the pass wait on memory?).
 
    Inputs from `ab_region_rsqrt.py --dump DIR` (the room's region after 50 cycles):
        gcc -O2 -mavx2 -mfma -o /tmp/region_gather docs/performance/region_gather.c -lm
@@ -40,6 +42,7 @@ static int K, N, E;
 static uint64_t *off;
 static uint32_t *nbr;
 static double *kk, *LL, *p3, *p4, *F;
+static int row_mask = -1;
 
 static void *input(const char *name, size_t size) {
     FILE *f = fopen(name, "rb");
@@ -97,7 +100,8 @@ static double finish(int a, const double *p, int stride, uint64_t e, uint64_t en
 
 static double scalar(void) {
     double energy = 0;
-    for (int a = 0; a < K; a++) {
+    for (int row = 0; row < K; row++) {
+        int a = row & row_mask;
         __m256d X = _mm256_set1_pd(p3[3 * a]), Y = _mm256_set1_pd(p3[3 * a + 1]);
         __m256d Z = _mm256_set1_pd(p3[3 * a + 2]);
         __m256d fx = _mm256_setzero_pd(), fy = fx, fz = fx, w = fx;
@@ -110,7 +114,8 @@ static double scalar(void) {
 
 static double padded(void) {
     double energy = 0;
-    for (int a = 0; a < K; a++) {
+    for (int row = 0; row < K; row++) {
+        int a = row & row_mask;
         __m256d X = _mm256_set1_pd(p4[4 * a]), Y = _mm256_set1_pd(p4[4 * a + 1]);
         __m256d Z = _mm256_set1_pd(p4[4 * a + 2]);
         __m256d fx = _mm256_setzero_pd(), fy = fx, fz = fx, w = fx;
@@ -136,6 +141,8 @@ static double two_rows(void) {
     double energy = 0;
     int a = 0;
     for (; a + 1 < K; a += 2) {
+        int row = a;
+        a &= row_mask;
         __m256d Xa = _mm256_set1_pd(p3[3 * a]), Ya = _mm256_set1_pd(p3[3 * a + 1]);
         __m256d Za = _mm256_set1_pd(p3[3 * a + 2]), Xb = _mm256_set1_pd(p3[3 * a + 3]);
         __m256d Yb = _mm256_set1_pd(p3[3 * a + 4]), Zb = _mm256_set1_pd(p3[3 * a + 5]);
@@ -151,6 +158,7 @@ static double two_rows(void) {
         for (uint64_t i = j; i < mb; i += 4) SCALAR_GATHER(eb + i, Xb, Yb, Zb, fxb, fyb, fzb, wb);
         energy += finish(a, p3, 3, ea + ma, eb, fxa, fya, fza, wa);
         energy += finish(a + 1, p3, 3, eb + mb, endb, fxb, fyb, fzb, wb);
+        a = row;
     }
     for (; a < K; a++) {
         __m256d X = _mm256_set1_pd(p3[3 * a]), Y = _mm256_set1_pd(p3[3 * a + 1]);
@@ -170,7 +178,10 @@ static int by_value(const void *x, const void *y) {
 
 int main(int argc, char **argv) {
     FILE *f = fopen("meta.txt", "r");
-    if (!f || fscanf(f, "%d %d %d", &K, &N, &E) != 3) { fprintf(stderr, "no meta.txt\n"); return 1; }
+    if (!f || fscanf(f, "%d %d %d", &K, &N, &E) != 3) {
+        fprintf(stderr, "no meta.txt\n");
+        return 1;
+    }
     fclose(f);
     off = input("offset.bin", 8 * (size_t)(K + 1));
     nbr = input("neighbour.bin", 4 * (size_t)E);
@@ -178,6 +189,7 @@ int main(int argc, char **argv) {
     LL = input("rest_length.bin", 8 * (size_t)E);
     p3 = input("position.bin", 24 * (size_t)N);
     if (argc > 2) for (int i = 0; i < E; i++) nbr[i] %= (uint32_t)atoi(argv[2]);
+    if (argc > 3) row_mask = atoi(argv[3]) - 1;
     p4 = aligned_alloc(32, 32 * (size_t)N);
     for (int i = 0; i < N; i++) { memcpy(p4 + 4 * i, p3 + 3 * i, 24); p4[4 * i + 3] = 0; }
     F = malloc(24 * (size_t)K);
