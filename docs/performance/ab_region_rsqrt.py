@@ -13,13 +13,19 @@ single-precision estimate (``np.float32(1) / np.sqrt(np.float32(r²))``, which L
 * ``rsqrt1``: one Newton step;
 * ``rsqrt0``: none (the estimate alone: a bound on the cost, its precision single);
 * ``pardiv``: the square root and a division k/r² side by side instead of one after the other,
-  s = (|r| − L)·|r|·(k/r²) (the chain shorter by a division, one more rounding).
+  s = (|r| − L)·|r|·(k/r²) (the chain shorter by a division, one more rounding);
+* ``once``: each spring evaluated once, from its end earlier in queue order (or its region end,
+  for a spring to the halo): a node's later springs in one vectorised loop, their scale kept in
+  a stack buffer and each force subtracted from the other end's row of a scratch (N, 3), which
+  that node adds to its own sums and clears when its turn comes (a spring's two forces are
+  exact negatives; the energy counts an inner spring ½·k·ext² once, a halo spring ¼ as before).
 
 Then bounds, whose doubles are wrong (what a part of the loop costs in place):
 
 * ``nodiv``: the kernel with its division a multiplication;
 * ``nosqrt``: with |r| = r² (no square root);
 * ``neither``: both;
+* ``once_no_scatter``: ``once`` without its scatter to the other ends;
 * ``gather_only``: the row loop only gathers the neighbours' positions and sums the differences;
 * ``empty``: no row loop (the per-node work and the velocity pass).
 
@@ -104,6 +110,42 @@ GATHER_ONLY = """
                 fy += position[b, 1] - ya
                 fz += position[b, 2] - za
 """
+# The scratch of the other ends' forces is the harness's zeroed slot_scale, read flat (3b + c).
+SPRINGS_ONCE = """
+            fx += slot_scale[3 * a]
+            fy += slot_scale[3 * a + 1]
+            fz += slot_scale[3 * a + 2]
+            slot_scale[3 * a] = 0.0
+            slot_scale[3 * a + 1] = 0.0
+            slot_scale[3 * a + 2] = 0.0
+            node_energy = 0.0
+            j0 = late_offset[a]
+            late = late_offset[a + 1] - j0
+            for j in range(late):
+                b = late_b[j0 + j]
+                dx = position[b, 0] - xa
+                dy = position[b, 1] - ya
+                dz = position[b, 2] - za
+                length = np.sqrt(dx * dx + dy * dy + dz * dz)
+                k = late_k[j0 + j]
+                extension = length - late_rest[j0 + j]
+                weight = 0.5 if b < count else 0.25
+                node_energy += weight * k * extension * extension
+                scale = k * extension / length
+                buffer_scale[j] = scale
+                fx += scale * dx
+                fy += scale * dy
+                fz += scale * dz
+"""
+ONCE_SCATTER = """
+            for j in range(late):
+                b = late_b[j0 + j]
+                if b < count:
+                    scale = buffer_scale[j]
+                    slot_scale[3 * b] -= scale * (position[b, 0] - xa)
+                    slot_scale[3 * b + 1] -= scale * (position[b, 1] - ya)
+                    slot_scale[3 * b + 2] -= scale * (position[b, 2] - za)
+"""
 _ROOT = "length = np.sqrt(dx * dx + dy * dy + dz * dz)"
 _DIVISION = "scale = k * extension / length"
 VARIANTS = {
@@ -112,6 +154,8 @@ VARIANTS = {
     "rsqrt1": ROOT_LOOP.format(newton=NEWTON),
     "rsqrt0": ROOT_LOOP.format(newton=""),
     "pardiv": PARALLEL_DIVISION,
+    "once": SPRINGS_ONCE + ONCE_SCATTER,
+    "once_no_scatter": SPRINGS_ONCE,
     "nodiv": KERNEL_SPRINGS.replace(_DIVISION, "scale = k * extension * length"),
     "nosqrt": KERNEL_SPRINGS.replace(_ROOT, "length = dx * dx + dy * dy + dz * dz"),
     "neither": KERNEL_SPRINGS.replace(_ROOT, "length = dx * dx + dy * dy + dz * dz").replace(
