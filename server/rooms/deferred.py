@@ -50,11 +50,13 @@ class InCall(NamedTuple):
 def queue(room: Room, client: Client, message: wire.Message) -> None:
     """A drag or a ping from ``client`` into ``room``'s inbox, stamped with the tick a loop
     woken every cycle applies it at; it wakes only a room that waits for input (idle) or a
-    frozen one (its physics does not move to the tick)."""
+    frozen one (its physics does not move to the tick). An idle room's clock has paused at its
+    tick, which its wake applies it at (Schedule.restart): the schedule's boundaries since the
+    room went idle are not counted (docs/decisions/pong-at-the-boundary.md)."""
     core = room.core
     wake = room.idle or core.frozen
-    tick = core.tick + room.schedule.input_ticks(room.clock(), core.frozen)
-    room.inbox.append((client.user, client, Stamped(tick, message)))
+    ahead = 0 if wake else room.schedule.input_ticks(room.clock(), core.frozen)
+    room.inbox.append((client.user, client, Stamped(core.tick + ahead, message)))
     if wake:
         room.on_input()
 

@@ -232,9 +232,10 @@ class Room:
         )
 
     def submit(self, client: Client, message: wire.Message, checked: bool = False) -> None:
-        """A decoded request from ``client``: answered at once (ack, refusals) or queued (a ping
-        too, answered at its boundary: docs/decisions/pong-at-the-boundary.md); ``checked``:
-        its rate was checked already (:meth:`refused_for_rate`)."""
+        """A decoded request from ``client``: answered at once (ack, refusals, a ping to an
+        idle room) or queued (a ping too, answered at its boundary:
+        docs/decisions/pong-at-the-boundary.md); ``checked``: its rate was checked already
+        (:meth:`refused_for_rate`)."""
         if client.closed:
             return
         kind = message.type
@@ -242,7 +243,10 @@ class Room:
         if not checked and over_rate(client, kind, seq, self.clock(), self.stats.errors):
             return  # SPEC §6.14
         if isinstance(message, wire.Ping):  # answered where what came before it is applied
-            deferred.queue(self, client, message)
+            if self.idle:  # nothing waits to be applied: this tick is its boundary, no wake
+                self.pong(client, message)
+            else:
+                deferred.queue(self, client, message)
         elif isinstance(message, wire.Ack):
             client.send_state.ack(message.frame)
         elif kind == "join":

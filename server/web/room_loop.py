@@ -107,11 +107,14 @@ async def _run(
     loop = asyncio.get_running_loop()
     woken = Waker(loop)
     room.on_input = woken.set
+    restarted: float | None = None  # when an idle room's wait ended (_wait_for_input)
     while not room.closed:
         woken.clear()  # what comes from here on is for the next cycle
         plan, failed = None, False
         try:
-            plan = room.plan_cycle(room.clock())
+            now = room.clock() if restarted is None else restarted
+            restarted = None
+            plan = room.plan_cycle(now)
             # A replay's seek (rooms.replay_room.ReplayPlan) runs in the worker too.
             seeking = getattr(plan, "seek", None) is not None
             if plan.ticks and not seeking and cost.in_line(plan.ticks):
@@ -142,7 +145,7 @@ async def _run(
         if held is not None:  # its capture, off the event loop: nothing steps the core meanwhile
             await held
         if room.idle:  # it costs nothing until something comes (issue 18)
-            await _wait_for_input(room, woken, boundary)
+            restarted = await _wait_for_input(room, woken, boundary)
             continue
         wait, on_input = room.wait_after(delay)
         # The next send or input, not every cycle (docs/decisions/room-wakes.md).
@@ -229,7 +232,11 @@ def _time_out(waiter: asyncio.Future) -> None:
 
 async def _wait_for_input(
     room: Room, woken: Waker, boundary: Callable[[Room], Awaitable[None] | None]
-) -> None:
+) -> float:
+    """Until an input comes or the room closes, tending it every ``idle_poll_s``; the time its
+    schedule restarted at, which the woken cycle is planned at: a clock read after it would
+    find the physics a few microseconds behind and catch up a cycle before applying what came
+    (docs/decisions/pong-at-the-boundary.md)."""
     woken.clear()
     while not woken.is_set and not room.closed:
         if not await woken.wait(room.config.idle_poll_s):
@@ -237,4 +244,6 @@ async def _wait_for_input(
             held = boundary(room)
             if held is not None:
                 await held
-    room.schedule.restart(room.clock())
+    now = room.clock()
+    room.schedule.restart(now)
+    return now
