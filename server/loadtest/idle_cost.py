@@ -77,10 +77,11 @@ async def measure(seconds: float, room_count: int) -> dict:
             raise SystemExit("idle_cost: the rooms did not come to rest")
         await asyncio.sleep(0.05)
     cycles, answered = sum(room.stats.cycles for room in rooms), pongs[0]
-    wall, loop_cpu, cpu = time.perf_counter(), time.thread_time(), time.process_time()
+    # The process's interval encloses the loop thread's: its CPU is never less.
+    wall, cpu, loop_cpu = time.perf_counter(), time.process_time(), time.thread_time()
     await asyncio.sleep(seconds)
-    wall = time.perf_counter() - wall
-    loop_cpu, cpu = time.thread_time() - loop_cpu, time.process_time() - cpu
+    loop_cpu = time.thread_time() - loop_cpu
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     cycles = sum(room.stats.cycles for room in rooms) - cycles
     answered = pongs[0] - answered
     for task in tasks:

@@ -9,5 +9,5 @@ def test_idle_rooms_are_measured_after_they_come_to_rest():
     figures = asyncio.run(measure(1.0, 2))
     assert figures["rooms"] == 2 and figures["users_per_room"] == 5
     assert 0 < figures["loop_cores_per_room"] <= figures["process_cores_per_room"]
-    # a ping wakes a room for one cycle; an idle room runs no cycle of its own
-    assert 0 < figures["cycles_per_room_per_s"] < 20
+    # every trainee's pings are answered, and an idle room answers them without a cycle
+    assert figures["pongs_per_room_per_s"] > 0 and figures["cycles_per_room_per_s"] == 0

@@ -3,7 +3,7 @@ applied inside the call at the tick they were stamped with, a ping answered befo
 of that call's share (docs/decisions/drags-in-the-call.md)."""
 
 import numpy as np
-from driver import FakeClock, drain, join, make_room, messages, request, top_node
+from driver import FakeClock, drain, join, make_room, messages, request, run, top_node
 
 from rooms.inputs import Requested
 from wire import StateFrame
@@ -111,3 +111,23 @@ def test_a_dropped_users_grace_ends_while_the_others_drags_wake_nothing():
             clock.now += room.wait_after(0.0)[0]
             _wake(room, clock)
     assert [e.reason for e in room.core.log if getattr(e, "reason", None)] == ["dropped", "timeout"]
+
+
+def test_a_drag_to_a_room_idle_for_an_hour_is_stamped_with_the_tick_its_wake_applies_it_at():
+    clock = FakeClock()
+    room = make_room(clock)
+    woken = []
+    room.on_input = lambda: woken.append(clock.now)
+    ana = join(room, "ana")
+    run(room, clock, room.config.roster_interval_s + 0.2, each_cycle=lambda _: drain(ana))
+    assert room.idle
+    tick = room.core.tick
+    clock.now += 3600.0  # the room's clock paused meanwhile (rooms.schedule.Schedule.restart)
+    target = (room.source.model.node_rest_position[top_node()] + LIFT).tolist()
+    request(room, ana, "drag", seq=3, target_m=target)  # no grab: a refusal, at its boundary
+    [(_, _, stamped)] = room.inbox
+    assert woken and stamped.tick == tick
+    room.schedule.restart(clock())  # as the runner does when an input ends its wait
+    room.run_cycle()
+    [drag] = [e for e in room.core.log if isinstance(e, Requested) and e.message.seq == 3]
+    assert drag.tick == tick and not room.inbox

@@ -8,7 +8,7 @@ from driver import FakeClock, drain, join, joined, left, make_room, messages, re
 import wire
 from rooms import JoinError
 from rooms.clients import Close
-from rooms.inputs import LeaseExpired, Left
+from rooms.inputs import LeaseExpired, Left, Requested
 from wire import CLOSE_CODES, StateFrame, WelcomeFrame
 
 
@@ -268,6 +268,32 @@ def test_a_room_at_rest_goes_idle_and_wakes_on_input():
         if room.idle:
             break
     assert room.idle and room.sim.active_node_count == 0
+
+
+def test_an_idle_room_answers_a_ping_at_its_tick_without_a_wake_and_its_clock_stays_paused():
+    clock = FakeClock()
+    room = make_room(clock)
+    woken = []
+    room.on_input = lambda: woken.append(clock.now)
+    ana, bo = join(room, "ana"), join(room, "bo")
+    run(room, clock, room.config.roster_interval_s + 0.2,
+        each_cycle=lambda _: drain(ana) + drain(bo))  # fmt: skip
+    assert room.idle
+    tick, cycles = room.core.tick, room.stats.cycles
+    woken.clear()
+    for seq in (1, 2, 3):  # a trainee's pings, a second apart (docs/decisions/pong-at-the-boundary.md)
+        clock.now += 1.0
+        request(room, ana, "ping", seq=seq, time_s=0.5 * seq)
+    pongs = messages(drain(ana), "pong")
+    assert [(p.seq, p.time_s) for p in pongs] == [(1, 0.5), (2, 1.0), (3, 1.5)]
+    assert all(p.server_time_s == tick * room.core.tick_s for p in pongs)
+    assert not woken and room.idle and room.stats.cycles == cycles
+    request(room, bo, "grab", node=top_node())  # the next request wakes it at the same tick
+    assert woken
+    room.schedule.restart(clock())  # as the runner does when an input ends its wait
+    room.run_cycle()
+    [grab] = [e for e in room.core.log if isinstance(e, Requested) and e.user == bo.user]
+    assert grab.tick == tick and room.core.users[bo.user].grab is not None
 
 
 def test_an_idle_room_still_lets_a_dropped_user_go_when_its_grace_ends():

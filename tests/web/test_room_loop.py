@@ -8,7 +8,8 @@ import time
 import pytest
 
 import wire
-from rooms import Admission, RoomConfig, RoomRegistry, lattice_source
+from rooms import Admission, Room, RoomConfig, RoomRegistry, lattice_source
+from rooms.inputs import Requested
 from web.room_loop import PhysicsCost, RoomLoops
 
 
@@ -52,6 +53,40 @@ async def test_an_idle_room_costs_under_half_a_percent_of_a_core_and_wakes_on_in
         await _until(lambda: room.stats.cycles > cycles and not room.idle, timeout=2.0)
     finally:
         await registry.close(room.id)
+
+
+class _SlowClock:
+    """The monotonic clock, a step later at every read: two reads are never one boundary
+    (rooms.schedule.SAME_TIME_TICKS), as on a busy event loop."""
+
+    def __init__(self, step_s: float = 1e-5) -> None:
+        self.step_s, self.reads = step_s, 0
+
+    def __call__(self) -> float:
+        self.reads += 1
+        return time.monotonic() + self.reads * self.step_s
+
+
+async def test_an_idle_rooms_first_request_is_applied_at_the_tick_it_idled_at():
+    room = Room("r1", lattice_source((10, 6, 10)), RoomConfig(idle_poll_s=60.0),
+                clock=_SlowClock(), log=[])  # fmt: skip
+    loops = RoomLoops()
+    client = _join(room)
+    client.on_ready = lambda: client.written_all(list(client.outbox))
+    client.on_ready()
+    await loops.start(room)
+    try:
+        await _until(lambda: room.idle)
+        await asyncio.sleep(0.1)  # the cycle that made it idle may still be finishing
+        tick, cycles = room.core.tick, room.stats.cycles
+        room.submit(client, wire.Ping(seq=2, time_s=0.0))  # answered at once, no wake
+        _grab(room, client, seq=3)
+        await _until(lambda: room.stats.cycles > cycles, timeout=5.0)
+        [grab] = [e for e in room.core.log if isinstance(e, Requested) and e.message.seq == 3]
+        assert grab.tick == tick  # not after a catch-up cycle: its wake is its boundary
+    finally:
+        room.dispose()
+        await loops.stop(room)
 
 
 async def test_closing_an_idle_room_wakes_and_stops_its_loop():
