@@ -281,7 +281,7 @@ def test_an_idle_room_answers_a_ping_at_its_tick_without_a_wake_and_its_clock_st
     assert room.idle
     tick, cycles = room.core.tick, room.stats.cycles
     woken.clear()
-    for seq in (1, 2, 3):  # a trainee's pings, a second apart (docs/decisions/pong-at-the-boundary.md)
+    for seq in (1, 2, 3):  # a trainee's pings, a second apart
         clock.now += 1.0
         request(room, ana, "ping", seq=seq, time_s=0.5 * seq)
     pongs = messages(drain(ana), "pong")
