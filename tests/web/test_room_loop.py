@@ -10,7 +10,15 @@ import pytest
 import wire
 from rooms import Admission, Room, RoomConfig, RoomRegistry, lattice_source
 from rooms.inputs import Requested
+from web.app import warm_up_kernels
 from web.room_loop import PhysicsCost, RoomLoops
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _kernels_compiled():
+    """As the app before it serves (docs/decisions/warm-kernels.md): with an empty numba cache
+    a room's first grab compiles for seconds inside its call, past a test's wait for it."""
+    warm_up_kernels()
 
 
 async def _until(condition, timeout: float = 10.0) -> None:
@@ -50,7 +58,8 @@ async def test_an_idle_room_costs_under_half_a_percent_of_a_core_and_wakes_on_in
         grab = wire.decode_control('{"type":"grab","seq":2,"node":59}', "client")
         room.submit(client, grab)
         await _until(lambda: room.core.users[client.user].grab is not None, timeout=2.0)
-        await _until(lambda: room.stats.cycles > cycles and not room.idle, timeout=2.0)
+        # The grab's own call: its first in a process may load or compile kernels.
+        await _until(lambda: room.stats.cycles > cycles and not room.idle)
     finally:
         await registry.close(room.id)
 
@@ -81,7 +90,7 @@ async def test_an_idle_rooms_first_request_is_applied_at_the_tick_it_idled_at():
         tick, cycles = room.core.tick, room.stats.cycles
         room.submit(client, wire.Ping(seq=2, time_s=0.0))  # answered at once, no wake
         _grab(room, client, seq=3)
-        await _until(lambda: room.stats.cycles > cycles, timeout=5.0)
+        await _until(lambda: room.stats.cycles > cycles)
         [grab] = [e for e in room.core.log if isinstance(e, Requested) and e.message.seq == 3]
         assert grab.tick == tick  # not after a catch-up cycle: its wake is its boundary
     finally:
