@@ -22,6 +22,7 @@ import numpy as np
 import wire
 from tissue.simulation import StepReport
 
+from . import deferred
 from .admission import Admission
 from .clients import Client
 from .core import RoomCore
@@ -189,6 +190,8 @@ class ReplayRoom(Room):
     def _apply_inbox(self, now: float, count: int | None = None) -> None:
         for _ in range(len(self.inbox) if count is None else count):
             user_id, client, message = self.inbox.popleft()
+            if isinstance(message, deferred.Stamped):  # a ping (rooms.deferred): no call here
+                message = message.message
             member = self.users.get(user_id)
             if member is not None and isinstance(message, tuple) and message[0] == "expel":
                 expel_now(self, member, message[1])

@@ -247,3 +247,15 @@ def test_a_replay_no_one_watches_is_abandoned_once_after_it_lingered(session):
     room.tend(clock.now)
     room.tend(clock.now + 10)
     assert abandoned == [room]
+
+
+def test_a_playing_replay_answers_a_ping(session):
+    # A ping waits in the inbox stamped (rooms.deferred) and is answered where the replay
+    # applies its controls (docs/decisions/pong-at-the-boundary.md).
+    room, clock, watcher = watch(session)
+    request(room, watcher, "replay_play")
+    cycles(room, clock, watcher, 0.1)
+    assert not room.idle
+    request(room, watcher, "ping", seq=50, time_s=0.0)
+    seen = cycles(room, clock, watcher, 0.1)
+    assert [m.seq for m in messages(seen, "pong")] == [50]
