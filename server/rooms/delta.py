@@ -25,6 +25,9 @@ a loaded server's CPU for a few hundred moving nodes (docs/performance/server.md
 Watchers (observers and instructors) follow a view of their role instead (:mod:`rooms.watch`):
 their frames are encoded once per group of watchers in step, and :meth:`SendState.follow` and
 :meth:`SendState.restart` only number them.
+
+The compiled loops (the share's quantisation, a client's delta, a reused delta's row copy and
+comparison) are :mod:`rooms.delta_kernels`.
 """
 
 from __future__ import annotations
@@ -35,12 +38,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 import wire
 
-_QMAX = 65535
+from .delta_kernels import collect_delta, copy_rows, quantise_share, same_values
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,7 +104,7 @@ class Quantiser:
         q = np.empty((n, 3), np.uint16)
         previous = self._previous_held
         changed_out = np.empty(n if previous is not None else 0, np.int64)
-        in_box, count = _quantise_share(
+        in_box, count = quantise_share(
             position, self.rest, self.rest32, self._min, self._step, self.quantised,
             previous if previous is not None else held, previous is not None, value, held, q,
             changed_out,
@@ -201,7 +203,7 @@ class SendState:
         owed = self._last_nodes if self.frame_seq > self.base_seq else None
         made = _MADE.find(shared, self, owed)
         if made is not None:  # a client in step with one before it: its delta, renumbered
-            _copy_rows(self.held, shared.held, made.nodes)  # not numpy's slow fancy indexing
+            copy_rows(self.held, shared.held, made.nodes)  # not numpy's slow fancy indexing
             return wire.renumber_frame(made.frame, *self._numbered(shared, made.nodes))
         held_before = self.held.copy()
         touched = np.zeros(self.node_count, dtype=bool)
@@ -215,7 +217,7 @@ class SendState:
         source = shared.quantised if shared.quantised is not None else shared.value
         index_out = np.empty(self.node_count, np.uint32)
         values_out = np.empty((self.node_count, 3), source.dtype)
-        count = _collect_delta(
+        count = collect_delta(
             changed, shared.held, self.held, touched, self.threshold, source, index_out,
             values_out,
         )  # fmt: skip
@@ -317,7 +319,7 @@ class _MadeDeltas:
                 made.owed is None or owed is None or not np.array_equal(made.owed, owed)
             ):
                 continue
-            if held is not None and _same_values(made.held, held):
+            if held is not None and same_values(made.held, held):
                 return made
         return None
 
@@ -343,114 +345,17 @@ def _encode_delta(shared: Shared, frame_seq: int, base_seq: int, index: np.ndarr
                              node_total=node_total, box=shared.box, displacement=True)  # fmt: skip
 
 
-@numba.njit(cache=True, nogil=True, boundscheck=False)
-def _quantise_share(
-    position, rest, rest32, minimum, step, quantise, previous_held, compare, value, held, q,
-    changed,
-):  # fmt: skip
-    """One share's wire values in one pass, with the decoder's arithmetic (SPEC §8.4); returns
-    (in_box, changed count).
-
-    ``value`` (N, 3) float32 gets the displacements (m) from ``rest`` (float64; ``rest32`` its
-    float32 copy); with ``quantise``, ``q`` (uint16) their grid indices on the box (``minimum``,
-    ``step``, (3,) float64 m) and ``held`` what a client holds after applying them, rest32 +
-    (minimum + q·step) in float32; outside the box (in_box False) or without ``quantise``, held
-    is rest32 + value. ``changed[:count]`` gets the nodes whose held differs from
-    ``previous_held`` (when ``compare``). The same bytes as a numpy form (the module's tests
-    compare them), several times faster (docs/performance/server.md, the send kernels).
-    """
-    n = position.shape[0]
-    in_box = quantise
-    for i in range(n):
-        for a in range(3):
-            v = np.float32(position[i, a] - rest[i, a])
-            value[i, a] = v
-            if in_box:
-                g = np.floor((np.float64(v) - minimum[a]) / step[a] + 0.5)
-                if not 0.0 <= g <= _QMAX:  # NaN too
-                    in_box = False
-                else:
-                    q[i, a] = np.uint16(g)
-    count = 0
-    for i in range(n):
-        differs = False
-        for a in range(3):
-            if in_box:
-                h = rest32[i, a] + np.float32(minimum[a] + np.float64(q[i, a]) * step[a])
-            else:
-                h = rest32[i, a] + value[i, a]
-            held[i, a] = h
-            if compare and h != previous_held[i, a]:
-                differs = True
-        if differs:
-            changed[count] = i
-            count += 1
-    return in_box, count
-
-
-@numba.njit(cache=True, nogil=True, boundscheck=False)
-def _collect_delta(changed, shared_held, held, touched, threshold, source, index_out, values_out):
-    """One client's delta in one pass; returns its node count k.
-
-    Marks in ``touched`` each node of ``changed`` whose shared value (N, 3) float32 differs
-    from what the client holds (``held``) by more than ``threshold`` (m) on some axis; then, for
-    every touched node in increasing order, writes its index to ``index_out[:k]``, its wire
-    value (row of ``source``: (N, 3) uint16 quantised, or float32 displacements, m) to
-    ``values_out[:k]``, and updates ``held`` to the shared value.
-    One pass instead of numpy's gathers and fancy indexing (docs/performance/server.md, the send
-    kernels).
-    """
-    for i in range(changed.size):
-        node = changed[i]
-        for axis in range(3):
-            if abs(shared_held[node, axis] - held[node, axis]) > threshold:
-                touched[node] = True
-                break
-    count = 0
-    for node in range(touched.size):
-        if touched[node]:
-            index_out[count] = node
-            for axis in range(3):
-                values_out[count, axis] = source[node, axis]
-                held[node, axis] = shared_held[node, axis]
-            count += 1
-    return count
-
-
-# The event loop calls these two between sends: holding the GIL through a call this short
-# spares it waiting to take the GIL back from the physics thread.
-@numba.njit(cache=True, boundscheck=False)
-def _copy_rows(target, source, rows):
-    """``target[rows] = source[rows]`` for (N, 3) arrays and (k,) row indices, bit for bit."""
-    for i in range(rows.size):
-        row = rows[i]
-        for axis in range(3):
-            target[row, axis] = source[row, axis]
-
-
-@numba.njit(cache=True, boundscheck=False)
-def _same_values(a, b):
-    """``np.array_equal(a, b)`` for two (N, 3) arrays (by value: NaN differs, -0.0 is 0.0),
-    stopping at the first difference, without numpy's temporary array."""
-    if a.shape != b.shape:
-        return False
-    for i in range(a.shape[0]):
-        for axis in range(3):
-            if a[i, axis] != b[i, axis]:
-                return False
-    return True
-
-
 def warm_up() -> None:
-    """Compile this module's kernels (see tissue.warmup) for both wire forms, on two nodes."""
+    """Compile the delta's kernels (rooms.delta_kernels; see tissue.warmup) for both wire
+    forms, on two nodes."""
     quantiser = Quantiser(np.zeros((2, 3)), 0.05)
     quantiser.shared(0, 0.0, np.zeros((2, 3)))
     quantiser.shared(1, 0.001, np.full((2, 3), 1.0))  # outside the box, compared
     held = np.zeros((2, 3), np.float32)
     for source in (np.zeros((2, 3), np.uint16), np.zeros((2, 3), np.float32)):
-        _collect_delta(
+        collect_delta(
             np.arange(2), held + 1.0, held.copy(), np.zeros(2, dtype=bool), 0.5, source,
             np.empty(2, np.uint32), np.empty((2, 3), source.dtype),
         )  # fmt: skip
-    _copy_rows(held, held + 1.0, np.arange(2, dtype=np.uint32))
-    _same_values(held, held + 1.0)
+    copy_rows(held, held + 1.0, np.arange(2, dtype=np.uint32))
+    same_values(held, held + 1.0)
