@@ -1,10 +1,11 @@
 """The WebSocket endpoint: adapts one connection to a :class:`rooms.Client` (SPEC §1, §9).
 
-The only code that touches a socket. Two tasks per connection: the receiver decodes frames and
-hands requests to the room (a request over its rate refused by its frame's head, before it is
-decoded: web.frame_head); the sender drains the client's outbox. The join comes first, in the
-first message (credentials never in the URL). Every bad frame is answered with its error code;
-abuse closes the connection with its close code (SPEC §9.2):
+With web.sender, the only code that touches a socket. Two tasks per connection: the receiver
+(here) decodes frames and hands requests to the room (a request over its rate refused by its
+frame's head, before it is decoded: web.frame_head); the sender (web.sender) drains the
+client's outbox, one transport write per pass. The join comes first, in the first message
+(credentials never in the URL). Every bad frame is answered with its error code; abuse closes
+the connection with its close code (SPEC §9.2):
 * a binary frame from a client → 4000 (SPEC §9.2 lets a server close on the first);
 * a text frame over ``max_text_bytes`` → error ``too_large``, close 4009;
 * ``bad_frame_strikes`` undecodable frames in a row → 4000; too many rate-limited → 4000;
@@ -15,27 +16,24 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import itertools
 import logging
 import re
 import time
-import weakref
 from collections.abc import Awaitable, Callable, Mapping
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 import wire
 from rooms import Client, JoinError, Room, RoomRegistry
-from rooms.clients import Close
 from rooms.outputs import clip
 from wire import CLOSE_CODES
 
 from .access import Access
 from .frame_head import request_head
 from .frame_reader import GONE_EXTENSION, RECEIVE_EXTENSION
-from .frame_writer import FRAMES_EXTENSION
 from .join_gate import JoinGate
 from .pass_budget import PassBudgets
+from .sender import Sender
 from .settings import Settings
 
 log = logging.getLogger("softroom.web")
@@ -158,12 +156,10 @@ class Connection:
 
     async def _serve(self, room: Room, client: Client) -> None:
         self.client = client
-        self._send_frames = self.ws.scope.get("extensions", {}).get(FRAMES_EXTENSION)
-        self._flushes = _flushes(asyncio.get_running_loop())
-        ready = asyncio.Event()
-        client.on_ready, client.on_close = self._on_ready, self._interrupt
-        self._ready = ready
-        sender = asyncio.create_task(self._send_loop(client))
+        # The send side: one transport write per client per pass (web.sender).
+        self.sender = Sender(self.ws, client, self.metrics)
+        client.on_ready, client.on_close = self.sender.on_ready, self._interrupt
+        sending = asyncio.create_task(self.sender.run())
         reason = "dropped"
         try:
             reason = await self._receive_loop(room, client)
@@ -176,8 +172,8 @@ class Connection:
                 if not client.closed:
                     client.close("room_closed" if room.closed else "protocol_error", "bye")
             with contextlib.suppress(TimeoutError, asyncio.CancelledError, Exception):
-                await asyncio.wait_for(sender, timeout=2.0)
-            sender.cancel()
+                await asyncio.wait_for(sending, timeout=2.0)
+            sending.cancel()
             # The client (the room may hold it a while: resume) no longer holds this connection,
             # so its objects are freed as it ends (docs/decisions/connections-freed.md).
             client.on_ready = client.on_close = _nothing
@@ -287,65 +283,6 @@ class Connection:
         elif not self.client.closed:
             self.client.close("idle_timeout", f"nothing for {idle_s:g} s")
 
-    # --- the send path: one write per client per pass (docs/decisions/one-write-per-pass.md) ----
-
-    _flush_due = False
-    _sender_waiting = False
-
-    def _on_ready(self) -> None:
-        """An item joined the outbox: written after this pass of the event loop, with what
-        else the pass queued for this client, in one transport write (:meth:`_flush`)."""
-        if not self._flush_due:
-            self._flush_due = True
-            self._flushes.add(self)
-
-    def _flush(self) -> None:
-        """The outbox up to a close, in one write when the sender waits and the socket takes
-        it; else the sender task's, which awaits the socket (flow control) and closes."""
-        self._flush_due = False
-        if not (self._sender_waiting and self._write_batch(self.client)):
-            self._ready.set()
-
-    def _write_batch(self, client: Client) -> bool:
-        """Write what waits in ``client``'s outbox ahead of a close in one transport write;
-        False if there is none, a close is next, or the socket cannot take it now."""
-        send_frames = self._send_frames
-        # A close is the last item queued, and only after the client is closed.
-        outbox = client.outbox
-        items = list(outbox if client.closed is None else itertools.takewhile(_is_message, outbox))
-        if send_frames is None or not items or not send_frames(items):
-            return False
-        client.written_all(items)
-        return not client.outbox
-
-    async def _send_loop(self, client: Client) -> None:
-        try:
-            while True:
-                item = client.next_item()
-                while item is None:
-                    self._ready.clear()
-                    self._sender_waiting = True
-                    try:
-                        await self._ready.wait()
-                    finally:
-                        self._sender_waiting = False
-                    item = client.next_item()
-                if isinstance(item, Close):
-                    self.metrics.closes.labels(code=str(item.code)).inc()
-                    await self._close(item.code, item.reason)
-                    return
-                if self._write_batch(client):
-                    continue
-                if client.next_item() is not item:
-                    continue  # written in the batch; a close or a paused socket is next
-                if isinstance(item, bytes):
-                    await self.ws.send_bytes(item)
-                else:
-                    await self.ws.send_text(item)
-                client.written(item)
-        except (WebSocketDisconnect, RuntimeError, OSError):
-            client.closed = client.closed or Close(1006, "gone")
-
     # --- frames ---------------------------------------------------------------------------------
 
     _gone = False
@@ -417,41 +354,3 @@ _MAX_SEQ = int(wire.LIMITS["max_seq"])
 
 def _nothing() -> None:
     pass
-
-
-class _Flushes:
-    """The connections whose outboxes a pass of the event loop filled, flushed in the order
-    they filled from one callback after it: one handle a pass, not one a connection
-    (docs/decisions/one-write-per-pass.md)."""
-
-    def __init__(self) -> None:
-        self._due: list[Connection] = []  # no reference to the loop: the loop is its key
-
-    def add(self, connection: Connection) -> None:
-        if not self._due:
-            asyncio.get_running_loop().call_soon(self._run)
-        self._due.append(connection)
-
-    def _run(self) -> None:
-        due, self._due = self._due, []
-        for connection in due:
-            try:
-                connection._flush()
-            except Exception:  # one connection's failure must not keep the others' bytes
-                log.exception("flush failed")
-
-
-_FLUSHES: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, _Flushes] = (
-    weakref.WeakKeyDictionary()
-)
-
-
-def _flushes(loop: asyncio.AbstractEventLoop) -> _Flushes:
-    flushes = _FLUSHES.get(loop)
-    if flushes is None:
-        flushes = _FLUSHES[loop] = _Flushes()
-    return flushes
-
-
-def _is_message(item: str | bytes | Close) -> bool:
-    return not isinstance(item, Close)
