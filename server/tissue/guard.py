@@ -21,7 +21,7 @@ from .packed_batch import contact_scale_terms
 from .report import StepReport
 from .stability import EnergyBudget
 from .steppers import BodyForceStepper, ImplicitStepper
-from .tick_states import TickStates
+from .tick_states import TickStatesCursor
 
 #: Most substeps per step the guard tries before falling back to implicit Euler.
 MAX_SUBSTEP_FACTOR = 16
@@ -40,9 +40,7 @@ class GuardedRun:
     _scale_terms: np.ndarray  # the contacts' scale terms of the last reset (a reused buffer)
     _substep_factor: int
     _raised_ticks: int
-    _keep: TickStates | None
-    _marks: list[int]
-    _next_mark: int
+    _keeping: TickStatesCursor
     _ticks: int
 
     def _run_guarded(self, ticks: int, steps: int, dt: float, report: StepReport) -> None:
@@ -52,11 +50,11 @@ class GuardedRun:
         time_before = self.state.time
         # The states kept inside this run's batches (tissue.tick_states), as ticks from its
         # start: the one at its end is the caller's, after the settle check.
-        first = self._next_mark
+        keeping = self._keeping
+        first = keeping.next
         marks: list[int] = []
-        if self._marks and self._keeps_in_batch():
-            start, end = self._ticks, self._ticks + ticks
-            marks = [m - start for m in self._marks[first:] if m < end]
+        if keeping.marks and self._keeps_in_batch():
+            marks = keeping.within(self._ticks, ticks)
         passed = 0
         while ticks:
             factor = self._substep_factor
@@ -85,7 +83,7 @@ class GuardedRun:
             ticks -= good + 1
             passed += good + 1
             if passed in marks:  # that tick ended outside a batch: its state is the live one
-                self._keep.keep(first + marks.index(passed), self.state)
+                keeping.tick_states.keep(first + marks.index(passed), self.state)
         self.state.time = time_before
 
     def _kept_in(self, marks: list[int], first: int, passed: int, span: int, per_tick: int):
@@ -98,7 +96,7 @@ class GuardedRun:
         if not inside:
             return None
         steps = np.array([(m - passed) * per_tick - 1 for _, m in inside], dtype=np.int64)
-        return steps, first + inside[0][0], self._keep.buffer
+        return steps, first + inside[0][0], self._keeping.tick_states.buffer
 
     def _count_raised_ticks(self, accepted: int) -> None:
         """``accepted`` ticks passed at the current factor: halve a raised factor after

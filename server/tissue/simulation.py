@@ -12,7 +12,8 @@ Methods (``method=``):
 Time. A room advances by whole ticks (:meth:`Simulation.advance_ticks`), bit for bit the same
 however the ticks are grouped into calls; studies advance by a duration or a number of steps.
 The region lifecycle (which nodes are simulated, and by which stepper) is tissue.lifecycle's,
-the guard against blow-ups tissue.guard's, the stepping paths tissue.steppers'.
+the guard against blow-ups tissue.guard's, the stepping paths tissue.steppers', the states a
+call keeps at chosen ticks tissue.tick_states'.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from .schedule import DEPTH_UPDATE_TICKS, TickSchedule
 from .stability import SAFETY, EnergyBudget, NodeBounds, node_bounds, stable_time_step
 from .statehash import state_hash
 from .steppers import BodyForceStepper, PackedStepper
-from .tick_states import TickStates
+from .tick_states import TickStates, TickStatesCursor
 
 __all__ = [
     "DEFAULT_DEPTH",
@@ -63,6 +64,11 @@ SETTLE_VELOCITY = 1e-4
 MAX_STEPS_PER_CALL = 10_000
 #: Most steps one run_steps() call may take (benchmarks time long batches of small regions).
 MAX_RUN_STEPS = 1_000_000
+#: What the simulation holds of its model (:meth:`Simulation._set_model` and the stable step's
+#: cache), and the topology seen, which a new model resets: what :meth:`Simulation.keep_model`
+#: puts back.
+_MODEL_PARTS = ("model", "_kernel", "_rows", "_search", "_force_scratch", "_substep_factor",
+                "_raised_ticks", "_topology_seen", "_stable_dt_key", "_stable_dt")  # fmt: skip
 
 
 class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
@@ -153,10 +159,8 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         self._body_force_seen = False
         self.total_steps = 0
         #: The states the running advance_ticks call keeps, and which of its ticks (tissue.
-        #: tick_states): the simulation's tick counts after which to keep one, the next one due.
-        self._keep: TickStates | None = None
-        self._marks: list[int] = []
-        self._next_mark = 0
+        #: tick_states).
+        self._keeping = TickStatesCursor()
 
     # --- contacts -------------------------------------------------------------------------------
 
@@ -254,6 +258,17 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
             self._set_model(*prepared)
         self.contacts.model = self.model
         self._topology_seen = -1
+
+    def _set_model(self, model: Model, bounds: NodeBounds | None = None) -> None:
+        if bounds is not None and not all(len(row) == model.node_count for row in bounds):
+            raise InvalidArgumentError("bounds", "rows of another model", "node_bounds(model)")
+        self.model = model
+        self._kernel = kernel_model(model)
+        self._rows = node_bounds(model) if bounds is None else bounds
+        self._search = PropagationSearch(model)
+        self._force_scratch = np.empty((model.node_count, 3))
+        self._substep_factor = 1
+        self._raised_ticks = 0
 
     def keep_model(self) -> Callable[[], None]:
         """A function that puts back the model in use now and all the simulation made of it
@@ -382,8 +397,9 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
                 "ticks", ticks, f"at most {MAX_STEPS_PER_CALL} steps of {self.max_dt:.3g} s"
             )
         self._use_tick_clock(tick_s)
+        keeping = self._keeping
         if keep is not None:
-            self._start_keeping(keep, ticks)
+            keeping.start(keep, self.model.node_count, self._ticks, ticks)
         total = StepReport()
         left = ticks
         try:
@@ -393,48 +409,24 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
                 self._prepare_batch()
                 steps = self._substeps("tick_s", tick_s)
                 span = self._ticks_without_checks(left)
-                if (
-                    self._marks
-                    and self._next_mark < len(self._marks)
-                    and not self._keeps_in_batch()
-                ):
-                    span = min(span, self._marks[self._next_mark] - self._ticks)
+                due = keeping.due()
+                if due is not None and not self._keeps_in_batch():
+                    span = min(span, due - self._ticks)
                 part = self._run_ticks(span, steps, tick_s / steps)
                 if span == ticks:  # one batch: its report is the call's
                     total = part
                 else:
                     add_report(total, part)
                 left -= span
-                if self._marks:
-                    self._kept_through(self._ticks)
+                if keeping.marks:
+                    keeping.through(self._ticks, self.state, self._tick_time)
         finally:
-            self._keep, self._marks = None, []
+            keeping.stop()
         return total
-
-    def _start_keeping(self, keep: TickStates, ticks: int) -> None:
-        if not keep.offsets:
-            return
-        if keep.node_count != self.model.node_count:
-            raise InvalidArgumentError("keep", "states of another model", "TickStates(model)")
-        if keep.offsets[-1] > ticks:
-            raise InvalidArgumentError("keep", keep.offsets, f"ticks of this call, 1 to {ticks}")
-        self._keep, self._next_mark = keep, 0
-        self._marks = [self._ticks + offset for offset in keep.offsets]
 
     def _keeps_in_batch(self) -> bool:
         """Whether the stepper keeps the states inside its batches (else a batch ends at each)."""
         return getattr(self._stepper, "keeps_states", False) and bool(self._order.size)
-
-    def _kept_through(self, tick: int) -> None:
-        """The marks up to ``tick`` are done: the batches kept those before it, and the live
-        state is the one at ``tick`` (after its settle check), kept here."""
-        keep, marks = self._keep, self._marks
-        while keep is not None and self._next_mark < len(marks) and marks[self._next_mark] <= tick:
-            index = self._next_mark
-            if marks[index] == tick:
-                keep.keep(index, self.state)
-            keep.states[index].time = self._tick_time(marks[index])
-            self._next_mark += 1
 
     def step(self, dt: float) -> StepReport:
         """Advance by dt (s): one step, or equal substeps no longer than :attr:`max_dt`.
@@ -495,24 +487,6 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
     def _pressure_in_batch(self) -> bool:
         """Whether the body force is an enclosed volume's pressure the packed batch evaluates."""
         return isinstance(self._stepper, PackedStepper) and self._stepper.pressure is not None
-
-    def _set_model(self, model: Model, bounds: NodeBounds | None = None) -> None:
-        if bounds is not None and not all(len(row) == model.node_count for row in bounds):
-            raise InvalidArgumentError("bounds", "rows of another model", "node_bounds(model)")
-        self.model = model
-        self._kernel = kernel_model(model)
-        self._rows = node_bounds(model) if bounds is None else bounds
-        self._search = PropagationSearch(model)
-        self._force_scratch = np.empty((model.node_count, 3))
-        self._substep_factor = 1
-        self._raised_ticks = 0
-
-
-#: What the simulation holds of its model (:meth:`Simulation._set_model` and the stable step's
-#: cache), and the topology seen, which a new model resets: what :meth:`Simulation.keep_model`
-#: puts back.
-_MODEL_PARTS = ("model", "_kernel", "_rows", "_search", "_force_scratch", "_substep_factor",
-                "_raised_ticks", "_topology_seen", "_stable_dt_key", "_stable_dt")  # fmt: skip
 
 
 def _as_policy(depth: int | DepthPolicy) -> DepthPolicy:

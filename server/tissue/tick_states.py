@@ -11,12 +11,13 @@ that has them (others never change theirs from zero; tests/tissue/test_tick_stat
 
 The buffers are made once, for at most :attr:`TickStates.capacity` states, never per call: one
 (M, 2, N, 3) float64 array, each kept state's position and velocity (a kernel writes it); each
-:class:`State` is a view of it.
+:class:`State` is a view of it. Where a running call is in keeping them is a
+:class:`TickStatesCursor`, which the simulation holds.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from itertools import pairwise
 
 import numpy as np
@@ -77,3 +78,55 @@ class TickStates:
         if self.relaxation:
             np.copyto(kept.spring_relaxation_force, state.spring_relaxation_force)
         kept.time = state.time
+
+
+class TickStatesCursor:
+    """Where a running Simulation.advance_ticks call is in keeping a :class:`TickStates`'
+    states: the simulation's tick counts after which to keep one, and the next one due. The
+    simulation holds one for good; between calls it keeps nothing."""
+
+    def __init__(self) -> None:
+        #: The states the running call keeps, or None.
+        self.tick_states: TickStates | None = None
+        #: The simulation's tick counts after which to keep a state, increasing.
+        self.marks: list[int] = []
+        #: The index (in :attr:`marks` and ``tick_states.states``) of the next one due.
+        self.next = 0
+
+    def start(self, keep: TickStates, node_count: int, tick: int, ticks: int) -> None:
+        """A call of ``ticks`` ticks from the simulation's tick count ``tick``, on a model of
+        ``node_count`` nodes, keeps ``keep``'s states (its offsets are ticks of that call)."""
+        if not keep.offsets:
+            return
+        if keep.node_count != node_count:
+            raise InvalidArgumentError("keep", "states of another model", "TickStates(model)")
+        if keep.offsets[-1] > ticks:
+            raise InvalidArgumentError("keep", keep.offsets, f"ticks of this call, 1 to {ticks}")
+        self.tick_states, self.next = keep, 0
+        self.marks = [tick + offset for offset in keep.offsets]
+
+    def stop(self) -> None:
+        """The call is over (or failed): nothing is kept until the next :meth:`start`."""
+        self.tick_states, self.marks = None, []
+
+    def due(self) -> int | None:
+        """The tick count after which the next state is kept, or None."""
+        return self.marks[self.next] if self.next < len(self.marks) else None
+
+    def within(self, tick: int, ticks: int) -> list[int]:
+        """The marks still due inside the ``ticks`` ticks from tick count ``tick`` (the one at
+        their end excluded), as ticks from ``tick``."""
+        end = tick + ticks
+        return [m - tick for m in self.marks[self.next :] if m < end]
+
+    def through(self, tick: int, state: State, tick_time: Callable[[int], float]) -> None:
+        """The marks up to ``tick`` are done: the batches kept those before it, and ``state``,
+        the live one, is the one at ``tick`` (after its settle check), kept here; each kept
+        state's time is ``tick_time`` of its mark."""
+        keep, marks = self.tick_states, self.marks
+        while keep is not None and self.next < len(marks) and marks[self.next] <= tick:
+            index = self.next
+            if marks[index] == tick:
+                keep.keep(index, state)
+            keep.states[index].time = tick_time(marks[index])
+            self.next += 1

@@ -9,7 +9,7 @@ from scripted import PATHS, TICK_S
 
 from tissue.errors import InvalidArgumentError
 from tissue.stability import EnergyBudget
-from tissue.tick_states import MAX_KEPT_STATE_BYTES, TickStates
+from tissue.tick_states import MAX_KEPT_STATE_BYTES, TickStates, TickStatesCursor
 
 TICKS = 24
 OFFSETS = (1, 3, 4, 10, 17, 23)
@@ -111,3 +111,21 @@ def test_a_body_too_large_to_keep_a_state_has_no_capacity(monkeypatch):
     assert keep.capacity == 0 and not keep.states
     with pytest.raises(InvalidArgumentError):
         keep.want((1,))
+
+
+def test_the_cursor_takes_the_marks_in_order_and_keeps_nothing_after_the_call():
+    sim = _dragged("sweep")
+    keep, cursor = TickStates(sim.model), TickStatesCursor()
+    keep.want((2, 5))
+    cursor.start(keep, sim.model.node_count, 10, 6)  # a call of 6 ticks from tick 10
+    assert cursor.marks == [12, 15] and cursor.due() == 12
+    assert cursor.within(10, 5) == [2]  # the one at the run's end is its caller's
+    cursor.through(12, sim.state, lambda tick: tick * TICK_S)
+    assert cursor.due() == 15 and cursor.within(12, 3) == []
+    assert np.array_equal(keep.states[0].node_position, sim.state.node_position)
+    assert keep.states[0].time == 12 * TICK_S  # its mark's, not the live state's
+    cursor.stop()
+    assert cursor.due() is None and cursor.tick_states is None
+    keep.want(())
+    cursor.start(keep, sim.model.node_count, 16, 4)  # nothing wanted: nothing kept
+    assert cursor.due() is None
