@@ -2,7 +2,7 @@
 
 The room writes into a client's outbox and never waits for a socket (websockets' ``broadcast``
 trade-off, with the alternative its docs show: one bounded queue per client). The transport
-adapter (:mod:`web.socket`) sets :attr:`Client.on_ready` to wake its writer, takes items from
+adapter (:mod:`web.sender`) sets :attr:`Client.on_ready` to wake its writer, takes items from
 the outbox and reports each one :meth:`Client.written`. No I/O and no clock of its own here: the
 room's clock is injected. Backpressure:
 * state frames: at most one waits in the outbox; while it waits, the room skips this client's
@@ -211,7 +211,7 @@ class Client:
 
     def written_all(self, items: Sequence[str | bytes | Close]) -> None:
         """The transport wrote ``items``, the head of the outbox in order: as :meth:`written`
-        of each in turn, in one pass (web.socket writes a pass's at once)."""
+        of each in turn, in one pass (web.sender writes a pass's at once)."""
         outbox, keyed, frames, size = self.outbox, self._keyed, 0, 0
         for item in items:
             if outbox and outbox[0] is item:
