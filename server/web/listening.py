@@ -27,7 +27,10 @@ def bind_listener(host: str, port: int) -> socket.socket:
     """A listening TCP socket on (``host``, ``port``), as uvicorn would bind it; PortInUseError
     when another process holds the port."""
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    sock = socket.socket(family, socket.SOCK_STREAM)
+    # IPPROTO_TCP, not 0: asyncio sets TCP_NODELAY only on sockets whose proto says TCP, and an
+    # accepted socket inherits its listener's; else Nagle holds a frame for the client's delayed
+    # ACK (docs/decisions/tcp-nodelay.md).
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:
         sock.bind((host, port))

@@ -65,6 +65,26 @@ def _kernel_queue(sock) -> int:
     return struct.unpack_from("I", info, 28)[0]
 
 
+async def test_an_accepted_connection_sends_without_waiting_for_the_peers_ack():
+    # Nagle's algorithm held a state frame until the client's delayed ACK (40 ms on Linux).
+    listener = bind_listener("127.0.0.1", 0)
+    accepted: asyncio.Future = asyncio.get_running_loop().create_future()
+
+    async def on_connect(reader, writer) -> None:
+        sock = writer.get_extra_info("socket")
+        accepted.set_result(sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY))
+        writer.close()
+
+    server = await asyncio.start_server(on_connect, sock=listener)
+    try:
+        _reader, writer = await asyncio.open_connection("127.0.0.1", listener.getsockname()[1])
+        assert await asyncio.wait_for(accepted, 10) != 0
+        writer.close()
+    finally:
+        server.close()
+        await server.wait_closed()
+
+
 @pytest.mark.skipif(sys.platform != "linux", reason="TCP_INFO's listening fields are Linux's")
 def test_the_kernel_queue_is_given_back_after_asyncio_shortens_it():
     listener = bind_listener("127.0.0.1", 0)
