@@ -24,11 +24,18 @@ backend fuses). The energy is summed per node, then over the nodes in queue orde
 terms likewise, as the kernel's node loop does; the contacts (a handful of nodes) in a pass of
 their own, with the kernel's arithmetic.
 
+Variants: ``stencil``, each run's loop over its nodes (LLVM's vector loop, then its scalar
+remainder); ``stencil4``, each run's loop over a multiple of four cells (the padding's lanes
+discarded), so no node takes the scalar remainder. Bounds, their doubles wrong:
+``bound_stencil4_neither`` and ``bound_kernel_neither``, |r| = r² and the division a
+multiplication; ``bound_stencil4_no_force_loop``, the stencil without its force loop.
+
 Prints whether positions, velocities and every step's energy are the kernel's doubles after 20
 and after ``LONG`` steps, then the median ns per active node-step, its [min–max], and the
 median per-round ratio to the kernel with its range:
 
-    nice .venv/bin/python docs/performance/ab_region_stencil.py 40
+    nice .venv/bin/python docs/performance/ab_region_stencil.py 40      # the room: depth 5
+    nice .venv/bin/python docs/performance/ab_region_stencil.py 20 12   # deeper regions
 """
 
 import math
@@ -43,13 +50,23 @@ from numba.core import cgutils, types
 from numba.extending import intrinsic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ab_region_pairs import _BUFFER, stack_buffer  # noqa: E402
-from ab_region_rsqrt import room_region  # noqa: E402
+from ab_region_pairs import (
+    _BUFFER,
+    KERNEL_SPRINGS,
+    compile_variant,
+    pair_slots,
+    stack_buffer,
+)
+from ab_region_rsqrt import _DIVISION, _ROOT
 
-from tissue.lattice import lattice_offsets  # noqa: E402
-from tissue.region import _packed_steps  # noqa: E402
+from tissue import box_lattice, lattice_node
+from tissue.lattice import lattice_offsets
+from tissue.region import _packed_steps
+from tissue.simulation import Simulation
 
 ROUNDS = int(sys.argv[1]) if len(sys.argv) > 1 else 40
+#: The drags' penetration depth (argv[2]; the room's is 5).
+DEPTH = int(sys.argv[2]) if len(sys.argv) > 2 else 5
 STEPS = 20
 LONG = 2000
 LANES = 4
@@ -70,7 +87,7 @@ def fma(typingctx, a, b, c):
     return types.float64(types.float64, types.float64, types.float64), codegen
 
 
-def stencil_layout(model, region):
+def stencil_layout(model, region, pad=False):
     """The region's stencil arrays (module docstring), or raise if a row is not the lattice's.
 
     Returns a dict: ``cell`` (K + H,) each packed node's cell; ``lattice`` (K,) the packed index
@@ -78,7 +95,12 @@ def stencil_layout(model, region):
     position; runs (``run_cell``, ``run_node``, ``run_length``, ``run_class``);
     ``class_offset`` (C, S) each class's cell offset per slot; ``stiffness``, ``rest_length``
     (S, K) per slot and node; ``depth``, ``remainder``: the slots' shape; ``box``: the cells'
-    shape and ``low`` its lattice corner."""
+    shape and ``low`` its lattice corner, ``margin`` the cells before it.
+
+    With ``pad``, each run's loop covers a multiple of four cells (``run_span``), so that LLVM's
+    vector loop covers it all: the cells past a run's end compute into the stack buffer and are
+    not stored; the per-node arrays hold room for them (``node`` (K,): each lattice-order
+    node's index there; stiffness 0), and the cells a margin either side."""
     nx, ny, nz = model.metadata["lattice_shape"]
     count = region.order.size
     coords = np.stack(np.unravel_index(region.nodes, (nx, ny, nz)), axis=1)
@@ -129,18 +151,31 @@ def stencil_layout(model, region):
     starts = np.concatenate([[0], breaks])
     lengths = np.diff(np.concatenate([starts, [count]]))
     assert lengths.max() <= _BUFFER, "a run longer than the stack buffers"
+    spans = (lengths + LANES - 1) // LANES * LANES if pad else lengths
+    run_node = np.concatenate([[0], np.cumsum(spans)[:-1]])
+    node = np.repeat(run_node - starts, lengths) + np.arange(count)
+    size = int(spans.sum())
+    margin = int(np.abs(cell_step).max()) + LANES if pad else 0
+    padded_stiffness = np.zeros((slots, size))
+    padded_stiffness[:, node] = stiffness
+    padded_rest = np.ones((slots, size))
+    padded_rest[:, node] = rest_length
     queue = np.empty(count, np.int64)
-    queue[lattice] = np.arange(count)
+    queue[lattice] = node
+    cell = cell + margin
+    node_cell = node_cell + margin
     return {
         "cell": cell, "lattice": lattice, "queue": queue.astype(np.uint64),
         "node_cell": node_cell.astype(np.uint64),
         # Unsigned, the offsets wrapping: numba wraps negative signed indices, which keeps
         # the loads from being plain loads (tissue.region).
-        "run_cell": node_cell[starts].astype(np.uint64), "run_node": starts.astype(np.uint64),
-        "run_length": lengths.astype(np.uint64), "run_class": node_class[starts].astype(np.uint64),
+        "run_cell": node_cell[starts].astype(np.uint64), "run_node": run_node.astype(np.uint64),
+        "run_length": lengths.astype(np.uint64), "run_span": spans.astype(np.uint64),
+        "node": node, "size": size, "margin": margin,
+        "run_class": node_class[starts].astype(np.uint64),
         "class_offset": np.array(list(classes), np.int64).reshape(len(classes), slots).astype(
             np.uint64),
-        "stiffness": stiffness, "rest_length": rest_length, "depth": depth,
+        "stiffness": padded_stiffness, "rest_length": padded_rest, "depth": depth,
         "remainder": remainder, "box": box, "low": low,
     }  # fmt: skip
 
@@ -161,8 +196,8 @@ ENTRY = """
 
 SOURCE = """
 def stencil_steps(
-    run_cell, run_node, run_length, run_class, class_offset, stiffness, rest_length, px, py,
-    pz, vx, vy, vz, lx, ly, lz, damping, inverse_mass, mass, node_cell, queue, contact_node,
+    run_cell, run_node, run_length, run_span, run_class, class_offset, stiffness, rest_length,
+    px, py, pz, vx, vy, vz, lx, ly, lz, damping, inverse_mass, mass, node_cell, queue, contact_node,
     contact_slot, contact_rest, contact_force, contact_target, contact_stiffness,
     contact_damping, fx, fy, fz, ne, half, zeros, dt, steps, energy_limit, energy_out,
 ):
@@ -178,7 +213,7 @@ def stencil_steps(
             n0 = run_node[r]
             k = run_class[r]
 {offsets}
-            for i in range(run_length[r]):
+            for i in range(run_span[r]):
                 a = c0 + i
                 n = n0 + i
                 xa = px[a]
@@ -295,17 +330,21 @@ def stencil_steps(
 """
 
 
-def compile_stencil(depth: int, remainder: int):
-    """The stencil kernel for slots of ``depth`` × four lanes and ``remainder``."""
+def compile_stencil(depth: int, remainder: int, bound: bool = False):
+    """The stencil kernel for slots of ``depth`` × four lanes and ``remainder``; with ``bound``,
+    |r| = r² and the division a multiplication (its doubles wrong: what the rest costs)."""
+    entry = ENTRY
+    if bound:
+        entry = entry.replace("np.sqrt(", "(").replace("w / length", "w * length")
 
     def lane(first):
-        return "".join(ENTRY.format(s=LANES * d + first) for d in range(depth))
+        return "".join(entry.format(s=LANES * d + first) for d in range(depth))
 
     slots = LANES * depth + remainder
     source = SOURCE.format(
         offsets="\n".join(f"            o{s} = class_offset[k, {s}]" for s in range(slots)),
         lane0=lane(0), lane1=lane(1), lane2=lane(2), lane3=lane(3),
-        rest="".join(ENTRY.format(s=LANES * depth + r) for r in range(remainder)),
+        rest="".join(entry.format(s=LANES * depth + r) for r in range(remainder)),
     )  # fmt: skip
     scope = {"np": np, "stack_buffer": stack_buffer, "fma": fma}
     exec(source, scope)
@@ -313,20 +352,103 @@ def compile_stencil(depth: int, remainder: int):
     return numba.njit(nogil=True, **flags)(scope["stencil_steps"])
 
 
+def room_region(depth=DEPTH):
+    """ab_region_rsqrt.room_region at ``depth``: the room's five drags after 50 cycles."""
+    shape = (30, 15, 30)
+    model = box_lattice(shape, neighbours=18)
+    lift = np.array([0.0, 0.003, 0.0])
+    sim = Simulation(model, depth=depth, whole_body_fraction=None)
+    grabs = [lattice_node(shape, x, 14, z) for x, z in ((5, 5), (5, 24), (24, 5), (24, 24),
+                                                          (15, 15))]  # fmt: skip
+    drags = [sim.add_drag(n, model.node_rest_position[n] + lift) for n in grabs]
+    for k in range(50):
+        for d, n in zip(drags, grabs, strict=True):
+            sim.move_drag(d, model.node_rest_position[n] + lift * (1 + 0.5 * np.sin(k / 10)))
+        sim.advance_ticks(4, 1e-3)
+    return model, sim
+
+
+class Stencil:
+    """The stencil step on one region (its layout, arrays and kernel), from a packed start."""
+
+    def __init__(self, model, region, contacts, pad, bound=False):
+        self.layout = layout = stencil_layout(model, region, pad)
+        self.active = region.order.size
+        lattice = layout["lattice"]
+        node = layout["node"]
+
+        def spread(values, fill=0.0):
+            out = np.full(layout["size"], fill)
+            out[node] = values
+            return out
+
+        box_cells = int(np.prod(layout["box"]))
+        nx, ny, nz = model.metadata["lattice_shape"]
+        grid = np.stack(np.unravel_index(np.arange(box_cells), tuple(layout["box"])), axis=1)
+        rest = model.node_rest_position[np.ravel_multi_index((grid + layout["low"]).T,
+                                                             (nx, ny, nz))]  # fmt: skip
+        margin = layout["margin"]
+        # Cells outside the box only feed the padding's discarded lanes: far and distinct.
+        self.rest = 1e3 + np.arange(box_cells + 2 * margin, dtype=np.float64)[:, None] * (1, 2, 3)
+        self.rest[margin : margin + box_cells] = rest
+        contact = np.flatnonzero(region.contact_slot[lattice] >= 0)
+        self.fixed = (
+            layout["run_cell"],
+            layout["run_node"],
+            layout["run_length"],
+            layout["run_span"],
+            layout["run_class"],
+            layout["class_offset"],
+            layout["stiffness"],
+            layout["rest_length"],
+        )
+        self.per_node = (
+            spread(region.load[lattice, 0]), spread(region.load[lattice, 1]),
+            spread(region.load[lattice, 2]), spread(region.damping[lattice]),
+            spread(region.inverse_mass[lattice]), spread(region.mass[lattice]),
+            spread(layout["node_cell"]).astype(np.uint64), layout["queue"],
+            node[contact].astype(np.uint64), region.contact_slot[lattice][contact].astype(np.int64),
+            np.ascontiguousarray(region.rest_position[lattice][contact]), contacts.contact_force,
+            contacts.contact_target, contacts.contact_stiffness, contacts.contact_damping,
+        )  # fmt: skip
+        self.kernel = compile_stencil(layout["depth"], layout["remainder"], bound)
+        self.spread = spread
+
+    def state(self, position, velocity, steps):
+        """The stencil's arrays from a packed ``position`` (K + H, 3) and ``velocity`` (K, 3)."""
+        layout = self.layout
+        cells = self.rest.copy()
+        cells[layout["cell"]] = position
+        v = velocity[layout["lattice"]]
+        size = layout["size"]
+        return (
+            [np.ascontiguousarray(cells[:, c]) for c in range(3)]
+            + [self.spread(v[:, c]) for c in range(3)]
+            + [np.empty(size) for _ in range(5)] + [np.zeros(1), np.empty(steps)]
+        )  # fmt: skip
+
+    def run(self, state, dt, steps, limit=math.inf):
+        px, py, pz, vx, vy, vz, fx, fy, fz, ne, half, zeros, energies = state
+        return self.kernel(*self.fixed, px, py, pz, vx, vy, vz, *self.per_node, fx, fy, fz, ne,
+                           half, zeros, dt, steps, limit, energies)  # fmt: skip
+
+    def packed(self, state):
+        """(positions (K, 3), velocities (K, 3)) in the region's queue order."""
+        layout = self.layout
+        position = np.stack(state[0:3], axis=1)[layout["cell"][: self.active]]
+        velocity = np.empty((self.active, 3))
+        velocity[layout["lattice"]] = np.stack(state[3:6], axis=1)[layout["node"]]
+        return position, velocity
+
+
 def main() -> None:
     model, sim = room_region()
     region = sim._packed
     contacts = sim.contacts.kernel()
     active = region.order.size
-    layout = stencil_layout(model, region)
-    lattice = layout["lattice"]
     start_position = sim.state.node_position[region.nodes]
     start_velocity = np.zeros_like(region.velocity)
     start_velocity[:active] = sim.state.node_velocity[region.order]
-    print(f"active {active}, halo {region.nodes.size - active}, box {tuple(layout['box'])}, "
-          f"runs {layout['run_cell'].size} (mean {active / layout['run_cell'].size:.1f} nodes), "
-          f"classes {layout['class_offset'].shape[0]}, slots {layout['depth']}x{LANES}"
-          f"+{layout['remainder']}")  # fmt: skip
     common = (
         region.offset, region.neighbour, region.stiffness, region.rest_length,
         region.inverse_mass, region.mass, region.damping, region.rest_position,
@@ -347,65 +469,61 @@ def main() -> None:
         return [start_position.copy(), start_velocity.copy(), np.empty_like(region.force),
                 np.empty(steps)]  # fmt: skip
 
-    box_cells = int(np.prod(layout["box"]))
-    nx, ny, nz = model.metadata["lattice_shape"]
-    low = layout["low"]
-    grid = np.stack(np.unravel_index(np.arange(box_cells), tuple(layout["box"])), axis=1) + low
-    box_rest = model.node_rest_position[np.ravel_multi_index(grid.T, (nx, ny, nz))]
-    slot_node = np.flatnonzero(region.contact_slot[lattice] >= 0)
-    contact_slot = region.contact_slot[lattice][slot_node].astype(np.int64)
-    contact_rest = np.ascontiguousarray(region.rest_position[lattice][slot_node])
-    fixed = (
-        layout["run_cell"], layout["run_node"], layout["run_length"], layout["run_class"],
-        layout["class_offset"], layout["stiffness"], layout["rest_length"],
+    variants = {"stencil": Stencil(model, region, contacts, pad=False),
+                "stencil4": Stencil(model, region, contacts, pad=True)}  # fmt: skip
+    # Bounds, their doubles wrong: the stencil and the kernel with |r| = r² and no division,
+    # and the stencil without its force loop (its runs' spans zero: the other passes' cost).
+    no_force = Stencil(model, region, contacts, pad=True)
+    no_force.fixed = (*no_force.fixed[:3], np.zeros_like(no_force.fixed[3]), *no_force.fixed[4:])
+    bounds = {"bound_stencil4_neither": Stencil(model, region, contacts, pad=True, bound=True),
+              "bound_kernel_neither": None, "bound_stencil4_no_force_loop": no_force}  # fmt: skip
+    for name, st in variants.items():
+        layout = st.layout
+        print(f"{name}: active {active}, halo {region.nodes.size - active}, box "
+              f"{tuple(int(b) for b in layout['box'])}, runs {layout['run_cell'].size} "
+              f"(mean {active / layout['run_cell'].size:.1f} nodes, {layout['size']} lanes), "
+              f"classes {layout['class_offset'].shape[0]}, slots {layout['depth']}x{LANES}"
+              f"+{layout['remainder']}")  # fmt: skip
+        for steps in (STEPS, LONG):
+            k, s = kernel_state(steps), st.state(start_position, start_velocity, steps)
+            kernel(k, steps)
+            st.run(s, 1e-3, steps)
+            position, velocity = st.packed(s)
+            same = [
+                np.array_equal(a.view(np.int64), b.view(np.int64))
+                for a, b in ((position, k[0][:active]), (velocity, k[1][:active]), (s[-1], k[3]))
+            ]
+            gap = np.abs(position - k[0][:active]).max()
+            print(f"  after {steps} steps, the kernel's doubles (positions, velocities, "
+                  f"energies): {same}; largest position gap {gap:.2e} m")  # fmt: skip
+
+    runs = {"kernel": (kernel, kernel_state)}
+    neither = compile_variant(
+        KERNEL_SPRINGS.replace(_ROOT, "length = dx * dx + dy * dy + dz * dz").replace(
+            _DIVISION, "scale = k * extension * length"
+        ),
+        "count",
     )
-    per_node = (
-        np.ascontiguousarray(region.load[lattice, 0]), np.ascontiguousarray(region.load[lattice, 1]),
-        np.ascontiguousarray(region.load[lattice, 2]), region.damping[lattice],
-        region.inverse_mass[lattice], region.mass[lattice], layout["node_cell"], layout["queue"],
-        slot_node.astype(np.uint64), contact_slot, contact_rest, contacts.contact_force,
-        contacts.contact_target, contacts.contact_stiffness, contacts.contact_damping,
-    )  # fmt: skip
-    stencil_fn = compile_stencil(layout["depth"], layout["remainder"])
+    slots = pair_slots(region)
 
-    def stencil_state(steps=STEPS):
-        position = box_rest.copy()
-        position[layout["cell"]] = start_position
-        velocity = start_velocity[lattice]
-        return [np.ascontiguousarray(position[:, c]) for c in range(3)] + [
-            np.ascontiguousarray(velocity[:, c]) for c in range(3)
-        ] + [np.empty(active) for _ in range(5)] + [np.zeros(1), np.empty(steps)]
+    def kernel_neither(state):
+        position, velocity, force, energies = state
+        neither(*common, position, velocity, force, 1e-3, STEPS, math.inf, energies, *slots)
 
-    def stencil(state, steps=STEPS):
-        px, py, pz, vx, vy, vz, fx, fy, fz, ne, half, zeros, energies = state
-        stencil_fn(*fixed, px, py, pz, vx, vy, vz, *per_node, fx, fy, fz, ne, half, zeros,
-                   1e-3, steps, math.inf, energies)  # fmt: skip
-
-    def same(kernel_run, stencil_run):
-        position = np.stack(stencil_run[0:3], axis=1)[layout["cell"]]
-        velocity = np.empty((active, 3))
-        velocity[lattice] = np.stack(stencil_run[3:6], axis=1)
-        checks = {
-            "positions": (position, kernel_run[0]),
-            "velocities": (velocity, kernel_run[1][:active]),
-            "energies": (stencil_run[-1], kernel_run[3]),
-        }
-        return {name: bool(np.array_equal(a.view(np.int64), b.view(np.int64)))
-                for name, (a, b) in checks.items()}  # fmt: skip
-
-    for steps in (STEPS, LONG):
-        k, s = kernel_state(steps), stencil_state(steps)
-        kernel(k, steps)
-        stencil(s, steps)
-        print(f"after {steps} steps, the kernel's doubles: {same(k, s)}")
-        gap = np.abs(np.stack(s[0:3], axis=1)[layout["cell"]][:active] - k[0][:active]).max()
-        print(f"  largest position gap {gap:.2e} m")
-
-    runs = {"kernel": (kernel, kernel_state()), "stencil": (stencil, stencil_state())}
+    for name, st in {**variants, **bounds}.items():
+        if st is None:
+            runs[name] = (kernel_neither, kernel_state)
+            continue
+        runs[name] = (
+            lambda state, st=st: st.run(state, 1e-3, STEPS),
+            lambda st=st: st.state(start_position, start_velocity, STEPS),
+        )
     times = {name: [] for name in runs}
+    for run, fresh in runs.values():  # compiled before the rounds
+        run(fresh())
     for _ in range(ROUNDS):
-        for name, (run, _state) in runs.items():
-            state = kernel_state() if name == "kernel" else stencil_state()
+        for name, (run, fresh) in runs.items():
+            state = fresh()
             t = time.thread_time()
             run(state)
             times[name].append(time.thread_time() - t)
