@@ -7,7 +7,12 @@ against other rooms or none), then quiet again, alternating: Q A1 Q A2 … Q, ``
 Per phase:
 * frame rate: state frames (snapshots and deltas) a trainee receives per second, their mean;
 * drag→delta p99: from a drag sent until the first state frame reflecting it (the load tool's
-  latency, loadtest), over every trainee's drags sent in the phase.
+  latency, loadtest), over every trainee's drags sent in the phase;
+* the gaps between a trainee's state frames: the longest, and how many exceeded
+  ``LATE_GAP_S`` (one and a half send periods: a send at least half a period late), which say
+  whether the p99 came from stalls or from drags that missed a send;
+* the drags over ``SLOW_DRAG_S``: when they were sent (run clock), to find what the server
+  did then in a trace of its own.
 An abuse that must do its work once in its phase (``rooms``: a burst of builds, which at load
 outlast a phase) stretches its phase until it has. Each abuse phase is compared with the mean of
 the quiet phases either side of it (the machine
@@ -50,6 +55,32 @@ LATENCY = "drag to the first frame computed after it was applied (pong at the ap
 #: The longest an abuse of FINISHING may stretch its phase: past the builder's own limit
 #: (build_timeout_s, 300 s) its requests have been answered.
 FINISH_CAP_S = 330.0
+#: A gap between two state frames of a trainee past this is a late send (30 Hz sends: 33 ms).
+LATE_GAP_S = 0.050
+#: Drags slower than this are listed with their times (the target at a quiet p99 of 36 ms).
+SLOW_DRAG_S = 0.054
+#: At most this many of them a phase are listed, the slowest first.
+SLOW_DRAGS_LISTED = 20
+
+
+class TimedTrainee(Trainee):
+    """A trainee that keeps when (run clock) each of its state frames arrived."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.frame_times: list[float] = []
+
+    def _state_frame(self, snapshot: bool, nodes: int) -> None:
+        self.frame_times.append(self.now())
+        super()._state_frame(snapshot, nodes)
+
+
+def frame_gaps(times: list[float], t0: float, t1: float) -> tuple[float, int]:
+    """The longest gap between consecutive frames arriving in [t0, t1) (``times`` increasing),
+    and how many gaps exceeded LATE_GAP_S; (0, 0) with fewer than two frames."""
+    inside = [t for t in times if t0 <= t < t1]
+    gaps = np.diff(inside) if len(inside) > 1 else np.zeros(0)
+    return (float(gaps.max()) if gaps.size else 0.0), int((gaps > LATE_GAP_S).sum())
 
 
 class Served:
@@ -67,8 +98,9 @@ class NormalRoom:
     def __init__(self, served: Served) -> None:
         self.served = served
         self.clock0 = time.perf_counter()
+        self.clock0_unix = time.time()  # the run clock's zero on the wall clock (for traces)
         self.stop, self.go = asyncio.Event(), asyncio.Event()
-        self.trainees: list[Trainee] = []
+        self.trainees: list[TimedTrainee] = []
         self.tasks: list[asyncio.Task] = []
 
     def now(self) -> float:
@@ -82,8 +114,8 @@ class NormalRoom:
         tokens = {one["name"]: one["token"] for one in made.json()}
         url = self.served.base.replace("http", "ws") + "/ws"
         self.trainees = [
-            Trainee(url, room, tokens[name], name, self.clock0, compression=None,
-                    script=Script(), rng=np.random.default_rng([16, k]))
+            TimedTrainee(url, room, tokens[name], name, self.clock0, compression=None,
+                         script=Script(), rng=np.random.default_rng([16, k]))
             for k, name in enumerate(names)
         ]  # fmt: skip
         for trainee in self.trainees:
@@ -107,7 +139,11 @@ class NormalRoom:
         t1, frames1 = self.now(), self.frames()
         latencies = [s.latency_s for t in self.trainees for s in t.samples if t0 <= s.t_s < t1]
         rates = [(b - a) / (t1 - t0) for a, b in zip(frames0, frames1, strict=True)]
+        gaps = [frame_gaps(t.frame_times, t0, t1) for t in self.trainees]
+        slow = sorted(((s.latency_s, s.t_s) for t in self.trainees for s in t.samples
+                       if t0 <= s.t_s < t1 and s.latency_s > SLOW_DRAG_S), reverse=True)
         return {
+            "t0_s": t0,
             "seconds": t1 - t0,
             "frames_per_s": float(np.mean(rates)),
             "frames_per_s_min": float(np.min(rates)),
@@ -115,6 +151,11 @@ class NormalRoom:
             "p50_s": float(np.percentile(latencies, 50)) if latencies else None,
             "drags": len(latencies),
             "trainees_connected": sum(t.connected for t in self.trainees),
+            "frame_gap_max_s": max(g[0] for g in gaps),
+            "late_gaps": sum(g[1] for g in gaps),
+            "slow_drags": len(slow),
+            "slowest_drags": [{"t_s": round(t, 3), "latency_s": round(latency, 4)}
+                              for latency, t in slow[:SLOW_DRAGS_LISTED]],  # fmt: skip
         }
 
     async def close(self) -> None:
@@ -202,7 +243,8 @@ async def _session(names: list[str], seconds: float, rounds: int, warmup_s: floa
             await served.http.aclose()
     finally:
         server.close()
-    return {"phases": phases, "abuses": summarise(phases, names)}
+    return {"clock0_unix": room.clock0_unix, "phases": phases,
+            "abuses": summarise(phases, names)}
 
 
 def _print_phase(abused: dict, before: dict, after: dict) -> None:
@@ -211,7 +253,12 @@ def _print_phase(abused: dict, before: dict, after: dict) -> None:
     print(f"  {abused['phase']:8s} round {abused['round']}: {abused['frames_per_s']:5.1f} "
           f"frames/s ({ratios['frame_rate_ratio']:.0%} of quiet), p50 {_ms(abused['p50_s'])}, "
           f"p99 {_ms(abused['p99_s'])} ({'n/a' if p99 is None else f'{p99:.2f}x'} quiet; "
-          f"quiet p99 {_ms(before['p99_s'])}, {_ms(after['p99_s'])})", flush=True)  # fmt: skip
+          f"quiet p99 {_ms(before['p99_s'])}, {_ms(after['p99_s'])}); longest frame gap "
+          f"{_ms(abused['frame_gap_max_s'])} (quiet {_ms(before['frame_gap_max_s'])}, "
+          f"{_ms(after['frame_gap_max_s'])}), gaps over {_ms(LATE_GAP_S)} {abused['late_gaps']} "
+          f"(quiet {before['late_gaps']}, {after['late_gaps']}), drags over "
+          f"{_ms(SLOW_DRAG_S)} {abused['slow_drags']} (quiet {before['slow_drags']}, "
+          f"{after['slow_drags']})", flush=True)  # fmt: skip
 
 
 def _ms(value) -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 import wire
-from loadtest.abuse import summarise
+from loadtest.abuse import LATE_GAP_S, frame_gaps, summarise
 from loadtest.abusers import bad_files
 
 
@@ -46,3 +46,17 @@ def test_the_bad_files_are_what_their_names_say() -> None:
     assert faces > int(wire.LIMITS["max_triangles"])
     assert b"1e+30" in files["absurd.obj"]
     assert not files["garbage.stl"].startswith(b"solid")
+
+
+def test_frame_gaps_are_the_longest_and_the_late_ones_inside_the_phase() -> None:
+    period = 1 / 30
+    times = [k * period for k in range(10)]  # on time: 0 .. 0.3 s
+    times += [times[-1] + 0.120, times[-1] + 0.120 + period]  # one send 120 ms after the last
+    times += [times[-1] + LATE_GAP_S * 1.01, 10.0]  # just late; then one after the phase
+    longest, late = frame_gaps(times, 0.0, 1.0)
+    assert longest == pytest.approx(0.120)
+    assert late == 2  # the 120 ms one and the one just over LATE_GAP_S; not the one at 10 s
+
+
+def test_a_phase_with_one_frame_has_no_gap() -> None:
+    assert frame_gaps([0.5, 2.0], 0.0, 1.0) == (0.0, 0)
