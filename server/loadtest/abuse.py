@@ -140,8 +140,15 @@ class NormalRoom:
         latencies = [s.latency_s for t in self.trainees for s in t.samples if t0 <= s.t_s < t1]
         rates = [(b - a) / (t1 - t0) for a, b in zip(frames0, frames1, strict=True)]
         gaps = [frame_gaps(t.frame_times, t0, t1) for t in self.trainees]
-        slow = sorted(((s.latency_s, s.t_s) for t in self.trainees for s in t.samples
-                       if t0 <= s.t_s < t1 and s.latency_s > SLOW_DRAG_S), reverse=True)
+        slow = sorted(
+            (
+                (s.latency_s, s.t_s)
+                for t in self.trainees
+                for s in t.samples
+                if t0 <= s.t_s < t1 and s.latency_s > SLOW_DRAG_S
+            ),
+            reverse=True,
+        )
         return {
             "t0_s": t0,
             "seconds": t1 - t0,
@@ -154,8 +161,10 @@ class NormalRoom:
             "frame_gap_max_s": max(g[0] for g in gaps),
             "late_gaps": sum(g[1] for g in gaps),
             "slow_drags": len(slow),
-            "slowest_drags": [{"t_s": round(t, 3), "latency_s": round(latency, 4)}
-                              for latency, t in slow[:SLOW_DRAGS_LISTED]],  # fmt: skip
+            "slowest_drags": [
+                {"t_s": round(t, 3), "latency_s": round(latency, 4)}
+                for latency, t in slow[:SLOW_DRAGS_LISTED]
+            ],
         }
 
     async def close(self) -> None:
@@ -243,8 +252,7 @@ async def _session(names: list[str], seconds: float, rounds: int, warmup_s: floa
             await served.http.aclose()
     finally:
         server.close()
-    return {"clock0_unix": room.clock0_unix, "phases": phases,
-            "abuses": summarise(phases, names)}
+    return {"clock0_unix": room.clock0_unix, "phases": phases, "abuses": summarise(phases, names)}
 
 
 def _print_phase(abused: dict, before: dict, after: dict) -> None:

@@ -23,8 +23,8 @@ from rooms import RoomConfig
 from store import StoreLimits
 
 from .collector import FullCollectionPolicy
-from .switch_interval import MAX_SWITCH_INTERVAL_S
 from .room_loop import INLINE_PHYSICS_S
+from .switch_interval import MAX_SWITCH_INTERVAL_S
 
 PREFIX = "SOFTROOM_"
 #: RoomConfig fields not read from the environment: a room's material, force limits and
