@@ -59,7 +59,6 @@ from .routing import Router
 from .sessions_api import router as sessions_router
 from .settings import Settings
 from .socket import Connection
-from .switch_interval import SwitchInterval
 from .upload_preview import router as upload_preview_router
 from .workers import Identity, Peers, Worker
 
@@ -203,16 +202,12 @@ def create_app(
             full_collections = FullCollections(settings.full_collection_policy())
             full_collections.take_over()  # the oldest generation at the server's moments
             app.state.full_collections = asyncio.create_task(full_collections.run())
-        # A room's physics thread waits for the lock at most this long (web.switch_interval).
-        switch_interval = SwitchInterval(settings.switch_interval_s)
-        switch_interval.take_over()
         sweep_s = max(1.0, min(60.0, settings.room_idle_close_s / 10))
         sweeper = asyncio.create_task(close_idle_rooms(keeper, sweep_s))
         try:
             yield
         finally:
             sweeper.cancel()
-            switch_interval.give_back()
             if full_collections is not None:
                 app.state.full_collections.cancel()
                 full_collections.give_back()

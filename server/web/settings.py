@@ -24,7 +24,6 @@ from store import StoreLimits
 
 from .collector import FullCollectionPolicy
 from .room_loop import INLINE_PHYSICS_S
-from .switch_interval import MAX_SWITCH_INTERVAL_S
 
 PREFIX = "SOFTROOM_"
 #: RoomConfig fields not read from the environment: a room's material, force limits and
@@ -154,9 +153,6 @@ class Settings:
     inline_physics_s: a room's physics call expected (from its measured cost per tick) to take
         less than this runs in line on the event loop, not in the room's thread, whose handoff
         costs the loop more (web.room_loop; 0: always the thread).
-    switch_interval_s: while the server serves, the interpreter's switch interval: how long a
-        thread holding its lock runs on while another (a room's physics thread) waits for it
-        (web.switch_interval; 0: the interpreter's own, 5 ms).
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
     build_timeout_s, build_memory_bytes: a lattice room's body is built in a child process with
@@ -258,7 +254,6 @@ class Settings:
     log_level: str = "info"
     log_interval_s: float = 10.0
     inline_physics_s: float = INLINE_PHYSICS_S
-    switch_interval_s: float = 0.0005
     room: RoomConfig = field(default_factory=RoomConfig)
 
     def __post_init__(self) -> None:
@@ -314,9 +309,6 @@ class Settings:
         self.full_collection_policy()  # its own checks, named by this server's variables
         if not self.inline_physics_s >= 0:
             raise ValueError(f"{_variable('inline_physics_s')}: expected seconds >= 0")
-        if not 0 <= self.switch_interval_s <= MAX_SWITCH_INTERVAL_S:
-            raise ValueError(f"{_variable('switch_interval_s')}: expected 0 (the interpreter's "
-                             f"own) or seconds up to {MAX_SWITCH_INTERVAL_S:g}")  # fmt: skip
         if self.ws_read_ahead_bytes < 1:
             raise ValueError(f"{_variable('ws_read_ahead_bytes')}: expected bytes >= 1")
         if self.store_outage_queue_bytes < 0:
