@@ -138,6 +138,8 @@ def _step_row(report: dict) -> dict:
             "client_loop_lag_p99_s", "window_s")  # fmt: skip
     row = {k: report[k] for k in keep}
     row["observer_loop_lag_p99_s"] = report.get("observer_loop_lag_p99_s")
+    row["client_gc_pause_max_s"] = report.get("client_collector", {}).get("pause_max_s")
+    row["client_runqueue_wait_share"] = report.get("client_runqueue_wait_share")
     row["tick_ms_p99_max"] = max(
         (r["server"]["tick_ms_p99"] for r in report["rooms_detail"] if r["server"]), default=None
     )
@@ -150,7 +152,9 @@ def _print_row(name: str, row: dict) -> None:
           f"{row['observers_per_room']:2d} obs: p50 {ms(row['latency_p50_s'])} "
           f"p99 {ms(row['latency_p99_s'])}, physics {_pct(row['physics_rate_ratio_min'])}, "
           f"errors {row['errors']}, disconnects {row['disconnects']}, client lag p99 "
-          f"{ms(row['client_loop_lag_p99_s'])}, cpu server {row['server_cpu_cores']:.2f} (loop "
+          f"{ms(row['client_loop_lag_p99_s'])} (gc {ms(row['client_gc_pause_max_s'])}, waits "
+          f"{_pct(row['client_runqueue_wait_share'])}), cpu server "
+          f"{row['server_cpu_cores']:.2f} (loop "
           f"{row['server_loop_cpu_cores']:.2f}, others {row['server_other_threads_cpu_cores']:.2f})"
           f" client "
           f"{row['client_cpu_cores']:.2f}, load {row['load_average_1min']:.1f} -> "

@@ -182,7 +182,8 @@ def add_loop(benches: Commands) -> None:
     )
     loop.add_argument("--out", default="bench-out", help="directory for loop.json")
     loop.add_argument("--baseline", metavar="REF", help="git revision to compare, alternating")
-    loop.add_argument("--rounds", type=int, default=3, help="runs of each tree (3)")
+    loop.add_argument("--rounds", type=int, default=4,
+                      help="runs of each tree (4; even with --baseline)")  # fmt: skip
     loop.add_argument("--rooms", type=int, default=1, help="rooms of 5 trainees (1)")
     loop.add_argument("--seconds", type=float, default=10.0, help="measured seconds a run (10)")
     loop.set_defaults(run=loop_command)

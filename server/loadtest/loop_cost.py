@@ -18,6 +18,13 @@ this tree, the order swapped each round, since the machine is shared and noisy: 
 ranges and per-round ratios are in ``DIR/loop.json`` with each run's load average
 (docs/performance/server.md, issue 22). ``steady_ratios`` keeps the rounds where both runs held
 the physics rate (``STEADY_RATE``): a starved run does less of the room's work.
+
+The two sides are made alike before they are compared (docs/performance/capacity.md, "bench
+loop's sides"): each tree's server is started once and closed before the first round
+(:func:`prepare`), so that no measured server is the one that compiled its tree's numba kernels
+(an archived tree has no cache of its own), and with a baseline the rounds are even, so each
+tree runs first in as many rounds as the other (the run second in a round read up to 12 % more
+loop CPU a message than the first, and with 3 rounds one tree was first twice).
 """
 
 from __future__ import annotations
@@ -94,6 +101,30 @@ def codec_costs_of(tree: Path) -> dict[str, float]:
     return json.loads(done.stdout)
 
 
+def prepare(tree: Path) -> None:
+    """Start ``tree``'s server once and close it: its numba kernels compiled into its cache
+    (tissue.warmup), which every later server of the tree then loads."""
+    from .server_process import ServerProcess
+
+    with _environment(tree_environment(tree)):
+        server = ServerProcess(cwd=str(tree))
+    try:
+        server.wait_ready(timeout_s=SERVER_READY_TIMEOUT_S)
+    finally:
+        server.close()
+
+
+def check_rounds(rounds: int, rooms: int, seconds: float, baseline: str | None) -> None:
+    """The arguments of a run, refused before any server starts."""
+    if rounds < 1 or rooms < 1 or seconds <= 0:
+        raise ValueError("--rounds and --rooms must be at least 1, --seconds above 0")
+    if baseline is not None and rounds % 2:
+        raise ValueError(
+            f"--rounds: expected an even number with --baseline (each tree first in as many "
+            f"rounds as the other), got {rounds}"
+        )
+
+
 def measure(tree: Path, rooms: int, seconds: float) -> dict:
     """One run of ``tree``'s load generator against a fresh server of ``tree``: its figures."""
     from .server_process import ServerProcess
@@ -153,11 +184,10 @@ def ratios(pairs: list[tuple[dict, dict]]) -> dict[str, list[float]]:
     return {name: [o[name] / b[name] for o, b in pairs if o[name] and b[name]] for name in FIGURES}
 
 
-def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: int = 3,
+def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: int = 4,
                        rooms: int = 1, seconds: float = 10.0) -> dict:  # fmt: skip
     """``rounds`` runs of this tree (and of ``baseline``, alternating); writes DIR/loop.json."""
-    if rounds < 1 or rooms < 1 or seconds <= 0:
-        raise ValueError("--rounds and --rooms must be at least 1, --seconds above 0")
+    check_rounds(rounds, rooms, seconds, baseline)
     runs: dict[str, list[dict]] = {"ours": []}
     codec: dict[str, list[dict]] = {"ours": []}
     with contextlib.ExitStack() as stack:
@@ -165,6 +195,8 @@ def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: 
         if baseline is not None:
             trees["baseline"] = stack.enter_context(baseline_tree(baseline))
             runs["baseline"], codec["baseline"] = [], []
+        for tree in trees.values():
+            prepare(tree)
         for round_ in range(rounds):
             order = list(trees) if round_ % 2 == 0 else list(reversed(trees))
             for name in order:

@@ -25,7 +25,7 @@ LATTICE = {"lattice": {"shape": [12, 6, 12]}}
 WARM_S = 2.0
 #: The report's figures the benchmark reads (every revision's ``run_load`` gives them).
 REPORT_KEYS = ("messages_sent", "messages_received", "latency_p99_s", "physics_rate_ratio_min",
-               "errors", "disconnects")  # fmt: skip
+               "errors", "disconnects", "latency_p50_s", "client_loop_lag_p99_s")  # fmt: skip
 
 
 def process_cpu_s(pid: int, thread: int | None = None) -> float:

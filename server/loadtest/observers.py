@@ -137,6 +137,7 @@ def observe(pipe, share: list[ObserverSpec], ws_url: str, compression: str | Non
 
 
 async def _observe(pipe, share, ws_url, compression, clock0) -> None:
+    from .own_delays import QuietCollector
     from .run import _loop_lag, start_clients
 
     clients = [ScriptedClient(ws_url, s.room, s.credential, s.name, clock0,
@@ -147,9 +148,11 @@ async def _observe(pipe, share, ws_url, compression, clock0) -> None:
     lag_task = asyncio.create_task(_loop_lag(stop, lags))
     first = end = None
     connected: list[bool] = []
+    quiet = QuietCollector()
     try:
         with contextlib.suppress(TimeoutError):  # those that failed count their errors
             await asyncio.wait_for(asyncio.gather(*(e.wait() for e in joined)), JOIN_TIMEOUT_S)
+        quiet.start()  # what the joins made lives to the end (loadtest.own_delays)
         pipe.send(("joined",))
         _, t_window, t_end, deadline = await asyncio.to_thread(pipe.recv)
         for client in clients:
@@ -165,6 +168,7 @@ async def _observe(pipe, share, ws_url, compression, clock0) -> None:
         stop.set()
         await asyncio.gather(*tasks, return_exceptions=True)
         lag_task.cancel()
+        quiet.stop()
     final = [c.counters for c in clients]
     pipe.send(("done", first or final, end or final, connected or [False] * len(clients), final,
                [c.disconnected for c in clients], lags))  # fmt: skip

@@ -31,6 +31,7 @@ import numpy as np
 from .client import Counters, ScriptedClient, Trainee
 from .figures import ms
 from .observers import ObserverProcesses, ObserverSpec
+from .own_delays import CollectorPauses, QuietCollector, runqueue_wait_s
 from .report import Measures, build_report
 from .script import Script
 from .target import Target
@@ -66,6 +67,9 @@ class LoadConfig:
     sample_s: float = 5.0  # how often ``sampler`` is called
     #: Processes the observers run in (loadtest.observers); 0: in this one, beside the trainees.
     observer_processes: int = 1
+    #: Hold the load generator's garbage collector off while it measures (loadtest.own_delays);
+    #: False only to measure what that changes.
+    quiet_collector: bool = True
     sampler: Callable[[float], dict] | None = None  # extra figures over time (the soak)
     #: The operator's (or an instructor's) token: creates, invites, reads figures, closes.
     admin_token: str | None = field(default_factory=admin_token_from_env, repr=False)
@@ -304,6 +308,8 @@ async def _run_clients(
     tasks, joined = start_clients(clients, stop, go)
     lags: list[float] = []
     lag_task = asyncio.create_task(_loop_lag(stop, lags))
+    quiet, pauses = QuietCollector(), CollectorPauses()
+    waits: list[float | None] = []  # the loop thread's waits for a CPU at the window's ends
     progress = Progress(config.progress)
     samples_over_time: list[dict] = []
     observers: list = []
@@ -311,6 +317,9 @@ async def _run_clients(
         await asyncio.wait_for(asyncio.gather(*(e.wait() for e in joined)), JOIN_TIMEOUT_S)
         if remote is not None:
             await remote.joined()
+        if config.quiet_collector:  # what the joins made lives to the end of the run
+            quiet.start()
+        pauses.start()
         joined_s = time.perf_counter() - clock0
         t_start = time.perf_counter() - clock0
         t_window = t_start + config.warmup_s
@@ -329,6 +338,7 @@ async def _run_clients(
             now = time.perf_counter() - clock0
             if first is None and now >= t_window:
                 first_counts = [c.counters.copy() for c in clients]
+                waits.append(runqueue_wait_s())
                 first = (time.perf_counter() - clock0, await _room_stats(http, rooms))
             if config.sampler is not None and now >= next_sample:
                 samples_over_time.append({"t_s": now - t_start, **config.sampler(now - t_start)})
@@ -339,6 +349,7 @@ async def _run_clients(
             last_tick = now - t_start
             await asyncio.sleep(min(1.0, max(t_end - now, 0.0)))
         end_counts = [c.counters.copy() for c in clients]
+        waits.append(runqueue_wait_s())
         last = (time.perf_counter() - clock0, await _room_stats(http, rooms))
         end_connected = [c.connected for c in clients]
     finally:
@@ -346,6 +357,8 @@ async def _run_clients(
         progress.done()
         await asyncio.gather(*tasks, return_exceptions=True)
         lag_task.cancel()
+        pauses.stop()
+        quiet.stop()
         if remote is not None:
             observers = await remote.finish()
     if remote is not None:  # the stand-ins, in the same order in every list
@@ -365,7 +378,16 @@ async def _run_clients(
     report["observer_loop_lag_p99_s"] = (
         float(np.percentile(observer_lags, 99)) if observer_lags else None
     )
+    report["client_collector"] = {"quiet": config.quiet_collector, **pauses.figures()}
+    report["client_runqueue_wait_share"] = _wait_share(waits, measures.window_s)
     return report
+
+
+def _wait_share(waits: list[float | None], window_s: float) -> float | None:
+    """The share of the window the load generator's loop waited, ready, for a CPU."""
+    if len(waits) != 2 or None in waits or window_s <= 0:
+        return None
+    return (waits[1] - waits[0]) / window_s  # type: ignore[operator]
 
 
 async def _settled(http: httpx.AsyncClient, rooms: list[dict]) -> tuple[dict, list]:

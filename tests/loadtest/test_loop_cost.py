@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import sys
 
 import pytest
 
+import loadtest.loop_cost as loop_cost
 from loadtest.loop_cost import (
     REPO,
     baseline_tree,
+    check_rounds,
     load_command,
     ratios,
     run_loop_benchmark,
@@ -50,6 +53,39 @@ def test_bad_arguments_are_refused_before_any_server_starts(tmp_path, arguments)
     with pytest.raises(ValueError, match="at least 1"):
         run_loop_benchmark(tmp_path, **arguments)
     assert not (tmp_path / "loop.json").exists()
+
+
+def test_with_a_baseline_the_rounds_are_even_so_each_tree_is_first_as_often(tmp_path):
+    check_rounds(4, 1, 1.0, "HEAD")
+    check_rounds(3, 1, 1.0, None)  # one tree alone: no order to balance
+    with pytest.raises(ValueError, match="even number with --baseline"):
+        run_loop_benchmark(tmp_path, baseline="HEAD", rounds=3)
+    assert not (tmp_path / "loop.json").exists()
+
+
+def test_every_tree_is_prepared_before_the_first_measured_run(tmp_path, monkeypatch):
+    """No measured server is the one that compiled its tree's kernels: each tree's server has
+    started once (prepare) before the first round, and the rounds alternate which goes first."""
+    calls = []
+    baseline = tmp_path / "baseline"
+
+    @contextlib.contextmanager
+    def archived(ref):
+        yield baseline
+
+    monkeypatch.setattr(loop_cost, "baseline_tree", archived)
+    monkeypatch.setattr(loop_cost, "prepare", lambda tree: calls.append(("prepare", tree)))
+    monkeypatch.setattr(loop_cost, "codec_costs_of", lambda tree: {"decode_us": 1.0})
+
+    def measure(tree, rooms, seconds):
+        calls.append(("measure", tree))
+        return {**_row(0.1, 0.2, 1.0), "messages_per_s": 100.0, "latency_p99_s": 0.04}
+
+    monkeypatch.setattr(loop_cost, "measure", measure)
+    run_loop_benchmark(tmp_path / "out", baseline="HEAD", rounds=2, seconds=1.0)
+    assert calls == [("prepare", REPO), ("prepare", baseline),
+                     ("measure", REPO), ("measure", baseline),
+                     ("measure", baseline), ("measure", REPO)]  # fmt: skip
 
 
 def test_the_baseline_tree_holds_the_server_and_the_codec_of_its_revision():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import json
 
 from loadtest import LoadConfig, Script, Target, run_load
@@ -17,8 +18,13 @@ async def test_short_run_counts_agree_with_the_server(server, tmp_path):
         Target.parse(server.ws_url), rooms=2, users=3, observers=1, duration_s=2.5, warmup_s=0.5,
         seed=3, script=script, room_body={"lattice": {"shape": [10, 6, 10]}}, progress=False,
     )  # fmt: skip
+    threshold = gc.get_threshold()
     report = await run_load(config)
 
+    # the collector was held off while the run measured, and is as it was after
+    assert report["client_collector"]["quiet"] is True
+    assert gc.get_threshold() == threshold and gc.get_freeze_count() == 0
+    assert 0 <= report["client_runqueue_wait_share"] < 1
     assert report["errors"] == 0, report["errors_by_code"]
     assert report["disconnects"] == 0, report["disconnect_codes"]
     assert report["clients"] == report["connected_at_end"] == 8
