@@ -23,8 +23,8 @@ The two sides are made alike before they are compared (docs/performance/capacity
 loop's sides"): each tree's server is started once and closed before the first round
 (:func:`prepare`), so that no measured server is the one that compiled its tree's numba kernels
 (an archived tree has no cache of its own), and with a baseline the rounds are even, so each
-tree runs first in as many rounds as the other (the run second in a round read up to 12 % more
-loop CPU a message than the first, and with 3 rounds one tree was first twice).
+tree runs first in as many rounds as the other (the run second in its round reads more, and
+with an odd count one tree is first once more).
 """
 
 from __future__ import annotations
@@ -202,6 +202,7 @@ def run_loop_benchmark(out: str | Path, *, baseline: str | None = None, rounds: 
             for name in order:
                 codec[name].append(codec_costs_of(trees[name]))
                 row = measure(trees[name], rooms, seconds)
+                row["position"] = order.index(name) + 1  # first or second in its round
                 runs[name].append(row)
                 print(f"round {round_ + 1} {name:8s}: loop {row['loop_ms_per_message']:.3f} ms "
                       f"per message ({row['messages_per_s']:.0f}/s), server "

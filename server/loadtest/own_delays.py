@@ -19,10 +19,9 @@ import gc
 import time
 from collections.abc import Callable
 
-#: Allocations (less frees) between two young collections while a run measures. CPython's
-#: default, 700, collected the young generation ~20 times a second in a trainee process; the
-#: young objects of a run (frames, messages, samples) are short-lived or kept to the end, so
-#: collecting them rarely frees as much and pauses less often.
+#: Allocations (less frees) between two young collections while a run measures, instead of
+#: CPython's 700: a run's young objects (frames, messages, samples) are short-lived or kept to
+#: the end, so collecting them rarely frees as much and pauses less often (capacity.md).
 GEN0_THRESHOLD = 50_000
 
 

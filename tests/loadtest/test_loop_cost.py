@@ -82,7 +82,9 @@ def test_every_tree_is_prepared_before_the_first_measured_run(tmp_path, monkeypa
         return {**_row(0.1, 0.2, 1.0), "messages_per_s": 100.0, "latency_p99_s": 0.04}
 
     monkeypatch.setattr(loop_cost, "measure", measure)
-    run_loop_benchmark(tmp_path / "out", baseline="HEAD", rounds=2, seconds=1.0)
+    report = run_loop_benchmark(tmp_path / "out", baseline="HEAD", rounds=2, seconds=1.0)
+    assert [r["position"] for r in report["runs"]["ours"]] == [1, 2]
+    assert [r["position"] for r in report["runs"]["baseline"]] == [2, 1]
     assert calls == [("prepare", REPO), ("prepare", baseline),
                      ("measure", REPO), ("measure", baseline),
                      ("measure", baseline), ("measure", REPO)]  # fmt: skip
