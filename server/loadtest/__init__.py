@@ -5,11 +5,12 @@ server it starts itself (:mod:`loadtest.capacity`).
 Clients are asyncio ``websockets`` connections speaking the wire protocol through :mod:`wire`.
 Trainees join, grab upward-facing surface nodes, drag them along a smooth loop at a set rate,
 release, pause, re-grab; a share of grabs aims at a node another user holds and is refused
-(``grab_refused`` ``node_locked``). Observers watch: they ack every frame and ping every 5 s,
-read only a state frame's header and skip ``forces`` messages undecoded (the server's work is
-the same). They run in a process of their own (``--observer-processes``, default 1;
-:mod:`loadtest.observers`), so that reading every observer's frames does not delay the
-trainees' clock, which the latency figures would include.
+(``grab_refused`` ``node_locked``); they read a state frame's header, and their contact node's
+entry while a drag waits to show it, not every position. Observers watch: they ack every frame
+and ping every 5 s, read only a state frame's header and skip ``forces`` messages undecoded (the
+server's work is the same). They run in a process of their own (``--observer-processes``,
+default 1; :mod:`loadtest.observers`), so that reading every observer's frames does not delay
+the trainees' clock, which the latency figures would include.
 Every client acks every state frame it receives, as the browser client does.
 
 **Latency, defined.** The protocol echoes no drag seq in state frames, so each drag is followed

@@ -294,27 +294,33 @@ class Trainee(ScriptedClient):
         self.answer_seq: int | None = None
 
     async def on_binary(self, data: bytes) -> None:
+        """Reads the state header, and the contact node's entry only while a reflected drag
+        waits to show it (``wire.read_node``): decoding every position of every frame had been
+        the trainees' costliest step (docs/performance/capacity.md)."""
         try:
-            frame = wire.decode_binary(data)
+            header = wire.read_frame_header(data)
         except wire.ProtocolError as error:
             self.counters.errors[f"decode:{error.code}"] += 1
             return
-        if isinstance(frame, wire.WelcomeFrame):
+        if not isinstance(header, wire.StateHeader):
             return
         now = self.now()
-        self._state_frame(frame.kind == "snapshot", len(frame.node_index))
-        await self.send(wire.Ack(seq=self.next_seq(), frame=frame.frame_seq))
+        self._state_frame(header.kind == "snapshot", header.node_count)
+        await self.send(wire.Ack(seq=self.next_seq(), frame=header.frame_seq))
         pending = self.pending
-        while pending and pending[0][2] is not None and frame.time_s > pending[0][2]:
+        while pending and pending[0][2] is not None and header.time_s > pending[0][2]:
             ping, sent, _ = pending.popleft()
             self.by_ping.pop(ping, None)
             sample = Sample(sent, now - sent)
             self.samples.append(sample)
             self.unseen.append(sample)
         if self.unseen and self.node is not None:
-            index = frame.node_index
-            where = int(np.searchsorted(index, self.node))
-            if where < len(index) and index[where] == self.node:
+            try:
+                shown = wire.read_node(data, self.node)
+            except wire.ProtocolError as error:
+                self.counters.errors[f"decode:{error.code}"] += 1
+                return
+            if shown is not None:
                 for sample in self.unseen:
                     sample.visible_s = now - sample.t_s
                 self.unseen.clear()

@@ -42,3 +42,42 @@ def _state_frame(kind: str, frame_seq: int) -> bytes:
         return wire.encode_snapshot(frame_seq, 0, 0.0, np.zeros((2, 3), np.float32))
     return wire.encode_delta(frame_seq, frame_seq - 1, 0, 0.0, np.array([1]),
                              np.zeros((1, 3), np.float32), node_total=2)  # fmt: skip
+
+
+async def test_a_trainee_times_its_drags_from_the_header_and_its_nodes_entry_alone(monkeypatch):
+    """The latency (first frame past the drag's pong) and the visible latency (first such frame
+    carrying the contact node) without decoding any frame's positions."""
+
+    def no_full_decode(data):
+        raise AssertionError("a trainee decoded a whole frame")
+
+    monkeypatch.setattr(wire, "decode_binary", no_full_decode)
+    trainee = client.Trainee("ws://127.0.0.1:1/ws", "r", "c", "t", clock0=0.0,
+                             script=client.Script(), rng=np.random.default_rng(0))  # fmt: skip
+    acked = []
+
+    async def send(message):
+        acked.append(message.frame)
+
+    trainee.send = send
+    trainee.node = 5
+    entry = [7, 1.0, None]  # ping 7, its drag sent at 1.0 s on the run clock
+    trainee.pending.append(entry)
+    trainee.by_ping[7] = entry
+    trainee.on_message(wire.Pong(seq=7, time_s=1.0, server_time_s=0.500))
+    clock = iter([1.02, 1.05, 1.09])
+    trainee.now = lambda: next(clock)
+
+    def delta(frame_seq: int, time_s: float, nodes: list[int]) -> bytes:
+        return wire.encode_delta(frame_seq, frame_seq - 1, 0, time_s, np.array(nodes),
+                                 np.zeros((len(nodes), 3), np.float32), node_total=10)  # fmt: skip
+
+    await trainee.on_binary(delta(2, 0.500, [5]))  # not past the pong: reflects nothing
+    await trainee.on_binary(delta(3, 0.533, [1, 2]))  # reflects the drag, not the node
+    assert [(s.t_s, round(s.latency_s, 3), s.visible_s) for s in trainee.samples] == [
+        (1.0, 0.05, None)
+    ]
+    await trainee.on_binary(delta(4, 0.566, [2, 5, 9]))  # carries the contact node
+    assert round(trainee.samples[0].visible_s, 3) == 0.09 and not trainee.unseen
+    assert acked == [2, 3, 4]
+    assert trainee.counters.deltas == 3 and trainee.counters.delta_nodes == 6
