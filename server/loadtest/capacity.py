@@ -66,7 +66,7 @@ LADDERS = {
         dict(rooms=1, users=u, observers=0) for u in (1, 2, 3, 5, 10, 15, 20, 30, 40, 64)
     ],
     "class_demo": [dict(rooms=1, users=10, observers=o) for o in (0, 10, 20, 50, 100)],
-    "rooms": [dict(rooms=r, users=5, observers=0) for r in (1, 2, 3, 5, 10, 15, 20, 25, 30)],
+    "rooms": [dict(rooms=r, users=5, observers=0) for r in (1, 2, 3, 5, 7, 10, 15, 20, 25, 30)],
 }
 QUICK_LADDERS = {
     "users_per_room": [dict(rooms=1, users=u, observers=0) for u in (1, 5)],
