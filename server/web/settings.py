@@ -101,6 +101,8 @@ class Settings:
         was opened, if no one joins); replay_max_lag_s: how far behind a replay that cannot
         keep up with its speed falls before it drops the debt (docs/decisions/replay-room.md).
     join_timeout_s, idle_timeout_s: SPEC §1.5 (close 4002, 4008).
+    max_messages_before_join: messages a connection may send before its join (pings answered,
+        other requests refused not_joined); one more → close 4000 (SPEC §1.5).
     max_text_bytes: a text frame's limit (SPEC §1.3; larger → error too_large, close 4009).
     max_frame_bytes: any frame the WebSocket layer accepts at all (beyond → close 1009).
     ws_compression: offer permessage-deflate. Off by default: profiled with 10 trainees on the
@@ -212,6 +214,7 @@ class Settings:
     replay_linger_s: float = 60.0
     replay_max_lag_s: float = 0.25
     join_timeout_s: float = 10.0
+    max_messages_before_join: int = 16
     idle_timeout_s: float = 30.0
     max_text_bytes: int = 16384
     max_frame_bytes: int = 1 << 20
@@ -309,6 +312,8 @@ class Settings:
         self.full_collection_policy()  # its own checks, named by this server's variables
         if not self.inline_physics_s >= 0:
             raise ValueError(f"{_variable('inline_physics_s')}: expected seconds >= 0")
+        if self.max_messages_before_join < 1:
+            raise ValueError(f"{_variable('max_messages_before_join')}: expected a count >= 1")
         if self.ws_read_ahead_bytes < 1:
             raise ValueError(f"{_variable('ws_read_ahead_bytes')}: expected bytes >= 1")
         if self.store_outage_queue_bytes < 0:

@@ -9,7 +9,8 @@ the connection with its close code (SPEC §9.2):
 * a binary frame from a client → 4000 (SPEC §9.2 lets a server close on the first);
 * a text frame over ``max_text_bytes`` → error ``too_large``, close 4009;
 * ``bad_frame_strikes`` undecodable frames in a row → 4000; too many rate-limited → 4000;
-* no join in ``join_timeout_s`` → 4002; nothing for ``idle_timeout_s`` → 4008.
+* no join in ``join_timeout_s`` → 4002; nothing for ``idle_timeout_s`` → 4008;
+* more than ``max_messages_before_join`` messages before the join → 4000.
 """
 
 from __future__ import annotations
@@ -85,6 +86,7 @@ class Connection:
         peer = self.ws.scope.get("client")
         accepted = self.guard.accepted_at(peer) if self.guard is not None else None
         deadline = (accepted or time.monotonic()) + self.settings.join_timeout_s
+        before_join = 0
         while True:
             remaining = deadline - time.monotonic()
             try:
@@ -93,6 +95,14 @@ class Connection:
                 await self._close(CLOSE_CODES["join_timeout"], "no join in time")
                 return None
             message = await self._decode(event, None)
+            if message is not None and not isinstance(message, wire.Join):
+                # Unbounded, each would cost the loop a decode and an answer until the join
+                # deadline (SPEC §1.5; undecodable frames have bad_frame_strikes).
+                before_join += 1
+                if before_join > self.settings.max_messages_before_join:
+                    await self._close(CLOSE_CODES["protocol_error"],
+                                      "too many messages before join")  # fmt: skip
+                    return None
             if message is None:
                 if self._gone:
                     return None

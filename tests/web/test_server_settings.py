@@ -51,6 +51,7 @@ VARIABLES = {
     "SOFTROOM_DRAG_BURST", "SOFTROOM_PING_RATE_PER_S", "SOFTROOM_PING_BURST",
     "SOFTROOM_ALLOWED_ORIGINS", "SOFTROOM_LOG_INTERVAL_S", "SOFTROOM_INLINE_PHYSICS_S",
     "SOFTROOM_STALE_FRAME_S", "SOFTROOM_ROSTER_INTERVAL_S", "SOFTROOM_MAX_ENGINE_FAILURES",
+    "SOFTROOM_MAX_MESSAGES_BEFORE_JOIN",
     # reports (issue 19)
     "SOFTROOM_XAPI_BASE", "SOFTROOM_XAPI_HOMEPAGE",
     # workers (issue 21)
@@ -140,6 +141,7 @@ def test_none_and_flags_read_as_people_write_them():
         ("SOFTROOM_PHYSICS_HZ", "-1", "physics_hz: expected a rate"),
         ("SOFTROOM_LEASE_TTL_S", "0", "expected a positive number"),
         ("SOFTROOM_LEASE_RENEW_S", "5", "expected less than SOFTROOM_LEASE_TTL_S"),
+        ("SOFTROOM_MAX_MESSAGES_BEFORE_JOIN", "0", "expected a count >= 1"),
     ],
 )
 def test_a_bad_value_is_refused_naming_its_variable(variable, raw, says):

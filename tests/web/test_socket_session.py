@@ -207,3 +207,28 @@ async def test_a_client_silent_for_the_idle_timeout_is_closed_and_one_that_talks
         assert closed.result() == 4008 and "nothing for 1 s" in quiet.close_reason
         assert talking.close_code is None
         await talking.close()
+
+
+async def test_a_connection_that_keeps_sending_before_its_join_is_closed_4000(server):
+    # SPEC §1.5: each would cost a decode and an answer until the join deadline.
+    room = await server.create_room()
+    user = await User(server, room).connect(join=False)
+    allowed = server.settings.max_messages_before_join
+    for k in range(allowed):
+        await user.request("ping", time_s=float(k))
+    await user.wait(lambda: len([m for m in user.messages if m.type == "pong"]) == allowed)
+    await user.request("grab", node=1)
+    assert await user.wait_closed() == wire.CLOSE_CODES["protocol_error"]
+    assert user.errors() == []  # the one past the limit is not answered
+
+
+async def test_a_join_after_pings_up_to_the_limit_is_welcomed(server):
+    room = await server.create_room()
+    user = await User(server, room).connect(join=False)
+    for k in range(server.settings.max_messages_before_join):
+        await user.request("ping", time_s=float(k))
+    await user.send_json({"type": "join", "seq": 100, "room": room["room"], "role": "trainee",
+                          "credentials": await server.token(room["room"], "trainee", "late"),
+                          "protocol": wire.PROTOCOL_VERSION, "client": "late"})  # fmt: skip
+    await user.wait(lambda: user.position is not None)
+    await user.close()
