@@ -106,10 +106,8 @@ class Schedule:
                 span = to_send - self.share_ticks if cut else to_send
             share = not sending and self.next_cycle + (span + 0.5) * self.tick_s >= self.next_send
             if sending and 0 < to_send <= span:
-                # A wake a timer's rounding past the share cycle's start (an event loop's timers
-                # fire up to a millisecond late) still shares the send's own tick, after what came
-                # before it, instead of sending the state the call before left (a drag that came
-                # meanwhile then waited a whole period): the send goes out after this call.
+                # A wake a timer's millisecond late still shares the send's own tick, after what
+                # came before it; the send goes out after this call (docs/decisions/late-share.md).
                 span, share, sending = to_send, True, False
         end = self.next_cycle + span * self.tick_s  # a late send's forces: the last such call's
         forces = not self.wake_ticks or end + SAME_TIME_TICKS * self.tick_s >= self._share_start()
