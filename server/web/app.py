@@ -161,7 +161,7 @@ def create_app(
     store = store or Store(settings.data_dir, url=settings.database_url or None,
                            limits=settings.store_limits())  # fmt: skip
     loops = RoomLoops(RateLimitedLog(logging.getLogger("softroom.rooms"), settings.log_interval_s),
-                      inline_physics_s=settings.inline_physics_s)  # fmt: skip
+                      placement=settings.physics_placement())  # fmt: skip
     registry = RoomRegistry(loops, time.monotonic, settings.max_rooms)
     keeper = RoomKeeper(registry, store.database, store.writer, store.data, settings)
     loops.on_boundary = keeper.on_boundary

@@ -3,16 +3,15 @@
 The room (:mod:`rooms.room`) says what a cycle does; this only waits. The physics runs in the
 room's own thread so the event loop keeps serving sockets while the numba kernels run without
 the GIL, and the sends due at a cycle's start go out while it runs (docs/performance/server.md).
-A call whose measured cost is under ``inline_physics_s`` runs in line on the loop instead: the
-handoff to the thread costs the loop more than such a call (docs/performance/server.md, "The
-physics handoff"); a big room's calls never do, so it never blocks the loop.
+A call runs in line on the loop instead when web.physics_placement says so: when it costs less
+than the hand-off, or when the room's hand-offs are slow and the call is small.
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
-import math
+import time
 from collections.abc import Awaitable, Callable
 from typing import Any
 
@@ -23,18 +22,13 @@ from rooms.room import Physics
 from tissue.simulation import StepReport
 
 from .logs import RateLimitedLog
+from .physics_placement import InlineBudget, Placement, PlacementLimits
 from .physics_worker import PhysicsWorker
 
 log = logging.getLogger("softroom.rooms")
 
 #: How long a room's loop may take to stop when the room closes, s.
 STOP_TIMEOUT_S = 5.0
-#: A physics call expected to take less than this, s, runs in line on the event loop: about
-#: what the handoff to the thread costs the loop, so a call in line never costs it more
-#: (web.settings.Settings.inline_physics_s; docs/performance/server.md, "The physics handoff").
-INLINE_PHYSICS_S = 1e-4
-#: Weight of the latest call in a room's running cost per tick (PhysicsCost).
-COST_WEIGHT = 0.25
 
 
 def _nothing(_room: Room) -> Awaitable[None] | None:
@@ -52,16 +46,16 @@ class RoomLoops:
         failures: RateLimitedLog | None = None,
         on_boundary: Callable[[Room], Awaitable[None] | None] = _nothing,
         *,
-        inline_physics_s: float = INLINE_PHYSICS_S,
+        placement: PlacementLimits | None = None,
         stop_timeout_s: float = STOP_TIMEOUT_S,
     ) -> None:
-        if not inline_physics_s >= 0:
-            raise ValueError(f"inline_physics_s: expected seconds >= 0, got {inline_physics_s!r}")
         self._loops: dict[int, tuple[asyncio.Task, PhysicsWorker]] = {}
         #: A room's failing cycles: one line per room per interval (web.logs).
         self.failures = failures or RateLimitedLog(log)
         self.on_boundary = on_boundary
-        self.inline_physics_s = inline_physics_s
+        self.placement = placement or PlacementLimits()
+        #: The loop's time for calls in line because hand-offs are slow, over all its rooms.
+        self.inline_budget = InlineBudget(self.placement.share)
         self.stop_timeout_s = stop_timeout_s
 
     async def start(self, room: Room) -> None:
@@ -85,8 +79,8 @@ class RoomLoops:
         await worker.close()
 
     async def _run(self, room: Room, worker: PhysicsWorker) -> None:
-        cost = PhysicsCost(self.inline_physics_s)
-        await _run(room, worker, cost, self.failures, self._boundary)
+        placement = Placement(self.placement, self.inline_budget)
+        await _run(room, worker, placement, self.failures, self._boundary)
 
     def _boundary(self, room: Room) -> Awaitable[None] | None:
         try:
@@ -100,7 +94,7 @@ class RoomLoops:
 async def _run(
     room: Room,
     worker: PhysicsWorker,
-    cost: PhysicsCost,
+    placement: Placement,
     failures: RateLimitedLog,
     boundary: Callable[[Room], Awaitable[None] | None],
 ) -> None:
@@ -117,16 +111,22 @@ async def _run(
             plan = room.plan_cycle(now)
             # A replay's seek (rooms.replay_room.ReplayPlan) runs in the worker too.
             seeking = getattr(plan, "seek", None) is not None
-            if plan.ticks and not seeking and cost.in_line(plan.ticks):
+            if plan.ticks and not seeking and placement.in_line(plan.ticks, time.perf_counter()):
                 room.send_due(plan, room.clock())  # first, as while the thread would run it
-                physics = room.physics(plan)
-            else:
-                working = plan.ticks or seeking
-                running = worker.call(room.physics, plan) if working else None
+                physics, cpu_s = _cpu_timed((room.physics, plan))
+                if not physics.failed:
+                    placement.ran_in_line(plan.ticks, cpu_s)
+            elif plan.ticks or seeking:
+                running = worker.call(_cpu_timed, (room.physics, plan))
                 room.send_due(plan, room.clock())
-                physics = await running if running is not None else _NO_PHYSICS
-            if plan.ticks and not physics.failed:
-                cost.measured(plan.ticks, physics.compute_s)
+                handed = time.perf_counter()
+                physics, cpu_s = await running
+                back = time.perf_counter()
+                if plan.ticks and not physics.failed:
+                    placement.ran_in_thread(plan.ticks, cpu_s, back - handed - cpu_s, back)
+            else:
+                room.send_due(plan, room.clock())
+                physics = _NO_PHYSICS
             if physics.error is not None:
                 failures.log(logging.ERROR, f"physics {room.id}", "room %s: physics failed",
                              room.id, error=physics.error)  # fmt: skip
@@ -158,6 +158,14 @@ async def _run(
 _NO_PHYSICS = Physics(StepReport(), None, {}, 0.0)
 
 
+def _cpu_timed(call: tuple[Callable[[Any], Physics], Any]) -> tuple[Physics, float]:
+    """A room's physics call and its thread's CPU time in it: its cost, which waits for a core
+    or the interpreter lock do not inflate as they do its wall time (web.physics_placement)."""
+    physics, plan = call
+    started = time.thread_time()
+    return physics(plan), time.thread_time() - started
+
+
 def offloader(loop: asyncio.AbstractEventLoop) -> Offload:
     """rooms.material_changes' offload: the work on the loop's default executor, its end told
     on the loop (None when it raised: the room's handler then makes it, and answers the error)."""
@@ -170,26 +178,6 @@ def offloader(loop: asyncio.AbstractEventLoop) -> Offload:
         loop.run_in_executor(None, work).add_done_callback(finished)
 
     return offload
-
-
-class PhysicsCost:
-    """A room's physics calls' running cost per tick, s, and so whether the next call of
-    ``ticks`` is expected under ``inline_s`` (module docstring); unknown until the first call
-    (run in the thread) is measured."""
-
-    def __init__(self, inline_s: float) -> None:
-        self.inline_s = inline_s
-        self.per_tick_s = math.inf
-
-    def in_line(self, ticks: int) -> bool:
-        return ticks * self.per_tick_s < self.inline_s
-
-    def measured(self, ticks: int, seconds: float) -> None:
-        per_tick = seconds / ticks
-        if math.isinf(self.per_tick_s):
-            self.per_tick_s = per_tick
-        else:
-            self.per_tick_s += COST_WEIGHT * (per_tick - self.per_tick_s)
 
 
 class Waker:

@@ -23,7 +23,13 @@ from rooms import RoomConfig
 from store import StoreLimits
 
 from .collector import FullCollectionPolicy
-from .room_loop import INLINE_PHYSICS_S
+from .physics_placement import (
+    INLINE_PHYSICS_S,
+    INLINE_SHARE,
+    INLINE_WHEN_SLOW_S,
+    SLOW_HANDOFF_S,
+    PlacementLimits,
+)
 
 PREFIX = "SOFTROOM_"
 #: RoomConfig fields not read from the environment: a room's material, force limits and
@@ -152,9 +158,13 @@ class Settings:
     max_upload_bytes: a mesh upload's limit (larger → 413).
     log_interval_s: a repeated log line (a failing room cycle, a broken request) is written once
         per this interval with the count held back (web.logs).
-    inline_physics_s: a room's physics call expected (from its measured cost per tick) to take
+    inline_physics_s: a room's physics call expected (from its measured CPU per tick) to take
         less than this runs in line on the event loop, not in the room's thread, whose handoff
-        costs the loop more (web.room_loop; 0: always the thread).
+        costs the loop more (web.physics_placement).
+    slow_handoff_s, inline_when_slow_s, inline_share: while a room's hand-offs to its thread
+        wait more than slow_handoff_s on average, its calls expected under inline_when_slow_s
+        run in line too, within inline_share of the loop's time over all rooms (0: never;
+        web.physics_placement, docs/decisions/physics-placement.md).
     upload_timeout_s, upload_memory_bytes: a mesh is loaded in a child process with this much
         time and address space; past either it is killed and the request gets a 4xx.
     build_timeout_s, build_memory_bytes: a lattice room's body is built in a child process with
@@ -257,6 +267,9 @@ class Settings:
     log_level: str = "info"
     log_interval_s: float = 10.0
     inline_physics_s: float = INLINE_PHYSICS_S
+    slow_handoff_s: float = SLOW_HANDOFF_S
+    inline_when_slow_s: float = INLINE_WHEN_SLOW_S
+    inline_share: float = INLINE_SHARE
     room: RoomConfig = field(default_factory=RoomConfig)
 
     def __post_init__(self) -> None:
@@ -310,8 +323,7 @@ class Settings:
             raise ValueError(f"{_variable('joins_per_pass')} and {_variable('ends_per_pass')}: "
                              "expected counts >= 1")  # fmt: skip
         self.full_collection_policy()  # its own checks, named by this server's variables
-        if not self.inline_physics_s >= 0:
-            raise ValueError(f"{_variable('inline_physics_s')}: expected seconds >= 0")
+        self.physics_placement()  # its own checks, named by this server's variables
         if self.max_messages_before_join < 1:
             raise ValueError(f"{_variable('max_messages_before_join')}: expected a count >= 1")
         if self.ws_read_ahead_bytes < 1:
@@ -360,6 +372,19 @@ class Settings:
                               for n in ("check_s", "growth", "min_objects", "wait_s"))  # fmt: skip
             raise ValueError(f"{names}: expected a positive interval, a positive fraction, "
                              "objects >= 0 and seconds >= 0") from None  # fmt: skip
+
+    def physics_placement(self) -> PlacementLimits:
+        """When a room's physics call runs in line on the event loop (web.physics_placement)."""
+        try:
+            return PlacementLimits(
+                inline_s=self.inline_physics_s, slow_handoff_s=self.slow_handoff_s,
+                slow_call_s=self.inline_when_slow_s, share=self.inline_share,
+            )  # fmt: skip
+        except ValueError:
+            fields_ = ("inline_physics_s", "slow_handoff_s", "inline_when_slow_s", "inline_share")
+            names = ", ".join(_variable(n) for n in fields_)
+            raise ValueError(f"{names}: expected seconds >= 0, seconds >= 0, seconds >= 0 and a "
+                             "fraction from 0 to 1") from None  # fmt: skip
 
     def room_config(self, **changes: Any) -> RoomConfig:
         """A room's configuration: ``room`` with ``changes`` (None leaves a field as it is)."""

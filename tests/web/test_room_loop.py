@@ -1,7 +1,6 @@
 """The runner of rooms' cycles (web.room_loop): a real asyncio loop and worker thread."""
 
 import asyncio
-import math
 import threading
 import time
 
@@ -11,7 +10,11 @@ import wire
 from rooms import Admission, Room, RoomConfig, RoomRegistry, lattice_source
 from rooms.inputs import Requested
 from web.app import warm_up_kernels
-from web.room_loop import PhysicsCost, RoomLoops
+from web.physics_placement import PlacementLimits
+from web.room_loop import RoomLoops
+
+#: Every call handed to the room's thread.
+THREAD_ALWAYS = PlacementLimits(inline_s=0.0, share=0.0)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -138,7 +141,8 @@ def _loop_task(room) -> asyncio.Task:
 
 async def test_a_room_stopped_past_its_timeout_waits_for_the_physics_call_still_running():
     # In the thread always, and a stop that times out at once.
-    registry = RoomRegistry(RoomLoops(inline_physics_s=0.0, stop_timeout_s=1e-3), time.monotonic)
+    loops = RoomLoops(placement=THREAD_ALWAYS, stop_timeout_s=1e-3)
+    registry = RoomRegistry(loops, time.monotonic)
     room = await registry.create(lattice_source((10, 6, 10)))
     entered, release, finished = threading.Event(), threading.Event(), []
     physics = room.physics
@@ -168,7 +172,8 @@ async def test_a_room_stopped_past_its_timeout_waits_for_the_physics_call_still_
 
 @pytest.mark.parametrize(("inline_s", "on_the_loop"), [(1.0, True), (0.0, False)])
 async def test_cheap_physics_calls_run_on_the_loop_the_others_in_the_thread(inline_s, on_the_loop):
-    registry = RoomRegistry(RoomLoops(inline_physics_s=inline_s), time.monotonic)
+    limits = PlacementLimits(inline_s=inline_s, share=0.0)
+    registry = RoomRegistry(RoomLoops(placement=limits), time.monotonic)
     room = await registry.create(lattice_source((10, 6, 10)))
     threads, physics = [], room.physics
 
@@ -188,19 +193,27 @@ async def test_cheap_physics_calls_run_on_the_loop_the_others_in_the_thread(inli
         await registry.close(room.id)
 
 
-def test_a_physics_cost_runs_in_line_only_what_its_measure_says_is_cheap():
-    cost = PhysicsCost(inline_s=1e-3)
-    assert not cost.in_line(1)  # unmeasured: the thread
-    cost.measured(10, 2e-3)  # 0.2 ms a tick
-    assert cost.in_line(4) and not cost.in_line(5)
-    cost.measured(10, 10e-3)  # a dearer call moves the running cost a quarter of the way
-    assert math.isclose(cost.per_tick_s, 0.2e-3 + 0.25 * 0.8e-3)
-    assert not cost.in_line(4)
+async def test_a_room_whose_hand_offs_are_slow_runs_its_calls_in_line():
+    # Only slow hand-offs (a thread's call waiting 20 ms without CPU) bring a call in line.
+    limits = PlacementLimits(inline_s=0.0, slow_handoff_s=5e-3, slow_call_s=1.0, share=1.0)
+    registry = RoomRegistry(RoomLoops(placement=limits), time.monotonic)
+    room = await registry.create(lattice_source((10, 6, 10)))
+    threads, physics = [], room.physics
 
+    def slowed(plan):
+        threads.append(threading.current_thread())
+        if threads[-1] is not threading.main_thread():
+            time.sleep(0.02)  # a hand-off that waited, as for a core or the interpreter lock
+        return physics(plan)
 
-def test_a_negative_inline_threshold_is_refused():
-    with pytest.raises(ValueError, match="inline_physics_s"):
-        RoomLoops(inline_physics_s=-1.0)
+    room.physics = slowed
+    try:
+        _grab(room, _join(room))
+        await _until(lambda: len(threads) >= 10)
+        assert threads[0] is not threading.main_thread()
+        assert threading.main_thread() in threads[1:]
+    finally:
+        await registry.close(room.id)
 
 
 async def test_a_room_awaits_what_its_boundary_hands_it_before_it_goes_on():

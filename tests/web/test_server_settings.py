@@ -50,6 +50,7 @@ VARIABLES = {
     "SOFTROOM_GRAB_RATE_PER_S", "SOFTROOM_GRAB_BURST", "SOFTROOM_DRAG_RATE_PER_S",
     "SOFTROOM_DRAG_BURST", "SOFTROOM_PING_RATE_PER_S", "SOFTROOM_PING_BURST",
     "SOFTROOM_ALLOWED_ORIGINS", "SOFTROOM_LOG_INTERVAL_S", "SOFTROOM_INLINE_PHYSICS_S",
+    "SOFTROOM_SLOW_HANDOFF_S", "SOFTROOM_INLINE_WHEN_SLOW_S", "SOFTROOM_INLINE_SHARE",
     "SOFTROOM_STALE_FRAME_S", "SOFTROOM_ROSTER_INTERVAL_S", "SOFTROOM_MAX_ENGINE_FAILURES",
     "SOFTROOM_MAX_MESSAGES_BEFORE_JOIN",
     # reports (issue 19)
@@ -205,3 +206,19 @@ def test_the_full_collection_policy_is_the_settings():
     settings = Settings(full_collection_wait_s=5.0, full_collection_min_objects=7)
     policy = settings.full_collection_policy()
     assert (policy.wait_s, policy.min_objects, policy.growth, policy.check_s) == (5.0, 7, 0.25, 1.0)
+
+
+@pytest.mark.parametrize(
+    "variable, value",
+    [("SOFTROOM_INLINE_PHYSICS_S", "-1"), ("SOFTROOM_SLOW_HANDOFF_S", "-0.1"),
+     ("SOFTROOM_INLINE_WHEN_SLOW_S", "-1"), ("SOFTROOM_INLINE_SHARE", "1.5")],
+)  # fmt: skip
+def test_a_physics_placement_setting_out_of_range_is_refused(variable, value):
+    with pytest.raises(ValueError, match=variable):
+        Settings.from_env({variable: value})
+
+
+def test_the_physics_placement_is_the_settings():
+    limits = Settings(slow_handoff_s=0.01, inline_share=0.5).physics_placement()
+    assert (limits.inline_s, limits.slow_handoff_s, limits.slow_call_s, limits.share) == (
+        1e-4, 0.01, 3e-3, 0.5)
