@@ -220,5 +220,5 @@ def test_a_physics_placement_setting_out_of_range_is_refused(variable, value):
 
 def test_the_physics_placement_is_the_settings():
     limits = Settings(slow_handoff_s=0.01, inline_share=0.5).physics_placement()
-    assert (limits.inline_s, limits.slow_handoff_s, limits.slow_call_s, limits.share) == (
-        1e-4, 0.01, 3e-3, 0.5)
+    got = (limits.inline_s, limits.slow_handoff_s, limits.slow_call_s, limits.share)
+    assert got == (1e-4, 0.01, 3e-3, 0.5)
