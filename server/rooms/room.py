@@ -2,10 +2,10 @@
 
 The shell around a :class:`rooms.core.RoomCore`: lifecycle hooks as Colyseus has them
 (:meth:`Room.join`, :meth:`Room.leave`, :meth:`Room.dispose`; a runner in :mod:`web` starts and
-stops the loop), the connections of its users, requests queued to the next cycle boundary, and
-the cycle itself as three steps any driver can run (:meth:`Room.plan_cycle`,
-:meth:`Room.physics`, :meth:`Room.finish_cycle`), with the clock injected: the web runner runs
-the physics in a worker thread, a test runs it in line with a fake clock.
+stops the loop), the connections of its users and requests queued to the next cycle boundary.
+Its cycle is :mod:`rooms.cycle` (:meth:`Room.plan_cycle`, :meth:`Room.physics`,
+:meth:`Room.finish_cycle`), on the injected clock: the web runner runs the physics in a worker
+thread, a test runs it in line with a fake clock.
 
 Requests are stamped with the tick of the boundary that applies them, in arrival order, and
 applied to the core, so its log is what was applied at which tick (:mod:`rooms.inputs`); each is
@@ -17,14 +17,13 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 import tissue
 import wire
-from tissue.simulation import Simulation, StepReport
+from tissue.simulation import Simulation
 
 from . import deferred
 from .admission import Admission
@@ -33,16 +32,17 @@ from .broadcast import Broadcast
 from .clients import Client
 from .config import RoomConfig
 from .core import RoomCore
-from .delivery import apply_input, deliver, tell_roster
+from .cycle import Cycle, Physics
+from .delivery import apply_input, tell_roster
 from .delta import Shared
 from .errors import JoinError
-from .failures import EngineFailures, engine_failed
+from .failures import EngineFailures
 from .figures import ClientFigures, describe_room, room_figures, send_stats
 from .handlers import REPLAY_REQUESTS, ROLE_REQUESTS
 from .inputs import Input, Joined, LeaseExpired, Left, Requested, on_micrometre_grid
 from .material_changes import MaterialChanges
 from .members import Member, Welcomes, expel_now, expire_graces, leave_now, send_welcome, take_back
-from .outputs import Send, clip
+from .outputs import clip
 from .rates import RateLedger
 from .refusals import over_rate
 from .roster import Roster
@@ -61,26 +61,14 @@ def _ignore(_member: Member) -> None:
     pass
 
 
-@dataclass
-class Physics:
-    """What one cycle's physics produced (:meth:`Room.physics`)."""
-
-    report: StepReport
-    shared: Shared | None
-    #: None: not measured this cycle (Plan.forces).
-    forces: dict[int, np.ndarray] | None
-    compute_s: float
-    failed: bool = False
-    #: What made it fail; the loop logs it, rate-limited (web.room_loop).
-    error: Exception | None = None
-
-
 class Room:
     """One tissue, its users and its cycle; ``clock`` s, monotonic. See the module docstring."""
 
     #: The loop may sleep past cycle boundaries until its next send or input
     #: (RoomConfig.ticks_per_wake, :meth:`wait_after`; docs/decisions/room-wakes.md).
     wakes_on_input = True
+    #: Its cycle's kind: a live room's advances its core (a replay's, its replayer).
+    cycle_kind: ClassVar[type[Cycle]] = Cycle
 
     def __init__(
         self,
@@ -122,11 +110,7 @@ class Room:
         self.failures = EngineFailures(self.config.max_engine_failures)
         wake_ticks = self.config.ticks_per_wake if self.wakes_on_input else 0
         self.schedule = Schedule(self.config, now, wake_ticks)
-        #: Entries of the inbox that were waiting when the last cycle, one catching a late loop
-        #: up, ended: the next cycle applies them (:meth:`plan_cycle`).
-        self._due, self._catching_up = 0, False
-        #: The lazy requests the physics call planned applies inside its ticks (rooms.deferred).
-        self._in_call: list[deferred.InCall] = []
+        self.cycle = self.cycle_kind(self)
         self.client_figures = ClientFigures(now)
         #: Bytes written to the connections that have gone (:attr:`bytes_out_total`).
         self.departed_bytes = 0
@@ -340,89 +324,31 @@ class Room:
         core = self.core
         return self.broadcast.share(core.tick, core.time_s, self.sim.state.node_position)
 
-    # --- the cycle ------------------------------------------------------------------------------
+    # --- the cycle (rooms.cycle: the names web.room_loop calls) -------------------------------
 
     def plan_cycle(self, now: float) -> Plan:
-        """A cycle boundary at ``now``: apply what came, then say what this cycle does. A loop
-        whose physics lags ``now`` (it slept past boundaries, rooms.schedule) first catches up
-        to the boundary at or after ``now``, where a loop woken every cycle would have applied
-        what came since; the next cycle, at once, applies it."""
-        lagging = self.schedule.lags(now)
-        if not lagging:
-            self._apply_inbox(now)
-        elif self._due:  # came before the last catch-up ended: due where it did, late or not
-            self._apply_inbox(now, self._due)  # (else a loop always late never applies them)
-        self._expire(now)  # at every wake: one woken only for its sends is always behind
-        self._due, self._catching_up = 0, lagging
-        if self.roster.due(now):  # SPEC §7.5: at most once per roster_interval_s
-            self.roster.flush(self.open_clients(), now)
-        plan = self.schedule.plan(now, self.core.frozen)
-        if plan.send_now and self.latest.tick != self.core.tick:
-            # Frozen, or no cycle quantised for this send: the engine is idle here.
-            self.broadcast.latest = self.share_state()
-        self._contacts = self.core.contacts()
-        self._in_call = deferred.take_for_call(self, plan.ticks) if plan.ticks else []
-        return plan
+        """A cycle boundary at ``now``: apply what came, then say what this cycle does."""
+        return self.cycle.plan(now)
 
     def physics(self, plan: Plan) -> Physics:
-        """The cycle's physics (a worker thread may run it): advance, then copy what the loop
-        needs, the forces and, when ``plan.share``, the state quantised for the send."""
-        start = self.clock()
-        if not plan.ticks:
-            return Physics(StepReport(), None, {}, 0.0)
-        try:
-            report = self.core.step_physics(plan.ticks, deferred.moves(self._in_call))
-            forces = (
-                {user: self.sim.reaction_force(c) for user, c in self._contacts}
-                if plan.forces
-                else None
-            )
-            shared = None
-            if plan.share:
-                tick = self.core.tick + plan.ticks
-                position = self.sim.state.node_position
-                shared = self.broadcast.share(tick, tick * self.core.tick_s, position)
-        except Exception as error:  # a failing engine must not take the loop with it
-            return Physics(StepReport(), None, {}, self.clock() - start, failed=True, error=error)
-        return Physics(report, shared, forces, self.clock() - start)
+        """The cycle's physics; a worker thread may run it."""
+        return self.cycle.physics(plan)
 
     def send_due(self, plan: Plan, now: float) -> None:
         """The sends due at the cycle's start (the physics may be running meanwhile)."""
-        if plan.send_now:
-            self._send(now)
-        if plan.stats_now:
-            tell_roster(self, now)  # the stats name every client's user
-            send_stats(self, now)
+        self.cycle.send_due(plan, now)
 
     def finish_cycle(self, plan: Plan, physics: Physics, now: float) -> float:
-        """The physics is done at ``now``: commit it, send the share it made; returns the
-        seconds to wait before the next cycle."""
-        in_call, self._in_call = self._in_call, []
-        if physics.failed:
-            deferred.put_back(self, in_call)
-            engine_failed(self, physics.error)
-        elif plan.ticks:
-            self.failures.succeeded()
-            self.core.commit_ticks(plan.ticks, physics.report, deferred.moves(in_call))
-            deferred.answer_pings(self, in_call)  # before the send of this call's share
-            if physics.shared is not None:
-                self.broadcast.latest = physics.shared
-            if physics.forces is not None:  # else measured at the next send's call
-                self.broadcast.forces = {
-                    u: (float(f[0]), float(f[1]), float(f[2])) for u, f in physics.forces.items()
-                    if self._holds_grab(u)
-                }  # fmt: skip
-            for breach in self.core.assessor.take_breaches() if self.core.assessor else ():
-                deliver(self, Send(breach))  # SPEC §7.11: to everyone
-            simulated = plan.ticks / self.config.physics_hz
-            self.stats.record_cycle(now, physics.compute_s, simulated, physics.report)
-            if physics.shared is not None:  # right after the share's physics, late or not
-                self._send(now)
-        delay, dropped = self.schedule.finish(plan, self.clock())
-        self.stats.dropped_debt += dropped
-        if self._catching_up:  # what came until now is due at the boundary it reached
-            self._due = len(self.inbox)
-        return delay
+        """Commit the physics done at ``now``; the seconds to wait before the next cycle."""
+        return self.cycle.finish(plan, physics, now)
+
+    def wait_after(self, delay: float) -> tuple[float, bool]:
+        """(seconds, whether an input ends the wait) the loop waits after a cycle."""
+        return self.cycle.wait_after(delay)
+
+    def run_cycle(self) -> float:
+        """One whole cycle in line (tests, tools): plan, physics, sends; the wait after it."""
+        return self.cycle.run()
 
     @property
     def idle(self) -> bool:
@@ -432,28 +358,6 @@ class Room:
         core = self.core
         quiet = self.broadcast.quiet and not self.roster.pending  # sends flush the roster
         return (core.at_rest or core.frozen) and not self.inbox and quiet
-
-    def wait_after(self, delay: float) -> tuple[float, bool]:
-        """(seconds, whether an input ends the wait) the loop waits after a cycle whose
-        :meth:`finish_cycle` said ``delay``: a loop woken every cycle sleeps ``delay``; else
-        it waits for an input until the schedule's next due work, at once if requests came
-        during the cycle (rooms.schedule)."""
-        if not self.schedule.wake_ticks:
-            return delay, False
-        wakes = deferred.wakes_the_loop(self)
-        wait = 0.0 if wakes else self.schedule.wake_in(self.clock(), self.core.frozen)
-        return wait, True
-
-    def run_cycle(self) -> float:
-        """One whole cycle in line (tests, tools): plan, physics, sends; the wait after it."""
-        plan = self.plan_cycle(self.clock())
-        physics = self.physics(plan)
-        self.send_due(plan, self.clock())
-        return self.finish_cycle(plan, physics, self.clock())
-
-    def _send(self, now: float) -> None:
-        self.broadcast.send_states(self.open_clients(), now, self.stats)
-        self.schedule.sent(now)
 
     def member_clients(self) -> list[Client]:
         return [m.client for m in self.users.values() if m.client is not None]
