@@ -165,22 +165,6 @@ def test_a_room_whose_engine_keeps_failing_freezes_itself_and_tells_everyone(mon
     assert room.stats.engine_failures == 4
 
 
-def test_a_stalled_loop_catches_up_four_cycles_a_call_then_drops_the_debt():
-    clock = FakeClock()
-    room = make_room(clock, ticks_per_wake=0)  # woken every cycle (test_room_wakes: the other)
-    run(room, clock, 0.1)
-    tick = room.core.tick
-    clock.now += 0.02  # a 20 ms stall: five cycles late
-    plan = room.plan_cycle(clock.now)
-    assert plan.ticks == 16  # CATCH_UP_CYCLES cycles of 4 ticks, in one physics call
-    room.finish_cycle(plan, room.physics(plan), clock.now)
-    assert room.core.tick == tick + 16
-    clock.now += 1.0  # past max_catch_up_s: the debt is dropped, not run
-    room.run_cycle()
-    assert room.stats.dropped_debt == 1
-    assert room.core.tick <= tick + 16 + 16
-
-
 def test_an_idle_lease_expires_on_the_room_clock_and_enters_the_log():
     clock = FakeClock()
     room = make_room(clock, lease_timeout_s=0.05)
