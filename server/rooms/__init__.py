@@ -4,8 +4,9 @@ No sockets, threads or clocks here (Colyseus: the room never touches a transport
 :class:`Room` is the shell around a :class:`rooms.core.RoomCore`, the deterministic state
 machine over the room's input log (:mod:`rooms.inputs`, :mod:`rooms.handlers`): the shell keeps
 its members and their connections (:mod:`rooms.members`, :mod:`rooms.clients`), the schedule of
-its two clocks (:mod:`rooms.schedule`), what is sent (:mod:`rooms.broadcast`, :mod:`rooms.delta`,
-:mod:`rooms.watch`) and its figures (:mod:`rooms.figures`).
+its two clocks (:mod:`rooms.schedule`) and its cycle (:mod:`rooms.cycle`), what is sent
+(:mod:`rooms.broadcast`, :mod:`rooms.delta`, :mod:`rooms.watch`) and its figures
+(:mod:`rooms.figures`).
 :mod:`web` runs each room's cycle and adapts WebSocket connections to clients.
 """
 

@@ -38,7 +38,7 @@ class RoomConfig:
         physics_hz: nominal physics rate, Hz: simulated time advances 1/physics_hz per tick
             (the wire's ``tick``); the engine substeps inside at its stable step.
         cycle_hz: how often the loop applies requests and advances, Hz (each cycle advances
-            physics_hz/cycle_hz ticks, fewer around a send: Room._run). Requests are applied
+            physics_hz/cycle_hz ticks, fewer around a send: rooms.schedule). Requests are applied
             at cycle boundaries.
         send_hz: state frames to each client, Hz.
         stats_hz: ``stats`` messages to observers and instructors, Hz.

@@ -116,7 +116,7 @@ class Schedule:
     def lags(self, now: float) -> bool:
         """Whether a loop woken only for its sends and inputs has physics behind ``now``: then
         it catches up to the boundary at or after ``now`` before applying what came, which a
-        loop woken every cycle would have applied there (rooms.room.Room.plan_cycle)."""
+        loop woken every cycle would have applied there (rooms.cycle.Cycle.at_boundary)."""
         return bool(self.wake_ticks) and now - self.next_cycle > SAME_TIME_TICKS * self.tick_s
 
     def input_ticks(self, now: float, frozen: bool) -> int:
