@@ -110,6 +110,8 @@ class Room:
         self.failures = EngineFailures(self.config.max_engine_failures)
         wake_ticks = self.config.ticks_per_wake if self.wakes_on_input else 0
         self.schedule = Schedule(self.config, now, wake_ticks)
+        #: What happens between two boundaries (rooms.cycle): :meth:`plan_cycle` and the
+        #: others below run its steps.
         self.cycle = self.cycle_kind(self)
         self.client_figures = ClientFigures(now)
         #: Bytes written to the connections that have gone (:attr:`bytes_out_total`).
