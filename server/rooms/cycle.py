@@ -11,7 +11,7 @@ clock (:meth:`Cycle.run`). The clock is the room's (docs/decisions/room-core.md)
 The steps are the same for every kind of room; what a cycle applies, plans, advances and commits
 is a hook (Colyseus' room hooks): this class's are a live room's, over its
 :class:`rooms.core.RoomCore`; a replay overrides them with its replayer's
-(:class:`rooms.replay_room.ReplayCycle`).
+(:class:`rooms.replay_cycle.ReplayCycle`).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ from session import run_session
 
 import wire
 from rooms.recording import Recorder, Recording, StateMark
-from rooms.replay_room import WATCHER_IDS, ReplayCycle, ReplayRoom
+from rooms.replay_room import WATCHER_IDS, ReplayRoom
 from rooms.replayer import Replayer
 
 CYCLE_S = 0.004
@@ -150,28 +150,6 @@ def test_a_seek_sends_a_snapshot_and_the_users_and_grabs_at_that_tick(session):
     newcomer = join(room, "other", person="instructor:other", role="instructor")
     welcome = drain(newcomer)[0].welcome
     assert {u.name for u in welcome.users} == {"ana", "bo", "cy", "teacher", "watcher"}
-
-
-def test_a_seeks_cycle_runs_the_replayer_though_it_advances_no_tick_then_tells_the_watchers(
-    session,
-):
-    # The replay's cycle hooks (rooms.replay_room.ReplayCycle) driven step by step, as
-    # web.room_loop drives them: the seek runs in the physics, the watchers hear at its finish.
-    _, live, _ = session
-    room, clock, watcher = watch(session)
-    assert type(room.cycle) is ReplayCycle
-    drain(watcher)
-    tick = boundary(live, 2_000)
-    request(room, watcher, "replay_seek", tick=tick)
-    plan = room.cycle.plan(clock())
-    assert (plan.seek, plan.ticks, plan.send_now, plan.share) == (tick, 0, False, True)
-    physics = room.cycle.physics(plan)
-    room.cycle.send_due(plan, clock())
-    assert not physics.failed and physics.shared.tick == tick and not frames(drain(watcher))
-    room.cycle.finish(plan, physics, clock())
-    seen = drain(watcher)
-    assert room.tick == tick and [(f.kind, f.tick) for f in frames(seen)] == [("snapshot", tick)]
-    assert replay_events(seen)[-1].tick == tick
 
 
 def test_a_seek_back_then_on_gives_the_live_state_and_seeks_coalesce(session):
