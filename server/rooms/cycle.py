@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 
 #: What :meth:`Cycle.advance` returns: the step's report, each grab's reaction force (None: not
 #: measured this call) and the state quantised for the send (None: not this call).
-Advanced = tuple[StepReport, "dict[int, np.ndarray] | None", "Shared | None"]
+Advanced = tuple[StepReport, dict[int, np.ndarray] | None, Shared | None]
 
 
 @dataclass
