@@ -18,7 +18,7 @@ from typing import Any
 from rooms import Room
 from rooms.failures import engine_failed
 from rooms.material_changes import Offload
-from rooms.room import Physics
+from rooms.cycle import Physics
 from tissue.simulation import StepReport
 
 from .logs import RateLimitedLog
@@ -109,7 +109,7 @@ async def _run(
             now = room.clock() if restarted is None else restarted
             restarted = None
             plan = room.plan_cycle(now)
-            # A replay's seek (rooms.replay_room.ReplayPlan) runs in the worker too.
+            # A replay's seek (rooms.replay_cycle.ReplayPlan) runs in the worker too.
             seeking = getattr(plan, "seek", None) is not None
             if plan.ticks and not seeking and placement.in_line(plan.ticks, time.perf_counter()):
                 room.send_due(plan, room.clock())  # first, as while the thread would run it
