@@ -16,9 +16,9 @@ from collections.abc import Awaitable, Callable
 from typing import Any
 
 from rooms import Room
+from rooms.cycle import Physics
 from rooms.failures import engine_failed
 from rooms.material_changes import Offload
-from rooms.cycle import Physics
 from tissue.simulation import StepReport
 
 from .logs import RateLimitedLog
