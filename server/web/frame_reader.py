@@ -28,11 +28,16 @@ from websockets.streams import StreamReader
 
 #: The scope's extension under which a connection's :meth:`FrameReading.receive_frames` is.
 RECEIVE_EXTENSION = "softroom.receive_frames"
+#: The scope's extension under which the app sets (or clears, with None) a callable that takes a
+#: received message in the read's own callback when no other waits before it, instead of its
+#: queue: True when it took it (:meth:`FrameReading._queue`, web.socket's receive loop).
+DELIVER_EXTENSION = "softroom.deliver_frames"
 #: The scope's extension telling whether the connection's socket is gone (closed or lost), which
 #: an app holding its reads cannot learn from its queue (web.socket's hold after a refusal).
 GONE_EXTENSION = "softroom.socket_gone"
 
 ReceiveFrames = Callable[[], Awaitable[list[dict]]]
+Deliver = Callable[[dict], bool]
 
 _FIN_TEXT, _FIN_BINARY, _MASKED = 0x81, 0x82, 0x80
 #: Where ``websockets``' parser waits between frames (Protocol.parse): at a frame boundary.
@@ -63,12 +68,17 @@ class FrameReading:
     _after_close = 0  # bytes received since the app's close
     _cut = False  # past the read-ahead after the close (:meth:`_past_close`)
     close_grace_s = 1.0  # web.guard.protocols sets ws_close_timeout_s
+    _deliver: Deliver | None = None
 
     def handle_connect(self, event) -> None:
         super().handle_connect(event)  # type: ignore[misc]
         if getattr(self, "scope", None) is not None:  # accepted (a refused upgrade has none)
             self.scope["extensions"][RECEIVE_EXTENSION] = self.receive_frames
             self.scope["extensions"][GONE_EXTENSION] = self.transport.is_closing
+            self.scope["extensions"][DELIVER_EXTENSION] = self._set_deliver
+
+    def _set_deliver(self, deliver: Deliver | None) -> None:
+        self._deliver = deliver
 
     def data_received(self, data: bytes) -> None:
         if self.close_sent and self._past_close(len(data)):
@@ -168,6 +178,11 @@ class FrameReading:
         self._queue(event)
 
     def _queue(self, event: dict) -> None:
+        # Taken in this callback when none waits before it: no queue, no wake of the app's
+        # task, no pass of the loop per message (docs/performance/server.md, session 35).
+        deliver = self._deliver
+        if deliver is not None and not self.queue.qsize() and deliver(event):
+            return
         self.queue.put_nowait(event)
         self._queued_bytes += _size(event)
         if self._queued_bytes >= self.read_ahead_bytes and not self.read_paused:

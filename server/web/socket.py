@@ -31,7 +31,7 @@ from wire import CLOSE_CODES
 
 from .access import Access
 from .frame_head import request_head
-from .frame_reader import GONE_EXTENSION, RECEIVE_EXTENSION
+from .frame_reader import DELIVER_EXTENSION, GONE_EXTENSION, RECEIVE_EXTENSION
 from .join_gate import JoinGate
 from .pass_budget import PassBudgets
 from .sender import Sender
@@ -197,21 +197,35 @@ class Connection:
         and one timer per connection keeps the idle timeout, re-armed from the last frame when
         it fires (docs/performance/server.md, issue 22).
 
+        While this task waits with nothing queued, the frame reader hands it each message in
+        its read's callback instead (:meth:`_deliver`, web.frame_reader's extension): the same
+        requests in the same order, without the queue, a wake of this task and a pass of the
+        loop per message.
+
         After a request refused for rate, the next is not taken until its tokens are back
         (:meth:`_hold`): meanwhile the frame reader's queue fills and pauses the socket, so a
         stormer is held back by TCP instead of read and refused at its own rate (SPEC §6.14,
-        docs/decisions/stormer-reads-held.md).
+        docs/decisions/stormer-reads-held.md). A hold that a delivered request started is
+        waited here when the next message comes (the reader queues it): it ends when the
+        tokens are back, as it would have from the refusal.
         """
         loop = asyncio.get_running_loop()
         task = asyncio.current_task()
         assert task is not None  # a coroutine of the app's task
         self._task, self._receiving, self._interrupted = task, False, False
+        self._waiting = False  # awaiting the next messages (not held): delivery may take them
         self._last_frame = loop.time()
         self._idle_timer = loop.call_later(self.settings.idle_timeout_s, self._idle_check)
-        receive = self.ws.scope.get("extensions", {}).get(RECEIVE_EXTENSION, self._receive_one)
+        extensions = self.ws.scope.get("extensions", {})
+        receive = extensions.get(RECEIVE_EXTENSION, self._receive_one)
+        set_deliver = extensions.get(DELIVER_EXTENSION)
+        if set_deliver is not None:
+            self._now = loop.time
+            set_deliver(lambda event: self._deliver(room, client, event))
+        strikes = client.rate_strikes
         try:
             while not client.closed:
-                self._receiving = True
+                self._receiving = self._waiting = True
                 try:
                     events = await receive()
                 except asyncio.CancelledError:
@@ -220,22 +234,41 @@ class Connection:
                     self._task.uncancel()
                     return "dropped"  # closed by the room (removed, too slow, idle, …)
                 finally:
-                    self._receiving = False
+                    self._receiving = self._waiting = False
                 self._last_frame = loop.time()
+                if strikes.holding and not client.closed:  # started by a delivered request
+                    held_s = strikes.held_s(room.clock())
+                    if held_s > 0 and not await self._hold(held_s):
+                        return "dropped"
                 for event in events:
                     if event["type"] == "websocket.disconnect":
                         return "left" if event.get("code", 1000) in _NORMAL_CLOSES else "dropped"
                     if client.closed:
                         break  # the rest is not read, as a closed client's next frame was not
-                    await self._request(room, client, event)
-                    strikes = client.rate_strikes
+                    self._request(room, client, event)
                     if strikes.holding and not client.closed:
                         held_s = strikes.held_s(room.clock())
                         if held_s > 0 and not await self._hold(held_s):
                             return "dropped"
             return "dropped"
         finally:
+            if set_deliver is not None:
+                set_deliver(None)
             self._idle_timer.cancel()
+
+    def _deliver(self, room: Room, client: Client, event: Mapping) -> bool:
+        """Take ``event``, a received message, now (True), as the receive loop would when it
+        took it next; False (the reader queues it for the loop) unless the loop waits for its
+        next messages, the client is open and no hold is to be waited first."""
+        if not self._waiting or client.closed or client.rate_strikes.holding:
+            return False
+        self._last_frame = self._now()
+        try:
+            self._request(room, client, event)
+        except Exception:  # a bug must not take the reader's callback with it (Connection.run)
+            log.exception("connection failed")
+            client.close("protocol_error", "internal error")
+        return True
 
     async def _hold(self, seconds: float) -> bool:
         """Wait ``seconds`` before the connection's next request; False if the room closed the
@@ -261,11 +294,12 @@ class Connection:
     async def _receive_one(self) -> list[Mapping]:
         return [await self.ws.receive()]
 
-    async def _request(self, room: Room, client: Client, event: Mapping) -> None:
+    def _request(self, room: Room, client: Client, event: Mapping) -> None:
+        """A joined client's message (never a disconnect) to the room, or its answer."""
         head = self._head(event)
         if head is not None and room.refused_for_rate(client, *head):
             return  # refused by its head, undecoded (web.frame_head)
-        message = await self._decode(event, client)
+        message = self._read(event, client)
         if message is not None:
             room.submit(client, message, checked=head is not None and head[0] == message.type)
 
@@ -328,6 +362,41 @@ class Connection:
             return None
         self.bad_frames = 0
         return message
+
+    def _read(self, event: Mapping, client: Client) -> wire.Message | None:
+        """:meth:`_decode` of a joined client's message, whose answers and closes go through
+        the client's outbox, so without an await (:meth:`_deliver` calls it in a callback)."""
+        text = event.get("text")
+        if text is None:
+            self._refused(client, None, "bad_json", "binary frames are not requests")
+            client.close("protocol_error", "binary frame from a client")
+            return None
+        limit = self.settings.max_text_bytes
+        size = len(text.encode("utf-8", "surrogatepass")) if 4 * len(text) > limit else 0
+        if size > limit:
+            self._refused(client, None, "too_large", f"{size} bytes, at most {limit}")
+            client.close("message_too_big", f"text frame over {limit} bytes")
+            return None
+        ack = _CANONICAL_ACK.fullmatch(text)
+        if ack is not None:
+            seq, frame = int(ack[1]), int(ack[2])
+            if seq <= _MAX_SEQ and 1 <= frame <= _MAX_SEQ:
+                self.bad_frames = 0
+                return wire.Ack(seq=seq, frame=frame)
+        try:
+            message = wire.decode_control(text, sender="client")
+        except wire.ProtocolError as error:
+            self.bad_frames += 1
+            self._refused(client, error.seq, error.code, error.detail)
+            if self.bad_frames > self.settings.room.bad_frame_strikes:
+                client.close("protocol_error", "too many bad frames")
+            return None
+        self.bad_frames = 0
+        return message
+
+    def _refused(self, client: Client, seq, code: str, message: str) -> None:
+        self.metrics.errors.labels(code=code).inc()
+        client.send_message(wire.Error(seq=seq, code=code, message=clip(message)))
 
     async def _refuse(self, client, seq, code: str, message: str) -> None:
         self.metrics.errors.labels(code=code).inc()

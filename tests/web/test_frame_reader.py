@@ -10,7 +10,7 @@ from websockets.client import ClientProtocol
 from websockets.frames import Frame, Opcode
 from websockets.uri import parse_uri
 
-from web.frame_reader import RECEIVE_EXTENSION
+from web.frame_reader import DELIVER_EXTENSION, RECEIVE_EXTENSION
 from web.guard import ConnectionGuard, protocols
 from web.settings import Settings
 
@@ -95,6 +95,34 @@ async def test_messages_are_taken_together_and_reading_goes_on_while_few_are_que
     events = await receive_frames()
     assert [event["text"] for event in events] == texts
     assert connection.protocol.transport.is_reading()
+    connection.close()
+
+
+async def test_a_delivery_takes_messages_in_the_reads_callback_while_none_is_queued():
+    connection = _Connection(read_ahead_bytes=1 << 16)
+    scope = await connection.open()
+    receive_frames = scope["extensions"][RECEIVE_EXTENSION]
+    taken, refuse = [], {"b"}
+
+    def deliver(event):  # in data_received: the queue is left alone when it takes one
+        if event["text"] in refuse:
+            return False
+        taken.append((event["text"], connection.protocol.queue.qsize()))
+        return True
+
+    scope["extensions"][DELIVER_EXTENSION](deliver)
+    await connection.send_texts(["a", "é" * 3])
+    await _until(lambda: len(taken) == 2)
+    assert taken == [("a", 0), ("é" * 3, 0)] and connection.protocol.queue.empty()
+    # One it refuses is queued, and the messages after it queue behind it, in order.
+    await connection.send_texts(["b", "c", "d"])
+    await _until(lambda: connection.protocol.queue.qsize() == 3)
+    assert [event["text"] for event in await receive_frames()] == ["b", "c", "d"]
+    assert len(taken) == 2
+    scope["extensions"][DELIVER_EXTENSION](None)  # cleared: every message is queued again
+    await connection.send_texts(["e"])
+    assert [event["text"] for event in await receive_frames()] == ["e"]
+    assert len(taken) == 2
     connection.close()
 
 

@@ -154,3 +154,27 @@ async def test_a_held_connection_whose_socket_is_lost_applies_nothing_more():
     assert await asyncio.wait_for(receiving, 10) == "dropped"
     assert holds.count == 1 and room.stats.errors["rate_limited"] == 1
     pair.close()
+
+
+async def test_requests_are_taken_in_the_reads_callback_and_a_hold_still_waits_its_tokens():
+    # Taken at once while the loop waits (web.frame_reader's delivery), a request refused for
+    # rate still holds the next ones (the reader queues them) until its tokens are back.
+    room, storm, pair, holds, connection, flood = await _held_storm(8)
+    receiving = asyncio.create_task(connection._receive_loop(room, storm))
+    await _until(lambda: pair.protocol._deliver is not None)
+    loop = asyncio.get_running_loop()
+    await loop.sock_sendall(pair.theirs, _masked_text('{"type":"ping","seq":1,"time_s":0.0}'))
+    await _until(lambda: room.inbox)  # a ping queued for the room's boundary
+    assert pair.protocol.queue.empty() and holds.count == 0
+    await loop.sock_sendall(pair.theirs, flood[len(_masked_text('{"type":"ping","seq":1,'
+                                                                 '"time_s":0.0}')):])  # fmt: skip
+    await _until(lambda: holds.count)  # the burst of 5 passed, the 6th refused, then held
+    assert room.stats.errors["rate_limited"] == 1 and _refusals(storm) == 1
+    assert len(room.inbox) == 5  # the last two wait for the hold
+    holds.let_go.set()
+    await _until(lambda: len(room.inbox) == 6)  # a token back: one passes, the last refused
+    assert room.stats.errors["rate_limited"] == 2
+    pair.protocol.transport.abort()
+    assert await asyncio.wait_for(receiving, 10) == "dropped"
+    assert pair.protocol._deliver is None  # the loop's end clears it
+    pair.close()
