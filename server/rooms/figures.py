@@ -22,7 +22,11 @@ class ClientFigures:
         # By connection, not user: a resumed user's new connection counts from 0, and its old
         # count made its rate negative, which no stats message carries (issue 16).
         self._mark: tuple[float, dict[Client, int]] = (now, {})
-        self.bytes_per_s: dict[int, float] = {}
+
+    def restart(self, clients: Iterable[Client], now: float) -> None:
+        """Start a new bytes/s interval at ``now``, as a stats message does: a due stats that
+        no one watches restarts it, so the first one a new watcher gets covers one period."""
+        self._mark = (now, {c: c.bytes_sent for c in clients})
 
     def figures(self, clients: Iterable[Client], grab_node: Callable[[int], int | None],
                 now: float) -> list[dict]:  # fmt: skip
@@ -31,7 +35,6 @@ class ClientFigures:
         figures = []
         for client in clients:
             rate = (client.bytes_sent - mark.get(client, 0)) / span
-            self.bytes_per_s[client.user] = rate
             rtt = client.send_state.last_rtt_s
             figures.append({
                 "user": client.user, "name": client.name, "role": client.role,
@@ -47,7 +50,7 @@ class ClientFigures:
                       time_s: float, now: float) -> wire.Stats:  # fmt: skip
         """The ``stats`` event (SPEC §7.10), which starts a new bytes/s interval."""
         figures = self.figures(clients, grab_node, now)
-        self._mark = (now, {c: c.bytes_sent for c in clients})
+        self.restart(clients, now)
         total = sum(f["bytes_per_s"] for f in figures)
         lim = float(wire.LIMITS["max_time_s"])
         return wire.Stats(
@@ -61,16 +64,21 @@ class ClientFigures:
 
 
 def send_stats(room: Room, now: float) -> None:
-    """The room's ``stats`` message to its watchers (SPEC §7.10), keyed in their queues so a
-    newer one replaces one still waiting (issue 16)."""
+    """The room's ``stats`` message to its watchers (SPEC §7.10: observers and instructors),
+    keyed in their queues so a newer one replaces one still waiting (issue 16); with no watcher
+    none is made, and the bytes/s interval restarts as if it had been
+    (docs/performance/room-cost.md, "Figures, session 35")."""
     clients = room.member_clients()
+    watchers = [c for c in clients if not c.closed and c.role != "trainee"]
+    if not watchers:
+        room.client_figures.restart(clients, now)
+        return
     message = room.client_figures.stats_message(
         clients, room.grab_node, room.stats, room.core.tick, room.latest.time_s, now
     )
     text = wire.encode_control(message)
-    for client in clients:
-        if not client.closed and client.role != "trainee":
-            client.send_text(text, key="stats")
+    for client in watchers:
+        client.send_text(text, key="stats")
 
 
 def room_figures(room: Room) -> dict:
