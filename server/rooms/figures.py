@@ -85,9 +85,10 @@ def room_figures(room: Room) -> dict:
     """The room's statistics for REST and metrics."""
     stats = room.stats
     clients = room.client_figures.figures(room.member_clients(), room.grab_node, room.clock())
+    p50, p99 = stats.percentiles_ms(50, 99)
     return {
         "tick": room.tick, "time_s": room.latest.time_s, "frozen": room.frozen,
-        "tick_ms_p50": stats.percentile_ms(50), "tick_ms_p99": stats.percentile_ms(99),
+        "tick_ms_p50": p50, "tick_ms_p99": p99,
         "physics_hz_nominal": room.config.physics_hz,
         "physics_hz_achieved": stats.physics_hz_achieved,
         "physics_rate_ratio": stats.physics_rate_ratio,

@@ -6,8 +6,12 @@ Plain numbers, no Prometheus here: :mod:`web.metrics` reads them when scraped.
 from __future__ import annotations
 
 from collections import Counter, deque
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from tissue.simulation import StepReport
 
 #: Cycles kept for the tick time percentiles and the rate window.
 WINDOW = 2000
@@ -26,36 +30,57 @@ class RoomStats:
         self.simulated_s = 0.0
         self.cycles = 0
         self.dropped_debt = 0  # times the loop gave up catching up
-        self.last_tick_s = 0.0
-        self.active_nodes = 0
-        self.regions = 0
+        self._report: StepReport | None = None  # the last cycle's: read when a figure is
         self.errors: Counter[str] = Counter()
         self.closes: Counter[int] = Counter()
         self.refreshes = 0  # slow clients' waiting frames replaced by a snapshot (rooms.clients)
         self.engine_failures = 0
         self._last_wall: float | None = None
 
-    def record_cycle(self, wall_now: float, compute_s: float, simulated_s: float, report) -> None:
-        """One advanced cycle: its compute wall time and the simulated time it covered."""
+    def record_cycle(
+        self, wall_now: float, compute_s: float, simulated_s: float, report: StepReport | None
+    ) -> None:
+        """One advanced cycle: its compute wall time and the simulated time it covered. Every
+        cycle, and most figures are read once a second or never: what can wait for a read does
+        (docs/performance/room-cost.md, "Figures, session 35")."""
         self.cycles += 1
         self.tick_s.append(compute_s)
-        self.last_tick_s = compute_s
-        if self._last_wall is not None:
-            self.running_wall_s += wall_now - self._last_wall
+        last = self._last_wall
+        if last is not None:
+            self.running_wall_s += wall_now - last
             self.simulated_s += simulated_s
         self._last_wall = wall_now
         self._rate.append((wall_now, self.simulated_s))
         if report is not None:
-            self.active_nodes = int(report.active_nodes)
-            self.regions = int(report.regions)
+            self._report = report
+
+    @property
+    def last_tick_s(self) -> float:
+        """The last cycle's compute wall time, s."""
+        return self.tick_s[-1] if self.tick_s else 0.0
+
+    @property
+    def active_nodes(self) -> int:
+        """Nodes the last cycle simulated."""
+        return 0 if self._report is None else int(self._report.active_nodes)
+
+    @property
+    def regions(self) -> int:
+        """Deformation regions among them."""
+        return 0 if self._report is None else int(self._report.regions)
 
     def pause(self) -> None:
         """The clock stopped (frozen): the next cycle starts a new rate interval."""
         self._last_wall = None
         self._rate.clear()
 
-    def percentile_ms(self, q: float) -> float:
-        return float(np.percentile(self.tick_s, q) * 1e3) if self.tick_s else 0.0
+    def percentiles_ms(self, *qs: float) -> tuple[float, ...]:
+        """The cycle compute time's percentiles ``qs`` over the window, ms (0 before a cycle):
+        one copy of the window for them all (a read's cost is the copy and the partition)."""
+        if not self.tick_s:
+            return tuple(0.0 for _ in qs)
+        window = np.fromiter(self.tick_s, float, len(self.tick_s))
+        return tuple(float(p) * 1e3 for p in np.percentile(window, qs))
 
     @property
     def physics_hz_achieved(self) -> float:
