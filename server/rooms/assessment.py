@@ -126,7 +126,8 @@ class Assessor:
         sim = core.sim
         state = sim.state if state is None else state
         holding: dict[int, Grasp] | None = {} if self.exercise is not None else None
-        for user in self._users(core):
+        users, changed = self._users(core)
+        for user in users:
             record = self.records.get(user.user)
             if record is None:
                 if user.role not in ASSESSED_ROLES and user.grab is None:
@@ -147,20 +148,24 @@ class Assessor:
                 if holding is not None and record.role in ASSESSED_ROLES:
                     holding[user.user] = grasp
             record.series.add(tick, grasp.force if grasp is not None else 0.0)
-        for user_id, record in self.records.items():
-            if record.open is not None and user_id not in core.users:
-                record.open = None
+        if changed:  # a user left since the last sample: its grasp ended
+            for user_id, record in self.records.items():
+                if record.open is not None and user_id not in core.users:
+                    record.open = None
         if self.exercise is not None and holding is not None:
             self._attempts(self.exercise.observe(tick, holding, state.node_position, limits))
 
-    def _users(self, core: RoomCore) -> tuple[User, ...]:
-        """The core's users, copied when they change: a join comes on the event loop while the
-        physics thread samples (rooms.room.Room.join), and must not change the dict this loops
-        over; no copy otherwise (a held grasp allocates nothing per sample)."""
+    def _users(self, core: RoomCore) -> tuple[tuple[User, ...], bool]:
+        """The core's users, copied when they change, and whether they did since the last
+        sample: a join comes on the event loop while the physics thread samples
+        (rooms.room.Room.join), and must not change the dict this loops over; no copy otherwise
+        (a held grasp allocates nothing per sample). A join gives a user a new number and a
+        leave shortens the dict, so the pair of them changes whenever the users do."""
         key = (core.next_user, len(core.users))
-        if key != self._users_key:
-            self._users_key, self._users_seen = key, tuple(core.users.values())
-        return self._users_seen
+        if key == self._users_key:
+            return self._users_seen, False
+        self._users_key, self._users_seen = key, tuple(core.users.values())
+        return self._users_seen, True
 
     def _new_record(self, user: User, tick: int) -> UserRecord:
         """The record of ``user``, first seen at the sample of ``tick``, from its first sample

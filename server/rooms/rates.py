@@ -30,11 +30,15 @@ class TokenBucket:
         self.tokens, self.updated = float(burst), now
 
     def take(self, now: float) -> bool:
-        self.tokens = min(self.burst, self.tokens + (now - self.updated) * self.rate)
+        # Once or twice per request: as min(burst, ...) without the call (the same for a NaN).
+        tokens = self.tokens + (now - self.updated) * self.rate
+        if not tokens < self.burst:
+            tokens = self.burst
         self.updated = now
-        if self.tokens >= 1.0:
-            self.tokens -= 1.0
+        if tokens >= 1.0:
+            self.tokens = tokens - 1.0
             return True
+        self.tokens = tokens
         return False
 
     def full_at(self, now: float) -> bool:

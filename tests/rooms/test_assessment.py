@@ -16,7 +16,7 @@ import wire
 from rooms import RoomConfig, lattice_source
 from rooms.assessment import MAX_SERIES_POINTS, SAMPLE_TICKS, Assessor, ForceSeries
 from rooms.core import RoomCore
-from rooms.inputs import Joined, Requested
+from rooms.inputs import Joined, Left, Requested
 from rooms.replay import replay
 from tissue.tick_states import TickStates
 
@@ -159,6 +159,22 @@ def test_a_join_while_the_physics_runs_is_assessed_from_its_tick_as_its_replay_i
     assert live == again.assessor.result()
     bo = live["trainees"][1]
     assert bo["force_series"]["t_s"][:2] == pytest.approx([0.01, 0.02])  # from tick 10 on
+
+
+def test_a_grasp_ends_at_the_first_sample_after_its_user_left_and_only_then():
+    # The departed users are looked for only when the users changed (rooms.assessment._users).
+    core, _node = _held_core(assessed=True)
+    core.advance(20)
+    record = core.assessor.records[1]
+    grasp = record.open
+    assert grasp is not None and grasp.samples == 2
+    core.apply(Left(core.tick, 1, "left"))
+    core.advance(20)
+    assert record.open is None and record.grasps == [grasp] and grasp.samples == 2
+    core.apply(Joined(core.tick, 2, "bo", "trainee"))
+    core.advance(20)
+    assert record.open is None and record.series.points()[1][-1] == grasp.force
+    assert core.assessor.records[2].series.points()[1] == [0.0, 0.0]
 
 
 WHOLE_BODY = (12, 6, 12)  # five grabs at the default depth: the banded whole body

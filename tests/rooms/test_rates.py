@@ -11,7 +11,7 @@ import wire
 from rooms import RoomConfig
 from rooms.inputs import Requested
 from rooms.members import Member
-from rooms.rates import RateLedger, Rates, Strikes
+from rooms.rates import RateLedger, Rates, Strikes, TokenBucket
 
 GRAB_RATE, GRAB_BURST, STRIKES = 10.0, 20.0, 50
 PING_RATE, PING_BURST = 125.0, 125.0
@@ -121,6 +121,14 @@ def test_a_bucket_is_full_once_it_has_refilled_its_burst():
     assert rates.full_at(0.0)
     assert rates.over("ping", 0.0) is None and not rates.full_at(0.0)
     assert not rates.full_at(0.2) and rates.full_at(0.25)
+
+
+@pytest.mark.parametrize("later", [0.5, 10.0, float("inf"), float("nan")])
+def test_a_bucket_refills_at_its_rate_up_to_its_burst_and_no_further(later):
+    bucket = TokenBucket(rate=2.0, burst=3.0, now=0.0)
+    assert [bucket.take(0.0) for _ in range(4)] == [True, True, True, False]
+    assert bucket.take(later)  # 0.5 s: one token back; later: the whole burst, never more
+    assert bucket.tokens == (0.0 if later == 0.5 else 2.0) and bucket.updated is later
 
 
 def test_a_refused_requests_wait_is_until_each_of_its_buckets_holds_a_token():
