@@ -27,11 +27,15 @@ class PhysicsWorker:
         self._thread = threading.Thread(target=self._work, name=name, daemon=True)
         self._thread.start()
 
-    def call(self, fn: Callable[[Any], Any], argument: Any) -> asyncio.Future:
-        """The future of ``fn(argument)`` run in the thread (its exception, if it raises).
-        Cancelling the future does not stop a call that has begun."""
+    def call(
+        self, fn: Callable[[Any], Any], argument: Any, then: Callable[[Any], Any] | None = None
+    ) -> asyncio.Future:
+        """The future of ``fn(argument)`` run in the thread (its exception, if it raises), or of
+        ``then(fn(argument))`` when ``then`` is given: run on the loop in the callback that
+        brings the result, a pass before a task awaiting the future would run. Cancelling the
+        future does not stop a call that has begun, and skips ``then``."""
         future = self.loop.create_future()
-        self._calls.put((future, fn, argument))
+        self._calls.put((future, fn, argument, then))
         return future
 
     async def close(self) -> None:
@@ -41,20 +45,30 @@ class PhysicsWorker:
 
     def _work(self) -> None:
         while (item := self._calls.get()) is not _STOP:
-            future, fn, argument = item
+            future, fn, argument, then = item
             try:
                 result, error = fn(argument), None
             except BaseException as raised:  # the loop's future carries it
                 result, error = None, raised
             try:
-                self.loop.call_soon_threadsafe(_settle, future, result, error)
+                self.loop.call_soon_threadsafe(_settle, future, result, error, then)
             except RuntimeError:  # the loop is closed: no one waits for the result
                 return
 
 
-def _settle(future: asyncio.Future, result: Any, error: BaseException | None) -> None:
+def _settle(
+    future: asyncio.Future,
+    result: Any,
+    error: BaseException | None,
+    then: Callable[[Any], Any] | None,
+) -> None:
     if future.done():  # cancelled: its loop stopped waiting
         return
+    if error is None and then is not None:
+        try:
+            result = then(result)
+        except Exception as raised:
+            error = raised
     if error is not None:
         future.set_exception(error)
     else:

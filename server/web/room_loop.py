@@ -116,21 +116,20 @@ async def _run(
                 physics, cpu_s = _cpu_timed((room.physics, plan))
                 if not physics.failed:
                     placement.ran_in_line(plan.ticks, cpu_s)
+                delay = _finish(room, plan, physics, failures)
             elif plan.ticks or seeking:
-                running = worker.call(_cpu_timed, (room.physics, plan))
-                room.send_due(plan, room.clock())
-                handed = time.perf_counter()
-                physics, cpu_s = await running
-                back = time.perf_counter()
-                if plan.ticks and not physics.failed:
-                    placement.ran_in_thread(plan.ticks, cpu_s, back - handed - cpu_s, back)
+                brought = _BroughtBack(room, plan, placement, failures)
+                running = worker.call(_cpu_timed, (room.physics, plan), then=brought)
+                try:
+                    room.send_due(plan, room.clock())
+                except BaseException:
+                    running.cancel()  # the cycle has failed: its result must not finish it
+                    raise
+                brought.handed = time.perf_counter()
+                delay = await running
             else:
                 room.send_due(plan, room.clock())
-                physics = _NO_PHYSICS
-            if physics.error is not None:
-                failures.log(logging.ERROR, f"physics {room.id}", "room %s: physics failed",
-                             room.id, error=physics.error)  # fmt: skip
-            delay = room.finish_cycle(plan, physics, room.clock())
+                delay = _finish(room, plan, _NO_PHYSICS, failures)
         except asyncio.CancelledError:
             raise
         except Exception as error:  # a bug in one cycle must not stop the room
@@ -156,6 +155,32 @@ async def _run(
 
 
 _NO_PHYSICS = Physics(StepReport(), None, {}, 0.0)
+
+
+def _finish(room: Room, plan: Any, physics: Physics, failures: RateLimitedLog) -> float:
+    """The cycle's end on the loop: commit and send (Room.finish_cycle); the wait after it."""
+    if physics.error is not None:
+        failures.log(logging.ERROR, f"physics {room.id}", "room %s: physics failed",
+                     room.id, error=physics.error)  # fmt: skip
+    return room.finish_cycle(plan, physics, room.clock())
+
+
+class _BroughtBack:
+    """A call handed to the thread, finished on the loop in the callback that brings its result
+    (PhysicsWorker.call's ``then``): a pass before the room's task would, its share sent then."""
+
+    __slots__ = ("failures", "handed", "placement", "plan", "room")
+
+    def __init__(self, room: Room, plan: Any, placement: Placement, failures: RateLimitedLog):
+        self.room, self.plan, self.placement, self.failures = room, plan, placement, failures
+        self.handed = time.perf_counter()  # set again once the cycle's sends have gone out
+
+    def __call__(self, timed: tuple[Physics, float]) -> float:
+        physics, cpu_s = timed
+        back, ticks = time.perf_counter(), self.plan.ticks
+        if ticks and not physics.failed:
+            self.placement.ran_in_thread(ticks, cpu_s, back - self.handed - cpu_s, back)
+        return _finish(self.room, self.plan, physics, self.failures)
 
 
 def _cpu_timed(call: tuple[Callable[[Any], Physics], Any]) -> tuple[Physics, float]:

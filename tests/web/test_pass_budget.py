@@ -72,15 +72,22 @@ async def test_a_class_dropping_at_once_is_ended_a_few_connections_a_pass(settin
     async with Server(dataclasses.replace(settings, ends_per_pass=2)) as server:
         room = await server.create_room()
         users = await _observers(server, room, 8)
-        clients = [m.client for m in server.registry.get(room["room"]).users.values()]
-        assert len(clients) == 8
+        served = server.registry.get(room["room"])
+        assert len(served.users) == 8
+        left, leave = [], served.leave  # what the budget paces: each connection's leave
+
+        def counted(client, reason):
+            left.append(client)
+            return leave(client, reason)
+
+        served.leave = counted
         for user in users:
             user.ws.transport.abort()  # every socket's end ready in the server's next pass
         ended = []  # how many have ended, seen once a pass
 
         def all_ended() -> bool:
-            ended.append(sum(c.closed is not None for c in clients))
-            return ended[-1] == len(clients)
+            ended.append(len(left))
+            return ended[-1] == 8
 
         await _until(all_ended)
         assert max(b - a for a, b in itertools.pairwise(ended)) <= 2, ended

@@ -33,6 +33,53 @@ async def test_an_exception_in_the_call_is_the_futures():
         await worker.close()
 
 
+async def test_then_runs_on_the_loop_with_the_result_before_the_awaiting_task_resumes():
+    worker = PhysicsWorker(asyncio.get_running_loop(), "room-test")
+    seen = []  # (thread, what the loop's other task had counted) when then ran
+
+    def then(result):
+        seen.append((threading.current_thread(), passes))
+        return result + 1
+
+    passes = 0
+
+    async def count_passes():
+        nonlocal passes
+        while True:
+            passes += 1
+            await asyncio.sleep(0)
+
+    counting = asyncio.create_task(count_passes())
+    try:
+        assert await worker.call(lambda x: x * 2, 20, then=then) == 41
+        at_then = seen[0][1]
+        assert seen[0][0] is threading.main_thread()
+        assert passes - at_then >= 1  # the task resumed at least one pass after then ran
+    finally:
+        counting.cancel()
+        await worker.close()
+
+
+async def test_an_exception_in_then_is_the_futures_and_a_failed_call_skips_then():
+    worker = PhysicsWorker(asyncio.get_running_loop(), "room-test")
+    called = []
+
+    def broken_then(_):
+        raise RuntimeError("a commit bug")
+
+    def broken(_):
+        raise ValueError("an engine bug")
+
+    try:
+        with pytest.raises(RuntimeError, match="a commit bug"):
+            await worker.call(lambda x: x, 1, then=broken_then)
+        with pytest.raises(ValueError, match="an engine bug"):
+            await worker.call(broken, None, then=called.append)
+        assert not called
+    finally:
+        await worker.close()
+
+
 async def test_calls_run_in_the_order_given():
     worker = PhysicsWorker(asyncio.get_running_loop(), "room-test")
     done = []
