@@ -26,7 +26,7 @@ import tissue
 import wire
 from tissue.contacts import check_vector
 from tissue.report import add_report
-from tissue.simulation import Simulation
+from tissue.simulation import Simulation, StepReport
 from tissue.tick_states import TickStates
 
 from .assessment import SAMPLE_TICKS, Assessor
@@ -221,9 +221,13 @@ class RoomCore:
         assessor, sim = self.assessor, self.sim
         if assessor is None and not moves:
             return sim.advance_ticks(ticks, self.tick_s)
-        total = tissue.simulation.StepReport()
         tick, end = self.tick, self.tick + ticks
         _check_moves(moves, tick, end)
+        if moves:
+            report = self._step_in_one_call(ticks, moves)
+            if report is not None:
+                return report
+        total = tissue.simulation.StepReport()
         kept = self._tick_states() if assessor is not None else None
         most = kept.capacity if kept is not None else 0
         at = 0
@@ -254,6 +258,43 @@ class RoomCore:
                 sim.move_drag(moves[at].contact, moves[at].target)
                 at += 1
         return total
+
+    def _step_in_one_call(self, ticks: int, moves: Sequence[Move]) -> StepReport | None:
+        """:meth:`step_physics` with its drags moved inside one compiled call
+        (tissue.Simulation.advance_moving: a call per drag was ~40 µs of Python each,
+        docs/performance/engine.md, session 35), the samples inside it from the states it
+        keeps; None where the engine cannot (then nothing was advanced: split the call)."""
+        assessor, sim, tick = self.assessor, self.sim, self.tick
+        end = tick + ticks
+        first = (tick // SAMPLE_TICKS + 1) * SAMPLE_TICKS
+        inside = range(first, end, SAMPLE_TICKS) if assessor is not None else range(0)
+        kept = self._tick_states() if inside else None
+        if inside and (kept is None or len(inside) > kept.capacity):
+            return None
+        if kept is not None:
+            kept.want([sample - tick for sample in inside])
+        drags = {move.contact: sim.contacts.get(move.contact) for move in moves}
+        before = {contact: drag.target for contact, drag in drags.items()}
+        report = sim.advance_moving(
+            ticks, self.tick_s, [(m.entry.tick - tick, m.contact, m.target) for m in moves], kept
+        )  # fmt: skip
+        if report is None:
+            return None
+        if inside:  # a sample reads a drag's target: the one in force at its tick
+            after = {contact: drag.target for contact, drag in drags.items()}
+            at = 0
+            for index, sample in enumerate(inside):
+                while at < len(moves) and moves[at].entry.tick < sample:
+                    before[moves[at].contact] = np.array(moves[at].target)
+                    at += 1
+                for contact, drag in drags.items():
+                    drag.target = before[contact]
+                assessor.sample(self, sample, kept.states[index])  # type: ignore[union-attr]
+            for contact, drag in drags.items():
+                drag.target = after[contact]
+        if assessor is not None and end % SAMPLE_TICKS == 0:
+            assessor.sample(self, end)
+        return report
 
     def _tick_states(self) -> TickStates | None:
         """The states the physics keeps for the assessor's samples (made once per model's

@@ -179,6 +179,18 @@ class Contacts:
         contact.target = check_vector("target", target)
         self._refresh_loads()
 
+    def slot(self, contact_id: int) -> int:
+        """The row of ``contact_id`` in the kernel arrays (:meth:`kernel`)."""
+        self.kernel()
+        self.get(contact_id)
+        return self._slot[contact_id]
+
+    def moved_in_kernel(self, contact_id: int, target: np.ndarray) -> None:
+        """A drag's tool moved to ``target`` (a checked (3,) float64 array, m) whose kernel row
+        a compiled call wrote already (tissue.moving_batch): :meth:`move` less the write."""
+        self.get(contact_id).target = target
+        self.load_version += 1
+
     def set_force(self, contact_id: int, force) -> None:
         """Change a push's force, N."""
         contact = self.get(contact_id)

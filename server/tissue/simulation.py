@@ -19,7 +19,7 @@ call keeps at chosen ticks tissue.tick_states'.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from .lifecycle import (
 )
 from .materials import Material
 from .model import Model, State
+from .moving_batch import MovingScratch, advance_moving
 from .propagation import Propagation, PropagationSearch
 from .region import PackedRegion
 from .report import StepReport, add_report
@@ -161,6 +162,7 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         #: The states the running advance_ticks call keeps, and which of its ticks (tissue.
         #: tick_states).
         self._keeping = TickStatesCursor()
+        self._moving: MovingScratch | None = None  # advance_moving's buffers
 
     # --- contacts -------------------------------------------------------------------------------
 
@@ -423,6 +425,40 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         finally:
             keeping.stop()
         return total
+
+    def advance_moving(
+        self,
+        ticks: int,
+        tick_s: float,
+        moves: Sequence[tuple[int, int, tuple[float, float, float]]],
+        keep: TickStates | None = None,
+    ) -> StepReport | None:
+        """:meth:`advance_ticks` with drags moved between its ticks, as one compiled call
+        (tissue.moving_batch): ``moves``, (tick from the call's start, inside it; the drag's
+        contact; its target, m) in tick order, each applied after that tick as :meth:`move_drag`
+        between two calls would, bit for bit. None where that path does not apply (a region,
+        a body force, a raised substep factor, adaptive depths, a settle check that may let
+        nodes go) or the guard rejected a step: then nothing was advanced or moved, and the
+        caller splits the advance at the moves."""
+        if isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1:
+            raise InvalidArgumentError("ticks", ticks, "a positive integer")
+        tick_s = check_positive("tick_s", tick_s)
+        steps = self._substeps("tick_s", tick_s)
+        if steps * int(ticks) > MAX_STEPS_PER_CALL:
+            return None
+        return advance_moving(self, int(ticks), tick_s, steps, moves, keep)
+
+    def _moving_scratch(self, most_steps: int) -> MovingScratch:
+        """The buffers of :meth:`advance_moving`, and step energies for ``most_steps``."""
+        if self._energies.size < most_steps:
+            self._energies = np.empty(most_steps)
+        scratch = self._moving
+        count = len(self.contacts)
+        if scratch is None or scratch.node_count != self.model.node_count or (
+            scratch.terms.size < count
+        ):
+            scratch = self._moving = MovingScratch(self.model.node_count, count)
+        return scratch
 
     def _keeps_in_batch(self) -> bool:
         """Whether the stepper keeps the states inside its batches (else a batch ends at each)."""

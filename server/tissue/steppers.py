@@ -99,16 +99,21 @@ class BandedStepper:
                     return step
         return done
 
-    def _batch(self, state, contacts, dt, steps, limit, energies, start, kept) -> int:
-        if contacts is not self._plan_contacts:  # rebuilt when a contact comes or goes
+    def plan_for(self, contacts: KernelContacts) -> BandPlan:
+        """The plan of this stepper's arrays with ``contacts`` (made again only when the
+        contacts' arrays are rebuilt: a contact came or went)."""
+        if contacts is not self._plan_contacts or self._plan is None:
             self._plan = BandPlan(
                 self.kernel, contacts, self.bands, self.scratch, self.backup, self.order
             )
             self._plan_contacts = contacts
-        kept_steps, first_kept, kept_states = _NO_KEPT if kept is None else kept
+        return self._plan
+
+    def _batch(self, state, contacts, dt, steps, limit, energies, start, kept) -> int:
+        kept_steps, first_kept, kept_states = NO_KEPT if kept is None else kept
         return int(planned_batch(
-            self._plan, state.node_position, state.node_velocity, dt, steps, energies, limit,
-            start, kept_steps, first_kept, kept_states,
+            self.plan_for(contacts), state.node_position, state.node_velocity, dt, steps,
+            energies, limit, start, kept_steps, first_kept, kept_states,
         ))  # fmt: skip
 
 
@@ -279,4 +284,4 @@ def choose_stepper(
 
 _NO_START = np.zeros(0)
 #: No states kept in a banded batch (its kept steps, first index, buffer: tissue.tick_states).
-_NO_KEPT = (np.zeros(0, np.int64), 0, np.zeros((0, 2, 0, 3)))
+NO_KEPT = (np.zeros(0, np.int64), 0, np.zeros((0, 2, 0, 3)))

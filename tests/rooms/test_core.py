@@ -235,3 +235,45 @@ def test_only_a_drag_that_just_moves_a_held_drag_is_moved_inside_a_call():
     assert core.move_of(Requested(4, 1, bad)) is None
     core.apply(Requested(4, 1, wire.Push(seq=5, force_n=(0.0, -0.1, 0.0))))
     assert core.move_of(Requested(4, 1, drag)) is None  # the grab changes mode
+
+
+def _five_dragging() -> tuple[RoomCore, list[int]]:
+    """Five trainees holding top nodes of the 12×6×12 box (the whole body, banded), assessed."""
+    from rooms.assessment import Assessor
+
+    shape = (12, 6, 12)
+    core = RoomCore(lattice_source(shape), RoomConfig())
+    core.assessor = Assessor(core)
+    nodes = [x * shape[1] * shape[2] + (shape[1] - 1) * shape[2] + z
+             for x, z in ((2, 2), (2, 9), (9, 2), (9, 9), (6, 6))]  # fmt: skip
+    for user, node in enumerate(nodes, start=1):
+        core.apply(Joined(0, user, f"u{user}", "trainee"))
+        core.apply(Requested(0, user, wire.Grab(seq=1, node=node)))
+    core.advance(40)
+    return core, nodes
+
+
+def test_drags_moved_in_one_compiled_call_give_the_split_calls_state_and_samples():
+    one, nodes = _five_dragging()
+    split, _ = _five_dragging()
+    taken = []
+    advance_moving = one.sim.advance_moving
+    one.sim.advance_moving = lambda *a: taken.append(advance_moving(*a)) or taken[-1]
+    split.sim.advance_moving = lambda *a: None  # every call split at its moves
+    rest = one.sim.model.node_rest_position
+    for call in range(8):
+        ticks = 28 if call % 2 else 5
+        moves = {}
+        for core in (one, split):
+            moves[core] = [
+                core.move_of(Requested(core.tick + 1 + (6 * user + call) % (ticks - 1), user,
+                    wire.Drag(seq=2, target_m=tuple((rest[node] + [0.0, 0.001 * (1 + user % 3
+                    + call % 2), 0.0]).tolist()))))
+                for user, node in enumerate(nodes, start=1)
+            ]  # fmt: skip
+            moves[core].sort(key=lambda m: m.entry.tick)
+            report = core.step_physics(ticks, moves[core])
+            core.commit_ticks(ticks, report, moves[core])
+        assert one.state_hash() == split.state_hash()
+        assert json.dumps(one.assessor.result()) == json.dumps(split.assessor.result())
+    assert taken and all(report is not None for report in taken)

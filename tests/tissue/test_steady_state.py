@@ -132,3 +132,34 @@ def test_a_whole_body_cycle_that_keeps_a_state_allocates_nothing_of_the_bodys_si
     assert body_rows > 3 * PEAK_BYTES
     assert held < HELD_BYTES
     assert peak < PEAK_BYTES, f"a cycle held {peak} bytes at its peak"
+
+
+def test_a_whole_body_call_with_its_drags_moved_inside_allocates_nothing_per_tick(
+    warm_whole_body,
+):
+    """Simulation.advance_moving (tissue.moving_batch): a room's call of 28 ticks with its
+    five drags moved between them holds, at its peak, only small objects (per call, not per
+    tick: the same for 8 and 32 ticks), and nothing after."""
+    sim, _ = warm_whole_body
+    drags = [c.id for c in sim.contacts]
+    rest = {c.id: c.target.copy() for c in sim.contacts}
+    keep = TickStates(sim.model)
+    count = [0]
+
+    def run_call(ticks):
+        count[0] += 1
+        lift = LIFT * 0.5 * np.sin(count[0] / 10)
+        moves = [(1 + (i * ticks) // 6, d, tuple((rest[d] + lift).tolist()))
+                 for i, d in enumerate(drags)]  # fmt: skip
+        keep.want((ticks // 2,))
+        assert sim.advance_moving(ticks, 1e-3, moves, keep) is not None
+
+    for ticks in (8, 32) * 10:
+        run_call(ticks)
+    body_rows = sim.model.node_count * 3 * 8
+    held, peak = _traced(run_call, 8, 50, warm=100)
+    _, long_peak = _traced(run_call, 32, 50, warm=100)
+    assert body_rows > 3 * PEAK_BYTES
+    assert held < HELD_BYTES
+    assert peak < PEAK_BYTES, f"a call held {peak} bytes at its peak"
+    assert long_peak <= peak + 512
