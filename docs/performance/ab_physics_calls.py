@@ -188,9 +188,9 @@ result = {
     "per_period_us": sum(c[2] for c in calls) / periods * 1e6,
     # The same on either tree, bit for bit: the room's state and its assessment.
     "hash": room.core.state_hash(),
-    "assessment": __import__("hashlib").sha256(
-        json.dumps(room.core.assessor.result(), sort_keys=True, default=str).encode()
-    ).hexdigest()[:16],
+    "assessment": __import__("hashlib")
+    .sha256(json.dumps(room.core.assessor.result(), sort_keys=True, default=str).encode())
+    .hexdigest()[:16],
 }
 if GIL:
     result["gil_per_period_us"] = sum(c[2] - c[3] for c in calls) / periods * 1e6

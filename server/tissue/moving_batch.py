@@ -41,8 +41,8 @@ _PLAIN = {"cache": True, "error_model": "numpy", "boundscheck": False, "nogil": 
 @numba.njit(**_PLAIN)
 def moving_batch(
     plan, position, velocity, dt, part_steps, move_bounds, move_slots, move_targets,
-    first_resets, first_terms, first_limit, guarded, growth, floor, row_stiffness, count, terms, energies,
-    start, kept_bounds, kept_steps, kept, call_backup, out,
+    first_resets, first_terms, first_limit, guarded, growth, floor, row_stiffness, count,
+    terms, energies, start, kept_bounds, kept_steps, kept, call_backup, out,
 ):  # fmt: skip
     """The parts of a call, each ``part_steps[p]`` steps of dt (s) on the whole body by
     ``plan`` (tissue.band_plan.BandPlan), in place; returns whether every step was accepted.
@@ -114,7 +114,6 @@ def moving_batch(
     out[0] = limit
     out[1] = last
     return accepted
-
 
 
 def advance_moving(

@@ -454,8 +454,10 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
             self._energies = np.empty(most_steps)
         scratch = self._moving
         count = len(self.contacts)
-        if scratch is None or scratch.node_count != self.model.node_count or (
-            scratch.terms.size < count
+        if (
+            scratch is None
+            or scratch.node_count != self.model.node_count
+            or (scratch.terms.size < count)
         ):
             scratch = self._moving = MovingScratch(self.model.node_count, count)
         return scratch

@@ -31,7 +31,8 @@ def _moves(call, drags, rests, ticks):
     moves = []
     for i, (drag, rest) in enumerate(zip(drags, rests, strict=True)):
         lift = 0.002 * (1.0 + 0.5 * np.sin(call / 3 + i))
-        moves.append((at[min(i, len(at) - 1)], drag, tuple((rest + [0.0, lift, 0.0]).tolist())))
+        target = rest + np.array([0.0, lift, 0.0])
+        moves.append((at[min(i, len(at) - 1)], drag, tuple(target.tolist())))
     return sorted(moves, key=lambda m: m[0])
 
 
