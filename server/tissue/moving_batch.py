@@ -17,6 +17,7 @@ takes the split path, whose guard substeps it (tissue.simulation.Simulation.adva
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import TYPE_CHECKING
 
@@ -133,37 +134,37 @@ def advance_moving(
     sim._use_tick_clock(tick_s)
     sim._prepare_batch()  # the first batch's, as advance_ticks does it
     first_terms, sim._pending_budget = sim._pending_budget, None
+    # The call's parts, its moves and its kept states as the kernel's index arrays: Python
+    # lists and one array each (numpy's small operations cost more than the lists here).
     bounds = sorted(set(offsets))
-    part_ticks = np.diff(np.array([0, *bounds, ticks], dtype=np.int64))
-    part_steps = part_ticks * steps
-    move_bounds = np.searchsorted(np.array(offsets), bounds, side="right").astype(np.int64)
-    move_bounds = np.concatenate([np.zeros(1, np.int64), move_bounds])
-    slots = np.array([contacts.slot(contact) for _, contact, _ in moves], dtype=np.int64)
-    targets = np.array([target for _, _, target in moves], dtype=np.float64).reshape(-1, 3)
-    kept_offsets = list(keep.offsets) if keep is not None else []
+    starts = [0, *bounds]
+    ends = [*bounds, ticks]
+    part_steps = [(end - begin) * steps for begin, end in zip(starts, ends, strict=True)]
+    move_bounds = [0] + [bisect.bisect_right(offsets, bound) for bound in bounds]
+    slots = [contacts.slot(contact) for _, contact, _ in moves]
+    kept_offsets = keep.offsets if keep is not None else []
     if kept_offsets and (kept_offsets[0] < 1 or kept_offsets[-1] > ticks):
         raise InvalidArgumentError("keep", kept_offsets, f"ticks of this call, 1 to {ticks}")
-    starts = np.array([0, *bounds], dtype=np.int64)
-    part_of = np.searchsorted(starts, kept_offsets, side="left") - 1
-    kept_steps = np.array(
-        [(o - starts[p]) * steps - 1 for o, p in zip(kept_offsets, part_of, strict=True)],
-        dtype=np.int64,
-    )
-    kept_bounds = np.searchsorted(part_of, np.arange(part_steps.size + 1), side="left")
-    scratch = sim._moving_scratch(int(part_steps.max()))
+    part_of = [bisect.bisect_left(starts, offset) - 1 for offset in kept_offsets]
+    kept_steps = [(o - starts[p]) * steps - 1 for o, p in zip(kept_offsets, part_of, strict=True)]
+    kept_bounds = [bisect.bisect_left(part_of, part) for part in range(len(starts) + 1)]
+    scratch = sim._moving_scratch(max(part_steps))
+    targets = np.array([target for _, _, target in moves], dtype=np.float64).reshape(-1, 3)
     stepper = sim._stepper
     kernel = contacts.kernel()
     out = scratch.out
     accepted = moving_batch(
         stepper.plan_for(kernel), sim.state.node_position, sim.state.node_velocity,
-        tick_s / steps, part_steps, move_bounds, slots, targets, first_terms is not None,
-        first_terms if first_terms is not None else scratch.terms[:0],
-        sim._budget.limit(), sim.guard, sim._budget.growth, sim._budget.floor, sim._rows[0],
-        len(contacts), scratch.terms, sim._energies, scratch.start, kept_bounds.astype(np.int64),
-        kept_steps, keep.buffer if keep is not None else NO_KEPT[2], scratch.backup, out,
+        tick_s / steps, np.array(part_steps, np.int64), np.array(move_bounds, np.int64),
+        np.array(slots, np.int64), targets, first_terms is not None,
+        first_terms if first_terms is not None else scratch.terms[:0], sim._budget.limit(),
+        sim.guard, sim._budget.growth, sim._budget.floor, sim._rows[0], len(contacts),
+        scratch.terms, sim._energies, scratch.start, np.array(kept_bounds, np.int64),
+        np.array(kept_steps, np.int64), keep.buffer if keep is not None else NO_KEPT[2],
+        scratch.backup, out,
     )  # fmt: skip
     if not accepted:
-        for slot, (_, contact, _) in zip(slots.tolist(), moves, strict=True):
+        for slot, (_, contact, _) in zip(slots, moves, strict=True):
             kernel.contact_target[slot] = contacts.get(contact).target
         sim._pending_budget = first_terms
         return None
@@ -172,7 +173,7 @@ def advance_moving(
     sim._load_seen = contacts.load_version
     sim._budget.set_limit(float(out[0]))
     report = StepReport(dt=tick_s / steps)
-    report.batches = int(part_steps.size) + _settle_checks(sim, ticks, bounds)
+    report.batches = len(part_steps) + _settle_checks(sim, ticks, bounds)
     sim._ticks += ticks
     sim.state.time = sim._tick_time(sim._ticks)
     sim.total_steps += ticks * steps
@@ -209,16 +210,23 @@ def _settle_checks(sim: Simulation, ticks: int, bounds: list[int]) -> int:
     each due time), which let nothing go here (_applies); returns those that split a part."""
     if not sim._lingering_count():
         return 0
-    interval = WHOLE_BODY_SETTLE_CHECK_INTERVAL
-    inside = 0
-    ends = set(bounds)
-    ends.add(ticks)
-    for tick in range(1, ticks + 1):
-        time = sim._tick_time(sim._ticks + tick)
-        if time >= sim._next_settle_check:
-            sim._next_settle_check = time + interval
-            inside += tick not in ends
-    return inside
+    base, tick_s, inside = sim._ticks, float(sim._tick_s or 0.0), 0
+    ends = {*bounds, ticks}
+    tick = 1
+    while True:
+        due = sim._next_settle_check
+        # The first tick at or past ``due``: from its estimate, then exactly by _tick_time.
+        tick = max(tick, math.ceil((due - sim._tick_origin) / tick_s) - base)
+        while tick > 1 and sim._tick_time(base + tick - 1) >= due:
+            tick -= 1
+        while tick <= ticks and sim._tick_time(base + tick) < due:
+            tick += 1
+        if tick > ticks:
+            return inside
+        time = sim._tick_time(base + tick)
+        sim._next_settle_check = time + WHOLE_BODY_SETTLE_CHECK_INTERVAL
+        inside += tick not in ends
+        tick += 1
 
 
 class MovingScratch:

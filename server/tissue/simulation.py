@@ -198,10 +198,15 @@ class Simulation(TickSchedule, RegionLifecycle, GuardedRun):
         state = self.state if state is None else state
         contact = self.contacts.get(contact_id)
         node = contact.node
-        x = state.node_position[node]
-        v = state.node_velocity[node]
         if contact.target is not None:
-            return contact.stiffness * (x - contact.target) + contact.damping * v
+            # numpy's k·(x − target) + c·v on floats: the same operations in the same order
+            # (the same doubles), without its four temporaries (a room reads five each send).
+            px, py, pz = state.node_position[node].tolist()
+            vx, vy, vz = state.node_velocity[node].tolist()
+            tx, ty, tz = contact.target.tolist()
+            k, c = contact.stiffness, contact.damping
+            fx, fy = k * (px - tx) + c * vx, k * (py - ty) + c * vy
+            return np.array((fx, fy, k * (pz - tz) + c * vz))
         force = np.zeros_like(state.node_position)
         compute_forces(
             np.array([node], np.int32),

@@ -123,6 +123,21 @@ def test_reaction_forces_at_equilibrium(box):
     np.testing.assert_allclose(sim.reaction_force(push), [0.0, 0.02, 0.0], atol=1e-4)
 
 
+def test_a_drags_reaction_force_is_numpys_formula_bit_for_bit(box):
+    sim = Simulation(box, depth=6)
+    top = top_centre_node(SHAPE)
+    drag = sim.add_drag(top, lift(box, top))
+    contact = sim.contacts.get(drag)
+    for _ in range(10):
+        sim.advance(1 / 300)  # moving: the damping term counts
+        x, v = sim.state.node_position[top], sim.state.node_velocity[top]
+        numpy_form = contact.stiffness * (x - contact.target) + contact.damping * v
+        force = sim.reaction_force(drag)
+        assert force.dtype == np.float64 and force.shape == (3,)
+        assert force.tobytes() == numpy_form.tobytes()
+        assert np.any(v != 0.0)
+
+
 def test_full_method_simulates_every_free_node(box):
     sim = Simulation(box, method="full")
     top = top_centre_node(SHAPE)
