@@ -283,15 +283,17 @@ class RoomCore:
         if inside:  # a sample reads a drag's target: the one in force at its tick
             after = {contact: drag.target for contact, drag in drags.items()}
             at = 0
-            for index, sample in enumerate(inside):
-                while at < len(moves) and moves[at].entry.tick < sample:
-                    before[moves[at].contact] = np.array(moves[at].target)
-                    at += 1
+            try:
+                for index, sample in enumerate(inside):
+                    while at < len(moves) and moves[at].entry.tick < sample:
+                        before[moves[at].contact] = np.array(moves[at].target)
+                        at += 1
+                    for contact, drag in drags.items():
+                        drag.target = before[contact]
+                    assessor.sample(self, sample, kept.states[index])  # type: ignore[union-attr]
+            finally:
                 for contact, drag in drags.items():
-                    drag.target = before[contact]
-                assessor.sample(self, sample, kept.states[index])  # type: ignore[union-attr]
-            for contact, drag in drags.items():
-                drag.target = after[contact]
+                    drag.target = after[contact]
         if assessor is not None and end % SAMPLE_TICKS == 0:
             assessor.sample(self, end)
         return report

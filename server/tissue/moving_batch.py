@@ -12,7 +12,8 @@ split advance. Compiled without fastmath, stated (not inherited: numba gives a c
 leaves it unset its caller's flags), so the limit's arithmetic is EnergyBudget.reset's as
 Python does it and contact_scale_terms is the one the guard calls; the batch keeps its own
 fastmath. A part the guard rejects stops the call: the caller puts the call's start back and
-takes the split path, whose guard substeps it (tissue.simulation.Simulation.advance_moving).
+takes the split path, whose guard substeps it (tissue.simulation.Simulation.advance_moving;
+where it applies, and why: docs/decisions/moving-batch.md).
 """
 
 from __future__ import annotations
