@@ -19,7 +19,8 @@ WARM_UP_SHAPE = (4, 3, 90)
 
 
 def warm_up() -> None:
-    """Run a region, the whole body, a release and a push through a tiny lattice."""
+    """Run a region, the whole body, a release, a push and a call's drag moved inside it
+    (tissue.moving_batch) through a tiny lattice."""
     model = box_lattice(WARM_UP_SHAPE)
     nx, ny, nz = WARM_UP_SHAPE
     top = lattice_node(WARM_UP_SHAPE, nx // 2, ny - 1, nz // 2)
@@ -34,3 +35,5 @@ def warm_up() -> None:
     whole.add_push(lattice_node(WARM_UP_SHAPE, 0, ny - 1, 0), [0.0, -0.01, 0.0])
     whole.advance(0.004)  # the whole body: the banded steps and their budget energy
     whole.reaction_force(pull)
+    target = tuple((model.node_rest_position[top] + 2 * lift).tolist())
+    whole.advance_moving(4, 0.001, [(2, pull, target)])  # a room call's drags in one call

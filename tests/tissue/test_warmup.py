@@ -10,16 +10,17 @@ from tissue.warmup import WARM_UP_SHAPE
 
 # In a fresh interpreter: in this one, other tests may have compiled the kernels already.
 PROBE = """
-from tissue import band_plan, region
+from tissue import band_plan, moving_batch, region
 from tissue.warmup import warm_up
-kernels = (band_plan.planned_batch, region._packed_batch)  # their callees compile with them
+# Their callees compile with them.
+kernels = (band_plan.planned_batch, region._packed_batch, moving_batch.moving_batch)
 assert not any(k.signatures for k in kernels), "compiled before the warm-up"
 warm_up()
 assert all(k.signatures for k in kernels), [k.__name__ for k in kernels if not k.signatures]
 """
 
 
-def test_warm_up_compiles_the_region_and_the_whole_body_kernels():
+def test_warm_up_compiles_the_region_the_whole_body_and_the_moving_kernels():
     done = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
 
