@@ -8,9 +8,9 @@ writes, the access service (web.access) the reads. Tokens are never stored, only
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
-from sqlalchemy import Connection, insert, select, update
+from sqlalchemy import Connection, Engine, Table, bindparam, insert, select, update
 
 from .schema import invitations, principals
 
@@ -58,6 +58,65 @@ def principal_by_token(connection: Connection, token_hash: str) -> PrincipalReco
     query = select(principals).where(principals.c.token_hash == token_hash)
     row = connection.execute(query).first()
     return None if row is None else PrincipalRecord(**row._asdict())
+
+
+class TokenReads:
+    """Whose token a join's credential is (web.access ``admit``: one lookup per join, a class of
+    hundreds at once): the principal or the invitation of that token hash. Each statement is
+    compiled once for the engine's dialect and run on the driver's own cursor, so a lookup
+    builds no statement and no SQLAlchemy result (a tenth of the CPU:
+    docs/performance/abuse.md, "The joins' cost per join, session 35")."""
+
+    def __init__(self, engine: Engine) -> None:
+        self.engine = engine
+        self._principal = _ByTokenHash(engine, principals, PrincipalRecord)
+        self._invitation = _ByTokenHash(engine, invitations, InvitationRecord)
+
+    def principal(self, token_hash: str) -> PrincipalRecord | None:
+        return self._first(token_hash, self._principal)
+
+    def invitation(self, token_hash: str) -> InvitationRecord | None:
+        return self._first(token_hash, self._invitation)
+
+    def holder(self, token_hash: str) -> PrincipalRecord | InvitationRecord | None:
+        """The principal whose token hash ``token_hash`` is, else the invitation, else None:
+        both reads on one connection."""
+        return self._first(token_hash, self._principal, self._invitation)
+
+    def _first(self, token_hash: str, *reads: _ByTokenHash):
+        connection = self.engine.raw_connection()
+        try:
+            cursor = connection.cursor()
+            try:
+                for read in reads:
+                    record = read.first(cursor, token_hash)
+                    if record is not None:
+                        return record
+                return None
+            except self.engine.dialect.loaded_dbapi.Error as error:
+                # As SQLAlchemy's own execution does: a connection lost is not pooled again.
+                if self.engine.dialect.is_disconnect(error, connection, cursor):
+                    connection.invalidate(error)
+                raise
+            finally:
+                cursor.close()
+        finally:
+            connection.close()  # back to the pool
+
+
+class _ByTokenHash:
+    """``SELECT`` a record's columns ``FROM table WHERE token_hash = ?``, in the dialect's SQL."""
+
+    def __init__(self, engine: Engine, table: Table, record: type) -> None:
+        columns = [table.c[field.name] for field in fields(record)]
+        statement = select(*columns).where(table.c.token_hash == bindparam("token_hash"))
+        compiled = statement.compile(dialect=engine.dialect)
+        self.sql, self.positional, self.record = str(compiled), compiled.positional, record
+
+    def first(self, cursor, token_hash: str):
+        cursor.execute(self.sql, (token_hash,) if self.positional else {"token_hash": token_hash})
+        row = cursor.fetchone()
+        return None if row is None else self.record(*row)
 
 
 def list_principals(connection: Connection, kind: str | None = None) -> list[PrincipalRecord]:

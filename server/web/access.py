@@ -30,13 +30,12 @@ from store.access import (
     PERSONAL,
     InvitationRecord,
     PrincipalRecord,
+    TokenReads,
     add_invitation,
     add_principal,
     get_invitation,
     get_principal,
-    invitation_by_token,
     list_principals,
-    principal_by_token,
     revoke_invitation,
     revoke_principal,
     room_invitations,
@@ -109,6 +108,7 @@ class Access:
         self, database: Database, writer: Writer, clock: Callable[[], float] = time.time
     ) -> None:
         self.database, self.writer, self.clock = database, writer, clock
+        self._tokens = TokenReads(database.engine)  # the reads of a token, one per join
         #: Ids revoked by this process, refused at once, before the writer has committed them.
         self._revoked: set[str] = set()
         #: Who admits to rooms with rules of their own, asked first: (room, role, token) →
@@ -151,7 +151,9 @@ class Access:
         """Whose principal token ``token`` is; None if it is none (or was revoked)."""
         if not token:
             return None
-        record = self._read(lambda c: principal_by_token(c, token_hash(token)))
+        return self._valid_principal(self._tokens.principal(token_hash(token)))
+
+    def _valid_principal(self, record: PrincipalRecord | None) -> Principal | None:
         if record is None or record.revoked_at is not None or record.id in self._revoked:
             return None
         return _principal(record)
@@ -236,9 +238,10 @@ class Access:
     def room_invitation(self, room_id: str, token: str | None) -> InvitationRecord:
         """The valid invitation of ``room_id`` whose token ``token`` is; AccessError (401
         unknown, 410 revoked or expired, 403 another room's) otherwise."""
-        record = None
-        if token:
-            record = self._read(lambda c: invitation_by_token(c, token_hash(token)))
+        record = self._tokens.invitation(token_hash(token)) if token else None
+        return self._valid_invitation(room_id, record)
+
+    def _valid_invitation(self, room_id: str, record: InvitationRecord | None) -> InvitationRecord:
         if record is None:
             raise AccessError(401, "unauthorised", "these credentials are not valid")
         if record.revoked_at is not None or record.id in self._revoked:
@@ -270,11 +273,15 @@ class Access:
             admission = admitter(room_id, role, token)
             if admission is not None:
                 return admission
-        principal = self.principal(token)
-        if principal is not None:
-            return self._admit_principal(room_id, role, principal)
+        # One read for both kinds of token (store.access.TokenReads).
+        holder = self._tokens.holder(token_hash(token)) if token else None
+        if isinstance(holder, PrincipalRecord):
+            principal = self._valid_principal(holder)
+            if principal is not None:
+                return self._admit_principal(room_id, role, principal)
+            holder = None  # a revoked principal's token: as unknown
         try:
-            record = self.room_invitation(room_id, token)
+            record = self._valid_invitation(room_id, holder)
         except AccessError as refused:
             message = refused.message
             if refused.status == 401:

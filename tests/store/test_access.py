@@ -9,13 +9,12 @@ from store.access import (
     PERSONAL,
     InvitationRecord,
     PrincipalRecord,
+    TokenReads,
     add_invitation,
     add_principal,
     get_invitation,
     get_principal,
-    invitation_by_token,
     list_principals,
-    principal_by_token,
     revoke_invitation,
     revoke_principal,
     revoke_room_invitations,
@@ -42,13 +41,11 @@ def _invitation(id_: str, room: str = "r1", **changes) -> InvitationRecord:
     return InvitationRecord(**values)
 
 
-def test_principals_by_token_hash_kind_and_revocation(connection):
-    assert principal_by_token(connection, "b" * 64).name == "Dr Who"
-    assert principal_by_token(connection, "c" * 64) is None
+def test_principals_by_kind_token_and_revocation(connection):
     assert [p.id for p in list_principals(connection)] == ["op_1", "ins_1"]
     assert [p.id for p in list_principals(connection, INSTRUCTOR)] == ["ins_1"]
     set_principal_token(connection, "op_1", "d" * 64)
-    assert principal_by_token(connection, "d" * 64).id == "op_1"
+    assert get_principal(connection, "op_1").token_hash == "d" * 64
     assert revoke_principal(connection, "ins_1", 9.0)
     assert not revoke_principal(connection, "ins_1", 10.0)  # once
     assert get_principal(connection, "ins_1").revoked_at == 9.0
@@ -60,7 +57,6 @@ def test_invitations_round_trip_list_by_room_and_revoke(connection):
     add_invitation(connection, _invitation("inv_b", kind=CLASS, name=None, role="observer"))
     add_invitation(connection, _invitation("inv_c", room="r2"))
     assert get_invitation(connection, "inv_a") == first
-    assert invitation_by_token(connection, first.token_hash) == first
     assert [i.id for i in room_invitations(connection, "r1")] == ["inv_a", "inv_b"]
     assert revoke_invitation(connection, "inv_a", 5.0)
     assert not revoke_invitation(connection, "inv_a", 6.0)
@@ -80,3 +76,23 @@ def test_a_rooms_invitations_go_with_it(connection):
     add_invitation(connection, _invitation("inv_a"))
     delete_room(connection, "r1")
     assert get_invitation(connection, "inv_a") is None
+
+
+def test_token_reads_find_whose_a_token_hash_is_and_see_a_revocation_at_once(database):
+    doctor = PrincipalRecord("ins_1", INSTRUCTOR, "Dr Who", "b" * 64, 2.0)
+    invited = _invitation("inv_a", expires_at=100.0)
+    with database.engine.begin() as connection:
+        add_principal(connection, doctor)
+        add_room(connection, RoomRecord("r1", "ins_1", OPEN, {}, None, {}, 1.0, 1.0))
+        add_invitation(connection, invited)
+    reads = TokenReads(database.engine)
+    assert reads.holder(doctor.token_hash) == doctor == reads.principal(doctor.token_hash)
+    assert reads.holder(invited.token_hash) == invited == reads.invitation(invited.token_hash)
+    assert reads.principal(invited.token_hash) is None
+    assert reads.invitation(doctor.token_hash) is None
+    assert reads.holder("c" * 64) is None
+    with database.engine.begin() as connection:  # as the writer thread revokes
+        revoke_invitation(connection, "inv_a", 5.0)
+        revoke_principal(connection, "ins_1", 6.0)
+    assert reads.holder(invited.token_hash).revoked_at == 5.0  # read again: nothing kept
+    assert reads.holder(doctor.token_hash).revoked_at == 6.0

@@ -94,6 +94,25 @@ def test_admit_names_the_invited_person_and_refuses_each_bad_token(access, clock
         access.admit("ra", "trainee", ana.token)
 
 
+def test_a_revocation_by_another_worker_refuses_the_next_join(access, clock):
+    # Another worker's service on the same database (docs/decisions/workers.md): nothing of a
+    # token's read is kept between joins, so the revocation it committed is seen at once.
+    access.ensure_operator("admin")
+    _room(access, "ra", access.principal("admin").id)
+    ana = access.invite("ra", "observer", name="Ana").result()
+    bob, bob_token = access.add_instructor("Bob").result()
+    _room(access, "rb", bob.id)
+    other = Access(access.database, access.writer, clock)
+    assert other.admit("ra", "observer", ana.token).person == ana.invitation.id
+    assert other.admit("rb", "instructor", bob_token).person == bob.id
+    assert access.revoke(ana.invitation.id).result()
+    assert access.revoke_instructor(bob.id).result()
+    with pytest.raises(JoinError, match="revoked by the instructor"):
+        other.admit("ra", "observer", ana.token)
+    with pytest.raises(JoinError, match="wrong credentials"):
+        other.admit("rb", "instructor", bob_token)
+
+
 def test_a_class_link_joins_nobody_and_enrols_a_name(access):
     access.ensure_operator("admin")
     _room(access, "ra", access.principal("admin").id)
