@@ -70,7 +70,9 @@ def _threads() -> dict[str, float]:
         except OSError:
             continue
         name = (
-            "loop" if thread is threading.main_thread() else re.sub(r"[-_]?\d+$", "", thread.name)
+            "loop"
+            if thread is threading.main_thread()
+            else re.sub(r"[-_][0-9a-f]+$", "", thread.name)
         )
         out[name] += cpu
     return out

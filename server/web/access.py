@@ -6,8 +6,9 @@ operator's or an instructor's) manages rooms over REST and joins a room it may m
 instructor; an invitation's token joins one room in one role as one named person. A class link
 joins nobody: it enrols a name and answers that person's own invitation.
 
-Reads are synchronous database reads (callers on the event loop run them in a thread); writes
-go through the store's one writer and answer a Future (``asyncio.wrap_future``).
+Reads are synchronous database reads (callers on the event loop run them in a thread, but a
+join's admission over SQLite: :attr:`Access.admits_in_line`); writes go through the store's one
+writer and answer a Future (``asyncio.wrap_future``).
 """
 
 from __future__ import annotations
@@ -109,6 +110,11 @@ class Access:
     ) -> None:
         self.database, self.writer, self.clock = database, writer, clock
         self._tokens = TokenReads(database.engine)  # the reads of a token, one per join
+        #: Whether a join's :meth:`admit` runs on the event loop itself: over SQLite (WAL: a
+        #: read never waits for the writer) its reads cost less than the hop to a thread and
+        #: back; a database server's answer crosses the network (docs/performance/abuse.md,
+        #: "The joins' cost per join, session 35").
+        self.admits_in_line = database.is_sqlite
         #: Ids revoked by this process, refused at once, before the writer has committed them.
         self._revoked: set[str] = set()
         #: Who admits to rooms with rules of their own, asked first: (room, role, token) →

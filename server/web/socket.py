@@ -125,10 +125,14 @@ class Connection:
                 if room is None:
                     raise JoinError("unauthorised", "wrong credentials for this room and role",
                                     "unauthorised")  # fmt: skip
-                # The database read runs off the event loop (web.access).
-                admission = await asyncio.to_thread(
-                    self.access.admit, message.room, message.role, message.credentials
-                )
+                # Off the event loop, but over SQLite, whose reads cost less than the hop to a
+                # thread and back (web.access: admits_in_line).
+                if self.access.admits_in_line:
+                    admission = self.access.admit(message.room, message.role, message.credentials)
+                else:
+                    admission = await asyncio.to_thread(
+                        self.access.admit, message.room, message.role, message.credentials
+                    )
                 if not await self._turn(room, deadline):
                     return None
                 joined = room, room.join(message, admission)

@@ -2,6 +2,7 @@
 (web.frame_head), through a real socket."""
 
 import dataclasses
+import threading
 
 from wsclient import Server, User
 
@@ -43,3 +44,15 @@ async def test_a_frame_over_its_rate_is_refused_by_its_head_whatever_follows(set
         await user.ws.send(broken)
         refused = await user.wait_message("error", seq=77)
         assert refused.code == "rate_limited"
+
+
+async def test_a_join_over_sqlite_is_admitted_on_the_event_loop_itself(settings):
+    # web.access admits_in_line: the token's reads cost less than the hop to a thread and back.
+    async with Server(settings) as server:
+        threads: list[int] = []
+        server.app.state.access.admitters.insert(
+            0, lambda room, role, token: threads.append(threading.get_ident())
+        )
+        room = await server.create_room()
+        assert (await User(server, room, name="a").connect()).welcome is not None
+        assert threads == [threading.get_ident()]
