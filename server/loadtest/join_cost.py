@@ -16,7 +16,8 @@ phases, each tree's round in turn (A B B A ...):
   off the two before).
 
 ``python -m loadtest.join_cost --baseline /tmp/base-a80`` prints the medians and ranges, µs
-of CPU per connection, and this tree's over the baseline's as JSON.
+of CPU per connection (and each phase's wall time), and this tree's over the baseline's as
+JSON.
 """
 
 from __future__ import annotations
@@ -180,6 +181,7 @@ def _round(served: Served, joins: int) -> dict:
             return round((value - at_rest * share) / joins * 1e6, 1)
 
         out[phase] = {
+            "wall ms": round(figures["wall"] * 1e3, 1),
             "process": per(figures["process"], idle["process"]),
             **{f"thread {n}": per(v, idle["threads"].get(n, 0.0))
                for n, v in figures["threads"].items() if abs(v) > 1e-4},

@@ -2,8 +2,9 @@
 (issue 18 item 3; docs/decisions/access.md).
 
 Functions over a SQLAlchemy connection, like :mod:`store.rooms`: the writer thread calls the
-writes, the access service (web.access) the reads. Tokens are never stored, only their
-``token_hash`` (store.tokens); a lookup is by that hash.
+writes, the access service (web.access) the reads; a join's read of its token, the one read
+made per join, is :class:`TokenReads`'. Tokens are never stored, only their ``token_hash``
+(store.tokens); a lookup is by that hash.
 """
 
 from __future__ import annotations
@@ -54,18 +55,12 @@ def get_principal(connection: Connection, principal_id: str) -> PrincipalRecord 
     return None if row is None else PrincipalRecord(**row._asdict())
 
 
-def principal_by_token(connection: Connection, token_hash: str) -> PrincipalRecord | None:
-    query = select(principals).where(principals.c.token_hash == token_hash)
-    row = connection.execute(query).first()
-    return None if row is None else PrincipalRecord(**row._asdict())
-
-
 class TokenReads:
     """Whose token a join's credential is (web.access ``admit``: one lookup per join, a class of
     hundreds at once): the principal or the invitation of that token hash. Each statement is
     compiled once for the engine's dialect and run on the driver's own cursor, so a lookup
-    builds no statement and no SQLAlchemy result (a tenth of the CPU:
-    docs/performance/abuse.md, "The joins' cost per join, session 35")."""
+    builds no statement and no SQLAlchemy result (docs/performance/abuse.md, "The joins' cost
+    per join, session 35"). Nothing is kept between reads: a revocation is seen at once."""
 
     def __init__(self, engine: Engine) -> None:
         self.engine = engine
@@ -154,12 +149,6 @@ def add_invitation(connection: Connection, record: InvitationRecord) -> None:
 
 def get_invitation(connection: Connection, invitation_id: str) -> InvitationRecord | None:
     query = select(invitations).where(invitations.c.id == invitation_id)
-    row = connection.execute(query).first()
-    return None if row is None else InvitationRecord(**row._asdict())
-
-
-def invitation_by_token(connection: Connection, token_hash: str) -> InvitationRecord | None:
-    query = select(invitations).where(invitations.c.token_hash == token_hash)
     row = connection.execute(query).first()
     return None if row is None else InvitationRecord(**row._asdict())
 
