@@ -2,8 +2,8 @@
 (issue 18 item 3; docs/decisions/access.md).
 
 Functions over a SQLAlchemy connection, like :mod:`store.rooms`: the writer thread calls the
-writes, the access service (web.access) the reads; a join's read of its token, the one read
-made per join, is :class:`TokenReads`'. Tokens are never stored, only their ``token_hash``
+writes, the access service (web.access) the reads, and a join's read of its token
+(:class:`TokenReads`, one per join). Tokens are never stored, only their ``token_hash``
 (store.tokens); a lookup is by that hash.
 """
 
