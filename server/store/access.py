@@ -2,15 +2,16 @@
 (issue 18 item 3; docs/decisions/access.md).
 
 Functions over a SQLAlchemy connection, like :mod:`store.rooms`: the writer thread calls the
-writes, the access service (web.access) the reads. Tokens are never stored, only their
-``token_hash`` (store.tokens); a lookup is by that hash.
+writes, the access service (web.access) the reads, and a join's read of its token
+(:class:`TokenReads`, one per join). Tokens are never stored, only their ``token_hash``
+(store.tokens); a lookup is by that hash.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
-from sqlalchemy import Connection, insert, select, update
+from sqlalchemy import Connection, Engine, Table, bindparam, insert, select, update
 
 from .schema import invitations, principals
 
@@ -54,10 +55,63 @@ def get_principal(connection: Connection, principal_id: str) -> PrincipalRecord 
     return None if row is None else PrincipalRecord(**row._asdict())
 
 
-def principal_by_token(connection: Connection, token_hash: str) -> PrincipalRecord | None:
-    query = select(principals).where(principals.c.token_hash == token_hash)
-    row = connection.execute(query).first()
-    return None if row is None else PrincipalRecord(**row._asdict())
+class TokenReads:
+    """Whose token a join's credential is (web.access ``admit``: one lookup per join, a class of
+    hundreds at once): the principal or the invitation of that token hash. Each statement is
+    compiled once for the engine's dialect and run on the driver's own cursor, so a lookup
+    builds no statement and no SQLAlchemy result (docs/performance/abuse.md, "The joins' cost
+    per join, session 35"). Nothing is kept between reads: a revocation is seen at once."""
+
+    def __init__(self, engine: Engine) -> None:
+        self.engine = engine
+        self._principal = _ByTokenHash(engine, principals, PrincipalRecord)
+        self._invitation = _ByTokenHash(engine, invitations, InvitationRecord)
+
+    def principal(self, token_hash: str) -> PrincipalRecord | None:
+        return self._first(token_hash, self._principal)
+
+    def invitation(self, token_hash: str) -> InvitationRecord | None:
+        return self._first(token_hash, self._invitation)
+
+    def holder(self, token_hash: str) -> PrincipalRecord | InvitationRecord | None:
+        """The principal whose token hash ``token_hash`` is, else the invitation, else None:
+        both reads on one connection."""
+        return self._first(token_hash, self._principal, self._invitation)
+
+    def _first(self, token_hash: str, *reads: _ByTokenHash):
+        connection = self.engine.raw_connection()
+        try:
+            cursor = connection.cursor()
+            try:
+                for read in reads:
+                    record = read.first(cursor, token_hash)
+                    if record is not None:
+                        return record
+                return None
+            except self.engine.dialect.loaded_dbapi.Error as error:
+                # As SQLAlchemy's own execution does: a connection lost is not pooled again.
+                if self.engine.dialect.is_disconnect(error, connection, cursor):
+                    connection.invalidate(error)
+                raise
+            finally:
+                cursor.close()
+        finally:
+            connection.close()  # back to the pool
+
+
+class _ByTokenHash:
+    """``SELECT`` a record's columns ``FROM table WHERE token_hash = ?``, in the dialect's SQL."""
+
+    def __init__(self, engine: Engine, table: Table, record: type) -> None:
+        columns = [table.c[field.name] for field in fields(record)]
+        statement = select(*columns).where(table.c.token_hash == bindparam("token_hash"))
+        compiled = statement.compile(dialect=engine.dialect)
+        self.sql, self.positional, self.record = str(compiled), compiled.positional, record
+
+    def first(self, cursor, token_hash: str):
+        cursor.execute(self.sql, (token_hash,) if self.positional else {"token_hash": token_hash})
+        row = cursor.fetchone()
+        return None if row is None else self.record(*row)
 
 
 def list_principals(connection: Connection, kind: str | None = None) -> list[PrincipalRecord]:
@@ -95,12 +149,6 @@ def add_invitation(connection: Connection, record: InvitationRecord) -> None:
 
 def get_invitation(connection: Connection, invitation_id: str) -> InvitationRecord | None:
     query = select(invitations).where(invitations.c.id == invitation_id)
-    row = connection.execute(query).first()
-    return None if row is None else InvitationRecord(**row._asdict())
-
-
-def invitation_by_token(connection: Connection, token_hash: str) -> InvitationRecord | None:
-    query = select(invitations).where(invitations.c.token_hash == token_hash)
     row = connection.execute(query).first()
     return None if row is None else InvitationRecord(**row._asdict())
 
