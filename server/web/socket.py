@@ -21,6 +21,7 @@ import logging
 import re
 import time
 from collections.abc import Awaitable, Callable, Mapping
+from typing import NamedTuple
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
@@ -39,6 +40,16 @@ from .settings import Settings
 
 log = logging.getLogger("softroom.web")
 _NORMAL_CLOSES = (1000, 1001)
+
+
+class Refusal(NamedTuple):
+    """Why a frame's request is refused: the error's seq, code and detail, and the close
+    (code name, reason) it earns, if any."""
+
+    seq: int | None
+    code: str
+    detail: str
+    close: tuple[str, str] | None
 
 
 class Connection:
@@ -336,51 +347,42 @@ class Connection:
     _gone = False
 
     async def _decode(self, event: Mapping, client: Client | None) -> wire.Message | None:
-        """The request in a frame, or None after answering (or closing for) a bad one."""
+        """The request in a frame before the join, or None after answering (or closing for) a
+        bad one."""
         if event["type"] == "websocket.disconnect":
             self._gone = True
             return None
-        text = event.get("text")
-        if text is None:
-            await self._refuse(client, None, "bad_json", "binary frames are not requests")
-            await self._abuse(client, "protocol_error", "binary frame from a client")
+        parsed = self._parse(event.get("text"))
+        if isinstance(parsed, Refusal):
+            await self._refuse(client, parsed.seq, parsed.code, parsed.detail)
+            if parsed.close is not None:
+                await self._abuse(client, *parsed.close)
             return None
+        return parsed
+
+    def _read(self, event: Mapping, client: Client) -> wire.Message | None:
+        """A joined client's request, or None after answering (or closing for) a bad one: its
+        answers and closes go through the client's outbox, so without an await
+        (:meth:`_deliver` calls it in a callback)."""
+        parsed = self._parse(event.get("text"))
+        if isinstance(parsed, Refusal):
+            self._refused(client, parsed.seq, parsed.code, parsed.detail)
+            if parsed.close is not None:
+                client.close(*parsed.close)
+            return None
+        return parsed
+
+    def _parse(self, text: str | None) -> wire.Message | Refusal:
+        """The request in a frame's text (None: a binary frame), or why it is refused."""
+        if text is None:
+            return Refusal(None, "bad_json", "binary frames are not requests",
+                           ("protocol_error", "binary frame from a client"))  # fmt: skip
         # UTF-8 takes at most 4 bytes a character: only a long text needs counting.
         limit = self.settings.max_text_bytes
         size = len(text.encode("utf-8", "surrogatepass")) if 4 * len(text) > limit else 0
         if size > limit:
-            await self._refuse(client, None, "too_large", f"{size} bytes, at most {limit}")
-            await self._abuse(client, "message_too_big", f"text frame over {limit} bytes")
-            return None
-        ack = _CANONICAL_ACK.fullmatch(text)
-        if ack is not None and int(ack[1]) <= _MAX_SEQ and 1 <= int(ack[2]) <= _MAX_SEQ:
-            self.bad_frames = 0
-            return wire.Ack(seq=int(ack[1]), frame=int(ack[2]))
-        try:
-            message = wire.decode_control(text, sender="client")
-        except wire.ProtocolError as error:
-            self.bad_frames += 1
-            await self._refuse(client, error.seq, error.code, error.detail)
-            if self.bad_frames > self.settings.room.bad_frame_strikes:
-                await self._abuse(client, "protocol_error", "too many bad frames")
-            return None
-        self.bad_frames = 0
-        return message
-
-    def _read(self, event: Mapping, client: Client) -> wire.Message | None:
-        """:meth:`_decode` of a joined client's message, whose answers and closes go through
-        the client's outbox, so without an await (:meth:`_deliver` calls it in a callback)."""
-        text = event.get("text")
-        if text is None:
-            self._refused(client, None, "bad_json", "binary frames are not requests")
-            client.close("protocol_error", "binary frame from a client")
-            return None
-        limit = self.settings.max_text_bytes
-        size = len(text.encode("utf-8", "surrogatepass")) if 4 * len(text) > limit else 0
-        if size > limit:
-            self._refused(client, None, "too_large", f"{size} bytes, at most {limit}")
-            client.close("message_too_big", f"text frame over {limit} bytes")
-            return None
+            return Refusal(None, "too_large", f"{size} bytes, at most {limit}",
+                           ("message_too_big", f"text frame over {limit} bytes"))  # fmt: skip
         ack = _CANONICAL_ACK.fullmatch(text)
         if ack is not None:
             seq, frame = int(ack[1]), int(ack[2])
@@ -391,10 +393,9 @@ class Connection:
             message = wire.decode_control(text, sender="client")
         except wire.ProtocolError as error:
             self.bad_frames += 1
-            self._refused(client, error.seq, error.code, error.detail)
-            if self.bad_frames > self.settings.room.bad_frame_strikes:
-                client.close("protocol_error", "too many bad frames")
-            return None
+            struck = self.bad_frames > self.settings.room.bad_frame_strikes
+            close = ("protocol_error", "too many bad frames") if struck else None
+            return Refusal(error.seq, error.code, error.detail, close)
         self.bad_frames = 0
         return message
 
