@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 
 from sqlalchemy import Connection, Engine, Table, bindparam, insert, select, update
+from sqlalchemy.exc import DBAPIError, StatementError
 
 from .schema import invitations, principals
 
@@ -79,7 +80,11 @@ class TokenReads:
         return self._first(token_hash, self._principal, self._invitation)
 
     def _first(self, token_hash: str, *reads: _ByTokenHash):
-        connection = self.engine.raw_connection()
+        dialect = self.engine.dialect
+        try:
+            connection = self.engine.raw_connection()
+        except dialect.loaded_dbapi.Error as error:  # the database away: as Engine.connect says
+            raise _wrapped(error, dialect) from error
         try:
             cursor = connection.cursor()
             try:
@@ -88,15 +93,23 @@ class TokenReads:
                     if record is not None:
                         return record
                 return None
-            except self.engine.dialect.loaded_dbapi.Error as error:
-                # As SQLAlchemy's own execution does: a connection lost is not pooled again.
-                if self.engine.dialect.is_disconnect(error, connection, cursor):
+            except dialect.loaded_dbapi.Error as error:
+                # As SQLAlchemy's own execution does: a connection lost is not pooled again,
+                # and the error is its own (web.app answers its OperationalError with 503).
+                lost = dialect.is_disconnect(error, connection, cursor)
+                if lost:
                     connection.invalidate(error)
-                raise
+                raise _wrapped(error, dialect, lost) from error
             finally:
                 cursor.close()
         finally:
             connection.close()  # back to the pool
+
+
+def _wrapped(error: Exception, dialect, lost: bool = False) -> StatementError:
+    """The driver's ``error`` as SQLAlchemy's own exception of its kind (OperationalError …)."""
+    return DBAPIError.instance(None, None, error, dialect.loaded_dbapi.Error,
+                               connection_invalidated=lost, dialect=dialect)  # fmt: skip
 
 
 class _ByTokenHash:
