@@ -103,6 +103,8 @@ class PostgresServer:
 REDIS_DATABASES = 16
 #: How long a starting redis-server may take to answer.
 REDIS_START_S = 30.0
+#: Ports a first start tries: a free port picked may be bound by another process first.
+REDIS_PORT_TRIES = 5
 
 
 def redis_binary() -> Path | None:
@@ -119,9 +121,25 @@ class RedisServer:
         self.root = Path(tempfile.mkdtemp(prefix="softroom-redis-"))
         self.port = free_port()
         self.count = 0
+        self.started = False
         self.process: subprocess.Popen | None = None
 
     def start(self) -> None:
+        """Start, on a new port if the one picked was taken before redis bound it (the first
+        start only: a restart keeps its port, which its clients hold)."""
+        tries = 1 if self.started else REDIS_PORT_TRIES
+        for attempt in range(tries):
+            try:
+                self._start_on_port()
+            except RuntimeError as error:
+                if attempt + 1 == tries or "Address already in use" not in str(error):
+                    raise
+                self.port = free_port()
+            else:
+                self.started = True
+                return
+
+    def _start_on_port(self) -> None:
         command = [str(self.binary), "--port", str(self.port), "--bind", "127.0.0.1",
                    "--save", "", "--appendonly", "no", "--dir", str(self.root)]  # fmt: skip
         log = open(self.root / "server.log", "ab")  # noqa: SIM115 (the server writes it)
