@@ -173,47 +173,42 @@ async def test_a_room_stopped_past_its_timeout_waits_for_the_physics_call_still_
 @pytest.mark.parametrize(("inline_s", "on_the_loop"), [(1.0, True), (0.0, False)])
 async def test_cheap_physics_calls_run_on_the_loop_the_others_in_the_thread(inline_s, on_the_loop):
     limits = PlacementLimits(inline_s=inline_s, share=0.0)
+    threads = await _threads_of_calls(limits, 5)
+    # The first call is measured in the thread; the cheap ones after it run in line.
+    assert threads[0] is not threading.main_thread()
+    assert (threading.main_thread() in threads[1:]) is on_the_loop
+    assert all(t is not threading.main_thread() for t in threads[1:]) is not on_the_loop
+
+
+async def test_a_room_whose_hand_offs_are_slow_runs_its_calls_in_line():
+    # Only slow hand-offs (a thread's call waiting 20 ms without CPU) bring a call in line.
+    limits = PlacementLimits(inline_s=0.0, slow_handoff_s=5e-3, slow_call_s=1.0, share=1.0)
+    # A hand-off that waited, as for a core or the interpreter lock.
+    threads = await _threads_of_calls(limits, 10, thread_wait_s=0.02)
+    assert threads[0] is not threading.main_thread()
+    assert threading.main_thread() in threads[1:]
+
+
+async def _threads_of_calls(limits, calls: int, thread_wait_s: float = 0.0) -> list:
+    """The threads a grabbed room's first ``calls`` physics calls ran in, each call in the
+    room's thread waiting ``thread_wait_s`` without CPU first."""
     registry = RoomRegistry(RoomLoops(placement=limits), time.monotonic)
     room = await registry.create(lattice_source((10, 6, 10)))
     threads, physics = [], room.physics
 
     def noted(plan):
         threads.append(threading.current_thread())
+        if thread_wait_s and threads[-1] is not threading.main_thread():
+            time.sleep(thread_wait_s)
         return physics(plan)
 
     room.physics = noted
     try:
         _grab(room, _join(room))
-        await _until(lambda: len(threads) >= 5)
-        # The first call is measured in the thread; the cheap ones after it run in line.
-        assert threads[0] is not threading.main_thread()
-        assert (threading.main_thread() in threads[1:]) is on_the_loop
-        assert all(t is not threading.main_thread() for t in threads[1:]) is not on_the_loop
+        await _until(lambda: len(threads) >= calls)
     finally:
         await registry.close(room.id)
-
-
-async def test_a_room_whose_hand_offs_are_slow_runs_its_calls_in_line():
-    # Only slow hand-offs (a thread's call waiting 20 ms without CPU) bring a call in line.
-    limits = PlacementLimits(inline_s=0.0, slow_handoff_s=5e-3, slow_call_s=1.0, share=1.0)
-    registry = RoomRegistry(RoomLoops(placement=limits), time.monotonic)
-    room = await registry.create(lattice_source((10, 6, 10)))
-    threads, physics = [], room.physics
-
-    def slowed(plan):
-        threads.append(threading.current_thread())
-        if threads[-1] is not threading.main_thread():
-            time.sleep(0.02)  # a hand-off that waited, as for a core or the interpreter lock
-        return physics(plan)
-
-    room.physics = slowed
-    try:
-        _grab(room, _join(room))
-        await _until(lambda: len(threads) >= 10)
-        assert threads[0] is not threading.main_thread()
-        assert threading.main_thread() in threads[1:]
-    finally:
-        await registry.close(room.id)
+    return threads
 
 
 async def test_a_room_awaits_what_its_boundary_hands_it_before_it_goes_on():
