@@ -1,8 +1,9 @@
 """Runs each room's cycles: an asyncio task on the event loop, its physics in a worker thread.
 
-The room (:mod:`rooms.room`) says what a cycle does; this only waits. The physics runs in the
-room's own thread so the event loop keeps serving sockets while the numba kernels run without
-the GIL, and the sends due at a cycle's start go out while it runs (docs/performance/server.md).
+The room's cycle (:mod:`rooms.cycle`) says what a cycle does; this only waits. The physics runs
+in the room's own thread so the event loop keeps serving sockets while the numba kernels run
+without the GIL, and the sends due at a cycle's start go out while it runs
+(docs/performance/server.md).
 A call runs in line on the loop instead when web.physics_placement says so: when it costs less
 than the hand-off, or when the room's hand-offs are slow and the call is small.
 """
