@@ -261,8 +261,8 @@ class RoomCore:
 
     def _step_in_one_call(self, ticks: int, moves: Sequence[Move]) -> StepReport | None:
         """:meth:`step_physics` with its drags moved inside one compiled call
-        (tissue.Simulation.advance_moving: a call per drag was ~40 µs of Python each,
-        docs/performance/engine.md, session 35), the samples inside it from the states it
+        (tissue.Simulation.advance_moving: the Python of a split advance, paid per drag;
+        docs/decisions/moving-batch.md), the samples inside it from the states it
         keeps; None where the engine cannot (then nothing was advanced: split the call)."""
         assessor, sim, tick = self.assessor, self.sim, self.tick
         end = tick + ticks

@@ -1,19 +1,18 @@
 """A call's whole-body batches with the drags moved between them, as one compiled call (#22).
 
 A room's physics call applies its users' drags between its ticks (rooms.core.RoomCore.
-step_physics), and each drag is a load change: the advance was split there, and every part
-paid the Python of Simulation.advance_ticks, the guard and the banded stepper (~40 µs), 6 or
-7 parts per send period for five users dragging at 30 Hz (docs/performance/engine.md, session
-35). :func:`moving_batch` runs the parts in one call instead: for each, the drags' targets
-written into the contacts' arrays, the contacts' budget terms, the banded batch
-(tissue.band_kernels.banded_batch, the budget's energies from its first step), the guard's new
-limit and the check of every step against it; the same steps, energies and limits as the
-split advance. Compiled without fastmath, stated (not inherited: numba gives a callee that
-leaves it unset its caller's flags), so the limit's arithmetic is EnergyBudget.reset's as
-Python does it and contact_scale_terms is the one the guard calls; the batch keeps its own
-fastmath. A part the guard rejects stops the call: the caller puts the call's start back and
-takes the split path, whose guard substeps it (tissue.simulation.Simulation.advance_moving;
-where it applies, and why: docs/decisions/moving-batch.md).
+step_physics), and each drag is a load change: the advance was split there, and every part paid the
+Python of Simulation.advance_ticks, the guard and the banded stepper, several parts a send period
+(docs/decisions/moving-batch.md). :func:`moving_batch` runs the parts in one call instead: for each,
+the drags' targets written into the contacts' arrays, the contacts' budget terms, the banded batch
+(tissue.band_kernels.banded_batch, the budget's energies from its first step), the guard's new limit
+and the check of every step against it; the same steps, energies and limits as the split advance.
+Compiled without fastmath, stated (not inherited: numba gives a callee that leaves it unset its
+caller's flags), so the limit's arithmetic is EnergyBudget.reset's as Python does it and
+contact_scale_terms is the one the guard calls; the batch keeps its own fastmath. A part the guard
+rejects stops the call: the caller puts the call's start back and takes the split path, whose guard
+substeps it (tissue.simulation.Simulation.advance_moving; where it applies, and why:
+docs/decisions/moving-batch.md).
 """
 
 from __future__ import annotations

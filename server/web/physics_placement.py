@@ -2,9 +2,9 @@
 
 The thread lets the kernels run beside the loop, but a hand-off waits: for the thread to get a
 core and the interpreter lock, for the lock again after each kernel, and for the loop's passes
-to pick the result up. On a quiet server that is a fraction of a millisecond; while a class
-joins another room it was 10–40 ms a call, most of a small room's late frames
-(docs/performance/abuse.md, "The joins, session 34"). So a call runs in line when it costs less
+to pick the result up: short on a quiet server, but while a class joined another room those
+waits were most of a small room's late frames (docs/performance/abuse.md, "The joins, session
+34"). So a call runs in line when it costs less
 than a hand-off does anyway (``inline_s``), or when the room's hand-offs have been slow and the
 call is small (``slow_call_s``), within a budget of the loop's time that all of a process's rooms
 share, so that many rooms' calls cannot take the loop (docs/decisions/physics-placement.md).
